@@ -1,0 +1,118 @@
+"""petrikit: non-autonomous colored Petri nets.
+
+>>> from petrikit import NetBuilder, fire
+>>> b = NetBuilder("tiny"); b.place("p", tokens=1); b.place("q"); b.transition("t")
+>>> b.arc("p", "t"); b.arc("t", "q")
+>>> fire(b.build(), b.build().initial_marking, "t").counts
+array([0, 1])
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+from petrikit.core.petri import (
+    BOOL,
+    INT,
+    REAL,
+    STRING,
+    UNIT,
+    Arc,
+    Binding,
+    BoolColors,
+    ColorSet,
+    ConflictPolicy,
+    EnumColors,
+    Firing,
+    IntColors,
+    Marking,
+    Multiset,
+    Net,
+    NetBuilder,
+    Place,
+    PriorityPolicy,
+    ProductColors,
+    RandomPolicy,
+    RealColors,
+    Runner,
+    RunResult,
+    StringColors,
+    Transition,
+    Trigger,
+    bindings,
+    characteristic_vector,
+    compile_expression,
+    enabled,
+    enabled_transitions,
+    fire,
+    fire_sequence,
+    fundamental_equation,
+    is_enabled,
+    parse_expression,
+)
+from petrikit.errors import (
+    ColorError,
+    EvaluationError,
+    ExpressionError,
+    ExpressionSyntaxError,
+    MarkingError,
+    NetStructureError,
+    NotEnabledError,
+    PetriError,
+    RunnerError,
+    ZenoError,
+)
+
+try:
+    __version__ = version("petrikit")
+except PackageNotFoundError:  # pragma: no cover - running from a source tree
+    __version__ = "0+unknown"
+
+__all__ = [
+    "BOOL",
+    "INT",
+    "REAL",
+    "STRING",
+    "UNIT",
+    "Arc",
+    "Binding",
+    "BoolColors",
+    "ColorSet",
+    "ConflictPolicy",
+    "EnumColors",
+    "Firing",
+    "IntColors",
+    "Marking",
+    "Multiset",
+    "Net",
+    "NetBuilder",
+    "Place",
+    "PriorityPolicy",
+    "ProductColors",
+    "RandomPolicy",
+    "RealColors",
+    "RunResult",
+    "Runner",
+    "StringColors",
+    "Transition",
+    "Trigger",
+    "bindings",
+    "characteristic_vector",
+    "compile_expression",
+    "enabled",
+    "enabled_transitions",
+    "fire",
+    "fire_sequence",
+    "fundamental_equation",
+    "is_enabled",
+    "parse_expression",
+    "ColorError",
+    "EvaluationError",
+    "ExpressionError",
+    "ExpressionSyntaxError",
+    "MarkingError",
+    "NetStructureError",
+    "NotEnabledError",
+    "PetriError",
+    "RunnerError",
+    "ZenoError",
+    "__version__",
+]

@@ -1,0 +1,1 @@
+"""The formal engine: no I/O, no pydantic."""

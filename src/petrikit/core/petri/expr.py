@@ -1,0 +1,622 @@
+"""The safe expression language of arc inscriptions, guards and delays.
+
+Text is parsed with lark (``expr.lark``, which the DSL grammar reuses) into a
+small frozen AST, then compiled into Python closures.  Nothing ever reaches
+``eval`` or ``exec``: the only operations an expression can perform are the
+ones this module implements.
+
+The language: numbers, ``"strings"``, ``true``/``false``, names (a variable, a
+net parameter or an enum constant), ``+ - * / // %``, comparisons
+``== != < <= > >=``, ``and or not``, ``if c then a else b``, tuples ``(a, b)``,
+the functions ``min max abs round floor ceil``, and multiset terms for arcs:
+``n'v`` is ``n`` copies of ``v`` and ``a ++ b`` is a multiset sum.
+
+Examples
+--------
+>>> e = parse_expression("if x == g then 2'r else 1'g")
+>>> print(e)
+if x == g then 2'r else 1'g
+>>> sorted(e.free_names())
+['g', 'r', 'x']
+>>> f = compile_expression(e, constants={"g": "g", "r": "r"})
+>>> f({"x": "g"})
+Multiset({'r': 2})
+>>> compile_expression(parse_expression("max(a, 2) * 1.5"))({"a": 4})
+6.0
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import operator
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from lark import Lark, Token, Transformer, v_args
+from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
+
+from petrikit.core.petri.colors import Multiset, sort_key
+from petrikit.errors import EvaluationError, ExpressionError, ExpressionSyntaxError
+
+__all__ = [
+    "FUNCTIONS",
+    "BinOp",
+    "Call",
+    "Compare",
+    "Cond",
+    "Const",
+    "Copies",
+    "Evaluator",
+    "MSum",
+    "Name",
+    "Node",
+    "TupleExpr",
+    "UnaryOp",
+    "compile_expression",
+    "format_value",
+    "parse_expression",
+]
+
+Env = Mapping[str, Any]
+Evaluator = Callable[[Env], Any]
+
+
+# ---------------------------------------------------------------- the AST
+
+
+class Node:
+    """Base of the expression AST.  Nodes are frozen dataclasses."""
+
+    def children(self) -> tuple[Node, ...]:
+        return ()
+
+    def walk(self) -> Iterator[Node]:
+        yield self
+        for child in self.children():
+            yield from child.walk()
+
+    def free_names(self) -> set[str]:
+        """Every name the expression mentions (variables, parameters, constants)."""
+        return {n.id for n in self.walk() if isinstance(n, Name)}
+
+    def __str__(self) -> str:
+        return _print(self, 0)
+
+
+@dataclass(frozen=True, slots=True)
+class Const(Node):
+    value: Any
+
+
+@dataclass(frozen=True, slots=True)
+class Name(Node):
+    id: str
+
+
+@dataclass(frozen=True, slots=True)
+class UnaryOp(Node):
+    op: str  # "-" or "not"
+    operand: Node
+
+    def children(self) -> tuple[Node, ...]:
+        return (self.operand,)
+
+
+@dataclass(frozen=True, slots=True)
+class BinOp(Node):
+    op: str  # + - * / // % and or
+    left: Node
+    right: Node
+
+    def children(self) -> tuple[Node, ...]:
+        return (self.left, self.right)
+
+
+@dataclass(frozen=True, slots=True)
+class Compare(Node):
+    op: str
+    left: Node
+    right: Node
+
+    def children(self) -> tuple[Node, ...]:
+        return (self.left, self.right)
+
+
+@dataclass(frozen=True, slots=True)
+class Cond(Node):
+    test: Node
+    then: Node
+    orelse: Node
+
+    def children(self) -> tuple[Node, ...]:
+        return (self.test, self.then, self.orelse)
+
+
+@dataclass(frozen=True, slots=True)
+class Call(Node):
+    function: str
+    args: tuple[Node, ...]
+
+    def children(self) -> tuple[Node, ...]:
+        return self.args
+
+
+@dataclass(frozen=True, slots=True)
+class TupleExpr(Node):
+    items: tuple[Node, ...]
+
+    def children(self) -> tuple[Node, ...]:
+        return self.items
+
+
+@dataclass(frozen=True, slots=True)
+class Copies(Node):
+    """``count'value``: a multiset of ``count`` copies of ``value``."""
+
+    count: Node
+    value: Node
+
+    def children(self) -> tuple[Node, ...]:
+        return (self.count, self.value)
+
+
+@dataclass(frozen=True, slots=True)
+class MSum(Node):
+    """``a ++ b ++ ...``: the multiset sum of its terms."""
+
+    terms: tuple[Node, ...] = field(default=())
+
+    def children(self) -> tuple[Node, ...]:
+        return self.terms
+
+
+# ---------------------------------------------------------------- printing
+
+# Precedence levels, loosest first; printing adds parentheses only where needed,
+# so ``parse(str(e)) == e`` holds for every AST the parser produces.
+_LEVEL = {"cond": 0, "msum": 1, "or": 2, "and": 3, "not": 4, "cmp": 5, "add": 6, "mul": 7,
+          "neg": 8, "copies": 9, "atom": 10}
+
+
+def format_value(value: Any) -> str:
+    """A token value as expression text (``true``, ``"text"``, ``(1, 2)``)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+    if isinstance(value, tuple):
+        if not value:
+            return "()"
+        inner = ", ".join(format_value(v) for v in value)
+        return f"({inner},)" if len(value) == 1 else f"({inner})"
+    if isinstance(value, float):
+        if math.isinf(value) or math.isnan(value):
+            raise ExpressionError(f"{value!r} cannot be written as an expression")
+        text = repr(value)
+        return text if ("." in text or "e" in text) else text + ".0"
+    return repr(value)
+
+
+def _level(node: Node) -> int:
+    if isinstance(node, Cond):
+        return _LEVEL["cond"]
+    if isinstance(node, MSum):
+        return _LEVEL["msum"]
+    if isinstance(node, BinOp):
+        if node.op == "or":
+            return _LEVEL["or"]
+        if node.op == "and":
+            return _LEVEL["and"]
+        return _LEVEL["add"] if node.op in "+-" else _LEVEL["mul"]
+    if isinstance(node, UnaryOp):
+        return _LEVEL["not"] if node.op == "not" else _LEVEL["neg"]
+    if isinstance(node, Compare):
+        return _LEVEL["cmp"]
+    if isinstance(node, Copies):
+        return _LEVEL["copies"]
+    if isinstance(node, Const) and (
+        (isinstance(node.value, int | float) and not isinstance(node.value, bool) and node.value < 0)
+    ):
+        return _LEVEL["neg"]
+    return _LEVEL["atom"]
+
+
+def _wrap(node: Node, minimum: int) -> str:
+    text = _print(node, minimum)
+    return f"({text})" if _level(node) < minimum else text
+
+
+def _print(node: Node, _: int) -> str:
+    if isinstance(node, Const):
+        return format_value(node.value)
+    if isinstance(node, Name):
+        return node.id
+    if isinstance(node, Cond):
+        return (f"if {_wrap(node.test, 0)} then {_wrap(node.then, 0)} "
+                f"else {_wrap(node.orelse, 0)}")
+    if isinstance(node, MSum):
+        return " ++ ".join(_wrap(t, _LEVEL["or"]) if i else _wrap(t, _LEVEL["msum"])
+                           for i, t in enumerate(node.terms))
+    if isinstance(node, BinOp):
+        level = _level(node)
+        # left-associative: the right operand needs a strictly tighter level
+        return f"{_wrap(node.left, level)} {node.op} {_wrap(node.right, level + 1)}"
+    if isinstance(node, Compare):
+        level = _LEVEL["cmp"]
+        return f"{_wrap(node.left, level + 1)} {node.op} {_wrap(node.right, level + 1)}"
+    if isinstance(node, UnaryOp):
+        if node.op == "not":
+            return f"not {_wrap(node.operand, _LEVEL['not'])}"
+        return f"-{_wrap(node.operand, _LEVEL['neg'])}"
+    if isinstance(node, Copies):
+        return f"{_wrap(node.count, _LEVEL['atom'])}'{_wrap(node.value, _LEVEL['atom'])}"
+    if isinstance(node, Call):
+        return f"{node.function}({', '.join(_wrap(a, 0) for a in node.args)})"
+    if isinstance(node, TupleExpr):
+        if not node.items:
+            return "()"
+        inner = ", ".join(_wrap(i, 0) for i in node.items)
+        return f"({inner},)" if len(node.items) == 1 else f"({inner})"
+    raise TypeError(f"not an expression node: {node!r}")
+
+
+# ---------------------------------------------------------------- parsing
+
+
+_UNESCAPE = {'"': '"', "\\": "\\", "n": "\n", "t": "\t"}
+
+
+def _unquote(text: str) -> str:
+    out: list[str] = []
+    chars = iter(text[1:-1])
+    for ch in chars:
+        out.append(_UNESCAPE[next(chars)] if ch == "\\" else ch)
+    return "".join(out)
+
+
+def _number(text: str) -> int | float:
+    if any(c in text for c in ".eE"):
+        return float(text)
+    return int(text)
+
+
+@v_args(inline=True)
+class _ToAST(Transformer[Token, Node]):
+    def number(self, tok: Token) -> Node:
+        return Const(_number(str(tok)))
+
+    def string(self, tok: Token) -> Node:
+        return Const(_unquote(str(tok)))
+
+    def true(self) -> Node:
+        return Const(True)
+
+    def false(self) -> Node:
+        return Const(False)
+
+    def unit(self) -> Node:
+        return TupleExpr(())
+
+    def name(self, tok: Token) -> Node:
+        return Name(str(tok))
+
+    def call(self, fn: Token, *args: Node | None) -> Node:
+        return Call(str(fn), tuple(a for a in args if a is not None))
+
+    def tuple(self, *items: Node | None) -> Node:
+        return TupleExpr(tuple(i for i in items if i is not None))
+
+    def negate(self, operand: Node) -> Node:
+        if isinstance(operand, Const) and isinstance(operand.value, int | float) \
+                and not isinstance(operand.value, bool) and operand.value > 0:
+            return Const(-operand.value)
+        return UnaryOp("-", operand)
+
+    def not_(self, operand: Node) -> Node:
+        return UnaryOp("not", operand)
+
+    def binop(self, left: Node, op: Token, right: Node) -> Node:
+        return BinOp(str(op), left, right)
+
+    def or_(self, left: Node, right: Node) -> Node:
+        return BinOp("or", left, right)
+
+    def and_(self, left: Node, right: Node) -> Node:
+        return BinOp("and", left, right)
+
+    def compare(self, left: Node, op: Token, right: Node) -> Node:
+        return Compare(str(op), left, right)
+
+    def cond(self, test: Node, then: Node, orelse: Node) -> Node:
+        return Cond(test, then, orelse)
+
+    def copies(self, count: Node, value: Node) -> Node:
+        return Copies(count, value)
+
+    def msum(self, left: Node, right: Node) -> Node:
+        terms = left.terms if isinstance(left, MSum) else (left,)
+        return MSum((*terms, right))
+
+
+@functools.cache
+def _parser() -> Lark:
+    return Lark.open("expr.lark", rel_to=__file__, parser="lalr", propagate_positions=False)
+
+
+def _describe_token(err: UnexpectedInput) -> str:
+    tok = getattr(err, "token", None)
+    if tok is None or getattr(tok, "type", "") == "$END":
+        return "end of expression"
+    return repr(str(tok))
+
+
+def parse_expression(text: str) -> Node:
+    """Parse expression text into an AST.
+
+    Raises
+    ------
+    ExpressionSyntaxError
+        With the 1-based line and column of the problem.
+    """
+    if not isinstance(text, str):
+        raise ExpressionSyntaxError(f"an expression must be text, got {type(text).__name__}")
+    try:
+        tree = _parser().parse(text)
+    except UnexpectedCharacters as err:
+        raise ExpressionSyntaxError(
+            f"unexpected character {text[err.pos_in_stream]!r} in expression {text!r}",
+            text=text, line=err.line, column=err.column) from None
+    except UnexpectedEOF as err:
+        raise ExpressionSyntaxError(f"expression {text!r} ends too early", text=text,
+                                    line=err.line, column=err.column) from None
+    except UnexpectedInput as err:
+        if getattr(getattr(err, "token", None), "type", "") == "$END":
+            raise ExpressionSyntaxError(f"expression {text!r} ends too early", text=text,
+                                        line=getattr(err, "line", 0),
+                                        column=getattr(err, "column", 0)) from None
+        raise ExpressionSyntaxError(
+            f"unexpected {_describe_token(err)} in expression {text!r}", text=text,
+            line=getattr(err, "line", 0), column=getattr(err, "column", 0)) from None
+    except LarkError as err:  # pragma: no cover - lark raises only the above for parse errors
+        raise ExpressionSyntaxError(f"cannot parse expression {text!r}: {err}", text=text) from None
+    return ast_from_tree(tree)
+
+
+def ast_from_tree(tree: Any) -> Node:
+    """Turn a lark tree of the expression rules (also inside the DSL) into an AST."""
+    if isinstance(tree, Node):
+        return tree
+    result = _ToAST().transform(tree)
+    if not isinstance(result, Node):  # a bare parenthesised atom comes back as a Tree
+        raise ExpressionSyntaxError(f"cannot read expression tree {tree!r}")
+    return result
+
+
+# ---------------------------------------------------------------- evaluation
+
+
+def _floor(x: Any) -> int:
+    return math.floor(x)
+
+
+def _ceil(x: Any) -> int:
+    return math.ceil(x)
+
+
+def _round(x: Any, digits: Any = None) -> Any:
+    return round(x) if digits is None else round(x, digits)
+
+
+FUNCTIONS: dict[str, tuple[Callable[..., Any], int, int]] = {
+    # name: (function, fewest arguments, most arguments)
+    "min": (min, 1, 64),
+    "max": (max, 1, 64),
+    "abs": (abs, 1, 1),
+    "round": (_round, 1, 2),
+    "floor": (_floor, 1, 1),
+    "ceil": (_ceil, 1, 1),
+}
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _arith(symbol: str, fn: Callable[[Any, Any], Any]) -> Callable[[Any, Any], Any]:
+    def apply(a: Any, b: Any) -> Any:
+        if symbol == "+" and isinstance(a, str) and isinstance(b, str):
+            return a + b
+        if not (_is_number(a) and _is_number(b)):
+            raise TypeError(f"'{symbol}' needs numbers, got {format_value_safe(a)} and "
+                            f"{format_value_safe(b)}")
+        return fn(a, b)
+
+    return apply
+
+
+_BINARY = {
+    "+": _arith("+", operator.add),
+    "-": _arith("-", operator.sub),
+    "*": _arith("*", operator.mul),
+    "/": _arith("/", operator.truediv),
+    "//": _arith("//", operator.floordiv),
+    "%": _arith("%", operator.mod),
+}
+
+_COMPARE: dict[str, Callable[[Any, Any], bool]] = {
+    "==": operator.eq, "!=": operator.ne, "<": operator.lt,
+    "<=": operator.le, ">": operator.gt, ">=": operator.ge,
+}
+
+
+def format_value_safe(v: Any) -> str:
+    try:
+        return format_value(v)
+    except ExpressionError:
+        return repr(v)
+
+
+def _truth(v: Any, what: str) -> bool:
+    if not isinstance(v, bool):
+        raise TypeError(f"{what} must be true or false, got {format_value_safe(v)}")
+    return v
+
+
+def _as_multiset(v: Any) -> Multiset:
+    return v if isinstance(v, Multiset) else Multiset(((v, 1),))
+
+
+def _copies(n: Any, v: Any) -> Multiset:
+    if not (isinstance(n, int) and not isinstance(n, bool)) or n < 0:
+        raise TypeError(f"the count of n'v must be a whole number >= 0, got {format_value_safe(n)}")
+    if isinstance(v, Multiset):
+        return v.scale(n)
+    return Multiset(((v, n),))
+
+
+def _compare(a: Any, b: Any, op: str) -> bool:
+    if _is_number(a) and _is_number(b):
+        return _COMPARE[op](a, b)
+    if type(a) is not type(b):
+        if op in ("==", "!="):
+            return (op == "!=")
+        raise TypeError(f"cannot compare {format_value_safe(a)} {op} {format_value_safe(b)}")
+    if op in ("==", "!="):
+        return _COMPARE[op](a, b)
+    return _COMPARE[op](sort_key(a), sort_key(b))
+
+
+def compile_expression(node: Node, constants: Mapping[str, Any] | None = None) -> Evaluator:
+    """Compile an AST into a closure ``f(env) -> value``.
+
+    Names found in ``constants`` (net parameters, enum members) are folded in;
+    every other name is a variable looked up in ``env`` when the closure runs.
+    Sub-expressions made only of constants are computed once, here.
+
+    Raises
+    ------
+    ExpressionError
+        When a constant part cannot be computed (``1/0``) or a function is unknown.
+    """
+    consts = constants or {}
+
+    def build(n: Node) -> tuple[bool, Any]:
+        """Return (is_constant, value) or (False, closure)."""
+        if isinstance(n, Const):
+            return True, n.value
+        if isinstance(n, Name):
+            if n.id in consts:
+                return True, consts[n.id]
+            name = n.id
+
+            def lookup(env: Env) -> Any:
+                try:
+                    return env[name]
+                except KeyError:
+                    raise EvaluationError(f"variable {name!r} has no value") from None
+
+            return False, lookup
+        if isinstance(n, Call):
+            if n.function not in FUNCTIONS:
+                raise ExpressionError(
+                    f"unknown function {n.function!r}; the functions are "
+                    f"{', '.join(sorted(FUNCTIONS))}")
+            fn, lo, hi = FUNCTIONS[n.function]
+            if not lo <= len(n.args) <= hi:
+                raise ExpressionError(f"{n.function}() takes {lo}..{hi} arguments, "
+                                      f"got {len(n.args)}")
+            return combine([build(a) for a in n.args], lambda *xs: fn(*xs))
+        parts: list[tuple[bool, Any]]
+        if isinstance(n, TupleExpr):
+            return combine([build(i) for i in n.items], lambda *xs: tuple(xs))
+        if isinstance(n, UnaryOp):
+            if n.op == "not":
+                return combine([build(n.operand)], lambda x: not _truth(x, "the operand of not"))
+
+            def neg(x: Any) -> Any:
+                if not _is_number(x):
+                    raise TypeError(f"'-' needs a number, got {format_value_safe(x)}")
+                return -x
+
+            return combine([build(n.operand)], neg)
+        if isinstance(n, BinOp):
+            if n.op in ("and", "or"):
+                return short_circuit(n)
+            parts = [build(n.left), build(n.right)]
+            return combine(parts, _BINARY[n.op])
+        if isinstance(n, Compare):
+            op = n.op
+            return combine([build(n.left), build(n.right)], lambda a, b: _compare(a, b, op))
+        if isinstance(n, Copies):
+            return combine([build(n.count), build(n.value)], _copies)
+        if isinstance(n, MSum):
+            def total(*xs: Any) -> Multiset:
+                out = Multiset()
+                for x in xs:
+                    out = out + _as_multiset(x)
+                return out
+
+            return combine([build(t) for t in n.terms], total)
+        if isinstance(n, Cond):
+            test, then, orelse = build(n.test), build(n.then), build(n.orelse)
+            if test[0]:
+                return then if _truth(run_const(lambda: test[1]), "the if condition") else orelse
+            tf, a, b = test[1], as_closure(then), as_closure(orelse)
+
+            def cond(env: Env) -> Any:
+                return a(env) if _truth(tf(env), "the if condition") else b(env)
+
+            return False, cond
+        raise ExpressionError(f"not an expression node: {n!r}")
+
+    def run_const(fn: Callable[[], Any]) -> Any:
+        try:
+            return fn()
+        except (TypeError, ValueError, ArithmeticError) as err:
+            raise ExpressionError(f"cannot compute {node}: {err}") from None
+
+    def combine(parts: list[tuple[bool, Any]], fn: Callable[..., Any]) -> tuple[bool, Any]:
+        if all(c for c, _ in parts):
+            values = [v for _, v in parts]
+            return True, run_const(lambda: fn(*values))
+        closures = [as_closure(p) for p in parts]
+        if len(closures) == 1:
+            (f0,) = closures
+            return False, lambda env: fn(f0(env))
+        if len(closures) == 2:
+            f0, f1 = closures
+            return False, lambda env: fn(f0(env), f1(env))
+        return False, lambda env: fn(*[f(env) for f in closures])
+
+    def short_circuit(n: BinOp) -> tuple[bool, Any]:
+        left, right = as_closure(build(n.left)), as_closure(build(n.right))
+        what = f"the operands of {n.op}"
+        if n.op == "and":
+            def f(env: Env) -> Any:
+                return _truth(left(env), what) and _truth(right(env), what)
+        else:
+            def f(env: Env) -> Any:
+                return _truth(left(env), what) or _truth(right(env), what)
+        return False, f
+
+    def as_closure(part: tuple[bool, Any]) -> Evaluator:
+        is_const, v = part
+        if is_const:
+            return lambda env: v
+        fn: Evaluator = v
+        return fn
+
+    evaluator = as_closure(build(node))
+    text = str(node)
+
+    def guarded(env: Env) -> Any:
+        try:
+            return evaluator(env)
+        except EvaluationError:
+            raise
+        except (TypeError, ValueError, ArithmeticError, RecursionError) as err:
+            raise EvaluationError(f"{text}: {err}") from None
+
+    return guarded

@@ -1,0 +1,825 @@
+"""The immutable net structure and the builder that checks it.
+
+A :class:`Net` is the five-tuple ``(P, T, W+, W-, M0)`` of the thesis (3.1.2)
+with colors, guards, triggers and priorities.  It never changes after
+:meth:`NetBuilder.build`; markings are separate values.
+
+``pre`` (W-) and ``post`` (W+) are read-only ``int64`` arrays of shape
+``(places, transitions)`` holding arc weights; ``incidence`` is
+``post - pre``.  For plain places and for colored arcs whose inscription is one
+value (``p(x)``) the weight is the number of tokens moved, so the fundamental
+equation ``M' = M + W s`` holds for the ``counts`` of every marking;
+:attr:`Net.counts_exact` says whether that is true of the whole net.  Large
+nets should use the sparse forms (``pre_sparse``...), which are what the
+engine itself uses.
+
+Examples
+--------
+>>> b = NetBuilder("fig3_1")
+>>> b.place("P0", tokens=1); b.place("P1")
+>>> b.transition("T0")
+>>> b.arc("P0", "T0"); b.arc("T0", "P1", weight=2)
+>>> net = b.build()
+>>> net.incidence
+array([[-1],
+       [ 2]])
+>>> net.place_index("P1"), net.transitions[0].name
+(1, 'T0')
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+import scipy.sparse as sp
+
+from petrikit.core.petri.colors import (
+    BOOL,
+    INT,
+    REAL,
+    STRING,
+    UNIT,
+    ColorSet,
+    EnumColors,
+    Multiset,
+)
+from petrikit.core.petri.expr import (
+    Const,
+    Copies,
+    Evaluator,
+    MSum,
+    Name,
+    Node,
+    TupleExpr,
+    compile_expression,
+    parse_expression,
+)
+from petrikit.core.petri.marking import Marking
+from petrikit.errors import ColorError, ExpressionError, NetStructureError
+
+__all__ = [
+    "Arc",
+    "Net",
+    "NetBuilder",
+    "Place",
+    "Transition",
+    "Trigger",
+]
+
+IntMatrix = npt.NDArray[np.int64]
+BUILTIN_COLORS: dict[str, ColorSet] = {
+    "unit": UNIT, "bool": BOOL, "int": INT, "real": REAL, "string": STRING,
+}
+
+
+@dataclass(frozen=True, slots=True)
+class Place:
+    name: str
+    color: ColorSet = UNIT
+    initial: int | Multiset = 0
+    annotations: tuple[tuple[str, Any], ...] = ()
+
+    @property
+    def is_plain(self) -> bool:
+        return self.color.is_unit
+
+
+@dataclass(frozen=True, slots=True)
+class Trigger:
+    """When an enabled transition fires.
+
+    ``immediate``: at once.  ``after``: when continuously enabled for ``delay``
+    (T-timed, enabling memory).  ``on``: when the external ``event`` occurs;
+    its payload fields named in ``fields`` bind variables of the same name.
+    """
+
+    kind: Literal["immediate", "after", "on"] = "immediate"
+    delay: Node | None = None
+    event: str | None = None
+    fields: tuple[str, ...] = ()
+
+    def __str__(self) -> str:
+        if self.kind == "after":
+            return f"after {self.delay}"
+        if self.kind == "on":
+            return f"on {self.event}" + (f"({', '.join(self.fields)})" if self.fields else "")
+        return "immediate"
+
+
+IMMEDIATE = Trigger()
+
+
+@dataclass(frozen=True, slots=True)
+class Transition:
+    name: str
+    guard: Node | None = None
+    trigger: Trigger = IMMEDIATE
+    priority: int = 0
+    annotations: tuple[tuple[str, Any], ...] = ()
+
+    def annotation(self, key: str, default: Any = None) -> Any:
+        for k, v in self.annotations:
+            if k == key:
+                return v
+        return default
+
+
+@dataclass(frozen=True, slots=True)
+class Arc:
+    """An arc between ``place`` and ``transition``; ``kind`` says which way it points."""
+
+    place: str
+    transition: str
+    kind: Literal["input", "output"]
+    weight: int = 1
+    inscription: Node | None = None
+
+    def __str__(self) -> str:
+        ends = (self.place, self.transition) if self.kind == "input" else (
+            self.transition, self.place)
+        return f"{ends[0]} -> {ends[1]}"
+
+
+# --------------------------------------------------------------- compiled view
+
+
+@dataclass(frozen=True, slots=True)
+class InputTerm:
+    """One term ``count'pattern`` of an input inscription, ready for binding."""
+
+    count: Evaluator
+    pattern: Node                 # a Name, a TupleExpr of patterns, or any expression
+    binds: tuple[str, ...]        # variables this term can bind
+
+
+@dataclass(frozen=True, slots=True)
+class CompiledTransition:
+    """What the semantics needs of one transition, computed once at build time."""
+
+    index: int
+    name: str
+    plain: bool                              # no colored arc, no variables
+    inputs_plain: tuple[tuple[int, int], ...]    # (place, weight) for plain input places
+    inputs_colored: tuple[tuple[int, int, tuple[InputTerm, ...], str], ...]
+    outputs_plain: tuple[tuple[int, int], ...]
+    outputs_colored: tuple[tuple[int, int, Evaluator, str], ...]
+    guard: Evaluator | None
+    guard_constant: bool | None              # a guard with no variables, decided once
+    delay: Evaluator | None
+    variables: tuple[str, ...]
+    fields: tuple[str, ...]
+
+
+class Net:
+    """An immutable colored, timed, synchronized Petri net.
+
+    Build one with :class:`NetBuilder` (or the DSL).  Places and transitions
+    keep their definition order, which is the index order of every array.
+    """
+
+    __slots__ = ("_arcs", "_cache", "_colorsets", "_compiled", "_constants", "_name",
+                 "_params", "_place_index", "_places", "_transition_index",
+                 "_transitions", "_initial", "_place_names")
+
+    def __init__(self, name: str, places: tuple[Place, ...], transitions: tuple[Transition, ...],
+                 arcs: tuple[Arc, ...], params: Mapping[str, Any] | None = None,
+                 colorsets: Mapping[str, ColorSet] | None = None) -> None:
+        builder = NetBuilder(name, params=params)
+        for cname, cs in (colorsets or {}).items():
+            if cname not in BUILTIN_COLORS:
+                builder.colorset(cname, cs)
+        for p in places:
+            builder.place(p.name, color=p.color, tokens=p.initial, annotations=dict(p.annotations))
+        for t in transitions:
+            builder.transition(t.name, guard=t.guard, trigger=t.trigger, priority=t.priority,
+                               annotations=dict(t.annotations))
+        for a in arcs:
+            builder._add_arc(a.kind, a.place, a.transition, a.weight, a.inscription)
+        built = builder.build()
+        for slot in Net.__slots__:
+            object.__setattr__(self, slot, getattr(built, slot))
+
+    @classmethod
+    def _make(cls, name: str, places: tuple[Place, ...], transitions: tuple[Transition, ...],
+              arcs: tuple[Arc, ...], params: dict[str, Any],
+              colorsets: dict[str, ColorSet]) -> Net:
+        net = object.__new__(cls)
+        sa = object.__setattr__
+        sa(net, "_name", name)
+        sa(net, "_places", places)
+        sa(net, "_transitions", transitions)
+        sa(net, "_arcs", arcs)
+        sa(net, "_params", dict(params))
+        sa(net, "_colorsets", dict(colorsets))
+        sa(net, "_place_names", tuple(p.name for p in places))
+        sa(net, "_place_index", {p.name: i for i, p in enumerate(places)})
+        sa(net, "_transition_index", {t.name: i for i, t in enumerate(transitions)})
+        sa(net, "_cache", {})
+        constants = dict(params)
+        for cs in colorsets.values():
+            if isinstance(cs, EnumColors):
+                for member in cs.members:
+                    constants.setdefault(member, member)
+        sa(net, "_constants", constants)
+        sa(net, "_compiled", tuple(_compile_transition(net, i) for i in range(len(transitions))))
+        sa(net, "_initial", _initial_marking(net))
+        return net
+
+    def __setattr__(self, key: str, value: Any) -> None:
+        raise AttributeError("a Net is immutable; build a new one with NetBuilder")
+
+    def __delattr__(self, key: str) -> None:
+        raise AttributeError("a Net is immutable")
+
+    # ------------------------------------------------------------ structure
+
+    @property
+    def name(self) -> str:
+        return self._name
+
+    @property
+    def places(self) -> tuple[Place, ...]:
+        return self._places
+
+    @property
+    def transitions(self) -> tuple[Transition, ...]:
+        return self._transitions
+
+    @property
+    def arcs(self) -> tuple[Arc, ...]:
+        return self._arcs
+
+    @property
+    def params(self) -> Mapping[str, Any]:
+        return dict(self._params)
+
+    @property
+    def colorsets(self) -> Mapping[str, ColorSet]:
+        """The named color sets declared for this net (built-ins excluded)."""
+        return dict(self._colorsets)
+
+    @property
+    def place_names(self) -> tuple[str, ...]:
+        return self._place_names
+
+    @property
+    def transition_names(self) -> tuple[str, ...]:
+        return tuple(t.name for t in self._transitions)
+
+    @property
+    def constants(self) -> Mapping[str, Any]:
+        """Names an expression may use as constants: parameters and enum members."""
+        return dict(self._constants)
+
+    @property
+    def is_plain(self) -> bool:
+        """No colored place and no variable anywhere: a place/transition net."""
+        return all(c.plain for c in self._compiled)
+
+    @property
+    def is_autonomous(self) -> bool:
+        """Every transition is immediate (no delays, no events)."""
+        return all(t.trigger.kind == "immediate" for t in self._transitions)
+
+    def place_index(self, name: str) -> int:
+        try:
+            return self._place_index[name]
+        except KeyError:
+            raise NetStructureError(f"net {self._name!r} has no place {name!r}") from None
+
+    def transition_index(self, name: str) -> int:
+        try:
+            return self._transition_index[name]
+        except KeyError:
+            raise NetStructureError(f"net {self._name!r} has no transition {name!r}") from None
+
+    def place(self, name: str) -> Place:
+        return self._places[self.place_index(name)]
+
+    def transition(self, name: str) -> Transition:
+        return self._transitions[self.transition_index(name)]
+
+    # ------------------------------------------------------------ matrices
+
+    def _sparse(self, kind: str) -> sp.csc_array:
+        key = "sparse_" + kind
+        if key not in self._cache:
+            rows, cols, vals = [], [], []
+            for a in self._arcs:
+                if a.kind == kind:
+                    rows.append(self._place_index[a.place])
+                    cols.append(self._transition_index[a.transition])
+                    vals.append(a.weight)
+            shape = (len(self._places), len(self._transitions))
+            m = sp.csc_array((np.array(vals, dtype=np.int64),
+                              (np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64))),
+                             shape=shape, dtype=np.int64)
+            m.sum_duplicates()
+            m.sort_indices()
+            self._cache[key] = m
+        result: sp.csc_array = self._cache[key]
+        return result
+
+    @property
+    def pre_sparse(self) -> sp.csc_array:
+        """W- as a scipy sparse CSC array (places x transitions)."""
+        return self._sparse("input")
+
+    @property
+    def post_sparse(self) -> sp.csc_array:
+        """W+ as a scipy sparse CSC array (places x transitions)."""
+        return self._sparse("output")
+
+    def _dense(self, key: str, make: Any) -> IntMatrix:
+        if key not in self._cache:
+            arr = np.ascontiguousarray(make(), dtype=np.int64)
+            arr.flags.writeable = False
+            self._cache[key] = arr
+        result: IntMatrix = self._cache[key]
+        return result
+
+    @property
+    def pre(self) -> IntMatrix:
+        """W-: input arc weights, read-only ``int64``, places x transitions."""
+        return self._dense("pre", lambda: self.pre_sparse.toarray())
+
+    @property
+    def post(self) -> IntMatrix:
+        """W+: output arc weights, read-only ``int64``, places x transitions."""
+        return self._dense("post", lambda: self.post_sparse.toarray())
+
+    @property
+    def incidence(self) -> IntMatrix:
+        """W = W+ - W- (thesis equation 3.1)."""
+        return self._dense("incidence", lambda: self.post - self.pre)
+
+    @property
+    def conflict(self) -> npt.NDArray[np.bool_]:
+        """Transitions x transitions: True where two distinct transitions share an input place."""
+        if "conflict" not in self._cache:
+            uses = (self.pre_sparse > 0).astype(np.int64)
+            shared = (uses.T @ uses).toarray() > 0
+            np.fill_diagonal(shared, False)
+            shared.flags.writeable = False
+            self._cache["conflict"] = shared
+        result: npt.NDArray[np.bool_] = self._cache["conflict"]
+        return result
+
+    @property
+    def counts_exact(self) -> bool:
+        """Whether ``counts`` always obey ``M' = M + W s`` (every arc moves ``weight`` tokens)."""
+        if "counts_exact" not in self._cache:
+            self._cache["counts_exact"] = all(
+                a.inscription is None or _single_token(a.inscription) for a in self._arcs)
+        exact: bool = self._cache["counts_exact"]
+        return exact
+
+    # ------------------------------------------------------------ markings
+
+    @property
+    def initial_marking(self) -> Marking:
+        """M0."""
+        return self._initial
+
+    def marking(self, tokens: Mapping[str, Any] | None = None, /, **by_name: Any) -> Marking:
+        """A marking of this net from place names; unnamed places are empty.
+
+        Values are counts for plain places and, for colored places, an iterable
+        of values, a ``{value: count}`` mapping or a :class:`Multiset`.
+
+        >>> b = NetBuilder("n"); b.place("p"); b.place("q", color="bool")
+        >>> b.build().marking(p=2, q=[True, True])
+        Marking({p: 2, q: {True: 2}})
+        """
+        given = dict(tokens or {})
+        given.update(by_name)
+        for name in given:
+            self.place_index(name)
+        counts = np.zeros(len(self._places), dtype=np.int64)
+        colored: list[Multiset | None] = [None] * len(self._places)
+        for i, p in enumerate(self._places):
+            value = given.get(p.name, 0 if p.is_plain else ())
+            try:
+                tokens_i = _tokens_for(p, value)
+            except ColorError as err:
+                raise ColorError(f"marking: {err}") from None
+            if isinstance(tokens_i, Multiset):
+                colored[i] = tokens_i
+                counts[i] = tokens_i.size
+            else:
+                counts[i] = tokens_i
+        return Marking(self._place_names, counts, tuple(colored))
+
+    # ------------------------------------------------------------ equality
+
+    def _key(self) -> tuple[Any, ...]:
+        return (self._name, tuple(sorted(self._params.items(), key=repr)),
+                tuple(self._colorsets.items()), self._places, self._transitions, self._arcs)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Net):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    def __repr__(self) -> str:
+        return (f"<Net {self._name!r}: {len(self._places)} places, "
+                f"{len(self._transitions)} transitions, {len(self._arcs)} arcs>")
+
+
+def _single_token(node: Node) -> bool:
+    return not isinstance(node, MSum | Copies) and not _may_be_multiset(node)
+
+
+def _may_be_multiset(node: Node) -> bool:
+    from petrikit.core.petri.expr import Cond
+
+    if isinstance(node, MSum | Copies):
+        return True
+    if isinstance(node, Cond):
+        return _may_be_multiset(node.then) or _may_be_multiset(node.orelse)
+    return False
+
+
+# --------------------------------------------------------------- the builder
+
+
+def _check_name(kind: str, name: Any) -> str:
+    if not isinstance(name, str) or not name or name != name.strip() or "\n" in name:
+        raise NetStructureError(f"{kind} name must be non-empty text without surrounding "
+                                f"spaces, got {name!r}")
+    return name
+
+
+def _as_node(value: Any, what: str) -> Node | None:
+    if value is None:
+        return None
+    if isinstance(value, Node):
+        return value
+    if isinstance(value, bool):
+        return Const(value)
+    if isinstance(value, int | float):
+        if isinstance(value, float) and not math.isfinite(value):
+            raise NetStructureError(f"{what} must be finite, got {value!r}")
+        return Const(value)
+    if isinstance(value, str):
+        try:
+            return parse_expression(value)
+        except ExpressionError as err:
+            raise NetStructureError(f"{what}: {err}") from None
+    raise NetStructureError(f"{what} must be an expression (text), got {type(value).__name__}")
+
+
+def _tokens_for(place: Place | tuple[str, ColorSet], value: Any) -> int | Multiset:
+    name, color = (place.name, place.color) if isinstance(place, Place) else place
+    where = f"place {name!r}"
+    if color.is_unit:
+        if isinstance(value, bool) or not isinstance(value, int | np.integer):
+            raise ColorError(f"{where} is plain: its tokens are a whole number, got {value!r}")
+        if value < 0:
+            raise ColorError(f"{where}: token count must be >= 0, got {value}")
+        return int(value)
+    if isinstance(value, Multiset):
+        pairs: Iterable[tuple[Any, int]] = value.items()
+    elif isinstance(value, Mapping):
+        pairs = value.items()
+    elif isinstance(value, int) and not isinstance(value, bool) and value == 0:
+        pairs = ()
+    elif isinstance(value, Iterable) and not isinstance(value, str | bytes):
+        pairs = [(v, 1) for v in value]
+    else:
+        raise ColorError(f"{where} has color {color.describe()}: give its tokens as a list of "
+                         f"values or a {{value: count}} mapping, got {value!r}")
+    return Multiset((color.check(v, where), n) for v, n in pairs)
+
+
+class NetBuilder:
+    """Collects places, transitions and arcs, checks them, and builds a :class:`Net`.
+
+    Every mistake raises :class:`NetStructureError` naming the element, at the
+    call that makes it (or at :meth:`build` for checks that need the whole net).
+
+    Parameters
+    ----------
+    name:
+        The net's name.
+    params:
+        Net parameters, usable as constants in every expression.
+    """
+
+    def __init__(self, name: str = "net", *, params: Mapping[str, Any] | None = None) -> None:
+        self._name = _check_name("net", name)
+        self._params: dict[str, Any] = {}
+        self._colorsets: dict[str, ColorSet] = {}
+        self._places: dict[str, Place] = {}
+        self._transitions: dict[str, Transition] = {}
+        self._arcs: dict[tuple[str, str, str], Arc] = {}
+        for k, v in (params or {}).items():
+            self.param(k, v)
+
+    def param(self, name: str, value: Any) -> NetBuilder:
+        """Declare a net parameter (a number, a bool or text)."""
+        _check_name("parameter", name)
+        if not isinstance(value, bool | int | float | str):
+            raise NetStructureError(f"parameter {name!r} must be a number, bool or text, "
+                                    f"got {value!r}")
+        self._params[name] = value
+        return self
+
+    def colorset(self, name: str, colors: ColorSet) -> NetBuilder:
+        """Declare a named color set, e.g. ``colorset("RGB", EnumColors("RGB", ("r", "g")))``."""
+        _check_name("color set", name)
+        if name in BUILTIN_COLORS or name in self._colorsets:
+            raise NetStructureError(f"color set {name!r} is already defined")
+        if not isinstance(colors, ColorSet):
+            raise NetStructureError(f"color set {name!r} must be a ColorSet, got {colors!r}")
+        self._colorsets[name] = colors
+        return self
+
+    def _color(self, color: str | ColorSet, place: str) -> ColorSet:
+        if isinstance(color, ColorSet):
+            if not color.is_unit and color.name not in BUILTIN_COLORS \
+                    and color.name not in self._colorsets:
+                self._colorsets[color.name] = color
+            elif color.name in self._colorsets and self._colorsets[color.name] != color:
+                raise NetStructureError(f"place {place!r}: a different color set named "
+                                        f"{color.name!r} is already defined")
+            return color
+        if color in BUILTIN_COLORS:
+            return BUILTIN_COLORS[color]
+        if color in self._colorsets:
+            return self._colorsets[color]
+        known = ", ".join([*BUILTIN_COLORS, *self._colorsets])
+        raise NetStructureError(f"place {place!r}: unknown color set {color!r} (known: {known})")
+
+    def _check_new(self, kind: str, name: str) -> None:
+        _check_name(kind, name)
+        if name in self._places or name in self._transitions:
+            other = "place" if name in self._places else "transition"
+            raise NetStructureError(f"duplicate name {name!r}: already a {other}")
+
+    def place(self, name: str, *, color: str | ColorSet = "unit", tokens: Any = None,
+              annotations: Mapping[str, Any] | None = None) -> NetBuilder:
+        """Add a place.  ``tokens`` is a count (plain) or values (colored)."""
+        self._check_new("place", name)
+        cs = self._color(color, name)
+        if tokens is None:
+            tokens = 0 if cs.is_unit else ()
+        try:
+            initial = _tokens_for((name, cs), tokens)
+        except ColorError as err:
+            raise NetStructureError(f"initial marking: {err}") from None
+        self._places[name] = Place(name, cs, initial, _annotations(annotations, name))
+        return self
+
+    def transition(self, name: str, *, guard: str | Node | None = None,
+                   after: str | float | Node | None = None, on: str | None = None,
+                   fields: Iterable[str] = (), priority: int = 0,
+                   annotations: Mapping[str, Any] | None = None,
+                   trigger: Trigger | None = None) -> NetBuilder:
+        """Add a transition: immediate, ``after=`` a delay, or ``on=`` an event.
+
+        ``fields`` names the event payload fields that bind variables.
+        """
+        self._check_new("transition", name)
+        if trigger is None:
+            if after is not None and on is not None:
+                raise NetStructureError(f"transition {name!r}: give either after= or on=, "
+                                        "not both (a transition has one trigger)")
+            if after is not None:
+                trigger = Trigger("after", delay=_as_node(after, f"transition {name!r} delay"))
+            elif on is not None:
+                trigger = Trigger("on", event=_check_name(f"transition {name!r} event", on),
+                                  fields=tuple(fields))
+            elif tuple(fields):
+                raise NetStructureError(f"transition {name!r}: fields= needs on=EVENT")
+            else:
+                trigger = IMMEDIATE
+        if trigger.kind == "on":
+            for f in trigger.fields:
+                _check_name(f"transition {name!r} event field", f)
+            if len(set(trigger.fields)) != len(trigger.fields):
+                raise NetStructureError(f"transition {name!r}: an event field is repeated")
+        if isinstance(priority, bool) or not isinstance(priority, int):
+            raise NetStructureError(f"transition {name!r}: priority must be an integer, "
+                                    f"got {priority!r}")
+        self._transitions[name] = Transition(
+            name, _as_node(guard, f"transition {name!r} guard"), trigger, priority,
+            _annotations(annotations, name))
+        return self
+
+    def arc(self, source: str, target: str, *, weight: int = 1,
+            inscription: str | Node | None = None) -> NetBuilder:
+        """Add an arc from a place to a transition or from a transition to a place."""
+        if source in self._places and target in self._transitions:
+            return self._add_arc("input", source, target, weight, inscription)
+        if source in self._transitions and target in self._places:
+            return self._add_arc("output", target, source, weight, inscription)
+        if source in self._places and target in self._places:
+            raise NetStructureError(f"arc {source} -> {target} joins two places; an arc joins "
+                                    "a place and a transition")
+        if source in self._transitions and target in self._transitions:
+            raise NetStructureError(f"arc {source} -> {target} joins two transitions; an arc "
+                                    "joins a place and a transition")
+        unknown = source if source not in self._places and source not in self._transitions \
+            else target
+        raise NetStructureError(f"arc {source} -> {target}: {unknown!r} is neither a place nor "
+                                "a transition (declare it first)")
+
+    def _add_arc(self, kind: Literal["input", "output"], place: str, transition: str,
+                 weight: int, inscription: str | Node | None) -> NetBuilder:
+        label = f"arc {place} -> {transition}" if kind == "input" else \
+            f"arc {transition} -> {place}"
+        if place not in self._places or transition not in self._transitions:
+            raise NetStructureError(f"{label}: unknown place or transition")
+        if isinstance(weight, bool) or not isinstance(weight, int | np.integer) or weight < 1:
+            raise NetStructureError(f"{label}: weight must be a whole number >= 1, got {weight!r}")
+        key = (kind, place, transition)
+        if key in self._arcs:
+            raise NetStructureError(f"duplicate {label}: give the one arc a larger weight "
+                                    "or a multiset inscription")
+        node = _as_node(inscription, f"{label} inscription")
+        plain = self._places[place].is_plain
+        if plain and node is not None:
+            raise NetStructureError(f"{label}: place {place!r} is plain, so its arcs carry a "
+                                    "weight, not an inscription")
+        if not plain and node is None:
+            raise NetStructureError(f"{label}: place {place!r} has color "
+                                    f"{self._places[place].color.describe()}, so the arc needs "
+                                    "an inscription naming the token values")
+        self._arcs[key] = Arc(place, transition, kind, int(weight), node)
+        return self
+
+    def build(self) -> Net:
+        """Check the whole net and return it.
+
+        Raises
+        ------
+        NetStructureError
+            For variables bound by nothing, names clashing with constants,
+            and expressions that cannot be compiled.
+        """
+        enum_members: dict[str, str] = {}
+        for cs in self._colorsets.values():
+            if isinstance(cs, EnumColors):
+                for m in cs.members:
+                    if m in self._params:
+                        raise NetStructureError(f"enum member {m!r} of {cs.name!r} has the name "
+                                                "of a parameter")
+                    if m in enum_members and enum_members[m] != cs.name:
+                        raise NetStructureError(f"enum member {m!r} is in both "
+                                                f"{enum_members[m]!r} and {cs.name!r}")
+                    enum_members[m] = cs.name
+        try:
+            return Net._make(self._name, tuple(self._places.values()),
+                             tuple(self._transitions.values()), tuple(self._arcs.values()),
+                             self._params, self._colorsets)
+        except ExpressionError as err:
+            raise NetStructureError(str(err)) from None
+
+
+def _annotations(annotations: Mapping[str, Any] | None,
+                 owner: str) -> tuple[tuple[str, Any], ...]:
+    out = []
+    for k, v in (annotations or {}).items():
+        if not isinstance(k, str):
+            raise NetStructureError(f"{owner!r}: annotation keys must be text, got {k!r}")
+        if not _plain_data(v):
+            raise NetStructureError(f"{owner!r}: annotation {k!r} must be plain data "
+                                    f"(text, number, bool or tuples), got {v!r}")
+        out.append((k, v))
+    return tuple(out)
+
+
+def _plain_data(v: Any) -> bool:
+    if isinstance(v, tuple):
+        return all(_plain_data(x) for x in v)
+    return v is None or isinstance(v, str | bool | int | float)
+
+
+# --------------------------------------------------------------- compilation
+
+
+def _pattern_binds(node: Node, constants: Mapping[str, Any]) -> tuple[str, ...] | None:
+    """Variables a pattern binds, or None when the node is an expression, not a pattern."""
+    if isinstance(node, Name):
+        return () if node.id in constants else (node.id,)
+    if isinstance(node, TupleExpr):
+        out: list[str] = []
+        for item in node.items:
+            sub = _pattern_binds(item, constants)
+            if sub is None:
+                if item.free_names() - set(constants):
+                    return None
+                continue
+            out.extend(sub)
+        return tuple(out)
+    if isinstance(node, Const):
+        return ()
+    return None
+
+
+def _input_terms(node: Node, constants: Mapping[str, Any]) -> list[tuple[Node, Node]]:
+    if isinstance(node, MSum):
+        return [pair for t in node.terms for pair in _input_terms(t, constants)]
+    if isinstance(node, Copies):
+        return [(node.count, node.value)]
+    return [(Const(1), node)]
+
+
+def _compile_transition(net: Net, index: int) -> CompiledTransition:
+    t = net.transitions[index]
+    constants = net._constants
+    pidx = net._place_index
+    in_plain: list[tuple[int, int]] = []
+    in_colored: list[tuple[int, int, tuple[InputTerm, ...], str]] = []
+    out_plain: list[tuple[int, int]] = []
+    out_colored: list[tuple[int, int, Evaluator, str]] = []
+    bound: list[str] = list(t.trigger.fields)
+    deferred: list[tuple[str, Node]] = []   # (where, node) checked once all binders are known
+
+    arcs = [a for a in net.arcs if a.transition == t.name]
+    for a in arcs:
+        if a.kind != "input":
+            continue
+        p = pidx[a.place]
+        where = f"transition {t.name!r}, {a}"
+        if a.inscription is None:
+            in_plain.append((p, a.weight))
+            continue
+        terms = []
+        for count_node, pattern in _input_terms(a.inscription, constants):
+            binds = _pattern_binds(pattern, constants)
+            deferred.append((where, count_node))
+            if binds is None:
+                deferred.append((where, pattern))
+                binds = ()
+            else:
+                # parts of a tuple pattern that are expressions still need their variables
+                for name in binds:
+                    if name not in bound:
+                        bound.append(name)
+            terms.append(InputTerm(compile_expression(count_node, constants), pattern, binds))
+        in_colored.append((p, a.weight, tuple(terms), where))
+    for a in arcs:
+        if a.kind != "output":
+            continue
+        p = pidx[a.place]
+        where = f"transition {t.name!r}, {a}"
+        if a.inscription is None:
+            out_plain.append((p, a.weight))
+            continue
+        deferred.append((where, a.inscription))
+        out_colored.append((p, a.weight, compile_expression(a.inscription, constants), where))
+    guard = delay = None
+    guard_constant: bool | None = None
+    if t.guard is not None:
+        deferred.append((f"transition {t.name!r} guard", t.guard))
+        guard = compile_expression(t.guard, constants)
+        if not (t.guard.free_names() - set(constants)):
+            value = guard({})
+            if not isinstance(value, bool):
+                raise NetStructureError(f"transition {t.name!r}: guard {t.guard} is "
+                                        f"{value!r}, not true or false")
+            guard_constant = value
+    if t.trigger.delay is not None:
+        deferred.append((f"transition {t.name!r} delay", t.trigger.delay))
+        delay = compile_expression(t.trigger.delay, constants)
+    known = set(bound) | set(constants)
+    for where, node in deferred:
+        missing = sorted(node.free_names() - known)
+        if missing:
+            names = ", ".join(repr(m) for m in missing)
+            raise NetStructureError(
+                f"{where}: variable {names} is bound by no input arc"
+                + (" or event field" if t.trigger.kind == "on" else "")
+                + (f"; known constants: {', '.join(sorted(constants))}" if constants else ""))
+    plain = not in_colored and not out_colored and not bound and (
+        t.guard is None or guard_constant is not None)
+    return CompiledTransition(
+        index=index, name=t.name, plain=plain,
+        inputs_plain=tuple(in_plain), inputs_colored=tuple(in_colored),
+        outputs_plain=tuple(out_plain), outputs_colored=tuple(out_colored),
+        guard=guard, guard_constant=guard_constant, delay=delay,
+        variables=tuple(bound), fields=t.trigger.fields)
+
+
+def _initial_marking(net: Net) -> Marking:
+    counts = np.zeros(len(net.places), dtype=np.int64)
+    colored: list[Multiset | None] = []
+    for i, p in enumerate(net.places):
+        if isinstance(p.initial, Multiset):
+            counts[i] = p.initial.size
+            colored.append(p.initial)
+        else:
+            counts[i] = p.initial
+            colored.append(None)
+    return Marking(net.place_names, counts, tuple(colored))
+

@@ -1,0 +1,582 @@
+"""Firing semantics as free functions: ``enabled``, ``bindings``, ``fire``.
+
+The argument order is always ``(net, marking, transition, ...)``; options are
+keyword-only.  Transitions may be given by name or by index.
+
+Plain transitions (no colored arc, no variables) are checked and fired on the
+counts vector alone.  A colored transition is enabled in a marking when some
+*binding* (values for its variables) lets every input inscription take tokens
+that are present and makes its guard true; :func:`bindings` lists them in a
+canonical order.
+
+Examples
+--------
+>>> from petrikit import NetBuilder
+>>> b = NetBuilder("fig3_1")
+>>> b.place("P0", tokens=1); b.place("P1"); b.transition("T0")
+>>> b.arc("P0", "T0"); b.arc("T0", "P1", weight=2)
+>>> net = b.build()
+>>> enabled(net, net.initial_marking)
+array([ True])
+>>> fire(net, net.initial_marking, "T0").counts
+array([0, 2])
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from petrikit.core.petri.colors import Multiset
+from petrikit.core.petri.expr import (
+    Const,
+    Evaluator,
+    Name,
+    Node,
+    TupleExpr,
+    compile_expression,
+    format_value_safe,
+)
+from petrikit.core.petri.marking import Marking
+from petrikit.core.petri.net import CompiledTransition, Net
+from petrikit.errors import (
+    ColorError,
+    EvaluationError,
+    MarkingError,
+    NetStructureError,
+    NotEnabledError,
+)
+
+__all__ = [
+    "Binding",
+    "bindings",
+    "characteristic_vector",
+    "enabled",
+    "enabled_transitions",
+    "fire",
+    "fire_sequence",
+    "fundamental_equation",
+    "is_enabled",
+]
+
+TransitionRef = str | int
+
+
+class Binding(Mapping[str, Any]):
+    """An immutable, hashable assignment of values to a transition's variables."""
+
+    __slots__ = ("_hash", "_items")
+
+    def __init__(self, values: Mapping[str, Any] | Iterable[tuple[str, Any]] = ()) -> None:
+        pairs = values.items() if isinstance(values, Mapping) else values
+        self._items: tuple[tuple[str, Any], ...] = tuple(sorted(pairs))
+        self._hash: int | None = None
+
+    def __getitem__(self, key: str) -> Any:
+        for k, v in self._items:
+            if k == key:
+                return v
+        raise KeyError(key)
+
+    def __iter__(self) -> Iterator[str]:
+        return (k for k, _ in self._items)
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __hash__(self) -> int:
+        if self._hash is None:
+            self._hash = hash(self._items)
+        return self._hash
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, Binding):
+            return self._items == other._items
+        if isinstance(other, Mapping):
+            return dict(self._items) == dict(other)
+        return NotImplemented
+
+    def __repr__(self) -> str:
+        return "Binding(" + ", ".join(f"{k}={format_value_safe(v)}" for k, v in self._items) + ")"
+
+
+EMPTY_BINDING = Binding()
+
+
+def _as_marking(net: Net, marking: Marking, name: str = "marking") -> Marking:
+    if not isinstance(marking, Marking):
+        raise MarkingError(f"{name} must be a Marking (see Net.marking()), "
+                           f"got {type(marking).__name__}")
+    if marking.places is not net.place_names and marking.places != net.place_names:
+        raise MarkingError(f"{name} belongs to a net with places {marking.places[:5]}..., "
+                           f"not to {net.name!r}")
+    return marking
+
+
+def _as_transition(net: Net, transition: TransitionRef) -> CompiledTransition:
+    compiled = net._compiled
+    if isinstance(transition, str):
+        return compiled[net.transition_index(transition)]
+    if isinstance(transition, int | np.integer) and not isinstance(transition, bool):
+        if 0 <= transition < len(compiled):
+            return compiled[int(transition)]
+        raise NetStructureError(f"transition index {transition} is out of range "
+                                f"0..{len(compiled) - 1}")
+    raise NetStructureError(f"a transition is named by text or index, got {transition!r}")
+
+
+# --------------------------------------------------------------- per-net tables
+
+
+_Term = tuple[int, int, Evaluator, Any, Evaluator]
+
+
+class _Tables:
+    """Flat arrays for the vectorized enabled check, built once per net."""
+
+    def __init__(self, net: Net) -> None:
+        places, weights, owners = [], [], []
+        for ct in net._compiled:
+            for p, w in ct.inputs_plain:
+                places.append(p)
+                weights.append(w)
+                owners.append(ct.index)
+            for p, w, _terms, _where in ct.inputs_colored:
+                # any colored input needs at least `weight` tokens of some value
+                places.append(p)
+                weights.append(w)
+                owners.append(ct.index)
+        self.in_place = np.array(places, dtype=np.intp)
+        self.in_weight = np.array(weights, dtype=np.int64)
+        self.in_owner = np.array(owners, dtype=np.intp)
+        self.n = len(net._compiled)
+        self.never = np.array([ct.guard_constant is False for ct in net._compiled], dtype=bool)
+        self.colored = [ct.index for ct in net._compiled if not ct.plain]
+        # per plain transition: input checks and the net change, for fire()
+        self.delta: list[tuple[npt.NDArray[np.intp], npt.NDArray[np.int64]]] = []
+        for ct in net._compiled:
+            change: dict[int, int] = {}
+            for p, w in ct.inputs_plain:
+                change[p] = change.get(p, 0) - w
+            for p, w in ct.outputs_plain:
+                change[p] = change.get(p, 0) + w
+            idx = np.array(sorted(k for k, v in change.items() if v), dtype=np.intp)
+            self.delta.append((idx, np.array([change[int(i)] for i in idx], dtype=np.int64)))
+        self.matchers: dict[int, list[_Term]] = {}
+
+
+def _tables(net: Net) -> _Tables:
+    tables = net._cache.get("semantics")
+    if tables is None:
+        tables = _Tables(net)
+        net._cache["semantics"] = tables
+    return tables  # type: ignore[no-any-return]
+
+
+# --------------------------------------------------------------- enabled
+
+
+def enabled(net: Net, marking: Marking) -> npt.NDArray[np.bool_]:
+    """Which transitions are enabled in ``marking`` (a boolean array in transition order).
+
+    The check on input counts is vectorized over all transitions; colored
+    transitions that pass it are then checked for a binding.  A transition
+    synchronized on an event whose guard reads the event's fields counts as
+    enabled when its input arcs can bind: the guard is checked when the event
+    arrives.
+    """
+    marking = _as_marking(net, marking)
+    tb = _tables(net)
+    ok = marking.counts[tb.in_place] >= tb.in_weight
+    bad = np.bincount(tb.in_owner[~ok], minlength=tb.n)
+    result: npt.NDArray[np.bool_] = (bad == 0) & ~tb.never
+    for t in tb.colored:
+        if result[t]:
+            result[t] = _first_binding(net, marking, net._compiled[t], None) is not None
+    return result
+
+
+def enabled_transitions(net: Net, marking: Marking) -> tuple[str, ...]:
+    """Names of the enabled transitions, in definition order."""
+    names = net.transition_names
+    return tuple(names[i] for i in np.flatnonzero(enabled(net, marking)))
+
+
+def is_enabled(net: Net, marking: Marking, transition: TransitionRef,
+               binding: Mapping[str, Any] | None = None) -> bool:
+    """Whether ``transition`` (with ``binding``, if given) may fire in ``marking``."""
+    marking = _as_marking(net, marking)
+    ct = _as_transition(net, transition)
+    if ct.plain:
+        return _plain_enabled(ct, marking.counts)
+    if binding is None:
+        return _first_binding(net, marking, ct, None) is not None
+    return any(_extends(b, binding) for b in _iter_bindings(net, marking, ct, None))
+
+
+def _plain_enabled(ct: CompiledTransition, counts: npt.NDArray[np.int64]) -> bool:
+    if ct.guard_constant is False:
+        return False
+    return all(counts[p] >= w for p, w in ct.inputs_plain)
+
+
+# --------------------------------------------------------------- bindings
+
+_Matcher = Any  # (value, env) -> env | None
+
+
+def _make_matcher(pattern: Node, constants: Mapping[str, Any]) -> _Matcher:
+    """A function that matches a token value against ``pattern``, extending ``env``."""
+    if isinstance(pattern, Name) and pattern.id not in constants:
+        name = pattern.id
+
+        def bind(value: Any, env: dict[str, Any]) -> dict[str, Any] | None:
+            if name in env:
+                return env if env[name] == value and type(env[name]) is type(value) else None
+            out = dict(env)
+            out[name] = value
+            return out
+
+        return bind
+    if isinstance(pattern, TupleExpr):
+        parts = [_make_matcher(p, constants) for p in pattern.items]
+        size = len(parts)
+
+        def destructure(value: Any, env: dict[str, Any]) -> dict[str, Any] | None:
+            if not isinstance(value, tuple) or len(value) != size:
+                return None
+            out: dict[str, Any] | None = env
+            for part, v in zip(parts, value, strict=True):
+                out = part(v, out)
+                if out is None:
+                    return None
+            return out
+
+        return destructure
+    evaluator = compile_expression(pattern, constants)
+    if isinstance(pattern, Const) or isinstance(pattern, Name):
+        fixed = evaluator({})
+
+        def equal_const(value: Any, env: dict[str, Any]) -> dict[str, Any] | None:
+            return env if value == fixed and type(value) is type(fixed) else None
+
+        return equal_const
+
+    def equal(value: Any, env: dict[str, Any]) -> dict[str, Any] | None:
+        want = evaluator(env)
+        return env if value == want and type(value) is type(want) else None
+
+    return equal
+
+
+def _terms(net: Net, ct: CompiledTransition) -> list[_Term]:
+    """Input terms of a colored transition: binders first, then plain expressions.
+
+    Each is ``(place, weight, count, matcher, value_of)``: a binder term has a
+    matcher that binds variables from a token; every term has ``value_of``,
+    which gives the token value under a full binding.
+    """
+    tb = _tables(net)
+    found = tb.matchers.get(ct.index)
+    if found is not None:
+        return found
+    constants = net._constants
+    binders, exprs = [], []
+    for p, weight, terms, _where in ct.inputs_colored:
+        for term in terms:
+            # the pattern read as an expression gives the token value once all is bound
+            value_of = compile_expression(term.pattern, constants)
+            if term.binds or isinstance(term.pattern, TupleExpr):
+                binders.append((p, weight, term.count, _make_matcher(term.pattern, constants),
+                                value_of))
+            else:
+                exprs.append((p, weight, term.count, None, value_of))
+    found = binders + exprs
+    tb.matchers[ct.index] = found
+    return found
+
+
+def _iter_bindings(net: Net, marking: Marking, ct: CompiledTransition,
+                   payload: Mapping[str, Any] | None) -> Iterator[Binding]:
+    counts = marking.counts
+    if ct.guard_constant is False:
+        return
+    for p, w in ct.inputs_plain:
+        if counts[p] < w:
+            return
+    env0: dict[str, Any] = {}
+    check_guard = ct.guard is not None and ct.guard_constant is None
+    if ct.fields:
+        if payload is None:
+            # enabling up to the event: fields unknown, guard decided when it arrives
+            check_guard = check_guard and not _guard_reads_fields(net, ct)
+        else:
+            env0.update({f: payload[f] for f in ct.fields})
+    terms = _terms(net, ct)
+    colored = marking.colored
+    remaining: dict[int, dict[Any, int]] = {}
+    for p, _w, _c, _m, _e in terms:
+        if p not in remaining:
+            ms = colored[p]
+            remaining[p] = dict(ms.items()) if ms is not None else {}
+    where = f"transition {ct.name!r}"
+    seen: set[Binding] = set()
+
+    def count_of(evaluator: Evaluator, weight: int, env: dict[str, Any]) -> int:
+        try:
+            n = evaluator(env)
+        except EvaluationError as err:
+            raise EvaluationError(f"{where}: {err}; binding {Binding(env)!r}") from None
+        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+            raise EvaluationError(f"{where}: a multiset count must be a whole number >= 0, "
+                                  f"got {n!r}; binding {Binding(env)!r}")
+        return n * weight
+
+    def rec(i: int, env: dict[str, Any]) -> Iterator[Binding]:
+        if i == len(terms):
+            if check_guard:
+                assert ct.guard is not None
+                try:
+                    ok = ct.guard(env)
+                except EvaluationError as err:
+                    raise EvaluationError(f"{where} guard: {err}; binding {Binding(env)!r}") \
+                        from None
+                if not isinstance(ok, bool):
+                    raise EvaluationError(f"{where}: guard gave {format_value_safe(ok)}, not "
+                                          f"true or false; binding {Binding(env)!r}")
+                if not ok:
+                    return
+            b = Binding(env)
+            if b not in seen:
+                seen.add(b)
+                yield b
+            return
+        p, weight, count, matcher, evaluator = terms[i]
+        pool = remaining[p]
+        if matcher is not None:
+            for value in list(pool):
+                have = pool[value]
+                env2 = matcher(value, env)
+                if env2 is None:
+                    continue
+                n = count_of(count, weight, env2)
+                if have < n:
+                    continue
+                pool[value] = have - n
+                yield from rec(i + 1, env2)
+                pool[value] = have
+        else:
+            try:
+                value = evaluator(env)
+            except EvaluationError as err:
+                raise EvaluationError(f"{where}: {err}; binding {Binding(env)!r}") from None
+            n = count_of(count, weight, env)
+            if isinstance(value, Multiset):
+                need = [(v, k * n) for v, k in value.items()]
+            else:
+                need = [(value, n)]
+            saved = [(v, pool.get(v, 0)) for v, _ in need]
+            if all(pool.get(v, 0) >= k for v, k in _merge(need)):
+                for v, k in need:
+                    pool[v] = pool.get(v, 0) - k
+                yield from rec(i + 1, env)
+                for v, have in saved:
+                    pool[v] = have
+
+    yield from rec(0, env0)
+
+
+def _merge(need: list[tuple[Any, int]]) -> list[tuple[Any, int]]:
+    merged: dict[Any, int] = {}
+    for v, k in need:
+        merged[v] = merged.get(v, 0) + k
+    return list(merged.items())
+
+
+def _guard_reads_fields(net: Net, ct: CompiledTransition) -> bool:
+    guard = net.transitions[ct.index].guard
+    return guard is not None and bool(guard.free_names() & set(ct.fields))
+
+
+def _first_binding(net: Net, marking: Marking, ct: CompiledTransition,
+                   payload: Mapping[str, Any] | None) -> Binding | None:
+    return next(_iter_bindings(net, marking, ct, payload), None)
+
+
+def bindings(net: Net, marking: Marking, transition: TransitionRef, *,
+             payload: Mapping[str, Any] | None = None) -> list[Binding]:
+    """Every binding that enables ``transition`` in ``marking``.
+
+    Variables are bound from the tokens of the input places (in definition
+    order of the arcs, values in canonical order) and from the event
+    ``payload`` of a synchronized transition; the guard is then checked.  A
+    plain transition has one empty binding when it is enabled.
+
+    Raises
+    ------
+    EvaluationError
+        When a guard or inscription fails; the message names the transition
+        and the binding.
+    """
+    marking = _as_marking(net, marking)
+    ct = _as_transition(net, transition)
+    if payload is not None:
+        missing = [f for f in ct.fields if f not in payload]
+        if missing:
+            raise NotEnabledError(f"transition {ct.name!r}: event payload lacks field(s) "
+                                  f"{', '.join(missing)}")
+    if ct.plain:
+        return [EMPTY_BINDING] if _plain_enabled(ct, marking.counts) else []
+    return list(_iter_bindings(net, marking, ct, payload))
+
+
+def _extends(full: Binding, partial: Mapping[str, Any]) -> bool:
+    return all(k in full and full[k] == v and type(full[k]) is type(v)
+               for k, v in partial.items())
+
+
+# --------------------------------------------------------------- firing
+
+
+def fire(net: Net, marking: Marking, transition: TransitionRef,
+         binding: Mapping[str, Any] | None = None, *,
+         payload: Mapping[str, Any] | None = None) -> Marking:
+    """Fire ``transition`` and return the new marking; the input is not changed.
+
+    For a colored transition give the ``binding`` (it may be partial when the
+    rest follows); with no binding the transition must have exactly one.
+
+    Raises
+    ------
+    NotEnabledError
+        The transition (or binding) is not enabled in ``marking``.
+    ColorError
+        An output token is not in its place's color set.
+    """
+    marking = _as_marking(net, marking)
+    ct = _as_transition(net, transition)
+    if ct.plain:
+        counts = marking.counts
+        if ct.guard_constant is False:
+            raise NotEnabledError(f"transition {ct.name!r} has a guard that is always false")
+        for p, w in ct.inputs_plain:
+            if counts[p] < w:
+                raise NotEnabledError(
+                    f"transition {ct.name!r} is not enabled: place {net.place_names[p]!r} has "
+                    f"{counts[p]} token(s), the arc needs {w}")
+        idx, delta = _tables(net).delta[ct.index]
+        new = counts.copy()
+        new[idx] += delta
+        new.flags.writeable = False
+        return Marking._trusted(marking.places, new, marking._colored)
+    return _fire_colored(net, marking, ct, _choose_binding(net, marking, ct, binding, payload))
+
+
+def _choose_binding(net: Net, marking: Marking, ct: CompiledTransition,
+                    binding: Mapping[str, Any] | None,
+                    payload: Mapping[str, Any] | None) -> Binding:
+    env: dict[str, Any] = dict(binding or {})
+    if payload is not None:
+        env.update({f: payload[f] for f in ct.fields if f in payload})
+    pl = {f: env[f] for f in ct.fields if f in env} if ct.fields else None
+    if ct.fields and (pl is None or len(pl) != len(ct.fields)):
+        missing = [f for f in ct.fields if f not in env]
+        raise NotEnabledError(f"transition {ct.name!r} needs the event field(s) "
+                              f"{', '.join(missing)} in the binding or payload")
+    unknown = sorted(set(env) - set(ct.variables))
+    if unknown:
+        raise NotEnabledError(f"transition {ct.name!r} has no variable(s) "
+                              f"{', '.join(unknown)}; its variables: "
+                              f"{', '.join(ct.variables) or 'none'}")
+    matches = [b for b in _iter_bindings(net, marking, ct, pl) if _extends(b, env)]
+    if not matches:
+        given = f" with {Binding(env)!r}" if env else ""
+        raise NotEnabledError(f"transition {ct.name!r} is not enabled{given} in {marking!r}")
+    if len(matches) > 1:
+        shown = ", ".join(repr(b) for b in matches[:5])
+        raise NotEnabledError(f"transition {ct.name!r} has {len(matches)} bindings here "
+                              f"({shown}{', ...' if len(matches) > 5 else ''}); "
+                              "pass binding= to choose one")
+    return matches[0]
+
+
+def _fire_colored(net: Net, marking: Marking, ct: CompiledTransition,
+                  binding: Binding) -> Marking:
+    """Fire an enabled binding (already checked)."""
+    env = dict(binding)
+    counts = marking.counts.copy()
+    colored = list(marking.colored)
+    for p, w in ct.inputs_plain:
+        counts[p] -= w
+    for p, weight, count, _matcher, value_of in _terms(net, ct):
+        n = count(env) * weight
+        v = value_of(env)
+        taken = v.scale(n) if isinstance(v, Multiset) else Multiset(((v, n),))
+        ms = colored[p]
+        assert ms is not None
+        colored[p] = ms - taken
+        counts[p] -= taken.size
+    for p, w in ct.outputs_plain:
+        counts[p] += w
+    places = net.places
+    for p, weight, evaluator, arc in ct.outputs_colored:
+        try:
+            v = evaluator(env)
+        except EvaluationError as err:
+            raise EvaluationError(f"{arc}: {err}; binding {binding!r}") from None
+        produced = v if isinstance(v, Multiset) else Multiset(((v, 1),))
+        color = places[p].color
+        try:
+            produced = Multiset((color.check(val, f"{arc}"), k * weight)
+                                for val, k in produced.items())
+        except ColorError as err:
+            raise ColorError(f"{err}; binding {binding!r}") from None
+        ms = colored[p]
+        assert ms is not None
+        colored[p] = ms + produced
+        counts[p] += produced.size
+    counts.flags.writeable = False
+    return Marking._trusted(marking.places, counts, tuple(colored))
+
+
+def fire_sequence(net: Net, marking: Marking,
+                  sequence: Iterable[TransitionRef | tuple[TransitionRef, Mapping[str, Any]]]
+                  ) -> Marking:
+    """Fire transitions one after another; items are names, indices or ``(t, binding)``."""
+    m = marking
+    for step in sequence:
+        if isinstance(step, tuple):
+            t, b = step
+            m = fire(net, m, t, b)
+        else:
+            m = fire(net, m, step)
+    return m
+
+
+def characteristic_vector(net: Net, sequence: Sequence[TransitionRef]) -> npt.NDArray[np.int64]:
+    """How many times each transition occurs in ``sequence`` (the vector ``s`` of eq. 3.2)."""
+    s = np.zeros(len(net.transitions), dtype=np.int64)
+    for t in sequence:
+        s[_as_transition(net, t).index] += 1
+    return s
+
+
+def fundamental_equation(net: Net, marking: Marking,
+                         firing_counts: npt.ArrayLike) -> npt.NDArray[np.int64]:
+    """``M + W s``: the counts reached by any firing sequence with characteristic vector ``s``.
+
+    Exact for nets whose arcs each move ``weight`` tokens (:attr:`Net.counts_exact`).
+    """
+    marking = _as_marking(net, marking)
+    s = np.asarray(firing_counts, dtype=np.int64)
+    if s.shape != (len(net.transitions),):
+        raise MarkingError(f"firing_counts needs {len(net.transitions)} entries, got shape "
+                           f"{s.shape}")
+    if not net.counts_exact:
+        raise NetStructureError(f"net {net.name!r} has multiset inscriptions, so token counts "
+                                "do not follow M + W s")
+    result: npt.NDArray[np.int64] = marking.counts + net.incidence @ s
+    return result

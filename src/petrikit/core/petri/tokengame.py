@@ -1,0 +1,179 @@
+"""Batched token game for plain immediate nets (the runner's fast path).
+
+The runner uses this when every transition of the net is plain and immediate
+and the policy is the built-in priority or random policy: then a run is a
+pure function of the counts, the policy state and the number of steps, and it
+can be handed to the C kernel ``_tokengame`` in one call.  Where the kernel
+was not built, :func:`_play_python` runs the same algorithm (same choices,
+same random draws), only slower.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from petrikit.core.petri.conflict import PriorityPolicy, RandomPolicy
+from petrikit.core.petri.net import Net
+
+try:  # the optional C kernel (setup.py builds it; petrikit runs without it)
+    from petrikit.core.petri import _tokengame  # type: ignore[attr-defined]
+except ImportError:  # pragma: no cover - exercised only where the build failed
+    _tokengame = None
+
+__all__ = ["HAVE_KERNEL", "Outcome", "play", "supports"]
+
+HAVE_KERNEL = _tokengame is not None
+I64 = npt.NDArray[np.int64]
+
+BUDGET, DEAD, OVERFLOW = 0, 1, 2
+
+
+@dataclass(frozen=True, slots=True)
+class Outcome:
+    fired: int
+    status: int   # BUDGET (max_steps reached), DEAD (nothing enabled), OVERFLOW
+
+
+class _Tables:
+    def __init__(self, net: Net) -> None:
+        cts = net._compiled
+        nt = len(cts)
+        self.in_ptr = np.zeros(nt + 1, dtype=np.int64)
+        places: list[int] = []
+        weights: list[int] = []
+        consumers: dict[int, list[int]] = {}
+        for ct in cts:
+            for p, w in ct.inputs_plain:
+                places.append(p)
+                weights.append(w)
+                consumers.setdefault(p, []).append(ct.index)
+            self.in_ptr[ct.index + 1] = len(places)
+        self.in_place = np.array(places, dtype=np.int64)
+        self.in_w = np.array(weights, dtype=np.int64)
+        self.d_ptr = np.zeros(nt + 1, dtype=np.int64)
+        self.a_ptr = np.zeros(nt + 1, dtype=np.int64)
+        d_place: list[int] = []
+        d_val: list[int] = []
+        affected: list[int] = []
+        for ct in cts:
+            change: dict[int, int] = {}
+            for p, w in ct.inputs_plain:
+                change[p] = change.get(p, 0) - w
+            for p, w in ct.outputs_plain:
+                change[p] = change.get(p, 0) + w
+            moved = sorted(p for p, v in change.items() if v)
+            d_place.extend(moved)
+            d_val.extend(change[p] for p in moved)
+            self.d_ptr[ct.index + 1] = len(d_place)
+            touched = sorted({u for p in moved for u in consumers.get(p, ())})
+            affected.extend(touched)
+            self.a_ptr[ct.index + 1] = len(affected)
+        self.d_place = np.array(d_place, dtype=np.int64)
+        self.d_val = np.array(d_val, dtype=np.int64)
+        self.a_t = np.array(affected, dtype=np.int64)
+        # positions sorted by priority (highest first), then definition order
+        prios = [t.priority for t in net.transitions]
+        order = sorted(range(nt), key=lambda i: (-prios[i], i))
+        self.trans_at = np.array(order, dtype=np.int64)
+        self.pos_of = np.empty(nt, dtype=np.int64)
+        self.pos_of[self.trans_at] = np.arange(nt, dtype=np.int64)
+        starts = [0]
+        group_of = np.zeros(nt, dtype=np.int64)
+        for pos in range(1, nt):
+            if prios[order[pos]] != prios[order[pos - 1]]:
+                starts.append(pos)
+            group_of[pos] = len(starts) - 1
+        starts.append(nt)
+        self.group_of = group_of
+        self.group_start = np.array(starts if nt else [0, 0], dtype=np.int64)
+        self.never = any(ct.guard_constant is False for ct in cts)
+
+
+def _tables(net: Net) -> _Tables:
+    tables = net._cache.get("tokengame")
+    if tables is None:
+        tables = _Tables(net)
+        net._cache["tokengame"] = tables
+    return tables  # type: ignore[no-any-return]
+
+
+def supports(net: Net, policy: object) -> bool:
+    """Whether a run of ``net`` under ``policy`` can take the batched path."""
+    return (type(policy) in (PriorityPolicy, RandomPolicy) and net.is_autonomous
+            and all(ct.plain and ct.guard_constant is not False for ct in net._compiled)
+            and len(net.transitions) > 0)
+
+
+def play(net: Net, counts: I64, policy: PriorityPolicy | RandomPolicy, max_steps: int,
+         trace: I64 | None, *, use_kernel: bool = True) -> Outcome:
+    """Fire up to ``max_steps`` transitions in place on ``counts`` (int64, writable)."""
+    tb = _tables(net)
+    is_random = isinstance(policy, RandomPolicy)
+    state = policy.state if isinstance(policy, RandomPolicy) else 0
+    if use_kernel and _tokengame is not None:
+        fired, state, status = _tokengame.run(
+            counts, tb.in_ptr, tb.in_place, tb.in_w, tb.d_ptr, tb.d_place, tb.d_val,
+            tb.a_ptr, tb.a_t, tb.pos_of, tb.trans_at, tb.group_of, tb.group_start,
+            1 if is_random else 0, state, max_steps, trace)
+    else:
+        fired, state, status = _play_python(tb, counts, policy, max_steps, trace)
+    if isinstance(policy, RandomPolicy):
+        policy.state = state
+    return Outcome(int(fired), int(status))
+
+
+def _play_python(tb: _Tables, counts: I64, policy: PriorityPolicy | RandomPolicy,
+                 max_steps: int, trace: I64 | None) -> tuple[int, int, int]:
+    """The kernel's algorithm in Python: same enabled set, same choices, same draws."""
+    c = counts.tolist()
+    in_ptr, in_place, in_w = tb.in_ptr.tolist(), tb.in_place.tolist(), tb.in_w.tolist()
+    d_ptr, d_place, d_val = tb.d_ptr.tolist(), tb.d_place.tolist(), tb.d_val.tolist()
+    a_ptr, a_t = tb.a_ptr.tolist(), tb.a_t.tolist()
+    pos_of, trans_at = tb.pos_of.tolist(), tb.trans_at.tolist()
+    group_of, starts = tb.group_of.tolist(), tb.group_start.tolist()
+    nt = len(pos_of)
+    limit = (1 << 63) - 1
+
+    def ok(t: int) -> bool:
+        return all(c[in_place[a]] >= in_w[a] for a in range(in_ptr[t], in_ptr[t + 1]))
+
+    on = [False] * nt           # by position
+    gcount = [0] * (len(starts) - 1)
+    for t in range(nt):
+        if ok(t):
+            on[pos_of[t]] = True
+            gcount[group_of[pos_of[t]]] += 1
+    fired, status = 0, BUDGET
+    random = policy if isinstance(policy, RandomPolicy) else None
+    while fired < max_steps:
+        g = next((i for i, n in enumerate(gcount) if n), None)
+        if g is None:
+            status = DEAD
+            break
+        k = random.below(gcount[g]) if random is not None and gcount[g] > 1 else 0
+        for pos in range(starts[g], starts[g + 1]):
+            if on[pos]:
+                if k == 0:
+                    break
+                k -= 1
+        t = trans_at[pos]
+        if any(d_val[d] > 0 and c[d_place[d]] > limit - d_val[d]
+               for d in range(d_ptr[t], d_ptr[t + 1])):
+            status = OVERFLOW
+            break
+        for d in range(d_ptr[t], d_ptr[t + 1]):
+            c[d_place[d]] += d_val[d]
+        if trace is not None:
+            trace[fired] = t
+        fired += 1
+        for a in range(a_ptr[t], a_ptr[t + 1]):
+            u = a_t[a]
+            now, p2 = ok(u), pos_of[u]
+            if now != on[p2]:
+                on[p2] = now
+                gcount[group_of[p2]] += 1 if now else -1
+    counts[:] = c
+    return fired, random.state if random is not None else 0, status

@@ -1,0 +1,117 @@
+"""The petrikit exception tree.
+
+Every error petrikit raises on purpose is a :class:`PetriError`, so a caller can
+catch "anything from petrikit" in one clause.  Where a built-in exception has
+the same meaning it is mixed in, so ``except ValueError`` keeps working::
+
+    PetriError
+     +-- NetStructureError(PetriError, ValueError)    a net that cannot be built
+     +-- ColorError(PetriError, ValueError)           a token outside its color set
+     +-- ExpressionError(PetriError)                  inscriptions, guards, delays
+     |    +-- ExpressionSyntaxError(ExpressionError, ValueError)
+     |    +-- EvaluationError(ExpressionError)        failed while firing
+     +-- MarkingError(PetriError, ValueError)         a marking that does not fit its net
+     +-- NotEnabledError(PetriError)                  firing a transition that may not fire
+     +-- RunnerError(PetriError)                      the non-autonomous runner
+     |    +-- ZenoError(RunnerError)                  endless firing at one instant
+     +-- UnboundedError(PetriError)
+     +-- DSLError(PetriError)
+     |    +-- DSLSyntaxError(DSLError)
+     +-- PluginError(PetriError)
+          +-- DuplicatePluginError(PluginError)
+          +-- UnknownPluginError(PluginError, LookupError)
+
+The core never prints and never exits; the command line turns these into
+one-line messages and exit codes.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "ColorError",
+    "DSLError",
+    "DSLSyntaxError",
+    "DuplicatePluginError",
+    "EvaluationError",
+    "ExpressionError",
+    "ExpressionSyntaxError",
+    "MarkingError",
+    "NetStructureError",
+    "NotEnabledError",
+    "PetriError",
+    "PluginError",
+    "RunnerError",
+    "UnboundedError",
+    "UnknownPluginError",
+    "ZenoError",
+]
+
+
+class PetriError(Exception):
+    """Root of every error petrikit raises on purpose."""
+
+
+class NetStructureError(PetriError, ValueError):
+    """A net cannot be built: duplicate or unknown names, bad arcs or weights."""
+
+
+class ColorError(PetriError, ValueError):
+    """A token value is not a member of its place's color set."""
+
+
+class ExpressionError(PetriError):
+    """Something is wrong with an inscription, a guard or a delay."""
+
+
+class ExpressionSyntaxError(ExpressionError, ValueError):
+    """An expression does not parse; ``line`` and ``column`` are 1-based."""
+
+    def __init__(self, message: str, *, text: str = "", line: int = 0, column: int = 0) -> None:
+        super().__init__(message)
+        self.text = text
+        self.line = line
+        self.column = column
+
+
+class EvaluationError(ExpressionError):
+    """An expression failed while a transition was checked or fired."""
+
+
+class MarkingError(PetriError, ValueError):
+    """A marking does not fit its net (wrong size, negative counts, unknown place)."""
+
+
+class NotEnabledError(PetriError):
+    """A transition was fired in a marking (or with a binding) that does not enable it."""
+
+
+class RunnerError(PetriError):
+    """Misuse of the runner: time going backwards, unknown events."""
+
+
+class ZenoError(RunnerError):
+    """Transitions kept firing at one instant past the runner's limit."""
+
+
+class UnboundedError(PetriError):
+    """An operation needs a bounded net and the net is not."""
+
+
+class DSLError(PetriError):
+    """A DSL text is well-formed but says something impossible."""
+
+
+class DSLSyntaxError(DSLError):
+    """A DSL text does not parse."""
+
+
+class PluginError(PetriError):
+    """A plugin cannot be loaded or used."""
+
+
+class DuplicatePluginError(PluginError):
+    """Two plugins offer the same name."""
+
+
+class UnknownPluginError(PluginError, LookupError):
+    """No plugin has the requested name."""
