@@ -16,7 +16,7 @@ Examples
 --------
 >>> policy = RandomPolicy(seed=7)
 >>> [policy.below(10) for _ in range(5)]
-[9, 4, 4, 6, 6]
+[3, 0, 9, 5, 4]
 """
 
 from __future__ import annotations

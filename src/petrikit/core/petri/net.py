@@ -524,16 +524,15 @@ class NetBuilder:
         for k, v in (params or {}).items():
             self.param(k, v)
 
-    def param(self, name: str, value: Any) -> NetBuilder:
+    def param(self, name: str, value: Any) -> None:
         """Declare a net parameter (a number, a bool or text)."""
         _check_name("parameter", name)
         if not isinstance(value, bool | int | float | str):
             raise NetStructureError(f"parameter {name!r} must be a number, bool or text, "
                                     f"got {value!r}")
         self._params[name] = value
-        return self
 
-    def colorset(self, name: str, colors: ColorSet) -> NetBuilder:
+    def colorset(self, name: str, colors: ColorSet) -> None:
         """Declare a named color set, e.g. ``colorset("RGB", EnumColors("RGB", ("r", "g")))``."""
         _check_name("color set", name)
         if name in BUILTIN_COLORS or name in self._colorsets:
@@ -541,7 +540,6 @@ class NetBuilder:
         if not isinstance(colors, ColorSet):
             raise NetStructureError(f"color set {name!r} must be a ColorSet, got {colors!r}")
         self._colorsets[name] = colors
-        return self
 
     def _color(self, color: str | ColorSet, place: str) -> ColorSet:
         if isinstance(color, ColorSet):
@@ -566,7 +564,7 @@ class NetBuilder:
             raise NetStructureError(f"duplicate name {name!r}: already a {other}")
 
     def place(self, name: str, *, color: str | ColorSet = "unit", tokens: Any = None,
-              annotations: Mapping[str, Any] | None = None) -> NetBuilder:
+              annotations: Mapping[str, Any] | None = None) -> None:
         """Add a place.  ``tokens`` is a count (plain) or values (colored)."""
         self._check_new("place", name)
         cs = self._color(color, name)
@@ -577,13 +575,12 @@ class NetBuilder:
         except ColorError as err:
             raise NetStructureError(f"initial marking: {err}") from None
         self._places[name] = Place(name, cs, initial, _annotations(annotations, name))
-        return self
 
     def transition(self, name: str, *, guard: str | Node | None = None,
                    after: str | float | Node | None = None, on: str | None = None,
                    fields: Iterable[str] = (), priority: int = 0,
                    annotations: Mapping[str, Any] | None = None,
-                   trigger: Trigger | None = None) -> NetBuilder:
+                   trigger: Trigger | None = None) -> None:
         """Add a transition: immediate, ``after=`` a delay, or ``on=`` an event.
 
         ``fields`` names the event payload fields that bind variables.
@@ -613,15 +610,16 @@ class NetBuilder:
         self._transitions[name] = Transition(
             name, _as_node(guard, f"transition {name!r} guard"), trigger, priority,
             _annotations(annotations, name))
-        return self
 
     def arc(self, source: str, target: str, *, weight: int = 1,
-            inscription: str | Node | None = None) -> NetBuilder:
+            inscription: str | Node | None = None) -> None:
         """Add an arc from a place to a transition or from a transition to a place."""
         if source in self._places and target in self._transitions:
-            return self._add_arc("input", source, target, weight, inscription)
+            self._add_arc("input", source, target, weight, inscription)
+            return
         if source in self._transitions and target in self._places:
-            return self._add_arc("output", target, source, weight, inscription)
+            self._add_arc("output", target, source, weight, inscription)
+            return
         if source in self._places and target in self._places:
             raise NetStructureError(f"arc {source} -> {target} joins two places; an arc joins "
                                     "a place and a transition")
@@ -634,7 +632,7 @@ class NetBuilder:
                                 "a transition (declare it first)")
 
     def _add_arc(self, kind: Literal["input", "output"], place: str, transition: str,
-                 weight: int, inscription: str | Node | None) -> NetBuilder:
+                 weight: int, inscription: str | Node | None) -> None:
         label = f"arc {place} -> {transition}" if kind == "input" else \
             f"arc {transition} -> {place}"
         if place not in self._places or transition not in self._transitions:
@@ -655,7 +653,6 @@ class NetBuilder:
                                     f"{self._places[place].color.describe()}, so the arc needs "
                                     "an inscription naming the token values")
         self._arcs[key] = Arc(place, transition, kind, int(weight), node)
-        return self
 
     def build(self) -> Net:
         """Check the whole net and return it.

@@ -42,7 +42,7 @@ Examples
 >>> b.arc("off", "switch_on"); b.arc("switch_on", "on")
 >>> b.arc("on", "switch_off"); b.arc("switch_off", "off")
 >>> r = Runner(b.build())
->>> r.signal("press", at=1.0)
+>>> _ = r.signal("press", at=1.0)
 >>> [(f.time, f.transition) for f in r.advance_to(2.0)]
 [(1.0, 'switch_on'), (1.5, 'switch_off')]
 """
