@@ -226,7 +226,11 @@ class Net:
                 for member in cs.members:
                     constants.setdefault(member, member)
         sa(net, "_constants", constants)
-        sa(net, "_compiled", tuple(_compile_transition(net, i) for i in range(len(transitions))))
+        arcs_of: dict[str, list[Arc]] = {t.name: [] for t in transitions}
+        for a in arcs:
+            arcs_of[a.transition].append(a)
+        sa(net, "_compiled", tuple(_compile_transition(net, i, arcs_of[t.name])
+                                   for i, t in enumerate(transitions)))
         sa(net, "_initial", _initial_marking(net))
         return net
 
@@ -731,7 +735,7 @@ def _input_terms(node: Node, constants: Mapping[str, Any]) -> list[tuple[Node, N
     return [(Const(1), node)]
 
 
-def _compile_transition(net: Net, index: int) -> CompiledTransition:
+def _compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransition:
     t = net.transitions[index]
     constants = net._constants
     pidx = net._place_index
@@ -742,7 +746,6 @@ def _compile_transition(net: Net, index: int) -> CompiledTransition:
     bound: list[str] = list(t.trigger.fields)
     deferred: list[tuple[str, Node]] = []   # (where, node) checked once all binders are known
 
-    arcs = [a for a in net.arcs if a.transition == t.name]
     for a in arcs:
         if a.kind != "input":
             continue
