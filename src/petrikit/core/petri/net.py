@@ -47,6 +47,7 @@ from petrikit.core.petri.colors import (
     ColorSet,
     EnumColors,
     Multiset,
+    ProductColors,
 )
 from petrikit.core.petri.expr import (
     Const,
@@ -543,16 +544,31 @@ class NetBuilder:
             raise NetStructureError(f"color set {name!r} is already defined")
         if not isinstance(colors, ColorSet):
             raise NetStructureError(f"color set {name!r} must be a ColorSet, got {colors!r}")
+        if isinstance(colors, ProductColors):
+            for part in colors.components:
+                self._register(part, name)
         self._colorsets[name] = colors
+
+    def _register(self, color: ColorSet, place: str) -> None:
+        """Declare a color set given as an object (and its components) under its name."""
+        if isinstance(color, ProductColors):
+            for part in color.components:
+                self._register(part, place)
+        if color.name in BUILTIN_COLORS:
+            if BUILTIN_COLORS[color.name] != color:
+                raise NetStructureError(f"place {place!r}: color set {color.describe()} uses "
+                                        f"the built-in name {color.name!r}")
+            return
+        known = self._colorsets.get(color.name)
+        if known is None:
+            self._colorsets[color.name] = color
+        elif known != color:
+            raise NetStructureError(f"place {place!r}: a different color set named "
+                                    f"{color.name!r} is already defined")
 
     def _color(self, color: str | ColorSet, place: str) -> ColorSet:
         if isinstance(color, ColorSet):
-            if not color.is_unit and color.name not in BUILTIN_COLORS \
-                    and color.name not in self._colorsets:
-                self._colorsets[color.name] = color
-            elif color.name in self._colorsets and self._colorsets[color.name] != color:
-                raise NetStructureError(f"place {place!r}: a different color set named "
-                                        f"{color.name!r} is already defined")
+            self._register(color, place)
             return color
         if color in BUILTIN_COLORS:
             return BUILTIN_COLORS[color]
