@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from petrikit import NetBuilder, Net
+from petrikit import Net, NetBuilder
 
 
 def kanban(n: int) -> Net:

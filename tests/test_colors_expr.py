@@ -32,10 +32,16 @@ from petrikit.core.petri.expr import (
 
 def test_color_membership():
     assert UNIT.contains(())
-    assert BOOL.contains(True) and not BOOL.contains(1)
-    assert INT.contains(3) and not INT.contains(True) and not INT.contains(3.0)
-    assert REAL.contains(3) and REAL.contains(2.5) and not REAL.contains(float("nan"))
-    assert STRING.contains("x") and not STRING.contains(1)
+    assert BOOL.contains(True)
+    assert not BOOL.contains(1)
+    assert INT.contains(3)
+    assert not INT.contains(True)
+    assert not INT.contains(3.0)
+    assert REAL.contains(3)
+    assert REAL.contains(2.5)
+    assert not REAL.contains(float("nan"))
+    assert STRING.contains("x")
+    assert not STRING.contains(1)
     assert IntColors("d", 1, 6).values() == (1, 2, 3, 4, 5, 6)
     assert not IntColors("d", 1, 6).contains(7)
     assert not RealColors("r", 0.0, 1.0).contains(1.5)
@@ -59,7 +65,8 @@ def test_multisets_are_canonical_whatever_the_order(values):
 
 def test_multiset_operations():
     a = Multiset({"r": 2, "g": 1})
-    assert a.count("r") == 2 and a.count("x") == 0
+    assert a.count("r") == 2
+    assert a.count("x") == 0
     assert Multiset({"r": 1}) <= a
     assert not Multiset({"r": 3}) <= a
     with pytest.raises(ColorError, match="only 2 present"):

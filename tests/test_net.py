@@ -47,8 +47,7 @@ def test_net_and_its_arrays_are_immutable(fig3_3):
     for arr in (fig3_3.pre, fig3_3.post, fig3_3.incidence, fig3_3.conflict,
                 fig3_3.initial_marking.counts):
         with pytest.raises(ValueError, match="read-only"):
-            arr[0, 0] = 5 if arr.ndim == 2 else None  # type: ignore[index]
-            arr[0] = 5
+            arr[(0,) * arr.ndim] = 5
 
 
 def test_equal_nets_compare_equal_and_hash_equal():
@@ -91,9 +90,13 @@ def test_equal_nets_compare_equal_and_hash_equal():
 )
 def test_builder_rejects_bad_structure_naming_the_element(build, message):
     b = NetBuilder("bad")
-    with pytest.raises(NetStructureError, match=message) as info:
+
+    def attempt():
         build(b)
         b.build()
+
+    with pytest.raises(NetStructureError, match=message) as info:
+        attempt()
     assert isinstance(info.value, PetriError)
     assert isinstance(info.value, ValueError)
 

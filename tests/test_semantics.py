@@ -24,7 +24,6 @@ from petrikit import (
     is_enabled,
 )
 
-
 # ------------------------------------------------------------ Figure 3.3
 
 
@@ -248,7 +247,8 @@ def test_fig3_2e_limited_resource():
 def test_markings_are_canonical_values(fig3_5):
     a = fig3_5.marking(P0=["g", "b"], P1={"r": 2})
     b = fig3_5.marking({"P1": ["r", "r"], "P0": ["b", "g"]})
-    assert a == b and hash(a) == hash(b)
+    assert a == b
+    assert hash(a) == hash(b)
     assert len({a, b}) == 1
     with pytest.raises(MarkingError, match="no place named"):
         a["nowhere"]
@@ -294,7 +294,7 @@ def test_random_nets_obey_the_fundamental_equation(net, choices):
 @given(plain_nets(), st.lists(st.integers(0, 4), min_size=1, max_size=6))
 def test_vectorized_enabled_agrees_with_a_per_transition_reference(net, counts):
     counts = (counts * 6)[: len(net.places)]
-    m = net.marking({p: c for p, c in zip(net.place_names, counts, strict=False)})
+    m = net.marking(dict(zip(net.place_names, counts, strict=False)))
     assert enabled(net, m).tolist() == _reference_enabled(net, m)
     for t in range(len(net.transitions)):
         assert is_enabled(net, m, t) == _reference_enabled(net, m)[t]

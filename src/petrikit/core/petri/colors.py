@@ -102,7 +102,7 @@ class UnitColors(ColorSet):
         return True
 
     def contains(self, value: Any) -> bool:
-        return value == ()
+        return isinstance(value, tuple) and not value
 
     def values(self) -> tuple[Any, ...]:
         return ((),)
@@ -230,7 +230,7 @@ class ProductColors(ColorSet):
         out: list[tuple[Any, ...]] = [()]
         for p in parts:
             assert p is not None
-            out = [prefix + (v,) for prefix in out for v in p]
+            out = [(*prefix, v) for prefix in out for v in p]
         return tuple(out)
 
     def describe(self) -> str:

@@ -217,7 +217,7 @@ def _level(node: Node) -> int:
     if isinstance(node, Copies):
         return _LEVEL["copies"]
     if isinstance(node, Const) and (
-        (isinstance(node.value, int | float) and not isinstance(node.value, bool) and node.value < 0)
+        isinstance(node.value, int | float) and not isinstance(node.value, bool) and node.value < 0
     ):
         return _LEVEL["neg"]
     return _LEVEL["atom"]
@@ -366,7 +366,7 @@ def parse_expression(text: str) -> Node:
         tree = _parser().parse(text)
     except UnexpectedCharacters as err:
         raise ExpressionSyntaxError(
-            f"unexpected character {text[err.pos_in_stream]!r} in expression {text!r}",
+            f"unexpected character {text[err.pos_in_stream or 0]!r} in expression {text!r}",
             text=text, line=err.line, column=err.column) from None
     except UnexpectedEOF as err:
         raise ExpressionSyntaxError(f"expression {text!r} ends too early", text=text,
@@ -397,14 +397,6 @@ def ast_from_tree(tree: Any) -> Node:
 # ---------------------------------------------------------------- evaluation
 
 
-def _floor(x: Any) -> int:
-    return math.floor(x)
-
-
-def _ceil(x: Any) -> int:
-    return math.ceil(x)
-
-
 def _round(x: Any, digits: Any = None) -> Any:
     return round(x) if digits is None else round(x, digits)
 
@@ -415,8 +407,8 @@ FUNCTIONS: dict[str, tuple[Callable[..., Any], int, int]] = {
     "max": (max, 1, 64),
     "abs": (abs, 1, 1),
     "round": (_round, 1, 2),
-    "floor": (_floor, 1, 1),
-    "ceil": (_ceil, 1, 1),
+    "floor": (math.floor, 1, 1),
+    "ceil": (math.ceil, 1, 1),
 }
 
 

@@ -183,9 +183,35 @@ class Net:
     keep their definition order, which is the index order of every array.
     """
 
-    __slots__ = ("_arcs", "_cache", "_colorsets", "_compiled", "_constants", "_name",
-                 "_params", "_place_index", "_places", "_transition_index",
-                 "_transitions", "_initial", "_place_names")
+    __slots__ = (
+        "_arcs",
+        "_cache",
+        "_colorsets",
+        "_compiled",
+        "_constants",
+        "_initial",
+        "_name",
+        "_params",
+        "_place_index",
+        "_place_names",
+        "_places",
+        "_transition_index",
+        "_transitions",
+    )
+
+    _name: str
+    _places: tuple[Place, ...]
+    _transitions: tuple[Transition, ...]
+    _arcs: tuple[Arc, ...]
+    _params: dict[str, Any]
+    _colorsets: dict[str, ColorSet]
+    _place_names: tuple[str, ...]
+    _place_index: dict[str, int]
+    _transition_index: dict[str, int]
+    _cache: dict[str, Any]  # derived data (matrices, semantic tables), made on demand
+    _constants: dict[str, Any]
+    _compiled: tuple[CompiledTransition, ...]
+    _initial: Marking
 
     def __init__(self, name: str, places: tuple[Place, ...], transitions: tuple[Transition, ...],
                  arcs: tuple[Arc, ...], params: Mapping[str, Any] | None = None,

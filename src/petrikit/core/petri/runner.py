@@ -403,17 +403,17 @@ class Runner:
                         out.append(Candidate(t, tr.name, b, tr.priority, clock.since))
             else:
                 assert tr.trigger.event is not None
-                event = oldest.get(tr.trigger.event)
-                if event is None:
+                occurrence = oldest.get(tr.trigger.event)
+                if occurrence is None:
                     continue
                 ct = net._compiled[t]
                 if ct.fields:
-                    found = list(_iter_bindings(net, self._marking, ct, event.payload))
+                    found = list(_iter_bindings(net, self._marking, ct, occurrence.payload))
                 else:
                     found = self._enabled[t]
                 for b in found:
                     since = self._since.get((t, b), now)
-                    out.append(Candidate(t, tr.name, b, tr.priority, since, event.name))
+                    out.append(Candidate(t, tr.name, b, tr.priority, since, occurrence.name))
         return out
 
     def _fire(self, cand: Candidate, collect: list[Firing] | None) -> None:

@@ -169,11 +169,11 @@ class _Tables:
 
 
 def _tables(net: Net) -> _Tables:
-    tables = net._cache.get("semantics")
+    tables: _Tables | None = net._cache.get("semantics")
     if tables is None:
         tables = _Tables(net)
         net._cache["semantics"] = tables
-    return tables  # type: ignore[no-any-return]
+    return tables
 
 
 # --------------------------------------------------------------- enabled
@@ -257,7 +257,7 @@ def _make_matcher(pattern: Node, constants: Mapping[str, Any]) -> _Matcher:
 
         return destructure
     evaluator = compile_expression(pattern, constants)
-    if isinstance(pattern, Const) or isinstance(pattern, Name):
+    if isinstance(pattern, (Const, Name)):
         fixed = evaluator({})
 
         def equal_const(value: Any, env: dict[str, Any]) -> dict[str, Any] | None:

@@ -93,11 +93,11 @@ class _Tables:
 
 
 def _tables(net: Net) -> _Tables:
-    tables = net._cache.get("tokengame")
+    tables: _Tables | None = net._cache.get("tokengame")
     if tables is None:
         tables = _Tables(net)
         net._cache["tokengame"] = tables
-    return tables  # type: ignore[no-any-return]
+    return tables
 
 
 def supports(net: Net, policy: object) -> bool:
