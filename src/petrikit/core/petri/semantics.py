@@ -131,7 +131,7 @@ def _as_transition(net: Net, transition: TransitionRef) -> CompiledTransition:
 # --------------------------------------------------------------- per-net tables
 
 
-_Term = tuple[int, int, Evaluator, Any, Evaluator]
+_Term = tuple[int, int, Evaluator, Any, Evaluator, frozenset[str]]
 
 
 class _Tables:
@@ -291,23 +291,25 @@ def _terms(net: Net, ct: CompiledTransition) -> list[_Term]:
             value_of = compile_expression(term.pattern, constants)
             if term.binds or isinstance(term.pattern, TupleExpr):
                 binders.append((p, weight, term.count, _make_matcher(term.pattern, constants),
-                                value_of))
+                                value_of, frozenset(term.binds)))
             else:
-                exprs.append((p, weight, term.count, None, value_of))
+                exprs.append((p, weight, term.count, None, value_of, frozenset()))
     found = binders + exprs
     tb.matchers[ct.index] = found
     return found
 
 
 def _iter_bindings(net: Net, marking: Marking, ct: CompiledTransition,
-                   payload: Mapping[str, Any] | None) -> Iterator[Binding]:
+                   payload: Mapping[str, Any] | None,
+                   given: Mapping[str, Any] | None = None) -> Iterator[Binding]:
+    """Enabling bindings in canonical order; ``given`` fixes some variables up front."""
     counts = marking.counts
     if ct.guard_constant is False:
         return
     for p, w in ct.inputs_plain:
         if counts[p] < w:
             return
-    env0: dict[str, Any] = {}
+    env0: dict[str, Any] = dict(given) if given else {}
     check_guard = ct.guard is not None and ct.guard_constant is None
     if ct.fields:
         if payload is None:
@@ -318,7 +320,7 @@ def _iter_bindings(net: Net, marking: Marking, ct: CompiledTransition,
     terms = _terms(net, ct)
     colored = marking.colored
     remaining: dict[int, dict[Any, int]] = {}
-    for p, _w, _c, _m, _e in terms:
+    for p, *_rest in terms:
         if p not in remaining:
             ms = colored[p]
             remaining[p] = dict(ms.items()) if ms is not None else {}
@@ -354,9 +356,10 @@ def _iter_bindings(net: Net, marking: Marking, ct: CompiledTransition,
                 seen.add(b)
                 yield b
             return
-        p, weight, count, matcher, evaluator = terms[i]
+        p, weight, count, matcher, evaluator, binds = terms[i]
         pool = remaining[p]
-        if matcher is not None:
+        if matcher is not None and not binds <= env.keys():
+            # some variable is still free: try every distinct token value
             for value in list(pool):
                 have = pool[value]
                 env2 = matcher(value, env)
@@ -491,7 +494,7 @@ def _choose_binding(net: Net, marking: Marking, ct: CompiledTransition,
         raise NotEnabledError(f"transition {ct.name!r} has no variable(s) "
                               f"{', '.join(unknown)}; its variables: "
                               f"{', '.join(ct.variables) or 'none'}")
-    matches = [b for b in _iter_bindings(net, marking, ct, pl) if _extends(b, env)]
+    matches = [b for b in _iter_bindings(net, marking, ct, pl, env) if _extends(b, env)]
     if not matches:
         given = f" with {Binding(env)!r}" if env else ""
         raise NotEnabledError(f"transition {ct.name!r} is not enabled{given} in {marking!r}")
@@ -511,7 +514,7 @@ def _fire_colored(net: Net, marking: Marking, ct: CompiledTransition,
     colored = list(marking.colored)
     for p, w in ct.inputs_plain:
         counts[p] -= w
-    for p, weight, count, _matcher, value_of in _terms(net, ct):
+    for p, weight, count, _matcher, value_of, _binds in _terms(net, ct):
         n = count(env) * weight
         v = value_of(env)
         taken = v.scale(n) if isinstance(v, Multiset) else Multiset(((v, n),))
