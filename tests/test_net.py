@@ -178,3 +178,20 @@ def test_large_net_builds_without_dense_matrices():
     net = b.build()
     assert net.pre_sparse.nnz == n
     assert "pre" not in net._cache  # the dense form is made only when asked for
+
+
+def test_nets_markings_and_bindings_pickle_and_copy(fig3_5):
+    import copy
+    import pickle
+
+    from petrikit import bindings, fire
+
+    net = pickle.loads(pickle.dumps(fig3_5))
+    assert net == fig3_5
+    assert copy.deepcopy(fig3_5) == fig3_5
+    m = pickle.loads(pickle.dumps(fig3_5.initial_marking))
+    assert m == fig3_5.initial_marking
+    assert hash(m) == hash(fig3_5.initial_marking)
+    (b, *_rest) = bindings(net, m, "T0")
+    assert pickle.loads(pickle.dumps(b)) == b
+    assert fire(net, m, "T0", b) == fire(fig3_5, fig3_5.initial_marking, "T0", b)

@@ -298,3 +298,15 @@ def test_vectorized_enabled_agrees_with_a_per_transition_reference(net, counts):
     assert enabled(net, m).tolist() == _reference_enabled(net, m)
     for t in range(len(net.transitions)):
         assert is_enabled(net, m, t) == _reference_enabled(net, m)[t]
+
+
+def test_input_arc_evaluation_error_names_the_arc():
+    b = NetBuilder("n")
+    b.place("a", color="int", tokens=[0])
+    b.place("b", color="int", tokens=[1])
+    b.transition("t")
+    b.arc("a", "t", inscription="x")
+    b.arc("b", "t", inscription="10 // x")
+    net = b.build()
+    with pytest.raises(EvaluationError, match=r"transition 't', b -> t: 10 // x: .*x=0"):
+        bindings(net, net.initial_marking, "t")

@@ -345,6 +345,10 @@ class Multiset:
             self._hash = hash(self._items)
         return self._hash
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        # never pickle the cached hash: str hashes differ between processes
+        return (Multiset, (self._items,))
+
     def __repr__(self) -> str:
         inner = ", ".join(f"{v!r}: {n}" for v, n in self._items)
         return f"Multiset({{{inner}}})"

@@ -139,6 +139,9 @@ class Marking:
                 and bool(np.array_equal(self._counts, other._counts))
                 and self.colored == other.colored)
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (Marking, (self._places, self._counts, self._colored))
+
     def __hash__(self) -> int:
         if self._hash is None:
             self._hash = hash((self._counts.tobytes(), self._colored))

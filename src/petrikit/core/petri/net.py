@@ -460,6 +460,11 @@ class Net:
     def __hash__(self) -> int:
         return hash(self._key())
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        # compiled closures cannot be pickled; rebuild from the structure instead
+        return (Net, (self._name, self._places, self._transitions, self._arcs, self._params,
+                      self._colorsets))
+
     def __repr__(self) -> str:
         return (f"<Net {self._name!r}: {len(self._places)} places, "
                 f"{len(self._transitions)} transitions, {len(self._arcs)} arcs>")

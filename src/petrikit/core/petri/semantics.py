@@ -92,6 +92,9 @@ class Binding(Mapping[str, Any]):
             self._hash = hash(self._items)
         return self._hash
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (Binding, (self._items,))
+
     def __eq__(self, other: object) -> bool:
         if isinstance(other, Binding):
             return self._items == other._items
@@ -131,7 +134,7 @@ def _as_transition(net: Net, transition: TransitionRef) -> CompiledTransition:
 # --------------------------------------------------------------- per-net tables
 
 
-_Term = tuple[int, int, Evaluator, Any, Evaluator, frozenset[str]]
+_Term = tuple[int, int, Evaluator, Any, Evaluator, frozenset[str], str]
 
 
 class _Tables:
@@ -284,16 +287,17 @@ def _terms(net: Net, ct: CompiledTransition) -> list[_Term]:
     if found is not None:
         return found
     constants = net._constants
-    binders, exprs = [], []
-    for p, weight, terms, _where in ct.inputs_colored:
+    binders: list[_Term] = []
+    exprs: list[_Term] = []
+    for p, weight, terms, arc in ct.inputs_colored:
         for term in terms:
             # the pattern read as an expression gives the token value once all is bound
             value_of = compile_expression(term.pattern, constants)
             if term.binds or isinstance(term.pattern, TupleExpr):
                 binders.append((p, weight, term.count, _make_matcher(term.pattern, constants),
-                                value_of, frozenset(term.binds)))
+                                value_of, frozenset(term.binds), arc))
             else:
-                exprs.append((p, weight, term.count, None, value_of, frozenset()))
+                exprs.append((p, weight, term.count, None, value_of, frozenset(), arc))
     found = binders + exprs
     tb.matchers[ct.index] = found
     return found
@@ -327,13 +331,13 @@ def _iter_bindings(net: Net, marking: Marking, ct: CompiledTransition,
     where = f"transition {ct.name!r}"
     seen: set[Binding] = set()
 
-    def count_of(evaluator: Evaluator, weight: int, env: dict[str, Any]) -> int:
+    def count_of(evaluator: Evaluator, weight: int, env: dict[str, Any], arc: str) -> int:
         try:
             n = evaluator(env)
         except EvaluationError as err:
-            raise EvaluationError(f"{where}: {err}; binding {Binding(env)!r}") from None
+            raise EvaluationError(f"{arc}: {err}; binding {Binding(env)!r}") from None
         if isinstance(n, bool) or not isinstance(n, int) or n < 0:
-            raise EvaluationError(f"{where}: a multiset count must be a whole number >= 0, "
+            raise EvaluationError(f"{arc}: a multiset count must be a whole number >= 0, "
                                   f"got {n!r}; binding {Binding(env)!r}")
         return n * weight
 
@@ -356,7 +360,7 @@ def _iter_bindings(net: Net, marking: Marking, ct: CompiledTransition,
                 seen.add(b)
                 yield b
             return
-        p, weight, count, matcher, evaluator, binds = terms[i]
+        p, weight, count, matcher, evaluator, binds, arc = terms[i]
         pool = remaining[p]
         if matcher is not None and not binds <= env.keys():
             # some variable is still free: try every distinct token value
@@ -365,7 +369,7 @@ def _iter_bindings(net: Net, marking: Marking, ct: CompiledTransition,
                 env2 = matcher(value, env)
                 if env2 is None:
                     continue
-                n = count_of(count, weight, env2)
+                n = count_of(count, weight, env2, arc)
                 if have < n:
                     continue
                 pool[value] = have - n
@@ -375,8 +379,8 @@ def _iter_bindings(net: Net, marking: Marking, ct: CompiledTransition,
             try:
                 value = evaluator(env)
             except EvaluationError as err:
-                raise EvaluationError(f"{where}: {err}; binding {Binding(env)!r}") from None
-            n = count_of(count, weight, env)
+                raise EvaluationError(f"{arc}: {err}; binding {Binding(env)!r}") from None
+            n = count_of(count, weight, env, arc)
             if isinstance(value, Multiset):
                 need = [(v, k * n) for v, k in value.items()]
             else:
@@ -514,7 +518,7 @@ def _fire_colored(net: Net, marking: Marking, ct: CompiledTransition,
     colored = list(marking.colored)
     for p, w in ct.inputs_plain:
         counts[p] -= w
-    for p, weight, count, _matcher, value_of, _binds in _terms(net, ct):
+    for p, weight, count, _matcher, value_of, _binds, _arc in _terms(net, ct):
         n = count(env) * weight
         v = value_of(env)
         taken = v.scale(n) if isinstance(v, Multiset) else Multiset(((v, n),))
