@@ -15,8 +15,9 @@ the same meaning it is mixed in, so ``except ValueError`` keeps working::
      +-- RunnerError(PetriError)                      the non-autonomous runner
      |    +-- ZenoError(RunnerError)                  endless firing at one instant
      +-- UnboundedError(PetriError)
-     +-- DSLError(PetriError)
+     +-- DSLError(PetriError)                        file:line:column: message
      |    +-- DSLSyntaxError(DSLError)
+     +-- InterchangeError(PetriError, ValueError)    PNML and other files
      +-- PluginError(PetriError)
           +-- DuplicatePluginError(PluginError)
           +-- UnknownPluginError(PluginError, LookupError)
@@ -35,6 +36,7 @@ __all__ = [
     "EvaluationError",
     "ExpressionError",
     "ExpressionSyntaxError",
+    "InterchangeError",
     "MarkingError",
     "NetStructureError",
     "NotEnabledError",
@@ -52,7 +54,14 @@ class PetriError(Exception):
 
 
 class NetStructureError(PetriError, ValueError):
-    """A net cannot be built: duplicate or unknown names, bad arcs or weights."""
+    """A net cannot be built: duplicate or unknown names, bad arcs or weights.
+
+    ``element`` names the place or transition at fault, when there is one.
+    """
+
+    def __init__(self, message: str, *, element: str | None = None) -> None:
+        super().__init__(message)
+        self.element = element
 
 
 class ColorError(PetriError, ValueError):
@@ -98,11 +107,50 @@ class UnboundedError(PetriError):
 
 
 class DSLError(PetriError):
-    """A DSL text is well-formed but says something impossible."""
+    """A DSL text says something impossible; it knows where.
+
+    ``str(err)`` is ``file.pn:12:7: message``, then the source line and a
+    caret under the column, when the position is known.
+    """
+
+    def __init__(self, message: str, *, filename: str | None = None, line: int = 0,
+                 column: int = 0, source: str | None = None) -> None:
+        super().__init__(message)
+        self.message = message
+        self.filename = filename
+        self.line = line
+        self.column = column
+        self.source_line = ""
+        if source is not None and line > 0:
+            lines = source.splitlines()
+            if line <= len(lines):
+                self.source_line = lines[line - 1]
+
+    def located(self, *, filename: str | None = None, source: str | None = None) -> DSLError:
+        """The same error with the file name (and, from ``source``, the line) filled in."""
+        err = type(self)(self.message, filename=filename or self.filename, line=self.line,
+                         column=self.column, source=source)
+        err.source_line = err.source_line or self.source_line
+        return err
+
+    def __str__(self) -> str:
+        where = self.filename or "<text>"
+        if self.line:
+            head = f"{where}:{self.line}:{self.column}: {self.message}"
+        else:
+            head = f"{where}: {self.message}"
+        if self.source_line:
+            caret = " " * (max(self.column, 1) - 1) + "^"
+            return f"{head}\n    {self.source_line}\n    {caret}"
+        return head
 
 
 class DSLSyntaxError(DSLError):
     """A DSL text does not parse."""
+
+
+class InterchangeError(PetriError, ValueError):
+    """A PNML, DOT or other interchange file cannot be read or written."""
 
 
 class PluginError(PetriError):

@@ -256,8 +256,14 @@ class Net:
         arcs_of: dict[str, list[Arc]] = {t.name: [] for t in transitions}
         for a in arcs:
             arcs_of[a.transition].append(a)
-        sa(net, "_compiled", tuple(_compile_transition(net, i, arcs_of[t.name])
-                                   for i, t in enumerate(transitions)))
+        compiled = []
+        for i, t in enumerate(transitions):
+            try:
+                compiled.append(_compile_transition(net, i, arcs_of[t.name]))
+            except ExpressionError as err:
+                raise NetStructureError(f"transition {t.name!r}: {err}", element=t.name) \
+                    from None
+        sa(net, "_compiled", tuple(compiled))
         sa(net, "_initial", _initial_marking(net))
         return net
 
@@ -575,6 +581,9 @@ class NetBuilder:
             raise NetStructureError(f"color set {name!r} is already defined")
         if not isinstance(colors, ColorSet):
             raise NetStructureError(f"color set {name!r} must be a ColorSet, got {colors!r}")
+        if colors.name != name:
+            raise NetStructureError(f"color set {colors.describe()} is named {colors.name!r}; "
+                                    f"declare it under that name, not {name!r}")
         if isinstance(colors, ProductColors):
             for part in colors.components:
                 self._register(part, name)
@@ -726,8 +735,12 @@ class NetBuilder:
                                                 f"{enum_members[m]!r} and {cs.name!r}")
                     enum_members[m] = cs.name
         try:
+            # canonical arc order: by transition, inputs first, otherwise as added
+            order = {name: i for i, name in enumerate(self._transitions)}
+            arcs = sorted(self._arcs.values(),
+                          key=lambda a: (order[a.transition], a.kind != "input"))
             return Net._make(self._name, tuple(self._places.values()),
-                             tuple(self._transitions.values()), tuple(self._arcs.values()),
+                             tuple(self._transitions.values()), tuple(arcs),
                              self._params, self._colorsets)
         except ExpressionError as err:
             raise NetStructureError(str(err)) from None
@@ -834,7 +847,7 @@ def _compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransi
             value = guard({})
             if not isinstance(value, bool):
                 raise NetStructureError(f"transition {t.name!r}: guard {t.guard} is "
-                                        f"{value!r}, not true or false")
+                                        f"{value!r}, not true or false", element=t.name)
             guard_constant = value
     if t.trigger.delay is not None:
         deferred.append((f"transition {t.name!r} delay", t.trigger.delay))
@@ -847,7 +860,8 @@ def _compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransi
             raise NetStructureError(
                 f"{where}: variable {names} is bound by no input arc"
                 + (" or event field" if t.trigger.kind == "on" else "")
-                + (f"; known constants: {', '.join(sorted(constants))}" if constants else ""))
+                + (f"; known constants: {', '.join(sorted(constants))}" if constants else ""),
+                element=t.name)
     plain = not in_colored and not out_colored and not bound and (
         t.guard is None or guard_constant is not None)
     return CompiledTransition(

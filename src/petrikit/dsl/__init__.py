@@ -1,0 +1,146 @@
+"""The petrikit text DSL (``.pn`` files): parse, instantiate, print.
+
+>>> net = parse_net('''
+... net ring
+... param N = 3
+... for i in 1..N {
+...   place p[i] = (if i == 1 then 1 else 0)
+...   transition t[i] : p[i] -> p[i % N + 1]
+... }
+... ''', defines={"N": 4})
+>>> net.place_names
+('p[1]', 'p[2]', 'p[3]', 'p[4]')
+>>> print(print_net(net).splitlines()[-1])
+transition t[4] : p[4] -> p[1]
+"""
+
+from __future__ import annotations
+
+import functools
+import pathlib
+from collections.abc import Mapping
+from typing import Any
+
+from lark import Lark
+from lark.exceptions import UnexpectedInput, VisitError
+
+from petrikit.core.petri.expr import compile_expression, parse_expression
+from petrikit.core.petri.net import Net
+from petrikit.dsl.compile import compile_net
+from petrikit.dsl.errors import syntax_error
+from petrikit.dsl.printer import format_name, print_net
+from petrikit.dsl.transformer import Statement, ToDSL
+from petrikit.errors import DSLError, DSLSyntaxError, ExpressionError, ExpressionSyntaxError
+
+__all__ = [
+    "format_name",
+    "load_net",
+    "parse_define",
+    "parse_net",
+    "parse_statements",
+    "print_net",
+]
+
+MAX_SOURCE = 50_000_000
+
+
+@functools.cache
+def _grammar() -> str:
+    here = pathlib.Path(__file__).parent
+    dsl = (here / "grammar.lark").read_text()
+    expr = (here.parent / "core" / "petri" / "expr.lark").read_text()
+    # the expression rules without their start rule; the DSL keeps its own start
+    rules = "\n".join(line for line in expr.splitlines() if not line.startswith("?start"))
+    return dsl + "\n" + rules
+
+
+@functools.cache
+def _parser() -> Lark:
+    return Lark(_grammar(), parser="lalr", propagate_positions=True, maybe_placeholders=True)
+
+
+def parse_statements(text: str, *, filename: str | None = None) -> tuple[Statement, ...]:
+    """Parse DSL text into its statements (loops not yet expanded).
+
+    Raises
+    ------
+    DSLSyntaxError
+        With file, line and column, and a message in the DSL's terms.
+    """
+    if not isinstance(text, str):
+        raise DSLSyntaxError(f"DSL source must be text, got {type(text).__name__}",
+                             filename=filename)
+    if len(text) > MAX_SOURCE:
+        raise DSLSyntaxError(f"the source is {len(text):,} characters; at most {MAX_SOURCE:,} "
+                             "are read", filename=filename)
+    parser = _parser()
+    try:
+        tree = parser.parse(text)
+    except UnexpectedInput as err:
+        raise syntax_error(err, text, filename, parser.parse) from None
+    except RecursionError:
+        raise DSLSyntaxError("the text is nested too deeply to read", filename=filename) \
+            from None
+    try:
+        statements: tuple[Statement, ...] = ToDSL().transform(tree)  # type: ignore[assignment]
+    except RecursionError:
+        raise DSLSyntaxError("an expression is nested too deeply to read",
+                             filename=filename) from None
+    except VisitError as err:
+        inner = err.orig_exc
+        if isinstance(inner, RecursionError):
+            raise DSLSyntaxError("an expression is nested too deeply to read",
+                                 filename=filename) from None
+        if isinstance(inner, DSLError | ExpressionError):
+            raise DSLSyntaxError(str(inner), filename=filename,
+                                 line=getattr(err.obj, "line", 0) or 0,
+                                 column=getattr(err.obj, "column", 0) or 0, source=text) \
+                from None
+        raise
+    return statements
+
+
+def parse_net(text: str, *, filename: str | None = None, name: str | None = None,
+              defines: Mapping[str, Any] | None = None) -> Net:
+    """Parse and instantiate a DSL text into a :class:`Net`.
+
+    ``defines`` override parameter values (``-D N=7`` on the command line);
+    ``name`` is used when the text has no ``net`` line.
+    """
+    statements = parse_statements(text, filename=filename)
+    default = name or (pathlib.Path(filename).stem if filename else "net")
+    try:
+        return compile_net(statements, name=default, defines=defines, source=text,
+                           filename=filename)
+    except RecursionError:
+        raise DSLError("an expression is nested too deeply to evaluate",
+                       filename=filename) from None
+
+
+def load_net(path: str | pathlib.Path, *, defines: Mapping[str, Any] | None = None) -> Net:
+    """Read a ``.pn`` file."""
+    p = pathlib.Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise DSLError(f"no such file: {p}") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise DSLError(f"cannot read {p}: {err}") from None
+    return parse_net(text, filename=str(p), defines=defines)
+
+
+def parse_define(text: str) -> tuple[str, Any]:
+    """``"N=7"`` -> ``("N", 7)``; the value is a literal of the expression language
+    (``3``, ``0.5``, ``true``, ``"text"``), or bare text."""
+    name, sep, raw = text.partition("=")
+    name = name.strip()
+    if not sep or not name.isidentifier():
+        raise DSLError(f"-D {text!r}: write NAME=VALUE, e.g. -D N=7")
+    raw = raw.strip()
+    try:
+        value = compile_expression(parse_expression(raw))({})
+    except (ExpressionSyntaxError, ExpressionError):
+        value = raw
+    if not isinstance(value, bool | int | float | str):
+        raise DSLError(f"-D {name}: the value must be a number, bool or text, got {raw!r}")
+    return name, value
