@@ -1,0 +1,58 @@
+"""Interchange: PNML (ISO/IEC 15909-2) and Graphviz DOT.
+
+Loading and saving by file extension: ``.pn`` (the DSL), ``.pnml``.
+"""
+
+from __future__ import annotations
+
+import pathlib
+from collections.abc import Mapping
+from typing import Any
+
+from petrikit.core.petri.net import Net
+from petrikit.errors import InterchangeError
+
+__all__ = ["FORMATS", "load", "save"]
+
+FORMATS = ("pn", "pnml", "dot", "svg", "png")
+
+
+def load(path: str | pathlib.Path, *, defines: Mapping[str, Any] | None = None) -> Net:
+    """Read a net from a ``.pn`` or ``.pnml`` file (``defines`` apply to ``.pn``)."""
+    p = pathlib.Path(path)
+    suffix = p.suffix.lower()
+    if suffix == ".pnml":
+        if defines:
+            raise InterchangeError(f"{p}: -D parameters apply to .pn files, not to PNML")
+        from petrikit.io.pnml import load_pnml
+
+        return load_pnml(p)
+    if suffix in (".pn", ""):
+        from petrikit.dsl import load_net
+
+        return load_net(p, defines=defines)
+    raise InterchangeError(f"{p}: unknown file type {suffix!r}; petrikit reads .pn and .pnml")
+
+
+def save(net: Net, path: str | pathlib.Path, *, to: str | None = None) -> None:
+    """Write ``net`` as ``to`` (default: from the extension): pn, pnml, dot, svg or png."""
+    p = pathlib.Path(path)
+    fmt = (to or p.suffix.lstrip(".")).lower()
+    if fmt == "pn":
+        from petrikit.dsl import print_net
+
+        p.write_text(print_net(net), encoding="utf-8")
+    elif fmt == "pnml":
+        from petrikit.io.pnml import save_pnml
+
+        save_pnml(net, p)
+    elif fmt == "dot":
+        from petrikit.io.dot import to_dot
+
+        p.write_text(to_dot(net), encoding="utf-8")
+    elif fmt in ("svg", "png"):
+        from petrikit.io.dot import render
+
+        render(net, p, fmt=fmt)
+    else:
+        raise InterchangeError(f"cannot write {fmt!r}; choose one of {', '.join(FORMATS)}")

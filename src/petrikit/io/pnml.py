@@ -1,0 +1,279 @@
+"""PNML (ISO/IEC 15909-2) for place/transition nets, hardened against hostile XML.
+
+Import reads names, initial markings and arc weights, across any number of
+(nested) pages with reference places and transitions, as the Model Checking
+Contest publishes its ``model.pnml`` files.  Export writes the P/T skeleton
+that every PNML tool reads, and puts petrikit's whole net (colors,
+inscriptions, guards, triggers, priorities, annotations) in
+``<toolspecific tool="petrikit">`` as DSL text, so petrikit -> PNML ->
+petrikit loses nothing.
+
+XML is parsed with defusedxml and any DTD is refused, which stops entity
+expansion ("billion laughs") and external entities before they start.
+"""
+
+from __future__ import annotations
+
+import pathlib
+import re
+import xml.etree.ElementTree as ET
+
+import defusedxml.ElementTree as SafeET
+from defusedxml import DefusedXmlException
+
+from petrikit.core.petri.net import Net, NetBuilder
+from petrikit.errors import DSLError, InterchangeError, NetStructureError
+
+__all__ = ["PNML_NS", "dumps_pnml", "load_pnml", "loads_pnml", "save_pnml"]
+
+PNML_NS = "http://www.pnml.org/version-2009/grammar/pnml"
+PTNET = "http://www.pnml.org/version-2009/grammar/ptnet"
+TOOL = "petrikit"
+TOOL_VERSION = "1"
+
+
+def _local(tag: str) -> str:
+    return tag.rsplit("}", 1)[-1]
+
+
+def _children(elem: ET.Element, name: str) -> list[ET.Element]:
+    return [c for c in elem if _local(c.tag) == name]
+
+
+def _child(elem: ET.Element, name: str) -> ET.Element | None:
+    for c in elem:
+        if _local(c.tag) == name:
+            return c
+    return None
+
+
+def _text_of(elem: ET.Element | None) -> str | None:
+    """The ``<text>`` of a PNML label such as ``<name>`` or ``<initialMarking>``."""
+    if elem is None:
+        return None
+    text = _child(elem, "text")
+    if text is None or text.text is None:
+        return None
+    return text.text.strip()
+
+
+def _whole(text: str | None, what: str, default: int) -> int:
+    if text is None or text == "":
+        return default
+    try:
+        value = int(text)
+    except ValueError:
+        raise InterchangeError(f"{what}: expected a whole number, got {text!r}") from None
+    return value
+
+
+def loads_pnml(data: str | bytes, *, source: str = "<pnml>") -> Net:
+    """Read a PNML document (text or bytes).
+
+    Raises
+    ------
+    InterchangeError
+        Malformed or hostile XML, no net, a colored net without petrikit's
+        tool-specific part, arcs that are not place/transition, bad numbers.
+    """
+    try:
+        root = SafeET.fromstring(data, forbid_dtd=True)
+    except DefusedXmlException as err:
+        raise InterchangeError(f"{source}: refused: the XML declares a DTD or entities "
+                               f"({type(err).__name__}); PNML needs neither") from None
+    except ET.ParseError as err:
+        raise InterchangeError(f"{source}: not well-formed XML: {err}") from None
+    if _local(root.tag) != "pnml":
+        raise InterchangeError(f"{source}: the root element is <{_local(root.tag)}>, not <pnml>")
+    nets = _children(root, "net")
+    if not nets:
+        raise InterchangeError(f"{source}: the PNML document holds no <net>")
+    if len(nets) > 1:
+        raise InterchangeError(f"{source}: the document holds {len(nets)} nets; petrikit reads "
+                               "one net per file")
+    net_elem = nets[0]
+    for tool in _children(net_elem, "toolspecific"):
+        if tool.get("tool") == TOOL:
+            return _from_toolspecific(tool, source)
+    net_type = net_elem.get("type", PTNET)
+    if not net_type.rstrip("/").endswith(("ptnet", "PTNet")):
+        raise InterchangeError(f"{source}: net type {net_type!r} is not a place/transition net; "
+                               "petrikit reads colored nets only from its own PNML")
+    return _from_pt(net_elem, source)
+
+
+def _from_toolspecific(tool: ET.Element, source: str) -> Net:
+    from petrikit.dsl import parse_net
+
+    dsl = _child(tool, "dsl")
+    if dsl is None or not (dsl.text or "").strip():
+        raise InterchangeError(f"{source}: the petrikit <toolspecific> part has no <dsl> text")
+    try:
+        return parse_net(dsl.text or "", filename=f"{source} (toolspecific)")
+    except DSLError as err:
+        raise InterchangeError(f"{source}: petrikit part does not parse: {err}") from None
+
+
+def _from_pt(net_elem: ET.Element, source: str) -> Net:
+    places: list[tuple[str, str | None, int]] = []      # id, name, tokens
+    transitions: list[tuple[str, str | None]] = []
+    arcs: list[tuple[str, str, str, int]] = []          # id, source, target, weight
+    refs: dict[str, str] = {}
+
+    def walk(container: ET.Element) -> None:
+        for elem in container:
+            kind = _local(elem.tag)
+            ident = elem.get("id")
+            if kind in ("place", "transition", "arc", "referencePlace",
+                        "referenceTransition", "page") and not ident:
+                raise InterchangeError(f"{source}: a <{kind}> has no id")
+            assert ident is not None or kind not in ("place", "transition", "arc")
+            if kind == "page":
+                walk(elem)
+            elif kind == "place":
+                assert ident is not None
+                tokens = _whole(_text_of(_child(elem, "initialMarking")),
+                                f"{source}: initial marking of place {ident!r}", 0)
+                places.append((ident, _text_of(_child(elem, "name")), tokens))
+            elif kind == "transition":
+                assert ident is not None
+                transitions.append((ident, _text_of(_child(elem, "name"))))
+            elif kind == "arc":
+                assert ident is not None
+                src, dst = elem.get("source"), elem.get("target")
+                if not src or not dst:
+                    raise InterchangeError(f"{source}: arc {ident!r} lacks a source or target")
+                arc_type = _child(elem, "type")
+                if arc_type is not None and arc_type.get("value", "normal") != "normal":
+                    raise InterchangeError(f"{source}: arc {ident!r} is of type "
+                                           f"{arc_type.get('value')!r}; petrikit reads normal "
+                                           "arcs only")
+                weight = _whole(_text_of(_child(elem, "inscription")),
+                                f"{source}: weight of arc {ident!r}", 1)
+                arcs.append((ident, src, dst, weight))
+            elif kind in ("referencePlace", "referenceTransition"):
+                assert ident is not None
+                ref = elem.get("ref")
+                if not ref:
+                    raise InterchangeError(f"{source}: {kind} {ident!r} has no ref")
+                refs[ident] = ref
+
+    walk(net_elem)
+
+    def target(ident: str) -> str:
+        seen = set()
+        while ident in refs:
+            if ident in seen:
+                raise InterchangeError(f"{source}: reference {ident!r} refers to itself")
+            seen.add(ident)
+            ident = refs[ident]
+        return ident
+
+    # petrikit names: the PNML names where they are present and unique, else the ids
+    labels = [n for _, n, _ in places] + [n for _, n in transitions]
+    use_names = all(labels) and len(set(labels)) == len(labels)
+    name_of: dict[str, str] = {}
+    for ident, label, _ in places:
+        name_of[ident] = label if use_names and label else ident
+    for ident, label in transitions:
+        name_of[ident] = label if use_names and label else ident
+    place_ids = {p for p, _, _ in places}
+    net_name = _text_of(_child(net_elem, "name")) or net_elem.get("id") or "pnml"
+    try:
+        b = NetBuilder(net_name)
+        for ident, _, tokens in places:
+            b.place(name_of[ident], tokens=tokens)
+        for ident, _ in transitions:
+            b.transition(name_of[ident])
+        weights: dict[tuple[str, str], int] = {}
+        for ident, src, dst in ((a, target(s), target(d)) for a, s, d, _ in arcs):
+            for end in (src, dst):
+                if end not in name_of:
+                    raise InterchangeError(f"{source}: arc {ident!r} refers to {end!r}, which "
+                                           "is neither a place nor a transition")
+            if (src in place_ids) == (dst in place_ids):
+                kind = "places" if src in place_ids else "transitions"
+                raise InterchangeError(f"{source}: arc {ident!r} joins two {kind}")
+        for _ident, s, d, w in arcs:
+            key = (target(s), target(d))
+            weights[key] = weights.get(key, 0) + w   # parallel arcs add up
+        for (src, dst), w in weights.items():
+            b.arc(name_of[src], name_of[dst], weight=w)
+        return b.build()
+    except NetStructureError as err:
+        raise InterchangeError(f"{source}: {err}") from None
+
+
+def load_pnml(path: str | pathlib.Path) -> Net:
+    """Read a PNML file."""
+    p = pathlib.Path(path)
+    try:
+        data = p.read_bytes()
+    except OSError as err:
+        raise InterchangeError(f"cannot read {p}: {err.strerror or err}") from None
+    return loads_pnml(data, source=str(p))
+
+
+_BAD_ID = re.compile(r"[^A-Za-z0-9_.-]")
+
+
+def _ids(names: list[str], prefix: str, taken: set[str]) -> list[str]:
+    """XML ids (NCNames) derived from names, unique within the document."""
+    out = []
+    for name in names:
+        base = _BAD_ID.sub("_", name) or prefix
+        if not (base[0].isalpha() or base[0] == "_"):
+            base = f"{prefix}_{base}"
+        ident, k = base, 1
+        while ident in taken:
+            k += 1
+            ident = f"{base}_{k}"
+        taken.add(ident)
+        out.append(ident)
+    return out
+
+
+def _label(parent: ET.Element, tag: str, text: str) -> None:
+    ET.SubElement(ET.SubElement(parent, tag), "text").text = text
+
+
+def dumps_pnml(net: Net) -> str:
+    """The PNML document of ``net``: P/T skeleton plus petrikit's lossless part."""
+    from petrikit.dsl import print_net
+
+    ET.register_namespace("", PNML_NS)
+    q = f"{{{PNML_NS}}}"
+    root = ET.Element(f"{q}pnml")
+    taken: set[str] = set()
+    net_id = _ids([net.name], "net", taken)[0]
+    net_elem = ET.SubElement(root, f"{q}net", {"id": net_id, "type": PTNET})
+    _label(net_elem, f"{q}name", net.name)
+    page = ET.SubElement(net_elem, f"{q}page", {"id": _ids(["page0"], "page", taken)[0]})
+    place_ids = _ids(list(net.place_names), "p", taken)
+    transition_ids = _ids(list(net.transition_names), "t", taken)
+    for pid, place, count in zip(place_ids, net.places, net.initial_marking.counts.tolist(),
+                                 strict=True):
+        elem = ET.SubElement(page, f"{q}place", {"id": pid})
+        _label(elem, f"{q}name", place.name)
+        if count:
+            _label(elem, f"{q}initialMarking", str(count))
+    for tid, t in zip(transition_ids, net.transitions, strict=True):
+        elem = ET.SubElement(page, f"{q}transition", {"id": tid})
+        _label(elem, f"{q}name", t.name)
+    pid_of = dict(zip(net.place_names, place_ids, strict=True))
+    tid_of = dict(zip(net.transition_names, transition_ids, strict=True))
+    arc_ids = _ids([f"a{i}" for i in range(len(net.arcs))], "a", taken)
+    for aid, a in zip(arc_ids, net.arcs, strict=True):
+        src, dst = (pid_of[a.place], tid_of[a.transition]) if a.kind == "input" else (
+            tid_of[a.transition], pid_of[a.place])
+        elem = ET.SubElement(page, f"{q}arc", {"id": aid, "source": src, "target": dst})
+        if a.weight != 1:
+            _label(elem, f"{q}inscription", str(a.weight))
+    tool = ET.SubElement(net_elem, f"{q}toolspecific", {"tool": TOOL, "version": TOOL_VERSION})
+    ET.SubElement(tool, f"{q}dsl").text = print_net(net)
+    ET.indent(root)
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def save_pnml(net: Net, path: str | pathlib.Path) -> None:
+    pathlib.Path(path).write_text(dumps_pnml(net), encoding="utf-8")
