@@ -1,20 +1,34 @@
 """The ``petrikit`` command.
 
 Exit codes: 0 success, 1 a finding (a check that failed), 2 bad input or usage.
-Errors are one-line messages, never tracebacks.
+Errors are one-line messages (DSL errors add the source line and a caret),
+never tracebacks.
 """
 
 from __future__ import annotations
 
 import json
+import math
+import pathlib
 import sys
-from typing import Any
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import click
 
 from petrikit.errors import PetriError
 
+if TYPE_CHECKING:
+    from petrikit.core.petri.marking import Marking
+    from petrikit.core.petri.net import Net
+    from petrikit.core.petri.runner import Firing, Runner
+    from petrikit.core.petri.sync import Event
+
 __all__ = ["main"]
+
+
+class Finding(Exception):
+    """A check that failed: exit code 1, with a message."""
 
 
 def _jsonable(value: Any) -> Any:
@@ -25,7 +39,7 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
-def _marking_json(marking: Any) -> dict[str, Any]:
+def _marking_json(marking: Marking) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for name, value in marking.to_dict(skip_empty=True).items():
         if isinstance(value, dict):
@@ -33,6 +47,45 @@ def _marking_json(marking: Any) -> dict[str, Any]:
         else:
             out[name] = value
     return out
+
+
+def _marking_text(marking: Marking) -> str:
+    parts = []
+    for name, value in marking.to_dict(skip_empty=True).items():
+        if isinstance(value, dict):
+            inner = " ".join(f"{n}'{v}" for v, n in value.items())
+            parts.append(f"{name}[{inner}]")
+        else:
+            parts.append(f"{name}={value}")
+    return " ".join(parts) or "(empty)"
+
+
+def _payload_text(payload: Any) -> str:
+    return ", ".join(f"{k}={v}" for k, v in payload.items())
+
+
+def _defines(values: tuple[str, ...]) -> dict[str, Any]:
+    from petrikit.dsl import parse_define
+
+    out: dict[str, Any] = {}
+    for text in values:
+        name, value = parse_define(text)
+        out[name] = value
+    return out
+
+
+def _load(file: str, defines: tuple[str, ...]) -> Net:
+    from petrikit.io import load
+
+    return load(file, defines=_defines(defines))
+
+
+def _define_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    return click.option("-D", "defines", multiple=True, metavar="NAME=VALUE",
+                        help="Set a net parameter (repeatable), e.g. -D N=7.")(f)
+
+
+_FILE = click.Path(dir_okay=False, path_type=str)
 
 
 @click.group(invoke_without_command=True, context_settings={"help_option_names": ["-h", "--help"]})
@@ -45,6 +98,37 @@ def cli(ctx: click.Context) -> None:
     """
     if ctx.invoked_subcommand is None:
         ctx.invoke(example)
+
+
+# ---------------------------------------------------------------- running
+
+
+def _trace(runner: Runner, as_json: bool, firings: list[Firing], dropped: list[Event],
+           title: str) -> None:
+    if as_json:
+        for f in firings:
+            click.echo(json.dumps({"kind": "firing", "time": f.time, "transition": f.transition,
+                                   "binding": _jsonable(dict(f.binding)),
+                                   "event": f.event.name if f.event else None,
+                                   "marking": _marking_json(f.marking)}))
+        for e in dropped:
+            click.echo(json.dumps({"kind": "dropped", "time": e.time, "event": e.name,
+                                   "payload": _jsonable(dict(e.payload))}))
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    console.print(title)
+    table = Table("time (s)", "transition", "binding", "event", "marking after")
+    for f in firings:
+        table.add_row(f"{f.time:.3f}", f.transition,
+                      ", ".join(f"{k}={v}" for k, v in f.binding.items()),
+                      f.event.name if f.event else "", _marking_text(f.marking))
+    console.print(table)
+    for e in dropped:
+        console.print(f"dropped at t={e.time:g}s: event {e.name}({_payload_text(e.payload)}): "
+                      "no enabled transition took it")
 
 
 @cli.command()
@@ -65,52 +149,141 @@ def example(as_json: bool, until: float, tick: float | None) -> None:
     for t, name, payload in PLANT_EVENTS:
         runner.signal(name, at=t, **payload)
     runner.advance_to(until)
+    title = (f"[bold]{net.name}[/]: {len(net.places)} places, {len(net.transitions)} "
+             "transitions; sensor events at "
+             + ", ".join(f"t={t:g}s ({p['celsius']} °C)" for t, _, p in PLANT_EVENTS))
+    _trace(runner, as_json, firings, runner.dropped_events, title)
+    if not as_json:
+        click.echo(f"at t={runner.time:g}s: {_marking_text(runner.marking)}")
+
+
+@cli.command()
+@click.argument("file", type=_FILE)
+@click.option("--until", type=float, default=None,
+              help="Run up to this time in seconds (default: until nothing can happen).")
+@click.option("--events", "events_file", type=_FILE, default=None,
+              help="External events, one JSON object per line: "
+                   '{"time": 5.0, "event": "press", "payload": {...}}.')
+@click.option("--seed", type=int, default=None,
+              help="Resolve conflicts at random with this seed (default: priority, then "
+                   "definition order).")
+@click.option("--max-firings", type=click.IntRange(min=0), default=100_000, show_default=True,
+              help="Stop after this many firings.")
+@click.option("--tick", type=float, default=None,
+              help="Fixed-rate mode with this step in seconds (default: exact event-driven).")
+@click.option("--latch", is_flag=True,
+              help="Keep events no transition takes until one does (default: drop them).")
+@click.option("--json", "as_json", is_flag=True,
+              help="JSON lines (kind: firing, dropped, end) instead of a table.")
+@_define_option
+def run(file: str, until: float | None, events_file: str | None, seed: int | None,
+        max_firings: int, tick: float | None, latch: bool, as_json: bool,
+        defines: tuple[str, ...]) -> None:
+    """Run a net (.pn or .pnml) with the runner and show every firing."""
+    from petrikit.core.petri.conflict import PriorityPolicy, RandomPolicy
+    from petrikit.core.petri.runner import Firing, Runner
+    from petrikit.errors import RunnerError
+
+    net = _load(file, defines)
+    policy = RandomPolicy(seed) if seed is not None else PriorityPolicy()
+    if until is not None and not math.isfinite(until):
+        raise click.BadParameter("must be a finite time", param_hint="--until")
+    runner = (Runner(net, policy=policy, mode="tick", tick=tick,
+                     events="latch" if latch else "drop") if tick
+              else Runner(net, policy=policy, events="latch" if latch else "drop"))
+    if events_file is not None:
+        from petrikit.schema.events import read_events
+
+        for number, record in enumerate(read_events(events_file), start=1):
+            try:
+                runner.signal(record.event, at=record.time, **record.payload)
+            except RunnerError as err:
+                raise RunnerError(f"{events_file}: event {number}: {err}") from None
+    firings: list[Firing] = []
+    runner.observe(firings.append)
+    result = runner.run(until=until, max_firings=max_firings)
+    title = (f"[bold]{net.name}[/]: {len(net.places)} places, {len(net.transitions)} "
+             f"transitions")
+    _trace(runner, as_json, firings, runner.dropped_events, title)
+    reasons = {"dead": "nothing can happen any more", "until": "reached the time limit",
+               "max_firings": "used up --max-firings"}
     if as_json:
-        for f in firings:
-            click.echo(json.dumps({"time": f.time, "transition": f.transition,
-                                   "binding": _jsonable(dict(f.binding)),
-                                   "event": f.event.name if f.event else None,
-                                   "marking": _marking_json(f.marking)}))
-        for e in runner.dropped_events:
-            click.echo(json.dumps({"time": e.time, "dropped_event": e.name,
-                                   "payload": _jsonable(dict(e.payload))}))
+        click.echo(json.dumps({"kind": "end", "time": runner.time, "fired": result.fired,
+                               "reason": result.reason,
+                               "marking": _marking_json(runner.marking)}))
+    else:
+        click.echo(f"stopped at t={runner.time:g}s after {result.fired} firing(s): "
+                   f"{reasons[result.reason]}; marking {_marking_text(runner.marking)}")
+
+
+# ---------------------------------------------------------------- formats
+
+
+@cli.command()
+@click.argument("file", type=_FILE)
+@click.option("--check", is_flag=True,
+              help="Exit 1 if FILE is not in canonical form (nothing is written).")
+@click.option("--write", is_flag=True, help="Rewrite FILE in canonical form.")
+@_define_option
+def fmt(file: str, check: bool, write: bool, defines: tuple[str, ...]) -> None:
+    """Print a net in canonical DSL form.
+
+    The canonical form is the net itself: loops are expanded, parameters take
+    their values, comments are dropped.
+    """
+    from petrikit.dsl import print_net
+
+    net = _load(file, defines)
+    text = print_net(net)
+    if check or write:
+        path = pathlib.Path(file)
+        if path.suffix.lower() != ".pn":
+            raise click.UsageError("--check and --write work on .pn files")
+        current = path.read_text(encoding="utf-8")
+        if check:
+            if current != text:
+                raise Finding(f"{file} is not in canonical form (petrikit fmt --write {file})")
+            return
+        if current != text:
+            path.write_text(text, encoding="utf-8")
         return
-    from rich.console import Console
-    from rich.table import Table
-
-    console = Console()
-    console.print(f"[bold]{net.name}[/]: {len(net.places)} places, {len(net.transitions)} "
-                  f"transitions; sensor events at "
-                  + ", ".join(f"t={t:g}s ({p['celsius']} °C)" for t, _, p in PLANT_EVENTS))
-    table = Table("time (s)", "transition", "binding", "event", "marking after")
-    for f in firings:
-        table.add_row(f"{f.time:.3f}", f.transition,
-                      ", ".join(f"{k}={v}" for k, v in f.binding.items()),
-                      f.event.name if f.event else "", _marking_text(f.marking))
-    console.print(table)
-    for e in runner.dropped_events:
-        console.print(f"dropped at t={e.time:g}s: event {e.name}({_payload_text(e.payload)}): "
-                      "no enabled transition took it (the guard wanted a hotter reading)")
-    console.print(f"at t={runner.time:g}s: {_marking_text(runner.marking)}")
+    click.echo(text, nl=False)
 
 
-def _payload_text(payload: Any) -> str:
-    return ", ".join(f"{k}={v}" for k, v in payload.items())
+@cli.command()
+@click.argument("file", type=_FILE)
+@click.option("--to", "to", type=click.Choice(["pn", "pnml", "dot", "svg", "png"]),
+              required=True, help="Output format.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=str), default=None,
+              help="Output file (default: standard output for text formats).")
+@_define_option
+def convert(file: str, to: str, output: str | None, defines: tuple[str, ...]) -> None:
+    """Convert a net between the DSL, PNML, DOT, and (with Graphviz) SVG or PNG."""
+    from petrikit.io import save
 
+    net = _load(file, defines)
+    if output is None:
+        if to in ("svg", "png"):
+            raise click.UsageError(f"--to {to} needs -o OUT")
+        if to == "pn":
+            from petrikit.dsl import print_net
 
-def _marking_text(marking: Any) -> str:
-    parts = []
-    for name, value in marking.to_dict(skip_empty=True).items():
-        if isinstance(value, dict):
-            inner = " ".join(f"{n}'{v}" for v, n in value.items())
-            parts.append(f"{name}[{inner}]")
+            text = print_net(net)
+        elif to == "pnml":
+            from petrikit.io.pnml import dumps_pnml
+
+            text = dumps_pnml(net)
         else:
-            parts.append(f"{name}={value}")
-    return " ".join(parts) or "(empty)"
+            from petrikit.io.dot import to_dot
+
+            text = to_dot(net)
+        click.echo(text, nl=False)
+        return
+    save(net, output, to=to)
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point: run the CLI, turning petrikit errors into exit code 2."""
+    """Entry point: run the CLI, turning errors into messages and exit codes."""
     try:
         cli.main(args=argv, prog_name="petrikit", standalone_mode=False)
     except click.exceptions.Abort:
@@ -121,8 +294,14 @@ def main(argv: list[str] | None = None) -> int:
         return 2 if err.exit_code != 0 else 0
     except click.exceptions.Exit as err:
         return int(err.exit_code)
+    except Finding as err:
+        click.echo(f"petrikit: {err}", err=True)
+        return 1
     except PetriError as err:
         click.echo(f"petrikit: error: {err}", err=True)
+        return 2
+    except KeyboardInterrupt:
+        click.echo("interrupted", err=True)
         return 2
     return 0
 

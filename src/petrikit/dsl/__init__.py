@@ -59,6 +59,15 @@ def _parser() -> Lark:
     return Lark(_grammar(), parser="lalr", propagate_positions=True, maybe_placeholders=True)
 
 
+def _literal(terminal: str) -> str | None:
+    """The text of a keyword or punctuation terminal, for error messages."""
+    try:
+        pattern = _parser().get_terminal(terminal).pattern
+    except KeyError:
+        return None
+    return pattern.value if pattern.type == "str" else None
+
+
 def parse_statements(text: str, *, filename: str | None = None) -> tuple[Statement, ...]:
     """Parse DSL text into its statements (loops not yet expanded).
 
@@ -77,7 +86,7 @@ def parse_statements(text: str, *, filename: str | None = None) -> tuple[Stateme
     try:
         tree = parser.parse(text)
     except UnexpectedInput as err:
-        raise syntax_error(err, text, filename, parser.parse) from None
+        raise syntax_error(err, text, filename, parser.parse, _literal) from None
     except RecursionError:
         raise DSLSyntaxError("the text is nested too deeply to read", filename=filename) \
             from None

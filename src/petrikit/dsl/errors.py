@@ -22,6 +22,11 @@ __all__ = ["SYNTAX_EXAMPLES", "syntax_error"]
 SYNTAX_EXAMPLES: dict[str, list[str]] = {
     "expected '->' between the inputs and outputs of transition {transition}": [
         "transition t: a b",
+        "transition t: a[1] b",
+        "transition t: a[1]\n",
+        "transition t: a[1](x) b",
+        "transition t: 2 a b",
+        'transition t: "a" b',
         "transition t: a + b c",
         "transition t: a(x) b",
         "transition t: a\n",
@@ -29,6 +34,10 @@ SYNTAX_EXAMPLES: dict[str, list[str]] = {
     ],
     "expected ':' before the arcs of transition {transition}": [
         "transition t a -> b",
+        "transition t[1] a -> b",
+        "transition t[1] after 2 a -> b",
+        'transition "t" a -> b',
+        "transition t after 2 a -> b",
         "transition t a",
         "transition t when x > 1 a -> b",
         "transition t\n",
@@ -119,6 +128,16 @@ SYNTAX_EXAMPLES: dict[str, list[str]] = {
     ],
 }
 
+# what may stand before a mistake: nothing, a statement, the start of a loop body ...
+CONTEXTS = (
+    "",
+    "net _context\n",
+    "for _i in 1..1 {\n",
+    "for _i in 1..1 {\nplace _context\n",
+    "for _i in 1..1 {\nfor _j in 1..1 {\n",
+    "for _i in 1..1 {\nfor _j in 1..1 {\nplace _context\n",
+)
+
 _TRANSITION = re.compile(r'transition\s+("(?:[^"\\]|\\.)*"|[A-Za-z_]\w*(?:\[[^\]\n]*\])?)')
 
 
@@ -128,7 +147,8 @@ def _transition_before(text: str, pos: int) -> str:
 
 
 def syntax_error(err: UnexpectedInput, text: str, filename: str | None,
-                 parse: Callable[[str], Any]) -> DSLSyntaxError:
+                 parse: Callable[[str], Any],
+                 describe: Callable[[str], str | None] = lambda name: None) -> DSLSyntaxError:
     """Turn a lark error into a positioned :class:`DSLSyntaxError`."""
     line = getattr(err, "line", 0) or 0
     column = getattr(err, "column", 0) or 0
@@ -141,20 +161,22 @@ def syntax_error(err: UnexpectedInput, text: str, filename: str | None,
         return DSLSyntaxError(message, filename=filename, line=line, column=column, source=text)
     label = None
     if isinstance(err, UnexpectedToken | UnexpectedEOF):
-        try:
-            label = err.match_examples(parse, SYNTAX_EXAMPLES, use_accepts=True)
-        except Exception:  # noqa: BLE001 - a failed lookup only loses the friendly label
-            label = None
+        # lark compares parser states, whose stack depth depends on what came
+        # before the mistake: try the examples after each kind of context
+        for prefix in CONTEXTS:
+            label = _match(err, lambda snippet, prefix=prefix: parse(prefix + snippet))
+            if label is not None:
+                break
     pos = getattr(err, "pos_in_stream", None)
     if pos is None:
         pos = len(text)
     found = _found(err)
     if label is not None:
-        message = label.format(transition=_transition_before(text, pos))
+        message = label.replace("{transition}", _transition_before(text, pos))
         message = f"{message} (found {found})"
     else:
         expected = sorted(getattr(err, "expected", None) or getattr(err, "accepts", None) or [])
-        shown = ", ".join(_terminal(t) for t in expected[:8])
+        shown = ", ".join(sorted({_terminal(t, describe) for t in expected})[:10])
         message = f"unexpected {found}" + (f"; expected one of: {shown}" if shown else "")
     if isinstance(err, UnexpectedEOF) or (isinstance(err, UnexpectedToken)
                                            and err.token.type == "$END"):
@@ -163,19 +185,40 @@ def syntax_error(err: UnexpectedInput, text: str, filename: str | None,
     return DSLSyntaxError(message, filename=filename, line=line, column=column, source=text)
 
 
+def _match(err: UnexpectedInput, parse: Callable[[str], Any]) -> str | None:
+    """The label whose example fails in the same parser state (lark's
+    ``match_examples``, which we do not call: its debug logging breaks on
+    LALR states in lark 1.2)."""
+    candidate = None
+    for label, snippets in SYNTAX_EXAMPLES.items():
+        for snippet in snippets:
+            try:
+                parse(snippet)
+            except UnexpectedInput as ut:
+                if ut.state != err.state:
+                    continue
+                if isinstance(err, UnexpectedToken) and isinstance(ut, UnexpectedToken) \
+                        and ut.accepts != err.accepts:
+                    continue
+                if getattr(ut, "token", None) == getattr(err, "token", None):
+                    return label
+                candidate = candidate or label
+    return candidate
+
+
 def _found(err: UnexpectedInput) -> str:
     tok = getattr(err, "token", None)
     if tok is None or tok.type == "$END":
-        return "the end of the file"
+        return "end of file"
     return repr(str(tok))
 
 
-_TERMINALS = {
-    "NAME": "a name", "NUMBER": "a number", "STRING": "a quoted text", "LPAR": "'('",
-    "RPAR": "')'", "LSQB": "'['", "RSQB": "']'", "LBRACE": "'{'", "RBRACE": "'}'",
-    "COLON": "':'", "EQUAL": "'='", "PLUS": "'+'", "COMMA": "','", "__ANON_0": "'->'",
-}
+_TERMINALS = {"NAME": "a name", "NUMBER": "a number", "STRING": "a quoted text",
+              "$END": "end of file"}
 
 
-def _terminal(name: str) -> str:
-    return _TERMINALS.get(name, name.lower().replace("_", " "))
+def _terminal(name: str, describe: Callable[[str], str | None]) -> str:
+    if name in _TERMINALS:
+        return _TERMINALS[name]
+    literal = describe(name)
+    return repr(literal) if literal else name.lower().replace("_", " ")
