@@ -38,7 +38,7 @@ def build_fig3_5() -> Net:
     b.place("P2", color="C")
     b.transition("T0")
     b.arc("P0", "T0", inscription="x")
-    b.arc("P1", "T0", inscription="2'y")
+    b.arc("P1", "T0", weight=2, inscription="y")
     b.arc("T0", "P2", inscription="if x == g then 2'r else 1'g")
     return b.build()
 

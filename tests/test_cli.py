@@ -21,12 +21,13 @@ def test_bare_petrikit_runs_the_bundled_example(capsys):
 def test_example_as_json_lines(capsys):
     assert main(["example", "--json"]) == 0
     lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
-    firings = [line for line in lines if "transition" in line]
+    firings = [line for line in lines if line["kind"] == "firing"]
     assert [(f["time"], f["transition"]) for f in firings] == [
         (3.0, "start"), (9.0, "drain"), (17.0, "drained"), (20.0, "start")]
     assert firings[1]["binding"] == {"celsius": 82.0, "v": 80.0}
     assert firings[1]["event"] == "reading"
-    assert {"time": 4.0, "dropped_event": "reading", "payload": {"celsius": 71.5}} in lines
+    assert {"kind": "dropped", "time": 4.0, "event": "reading",
+            "payload": {"celsius": 71.5}} in lines
 
 
 def test_example_in_tick_mode_quantizes(capsys):

@@ -414,3 +414,38 @@ def test_kernel_releases_the_gil_and_runs_in_threads(fig3_3):
     for t in threads:
         t.join()
     assert results == [4, 4, 4, 4]
+
+
+def test_a_firing_that_takes_a_shared_token_restarts_the_clocks_it_disables():
+    # 'touch' takes q and puts it back every second; in the intermediate marking
+    # (q taken, not yet returned) 'slow' is disabled, so its 3 s clock restarts each time
+    b = NetBuilder("intermediate")
+    b.place("p", tokens=1)
+    b.place("q", tokens=1)
+    b.place("out")
+    b.place("count")
+    b.transition("slow", after=3)
+    b.transition("touch", after=1)
+    b.arc("p", "slow")
+    b.arc("q", "slow")
+    b.arc("slow", "out")
+    b.arc("q", "touch")
+    b.arc("touch", "q")
+    b.arc("touch", "count")
+    r = Runner(b.build())
+    fired = {f.transition for f in r.advance_to(10)}
+    assert fired == {"touch"}
+    assert r.marking["count"] == 10
+
+
+def test_a_single_server_consumer_takes_one_item_per_period():
+    from petrikit.dsl import parse_net
+
+    net = parse_net('''
+        place ready = 1
+        place items : int = 1 ++ 2 ++ 3
+        place done : int
+        transition take after 2 : ready + items(n) -> done(n) + ready
+    ''')
+    r = Runner(net)
+    assert [(f.time, f.binding["n"]) for f in r.advance_to(10)] == [(2.0, 1), (4.0, 2), (6.0, 3)]

@@ -139,7 +139,7 @@ def _trace(runner: Runner, as_json: bool, firings: list[Firing], dropped: list[E
               help="Run at a fixed rate with this step (seconds) instead of event-driven.")
 def example(as_json: bool, until: float, tick: float | None) -> None:
     """Run the bundled mixing-plant net (thesis Figure 3.4) against its sensor events."""
-    from petrikit.core.petri.runner import Firing, Runner
+    from petrikit.core.petri.runner import Runner
     from petrikit.demos.plant import PLANT_EVENTS, plant_net
 
     net = plant_net()
@@ -181,7 +181,7 @@ def run(file: str, until: float | None, events_file: str | None, seed: int | Non
         defines: tuple[str, ...]) -> None:
     """Run a net (.pn or .pnml) with the runner and show every firing."""
     from petrikit.core.petri.conflict import PriorityPolicy, RandomPolicy
-    from petrikit.core.petri.runner import Firing, Runner
+    from petrikit.core.petri.runner import Runner
     from petrikit.errors import RunnerError
 
     net = _load(file, defines)

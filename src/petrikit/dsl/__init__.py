@@ -56,7 +56,10 @@ def _grammar() -> str:
 
 @functools.cache
 def _parser() -> Lark:
-    return Lark(_grammar(), parser="lalr", propagate_positions=True, maybe_placeholders=True)
+    # the basic lexer makes keywords reserved everywhere ("place" is never a name) and
+    # always reads "->" as one token, which the contextual lexer would not
+    return Lark(_grammar(), parser="lalr", lexer="basic", propagate_positions=True,
+                maybe_placeholders=True)
 
 
 def _literal(terminal: str) -> str | None:

@@ -8,6 +8,7 @@ and checks that each snippet yields its own message.
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Callable
 from typing import Any
@@ -164,11 +165,11 @@ def syntax_error(err: UnexpectedInput, text: str, filename: str | None,
         # lark compares parser states, whose stack depth depends on what came
         # before the mistake: try the examples after each kind of context
         for prefix in CONTEXTS:
-            label = _match(err, lambda snippet, prefix=prefix: parse(prefix + snippet))
+            label = _match(err, functools.partial(_parse_after, parse, prefix))
             if label is not None:
                 break
     pos = getattr(err, "pos_in_stream", None)
-    if pos is None:
+    if pos is None or getattr(getattr(err, "token", None), "type", "") == "$END":
         pos = len(text)
     found = _found(err)
     if label is not None:
@@ -183,6 +184,10 @@ def syntax_error(err: UnexpectedInput, text: str, filename: str | None,
         lines = text.splitlines() or [""]
         line, column = len(lines), len(lines[-1]) + 1
     return DSLSyntaxError(message, filename=filename, line=line, column=column, source=text)
+
+
+def _parse_after(parse: Callable[[str], Any], prefix: str, snippet: str) -> Any:
+    return parse(prefix + snippet)
 
 
 def _match(err: UnexpectedInput, parse: Callable[[str], Any]) -> str | None:

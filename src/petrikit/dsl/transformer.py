@@ -172,7 +172,7 @@ class ToDSL(_ToAST):
         return "ranged", (_s(base), low, high)
 
     def product_type(self, *parts: Token) -> tuple[str, tuple[Any, ...]]:
-        return "product", tuple(_s(p) for p in parts)
+        return "product", tuple(_s(p) for p in parts if p.type == "NAME")
 
     def bound(self, value: Node) -> Node:
         return value
@@ -212,8 +212,8 @@ class ToDSL(_ToAST):
     def event_fields(self, *names: Token | None) -> tuple[str, ...]:
         return tuple(_s(n) for n in names if n is not None)
 
-    def arcs(self, *arcs: ArcSpec) -> tuple[ArcSpec, ...]:
-        return arcs
+    def arcs(self, *arcs: ArcSpec | Token) -> tuple[ArcSpec, ...]:
+        return tuple(a for a in arcs if isinstance(a, ArcSpec))
 
     @v_args(meta=True)
     def arc(self, meta: Meta, children: list[Any]) -> ArcSpec:

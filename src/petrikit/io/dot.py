@@ -58,15 +58,15 @@ def to_dot(net: Net) -> str:
         style = ', style=filled, fillcolor="#dddddd"' if t.trigger.kind == "on" else ""
         lines.append(f"  t{j} [shape=box, label={_quote(chr(10).join(parts))}{style}];")
     for a in net.arcs:
-        p = f"p{net.place_index(a.place)}"
-        t = f"t{net.transition_index(a.transition)}"
-        label = []
+        place_id = f"p{net.place_index(a.place)}"
+        transition_id = f"t{net.transition_index(a.transition)}"
+        words = []
         if a.weight != 1:
-            label.append(str(a.weight))
+            words.append(str(a.weight))
         if a.inscription is not None:
-            label.append(_short(str(a.inscription)))
-        attrs = f" [label={_quote(' '.join(label))}]" if label else ""
-        src, dst = (p, t) if a.kind == "input" else (t, p)
+            words.append(_short(str(a.inscription)))
+        attrs = f" [label={_quote(' '.join(words))}]" if words else ""
+        src, dst = (place_id, transition_id) if a.kind == "input" else (transition_id, place_id)
         lines.append(f"  {src} -> {dst}{attrs};")
     lines.append("}")
     return "\n".join(lines) + "\n"

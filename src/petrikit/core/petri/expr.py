@@ -308,7 +308,10 @@ class _ToAST(Transformer[Token, Node]):
     def tuple(self, *items: Node | None) -> Node:
         return TupleExpr(tuple(i for i in items if i is not None))
 
-    def negate(self, operand: Node) -> Node:
+    def positive(self, _sign: Token, operand: Node) -> Node:
+        return operand
+
+    def negate(self, _sign: Token, operand: Node) -> Node:
         if isinstance(operand, Const) and isinstance(operand.value, int | float) \
                 and not isinstance(operand.value, bool) and operand.value > 0:
             return Const(-operand.value)

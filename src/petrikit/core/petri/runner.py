@@ -65,8 +65,9 @@ from petrikit.core.petri.semantics import (
     EMPTY_BINDING,
     Binding,
     _as_marking,
-    _fire_colored,
+    _consume,
     _iter_bindings,
+    _produce,
     bindings,
     fire,
 )
@@ -419,10 +420,13 @@ class Runner:
     def _fire(self, cand: Candidate, collect: list[Firing] | None) -> None:
         net = self._net
         ct = net._compiled[cand.transition]
-        if ct.plain:
-            self._marking = fire(net, self._marking, cand.transition)
-        else:
-            self._marking = _fire_colored(net, self._marking, ct, cand.binding)
+        affected = self._affected[cand.transition]
+        # Clocks follow the intermediate-marking rule of time Petri nets: an element
+        # not enabled once the inputs are taken (before the outputs are put) is
+        # disabled by this firing, and restarts its clock if enabled again after it.
+        intermediate = _consume(net, self._marking, ct, cand.binding)
+        self._forget_disabled(affected, intermediate)
+        self._marking = _produce(net, intermediate, ct, cand.binding)
         event = None
         if cand.event is not None:
             event = next(e for e in self._events.current() if e.name == cand.event)
@@ -438,6 +442,22 @@ class Runner:
                 collect.append(firing)
             for observer in self._observers:
                 observer(firing)
+
+    def _forget_disabled(self, transitions: Sequence[int], marking: Marking) -> None:
+        net = self._net
+        for t in transitions:
+            old = self._enabled.get(t)
+            if not old:
+                continue
+            ct = net._compiled[t]
+            alive = set(bindings(net, marking, t) if ct.plain
+                        else list(_iter_bindings(net, marking, ct, None)))
+            if ct.fields:
+                alive = {_strip_fields(ct.fields, b) for b in alive}
+            for b in old:
+                if b not in alive:
+                    self._since.pop((t, b), None)
+                    self._clocks.discard((t, b))
 
     def _refresh(self, transitions: Any) -> None:
         """Recompute the enabled bindings (and clocks) of ``transitions``."""

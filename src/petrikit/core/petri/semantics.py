@@ -510,9 +510,9 @@ def _choose_binding(net: Net, marking: Marking, ct: CompiledTransition,
     return matches[0]
 
 
-def _fire_colored(net: Net, marking: Marking, ct: CompiledTransition,
-                  binding: Binding) -> Marking:
-    """Fire an enabled binding (already checked)."""
+def _consume(net: Net, marking: Marking, ct: CompiledTransition,
+             binding: Binding) -> Marking:
+    """The intermediate marking: ``marking`` less the inputs of an enabled binding."""
     env = dict(binding)
     counts = marking.counts.copy()
     colored = list(marking.colored)
@@ -526,6 +526,22 @@ def _fire_colored(net: Net, marking: Marking, ct: CompiledTransition,
         assert ms is not None
         colored[p] = ms - taken
         counts[p] -= taken.size
+    counts.flags.writeable = False
+    return Marking._trusted(marking.places, counts, tuple(colored))
+
+
+def _fire_colored(net: Net, marking: Marking, ct: CompiledTransition,
+                  binding: Binding) -> Marking:
+    """Fire an enabled binding (already checked)."""
+    return _produce(net, _consume(net, marking, ct, binding), ct, binding)
+
+
+def _produce(net: Net, intermediate: Marking, ct: CompiledTransition,
+             binding: Binding) -> Marking:
+    """Add the outputs of ``binding`` to an intermediate marking."""
+    env = dict(binding)
+    counts = intermediate.counts.copy()
+    colored = list(intermediate.colored)
     for p, w in ct.outputs_plain:
         counts[p] += w
     places = net.places
@@ -546,7 +562,7 @@ def _fire_colored(net: Net, marking: Marking, ct: CompiledTransition,
         colored[p] = ms + produced
         counts[p] += produced.size
     counts.flags.writeable = False
-    return Marking._trusted(marking.places, counts, tuple(colored))
+    return Marking._trusted(intermediate.places, counts, tuple(colored))
 
 
 def fire_sequence(net: Net, marking: Marking,

@@ -4,8 +4,10 @@ A timed transition ``after d`` fires once it has been *continuously* enabled
 for ``d``.  The clock belongs to the binding element ``(transition, binding)``:
 it starts when that binding becomes enabled, keeps running while it stays
 enabled (other firings in between do not reset it), and is discarded the
-moment it is disabled.  When the element fires, its clock restarts if it is
-still enabled afterwards.  The delay is evaluated once, when the clock starts,
+moment it is disabled.  A firing disables the elements that are not enabled
+in its intermediate marking (its inputs taken, its outputs not yet put): this
+is the "newly enabled" rule of time Petri nets, under which the fired element
+itself always restarts.  The delay is evaluated once, when the clock starts,
 from the binding and the net parameters.
 """
 
