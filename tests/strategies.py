@@ -34,7 +34,7 @@ _NAMES = st.one_of(
 
 _COLORS = {
     "C": ("enum", ["a", "b", "c"]),
-    "Level": ("int", list(range(0, 6))),
+    "Level": ("int", list(range(6))),
     "R": ("real", [0.5, -1.25, 3.0, 1e-3]),
     "P": ("product", [("a", 1), ("c", -2)]),
     "S": ("string", ["x", "hello world", ""]),

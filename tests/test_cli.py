@@ -65,3 +65,108 @@ def test_library_errors_become_one_line_messages(capsys, monkeypatch):
     assert main(["example"]) == 2
     err = capsys.readouterr().err
     assert err.strip() == "petrikit: error: duplicate name 'p': already a place"
+
+
+EXAMPLES = __import__("pathlib").Path(__file__).resolve().parents[1] / "examples"
+
+
+def test_run_a_file_with_events_as_json(capsys):
+    code = main(["run", str(EXAMPLES / "controller.pn"), "--until", "60", "--json",
+                 "--events", str(EXAMPLES / "controller.events.jsonl")])
+    assert code == 0
+    lines = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+    assert [(x["time"], x["transition"]) for x in lines if x["kind"] == "firing"] == [
+        (20.0, "green_elapsed"), (25.0, "press"), (28.0, "stop"), (36.0, "walk_over"),
+        (56.0, "green_elapsed")]
+    assert [x["time"] for x in lines if x["kind"] == "dropped"] == [5.0, 40.0]
+    assert lines[-1] == {"kind": "end", "time": 60.0, "fired": 5, "reason": "until",
+                         "marking": {"cars_green": 1, "may_stop": 1}}
+
+
+def test_run_with_seed_and_defines_is_reproducible(capsys):
+    args = ["run", str(EXAMPLES / "philosophers.pn"), "-D", "N=4", "--seed", "3",
+            "--max-firings", "50", "--json"]
+    assert main(args) == 0
+    first = capsys.readouterr().out
+    assert main(args) == 0
+    assert capsys.readouterr().out == first
+    end = json.loads(first.splitlines()[-1])
+    assert end["fired"] == 50 or end["reason"] == "dead"
+
+
+def test_run_table_output(capsys):
+    assert main(["run", str(EXAMPLES / "fig3_3.pn")]) == 0
+    out = capsys.readouterr().out
+    assert "fig3_3" in out
+    assert "T0" in out
+    assert "stopped at t=0s after 4 firing(s): nothing can happen any more" in out
+
+
+def test_bad_events_file_names_line_and_field(tmp_path, capsys):
+    events = tmp_path / "ev.jsonl"
+    events.write_text('{"time": 1, "event": "press"}\n{"time": -1, "event": "press"}\n')
+    assert main(["run", str(EXAMPLES / "controller.pn"), "--events", str(events)]) == 2
+    assert "ev.jsonl:2: time: Input should be greater than or equal to 0" in \
+        capsys.readouterr().err
+    events.write_text('{"time": 1, "event": "honk"}\n')
+    assert main(["run", str(EXAMPLES / "controller.pn"), "--events", str(events)]) == 2
+    assert "event 1: no transition of 'crossing' is synchronized on event 'honk'" in \
+        capsys.readouterr().err
+    events.write_text('{"time": 1, "event": "press", "extra": 2}\n')
+    assert main(["run", str(EXAMPLES / "controller.pn"), "--events", str(events)]) == 2
+    assert "ev.jsonl:1: extra: Extra inputs are not permitted" in capsys.readouterr().err
+
+
+def test_dsl_error_shows_position_and_caret(tmp_path, capsys):
+    bad = tmp_path / "bad.pn"
+    bad.write_text("place p\ntransition take1: p q r\n")
+    assert main(["run", str(bad)]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err[0].endswith("bad.pn:2:23: expected '->' between the inputs and outputs of "
+                           "transition 'take1' (found 'r')")
+    assert err[2].strip() == "^"
+    assert "Traceback" not in "\n".join(err)
+
+
+def test_missing_file_and_unknown_parameter(capsys):
+    assert main(["run", "nowhere.pn"]) == 2
+    assert "no such file: nowhere.pn" in capsys.readouterr().err
+    assert main(["run", str(EXAMPLES / "kanban.pn"), "-D", "M=2"]) == 2
+    assert "the net has no parameter 'M' (parameters: N)" in capsys.readouterr().err
+    assert main(["run", str(EXAMPLES / "kanban.pn"), "-D", "oops"]) == 2
+    assert "write NAME=VALUE" in capsys.readouterr().err
+
+
+def test_fmt_check_write_and_print(tmp_path, capsys):
+    source = tmp_path / "ring.pn"
+    source.write_text("place a = 1\nplace b\ntransition t: a -> b\n")
+    assert main(["fmt", str(source), "--check"]) == 1
+    assert "is not in canonical form" in capsys.readouterr().err
+    assert main(["fmt", str(source)]) == 0
+    printed = capsys.readouterr().out
+    assert printed.startswith("net ring\n")
+    assert main(["fmt", str(source), "--write"]) == 0
+    assert source.read_text() == printed
+    assert main(["fmt", str(source), "--check"]) == 0
+
+
+def test_convert_between_formats(tmp_path, capsys):
+    pnml = tmp_path / "k.pnml"
+    assert main(["convert", str(EXAMPLES / "kanban.pn"), "-D", "N=3", "--to", "pnml",
+                 "-o", str(pnml)]) == 0
+    assert main(["convert", str(pnml), "--to", "pn"]) == 0
+    text = capsys.readouterr().out
+    assert "place Pkan[1] = 3" in text
+    assert main(["convert", str(pnml), "--to", "dot"]) == 0
+    assert capsys.readouterr().out.startswith('digraph "kanban"')
+    assert main(["convert", str(pnml), "--to", "svg"]) == 2
+    assert "needs -o OUT" in capsys.readouterr().err
+    assert main(["run", str(pnml), "-D", "N=2"]) == 2
+    assert "-D parameters apply to .pn files" in capsys.readouterr().err
+
+
+def test_convert_to_svg_without_graphviz(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("PATH", str(tmp_path))
+    assert main(["convert", str(EXAMPLES / "fig3_3.pn"), "--to", "svg", "-o",
+                 str(tmp_path / "x.svg")]) == 2
+    assert "Graphviz's 'dot' program is not installed" in capsys.readouterr().err

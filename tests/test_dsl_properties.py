@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import pathlib
 
 from hypothesis import HealthCheck, given, settings
@@ -31,10 +32,8 @@ def test_plain_nets_round_trip(net):
 
 
 def _read(text: str) -> None:
-    try:
+    with contextlib.suppress(DSLError):
         parse_net(text)
-    except DSLError:
-        pass
 
 
 @settings(max_examples=400, deadline=None)

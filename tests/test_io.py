@@ -1,0 +1,198 @@
+from __future__ import annotations
+
+import os
+import pathlib
+import stat
+import time
+
+import pytest
+from conftest import build_fig3_3, build_fig3_5
+
+from petrikit import NetBuilder
+from petrikit.dsl import load_net
+from petrikit.errors import InterchangeError
+from petrikit.io import load, save
+from petrikit.io.dot import GRAPHVIZ_HINT, render, to_dot
+from petrikit.io.pnml import dumps_pnml, load_pnml, loads_pnml
+
+EXAMPLES = pathlib.Path(__file__).resolve().parents[1] / "examples"
+
+# A model.pnml the way the Model Checking Contest writes them: namespace, a
+# page inside a page, a reference place standing for a place on another page.
+MCC_STYLE = """<?xml version="1.0" encoding="UTF-8"?>
+<pnml xmlns="http://www.pnml.org/version-2009/grammar/pnml">
+  <net id="Tiny-PT-001" type="http://www.pnml.org/version-2009/grammar/ptnet">
+    <name><text>Tiny-PT-001</text></name>
+    <page id="page0">
+      <place id="idle"><name><text>idle</text></name>
+        <initialMarking><text>2</text></initialMarking></place>
+      <transition id="start"><name><text>start</text></name></transition>
+      <arc id="a1" source="idle" target="start"/>
+      <arc id="a2" source="start" target="ref_busy"><inscription><text>3</text></inscription></arc>
+      <referencePlace id="ref_busy" ref="busy"/>
+      <page id="page1">
+        <place id="busy"><name><text>busy</text></name></place>
+        <transition id="stop"><name><text>stop</text></name></transition>
+        <arc id="a3" source="busy" target="stop"><inscription><text> 3 </text></inscription></arc>
+        <arc id="a4" source="stop" target="idle"/>
+      </page>
+    </page>
+  </net>
+</pnml>
+"""
+
+
+def test_mcc_style_multi_page_file_loads():
+    net = loads_pnml(MCC_STYLE)
+    assert net.name == "Tiny-PT-001"
+    assert net.place_names == ("idle", "busy")
+    assert net.transition_names == ("start", "stop")
+    assert net.pre.tolist() == [[1, 0], [0, 3]]
+    assert net.post.tolist() == [[0, 1], [3, 0]]
+    assert net.initial_marking.counts.tolist() == [2, 0]
+
+
+def test_pnml_without_namespace_and_parallel_arcs():
+    text = """<pnml><net id="n" type="http://www.pnml.org/version-2009/grammar/ptnet"><page id="g">
+      <place id="p"><initialMarking><text>1</text></initialMarking></place>
+      <transition id="t"/>
+      <arc id="a" source="p" target="t"/><arc id="b" source="p" target="t"/>
+    </page></net></pnml>"""
+    net = loads_pnml(text)
+    assert net.pre.tolist() == [[2]]
+
+
+@pytest.mark.parametrize("build", [build_fig3_3, build_fig3_5])
+def test_petrikit_to_pnml_to_petrikit_is_lossless(build):
+    net = build()
+    assert loads_pnml(dumps_pnml(net)) == net
+
+
+@pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.pn")), ids=lambda p: p.name)
+def test_examples_survive_pnml(path):
+    net = load_net(path)
+    assert loads_pnml(dumps_pnml(net)) == net
+
+
+def test_other_tools_read_the_pt_skeleton():
+    # drop petrikit's own part: what remains is plain PNML any tool reads
+    net = load_net(EXAMPLES / "philosophers.pn", defines={"N": 3})
+    text = dumps_pnml(net)
+    start = text.index("<toolspecific")
+    end = text.index("</toolspecific>") + len("</toolspecific>")
+    skeleton = loads_pnml(text[:start] + text[end:])
+    assert skeleton.place_names == net.place_names          # names like fork[1] survive
+    assert (skeleton.pre == net.pre).all()
+    assert (skeleton.post == net.post).all()
+    assert (skeleton.initial_marking.counts == net.initial_marking.counts).all()
+
+
+def test_ids_are_valid_xml_names_even_for_odd_names():
+    b = NetBuilder("odd net")
+    b.place("1 place", tokens=1)
+    b.place("fork[2]")
+    b.transition("go!")
+    b.arc("1 place", "go!")
+    b.arc("go!", "fork[2]")
+    text = dumps_pnml(b.build())
+    assert 'id="p_1_place"' in text
+    assert 'id="fork_2_"' in text
+    assert 'id="go_"' in text
+    assert loads_pnml(text) == b.build()
+
+
+BILLION_LAUGHS = """<?xml version="1.0"?>
+<!DOCTYPE lolz [
+ <!ENTITY lol "lol">
+ <!ENTITY lol2 "&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;">
+ <!ENTITY lol3 "&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;">
+ <!ENTITY lol4 "&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;">
+ <!ENTITY lol5 "&lol4;&lol4;&lol4;&lol4;&lol4;&lol4;&lol4;&lol4;&lol4;&lol4;">
+ <!ENTITY lol6 "&lol5;&lol5;&lol5;&lol5;&lol5;&lol5;&lol5;&lol5;&lol5;&lol5;">
+ <!ENTITY lol7 "&lol6;&lol6;&lol6;&lol6;&lol6;&lol6;&lol6;&lol6;&lol6;&lol6;">
+ <!ENTITY lol8 "&lol7;&lol7;&lol7;&lol7;&lol7;&lol7;&lol7;&lol7;&lol7;&lol7;">
+ <!ENTITY lol9 "&lol8;&lol8;&lol8;&lol8;&lol8;&lol8;&lol8;&lol8;&lol8;&lol8;">
+]>
+<pnml><net id="n"><name><text>&lol9;</text></name></net></pnml>
+"""
+
+EXTERNAL_ENTITY = """<?xml version="1.0"?>
+<!DOCTYPE pnml [<!ENTITY secret SYSTEM "file:///etc/passwd">]>
+<pnml><net id="n"><name><text>&secret;</text></name></net></pnml>
+"""
+
+
+@pytest.mark.parametrize("text", [BILLION_LAUGHS, EXTERNAL_ENTITY], ids=["laughs", "external"])
+def test_hostile_xml_is_refused_fast_with_a_clear_error(text):
+    started = time.process_time()
+    with pytest.raises(InterchangeError, match="refused: the XML declares a DTD or entities"):
+        loads_pnml(text)
+    # "fast" here means no expansion happened: well under a second of CPU
+    assert time.process_time() - started < 1.0
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("<pnml><net", "not well-formed XML"),
+        ("<petri/>", "root element is <petri>"),
+        ("<pnml/>", "holds no <net>"),
+        ('<pnml><net id="n" type="http://www.pnml.org/version-2009/grammar/symmetricnet"/></pnml>',
+         "not a place/transition net"),
+        (('<pnml><net id="n"><place id="p"><initialMarking><text>x</text></initialMarking>'
+         "</place></net></pnml>"), "initial marking of place 'p': expected a whole number"),
+        (('<pnml><net id="n"><place id="p"/><place id="q"/><arc id="a" source="p" target="q"/>'
+         "</net></pnml>"), "arc 'a' joins two places"),
+        ('<pnml><net id="n"><place id="p"/><arc id="a" source="p" target="zz"/></net></pnml>',
+         "refers to 'zz'"),
+        ('<pnml><net id="n"><place id="p"/><place id="p"/></net></pnml>', "duplicate name 'p'"),
+        (('<pnml><net id="n"><place id="p"/><transition id="t"/><arc id="a" source="p" '
+         'target="t"><type value="inhibitor"/></arc></net></pnml>'), "type 'inhibitor'"),
+    ],
+)
+def test_bad_pnml_is_named(text, message):
+    with pytest.raises(InterchangeError, match=message):
+        loads_pnml(text)
+
+
+def test_load_and_save_by_extension(tmp_path):
+    net = build_fig3_5()
+    for suffix in ("pn", "pnml"):
+        path = tmp_path / f"net.{suffix}"
+        save(net, path)
+        assert load(path) == net
+    with pytest.raises(InterchangeError, match=r"unknown file type '\.txt'"):
+        load(tmp_path / "net.txt")
+    with pytest.raises(InterchangeError, match="cannot read"):
+        load_pnml(tmp_path / "missing.pnml")
+
+
+def test_dot_shows_tokens_triggers_and_inscriptions():
+    text = to_dot(load_net(EXAMPLES / "fig3_5.pn"))
+    assert text.startswith('digraph "fig3_5" {')
+    assert 'p0 [shape=circle, label="P0\\n1\'b ++ 1\'g ++ 1\'r\\n: C"];' in text
+    assert "t0 -> p2 [label=\"if x == g then 2'r else 1'g\"];" in text
+    assert 'p1 -> t0 [label="2 y"];' in text
+    timed = to_dot(load_net(EXAMPLES / "controller.pn"))
+    assert 'label="stop\\nafter AMBER"' in timed
+    assert 'label="press\\non press", style=filled' in timed
+
+
+def test_rendering_without_graphviz_says_how_to_get_it(tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH", str(tmp_path))
+    with pytest.raises(InterchangeError) as info:
+        render(build_fig3_3(), tmp_path / "x.svg")
+    assert str(info.value) == GRAPHVIZ_HINT
+
+
+def test_rendering_calls_dot_with_the_format(tmp_path, monkeypatch):
+    fake = tmp_path / "dot"
+    fake.write_text('#!/bin/sh\n# records its arguments and its input\n'
+                    'echo "$@" > "$(dirname "$0")/args"\ncat > "$(dirname "$0")/input"\n'
+                    'echo done > "$3"\n')
+    fake.chmod(fake.stat().st_mode | stat.S_IEXEC)
+    monkeypatch.setenv("PATH", f"{tmp_path}{os.pathsep}{os.environ['PATH']}")
+    out = tmp_path / "net.png"
+    save(build_fig3_3(), out)
+    assert (tmp_path / "args").read_text().split() == ["-Tpng", "-o", str(out)]
+    assert (tmp_path / "input").read_text() == to_dot(build_fig3_3())
