@@ -1,0 +1,40 @@
+"""The docs cannot rot: every DSL block in them parses, every error example is real."""
+
+from __future__ import annotations
+
+import pathlib
+import re
+
+import pytest
+
+from petrikit.dsl import parse_net
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+BLOCK = re.compile(r"```pn\n(.*?)```", re.S)
+
+
+def _blocks(name: str) -> list[str]:
+    return BLOCK.findall((ROOT / "docs" / name).read_text())
+
+
+@pytest.mark.parametrize("block", _blocks("dsl.md"), ids=lambda b: b.splitlines()[0][:40])
+def test_every_dsl_block_in_the_reference_parses(block):
+    net = parse_net(block)
+    assert net.places
+
+
+def test_the_reference_has_a_block_per_construct():
+    text = "\n".join(_blocks("dsl.md"))
+    for construct in ("net ", "param ", "colorset ", "enum", "place ", "transition ", " when ",
+                      " after ", " on ", " priority ", " with ", "for ", "'", "++", '"'):
+        assert construct in text, construct
+
+
+def test_the_error_example_in_the_reference_is_what_petrikit_prints():
+    from petrikit.errors import DSLSyntaxError
+
+    shown = re.search(r"```text\n(.*?)```", (ROOT / "docs" / "dsl.md").read_text(), re.S)
+    assert shown is not None
+    with pytest.raises(DSLSyntaxError) as info:
+        parse_net("net demo\nplace p\ntransition take1: p q r\n", filename="model.pn")
+    assert str(info.value) == shown.group(1).rstrip("\n")
