@@ -10,7 +10,7 @@ import pytest
 from petrikit.dsl import parse_net
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-BLOCK = re.compile(r"```pn\n(.*?)```", re.S)
+BLOCK = re.compile(r"```pn\n(.*?)```", re.DOTALL)
 
 
 def _blocks(name: str) -> list[str]:
@@ -33,7 +33,7 @@ def test_the_reference_has_a_block_per_construct():
 def test_the_error_example_in_the_reference_is_what_petrikit_prints():
     from petrikit.errors import DSLSyntaxError
 
-    shown = re.search(r"```text\n(.*?)```", (ROOT / "docs" / "dsl.md").read_text(), re.S)
+    shown = re.search(r"```text\n(.*?)```", (ROOT / "docs" / "dsl.md").read_text(), re.DOTALL)
     assert shown is not None
     with pytest.raises(DSLSyntaxError) as info:
         parse_net("net demo\nplace p\ntransition take1: p q r\n", filename="model.pn")

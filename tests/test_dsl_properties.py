@@ -70,3 +70,28 @@ def test_random_text_gives_a_net_or_a_dsl_error(text):
     "true", "*", "/", "//", "%", ",", '"s"', ";", "\n"]), max_size=40))
 def test_random_token_soup_gives_a_net_or_a_dsl_error(tokens):
     _read(" ".join(tokens))
+
+
+def _both_parsers():
+    from petrikit.dsl import _fast_parser, _parser
+
+    fast = _fast_parser()
+    if fast is None:  # pragma: no cover - lark-cython is a dependency on CPython
+        import pytest
+
+        pytest.skip("lark-cython is not installed: only the reference parser exists")
+    return fast, _parser()
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(any_nets())
+def test_compiled_and_reference_parsers_agree_to_the_position(net):
+    fast, pure = _both_parsers()
+    text = print_net(net)
+    assert repr(fast.parse(text)) == repr(pure.parse(text))
+
+
+def test_compiled_and_reference_parsers_agree_on_the_examples():
+    fast, pure = _both_parsers()
+    for source in SOURCES:
+        assert repr(fast.parse(source)) == repr(pure.parse(source))

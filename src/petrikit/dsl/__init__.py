@@ -17,12 +17,13 @@ transition t[4] : p[4] -> p[1]
 from __future__ import annotations
 
 import functools
+import os
 import pathlib
 from collections.abc import Mapping
 from typing import Any
 
 from lark import Lark
-from lark.exceptions import UnexpectedInput, VisitError
+from lark.exceptions import UnexpectedInput
 
 from petrikit.core.petri.expr import compile_expression, parse_expression
 from petrikit.core.petri.net import Net
@@ -43,6 +44,15 @@ __all__ = [
 
 MAX_SOURCE = 50_000_000
 
+try:  # lark's own Cython build of the LALR parser and lexer, when installed: same
+    # results, about 1.5 times faster on large files (the "fast" extra)
+    import lark_cython
+
+    ACCELERATED = os.environ.get("PETRIKIT_PURE_PARSER", "") != "1"
+except ImportError:  # pragma: no cover - depends on the installation
+    lark_cython = None
+    ACCELERATED = False
+
 
 @functools.cache
 def _grammar() -> str:
@@ -54,12 +64,26 @@ def _grammar() -> str:
     return dsl + "\n" + rules
 
 
+def _build(**options: Any) -> Lark:
+    # The basic lexer makes keywords reserved everywhere ("place" is never a name) and
+    # always reads "->" as one token, which the contextual lexer would not.  The
+    # transformer runs inside the parser: no parse tree is built.
+    return Lark(_grammar(), parser="lalr", lexer="basic", maybe_placeholders=True,
+                transformer=ToDSL(), **options)
+
+
 @functools.cache
 def _parser() -> Lark:
-    # the basic lexer makes keywords reserved everywhere ("place" is never a name) and
-    # always reads "->" as one token, which the contextual lexer would not
-    return Lark(_grammar(), parser="lalr", lexer="basic", propagate_positions=True,
-                maybe_placeholders=True)
+    """The pure-Python parser: the reference, and the one that explains errors."""
+    return _build()
+
+
+@functools.cache
+def _fast_parser() -> Lark | None:
+    """The same grammar on lark-cython, used for input that parses."""
+    if not ACCELERATED:
+        return None
+    return _build(_plugins=lark_cython.plugins)
 
 
 def _literal(terminal: str) -> str | None:
@@ -85,30 +109,21 @@ def parse_statements(text: str, *, filename: str | None = None) -> tuple[Stateme
     if len(text) > MAX_SOURCE:
         raise DSLSyntaxError(f"the source is {len(text):,} characters; at most {MAX_SOURCE:,} "
                              "are read", filename=filename)
+    fast = _fast_parser()
+    if fast is not None:
+        try:
+            result: tuple[Statement, ...] = fast.parse(text)  # type: ignore[assignment]
+            return result
+        except Exception:  # noqa: BLE001, S110 - the reference parser below explains it
+            pass
     parser = _parser()
     try:
-        tree = parser.parse(text)
+        statements: tuple[Statement, ...] = parser.parse(text)  # type: ignore[assignment]
     except UnexpectedInput as err:
         raise syntax_error(err, text, filename, parser.parse, _literal) from None
     except RecursionError:
         raise DSLSyntaxError("the text is nested too deeply to read", filename=filename) \
             from None
-    try:
-        statements: tuple[Statement, ...] = ToDSL().transform(tree)  # type: ignore[assignment]
-    except RecursionError:
-        raise DSLSyntaxError("an expression is nested too deeply to read",
-                             filename=filename) from None
-    except VisitError as err:
-        inner = err.orig_exc
-        if isinstance(inner, RecursionError):
-            raise DSLSyntaxError("an expression is nested too deeply to read",
-                                 filename=filename) from None
-        if isinstance(inner, DSLError | ExpressionError):
-            raise DSLSyntaxError(str(inner), filename=filename,
-                                 line=getattr(err.obj, "line", 0) or 0,
-                                 column=getattr(err.obj, "column", 0) or 0, source=text) \
-                from None
-        raise
     return statements
 
 

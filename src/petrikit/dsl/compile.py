@@ -119,6 +119,8 @@ class _Compiler:
     # ---------------------------------------------------------- constants
 
     def constant(self, node: Node, pos: Pos, what: str, loop: Mapping[str, Any]) -> Any:
+        if isinstance(node, Const):  # the common case, and cheap
+            return node.value
         env = {**self.constants, **loop}
         missing = sorted(node.free_names() - env.keys())
         if missing:

@@ -11,9 +11,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from lark import Token, Tree, v_args
-from lark.tree import Meta
 
-from petrikit.core.petri.expr import Node, _ToAST
+from petrikit.core.petri.expr import Const, Node, _ToAST
 
 __all__ = [
     "Annotation",
@@ -38,11 +37,6 @@ class Pos:
     line: int = 0
     column: int = 0
 
-    @classmethod
-    def of(cls, meta: Meta) -> Pos:
-        if getattr(meta, "empty", True):
-            return cls()
-        return cls(meta.line, meta.column)
 
 
 @dataclass(frozen=True, slots=True)
@@ -138,28 +132,28 @@ def _s(tok: Token | None) -> str:
 
 @v_args(inline=True)
 class ToDSL(_ToAST):
-    """Extends the expression transformer with the DSL's statements."""
+    """Extends the expression transformer with the DSL's statements.
 
-    @v_args(meta=True)
-    def start(self, meta: Meta, children: list[Any]) -> tuple[Statement, ...]:
+    It runs inside the LALR parser (``Lark(transformer=...)``), so no parse
+    tree is built; positions come from the keyword and name tokens.
+    """
+
+    def start(self, *children: Any) -> tuple[Statement, ...]:
         return tuple(c for c in children if c is not None)
 
-    @v_args(meta=True)
-    def empty(self, meta: Meta, children: list[Any]) -> None:
+    def empty(self) -> None:
         return None
 
-    @v_args(meta=True)
-    def net_decl(self, meta: Meta, children: list[Any]) -> NetDecl:
-        return NetDecl(children[0], Pos.of(meta))
+    def net_decl(self, kw: Token, name: NameRef) -> NetDecl:
+        return NetDecl(name, _pos(kw))
 
-    @v_args(meta=True)
-    def param_decl(self, meta: Meta, children: list[Any]) -> ParamDecl:
-        return ParamDecl(_s(children[0]), children[1], Pos.of(meta))
+    def param_decl(self, kw: Token, name: Token, value: Node) -> ParamDecl:
+        return ParamDecl(_s(name), value, _pos(kw))
 
-    @v_args(meta=True)
-    def colorset_decl(self, meta: Meta, children: list[Any]) -> ColorsetDecl:
-        kind, data = children[1]
-        return ColorsetDecl(_s(children[0]), kind, data, Pos.of(meta))
+    def colorset_decl(self, kw: Token, name: Token,
+                      kind_data: tuple[str, tuple[Any, ...]]) -> ColorsetDecl:
+        kind, data = kind_data
+        return ColorsetDecl(_s(name), kind, data, _pos(kw))
 
     def enum_type(self, *members: Token | None) -> tuple[str, tuple[Any, ...]]:
         return "enum", tuple(_s(m) for m in members if m is not None)
@@ -177,37 +171,27 @@ class ToDSL(_ToAST):
     def bound(self, value: Node) -> Node:
         return value
 
-    @v_args(meta=True)
-    def place_decl(self, meta: Meta, children: list[Any]) -> PlaceDecl:
-        name, color, initial, annotations = children
+    def place_decl(self, kw: Token, name: NameRef, color: Token | None, initial: Node | None,
+                   annotations: tuple[Annotation, ...] | None) -> PlaceDecl:
         return PlaceDecl(name, None if color is None else _s(color), initial,
-                         annotations or (), Pos.of(meta))
+                         annotations or (), _pos(kw))
 
-    @v_args(meta=True)
-    def transition_decl(self, meta: Meta, children: list[Any]) -> TransitionDecl:
-        name, *rest = children
-        annotations = rest.pop()
-        outputs = rest.pop()
-        inputs = rest.pop()
-        return TransitionDecl(name, tuple(rest), inputs or (), outputs or (), annotations or (),
-                              Pos.of(meta))
+    def transition_decl(self, kw: Token, name: NameRef, *rest: Any) -> TransitionDecl:
+        *clauses, inputs, outputs, annotations = rest
+        return TransitionDecl(name, tuple(clauses), inputs or (), outputs or (),
+                              annotations or (), _pos(kw))
 
-    @v_args(meta=True)
-    def guard(self, meta: Meta, children: list[Any]) -> Clause:
-        return Clause("guard", children[0], Pos.of(meta))
+    def guard(self, kw: Token, value: Node) -> Clause:
+        return Clause("guard", value, _pos(kw))
 
-    @v_args(meta=True)
-    def delay(self, meta: Meta, children: list[Any]) -> Clause:
-        return Clause("delay", children[0], Pos.of(meta))
+    def delay(self, kw: Token, value: Node) -> Clause:
+        return Clause("delay", value, _pos(kw))
 
-    @v_args(meta=True)
-    def priority(self, meta: Meta, children: list[Any]) -> Clause:
-        return Clause("priority", children[0], Pos.of(meta))
+    def priority(self, kw: Token, value: Node) -> Clause:
+        return Clause("priority", value, _pos(kw))
 
-    @v_args(meta=True)
-    def event(self, meta: Meta, children: list[Any]) -> Clause:
-        name, fields = children
-        return Clause("event", (_s(name), fields or ()), Pos.of(meta))
+    def event(self, kw: Token, name: Token, fields: tuple[str, ...] | None) -> Clause:
+        return Clause("event", (_s(name), fields or ()), _pos(kw))
 
     def event_fields(self, *names: Token | None) -> tuple[str, ...]:
         return tuple(_s(n) for n in names if n is not None)
@@ -215,48 +199,48 @@ class ToDSL(_ToAST):
     def arcs(self, *arcs: ArcSpec | Token) -> tuple[ArcSpec, ...]:
         return tuple(a for a in arcs if isinstance(a, ArcSpec))
 
-    @v_args(meta=True)
-    def arc(self, meta: Meta, children: list[Any]) -> ArcSpec:
-        weight, place, inscription = children
-        return ArcSpec(weight, place, inscription, Pos.of(meta))
+    def arc(self, weight: tuple[Node, Pos | None] | None, place: NameRef,
+            inscription: Node | None) -> ArcSpec:
+        if weight is None:
+            return ArcSpec(None, place, inscription, place.pos)
+        node, pos = weight
+        return ArcSpec(node, place, inscription, pos or place.pos)
 
-    def weight_number(self, tok: Token) -> Node:
-        return self.number(tok)
+    def weight_number(self, tok: Token) -> tuple[Node, Pos | None]:
+        return self.number(tok), _pos(tok)
 
-    def weight_name(self, tok: Token) -> Node:
-        return self.name(tok)
+    def weight_name(self, tok: Token) -> tuple[Node, Pos | None]:
+        return self.name(tok), _pos(tok)
 
-    def weight_expr(self, value: Node) -> Node:
-        return value
+    def weight_expr(self, value: Node) -> tuple[Node, Pos | None]:
+        return value, None
 
     def inscription(self, value: Node) -> Node:
         return value
 
-    @v_args(meta=True)
-    def plain_name(self, meta: Meta, children: list[Any]) -> NameRef:
-        base, index = children
-        return NameRef(_s(base), index or (), False, Pos.of(meta))
+    def plain_name(self, base: Token, index: tuple[Node, ...] | None) -> NameRef:
+        return NameRef(_s(base), index or (), False, _pos(base))
 
-    @v_args(meta=True)
-    def quoted_name(self, meta: Meta, children: list[Any]) -> NameRef:
-        text = self.string(children[0])
-        return NameRef(text.value, (), True, Pos.of(meta))  # type: ignore[attr-defined]
+    def quoted_name(self, tok: Token) -> NameRef:
+        text = self.string(tok)
+        assert isinstance(text, Const)
+        return NameRef(text.value, (), True, _pos(tok))
 
     def index(self, *values: Node) -> tuple[Node, ...]:
         return values
 
-    @v_args(meta=True)
-    def annotations(self, meta: Meta, children: list[Any]) -> tuple[Annotation, ...]:
-        return tuple(children)
+    def annotations(self, *items: Annotation) -> tuple[Annotation, ...]:
+        return items
 
-    @v_args(meta=True)
-    def annotation(self, meta: Meta, children: list[Any]) -> Annotation:
-        return Annotation(_s(children[0]), children[1], Pos.of(meta))
+    def annotation(self, key: Token, value: Node) -> Annotation:
+        return Annotation(_s(key), value, _pos(key))
 
-    @v_args(meta=True)
-    def for_block(self, meta: Meta, children: list[Any]) -> ForBlock:
-        var, low, high, *body = children
-        return ForBlock(_s(var), low, high, tuple(b for b in body if b is not None), Pos.of(meta))
+    def for_block(self, kw: Token, var: Token, low: Node, high: Node, *body: Any) -> ForBlock:
+        return ForBlock(_s(var), low, high, tuple(b for b in body if b is not None), _pos(kw))
+
+
+def _pos(tok: Token) -> Pos:
+    return Pos(tok.line or 0, tok.column or 0)
 
 
 def is_tree(value: Any) -> bool:
