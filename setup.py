@@ -1,4 +1,4 @@
-"""Build the optional C kernel of the token game; petrikit works without it (slower)."""
+"""Build the optional C kernels (token game, state space); petrikit works without them."""
 
 from setuptools import Extension, setup
 
@@ -9,6 +9,12 @@ setup(
             ["src/petrikit/core/petri/_tokengame.c"],
             extra_compile_args=["-O3"],
             optional=True,
-        )
+        ),
+        Extension(
+            "petrikit.analysis._statespace",
+            ["src/petrikit/analysis/_statespace.c"],
+            extra_compile_args=["-O3"],
+            optional=True,
+        ),
     ]
 )

@@ -86,7 +86,7 @@ static PyObject *run(PyObject *self, PyObject *args) {
     if (have_trace && get_vec(trace_obj, &trace, 1, "trace") < 0) goto done;
     if (have_trace && trace.len < max_steps) {
         PyErr_SetString(PyExc_ValueError, "trace is shorter than max_steps");
-        PyBuffer_Release(&trace);
+        PyBuffer_Release(&trace.view);
         goto done;
     }
     {
@@ -105,7 +105,7 @@ static PyObject *run(PyObject *self, PyObject *args) {
             free(bits);
             free(gcount);
             PyErr_NoMemory();
-            if (have_trace) PyBuffer_Release(&trace);
+            if (have_trace) PyBuffer_Release(&trace.view);
             goto done;
         }
         Py_BEGIN_ALLOW_THREADS
@@ -153,7 +153,7 @@ static PyObject *run(PyObject *self, PyObject *args) {
         Py_END_ALLOW_THREADS
         free(bits);
         free(gcount);
-        if (have_trace) PyBuffer_Release(&trace);
+        if (have_trace) PyBuffer_Release(&trace.view);
         result = Py_BuildValue("LKi", fired, (unsigned long long)state, status);
     }
 done:
