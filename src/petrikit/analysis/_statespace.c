@@ -2,18 +2,22 @@
  * Breadth-first state-space exploration of place/transition nets.
  *
  * A marking is packed into W 64-bit words: each place owns a bit field
- * (fields never straddle words).  Firing t adds a precomputed word delta to
- * the packed key, which is exact because enabling rules out borrows and the
- * positive changes are checked against their field's maximum first.  When a
- * count would not fit, the kernel stops with status OVERFLOW and names the
- * place; the caller widens that field and starts again ("promotion").
+ * (fields never straddle words, and a one-word key leaves its top bit free).
+ * Firing t adds a precomputed word delta to the packed key, which is exact
+ * because enabling rules out borrows and the positive changes are checked
+ * against their field's maximum first.  When a count would not fit, the kernel
+ * stops with status OVERFLOW and names the place; the caller widens that field
+ * and starts again ("promotion").
  *
- * States are kept in BFS order in one array (W words each); an open-addressing
- * table of 32-bit indices finds duplicates.  Optionally the kernel keeps the
- * edges (CSR: per state an offset, per edge the target and the transition) and
- * the BFS parent of every state (for shortest traces).  No Python object is
- * made per state.  The kernel checks for Ctrl-C and calls a progress callback
- * every few hundred thousand states; both stop it with what it has.
+ * States are kept in BFS order in one array (W words each).  Duplicates are
+ * found with an open-addressing hash table.  For one-word keys (the common
+ * case) the table holds the keys themselves, with the state index beside each
+ * key only when edges or parents are kept, so a lookup touches one cache line;
+ * the table slots of all successors of a state are prefetched before they are
+ * probed.  Optionally the kernel keeps the edges (CSR: per state an offset,
+ * per edge the target and the transition) and the BFS parent of every state.
+ * No Python object is made per state.  Ctrl-C and a progress callback, checked
+ * every so many states, stop it with what it has.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -79,6 +83,14 @@ static int vec_reserve(vec *v, size_t n) {
     return 0;
 }
 
+#define AT(v, type, i) (((type *)(v).data)[i])
+
+static int vec_push_u32(vec *v, uint32_t x) {
+    if (vec_reserve(v, v->len + 1) < 0) return -1;
+    AT(*v, uint32_t, v->len++) = x;
+    return 0;
+}
+
 /* ------------------------------------------------------------ inputs */
 
 typedef struct {
@@ -99,6 +111,25 @@ static int get_ivec(PyObject *obj, ivec *v, const char *name) {
     return 0;
 }
 
+typedef struct {
+    int W;
+    Py_ssize_t n_trans;
+    const int64_t *fword, *fshift, *fmax;
+    const int64_t *in_ptr, *in_place, *in_w;
+    const int64_t *up_ptr, *up_place, *up_val;
+    const uint64_t *delta;
+} Net;
+
+typedef struct {
+    vec states, offsets, targets, labels, parents, via, dead;
+    uint8_t *fired;
+    long long n_edges, overflow_place, expanded, max_states, progress_every;
+    int status, keep_edges, keep_parents;
+    PyObject *progress;
+} Run;
+
+enum { COMPLETE = 0, LIMIT = 1, OVERFLOW = 2, INTERRUPTED = 3, NOMEMORY = 4, PYERROR = 5 };
+
 static inline uint64_t mix(uint64_t h) {
     h ^= h >> 33;
     h *= 0xff51afd7ed558ccdULL;
@@ -114,18 +145,265 @@ static inline uint64_t hash_key(const uint64_t *k, int w) {
     return h;
 }
 
-#define EMPTY 0xFFFFFFFFu
+/* Ctrl-C and the progress callback; returns nonzero to stop. */
+static int check_in(Run *r) {
+    if (PyErr_CheckSignals() < 0) {
+        PyErr_Clear();
+        r->status = INTERRUPTED;
+        return 1;
+    }
+    if (r->progress != Py_None) {
+        PyObject *res = PyObject_CallFunction(r->progress, "nL", (Py_ssize_t)r->states.len,
+                                              r->n_edges);
+        if (!res) {
+            if (PyErr_ExceptionMatches(PyExc_KeyboardInterrupt)) {
+                PyErr_Clear();
+                r->status = INTERRUPTED;
+            } else {
+                r->status = PYERROR;
+            }
+            return 1;
+        }
+        Py_DECREF(res);
+    }
+    return 0;
+}
 
-enum { COMPLETE = 0, LIMIT = 1, OVERFLOW = 2, INTERRUPTED = 3, NOMEMORY = 4 };
+/* Record a new state's parent; 0 on success. */
+static int note_parent(Run *r, size_t s, Py_ssize_t t) {
+    if (!r->keep_parents) return 0;
+    if (vec_push_u32(&r->parents, (uint32_t)s) < 0 || vec_push_u32(&r->via, (uint32_t)t) < 0)
+        return -1;
+    return 0;
+}
+
+static int note_edge(Run *r, uint32_t target, Py_ssize_t t) {
+    r->fired[t] = 1;
+    r->n_edges++;
+    if (!r->keep_edges) return 0;
+    if (vec_push_u32(&r->targets, target) < 0 || vec_push_u32(&r->labels, (uint32_t)t) < 0)
+        return -1;
+    return 0;
+}
+
+static inline int enabled_in(const Net *n, const uint64_t *key, Py_ssize_t t) {
+    for (int64_t a = n->in_ptr[t]; a < n->in_ptr[t + 1]; ++a) {
+        int64_t p = n->in_place[a];
+        uint64_t c = (key[n->fword[p]] >> n->fshift[p]) & (uint64_t)n->fmax[p];
+        if (c < (uint64_t)n->in_w[a]) return 0;
+    }
+    return 1;
+}
+
+static inline int64_t overflows(const Net *n, const uint64_t *key, Py_ssize_t t) {
+    for (int64_t a = n->up_ptr[t]; a < n->up_ptr[t + 1]; ++a) {
+        int64_t p = n->up_place[a];
+        uint64_t c = (key[n->fword[p]] >> n->fshift[p]) & (uint64_t)n->fmax[p];
+        if (c + (uint64_t)n->up_val[a] > (uint64_t)n->fmax[p]) return p;
+    }
+    return -1;
+}
+
+/* ------------------------------------------------------------ one-word keys */
+
+#define NO_KEY 0xFFFFFFFFFFFFFFFFULL
+
+static void run_one_word(const Net *n, Run *r) {
+    const int with_idx = r->keep_edges || r->keep_parents;
+    const size_t S = with_idx ? 16 : 8;   /* slot: key, and index when needed */
+    size_t size = 1 << 12;
+    unsigned char *table = malloc(size * S);
+    uint64_t *succ = malloc(sizeof(uint64_t) * (size_t)(n->n_trans + 1));
+    uint64_t *hv = malloc(sizeof(uint64_t) * (size_t)(n->n_trans + 1));
+    Py_ssize_t *tr = malloc(sizeof(Py_ssize_t) * (size_t)(n->n_trans + 1));
+    size_t next_report = (size_t)r->progress_every;
+    if (!table || !succ || !hv || !tr) { r->status = NOMEMORY; goto done; }
+    for (size_t i = 0; i < size; ++i) *(uint64_t *)(table + i * S) = NO_KEY;
+    {
+        uint64_t k0 = AT(r->states, uint64_t, 0);
+        size_t h = mix(k0) & (size - 1);
+        *(uint64_t *)(table + h * S) = k0;
+        if (with_idx) *(uint32_t *)(table + h * S + 8) = 0;
+    }
+    size_t s = 0;
+    for (; s < r->states.len; ++s) {
+        if (s >= next_report) {
+            next_report += (size_t)r->progress_every;
+            if (check_in(r)) break;
+        }
+        if (r->keep_edges) {
+            if (vec_reserve(&r->offsets, s + 1) < 0) { r->status = NOMEMORY; break; }
+            AT(r->offsets, int64_t, s) = r->n_edges;
+            r->offsets.len = s + 1;
+        }
+        const uint64_t key = AT(r->states, uint64_t, s);
+        size_t mask = size - 1;
+        Py_ssize_t m = 0;
+        for (Py_ssize_t t = 0; t < n->n_trans; ++t) {
+            if (!enabled_in(n, &key, t)) continue;
+            int64_t p = overflows(n, &key, t);
+            if (p >= 0) { r->overflow_place = p; r->status = OVERFLOW; goto done; }
+            succ[m] = key + n->delta[t];
+            hv[m] = mix(succ[m]);
+            tr[m] = t;
+            __builtin_prefetch(table + (hv[m] & mask) * S);
+            ++m;
+        }
+        if (m == 0 && vec_push_u32(&r->dead, (uint32_t)s) < 0) { r->status = NOMEMORY; break; }
+        if (r->keep_edges && (vec_reserve(&r->targets, r->targets.len + (size_t)m) < 0 ||
+                              vec_reserve(&r->labels, r->labels.len + (size_t)m) < 0)) {
+            r->status = NOMEMORY;
+            break;
+        }
+        for (Py_ssize_t i = 0; i < m; ++i) {
+            mask = size - 1;
+            size_t h = hv[i] & mask;
+            uint32_t found = 0xFFFFFFFFu;
+            int hit = 0;
+            for (;;) {
+                uint64_t k = *(uint64_t *)(table + h * S);
+                if (k == NO_KEY) break;
+                if (k == succ[i]) {
+                    hit = 1;
+                    if (with_idx) found = *(uint32_t *)(table + h * S + 8);
+                    break;
+                }
+                h = (h + 1) & mask;
+            }
+            if (!hit) {
+                if ((long long)r->states.len >= r->max_states) { r->status = LIMIT; goto done; }
+                size_t idx = r->states.len;
+                if (vec_reserve(&r->states, idx + 1) < 0) { r->status = NOMEMORY; goto done; }
+                AT(r->states, uint64_t, idx) = succ[i];
+                r->states.len = idx + 1;
+                *(uint64_t *)(table + h * S) = succ[i];
+                if (with_idx) *(uint32_t *)(table + h * S + 8) = (uint32_t)idx;
+                found = (uint32_t)idx;
+                if (note_parent(r, s, tr[i]) < 0) { r->status = NOMEMORY; goto done; }
+                if (r->states.len * 10 > size * 7) { /* keep the load at most 0.7 */
+                    size_t new_size = size * 2;
+                    unsigned char *nt = malloc(new_size * S);
+                    if (!nt) { r->status = NOMEMORY; goto done; }
+                    for (size_t j = 0; j < new_size; ++j) *(uint64_t *)(nt + j * S) = NO_KEY;
+                    for (size_t j = 0; j < size; ++j) {
+                        uint64_t k = *(uint64_t *)(table + j * S);
+                        if (k == NO_KEY) continue;
+                        size_t h2 = mix(k) & (new_size - 1);
+                        while (*(uint64_t *)(nt + h2 * S) != NO_KEY) h2 = (h2 + 1) & (new_size - 1);
+                        memcpy(nt + h2 * S, table + j * S, S);
+                    }
+                    free(table);
+                    table = nt;
+                    size = new_size;
+                }
+            }
+            r->fired[tr[i]] = 1;
+            r->n_edges++;
+            if (r->keep_edges) { /* room reserved above */
+                AT(r->targets, uint32_t, r->targets.len++) = found;
+                AT(r->labels, uint32_t, r->labels.len++) = (uint32_t)tr[i];
+            }
+        }
+    }
+    r->expanded = (long long)s;
+done:
+    free(table);
+    free(succ);
+    free(hv);
+    free(tr);
+}
+
+/* ------------------------------------------------------------ multi-word keys */
+
+static void run_general(const Net *n, Run *r) {
+    const int W = n->W;
+    size_t size = 1 << 12;
+    uint32_t *table = malloc(size * sizeof(uint32_t));
+    uint64_t *succ = malloc(sizeof(uint64_t) * (size_t)W);
+    size_t next_report = (size_t)r->progress_every;
+    const size_t item = r->states.item;
+    if (!table || !succ) { r->status = NOMEMORY; goto done; }
+    memset(table, 0xFF, size * sizeof(uint32_t));
+    table[hash_key((const uint64_t *)r->states.data, W) & (size - 1)] = 0;
+    size_t s = 0;
+    for (; s < r->states.len; ++s) {
+        if (s >= next_report) {
+            next_report += (size_t)r->progress_every;
+            if (check_in(r)) break;
+        }
+        if (r->keep_edges) {
+            if (vec_reserve(&r->offsets, s + 1) < 0) { r->status = NOMEMORY; break; }
+            AT(r->offsets, int64_t, s) = r->n_edges;
+            r->offsets.len = s + 1;
+        }
+        int any = 0;
+        for (Py_ssize_t t = 0; t < n->n_trans; ++t) {
+            const uint64_t *key = (const uint64_t *)(r->states.data + s * item);
+            if (!enabled_in(n, key, t)) continue;
+            any = 1;
+            int64_t p = overflows(n, key, t);
+            if (p >= 0) { r->overflow_place = p; r->status = OVERFLOW; goto done; }
+            for (int w = 0; w < W; ++w) succ[w] = key[w] + n->delta[t * W + w];
+            size_t mask = size - 1, h = hash_key(succ, W) & mask;
+            uint32_t found = 0xFFFFFFFFu;
+            while (table[h] != 0xFFFFFFFFu) {
+                if (memcmp(r->states.data + (size_t)table[h] * item, succ, item) == 0) {
+                    found = table[h];
+                    break;
+                }
+                h = (h + 1) & mask;
+            }
+            if (found == 0xFFFFFFFFu) {
+                if ((long long)r->states.len >= r->max_states) { r->status = LIMIT; goto done; }
+                size_t idx = r->states.len;
+                if (vec_reserve(&r->states, idx + 1) < 0) { r->status = NOMEMORY; goto done; }
+                memcpy(r->states.data + idx * item, succ, item);
+                r->states.len = idx + 1;
+                table[h] = (uint32_t)idx;
+                found = (uint32_t)idx;
+                if (note_parent(r, s, t) < 0) { r->status = NOMEMORY; goto done; }
+                if (r->states.len * 10 > size * 7) {
+                    size_t new_size = size * 2;
+                    uint32_t *nt = malloc(new_size * sizeof(uint32_t));
+                    if (!nt) { r->status = NOMEMORY; goto done; }
+                    memset(nt, 0xFF, new_size * sizeof(uint32_t));
+                    for (size_t i = 0; i < r->states.len; ++i) {
+                        size_t h2 = hash_key((const uint64_t *)(r->states.data + i * item), W) &
+                                    (new_size - 1);
+                        while (nt[h2] != 0xFFFFFFFFu) h2 = (h2 + 1) & (new_size - 1);
+                        nt[h2] = (uint32_t)i;
+                    }
+                    free(table);
+                    table = nt;
+                    size = new_size;
+                }
+            }
+            if (note_edge(r, found, t) < 0) { r->status = NOMEMORY; goto done; }
+        }
+        if (!any && vec_push_u32(&r->dead, (uint32_t)s) < 0) { r->status = NOMEMORY; break; }
+    }
+    r->expanded = (long long)s;
+done:
+    free(table);
+    free(succ);
+}
+
+/* ------------------------------------------------------------ entry point */
+
+static void free_run(Run *r) {
+    free(r->states.data); free(r->offsets.data); free(r->targets.data); free(r->labels.data);
+    free(r->parents.data); free(r->via.data); free(r->dead.data); free(r->fired);
+}
 
 static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
+    (void)self;
     static char *kwlist[] = {"n_words", "field_word", "field_shift", "field_max", "initial",
                              "in_ptr", "in_place", "in_w", "up_ptr", "up_place", "up_val",
                              "delta", "max_states", "keep_edges", "keep_parents",
                              "progress", "progress_every", NULL};
     int n_words, keep_edges, keep_parents;
     long long max_states, progress_every;
-    PyObject *o[12], *progress;
+    PyObject *o[11], *progress;
     if (!PyArg_ParseTupleAndKeywords(args, kw, "iOOOOOOOOOOOLppOL", kwlist, &n_words, &o[0],
                                      &o[1], &o[2], &o[3], &o[4], &o[5], &o[6], &o[7], &o[8],
                                      &o[9], &o[10], &max_states, &keep_edges, &keep_parents,
@@ -139,213 +417,87 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
     PyObject *result = NULL;
     for (; got < 11; ++got)
         if (get_ivec(o[got], &v[got], names[got]) < 0) goto release;
-    if (n_words < 1 || max_states < 1 || max_states > 0xFFFFFFF0LL) {
-        PyErr_SetString(PyExc_ValueError, "bad n_words or max_states");
+    if (n_words < 1 || max_states < 1 || max_states > 0xFFFFFFF0LL || progress_every < 1) {
+        PyErr_SetString(PyExc_ValueError, "bad n_words, max_states or progress_every");
         goto release;
     }
     {
-        const int64_t *fword = v[0].data, *fshift = v[1].data, *fmax = v[2].data;
-        const uint64_t *initial = (const uint64_t *)v[3].data;
-        const int64_t *in_ptr = v[4].data, *in_place = v[5].data, *in_w = v[6].data;
-        const int64_t *up_ptr = v[7].data, *up_place = v[8].data, *up_val = v[9].data;
-        const uint64_t *delta = (const uint64_t *)v[10].data;
-        Py_ssize_t n_trans = v[4].len - 1;
-        const int W = n_words;
-
-        vec states = {NULL, 0, 0, sizeof(uint64_t) * (size_t)W};
-        vec offsets = {NULL, 0, 0, sizeof(int64_t)};
-        vec targets = {NULL, 0, 0, sizeof(uint32_t)};
-        vec labels = {NULL, 0, 0, sizeof(uint32_t)};
-        vec parents = {NULL, 0, 0, sizeof(uint32_t)};
-        vec via = {NULL, 0, 0, sizeof(uint32_t)};
-        vec dead = {NULL, 0, 0, sizeof(uint32_t)};
-        uint8_t *fired = calloc((size_t)(n_trans > 0 ? n_trans : 1), 1);
-        size_t table_size = 1 << 12;
-        uint32_t *table = malloc(table_size * sizeof(uint32_t));
-        uint64_t *succ = malloc(sizeof(uint64_t) * (size_t)W);
-        long long n_edges = 0, overflow_place = -1, expanded = 0;
-        int status = COMPLETE;
-        size_t next_report = (size_t)progress_every;
-        if (!table || !succ || !fired || vec_reserve(&states, 1) < 0) {
-            status = NOMEMORY;
-            goto finish;
-        }
-        memset(table, 0xFF, table_size * sizeof(uint32_t));
-        memcpy(states.data, initial, states.item);
-        states.len = 1;
-        table[hash_key(initial, W) & (table_size - 1)] = 0;
-        if (keep_parents) {
-            if (vec_reserve(&parents, 1) < 0 || vec_reserve(&via, 1) < 0) {
-                status = NOMEMORY;
-                goto finish;
-            }
-            ((uint32_t *)parents.data)[0] = EMPTY;
-            ((uint32_t *)via.data)[0] = EMPTY;
-            parents.len = via.len = 1;
-        }
-        for (size_t s = 0; s < states.len; expanded = (long long)++s) {
-            if (s >= next_report) {
-                next_report += (size_t)progress_every;
-                if (PyErr_CheckSignals() < 0) {
-                    PyErr_Clear();
-                    status = INTERRUPTED;
-                    break;
-                }
-                if (progress != Py_None) {
-                    PyObject *r = PyObject_CallFunction(progress, "nL", (Py_ssize_t)states.len,
-                                                        n_edges);
-                    if (!r) {
-                        if (PyErr_ExceptionMatches(PyExc_KeyboardInterrupt)) {
-                            PyErr_Clear();
-                            status = INTERRUPTED;
-                            break;
-                        }
-                        goto fail;
-                    }
-                    Py_DECREF(r);
-                }
-            }
-            if (keep_edges) {
-                if (vec_reserve(&offsets, s + 1) < 0) { status = NOMEMORY; break; }
-                ((int64_t *)offsets.data)[s] = n_edges;
-                offsets.len = s + 1;
-            }
-            const uint64_t *key = (const uint64_t *)(states.data + s * states.item);
-            int any = 0;
-            for (Py_ssize_t t = 0; t < n_trans; ++t) {
-                int ok = 1;
-                for (int64_t a = in_ptr[t]; a < in_ptr[t + 1]; ++a) {
-                    int64_t p = in_place[a];
-                    uint64_t c = (key[fword[p]] >> fshift[p]) & (uint64_t)fmax[p];
-                    if (c < (uint64_t)in_w[a]) { ok = 0; break; }
-                }
-                if (!ok) continue;
-                any = 1;
-                for (int64_t a = up_ptr[t]; a < up_ptr[t + 1]; ++a) {
-                    int64_t p = up_place[a];
-                    uint64_t c = (key[fword[p]] >> fshift[p]) & (uint64_t)fmax[p];
-                    if (c + (uint64_t)up_val[a] > (uint64_t)fmax[p]) {
-                        overflow_place = p;
-                        status = OVERFLOW;
-                        goto finish;
-                    }
-                }
-                for (int w = 0; w < W; ++w) succ[w] = key[w] + delta[t * W + w];
-                /* look the successor up; insert it if new */
-                size_t mask = table_size - 1, h = hash_key(succ, W) & mask;
-                uint32_t found = EMPTY;
-                while (table[h] != EMPTY) {
-                    const uint64_t *other = (const uint64_t *)(states.data + (size_t)table[h] *
-                                                               states.item);
-                    if (memcmp(other, succ, states.item) == 0) { found = table[h]; break; }
-                    h = (h + 1) & mask;
-                }
-                if (found == EMPTY) {
-                    if ((long long)states.len >= max_states) {
-                        status = LIMIT;
-                        goto finish;
-                    }
-                    size_t idx = states.len;
-                    if (vec_reserve(&states, idx + 1) < 0) { status = NOMEMORY; goto finish; }
-                    key = (const uint64_t *)(states.data + s * states.item); /* may move */
-                    memcpy(states.data + idx * states.item, succ, states.item);
-                    states.len = idx + 1;
-                    table[h] = (uint32_t)idx;
-                    found = (uint32_t)idx;
-                    if (keep_parents) {
-                        if (vec_reserve(&parents, idx + 1) < 0 || vec_reserve(&via, idx + 1) < 0) {
-                            status = NOMEMORY;
-                            goto finish;
-                        }
-                        ((uint32_t *)parents.data)[idx] = (uint32_t)s;
-                        ((uint32_t *)via.data)[idx] = (uint32_t)t;
-                        parents.len = via.len = idx + 1;
-                    }
-                    if (states.len * 10 > table_size * 7) { /* grow the table: load <= 0.7 */
-                        size_t new_size = table_size * 2;
-                        uint32_t *nt = malloc(new_size * sizeof(uint32_t));
-                        if (!nt) { status = NOMEMORY; goto finish; }
-                        memset(nt, 0xFF, new_size * sizeof(uint32_t));
-                        for (size_t i = 0; i < states.len; ++i) {
-                            const uint64_t *k2 = (const uint64_t *)(states.data + i * states.item);
-                            size_t h2 = hash_key(k2, W) & (new_size - 1);
-                            while (nt[h2] != EMPTY) h2 = (h2 + 1) & (new_size - 1);
-                            nt[h2] = (uint32_t)i;
-                        }
-                        free(table);
-                        table = nt;
-                        table_size = new_size;
-                    }
-                }
-                fired[t] = 1;
-                if (keep_edges) {
-                    size_t e = (size_t)n_edges;
-                    if (vec_reserve(&targets, e + 1) < 0 || vec_reserve(&labels, e + 1) < 0) {
-                        status = NOMEMORY;
-                        goto finish;
-                    }
-                    ((uint32_t *)targets.data)[e] = found;
-                    ((uint32_t *)labels.data)[e] = (uint32_t)t;
-                    targets.len = labels.len = e + 1;
-                }
-                ++n_edges;
-            }
-            if (!any) {
-                if (vec_reserve(&dead, dead.len + 1) < 0) { status = NOMEMORY; break; }
-                ((uint32_t *)dead.data)[dead.len++] = (uint32_t)s;
-            }
-        }
-    finish:
-        if (keep_edges) {
-            /* close the CSR: states not expanded (limit, interruption) get no edges */
-            if (vec_reserve(&offsets, states.len + 1) == 0) {
-                for (size_t i = offsets.len; i <= states.len; ++i)
-                    ((int64_t *)offsets.data)[i] = n_edges;
-                offsets.len = states.len + 1;
-            } else {
-                status = NOMEMORY;
-            }
-        }
-        if (status == NOMEMORY) {
-            free(states.data); free(offsets.data); free(targets.data); free(labels.data);
-            free(parents.data); free(via.data); free(dead.data); free(fired); free(table);
-            free(succ);
+        Net net = {n_words, v[4].len - 1, v[0].data, v[1].data, v[2].data, v[4].data,
+                   v[5].data, v[6].data, v[7].data, v[8].data, v[9].data,
+                   (const uint64_t *)v[10].data};
+        Run r;
+        memset(&r, 0, sizeof r);
+        r.states.item = sizeof(uint64_t) * (size_t)n_words;
+        r.offsets.item = sizeof(int64_t);
+        r.targets.item = r.labels.item = r.parents.item = r.via.item = r.dead.item =
+            sizeof(uint32_t);
+        r.overflow_place = -1;
+        r.max_states = max_states;
+        r.progress_every = progress_every;
+        r.keep_edges = keep_edges;
+        r.keep_parents = keep_parents;
+        r.progress = progress;
+        r.fired = calloc((size_t)(net.n_trans > 0 ? net.n_trans : 1), 1);
+        if (!r.fired || vec_reserve(&r.states, 1) < 0) {
+            free_run(&r);
             PyErr_NoMemory();
             goto release;
         }
-        free(table);
-        free(succ);
-        {
-            long long n_states = (long long)states.len;
-            PyObject *st = wrap(states.data, (Py_ssize_t)(states.len * states.item));
-            PyObject *fi = wrap(fired, (Py_ssize_t)n_trans);
-            PyObject *de = wrap(dead.data, (Py_ssize_t)(dead.len * dead.item));
-            PyObject *of = keep_edges ? wrap(offsets.data, (Py_ssize_t)(offsets.len * 8))
-                                      : (free(offsets.data), Py_NewRef(Py_None));
-            PyObject *ta = keep_edges ? wrap(targets.data, (Py_ssize_t)(targets.len * 4))
-                                      : (free(targets.data), Py_NewRef(Py_None));
-            PyObject *la = keep_edges ? wrap(labels.data, (Py_ssize_t)(labels.len * 4))
-                                      : (free(labels.data), Py_NewRef(Py_None));
-            PyObject *pa = keep_parents ? wrap(parents.data, (Py_ssize_t)(parents.len * 4))
-                                        : (free(parents.data), Py_NewRef(Py_None));
-            PyObject *vi = keep_parents ? wrap(via.data, (Py_ssize_t)(via.len * 4))
-                                        : (free(via.data), Py_NewRef(Py_None));
-            if (st && fi && de && of && ta && la && pa && vi)
-                result = Py_BuildValue("{s:i,s:L,s:L,s:L,s:L,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N}",
-                                       "status", status, "states", n_states, "edges", n_edges,
-                                       "expanded", expanded,
-                                       "overflow_place", overflow_place, "keys", st,
-                                       "fired", fi, "dead", de, "offsets", of, "targets", ta,
-                                       "labels", la, "parents", pa, "via", vi);
-            else {
-                Py_XDECREF(st); Py_XDECREF(fi); Py_XDECREF(de); Py_XDECREF(of);
-                Py_XDECREF(ta); Py_XDECREF(la); Py_XDECREF(pa); Py_XDECREF(vi);
+        memcpy(r.states.data, v[3].data, r.states.item);
+        r.states.len = 1;
+        if (keep_parents && (vec_push_u32(&r.parents, 0xFFFFFFFFu) < 0 ||
+                             vec_push_u32(&r.via, 0xFFFFFFFFu) < 0)) {
+            free_run(&r);
+            PyErr_NoMemory();
+            goto release;
+        }
+        if (n_words == 1)
+            run_one_word(&net, &r);
+        else
+            run_general(&net, &r);
+        if (r.status == PYERROR) {
+            free_run(&r);
+            goto release;
+        }
+        if (keep_edges && r.status != NOMEMORY) {
+            /* close the CSR: states not expanded (limit, interruption) get no edges */
+            if (vec_reserve(&r.offsets, r.states.len + 1) == 0) {
+                for (size_t i = r.offsets.len; i <= r.states.len; ++i)
+                    AT(r.offsets, int64_t, i) = r.n_edges;
+                r.offsets.len = r.states.len + 1;
+            } else {
+                r.status = NOMEMORY;
             }
         }
-        goto release;
-    fail:
-        free(states.data); free(offsets.data); free(targets.data); free(labels.data);
-        free(parents.data); free(via.data); free(dead.data); free(fired); free(table); free(succ);
+        if (r.status == NOMEMORY) {
+            free_run(&r);
+            PyErr_NoMemory();
+            goto release;
+        }
+        PyObject *st = wrap(r.states.data, (Py_ssize_t)(r.states.len * r.states.item));
+        PyObject *fi = wrap(r.fired, (Py_ssize_t)net.n_trans);
+        PyObject *de = wrap(r.dead.data, (Py_ssize_t)(r.dead.len * 4));
+        PyObject *of = keep_edges ? wrap(r.offsets.data, (Py_ssize_t)(r.offsets.len * 8))
+                                  : (free(r.offsets.data), Py_NewRef(Py_None));
+        PyObject *ta = keep_edges ? wrap(r.targets.data, (Py_ssize_t)(r.targets.len * 4))
+                                  : (free(r.targets.data), Py_NewRef(Py_None));
+        PyObject *la = keep_edges ? wrap(r.labels.data, (Py_ssize_t)(r.labels.len * 4))
+                                  : (free(r.labels.data), Py_NewRef(Py_None));
+        PyObject *pa = keep_parents ? wrap(r.parents.data, (Py_ssize_t)(r.parents.len * 4))
+                                    : (free(r.parents.data), Py_NewRef(Py_None));
+        PyObject *vi = keep_parents ? wrap(r.via.data, (Py_ssize_t)(r.via.len * 4))
+                                    : (free(r.via.data), Py_NewRef(Py_None));
+        if (st && fi && de && of && ta && la && pa && vi)
+            result = Py_BuildValue("{s:i,s:L,s:L,s:L,s:L,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N}",
+                                   "status", r.status, "states", (long long)r.states.len,
+                                   "edges", r.n_edges, "expanded", r.expanded,
+                                   "overflow_place", r.overflow_place, "keys", st, "fired", fi,
+                                   "dead", de, "offsets", of, "targets", ta, "labels", la,
+                                   "parents", pa, "via", vi);
+        else {
+            Py_XDECREF(st); Py_XDECREF(fi); Py_XDECREF(de); Py_XDECREF(of);
+            Py_XDECREF(ta); Py_XDECREF(la); Py_XDECREF(pa); Py_XDECREF(vi);
+        }
     }
 release:
     for (int i = 0; i < got; ++i) PyBuffer_Release(&v[i].view);
@@ -360,7 +512,7 @@ static PyMethodDef methods[] = {
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_statespace",
                                     "C kernel of petrikit's reachability analysis.", -1,
-                                    methods};
+                                    methods, NULL, NULL, NULL, NULL};
 
 PyMODINIT_FUNC PyInit__statespace(void) {
     if (PyType_Ready(&BufferType) < 0) return NULL;

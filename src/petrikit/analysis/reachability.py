@@ -1,0 +1,474 @@
+"""Reachability graphs: every marking reachable from M0 and the firings between them.
+
+Place/transition nets take a fast path: a C kernel explores breadth first
+over markings packed into 64-bit words (a bit field per place, as wide as the
+place's bound needs; a field that overflows is widened and the exploration
+starts again), with a hash table of state indices and, on request, the edges
+in compressed rows.  Colored nets are explored in Python over canonical
+markings, with one edge per binding.
+
+Time and events are abstracted away: timed and synchronized transitions are
+treated as if they could fire whenever enabled, and priorities are ignored.
+This interleaving semantics contains every behaviour of the runner, so a
+bound or the absence of a deadlock proved here holds for the runner too,
+while a deadlock found here may be one that time or priorities avoid.
+
+Examples
+--------
+>>> from petrikit.dsl import parse_net
+>>> net = parse_net("place a = 2\\nplace b\\ntransition t : a -> b\\ntransition u : b -> a")
+>>> g = reachability_graph(net)
+>>> g.complete, g.n_states, g.n_edges
+(True, 3, 4)
+>>> g.counts().tolist()
+[[2, 0], [1, 1], [0, 2]]
+>>> g.max_tokens_in_place, g.max_tokens_per_marking
+(2, 2)
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from petrikit.core.petri.marking import Marking
+from petrikit.core.petri.net import Net
+from petrikit.core.petri.semantics import Binding, _fire_colored, _iter_bindings
+from petrikit.errors import PetriError
+
+try:  # the C kernel; without it the pure-Python explorer below is used
+    from petrikit.analysis import _statespace  # type: ignore[attr-defined]
+except ImportError:  # pragma: no cover - exercised only where the build failed
+    _statespace = None
+
+__all__ = ["DEFAULT_MAX_STATES", "AnalysisError", "ReachabilityGraph", "reachability_graph"]
+
+DEFAULT_MAX_STATES = 10_000_000
+Progress = Callable[[int, int], object]
+Reason = Literal["complete", "max_states", "interrupted"]
+_STATUS: dict[int, Reason] = {0: "complete", 1: "max_states", 3: "interrupted"}
+
+
+class AnalysisError(PetriError):
+    """An analysis cannot be carried out on this net (or within its limits)."""
+
+
+@dataclass
+class _Layout:
+    """Where each place's bit field lives in the packed key."""
+
+    word: npt.NDArray[np.int64]
+    shift: npt.NDArray[np.int64]
+    width: list[int]
+    n_words: int
+
+    @property
+    def maximum(self) -> npt.NDArray[np.int64]:
+        return np.array([(1 << w) - 1 for w in self.width], dtype=np.uint64).view(np.int64)
+
+    @classmethod
+    def pack(cls, widths: list[int]) -> _Layout:
+        word, shift = [], []
+        w, used = 0, 0
+        for width in widths:
+            if used + width > 63:  # a one-word key keeps its top bit free (no key is ~0)
+                w, used = w + 1, 0
+            word.append(w)
+            shift.append(used)
+            used += width
+        return cls(np.array(word, dtype=np.int64), np.array(shift, dtype=np.int64),
+                   list(widths), w + 1 if widths else 1)
+
+    def encode(self, counts: Sequence[int]) -> npt.NDArray[np.uint64]:
+        key = [0] * self.n_words
+        for p, c in enumerate(counts):
+            key[int(self.word[p])] |= int(c) << int(self.shift[p])
+        return np.array(key, dtype=np.uint64)
+
+
+@dataclass
+class ReachabilityGraph:
+    """The explored state space.
+
+    States are numbered in breadth-first order from the initial marking (0),
+    so state ``i`` is at least as far from M0 as every state before it.
+    ``complete`` is False when the exploration stopped early (``reason`` says
+    why: ``max_states`` or ``interrupted``); then only the first ``expanded``
+    states have all their edges.  ``n_edges`` counts firings: one per state
+    and enabled transition (per binding, for colored nets).
+    """
+
+    net: Net
+    complete: bool
+    reason: Reason
+    n_states: int
+    n_edges: int
+    expanded: int
+    seconds: float
+    fired: npt.NDArray[np.bool_]                     # transitions that occur on some edge
+    dead: npt.NDArray[np.int64]                      # states with no enabled transition
+    offsets: npt.NDArray[np.int64] | None = None     # CSR: edges of state i are offsets[i]:[i+1]
+    targets: npt.NDArray[np.int64] | None = None
+    labels: npt.NDArray[np.int64] | None = None      # transition index of each edge
+    parents: npt.NDArray[np.int64] | None = None     # BFS parent (-1 for M0)
+    via: npt.NDArray[np.int64] | None = None         # transition from the parent
+    edge_bindings: list[Binding] | None = None       # colored nets: binding of each edge
+    _keys: npt.NDArray[np.uint64] | None = None
+    _layout: _Layout | None = None
+    _markings: list[Marking] | None = None
+    _stats: dict[str, int] = field(default_factory=dict)
+
+    # ------------------------------------------------------------ states
+
+    def counts(self, start: int = 0, stop: int | None = None) -> npt.NDArray[np.int64]:
+        """Token counts of states ``start:stop``, one row per state (``int64``)."""
+        stop = self.n_states if stop is None else min(stop, self.n_states)
+        if self._markings is not None:
+            rows = [m.counts for m in self._markings[start:stop]]
+            return np.array(rows, dtype=np.int64).reshape(len(rows), len(self.net.places))
+        assert self._keys is not None and self._layout is not None
+        keys = self._keys[start:stop]
+        lay = self._layout
+        out = np.empty((len(keys), len(self.net.places)), dtype=np.int64)
+        for p in range(len(self.net.places)):
+            column = keys[:, lay.word[p]] >> np.uint64(lay.shift[p])
+            out[:, p] = (column & np.uint64((1 << lay.width[p]) - 1)).astype(np.int64)
+        return out
+
+    def marking(self, index: int) -> Marking:
+        """The marking of state ``index``."""
+        if not 0 <= index < self.n_states:
+            raise IndexError(f"state {index} is out of range 0..{self.n_states - 1}")
+        if self._markings is not None:
+            return self._markings[index]
+        counts = self.counts(index, index + 1)[0]
+        counts.flags.writeable = False
+        return Marking._trusted(self.net.place_names, counts, None)
+
+    def index_of(self, marking: Marking) -> int | None:
+        """The state number of ``marking``, or None when it was not reached."""
+        if self._markings is not None:
+            if "index" not in self._stats:
+                self._index = {m: i for i, m in enumerate(self._markings)}
+                self._stats["index"] = 1
+            return self._index.get(marking)
+        assert self._keys is not None and self._layout is not None
+        if any(c > (1 << w) - 1 for c, w in zip(marking.counts.tolist(), self._layout.width,
+                                                 strict=True)):
+            return None
+        key = self._layout.encode(marking.counts.tolist())
+        matches = np.flatnonzero((self._keys == key).all(axis=1))
+        return int(matches[0]) if len(matches) else None
+
+    def _bound_stats(self) -> None:
+        if "max_place" in self._stats:
+            return
+        best_place = np.zeros(len(self.net.places), dtype=np.int64)
+        best_total = 0
+        chunk = 1 << 20
+        for start in range(0, self.n_states, chunk):
+            block = self.counts(start, start + chunk)
+            if len(block):
+                best_place = np.maximum(best_place, block.max(axis=0))
+                best_total = max(best_total, int(block.sum(axis=1).max()))
+        self._place_max = best_place
+        self._stats["max_place"] = int(best_place.max()) if len(best_place) else 0
+        self._stats["max_total"] = best_total
+
+    @property
+    def place_maxima(self) -> npt.NDArray[np.int64]:
+        """Per place, the most tokens it holds in an explored state."""
+        self._bound_stats()
+        return self._place_max
+
+    @property
+    def max_tokens_in_place(self) -> int:
+        self._bound_stats()
+        return self._stats["max_place"]
+
+    @property
+    def max_tokens_per_marking(self) -> int:
+        self._bound_stats()
+        return self._stats["max_total"]
+
+    # ------------------------------------------------------------ edges
+
+    def has_edges(self) -> bool:
+        return self.offsets is not None
+
+    def _need_edges(self) -> None:
+        if self.offsets is None:
+            raise AnalysisError("this graph was explored without edges (edges=False)")
+
+    def successors(self, index: int) -> list[tuple[str, int]]:
+        """``(transition name, target state)`` for every firing from state ``index``."""
+        self._need_edges()
+        assert self.offsets is not None and self.targets is not None and self.labels is not None
+        names = self.net.transition_names
+        lo, hi = int(self.offsets[index]), int(self.offsets[index + 1])
+        return [(names[int(t)], int(j)) for t, j in
+                zip(self.labels[lo:hi].tolist(), self.targets[lo:hi].tolist(), strict=True)]
+
+    def adjacency(self) -> Any:
+        """The graph as a scipy sparse CSR matrix (states x states, 1 per edge)."""
+        import scipy.sparse as sp
+
+        self._need_edges()
+        assert self.offsets is not None and self.targets is not None
+        data = np.ones(len(self.targets), dtype=np.int8)
+        return sp.csr_array((data, self.targets, self.offsets),
+                            shape=(self.n_states, self.n_states))
+
+    def trace_to(self, index: int) -> list[str]:
+        """A shortest firing sequence (transition names) from M0 to state ``index``."""
+        if self.parents is None or self.via is None:
+            raise AnalysisError("this graph was explored without parents (parents=False)")
+        names = self.net.transition_names
+        out: list[str] = []
+        i = index
+        while i > 0:
+            out.append(names[int(self.via[i])])
+            i = int(self.parents[i])
+        return out[::-1]
+
+    def trace_bindings_to(self, index: int) -> list[tuple[str, Binding | None]]:
+        """Like :meth:`trace_to`, with the binding of each firing (colored nets)."""
+        names = self.trace_to(index)
+        if self.edge_bindings is None:
+            return [(n, None) for n in names]
+        assert self.parents is not None and self._markings is not None
+        path = []
+        i = index
+        while i > 0:
+            path.append(i)
+            i = int(self.parents[i])
+        out: list[tuple[str, Binding | None]] = []
+        for name, state in zip(names, path[::-1], strict=True):
+            out.append((name, self._parent_binding[state]))
+        return out
+
+    def __repr__(self) -> str:
+        flag = "complete" if self.complete else f"incomplete ({self.reason})"
+        return (f"<ReachabilityGraph of {self.net.name!r}: {self.n_states:,} states, "
+                f"{self.n_edges:,} edges, {flag}>")
+
+
+# ---------------------------------------------------------------- exploration
+
+
+def _initial_widths(net: Net, bounds: list[int | None] | None) -> list[int]:
+    m0 = net.initial_marking.counts.tolist()
+    widths = []
+    for p, count in enumerate(m0):
+        bound = bounds[p] if bounds is not None else None
+        top = max(bound if bound is not None else 0, count)
+        widths.append(max(1, top.bit_length()) if bound is not None else
+                      max(4, (count + 1).bit_length() + 1))
+    return widths
+
+
+def _tables(net: Net, layout: _Layout) -> dict[str, npt.NDArray[np.int64]]:
+    in_ptr, in_place, in_w = [0], [], []
+    up_ptr, up_place, up_val = [0], [], []
+    delta = np.zeros((len(net.transitions), layout.n_words), dtype=np.uint64)
+    mask = (1 << 64) - 1
+    for ct in net._compiled:
+        change: dict[int, int] = {}
+        for p, w in ct.inputs_plain:
+            in_place.append(p)
+            in_w.append(w)
+            change[p] = change.get(p, 0) - w
+        for p, w in ct.outputs_plain:
+            change[p] = change.get(p, 0) + w
+        in_ptr.append(len(in_place))
+        words = [0] * layout.n_words
+        for p, d in change.items():
+            if d > 0:
+                up_place.append(p)
+                up_val.append(d)
+            words[int(layout.word[p])] = (words[int(layout.word[p])]
+                                          + (d << int(layout.shift[p]))) & mask
+        up_ptr.append(len(up_place))
+        delta[ct.index] = words
+    as64 = lambda xs: np.array(xs, dtype=np.int64)  # noqa: E731
+    return {"in_ptr": as64(in_ptr), "in_place": as64(in_place), "in_w": as64(in_w),
+            "up_ptr": as64(up_ptr), "up_place": as64(up_place), "up_val": as64(up_val),
+            "delta": np.ascontiguousarray(delta.reshape(-1)).view(np.int64)}
+
+
+def reachability_graph(net: Net, *, max_states: int = DEFAULT_MAX_STATES, edges: bool = True,
+                       parents: bool = True, progress: Progress | None = None,
+                       bounds: list[int | None] | None = None) -> ReachabilityGraph:
+    """Explore every marking reachable from ``net.initial_marking``.
+
+    Parameters
+    ----------
+    max_states:
+        Stop (``complete=False``, ``reason="max_states"``) rather than exceed this.
+    edges:
+        Keep the edges (needed for liveness, reversibility, ``successors``);
+        without them only states are kept, the cheapest way to count.
+    parents:
+        Keep each state's BFS parent, for shortest traces (``trace_to``).
+    progress:
+        Called now and then as ``progress(states, edges)``; raising
+        ``KeyboardInterrupt`` in it (or pressing Ctrl-C) stops the
+        exploration and returns what was found (``reason="interrupted"``).
+    bounds:
+        Known upper bounds per place (``None`` where unknown), to size the
+        packed fields; by default state-equation bounds are computed for nets
+        of up to 300 places.
+
+    Raises
+    ------
+    AnalysisError
+        For transitions whose outputs depend on event payloads.
+    """
+    if isinstance(max_states, bool) or not isinstance(max_states, int) or max_states < 1:
+        raise AnalysisError(f"max_states must be a whole number >= 1, got {max_states!r}")
+    if net.is_plain and _statespace is not None and max_states < 0xFFFFFFF0:
+        return _explore_packed(net, max_states=max_states, edges=edges, parents=parents,
+                               progress=progress, bounds=bounds)
+    return _explore_objects(net, max_states=max_states, edges=edges, parents=parents,
+                            progress=progress)
+
+
+def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
+                    progress: Progress | None,
+                    bounds: list[int | None] | None) -> ReachabilityGraph:
+    if bounds is None and len(net.places) <= 300:
+        from petrikit.analysis.structural import state_equation_bounds
+
+        bounds = state_equation_bounds(net)
+    widths = _initial_widths(net, bounds)
+    started = time.perf_counter()
+    while True:
+        layout = _Layout.pack(widths)
+        tables = _tables(net, layout)
+        initial = layout.encode(net.initial_marking.counts.tolist()).view(np.int64)
+        out = _statespace.explore(
+            n_words=layout.n_words, field_word=layout.word, field_shift=layout.shift,
+            field_max=layout.maximum, initial=initial, max_states=max_states,
+            keep_edges=edges, keep_parents=parents,
+            progress=progress, progress_every=1 << 18, **tables)
+        if out["status"] == 4:  # pragma: no cover - the kernel raised MemoryError instead
+            raise MemoryError("state space exploration ran out of memory")
+        if out["status"] != 2:
+            break
+        p = int(out["overflow_place"])
+        if widths[p] >= 63:
+            raise AnalysisError(f"place {net.place_names[p]!r} would hold more than 2**63 - 1 "
+                                "tokens")
+        widths[p] = min(63, widths[p] * 2)       # promote the field and start again
+    n = int(out["states"])
+    keys = np.frombuffer(out["keys"], dtype=np.uint64).reshape(n, layout.n_words)
+
+    def arr(name: str, dtype: Any) -> npt.NDArray[np.int64] | None:
+        buf = out[name]
+        return None if buf is None else np.frombuffer(buf, dtype=dtype)
+
+    reason = _STATUS[int(out["status"])]
+    parents_arr = arr("parents", np.uint32)
+    par = None
+    if parents_arr is not None:
+        par = parents_arr.astype(np.int64)
+        par[0] = -1
+    return ReachabilityGraph(
+        net=net, complete=reason == "complete", reason=reason, n_states=n,
+        n_edges=int(out["edges"]), expanded=int(out["expanded"]),
+        seconds=time.perf_counter() - started,
+        fired=np.frombuffer(out["fired"], dtype=np.uint8).astype(bool),
+        dead=np.frombuffer(out["dead"], dtype=np.uint32).astype(np.int64),
+        offsets=arr("offsets", np.int64), targets=arr("targets", np.uint32),
+        labels=arr("labels", np.uint32), parents=par, via=arr("via", np.uint32),
+        _keys=keys, _layout=layout)
+
+
+def _explore_objects(net: Net, *, max_states: int, edges: bool, parents: bool,
+                     progress: Progress | None) -> ReachabilityGraph:
+    """Breadth-first search over Marking objects (colored nets, or no C kernel)."""
+    for ct in net._compiled:
+        if ct.fields:
+            raise AnalysisError(
+                f"transition {ct.name!r} binds the event fields {', '.join(ct.fields)}: its "
+                "firings depend on payload values, which the state space cannot enumerate")
+    started = time.perf_counter()
+    m0 = net.initial_marking
+    markings = [m0]
+    index = {m0: 0}
+    offsets: list[int] = []
+    targets: list[int] = []
+    labels: list[int] = []
+    bindings_of: list[Binding] = []
+    par: list[int] = [-1]
+    via: list[int] = [-1]
+    parent_binding: list[Binding | None] = [None]
+    fired = np.zeros(len(net.transitions), dtype=bool)
+    dead: list[int] = []
+    n_edges = 0
+    reason: Reason = "complete"
+    expanded = 0
+    next_report = 1 << 14
+    compiled = net._compiled
+    try:
+        for s in range(max_states + 1):
+            if s >= len(markings):
+                break
+            if s >= next_report:
+                next_report += 1 << 14
+                if progress is not None:
+                    progress(len(markings), n_edges)
+            m = markings[s]
+            offsets.append(n_edges)
+            any_enabled = False
+            stop = False
+            for ct in compiled:
+                for b in _iter_bindings(net, m, ct, None):
+                    any_enabled = True
+                    m2 = _fire_colored(net, m, ct, b)
+                    j = index.get(m2)
+                    if j is None:
+                        if len(markings) >= max_states:
+                            reason = "max_states"
+                            stop = True
+                            break
+                        j = len(markings)
+                        index[m2] = j
+                        markings.append(m2)
+                        par.append(s)
+                        via.append(ct.index)
+                        parent_binding.append(b)
+                    fired[ct.index] = True
+                    if edges:
+                        targets.append(j)
+                        labels.append(ct.index)
+                        bindings_of.append(b)
+                    n_edges += 1
+                if stop:
+                    break
+            if stop:
+                break
+            if not any_enabled:
+                dead.append(s)
+            expanded = s + 1
+    except KeyboardInterrupt:
+        reason = "interrupted"
+    n = len(markings)
+    offsets = offsets[:expanded] + [n_edges] * (n - expanded + 1)
+    graph = ReachabilityGraph(
+        net=net, complete=reason == "complete", reason=reason, n_states=n, n_edges=n_edges,
+        expanded=expanded, seconds=time.perf_counter() - started, fired=fired,
+        dead=np.array(dead, dtype=np.int64),
+        offsets=np.array(offsets, dtype=np.int64) if edges else None,
+        targets=np.array(targets, dtype=np.int64) if edges else None,
+        labels=np.array(labels, dtype=np.int64) if edges else None,
+        parents=np.array(par, dtype=np.int64) if parents else None,
+        via=np.array(via, dtype=np.int64) if parents else None,
+        edge_bindings=bindings_of if edges else None, _markings=markings)
+    graph._parent_binding = parent_binding  # type: ignore[attr-defined]
+    return graph
