@@ -1,0 +1,82 @@
+"""Analysis as free functions over a Net: state spaces, coverability, boundedness,
+invariants, behavioural properties.
+
+>>> from petrikit.dsl import parse_net
+>>> net = parse_net("place a = 1\\nplace b\\ntransition t : a -> b")
+>>> reachability_graph(net).n_states, is_bounded(net), p_invariants(net)
+(2, True, [(1, 1)])
+"""
+
+from petrikit.analysis.boundedness import (
+    BoundednessReport,
+    PlaceBound,
+    Witness,
+    boundedness,
+    is_bounded,
+    is_k_bounded,
+    is_safe,
+    place_bounds,
+)
+from petrikit.analysis.coverability import (
+    OMEGA,
+    CoverabilitySet,
+    KarpMillerTree,
+    karp_miller,
+    minimal_coverability_set,
+)
+from petrikit.analysis.invariants import (
+    p_invariant_basis,
+    p_invariants,
+    t_invariant_basis,
+    t_invariants,
+)
+from petrikit.analysis.properties import (
+    BehaviourReport,
+    analyse,
+    deadlocks,
+    shortest_sequence,
+    strongly_connected,
+)
+from petrikit.analysis.reachability import (
+    DEFAULT_MAX_STATES,
+    AnalysisError,
+    ReachabilityGraph,
+    reachability_graph,
+)
+from petrikit.analysis.structural import (
+    StructuralResult,
+    state_equation_bounds,
+    structural_boundedness,
+)
+
+__all__ = [
+    "DEFAULT_MAX_STATES",
+    "OMEGA",
+    "AnalysisError",
+    "BehaviourReport",
+    "BoundednessReport",
+    "CoverabilitySet",
+    "KarpMillerTree",
+    "PlaceBound",
+    "ReachabilityGraph",
+    "StructuralResult",
+    "Witness",
+    "analyse",
+    "boundedness",
+    "deadlocks",
+    "is_bounded",
+    "is_k_bounded",
+    "is_safe",
+    "karp_miller",
+    "minimal_coverability_set",
+    "p_invariant_basis",
+    "p_invariants",
+    "place_bounds",
+    "reachability_graph",
+    "shortest_sequence",
+    "state_equation_bounds",
+    "strongly_connected",
+    "structural_boundedness",
+    "t_invariant_basis",
+    "t_invariants",
+]
