@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import pathlib
 import sys
+import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -280,6 +282,192 @@ def convert(file: str, to: str, output: str | None, defines: tuple[str, ...]) ->
         click.echo(text, nl=False)
         return
     save(net, output, to=to)
+
+
+# ---------------------------------------------------------------- analysis
+
+
+class _Progress:
+    """A rich progress line (states, rate, memory) shown once a run passes a second."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.enabled = enabled
+        self.started = time.perf_counter()
+        self.display: Any = None
+        self.task: Any = None
+
+    def __call__(self, states: int, edges: int) -> None:
+        if not self.enabled:
+            return
+        elapsed = time.perf_counter() - self.started
+        if self.display is None:
+            if elapsed < 1.0:
+                return
+            from rich.console import Console
+            from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+            self.display = Progress(SpinnerColumn(), TextColumn("{task.description}"),
+                                    TimeElapsedColumn(), console=Console(stderr=True),
+                                    transient=True)
+            self.display.start()
+            self.task = self.display.add_task("exploring")
+        rate = states / elapsed if elapsed > 0 else 0.0
+        self.display.update(self.task, description=(
+            f"exploring: {states:,} states, {edges:,} edges, {rate:,.0f} states/s, "
+            f"{_memory_mb():,.0f} MB"))
+
+    def close(self) -> None:
+        if self.display is not None:
+            self.display.stop()
+
+
+def _memory_mb() -> float:
+    try:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+    except (OSError, ValueError, IndexError):  # pragma: no cover - not Linux
+        import resource
+
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+_REQUIRABLE = ("bounded", "safe", "deadlock-free", "quasi-live", "live", "reversible")
+
+
+def _requirements(text: str | None) -> list[str]:
+    if not text:
+        return []
+    wanted = [w.strip() for w in text.split(",") if w.strip()]
+    unknown = [w for w in wanted if w not in _REQUIRABLE]
+    if unknown:
+        raise click.BadParameter(f"unknown property {unknown[0]!r}; choose from "
+                                 f"{', '.join(_REQUIRABLE)}", param_hint="--require")
+    return wanted
+
+
+def _yes_no(value: bool | None) -> str:
+    return "not decided" if value is None else ("yes" if value else "no")
+
+
+@cli.command()
+@click.argument("file", type=_FILE)
+@click.option("--json", "as_json", is_flag=True, help="One JSON object (see docs/analysis.md).")
+@click.option("--max-states", type=click.IntRange(min=1), default=10_000_000, show_default=True,
+              help="Explore at most this many states.")
+@click.option("--require", "require", default=None, metavar="PROPS",
+              help="Exit 1 unless these hold, e.g. bounded,safe,deadlock-free,live "
+                   "(also quasi-live, reversible).")
+@_define_option
+def check(file: str, as_json: bool, max_states: int, require: str | None,
+          defines: tuple[str, ...]) -> None:
+    """Analyse a net: boundedness with witnesses, deadlocks, liveness, invariants."""
+    from petrikit.analysis.report import check as run_check
+
+    wanted = _requirements(require)
+    net = _load(file, defines)
+    progress = _Progress(not as_json and sys.stderr.isatty())
+    try:
+        report = run_check(net, max_states=max_states, progress=progress)
+    finally:
+        progress.close()
+    data = report.to_json()
+    if as_json:
+        click.echo(json.dumps(data))
+    else:
+        _print_check(report, data)
+    failed = [w for w in wanted if data[w.replace("-", "_")] is not True]
+    if failed:
+        shown = ", ".join(f"{w} ({_yes_no(data[w.replace('-', '_')])})" for w in failed)
+        raise Finding(f"required propert{'y' if len(failed) == 1 else 'ies'} not shown: {shown}")
+
+
+def _print_check(report: Any, data: dict[str, Any]) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    net = report.net
+    console.print(f"[bold]{net.name}[/]: {len(net.places)} places, {len(net.transitions)} "
+                  f"transitions, {len(net.arcs)} arcs")
+    space = data["state_space"]
+    if space is not None:
+        flag = "complete" if space["complete"] else f"incomplete ({space['reason']})"
+        most = "at most" if space["complete"] else "the explored states hold up to"
+        console.print(f"state space: {space['states']:,} states, {space['edges']:,} edges, "
+                      f"{flag}, {space['seconds']:.2f} s; {most} "
+                      f"{space['max_tokens_in_place']} tokens in a place, "
+                      f"{space['max_tokens_per_marking']} in a marking")
+    table = Table("place", "bound", "how it is known")
+    for p in report.bounds.places:
+        bound = "unbounded" if p.decided and p.bound is None else (
+            "?" if p.bound is None else str(p.bound) + ("" if p.exact else " (at most)"))
+        table.add_row(p.place, bound, p.method)
+    console.print(table)
+    for p in report.bounds.places:
+        if p.witness is not None:
+            w = p.witness
+            console.print(f"witness that {p.place} is unbounded: fire "
+                          f"[{' '.join(w.prefix) or 'nothing'}] from M0, then repeat "
+                          f"[{' '.join(w.pump)}]: each round adds "
+                          f"{w.after.get(p.place, 0) - w.before.get(p.place, 0)} token(s)")
+    lines = [("bounded", data["bounded"]), ("safe", data["safe"]),
+             ("deadlock-free", data["deadlock_free"]), ("quasi-live", data["quasi_live"]),
+             ("live", data["live"]), ("reversible", data["reversible"])]
+    console.print("  ".join(f"{name}: {_yes_no(v)}" for name, v in lines))
+    if data["deadlock"]:
+        d = data["deadlock"]
+        console.print(f"deadlock ({d['count']} in all), shortest trace: "
+                      f"{' '.join(d['trace']) or '(M0 itself)'} -> {d['marking']}")
+    if data["not_live"]:
+        console.print(f"not live: {', '.join(data['not_live'][:10])}"
+                      + (" ..." if len(data["not_live"]) > 10 else ""))
+    if data["dead_transitions"]:
+        console.print(f"never fire: {', '.join(data['dead_transitions'][:10])}")
+    inv = data["invariants"]
+    if inv.get("p") is not None:
+        console.print(f"invariants: {inv['p']} minimal P-invariants (cover every place: "
+                      f"{_yes_no(inv['p_covered'])}), {inv['t']} minimal T-invariants "
+                      f"(cover every transition: {_yes_no(inv['t_covered'])})")
+
+
+@cli.command()
+@click.argument("file", type=_FILE)
+@click.option("--json", "as_json", is_flag=True, help="Print the state_space object as JSON.")
+@click.option("--no-edges", is_flag=True, help="Keep states only: the cheapest way to count.")
+@click.option("--max-states", type=click.IntRange(min=1), default=10_000_000, show_default=True)
+@click.option("--dot", "dot_file", type=click.Path(dir_okay=False, path_type=str), default=None,
+              help="Write the reachability graph as DOT to this file.")
+@_define_option
+def reach(file: str, as_json: bool, no_edges: bool, max_states: int, dot_file: str | None,
+          defines: tuple[str, ...]) -> None:
+    """Explore the reachability graph and report its size."""
+    from petrikit.analysis.reachability import reachability_graph
+    from petrikit.analysis.report import state_space_summary
+
+    if dot_file and no_edges:
+        raise click.UsageError("--dot needs the edges; drop --no-edges")
+    net = _load(file, defines)
+    progress = _Progress(not as_json and sys.stderr.isatty())
+    try:
+        graph = reachability_graph(net, max_states=max_states, edges=not no_edges,
+                                   parents=False, progress=progress)
+    finally:
+        progress.close()
+    summary = state_space_summary(graph)
+    if dot_file:
+        from petrikit.io.dot import graph_to_dot
+
+        pathlib.Path(dot_file).write_text(graph_to_dot(graph), encoding="utf-8")
+    if as_json:
+        click.echo(json.dumps(summary))
+        return
+    flag = "complete" if graph.complete else f"incomplete ({graph.reason})"
+    rate = graph.n_states / graph.seconds if graph.seconds else 0.0
+    most = "at most" if graph.complete else "the explored states hold up to"
+    click.echo(f"{net.name}: {graph.n_states:,} states, {graph.n_edges:,} edges, {flag}, "
+               f"{graph.seconds:.3f} s ({rate:,.0f} states/s); {most} "
+               f"{graph.max_tokens_in_place} tokens in a place, "
+               f"{graph.max_tokens_per_marking} in a marking")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -218,6 +218,16 @@ def _witnesses(net: Net, wanted: set[int], *, budget: int) -> dict[int, Witness]
     return found
 
 
+def _colored_lp(net: Net, started: float, note: str) -> BoundednessReport:
+    """Colored nets whose arcs move fixed token numbers: bound the counts by LP."""
+    bounds = state_equation_bounds(net)     # [None, ...] unless net.counts_exact
+    places = [PlaceBound(p, b, False, "state equation (LP, token counts), upper bound")
+              if b is not None else PlaceBound(p, None, False, "not decided", decided=False)
+              for p, b in zip(net.place_names, bounds, strict=True)]
+    methods = [note] + (["state equation (LP)"] if any(b is not None for b in bounds) else [])
+    return BoundednessReport(net, places, time.perf_counter() - started, methods)
+
+
 def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
                 max_nodes: int = 2_000_000, witness_budget: int = 200_000,
                 check_attained: bool = True) -> BoundednessReport:
@@ -231,6 +241,8 @@ def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
                                        for p, b in zip(names, maxima, strict=True)],
                                  time.perf_counter() - started, ["state space"])
     if not net.is_plain:
+        if graph is not None and not graph.complete:
+            return _colored_lp(net, started, f"state space (incomplete: {graph.reason})")
         if graph is None:
             from petrikit.analysis.reachability import reachability_graph
 
@@ -240,9 +252,7 @@ def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
             return BoundednessReport(net, [PlaceBound(p, int(b), True, "state space")
                                            for p, b in zip(names, maxima, strict=True)],
                                      time.perf_counter() - started, ["state space"])
-        return BoundednessReport(net, [PlaceBound(p, None, False, "not decided", decided=False)
-                                       for p in names], time.perf_counter() - started,
-                                 ["state space (incomplete)"])
+        return _colored_lp(net, started, f"state space (incomplete: {graph.reason})")
     methods: list[str] = []
     bound: list[int | None] = [None] * n
     how: list[str] = [""] * n

@@ -10,12 +10,13 @@ from __future__ import annotations
 import pathlib
 import shutil
 import subprocess
+from typing import Any
 
 from petrikit.core.petri.colors import Multiset
 from petrikit.core.petri.net import Net
 from petrikit.errors import InterchangeError
 
-__all__ = ["GRAPHVIZ_HINT", "render", "to_dot"]
+__all__ = ["GRAPHVIZ_HINT", "graph_to_dot", "render", "to_dot"]
 
 GRAPHVIZ_HINT = ("Graphviz's 'dot' program is not installed, so petrikit cannot draw SVG or "
                  "PNG; install Graphviz (e.g. 'apt-get install graphviz') or write DOT with "
@@ -92,3 +93,25 @@ def render(net: Net, path: str | pathlib.Path, *, fmt: str = "svg") -> None:
         raise InterchangeError(f"Graphviz failed: {err}") from None
     if result.returncode != 0:
         raise InterchangeError(f"Graphviz failed: {result.stderr.strip() or result.returncode}")
+
+
+def graph_to_dot(graph: Any) -> str:
+    """A reachability graph as DOT: states labelled by their non-empty places."""
+    net = graph.net
+    lines = [f"digraph {_quote(net.name + ' (reachability)')} {{",
+             '  node [shape=box, fontname="Helvetica", fontsize=10];',
+             '  edge [fontname="Helvetica", fontsize=9];']
+    names = net.place_names
+    for i in range(graph.n_states):
+        counts = graph.marking(i).to_dict(skip_empty=True)
+        label = " ".join(f"{k}={v}" if not isinstance(v, dict) else
+                         f"{k}{{{', '.join(f'{n}x{val}' for val, n in v.items())}}}"
+                         for k, v in counts.items()) or "(empty)"
+        extra = ", peripheries=2" if i == 0 else ""
+        lines.append(f"  s{i} [label={_quote(_short(label))}{extra}];")
+    del names
+    for i in range(graph.n_states):
+        for t, j in graph.successors(i):
+            lines.append(f"  s{i} -> s{j} [label={_quote(t)}];")
+    lines.append("}")
+    return "\n".join(lines) + "\n"
