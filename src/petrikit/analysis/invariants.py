@@ -65,12 +65,8 @@ def farkas(matrix: list[list[int]], *, max_rows: int = MAX_ROWS) -> list[tuple[i
     remaining = list(range(m))
     while remaining:
         # eliminate the column that creates the fewest new rows first
-        def cost(c: int) -> int:
-            pos = sum(1 for r in rows if r[0][c] > 0)
-            neg = sum(1 for r in rows if r[0][c] < 0)
-            return pos * neg - pos - neg
-
-        col = min(remaining, key=cost)
+        costs = {c: _cost(rows, c) for c in remaining}
+        col = min(remaining, key=costs.__getitem__)
         remaining.remove(col)
         keep = [r for r in rows if r[0][col] == 0]
         pos = [r for r in rows if r[0][col] > 0]
@@ -87,14 +83,19 @@ def farkas(matrix: list[list[int]], *, max_rows: int = MAX_ROWS) -> list[tuple[i
                     raise ArithmeticError(f"the Farkas algorithm needs more than {max_rows:,} "
                                           "rows here; the net has too many minimal invariants")
         rows = _minimal(keep + new)
-    out = sorted({tuple(_normalize(r[1])) for r in rows if any(r[1])}, reverse=True)
-    return out
+    return sorted({tuple(_normalize(r[1])) for r in rows if any(r[1])}, reverse=True)
+
+
+def _cost(rows: list[tuple[list[int], list[int], int]], c: int) -> int:
+    pos = sum(1 for r in rows if r[0][c] > 0)
+    neg = sum(1 for r in rows if r[0][c] < 0)
+    return pos * neg - pos - neg
 
 
 def _minimal(rows: list[tuple[list[int], list[int], int]]) -> list[tuple[list[int], list[int],
                                                                           int]]:
     """Drop rows whose support strictly contains another's (and duplicate supports)."""
-    rows = sorted(rows, key=lambda r: bin(r[2]).count("1"))
+    rows = sorted(rows, key=lambda r: r[2].bit_count())
     kept: list[tuple[list[int], list[int], int]] = []
     supports: list[int] = []
     for r in rows:
@@ -132,19 +133,19 @@ def _null_space(matrix: list[list[int]], n: int) -> list[tuple[int, ...]]:
         a[r] = [x / lead for x in a[r]]
         for i in range(len(a)):
             if i != r and a[i][c] != 0:
-                f = a[i][c]
-                a[i] = [x - f * y for x, y in zip(a[i], a[r], strict=True)]
+                factor = a[i][c]
+                a[i] = [x - factor * y for x, y in zip(a[i], a[r], strict=True)]
         pivots.append(c)
         r += 1
         if r == len(a):
             break
     free = [c for c in range(n) if c not in pivots]
     basis = []
-    for f in free:
+    for free_col in free:
         v = [Fraction(0)] * n
-        v[f] = Fraction(1)
+        v[free_col] = Fraction(1)
         for row, pc in enumerate(pivots):
-            v[pc] = -a[row][f]
+            v[pc] = -a[row][free_col]
         denom = 1
         for x in v:
             denom = denom * x.denominator // gcd(denom, x.denominator)

@@ -105,7 +105,8 @@ def analyse(net: Net, *, graph: ReachabilityGraph | None = None,
     quasi = bool(graph.fired.all()) if len(names) else True
     n_comp, comp = strongly_connected(graph)
     src = _edge_sources(graph)
-    assert graph.targets is not None and graph.labels is not None
+    assert graph.targets is not None
+    assert graph.labels is not None
     tgt = graph.targets.astype(np.int64)
     leaving = comp[src] != comp[tgt]
     terminal = np.ones(n_comp, dtype=bool)

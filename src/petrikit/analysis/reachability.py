@@ -121,6 +121,7 @@ class ReachabilityGraph:
     _keys: npt.NDArray[np.uint64] | None = None
     _layout: _Layout | None = None
     _markings: list[Marking] | None = None
+    _parent_binding: list[Binding | None] | None = None
     _stats: dict[str, int] = field(default_factory=dict)
 
     # ------------------------------------------------------------ states
@@ -131,7 +132,8 @@ class ReachabilityGraph:
         if self._markings is not None:
             rows = [m.counts for m in self._markings[start:stop]]
             return np.array(rows, dtype=np.int64).reshape(len(rows), len(self.net.places))
-        assert self._keys is not None and self._layout is not None
+        assert self._keys is not None
+        assert self._layout is not None
         keys = self._keys[start:stop]
         lay = self._layout
         out = np.empty((len(keys), len(self.net.places)), dtype=np.int64)
@@ -157,7 +159,8 @@ class ReachabilityGraph:
                 self._index = {m: i for i, m in enumerate(self._markings)}
                 self._stats["index"] = 1
             return self._index.get(marking)
-        assert self._keys is not None and self._layout is not None
+        assert self._keys is not None
+        assert self._layout is not None
         if any(c > (1 << w) - 1 for c, w in zip(marking.counts.tolist(), self._layout.width,
                                                  strict=True)):
             return None
@@ -208,7 +211,9 @@ class ReachabilityGraph:
     def successors(self, index: int) -> list[tuple[str, int]]:
         """``(transition name, target state)`` for every firing from state ``index``."""
         self._need_edges()
-        assert self.offsets is not None and self.targets is not None and self.labels is not None
+        assert self.offsets is not None
+        assert self.targets is not None
+        assert self.labels is not None
         names = self.net.transition_names
         lo, hi = int(self.offsets[index]), int(self.offsets[index + 1])
         return [(names[int(t)], int(j)) for t, j in
@@ -219,7 +224,8 @@ class ReachabilityGraph:
         import scipy.sparse as sp
 
         self._need_edges()
-        assert self.offsets is not None and self.targets is not None
+        assert self.offsets is not None
+        assert self.targets is not None
         data = np.ones(len(self.targets), dtype=np.int8)
         return sp.csr_array((data, self.targets, self.offsets),
                             shape=(self.n_states, self.n_states))
@@ -241,7 +247,8 @@ class ReachabilityGraph:
         names = self.trace_to(index)
         if self.edge_bindings is None:
             return [(n, None) for n in names]
-        assert self.parents is not None and self._markings is not None
+        assert self.parents is not None
+        assert self._parent_binding is not None
         path = []
         i = index
         while i > 0:
@@ -295,7 +302,9 @@ def _tables(net: Net, layout: _Layout) -> dict[str, npt.NDArray[np.int64]]:
                                           + (d << int(layout.shift[p]))) & mask
         up_ptr.append(len(up_place))
         delta[ct.index] = words
-    as64 = lambda xs: np.array(xs, dtype=np.int64)  # noqa: E731
+    def as64(xs: list[int]) -> npt.NDArray[np.int64]:
+        return np.array(xs, dtype=np.int64)
+
     return {"in_ptr": as64(in_ptr), "in_place": as64(in_place), "in_w": as64(in_w),
             "up_ptr": as64(up_ptr), "up_place": as64(up_place), "up_val": as64(up_val),
             "delta": np.ascontiguousarray(delta.reshape(-1)).view(np.int64)}
@@ -460,7 +469,7 @@ def _explore_objects(net: Net, *, max_states: int, edges: bool, parents: bool,
         reason = "interrupted"
     n = len(markings)
     offsets = offsets[:expanded] + [n_edges] * (n - expanded + 1)
-    graph = ReachabilityGraph(
+    return ReachabilityGraph(
         net=net, complete=reason == "complete", reason=reason, n_states=n, n_edges=n_edges,
         expanded=expanded, seconds=time.perf_counter() - started, fired=fired,
         dead=np.array(dead, dtype=np.int64),
@@ -469,6 +478,5 @@ def _explore_objects(net: Net, *, max_states: int, edges: bool, parents: bool,
         labels=np.array(labels, dtype=np.int64) if edges else None,
         parents=np.array(par, dtype=np.int64) if parents else None,
         via=np.array(via, dtype=np.int64) if parents else None,
-        edge_bindings=bindings_of if edges else None, _markings=markings)
-    graph._parent_binding = parent_binding  # type: ignore[attr-defined]
-    return graph
+        edge_bindings=bindings_of if edges else None, _markings=markings,
+        _parent_binding=parent_binding)

@@ -80,7 +80,8 @@ class CheckReport:
         out["invariants"] = self.invariants
         out["methods"] = self.bounds.methods
         out["seconds"] = round(self.seconds, 6)
-        return _plain(out)
+        plain: dict[str, Any] = _plain(out)
+        return plain
 
 
 def _plain(value: Any) -> Any:

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -49,7 +50,7 @@ class StructuralResult:
     bounds: tuple[int, ...] | None = None     # M(p) <= y.M0 / y_p for each place
 
 
-def _linprog():  # type: ignore[no-untyped-def]
+def _linprog() -> Any:
     from scipy.optimize import linprog
 
     return linprog
@@ -71,7 +72,7 @@ def structural_boundedness(net: Net) -> StructuralResult:
         return StructuralResult(False)
     y = np.asarray(res.x)
     total = float(y @ m0)
-    bounds = tuple(int(math.floor(total / y[p] + _TOL)) for p in range(n_p))
+    bounds = tuple(math.floor(total / y[p] + _TOL) for p in range(n_p))
     return StructuralResult(True, y, bounds)
 
 
@@ -93,7 +94,7 @@ def state_equation_bounds(net: Net, *, places: list[int] | None = None) -> list[
         if res.status == 3:        # unbounded
             out.append(None)
         elif res.status == 0:
-            out.append(int(math.floor(m0[p] - res.fun + _TOL)))
+            out.append(math.floor(m0[p] - res.fun + _TOL))
         else:                       # numerical trouble: claim nothing
             out.append(None)
     return out
