@@ -62,7 +62,7 @@ class CoverabilitySet:
     def omega_places(self) -> tuple[str, ...]:
         if not len(self.markings):
             return ()
-        mask: list[bool] = (self.markings >= OMEGA).any(axis=0).tolist()
+        mask = [bool(x) for x in (self.markings >= OMEGA).any(axis=0)]
         return tuple(n for n, m in zip(self.net.place_names, mask, strict=True) if m)
 
     @property
