@@ -62,7 +62,7 @@ class CoverabilitySet:
     def omega_places(self) -> tuple[str, ...]:
         if not len(self.markings):
             return ()
-        hit: npt.NDArray[np.bool_] = np.asarray(self.markings >= OMEGA).any(axis=0)
+        hit = np.asarray(np.asarray(self.markings >= OMEGA).any(axis=0))
         mask = [bool(x) for x in hit.tolist()]
         return tuple(n for n, m in zip(self.net.place_names, mask, strict=True) if m)
 
