@@ -310,3 +310,23 @@ def test_input_arc_evaluation_error_names_the_arc():
     net = b.build()
     with pytest.raises(EvaluationError, match=r"transition 't', b -> t: 10 // x: .*x=0"):
         bindings(net, net.initial_marking, "t")
+
+
+def test_equal_markings_hash_equal_however_they_were_made():
+    # a plain marking reached through the colored firing path equals (and hashes like)
+    # the same marking reached through the counts path
+    from petrikit.core.petri.semantics import _fire_colored
+
+    net = NetBuilder("n")
+    net.place("a", tokens=1)
+    net.place("b")
+    net.transition("t")
+    net.arc("a", "t")
+    net.arc("t", "b")
+    built = net.build()
+    m0 = built.initial_marking
+    via_counts = fire(built, m0, "t")
+    via_colored = _fire_colored(built, m0, built._compiled[0], Binding())
+    assert via_counts == via_colored
+    assert hash(via_counts) == hash(via_colored)
+    assert len({via_counts, via_colored}) == 1

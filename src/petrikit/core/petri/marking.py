@@ -73,6 +73,8 @@ class Marking:
     def _trusted(cls, places: tuple[str, ...], counts: Counts,
                  colored: tuple[Multiset | None, ...] | None) -> Marking:
         """Wrap an already checked, read-only counts array (the firing hot path)."""
+        if colored is not None and all(ms is None for ms in colored):
+            colored = None  # one canonical form for "no colored place", so hashes agree
         m = object.__new__(cls)
         m._counts = counts
         m._colored = colored

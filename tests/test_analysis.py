@@ -1,0 +1,353 @@
+from __future__ import annotations
+
+import pathlib
+from collections import deque
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from strategies import plain_nets
+
+from petrikit import NetBuilder, fire, fire_sequence
+from petrikit.analysis import (
+    OMEGA,
+    AnalysisError,
+    analyse,
+    boundedness,
+    is_bounded,
+    karp_miller,
+    minimal_coverability_set,
+    p_invariant_basis,
+    p_invariants,
+    reachability_graph,
+    shortest_sequence,
+    state_equation_bounds,
+    structural_boundedness,
+    t_invariants,
+)
+from petrikit.dsl import load_net, parse_net
+
+EXAMPLES = pathlib.Path(__file__).resolve().parents[1] / "examples"
+
+
+def example(name, **defines):
+    return load_net(EXAMPLES / f"{name}.pn", defines=defines)
+
+
+# ------------------------------------------------------------ published counts
+
+
+@pytest.mark.parametrize(("n", "states", "edges"), [(1, 160, 616), (2, 4600, 28120),
+                                                    (3, 58400, 446400)])
+def test_kanban_state_counts(n, states, edges):
+    g = reachability_graph(example("kanban", N=n))
+    assert (g.complete, g.n_states, g.n_edges) == (True, states, edges)
+    assert g.max_tokens_in_place == n
+    assert g.max_tokens_per_marking == 4 * n
+
+
+def test_fms_2_has_3444_states():
+    g = reachability_graph(example("fms", N=2))
+    assert (g.complete, g.n_states) == (True, 3444)
+    assert len(g.dead) == 0
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 5])
+def test_philosophers_have_3_to_the_n_states_and_two_deadlocks(n):
+    net = example("philosophers", N=n)
+    g = reachability_graph(net)
+    assert g.n_states == 3**n
+    assert len(g.dead) == 2
+    for d in g.dead:  # every reported deadlock is reached by its trace and is dead
+        m = fire_sequence(net, net.initial_marking, g.trace_to(int(d)))
+        assert m == g.marking(int(d))
+        assert not any(t for t in __import__("petrikit").enabled(net, m))
+
+
+# ------------------------------------------------------------ the fast path against a reference
+
+
+def reference_bfs(net, budget):
+    pre, inc = net.pre.T, net.incidence.T
+    m0 = tuple(net.initial_marking.counts.tolist())
+    seen = {m0: 0}
+    order = [m0]
+    edges = 0
+    dead = []
+    queue = deque([m0])
+    while queue:
+        m = queue.popleft()
+        arr = np.array(m)
+        succ = [tuple((arr + inc[t]).tolist()) for t in range(len(pre)) if (arr >= pre[t]).all()]
+        if not succ:
+            dead.append(m)
+        for s in succ:
+            edges += 1
+            if s not in seen:
+                if len(seen) >= budget:
+                    return None
+                seen[s] = len(order)
+                order.append(s)
+                queue.append(s)
+    return order, edges, dead
+
+
+@settings(max_examples=150, deadline=None)
+@given(plain_nets(max_places=6, max_transitions=6))
+def test_fast_path_agrees_with_a_reference_bfs(net):
+    ref = reference_bfs(net, 400)
+    g = reachability_graph(net, max_states=500)
+    if ref is None:
+        assert not g.complete or g.n_states > 400
+        return
+    order, edges, dead = ref
+    assert g.complete
+    assert g.n_states == len(order)
+    assert g.n_edges == edges
+    assert {tuple(r) for r in g.counts().tolist()} == set(order)
+    assert g.counts().tolist()[0] == list(order[0])
+    assert {tuple(g.marking(int(i)).counts.tolist()) for i in g.dead} == set(dead)
+    # BFS order: states are numbered by distance from M0
+    depth = [0] * g.n_states
+    for i in range(1, g.n_states):
+        depth[i] = depth[int(g.parents[i])] + 1
+    assert depth == sorted(depth)
+
+
+def test_the_python_explorer_agrees_with_the_kernel():
+    from petrikit.analysis.reachability import _explore_objects
+
+    net = example("kanban", N=2)
+    fast = reachability_graph(net)
+    slow = _explore_objects(net, max_states=10_000, edges=True, parents=True, progress=None)
+    assert (slow.n_states, slow.n_edges) == (fast.n_states, fast.n_edges)
+    assert {tuple(r) for r in slow.counts().tolist()} == {tuple(r) for r in
+                                                         fast.counts().tolist()}
+
+
+def test_fields_are_widened_when_a_count_outgrows_them():
+    net = parse_net("place p = 1\nplace q\ntransition t : p -> p + q")
+    g = reachability_graph(net, max_states=300, bounds=[1, 2])   # 2 tokens fit 2 bits
+    assert g.reason == "max_states"
+    assert g.counts()[:, 1].tolist() == list(range(300))
+    assert g._layout.width[1] >= 9
+
+
+def test_markings_wider_than_one_word_are_explored():
+    b = NetBuilder("wide")
+    for i in range(12):
+        b.place(f"p{i}", tokens=200 if i == 0 else 0)
+    for i in range(11):
+        b.transition(f"t{i}")
+        b.arc(f"p{i}", f"t{i}")
+        b.arc(f"t{i}", f"p{i + 1}")
+    net = b.build()
+    g = reachability_graph(net, max_states=5000)
+    assert g._layout.n_words > 1
+    ref = reference_bfs(net, 5000)
+    if ref is not None:
+        assert g.n_states == len(ref[0])
+    assert g.index_of(g.marking(1234)) == 1234
+
+
+def test_budget_and_interrupt_return_what_was_found():
+    net = parse_net("place p = 1\nplace q\ntransition t : p -> p + q")
+    g = reachability_graph(net, max_states=50)
+    assert (g.complete, g.reason, g.n_states) == (False, "max_states", 50)
+
+    calls = []
+
+    def stop(states, edges):
+        calls.append(states)
+        raise KeyboardInterrupt
+
+    big = example("kanban", N=4)
+    g = reachability_graph(big, progress=stop)
+    assert g.reason == "interrupted" and not g.complete
+    assert calls and g.n_states >= calls[0]
+    assert g.offsets[-1] == g.n_edges
+
+
+def test_progress_errors_propagate():
+    def broken(states, edges):
+        raise RuntimeError("display failed")
+
+    with pytest.raises(RuntimeError, match="display failed"):
+        reachability_graph(example("kanban", N=4), progress=broken)
+
+
+def test_colored_state_space(fig3_5):
+    g = reachability_graph(fig3_5)
+    assert g.complete
+    # every state is reached by firing its trace with the recorded bindings
+    for i in range(g.n_states):
+        m = fig3_5.initial_marking
+        for name, binding in g.trace_bindings_to(i):
+            m = fire(fig3_5, m, name, binding)
+        assert m == g.marking(i)
+    assert g.edge_bindings is not None and len(g.edge_bindings) == g.n_edges
+
+
+def test_event_fields_cannot_be_enumerated():
+    net = parse_net("place p = 1\nplace q : int\ntransition t on go(x) : p -> q(x)")
+    with pytest.raises(AnalysisError, match="binds the event fields x"):
+        reachability_graph(net)
+
+
+# ------------------------------------------------------------ coverability and boundedness
+
+UNBOUNDED = {
+    # source of tokens
+    "producer": ("place p = 1\nplace q\ntransition t : p -> p + q", {"q"}),
+    # b grows only after a has been pumped twice
+    "nested": ("place s = 1\nplace a\nplace b\ntransition t1 : s -> s + a\n"
+               "transition t2 : 2 a -> b", {"a", "b"}),
+    # a loop that leaves a token behind each round
+    "leaky": ("place p = 1\nplace q\nplace r = 1\ntransition t : p -> q\n"
+              "transition u : q -> p + r\ntransition v : r ->", {"r"}),
+    # bounded despite a transition with no input place of its own
+    "bounded": ("place a = 2\nplace b\ntransition t : 2 a -> b\ntransition u : b -> a", set()),
+}
+
+
+@pytest.mark.parametrize("name", list(UNBOUNDED))
+def test_coverability_finds_the_unbounded_places(name):
+    text, expected = UNBOUNDED[name]
+    net = parse_net(text)
+    assert set(minimal_coverability_set(net).omega_places) == expected
+    assert set(karp_miller(net).coverability_set().omega_places) == expected
+
+
+@pytest.mark.parametrize("name", list(UNBOUNDED))
+def test_every_unbounded_place_has_a_replayable_witness(name):
+    text, expected = UNBOUNDED[name]
+    net = parse_net(text)
+    report = boundedness(net)
+    assert report.bounded is (not expected)
+    assert set(report.unbounded_places) == expected
+    for place in expected:
+        w = report.place(place).witness
+        assert w is not None
+        start = fire_sequence(net, net.initial_marking, w.prefix)
+        end = fire_sequence(net, start, w.pump)
+        assert (end.counts >= start.counts).all()
+        assert end[place] > start[place]
+        assert fire_sequence(net, end, w.pump)[place] > end[place]   # and it repeats
+
+
+def test_minimal_coverability_set_is_minimal_and_covers():
+    net = parse_net(UNBOUNDED["leaky"][0])
+    cs = minimal_coverability_set(net)
+    rows = cs.markings
+    for i, a in enumerate(rows):
+        for j, b in enumerate(rows):
+            if i != j:
+                assert not (a <= b).all()
+    g = reachability_graph(net, max_states=200)
+    for m in g.counts():
+        assert ((rows >= m) | (rows >= OMEGA)).all(axis=1).any()
+
+
+def test_lp_proves_boundedness_of_an_astronomical_state_space():
+    net = example("kanban", N=20)
+    assert structural_boundedness(net).bounded
+    report = boundedness(net)
+    assert report.bounded is True
+    assert all(p.bound == 20 and p.exact for p in report.places)
+    assert report.safe is False
+    assert "structural boundedness (LP)" in report.methods
+
+
+def test_state_equation_bounds_are_sound():
+    net = example("fms", N=2)
+    g = reachability_graph(net)
+    lp = state_equation_bounds(net)
+    assert all(b is not None and b >= m for b, m in zip(lp, g.place_maxima.tolist(),
+                                                         strict=True))
+
+
+def test_bounds_from_a_complete_graph_are_exact():
+    net = example("philosophers", N=3)
+    report = boundedness(net, graph=reachability_graph(net))
+    assert report.safe is True
+    assert {p.method for p in report.places} == {"state space"}
+
+
+def test_is_bounded_on_unbounded_and_colored_nets(fig3_5):
+    assert is_bounded(parse_net(UNBOUNDED["producer"][0])) is False
+    assert is_bounded(fig3_5) is True
+
+
+# ------------------------------------------------------------ invariants
+
+
+def _is_minimal_semi_positive(vectors, matrix):
+    for y in vectors:
+        assert min(y) >= 0 and any(y)
+        assert not (np.array(y) @ matrix).any()
+    supports = [frozenset(i for i, v in enumerate(y) if v) for y in vectors]
+    for a in supports:
+        for b in supports:
+            assert not a < b
+
+
+def test_p_invariants_of_the_philosophers():
+    net = example("philosophers", N=4)
+    inv = p_invariants(net)
+    assert len(inv) == 8                    # one per philosopher and one per fork
+    _is_minimal_semi_positive(inv, net.incidence)
+    assert all(any(y[p] for y in inv) for p in range(len(net.places)))
+
+
+def test_t_invariants_and_bases():
+    net = example("kanban", N=1)
+    inv = t_invariants(net)
+    _is_minimal_semi_positive(inv, net.incidence.T)
+    basis = p_invariant_basis(net)
+    assert len(basis) == len(net.places) - np.linalg.matrix_rank(net.incidence)
+    for y in basis:
+        assert not (np.array(y) @ net.incidence).any()
+
+
+# ------------------------------------------------------------ behaviour
+
+
+def test_cycle_is_live_reversible_and_home():
+    net = parse_net("place a = 1\nplace b\ntransition t : a -> b\ntransition u : b -> a")
+    r = analyse(net)
+    assert (r.deadlock_free, r.quasi_live, r.live, r.reversible) == (True, True, True, True)
+    assert r.home_states == 2 and r.initial_is_home
+
+
+def test_philosophers_are_neither_live_nor_reversible():
+    r = analyse(example("philosophers", N=3))
+    assert r.deadlock_free is False
+    assert r.quasi_live is True
+    assert r.live is False and r.reversible is False
+    assert r.home_states == 0
+    assert len(r.deadlock_trace) == 3
+
+
+def test_a_dead_transition_breaks_quasi_liveness():
+    net = parse_net("place a = 1\nplace z\ntransition t : a -> a\ntransition never : z -> a")
+    r = analyse(net)
+    assert r.quasi_live is False and r.dead_transitions == ["never"]
+    assert r.live is False and r.not_live == ["never"]
+
+
+def test_incomplete_graphs_decide_nothing():
+    net = parse_net("place p = 1\nplace q\ntransition t : p -> p + q")
+    r = analyse(net, max_states=10)
+    assert (r.live, r.reversible, r.quasi_live, r.deadlock_free) == (None, None, None, None)
+
+
+def test_shortest_sequences():
+    net = example("philosophers", N=3)
+    seq = shortest_sequence(net, {"eat[1]": 1})
+    assert seq == ["left_first[1]", "then_right[1]"]
+    assert fire_sequence(net, net.initial_marking, seq)["eat[1]"] == 1
+    assert shortest_sequence(net, {"eat[1]": 1, "eat[2]": 1}) is None   # they share a fork
+    assert shortest_sequence(net, {"fork[1]": 1}, covering=True) == []
+    unbounded = parse_net(UNBOUNDED["producer"][0])
+    with pytest.raises(AnalysisError, match="stopped early"):
+        shortest_sequence(unbounded, {"q": 10**6}, max_states=100)
