@@ -163,8 +163,10 @@ def test_budget_and_interrupt_return_what_was_found():
 
     big = example("kanban", N=4)
     g = reachability_graph(big, progress=stop)
-    assert g.reason == "interrupted" and not g.complete
-    assert calls and g.n_states >= calls[0]
+    assert g.reason == "interrupted"
+    assert not g.complete
+    assert calls
+    assert g.n_states >= calls[0]
     assert g.offsets[-1] == g.n_edges
 
 
@@ -185,7 +187,8 @@ def test_colored_state_space(fig3_5):
         for name, binding in g.trace_bindings_to(i):
             m = fire(fig3_5, m, name, binding)
         assert m == g.marking(i)
-    assert g.edge_bindings is not None and len(g.edge_bindings) == g.n_edges
+    assert g.edge_bindings is not None
+    assert len(g.edge_bindings) == g.n_edges
 
 
 def test_event_fields_cannot_be_enumerated():
@@ -200,11 +203,11 @@ UNBOUNDED = {
     # source of tokens
     "producer": ("place p = 1\nplace q\ntransition t : p -> p + q", {"q"}),
     # b grows only after a has been pumped twice
-    "nested": ("place s = 1\nplace a\nplace b\ntransition t1 : s -> s + a\n"
-               "transition t2 : 2 a -> b", {"a", "b"}),
+    "nested": (("place s = 1\nplace a\nplace b\ntransition t1 : s -> s + a\n"
+               "transition t2 : 2 a -> b"), {"a", "b"}),
     # a loop that leaves a token behind each round
-    "leaky": ("place p = 1\nplace q\nplace r = 1\ntransition t : p -> q\n"
-              "transition u : q -> p + r\ntransition v : r ->", {"r"}),
+    "leaky": (("place p = 1\nplace q\nplace r = 1\ntransition t : p -> q\n"
+              "transition u : q -> p + r\ntransition v : r ->"), {"r"}),
     # bounded despite a transition with no input place of its own
     "bounded": ("place a = 2\nplace b\ntransition t : 2 a -> b\ntransition u : b -> a", set()),
 }
@@ -283,7 +286,8 @@ def test_is_bounded_on_unbounded_and_colored_nets(fig3_5):
 
 def _is_minimal_semi_positive(vectors, matrix):
     for y in vectors:
-        assert min(y) >= 0 and any(y)
+        assert min(y) >= 0
+        assert any(y)
         assert not (np.array(y) @ matrix).any()
     supports = [frozenset(i for i, v in enumerate(y) if v) for y in vectors]
     for a in supports:
@@ -316,14 +320,16 @@ def test_cycle_is_live_reversible_and_home():
     net = parse_net("place a = 1\nplace b\ntransition t : a -> b\ntransition u : b -> a")
     r = analyse(net)
     assert (r.deadlock_free, r.quasi_live, r.live, r.reversible) == (True, True, True, True)
-    assert r.home_states == 2 and r.initial_is_home
+    assert r.home_states == 2
+    assert r.initial_is_home
 
 
 def test_philosophers_are_neither_live_nor_reversible():
     r = analyse(example("philosophers", N=3))
     assert r.deadlock_free is False
     assert r.quasi_live is True
-    assert r.live is False and r.reversible is False
+    assert r.live is False
+    assert r.reversible is False
     assert r.home_states == 0
     assert len(r.deadlock_trace) == 3
 
@@ -331,8 +337,10 @@ def test_philosophers_are_neither_live_nor_reversible():
 def test_a_dead_transition_breaks_quasi_liveness():
     net = parse_net("place a = 1\nplace z\ntransition t : a -> a\ntransition never : z -> a")
     r = analyse(net)
-    assert r.quasi_live is False and r.dead_transitions == ["never"]
-    assert r.live is False and r.not_live == ["never"]
+    assert r.quasi_live is False
+    assert r.dead_transitions == ["never"]
+    assert r.live is False
+    assert r.not_live == ["never"]
 
 
 def test_incomplete_graphs_decide_nothing():

@@ -170,3 +170,65 @@ def test_convert_to_svg_without_graphviz(tmp_path, capsys, monkeypatch):
     assert main(["convert", str(EXAMPLES / "fig3_3.pn"), "--to", "svg", "-o",
                  str(tmp_path / "x.svg")]) == 2
     assert "Graphviz's 'dot' program is not installed" in capsys.readouterr().err
+
+
+def test_check_json_has_the_documented_keys(capsys):
+    assert main(["check", str(EXAMPLES / "philosophers.pn"), "-D", "N=3", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    for key in ("places", "transitions", "bounded", "place_bounds", "safe", "deadlock_free",
+                "quasi_live", "live", "reversible", "state_space"):
+        assert key in data
+    assert data["places"] == 15
+    assert data["bounded"] is True and data["safe"] is True
+    assert data["deadlock_free"] is False and data["live"] is False
+    assert data["place_bounds"]["fork[1]"] == 1
+    assert data["state_space"] == {"complete": True, "reason": "complete", "states": 27,
+                                   "edges": 63, "max_tokens_in_place": 1,
+                                   "max_tokens_per_marking": 6,
+                                   "seconds": data["state_space"]["seconds"]}
+    assert data["deadlock"]["count"] == 2
+    assert len(data["deadlock"]["trace"]) == 3
+
+
+def test_check_unbounded_net_reports_inf_and_a_witness(tmp_path, capsys):
+    net = tmp_path / "grow.pn"
+    net.write_text("place p = 1\nplace q\ntransition t : p -> p + q\n")
+    assert main(["check", str(net), "--json", "--max-states", "1000"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["bounded"] is False
+    assert data["place_bounds"] == {"p": 1, "q": "inf"}
+    assert data["witnesses"]["q"]["pump"] == ["t"]
+    assert data["state_space"]["complete"] is False
+
+
+def test_check_require_exits_1_when_a_property_fails(capsys):
+    args = ["check", str(EXAMPLES / "philosophers.pn"), "-D", "N=3"]
+    assert main([*args, "--require", "bounded,safe"]) == 0
+    capsys.readouterr()
+    assert main([*args, "--require", "bounded,deadlock-free,live"]) == 1
+    err = capsys.readouterr().err
+    assert "required properties not shown: deadlock-free (no), live (no)" in err
+    assert main([*args, "--require", "fast"]) == 2
+    assert "unknown property 'fast'" in capsys.readouterr().err
+
+
+def test_check_human_report(capsys):
+    assert main(["check", str(EXAMPLES / "kanban.pn"), "-D", "N=20", "--max-states",
+                 "1000"]) == 0
+    out = capsys.readouterr().out
+    assert "state equation (LP), attained" in out
+    assert "bounded: yes" in out and "deadlock-free: not decided" in out
+
+
+def test_reach_json_and_dot(tmp_path, capsys):
+    assert main(["reach", str(EXAMPLES / "kanban.pn"), "-D", "N=1", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert (data["states"], data["edges"], data["complete"]) == (160, 616, True)
+    assert main(["reach", str(EXAMPLES / "kanban.pn"), "-D", "N=1", "--json",
+                 "--no-edges"]) == 0
+    assert json.loads(capsys.readouterr().out)["states"] == 160
+    dot = tmp_path / "g.dot"
+    assert main(["reach", str(EXAMPLES / "fig3_3.pn"), "--dot", str(dot)]) == 0
+    text = dot.read_text()
+    assert text.count(" -> ") == 9 and 's0 [label="P0=1", peripheries=2];' in text
+    assert main(["reach", str(EXAMPLES / "fig3_3.pn"), "--dot", str(dot), "--no-edges"]) == 2
