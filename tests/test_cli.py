@@ -179,8 +179,10 @@ def test_check_json_has_the_documented_keys(capsys):
                 "quasi_live", "live", "reversible", "state_space"):
         assert key in data
     assert data["places"] == 15
-    assert data["bounded"] is True and data["safe"] is True
-    assert data["deadlock_free"] is False and data["live"] is False
+    assert data["bounded"] is True
+    assert data["safe"] is True
+    assert data["deadlock_free"] is False
+    assert data["live"] is False
     assert data["place_bounds"]["fork[1]"] == 1
     assert data["state_space"] == {"complete": True, "reason": "complete", "states": 27,
                                    "edges": 63, "max_tokens_in_place": 1,
@@ -217,7 +219,8 @@ def test_check_human_report(capsys):
                  "1000"]) == 0
     out = capsys.readouterr().out
     assert "state equation (LP), attained" in out
-    assert "bounded: yes" in out and "deadlock-free: not decided" in out
+    assert "bounded: yes" in out
+    assert "deadlock-free: not decided" in out
 
 
 def test_reach_json_and_dot(tmp_path, capsys):
@@ -230,5 +233,6 @@ def test_reach_json_and_dot(tmp_path, capsys):
     dot = tmp_path / "g.dot"
     assert main(["reach", str(EXAMPLES / "fig3_3.pn"), "--dot", str(dot)]) == 0
     text = dot.read_text()
-    assert text.count(" -> ") == 9 and 's0 [label="P0=1", peripheries=2];' in text
+    assert text.count(" -> ") == 9
+    assert 's0 [label="P0=1", peripheries=2];' in text
     assert main(["reach", str(EXAMPLES / "fig3_3.pn"), "--dot", str(dot), "--no-edges"]) == 2

@@ -168,7 +168,15 @@ def example(as_json: bool, until: float, tick: float | None) -> None:
                    '{"time": 5.0, "event": "press", "payload": {...}}.')
 @click.option("--seed", type=int, default=None,
               help="Resolve conflicts at random with this seed (default: priority, then "
-                   "definition order).")
+                   "definition order); with --policy, the seed of a seeded policy.")
+@click.option("--policy", "policy_name", default=None, metavar="NAME",
+              help="Conflict policy by name (see 'petrikit plugins').")
+@click.option("--policy-option", "policy_options", multiple=True, metavar="KEY=VALUE",
+              help="An option of the policy (repeatable).")
+@click.option("--executor", "executor_name", default=None, metavar="NAME",
+              help="Send the commands of transitions annotated 'command' to this executor.")
+@click.option("--option", "executor_options", multiple=True, metavar="KEY=VALUE",
+              help="An option of the executor (repeatable), checked by its options model.")
 @click.option("--max-firings", type=click.IntRange(min=0), default=100_000, show_default=True,
               help="Stop after this many firings.")
 @click.option("--tick", type=float, default=None,
@@ -179,15 +187,22 @@ def example(as_json: bool, until: float, tick: float | None) -> None:
               help="JSON lines (kind: firing, dropped, end) instead of a table.")
 @_define_option
 def run(file: str, until: float | None, events_file: str | None, seed: int | None,
-        max_firings: int, tick: float | None, latch: bool, as_json: bool,
-        defines: tuple[str, ...]) -> None:
+        policy_name: str | None, policy_options: tuple[str, ...], executor_name: str | None,
+        executor_options: tuple[str, ...], max_firings: int, tick: float | None, latch: bool,
+        as_json: bool, defines: tuple[str, ...]) -> None:
     """Run a net (.pn or .pnml) with the runner and show every firing."""
-    from petrikit.core.petri.conflict import PriorityPolicy, RandomPolicy
     from petrikit.core.petri.runner import Runner
     from petrikit.errors import RunnerError
 
     net = _load(file, defines)
-    policy = RandomPolicy(seed) if seed is not None else PriorityPolicy()
+    policy = _policy(policy_name, policy_options, seed)
+    executor = None
+    if executor_name is not None:
+        from petrikit.plugins import registry
+
+        executor = registry().create("executor", executor_name, _key_values(executor_options))
+    elif executor_options:
+        raise click.UsageError("--option goes with --executor")
     if until is not None and not math.isfinite(until):
         raise click.BadParameter("must be a finite time", param_hint="--until")
     runner = (Runner(net, policy=policy, mode="tick", tick=tick,
@@ -203,12 +218,31 @@ def run(file: str, until: float | None, events_file: str | None, seed: int | Non
                 raise RunnerError(f"{events_file}: event {number}: {err}") from None
     firings: list[Firing] = []
     runner.observe(firings.append)
-    result = runner.run(until=until, max_firings=max_firings)
+    bridge = None
+    if executor is not None:
+        from petrikit.plugins.bridge import CommandBridge
+
+        bridge = CommandBridge(runner, executor)
+    try:
+        result = runner.run(until=until, max_firings=max_firings)
+    finally:
+        if executor is not None:
+            executor.close()
     title = (f"[bold]{net.name}[/]: {len(net.places)} places, {len(net.transitions)} "
              f"transitions")
     _trace(runner, as_json, firings, runner.dropped_events, title)
     reasons = {"dead": "nothing can happen any more", "until": "reached the time limit",
                "max_firings": "used up --max-firings"}
+    if bridge is not None:
+        for c in bridge.completions:
+            line = {"kind": "completion", "id": c.id, "status": c.status, "detail": c.detail}
+            if as_json:
+                click.echo(json.dumps(line))
+            elif c.status != "done":
+                click.echo(f"command {c.id} {c.status}: {c.detail}")
+        if not as_json:
+            click.echo(f"{len(bridge.sent)} command(s) sent to {executor_name}, "
+                       f"{len(bridge.completions)} reported back")
     if as_json:
         click.echo(json.dumps({"kind": "end", "time": runner.time, "fired": result.fired,
                                "reason": result.reason,
@@ -216,6 +250,78 @@ def run(file: str, until: float | None, events_file: str | None, seed: int | Non
     else:
         click.echo(f"stopped at t={runner.time:g}s after {result.fired} firing(s): "
                    f"{reasons[result.reason]}; marking {_marking_text(runner.marking)}")
+
+
+def _key_values(items: tuple[str, ...]) -> dict[str, Any]:
+    """KEY=VALUE pairs; values are expression literals (3, 0.5, true, "x") or text."""
+    from petrikit.dsl import parse_define
+
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, _ = item.partition("=")
+        if not sep or not key.strip().isidentifier():
+            raise click.BadParameter(f"{item!r}: write KEY=VALUE", param_hint="--option")
+        name, value = parse_define(item)
+        out[name] = value
+    return out
+
+
+def _policy(name: str | None, options: tuple[str, ...], seed: int | None) -> Any:
+    from petrikit.core.petri.conflict import PriorityPolicy, RandomPolicy
+
+    if name is None:
+        if options:
+            raise click.UsageError("--policy-option goes with --policy")
+        return RandomPolicy(seed) if seed is not None else PriorityPolicy()
+    from petrikit.plugins import registry
+
+    values = _key_values(options)
+    reg = registry()
+    if seed is not None:
+        if "seed" not in reg.get("conflict-policy", name).spec.options.model_fields:
+            raise click.UsageError(f"policy {name!r} takes no seed")
+        values.setdefault("seed", seed)
+    return reg.create("conflict-policy", name, values)
+
+
+@cli.command()
+@click.option("--json", "as_json", is_flag=True, help="A JSON object instead of a table.")
+def plugins(as_json: bool) -> None:
+    """List every segmenter, executor and conflict policy, and where it comes from."""
+    from petrikit.plugins import registry
+    from petrikit.plugins.specs import Kind
+
+    reg = registry()
+    rows: list[dict[str, Any]] = []
+    kinds: tuple[Kind, ...] = ("segmenter", "executor", "conflict-policy")
+    for kind in kinds:
+        for entry in reg.entries(kind):
+            spec = entry.spec
+            rows.append({"kind": kind, "name": spec.name, "description": spec.description,
+                         "plugin": entry.origin.plugin,
+                         "distribution": entry.origin.distribution,
+                         "version": entry.origin.version,
+                         "options": {k: {"type": str(f.annotation),
+                                         "default": None if f.is_required() else f.default,
+                                         "required": f.is_required()}
+                                     for k, f in spec.options.model_fields.items()}})
+    failures = [{"entry_point": f.entry_point, "value": f.value, "error": f.error}
+                for f in reg.failures]
+    if as_json:
+        click.echo(json.dumps({"plugins": rows, "failed": failures}, default=str))
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table("kind", "name", "description", "from")
+    for r in rows:
+        table.add_row(r["kind"], r["name"], r["description"],
+                      f"{r['distribution']} {r['version']}".strip())
+    console = Console()
+    console.print(table)
+    for f in failures:
+        console.print(f"[red]failed to load[/] plugin {f['entry_point']} ({f['value']}): "
+                      f"{f['error']}")
 
 
 # ---------------------------------------------------------------- formats

@@ -356,6 +356,8 @@ class Runner:
         while True:
             if budget is not None and fired >= budget:
                 return fired, True
+            # events signalled during this instant (say, by an observer) count at once
+            self._events.release(self._time + time_tolerance(self._time))
             candidates = self._candidates()
             if not candidates:
                 break

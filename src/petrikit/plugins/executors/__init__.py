@@ -1,0 +1,30 @@
+"""Built-in executors (the simulated, MIDI, CAN and replay executors join later)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from petrikit.plugins.hookspecs import hookimpl
+from petrikit.plugins.interfaces import Executor
+from petrikit.plugins.specs import ExecutorSpec, NoOptions
+from petrikit.profiles.tpn.symbols import ExecSymbol
+
+__all__ = ["RecordingExecutor"]
+
+
+class RecordingExecutor(Executor):
+    """Completes every symbol at once and keeps the list (``symbols``): for tests and dry runs."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.symbols: list[ExecSymbol] = []
+
+    def _start(self, symbol: ExecSymbol) -> None:
+        self.symbols.append(symbol)
+        self._done(symbol)
+
+
+@hookimpl
+def petrikit_executors() -> Iterable[ExecutorSpec]:
+    return [ExecutorSpec("record", lambda options: RecordingExecutor(), NoOptions,
+                         "completes every command at once and records it (a dry run)")]

@@ -1,0 +1,146 @@
+"""The contracts plugin authors implement.
+
+**Segmenter** — ``segment(times, samples, component) -> list[Symbol]``:
+``times`` is a 1-D array of seconds (increasing), ``samples`` an array with
+one row per time stamp and one column per dimension.  Return the symbols in
+temporal order; raise :class:`~petrikit.errors.PluginError` (or ``ValueError``)
+for input it cannot handle, with a message that names the problem.
+
+**Executor** — receives execution symbols and reports how each ended:
+
+- ``bind(report)`` is called once, before anything else, with the function
+  the executor must call as ``report(Completion(...))`` for every symbol it
+  was given, exactly once: ``"done"`` when it finished, ``"failed"`` (with a
+  ``detail``) when it could not carry it out.  ``report`` is thread-safe and
+  may be called from any thread, during or after ``start``.
+- ``start(symbol)`` begins a symbol and returns at once (do the work in a
+  thread, a timer, an event loop, or complete synchronously).
+- ``cancel(symbol_id)`` asks it to stop a symbol; report it then (as
+  ``"failed"``, detail ``"cancelled"``) unless it had already completed.
+- ``close()`` releases ports, buses and threads; it is called once, last.
+
+A symbol that never completes is the controller's business: it waits at most
+a timeout derived from the symbol's duration, then counts the symbol as
+``"timeout"``, cancels it, stops dispatching to that component, and reports
+what was and was not executed.  A completion reported twice, or for an
+unknown id, is ignored and recorded by the controller.
+
+:class:`Executor` is a convenient base: it validates and serializes calls
+(``start`` checks the symbol and holds a lock, subclasses override ``_start``)
+and offers ``_done(symbol)`` / ``_failed(symbol, detail)``.
+
+**ConflictPolicy** — see :class:`petrikit.core.petri.conflict.ConflictPolicy`.
+"""
+
+from __future__ import annotations
+
+import threading
+import time as _time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Literal, Protocol, runtime_checkable
+
+import numpy.typing as npt
+
+from petrikit.errors import PluginError
+from petrikit.profiles.tpn.symbols import ExecSymbol, Symbol
+
+__all__ = ["Completion", "Executor", "ExecutorProtocol", "Report", "Segmenter"]
+
+Status = Literal["done", "failed", "timeout"]
+
+
+@dataclass(frozen=True)
+class Completion:
+    """How a symbol ended; ``time`` is the executor's clock (wall or simulated)."""
+
+    id: int
+    status: Status = "done"
+    time: float = field(default_factory=_time.monotonic)
+    detail: str = ""
+
+
+Report = Callable[[Completion], None]
+
+
+@runtime_checkable
+class Segmenter(Protocol):
+    def segment(self, times: npt.ArrayLike, samples: npt.ArrayLike,
+                component: str) -> Sequence[Symbol]:
+        ...
+
+
+@runtime_checkable
+class ExecutorProtocol(Protocol):
+    def bind(self, report: Report) -> None: ...
+
+    def start(self, symbol: ExecSymbol) -> None: ...
+
+    def cancel(self, symbol_id: int) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class Executor:
+    """Base class for executors (see the module docs for the contract)."""
+
+    def __init__(self) -> None:
+        self._lock = threading.RLock()
+        self._report: Report | None = None
+        self._active: dict[int, ExecSymbol] = {}
+        self._closed = False
+
+    def bind(self, report: Report) -> None:
+        self._report = report
+
+    def start(self, symbol: ExecSymbol) -> None:
+        if not isinstance(symbol, ExecSymbol):
+            raise PluginError(f"{type(self).__name__}.start needs an ExecSymbol, got "
+                              f"{type(symbol).__name__}")
+        with self._lock:
+            if self._closed:
+                raise PluginError(f"{type(self).__name__} is closed")
+            if self._report is None:
+                raise PluginError(f"{type(self).__name__}.start before bind()")
+            if symbol.id in self._active:
+                raise PluginError(f"symbol {symbol.id} was already started")
+            self._active[symbol.id] = symbol
+            self._start(symbol)
+
+    def cancel(self, symbol_id: int) -> None:
+        with self._lock:
+            symbol = self._active.get(symbol_id)
+            if symbol is not None:
+                self._cancel(symbol)
+
+    def close(self) -> None:
+        with self._lock:
+            if not self._closed:
+                self._closed = True
+                self._close()
+
+    # ---------------------------------------------------------- for subclasses
+
+    def _start(self, symbol: ExecSymbol) -> None:
+        raise NotImplementedError
+
+    def _cancel(self, symbol: ExecSymbol) -> None:
+        self._failed(symbol, "cancelled")
+
+    def _close(self) -> None:
+        return None
+
+    def _done(self, symbol: ExecSymbol, at: float | None = None) -> None:
+        self._finish(symbol, "done", "", at)
+
+    def _failed(self, symbol: ExecSymbol, detail: str, at: float | None = None) -> None:
+        self._finish(symbol, "failed", detail, at)
+
+    def _finish(self, symbol: ExecSymbol, status: Status, detail: str,
+                at: float | None) -> None:
+        with self._lock:
+            if self._active.pop(symbol.id, None) is None:
+                return
+            report = self._report
+        assert report is not None
+        report(Completion(symbol.id, status, _time.monotonic() if at is None else at, detail))

@@ -1,0 +1,1 @@
+"""Profiles: conventions built on the general engine (the task Petri net)."""
