@@ -205,6 +205,19 @@ class Runner:
         return self._policy
 
     @property
+    def events(self) -> tuple[str, ...]:
+        """The events some transition is synchronized on."""
+        return tuple(self._synced)
+
+    @property
+    def mode(self) -> Literal["exact", "tick"]:
+        return self._mode  # type: ignore[return-value]
+
+    @property
+    def tick(self) -> float | None:
+        return self._tick if self._mode == "tick" else None
+
+    @property
     def pending_events(self) -> tuple[Event, ...]:
         return self._events.pending
 

@@ -1,15 +1,16 @@
-"""Built-in executors (the simulated, MIDI, CAN and replay executors join later)."""
+"""Built-in executors: ``record`` (a dry run) and ``sim`` (simulated components)."""
 
 from __future__ import annotations
 
 from collections.abc import Iterable
 
+from petrikit.plugins.executors.sim import SimExecutor, SimOptions
 from petrikit.plugins.hookspecs import hookimpl
 from petrikit.plugins.interfaces import Executor
 from petrikit.plugins.specs import ExecutorSpec, NoOptions
 from petrikit.profiles.tpn.symbols import ExecSymbol
 
-__all__ = ["RecordingExecutor"]
+__all__ = ["RecordingExecutor", "SimExecutor", "SimOptions"]
 
 
 class RecordingExecutor(Executor):
@@ -27,4 +28,6 @@ class RecordingExecutor(Executor):
 @hookimpl
 def petrikit_executors() -> Iterable[ExecutorSpec]:
     return [ExecutorSpec("record", lambda options: RecordingExecutor(), NoOptions,
-                         "completes every command at once and records it (a dry run)")]
+                         "completes every command at once and records it (a dry run)"),
+            ExecutorSpec("sim", SimExecutor, SimOptions,
+                         "simulated components with a latency model, faster than real time")]

@@ -9,10 +9,11 @@ the goal and the duration to take.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["WAIT", "ExecSymbol", "Symbol"]
+__all__ = ["WAIT", "ExecSymbol", "StreamBundle", "Symbol"]
 
 WAIT = "wait"
 
@@ -65,3 +66,34 @@ class ExecSymbol:
     def to_dict(self) -> dict[str, Any]:
         return {"id": self.id, "component": self.component, "primitive": self.primitive,
                 "goal": list(self.goal), "duration": self.duration}
+
+
+class StreamBundle:
+    """The symbol streams of all components, read in temporal order (``getNextSymbol``).
+
+    Symbols are ordered by start time; a tie is broken by the order of the
+    components as given (the order of the demonstration's columns), so the
+    order is deterministic.
+    """
+
+    def __init__(self, streams: dict[str, list[Symbol]]) -> None:
+        self.streams = {c: list(s) for c, s in streams.items()}
+        self.components = list(self.streams)
+        for c, stream in self.streams.items():
+            for a, b in zip(stream, stream[1:], strict=False):
+                if b.start < a.start:
+                    raise ValueError(f"the symbols of {c!r} are not in temporal order "
+                                     f"({a.start} then {b.start})")
+            for s in stream:
+                if s.component != c:
+                    raise ValueError(f"a symbol of {s.component!r} is in the stream of {c!r}")
+
+    def __iter__(self) -> Iterator[Symbol]:
+        order = {c: i for i, c in enumerate(self.components)}
+        items = [(s.start, order[c], k, s) for c, stream in self.streams.items()
+                 for k, s in enumerate(stream)]
+        for *_, s in sorted(items, key=lambda x: x[:3]):
+            yield s
+
+    def __len__(self) -> int:
+        return sum(len(s) for s in self.streams.values())

@@ -1,0 +1,357 @@
+"""Building a task Petri net from symbol streams (thesis 4.6: Algorithms 4.1-4.3).
+
+1. **Naive net** (4.1): a start place and a start transition; one branch per
+   component, a place per symbol in temporal order; the first symbol of a
+   component that starts later opens its branch with a *leading wait place*
+   fed by the input transition of the place created last.
+2. **Concurrency enforcement** (4.2): a wait place whose temporal successor
+   is in its own branch gets a timed output transition (delay: the wait's
+   duration).  Otherwise the place after it in its branch must wait for the
+   place temporally before that one to start: an arc from that place's input
+   transition puts a zero-valued token into the wait place, the wait place's
+   output arc takes one more token, and the delay is the difference of the
+   two start times.
+3. **Folding** (4.3): immediately repeated sequences of places (longest
+   first, per branch; places equal when component and primitive agree and
+   goal and duration agree within a tolerance) are merged into the first
+   instance; the transition that led into the next instance becomes the
+   looping transition (annotation ``loop = "back"``) with a count place holding
+   one token per repetition, the one that left the last instance the loop exit
+   (``loop = "exit"``).
+
+The result is an ordinary :class:`~petrikit.core.petri.net.Net`: places
+colored ``Dur`` (non-negative reals; a token's value is the duration of the
+symbol its place stands for, zero-valued tokens act as plain tokens), count
+places plain.  Output arcs carry the duration ratio as a multiplier
+(``d * 0.5``), so the value of the start token, the *time seed*, scales the
+whole reproduction.  A wait place's output transition is timed
+(``after d * k``); every other ordinary place's output transition is
+synchronized on the completion of its execution symbol (``on end_P3``).
+Place kinds and symbols are kept as annotations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from petrikit.core.petri.colors import RealColors
+from petrikit.core.petri.net import Net, NetBuilder
+from petrikit.errors import PetriError
+from petrikit.profiles.tpn.symbols import WAIT, StreamBundle, Symbol
+
+__all__ = ["TPNError", "build_tpn", "end_event"]
+
+DUR = RealColors("Dur", 0.0, None)
+MIN_DURATION = 1e-6
+
+
+class TPNError(PetriError):
+    """A task Petri net cannot be built from these streams."""
+
+
+def end_event(place: str) -> str:
+    """The event that tells the net the execution symbol of ``place`` has completed."""
+    return f"end_{place}"
+
+
+@dataclass
+class _Place:
+    id: int
+    kind: str                      # start | ordinary | count
+    symbol: Symbol | None
+    branch: str | None
+    tokens: int = 0
+    deleted: bool = False
+
+    @property
+    def is_wait(self) -> bool:
+        return self.symbol is not None and self.symbol.is_wait
+
+    @property
+    def duration(self) -> float:
+        return max(self.symbol.duration, MIN_DURATION) if self.symbol is not None else 1.0
+
+
+@dataclass
+class _Transition:
+    id: int
+    inputs: dict[int, int] = field(default_factory=dict)       # place -> tokens taken
+    outputs: dict[int, bool] = field(default_factory=dict)     # place -> True: zero token
+    delay: float | None = None     # seconds at seed 1 (timed), else synchronized
+    loop: str | None = None
+    priority: int = 0
+    deleted: bool = False
+
+
+class _Builder:
+    def __init__(self) -> None:
+        self.places: list[_Place] = []
+        self.transitions: list[_Transition] = []
+
+    def place(self, kind: str, symbol: Symbol | None, branch: str | None,
+              tokens: int = 0) -> _Place:
+        p = _Place(len(self.places), kind, symbol, branch, tokens)
+        self.places.append(p)
+        return p
+
+    def transition(self) -> _Transition:
+        t = _Transition(len(self.transitions))
+        self.transitions.append(t)
+        return t
+
+    def live_places(self) -> list[_Place]:
+        return [p for p in self.places if not p.deleted and p.kind == "ordinary"]
+
+    def input_transition(self, p: _Place) -> _Transition:
+        for t in self.transitions:
+            if not t.deleted and p.id in t.outputs and not t.outputs[p.id]:
+                return t
+        raise TPNError(f"place {p.id} has no input transition")  # pragma: no cover
+
+    def output_transitions(self, p: _Place) -> list[_Transition]:
+        return [t for t in self.transitions if not t.deleted and p.id in t.inputs]
+
+
+def _naive(bundle: StreamBundle) -> _Builder:
+    """Algorithm 4.1."""
+    b = _Builder()
+    start = b.place("start", None, None, tokens=1)
+    t_start = b.transition()
+    t_start.inputs[start.id] = 1
+    last_place: dict[str, _Place] = {}
+    last_transition = t_start          # the input transition of the place created last
+    for s in bundle:
+        comp = s.component
+        if comp in last_place:
+            t = b.transition()
+            t.inputs[last_place[comp].id] = 1
+            p = b.place("ordinary", s, comp)
+            t.outputs[p.id] = False
+        elif not last_place:
+            p = b.place("ordinary", s, comp)
+            t = t_start
+            t.outputs[p.id] = False
+        else:
+            # a new stream: a leading wait place from the transition that fed the last place
+            spawner = b.places[-1]
+            assert spawner.symbol is not None
+            lead = Symbol(comp, WAIT, s.goal, spawner.symbol.start, s.start)
+            w = b.place("ordinary", lead, comp)
+            last_transition.outputs[w.id] = False
+            t = b.transition()
+            t.inputs[w.id] = 1
+            p = b.place("ordinary", s, comp)
+            t.outputs[p.id] = False
+        last_place[comp] = p
+        last_transition = t
+    return b
+
+
+def _enforce_concurrency(b: _Builder) -> None:
+    """Algorithm 4.2 (places in temporal order)."""
+    places = b.live_places()
+    for i, p in enumerate(places):
+        if not p.is_wait:
+            continue
+        (out,) = b.output_transitions(p)
+        assert p.symbol is not None
+        if i + 1 < len(places) and places[i + 1].branch == p.branch:
+            out.delay = p.symbol.duration
+            continue
+        n = next((k for k in range(i + 1, len(places)) if places[k].branch == p.branch), None)
+        if n is None:  # pragma: no cover - streams end with a move, so a wait has a successor
+            out.delay = p.symbol.duration
+            continue
+        before = places[n - 1]
+        feeder = b.input_transition(before)
+        if p.id not in feeder.outputs:       # (the same firing already marks the wait place)
+            feeder.outputs[p.id] = True      # a zero-valued synchronization token
+            out.inputs[p.id] = out.inputs.get(p.id, 1) + 1
+        target, previous = places[n].symbol, before.symbol
+        assert target is not None and previous is not None
+        out.delay = max(0.0, target.start - previous.start)
+
+
+def _equal(a: _Place, b: _Place, tolerance: float) -> bool:
+    sa, sb = a.symbol, b.symbol
+    if sa is None or sb is None or a.kind != b.kind:
+        return False
+    if (sa.component, sa.primitive) != (sb.component, sb.primitive):
+        return False
+    if len(sa.goal) != len(sb.goal):
+        return False
+    if np.linalg.norm(np.subtract(sa.goal, sb.goal)) > tolerance:
+        return False
+    return abs(sa.duration - sb.duration) <= tolerance * max(1.0, sa.duration, sb.duration)
+
+
+def _fold(b: _Builder, tolerance: float) -> None:
+    """Algorithm 4.3, repeated until no repetition is left (per branch, longest first)."""
+    while True:
+        found = _find_repetition(b, tolerance)
+        if found is None:
+            return
+        seq, count = found
+        _merge(b, seq, count)
+
+
+def _find_repetition(b: _Builder, tolerance: float) -> tuple[list[list[_Place]], int] | None:
+    branches: dict[str | None, list[_Place]] = {}
+    for p in b.live_places():
+        branches.setdefault(p.branch, []).append(p)
+    for places in branches.values():
+        n = len(places)
+        for length in range(n // 2, 1, -1):
+            for i in range(0, n - 2 * length + 1):
+                k = i
+                instances = [places[i:i + length]]
+                while k + 2 * length <= n and all(
+                        _equal(places[k + j], places[k + length + j], tolerance)
+                        for j in range(length)):
+                    instances.append(places[k + length:k + 2 * length])
+                    k += length
+                if len(instances) > 1:
+                    return instances, len(instances) - 1
+    return None
+
+
+def _merge(b: _Builder, instances: list[list[_Place]], repetitions: int) -> None:
+    first = instances[0]
+    mapping: dict[int, int] = {}
+    for later in instances[1:]:
+        for keep, gone in zip(first, later, strict=True):
+            mapping[gone.id] = keep.id
+            gone.deleted = True
+    head, tail = first[0].id, first[-1].id
+    # rewire every transition onto the surviving places
+    for t in b.transitions:
+        if t.deleted:
+            continue
+        t.inputs = {mapping.get(p, p): w for p, w in t.inputs.items()}
+        outputs: dict[int, bool] = {}
+        for p, zero in t.outputs.items():
+            outputs[mapping.get(p, p)] = zero
+        t.outputs = outputs
+    # drop transitions that became equivalent to one that stays (same inputs, outputs)
+    seen: dict[tuple[object, ...], _Transition] = {}
+    for t in b.transitions:
+        if t.deleted:
+            continue
+        key = (tuple(sorted(t.inputs.items())), tuple(sorted(t.outputs.items())))
+        if key in seen:
+            t.deleted = True
+        else:
+            seen[key] = t
+    # the transition from the tail back to the head loops; the other one from the tail exits
+    loops = [t for t in b.transitions if not t.deleted and tail in t.inputs
+             and head in t.outputs and not t.outputs[head]]
+    for t in b.transitions:
+        if not t.deleted and tail in t.inputs and t not in loops:
+            t.loop = t.loop or "exit"
+    for t in loops:
+        count = b.place("count", None, None, tokens=repetitions)
+        t.inputs[count.id] = 1
+        t.loop = "back"
+    # Transitions of the first instance that differ from their later twins (they also
+    # spawn a branch or feed another branch's wait place) must fire on the first pass
+    # only: they get a one-token pass place and win by priority while it lasts.
+    groups: dict[tuple[object, ...], list[_Transition]] = {}
+    for t in b.transitions:
+        if not t.deleted and t.loop is None:
+            groups.setdefault(tuple(sorted(t.inputs.items())), []).append(t)
+    for group in groups.values():
+        if len(group) < 2:
+            continue
+        for rank, t in enumerate(sorted(group, key=lambda x: x.id)[:-1]):
+            once = b.place("count", None, None, tokens=1)
+            t.inputs[once.id] = 1
+            t.priority = len(group) - rank
+
+
+def _ratio(num: float, den: float) -> str:
+    return repr(round(num / den, 12))
+
+
+def build_tpn(streams: dict[str, list[Symbol]] | StreamBundle, *, name: str = "task",
+              tolerance: float = 0.05, fold: bool = True) -> Net:
+    """The task Petri net of the streams (see the module docs).
+
+    Raises
+    ------
+    TPNError
+        When there is no symbol at all (nothing moved), or a stream starts or
+        ends with a wait.
+    """
+    bundle = streams if isinstance(streams, StreamBundle) else StreamBundle(streams)
+    for comp, stream in bundle.streams.items():
+        if stream and (stream[0].is_wait or stream[-1].is_wait):
+            raise TPNError(f"the stream of {comp!r} must start and end with a move, not a wait")
+    if len(bundle) == 0:
+        raise TPNError("no component moved in the demonstration: there is no task to learn")
+    b = _naive(bundle)
+    _enforce_concurrency(b)
+    if fold:
+        _fold(b, tolerance)
+    return _to_net(b, name)
+
+
+def _to_net(b: _Builder, name: str) -> Net:
+    nb = NetBuilder(name)
+    nb.colorset("Dur", DUR)
+    names: dict[int, str] = {}
+    k = 0
+    for p in b.places:
+        if p.deleted:
+            continue
+        if p.kind == "start":
+            names[p.id] = "start"
+            nb.place("start", color="Dur", tokens=[1.0], annotations={"kind": "start"})
+            continue
+        if p.kind == "count":
+            names[p.id] = f"C{p.id}"
+            nb.place(names[p.id], tokens=p.tokens, annotations={"kind": "count"})
+            continue
+        assert p.symbol is not None
+        names[p.id] = f"P{k}"
+        k += 1
+        s = p.symbol
+        nb.place(names[p.id], color="Dur", annotations={
+            "kind": "ordinary", "component": s.component, "primitive": s.primitive,
+            "goal": tuple(s.goal), "duration": s.duration, "start": s.start, "end": s.end})
+    by_id = {p.id: p for p in b.places}
+    j = 0
+    for t in b.transitions:
+        if t.deleted:
+            continue
+        tname = f"T{j}"
+        j += 1
+        main = [pid for pid in t.inputs if by_id[pid].kind in ("start", "ordinary")]
+        if len(main) != 1:  # pragma: no cover - every transition leaves one symbol place
+            raise TPNError(f"transition {tname} has {len(main)} symbol inputs")
+        source = by_id[main[0]]
+        options: dict[str, object] = {}
+        if source.kind == "ordinary" and source.is_wait:
+            options["after"] = f"d * {_ratio(t.delay if t.delay is not None else 0.0, source.duration)}"
+        elif source.kind == "ordinary":
+            options["on"] = end_event(names[source.id])
+        annotations = {"loop": t.loop} if t.loop else {}
+        nb.transition(tname, annotations=annotations, priority=t.priority,
+                      **options)  # type: ignore[arg-type]
+        for pid, taken in t.inputs.items():
+            p = by_id[pid]
+            if p.kind == "count":
+                nb.arc(names[pid], tname, weight=taken)
+            elif taken == 1:
+                nb.arc(names[pid], tname, inscription="d")
+            else:  # the duration token and the zero-valued synchronization tokens
+                nb.arc(names[pid], tname, inscription="d" + " ++ 0.0" * (taken - 1))
+        for pid, zero in t.outputs.items():
+            p = by_id[pid]
+            if zero:
+                nb.arc(tname, names[pid], inscription="0.0")
+            else:
+                nb.arc(tname, names[pid],
+                       inscription=f"d * {_ratio(p.duration, source.duration)}")
+    return nb.build()

@@ -1,0 +1,264 @@
+"""The TPN controller (thesis 4.7): runs a task Petri net against executors.
+
+It holds a :class:`~petrikit.core.petri.runner.Runner` on the task net (the
+``loop-first`` policy and latched events by default) started with the *time
+seed* as the value of the start token (1: demonstration speed, 0.5: twice as
+fast).  Whenever a token reaches the place of a move symbol it makes an
+execution symbol (the duration is the token's value) and starts it on the
+component's executor; when the executor reports it done, the controller
+signals ``end_<place>`` so the synchronized transition can fire.
+
+Faults: a failed symbol, or one not reported within
+``duration * timeout_factor + timeout_margin`` seconds, stops that
+component: nothing more is dispatched to it, and the run ends when nothing
+else can happen, with :class:`ExecutionReport` saying what was and was not
+executed.  A completion for an unknown id, or a second one for the same id,
+is ignored and listed (``ignored``).  Completions may arrive from any thread.
+
+``run()`` is event-driven by default (exact); ``mode="tick", tick=1/300``
+advances at a fixed rate like the thesis's controller.
+"""
+
+from __future__ import annotations
+
+import math
+import queue
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from petrikit.core.petri.colors import Multiset
+from petrikit.core.petri.net import Net
+from petrikit.core.petri.runner import Firing, Runner
+from petrikit.errors import PluginError, RunnerError
+from petrikit.plugins.interfaces import Completion, ExecutorProtocol
+from petrikit.profiles.tpn.construct import end_event
+from petrikit.profiles.tpn.symbols import WAIT, ExecSymbol
+
+__all__ = ["Dispatch", "ExecutionReport", "TPNController"]
+
+
+@dataclass
+class Dispatch:
+    symbol: ExecSymbol
+    place: str
+    start: float
+    deadline: float
+    status: Literal["running", "done", "failed", "timeout"] = "running"
+    end: float | None = None
+    detail: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        d = self.symbol.to_dict()
+        d.update(place=self.place, start=self.start, end=self.end, status=self.status)
+        if self.detail:
+            d["detail"] = self.detail
+        return d
+
+
+@dataclass
+class ExecutionReport:
+    dispatched: list[Dispatch]
+    skipped: list[str]                      # places reached on a stopped component
+    failed_components: list[str]
+    ignored: list[Completion]
+    time: float
+    finished: bool                          # every branch ran to its end
+
+    @property
+    def ok(self) -> bool:
+        return self.finished and not self.failed_components
+
+    def summary(self) -> str:
+        done = sum(d.status == "done" for d in self.dispatched)
+        text = f"{done} of {len(self.dispatched)} execution symbols completed by t={self.time:g}s"
+        if self.failed_components:
+            bad = [d for d in self.dispatched if d.status in ("failed", "timeout")]
+            text += (f"; stopped components: {', '.join(self.failed_components)} ("
+                     + ", ".join(f"symbol {d.symbol.id} {d.status} at {d.place}" for d in bad)
+                     + ")")
+        if self.skipped:
+            text += f"; not executed: {', '.join(self.skipped)}"
+        return text
+
+
+class TPNController:
+    """Execute a task net; ``executors`` is one executor or one per component."""
+
+    def __init__(self, net: Net, executors: ExecutorProtocol | Mapping[str, ExecutorProtocol], *,
+                 seed: float = 1.0, mode: Literal["exact", "tick"] = "exact",
+                 tick: float | None = None, policy: Any = "loop-first",
+                 timeout_factor: float = 3.0, timeout_margin: float = 1.0) -> None:
+        if not (isinstance(seed, int | float) and math.isfinite(seed) and seed > 0):
+            raise RunnerError(f"the time seed must be a positive number, got {seed!r}")
+        if "start" not in net.place_names:
+            raise RunnerError(f"net {net.name!r} has no start place: not a task Petri net")
+        from petrikit import Runner as NamedRunner
+
+        marking = net.marking({**_initial(net), "start": [float(seed)]})
+        self.net = net
+        self.seed = float(seed)
+        self.runner: Runner = NamedRunner(net, policy=policy, marking=marking, mode=mode,
+                                          tick=tick, events="latch")
+        self.runner.observe(self._on_fire)
+        self._events = set(self.runner.events)
+        self._executors = executors
+        self._inbox: queue.SimpleQueue[Completion] = queue.SimpleQueue()
+        bound: set[int] = set()
+        for ex in self._all_executors():
+            if id(ex) in bound:
+                continue
+            bound.add(id(ex))
+            ex.bind(self._inbox.put)
+            set_clock = getattr(ex, "set_clock", None)
+            if callable(set_clock):
+                set_clock(lambda: self.runner.time)
+        self._by_id: dict[int, Dispatch] = {}
+        self._new: list[ExecSymbol] = []
+        self.dispatched: list[Dispatch] = []
+        self.skipped: list[str] = []
+        self.failed: list[str] = []
+        self.ignored: list[Completion] = []
+        self._next_id = 1
+        self.timeout_factor = timeout_factor
+        self.timeout_margin = timeout_margin
+        self._exec_places = {p.name for p in net.places
+                             if dict(p.annotations).get("kind") == "ordinary"
+                             and dict(p.annotations).get("primitive") != WAIT}
+
+    # ---------------------------------------------------------- executors
+
+    def _all_executors(self) -> list[ExecutorProtocol]:
+        if isinstance(self._executors, Mapping):
+            return list(self._executors.values())
+        return [self._executors]
+
+    def _executor_for(self, component: str) -> ExecutorProtocol:
+        if isinstance(self._executors, Mapping):
+            ex = self._executors.get(component) or self._executors.get("*")
+            if ex is None:
+                raise PluginError(f"no executor for component {component!r} (have: "
+                                  f"{', '.join(self._executors)})")
+            return ex
+        return self._executors
+
+    # ---------------------------------------------------------- the thesis's interface
+
+    def exec_symbols(self) -> list[ExecSymbol]:
+        """The execution symbols made since the last call (``getExecSymbols``)."""
+        out, self._new = self._new, []
+        return out
+
+    def signal_exec_end(self, ids: list[int] | int, *, at: float | None = None) -> None:
+        """Tell the net that these execution symbols have completed (``SignalExecEnd``)."""
+        for i in [ids] if isinstance(ids, int) else ids:
+            self._inbox.put(Completion(i, "done", self.runner.time if at is None else at))
+
+    # ---------------------------------------------------------- running
+
+    def _on_fire(self, firing: Firing) -> None:
+        t = self.net.transition(firing.transition)
+        outputs = [a.place for a in self.net.arcs if a.transition == t.name and a.kind == "output"
+                   and a.place in self._exec_places]
+        for place in outputs:
+            tokens = firing.marking[place]
+            assert isinstance(tokens, Multiset)
+            values = [v for v, _ in tokens.items() if v > 0] or [0.0]
+            info = dict(self.net.place(place).annotations)
+            symbol = ExecSymbol(self._next_id, str(info["component"]), str(info["primitive"]),
+                                info.get("goal", ()), float(max(values)))
+            self._next_id += 1
+            if symbol.component in self.failed:
+                self.skipped.append(place)
+                continue
+            now = self.runner.time
+            d = Dispatch(symbol, place, now, now + symbol.duration * self.timeout_factor
+                         + self.timeout_margin)
+            self._by_id[symbol.id] = d
+            self.dispatched.append(d)
+            self._new.append(symbol)
+            self._executor_for(symbol.component).start(symbol)
+
+    def _drain(self) -> None:
+        while True:
+            try:
+                c = self._inbox.get_nowait()
+            except queue.Empty:
+                return
+            d = self._by_id.get(c.id)
+            if d is None or d.status != "running":
+                self.ignored.append(c)
+                continue
+            d.end = max(c.time, d.start)
+            if c.status == "done":
+                d.status = "done"
+                event = end_event(d.place)
+                if event in self._events:   # a branch's last place has nothing to release
+                    self.runner.signal(event, at=max(d.end, self.runner.time))
+            else:
+                d.status = "failed" if c.status == "failed" else "timeout"
+                d.detail = c.detail
+                self._stop(d.symbol.component)
+
+    def _stop(self, component: str) -> None:
+        if component not in self.failed:
+            self.failed.append(component)
+
+    def _expire(self) -> None:
+        now = self.runner.time
+        for d in self.dispatched:
+            if d.status == "running" and d.deadline <= now + 1e-12:
+                d.status = "timeout"
+                d.detail = f"no completion within {d.deadline - d.start:g}s"
+                self._stop(d.symbol.component)
+                try:
+                    self._executor_for(d.symbol.component).cancel(d.symbol.id)
+                except PluginError:  # pragma: no cover - cancel is best effort
+                    pass
+        self._drain()
+
+    def run(self, *, until: float | None = None, max_steps: int = 10_000_000) -> ExecutionReport:
+        """Run until the task is over (or ``until``); executors are closed by the caller."""
+        r = self.runner
+        for _ in range(max_steps):
+            self._drain()
+            running = [d.deadline for d in self.dispatched if d.status == "running"]
+            nxt = r.next_due()
+            deadline = min(running) if running else None
+            times = [x for x in (nxt, deadline) if x is not None]
+            if not times:
+                r.advance_to(r.time)
+                self._drain()
+                if r.next_due() is None and not any(d.status == "running"
+                                                    for d in self.dispatched):
+                    break
+                continue
+            target = min(times)
+            if until is not None and target > until:
+                r.advance_to(until)
+                self._drain()
+                break
+            if r.mode == "tick":
+                r.advance()
+            else:
+                r.advance_to(max(target, r.time))
+            if deadline is not None and r.time + 1e-12 >= deadline:
+                self._expire()
+        self._drain()
+        last = max([r.time, *(d.end for d in self.dispatched if d.end is not None)])
+        return ExecutionReport(list(self.dispatched), list(self.skipped), list(self.failed),
+                               list(self.ignored), last, self._finished())
+
+    def _finished(self) -> bool:
+        if self.failed or any(d.status != "done" for d in self.dispatched):
+            return False
+        # every branch's last place holds its token: nothing is left to fire
+        return self.runner.next_due() is None
+
+
+def _initial(net: Net) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for p in net.places:
+        value = net.initial_marking[p.name]
+        out[p.name] = value if not isinstance(value, Multiset) else value.as_dict()
+    return out
