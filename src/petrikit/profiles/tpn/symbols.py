@@ -36,6 +36,8 @@ class Symbol:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "goal", _goal(self.goal))
+        object.__setattr__(self, "start", float(self.start))
+        object.__setattr__(self, "end", float(self.end))
         if self.end < self.start:
             raise ValueError(f"symbol of {self.component!r} ends ({self.end}) before it starts "
                              f"({self.start})")
@@ -62,6 +64,7 @@ class ExecSymbol:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "goal", _goal(self.goal))
+        object.__setattr__(self, "duration", float(self.duration))
 
     def to_dict(self) -> dict[str, Any]:
         return {"id": self.id, "component": self.component, "primitive": self.primitive,
