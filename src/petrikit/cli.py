@@ -253,14 +253,22 @@ def run(file: str, until: float | None, events_file: str | None, seed: int | Non
 
 
 def _key_values(items: tuple[str, ...]) -> dict[str, Any]:
-    """KEY=VALUE pairs; values are expression literals (3, 0.5, true, "x") or text."""
+    """KEY=VALUE pairs; values are JSON lists or objects, expression literals
+    (3, 0.5, true, "x"), or text."""
     from petrikit.dsl import parse_define
 
     out: dict[str, Any] = {}
     for item in items:
-        key, sep, _ = item.partition("=")
+        key, sep, raw = item.partition("=")
         if not sep or not key.strip().isidentifier():
             raise click.BadParameter(f"{item!r}: write KEY=VALUE", param_hint="--option")
+        if raw.strip()[:1] in ("[", "{"):
+            try:
+                out[key.strip()] = json.loads(raw)
+            except json.JSONDecodeError as err:
+                raise click.BadParameter(f"{item!r}: the value is not JSON: {err.msg}",
+                                         param_hint="--option") from None
+            continue
         name, value = parse_define(item)
         out[name] = value
     return out
@@ -322,6 +330,89 @@ def plugins(as_json: bool) -> None:
     for f in failures:
         console.print(f"[red]failed to load[/] plugin {f['entry_point']} ({f['value']}): "
                       f"{f['error']}")
+
+
+# ---------------------------------------------------------------- task Petri nets
+
+
+@cli.command()
+@click.argument("demo", type=_FILE)
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=str), default=None,
+              help="Write the learned net here (DSL); default: print it.")
+@click.option("--segmenter", default="velocity", show_default=True, metavar="NAME",
+              help="Segmenter plugin for every component.")
+@click.option("--option", "options", multiple=True, metavar="KEY=VALUE",
+              help="An option of the segmenter (repeatable).")
+@click.option("--tolerance", type=float, default=0.05, show_default=True,
+              help="How close goals and durations must be for symbols to count as equal "
+                   "when folding loops.")
+def learn(demo: str, output: str | None, segmenter: str, options: tuple[str, ...],
+          tolerance: float) -> None:
+    """Learn a task Petri net from a demonstration (CSV: time, <component>.<dim>, ...)."""
+    from petrikit.dsl import print_net
+    from petrikit.io.demo import load_csv
+    from petrikit.profiles.tpn.learn import learn as learn_net
+
+    demonstration = load_csv(demo)
+    net = learn_net(demonstration, segmenter=segmenter, options=_key_values(options),
+                    name=pathlib.Path(demo).stem.replace("-", "_") or "task",
+                    tolerance=tolerance)
+    text = print_net(net)
+    if output is None:
+        click.echo(text, nl=False)
+        return
+    pathlib.Path(output).write_text(text, encoding="utf-8")
+    moves = sum(1 for p in net.places if dict(p.annotations).get("kind") == "ordinary")
+    click.echo(f"{output}: {len(net.places)} places ({moves} symbols), "
+               f"{len(net.transitions)} transitions", err=True)
+
+
+@cli.command()
+@click.argument("file", type=_FILE)
+@click.option("--executor", "executor_name", default="sim", show_default=True, metavar="NAME")
+@click.option("--option", "executor_options", multiple=True, metavar="KEY=VALUE",
+              help="An option of the executor (repeatable).")
+@click.option("--speed", type=click.FloatRange(min=0, min_open=True), default=1.0,
+              show_default=True, help="2 plays twice as fast (time seed 0.5).")
+@click.option("--tick", type=float, default=None,
+              help="Fixed-rate controller with this step (s), e.g. 0.00333 for 300 Hz.")
+@click.option("--json", "as_json", is_flag=True, help="One JSON object per execution symbol.")
+@_define_option
+def play(file: str, executor_name: str, executor_options: tuple[str, ...], speed: float,
+         tick: float | None, as_json: bool, defines: tuple[str, ...]) -> None:
+    """Play a task Petri net through an executor until the task is over."""
+    from petrikit.plugins import registry
+    from petrikit.profiles.tpn.controller import TPNController
+
+    net = _load(file, defines)
+    executor = registry().create("executor", executor_name, _key_values(executor_options))
+    try:
+        controller = TPNController(net, executor, seed=1.0 / speed,
+                                   mode="tick" if tick else "exact", tick=tick)
+        report = controller.run()
+    finally:
+        executor.close()
+    if as_json:
+        for d in report.dispatched:
+            click.echo(json.dumps(d.to_dict()))
+        click.echo(json.dumps({"kind": "end", "time": report.time, "finished": report.finished,
+                               "failed_components": report.failed_components,
+                               "not_executed": report.skipped}))
+    else:
+        from rich.console import Console
+        from rich.table import Table
+
+        table = Table("id", "component", "primitive", "goal", "start (s)", "duration (s)",
+                      "status")
+        for d in report.dispatched:
+            s = d.symbol
+            table.add_row(str(s.id), s.component, s.primitive,
+                          ", ".join(f"{g:g}" for g in s.goal), f"{d.start:.3f}",
+                          f"{s.duration:.3f}", d.status)
+        Console().print(table)
+        click.echo(report.summary())
+    if not report.ok:
+        raise Finding("the task was not carried out completely: " + report.summary())
 
 
 # ---------------------------------------------------------------- formats

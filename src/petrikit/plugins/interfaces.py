@@ -14,7 +14,9 @@ for input it cannot handle, with a message that names the problem.
   ``detail``) when it could not carry it out.  ``report`` is thread-safe and
   may be called from any thread, during or after ``start``.
 - ``start(symbol)`` begins a symbol and returns at once (do the work in a
-  thread, a timer, an event loop, or complete synchronously).
+  thread, a timer, an event loop, or complete synchronously).  It must not
+  wait for its own completion: :class:`Executor` holds its lock during
+  ``_start``, and reporting from another thread needs that lock.
 - ``cancel(symbol_id)`` asks it to stop a symbol; report it then (as
   ``"failed"``, detail ``"cancelled"``) unless it had already completed.
 - ``close()`` releases ports, buses and threads; it is called once, last.

@@ -211,7 +211,7 @@ class Runner:
 
     @property
     def mode(self) -> Literal["exact", "tick"]:
-        return self._mode  # type: ignore[return-value]
+        return self._mode
 
     @property
     def tick(self) -> float | None:

@@ -34,8 +34,8 @@ MOVE = "move"
 
 
 class VelocityOptions(PluginOptions):
-    go: float = Field(0.05, gt=0, lt=1, description="Tgo as a fraction of the largest step")
-    stop: float = Field(0.03, gt=0, lt=1, description="Tstop as a fraction of the largest step")
+    go: float = Field(0.1, gt=0, lt=1, description="Tgo as a fraction of the largest step")
+    stop: float = Field(0.07, gt=0, lt=1, description="Tstop as a fraction of the largest step")
     min_wait: float = Field(0.1, ge=0, description="waits shorter than this (s) are dropped")
     min_goal_distance: float = Field(0.0, ge=0, description="moves whose goal is closer than "
                                      "this to the previous goal are dropped")
@@ -77,7 +77,7 @@ class VelocitySegmenter:
     """See the module docs; ``segment(times, samples, component) -> list[Symbol]``."""
 
     def __init__(self, options: VelocityOptions | None = None) -> None:
-        self.options = options or VelocityOptions()
+        self.options = options or VelocityOptions.model_validate({})
 
     def segment(self, times: npt.ArrayLike, samples: npt.ArrayLike,
                 component: str) -> list[Symbol]:

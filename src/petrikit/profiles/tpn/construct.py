@@ -170,7 +170,8 @@ def _enforce_concurrency(b: _Builder) -> None:
             feeder.outputs[p.id] = True      # a zero-valued synchronization token
             out.inputs[p.id] = out.inputs.get(p.id, 1) + 1
         target, previous = places[n].symbol, before.symbol
-        assert target is not None and previous is not None
+        assert target is not None
+        assert previous is not None
         out.delay = max(0.0, target.start - previous.start)
 
 
@@ -204,7 +205,7 @@ def _find_repetition(b: _Builder, tolerance: float) -> tuple[list[list[_Place]],
     for places in branches.values():
         n = len(places)
         for length in range(n // 2, 1, -1):
-            for i in range(0, n - 2 * length + 1):
+            for i in range(n - 2 * length + 1):
                 k = i
                 instances = [places[i:i + length]]
                 while k + 2 * length <= n and all(

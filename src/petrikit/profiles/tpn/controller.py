@@ -21,10 +21,11 @@ advances at a fixed rate like the thesis's controller.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import queue
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Literal
 
 from petrikit.core.petri.colors import Multiset
@@ -88,7 +89,8 @@ class TPNController:
     def __init__(self, net: Net, executors: ExecutorProtocol | Mapping[str, ExecutorProtocol], *,
                  seed: float = 1.0, mode: Literal["exact", "tick"] = "exact",
                  tick: float | None = None, policy: Any = "loop-first",
-                 timeout_factor: float = 3.0, timeout_margin: float = 1.0) -> None:
+                 timeout_factor: float = 3.0, timeout_margin: float = 1.0,
+                 grace: float = 0.2) -> None:
         if not (isinstance(seed, int | float) and math.isfinite(seed) and seed > 0):
             raise RunnerError(f"the time seed must be a positive number, got {seed!r}")
         if "start" not in net.place_names:
@@ -122,6 +124,7 @@ class TPNController:
         self._next_id = 1
         self.timeout_factor = timeout_factor
         self.timeout_margin = timeout_margin
+        self.grace = grace
         self._exec_places = {p.name for p in net.places
                              if dict(p.annotations).get("kind") == "ordinary"
                              and dict(p.annotations).get("primitive") != WAIT}
@@ -200,6 +203,15 @@ class TPNController:
                 d.detail = c.detail
                 self._stop(d.symbol.component)
 
+    def _await_completion(self) -> bool:
+        """Before a deadline passes, give executors on other threads a moment (wall time)."""
+        try:
+            c = self._inbox.get(timeout=self.grace)
+        except queue.Empty:
+            return False
+        self._inbox.put(c)
+        return True
+
     def _stop(self, component: str) -> None:
         if component not in self.failed:
             self.failed.append(component)
@@ -211,10 +223,8 @@ class TPNController:
                 d.status = "timeout"
                 d.detail = f"no completion within {d.deadline - d.start:g}s"
                 self._stop(d.symbol.component)
-                try:
+                with contextlib.suppress(PluginError):   # cancel is best effort
                     self._executor_for(d.symbol.component).cancel(d.symbol.id)
-                except PluginError:  # pragma: no cover - cancel is best effort
-                    pass
         self._drain()
 
     def run(self, *, until: float | None = None, max_steps: int = 10_000_000) -> ExecutionReport:
@@ -234,6 +244,8 @@ class TPNController:
                     break
                 continue
             target = min(times)
+            if deadline is not None and target == deadline and self._await_completion():
+                continue   # a completion came in from another thread: take it first
             if until is not None and target > until:
                 r.advance_to(until)
                 self._drain()

@@ -38,7 +38,8 @@ def _pair(demo: Sequence[float], repro: Sequence[float]) -> tuple[npt.NDArray[np
 def ete(demo: Sequence[float], repro: Sequence[float]) -> npt.NDArray[np.float64]:
     """Event time errors (eq. 5.1), seconds; the first is 0."""
     d, r = _pair(demo, repro)
-    return (r - r[0]) - (d - d[0])
+    out: npt.NDArray[np.float64] = (r - r[0]) - (d - d[0])
+    return out
 
 
 def iete(demo: Sequence[float], repro: Sequence[float]) -> npt.NDArray[np.float64]:

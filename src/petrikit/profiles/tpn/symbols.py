@@ -9,6 +9,7 @@ the goal and the duration to take.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
@@ -83,7 +84,7 @@ class StreamBundle:
         self.streams = {c: list(s) for c, s in streams.items()}
         self.components = list(self.streams)
         for c, stream in self.streams.items():
-            for a, b in zip(stream, stream[1:], strict=False):
+            for a, b in itertools.pairwise(stream):
                 if b.start < a.start:
                     raise ValueError(f"the symbols of {c!r} are not in temporal order "
                                      f"({a.start} then {b.start})")
