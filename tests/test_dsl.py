@@ -253,3 +253,11 @@ def test_deep_nesting_gives_a_net_or_a_clear_error(depth):
 def test_comments_and_semicolons_are_ignored():
     net = parse_net("# a comment\nplace p = 1; place q # trailing\n;;transition t: p -> q")
     assert net.place_names == ("p", "q")
+
+
+@pytest.mark.parametrize("text", ["place p = 1e309", "place p\ntransition t : 1e309 p ->",
+                                  "place p : real = -1e999"])
+def test_numbers_too_large_for_a_float_are_syntax_errors(text):
+    # found by the fuzz test: 1e309 became inf and broke an error message
+    with pytest.raises(DSLSyntaxError, match=r"the number .* is too large"):
+        parse_net(text)

@@ -85,6 +85,7 @@ def test_fig4_6_the_later_stream_starts_with_a_leading_wait_place():
     net = build_tpn(fig4_6())
     big = [p.name for p in net.places if _kind(net, p.name).get("component") == "X"]
     assert _kind(net, big[0])["primitive"] == "wait"
+    assert _kind(net, big[0])["kind"] == "auto"
     assert [_kind(net, p)["primitive"] for p in big] == ["wait", "A", "B", "C"]
     # its output transition is timed by the wait, the moves' by their completion events
     (lead_out,) = [a.transition for a in net.arcs if a.place == big[0] and a.kind == "input"]
@@ -292,3 +293,61 @@ def test_play_reports_faults_with_exit_code_1(tmp_path, capsys):
     assert main(["learn", str(EXAMPLES / "reach_and_tap.csv"), "-o", str(task)]) == 0
     assert main(["play", str(task), "--option", "fail=[1]"]) == 1
     assert "not carried out completely" in capsys.readouterr().err
+
+
+def test_an_external_fixed_rate_loop_with_advance_and_signal_exec_end():
+    class Manual(Executor):
+        """Leaves completion to the loop below (signal_exec_end)."""
+
+        def _start(self, symbol):
+            pass
+
+    c = TPNController(build_tpn(fig4_6()), Manual(), mode="tick", tick=0.01)
+    ends: dict[int, float] = {}
+    for _ in range(1000):
+        for s in c.advance():
+            ends[s.id] = c.runner.time + s.duration
+        due = [i for i, t in ends.items() if t <= c.runner.time + 1e-9]
+        if due:
+            c.signal_exec_end(due)
+            for i in due:
+                del ends[i]
+    report = c.report()
+    assert len(report.dispatched) == 8
+    assert report.failed_components == []
+    assert report.finished
+
+
+def _midi(path, notes):
+    """Write a MIDI file: notes as (note, on, off) seconds, at 120 bpm, 480 ticks/beat."""
+    import mido
+
+    mid = mido.MidiFile(ticks_per_beat=480)
+    track = mido.MidiTrack()
+    mid.tracks.append(track)
+    events = sorted([(on, "note_on", n) for n, on, _ in notes] +
+                    [(off, "note_off", n) for n, _, off in notes])
+    now = 0
+    for t, kind, n in events:
+        tick = round(mido.second2tick(t, 480, 500_000))
+        track.append(mido.Message(kind, note=n, velocity=64, time=tick - now))
+        now = tick
+    mid.save(path)
+
+
+def test_midi_performance_as_a_demonstration(tmp_path, capsys):
+    from petrikit.plugins.segmenters.midi_notes import MidiNotesOptions, MidiNotesSegmenter
+
+    path = tmp_path / "tune.mid"
+    _midi(path, [(60, 0.0, 0.4), (62, 0.5, 0.9), (60, 1.0, 1.4), (64, 1.5, 2.0)])
+    seg = MidiNotesSegmenter(MidiNotesOptions(groups={"thumb": [60, 62], "index": [64]}))
+    streams = seg.streams(path)
+    assert [s.primitive for s in streams["thumb"]] == ["press", "wait", "press", "wait", "press"]
+    assert [s.goal for s in streams["thumb"] if not s.is_wait] == [(60.0,), (62.0,), (60.0,)]
+    assert streams["index"][0].start == pytest.approx(1.5)
+    task = tmp_path / "tune.pn"
+    assert main(["learn", str(path), "-o", str(task)]) == 0
+    assert main(["play", str(task), "--json"]) == 0
+    played = [json.loads(x) for x in capsys.readouterr().out.splitlines() if '"id"' in x]
+    starts = sorted(p["start"] for p in played)
+    assert starts == pytest.approx([0.0, 0.5, 1.0, 1.5], abs=1e-6)

@@ -348,15 +348,20 @@ def plugins(as_json: bool) -> None:
                    "when folding loops.")
 def learn(demo: str, output: str | None, segmenter: str, options: tuple[str, ...],
           tolerance: float) -> None:
-    """Learn a task Petri net from a demonstration (CSV: time, <component>.<dim>, ...)."""
+    """Learn a task Petri net from a demonstration: a CSV file (time, <component>.<dim>,
+    ...) or a MIDI performance (.mid, one component per key)."""
     from petrikit.dsl import print_net
     from petrikit.io.demo import load_csv
     from petrikit.profiles.tpn.learn import learn as learn_net
 
-    demonstration = load_csv(demo)
-    net = learn_net(demonstration, segmenter=segmenter, options=_key_values(options),
-                    name=pathlib.Path(demo).stem.replace("-", "_") or "task",
-                    tolerance=tolerance)
+    name = pathlib.Path(demo).stem.replace("-", "_") or "task"
+    if pathlib.Path(demo).suffix.lower() in (".mid", ".midi"):
+        from petrikit.profiles.tpn.learn import learn_midi
+
+        net = learn_midi(demo, options=_key_values(options), name=name, tolerance=tolerance)
+    else:
+        net = learn_net(load_csv(demo), segmenter=segmenter, options=_key_values(options),
+                        name=name, tolerance=tolerance)
     text = print_net(net)
     if output is None:
         click.echo(text, nl=False)

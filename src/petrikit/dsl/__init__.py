@@ -119,6 +119,9 @@ def parse_statements(text: str, *, filename: str | None = None) -> tuple[Stateme
     parser = _parser()
     try:
         statements: tuple[Statement, ...] = parser.parse(text)  # type: ignore[assignment]
+    except ExpressionSyntaxError as err:
+        raise DSLSyntaxError(str(err), filename=filename, line=err.line, column=err.column,
+                             source=text) from None
     except UnexpectedInput as err:
         raise syntax_error(err, text, filename, parser.parse, _literal) from None
     except RecursionError:

@@ -41,6 +41,7 @@ from petrikit.core.petri.expr import (
     UnaryOp,
     compile_expression,
     format_value,
+    format_value_safe,
 )
 from petrikit.core.petri.net import Net, NetBuilder
 from petrikit.dsl.transformer import (
@@ -134,7 +135,7 @@ class _Compiler:
     def whole(self, node: Node, pos: Pos, what: str, loop: Mapping[str, Any]) -> int:
         value = self.constant(node, pos, what, loop)
         if isinstance(value, bool) or not isinstance(value, int):
-            raise self.error(f"{what} must be a whole number, got {format_value(value)}", pos)
+            raise self.error(f"{what} must be a whole number, got {format_value_safe(value)}", pos)
         return value
 
     # ---------------------------------------------------------- passes
@@ -248,14 +249,14 @@ class _Compiler:
                     for b in (lo, hi):
                         if b is not None and (isinstance(b, bool) or not isinstance(b, int)):
                             raise self.error(f"bounds of an int color set are whole numbers, "
-                                             f"got {format_value(b)}", decl.pos)
+                                             f"got {format_value_safe(b)}", decl.pos)
                     cs = IntColors(decl.name, lo, hi)
                 elif base == "real":
                     for b in (lo, hi):
                         if b is not None and (isinstance(b, bool)
                                               or not isinstance(b, int | float)):
                             raise self.error(f"bounds of a real color set are numbers, got "
-                                             f"{format_value(b)}", decl.pos)
+                                             f"{format_value_safe(b)}", decl.pos)
                     cs = RealColors(decl.name, None if lo is None else float(lo),
                                     None if hi is None else float(hi))
                 else:

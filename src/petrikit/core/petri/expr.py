@@ -35,7 +35,13 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from lark import Lark, Token, Transformer, v_args
-from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
+from lark.exceptions import (
+    LarkError,
+    UnexpectedCharacters,
+    UnexpectedEOF,
+    UnexpectedInput,
+    VisitError,
+)
 
 from petrikit.core.petri.colors import Multiset, sort_key
 from petrikit.errors import EvaluationError, ExpressionError, ExpressionSyntaxError
@@ -285,7 +291,12 @@ def _number(text: str) -> int | float:
 @v_args(inline=True)
 class _ToAST(Transformer[Token, Node]):
     def number(self, tok: Token) -> Node:
-        return Const(_number(str(tok)))
+        value = _number(str(tok))
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ExpressionSyntaxError(f"the number {tok} is too large", text=str(tok),
+                                        line=getattr(tok, "line", 0) or 0,
+                                        column=getattr(tok, "column", 0) or 0)
+        return Const(value)
 
     def string(self, tok: Token) -> Node:
         return Const(_unquote(str(tok)))
@@ -391,7 +402,12 @@ def ast_from_tree(tree: Any) -> Node:
     """Turn a lark tree of the expression rules (also inside the DSL) into an AST."""
     if isinstance(tree, Node):
         return tree
-    result = _ToAST().transform(tree)
+    try:
+        result = _ToAST().transform(tree)
+    except VisitError as err:
+        if isinstance(err.orig_exc, ExpressionSyntaxError):
+            raise err.orig_exc from None
+        raise
     if not isinstance(result, Node):  # a bare parenthesised atom comes back as a Tree
         raise ExpressionSyntaxError(f"cannot read expression tree {tree!r}")
     return result

@@ -27,7 +27,8 @@ places plain.  Output arcs carry the duration ratio as a multiplier
 whole reproduction.  A wait place's output transition is timed
 (``after d * k``); every other ordinary place's output transition is
 synchronized on the completion of its execution symbol (``on end_P3``).
-Place kinds and symbols are kept as annotations.
+Place kinds (``start``, ``ordinary``, ``auto`` for a leading wait place,
+``count``) and symbols are kept as annotations.
 """
 
 from __future__ import annotations
@@ -102,7 +103,8 @@ class _Builder:
         return t
 
     def live_places(self) -> list[_Place]:
-        return [p for p in self.places if not p.deleted and p.kind == "ordinary"]
+        """Symbol places (ordinary and auto) in temporal order."""
+        return [p for p in self.places if not p.deleted and p.kind in ("ordinary", "auto")]
 
     def input_transition(self, p: _Place) -> _Transition:
         for t in self.transitions:
@@ -138,7 +140,7 @@ def _naive(bundle: StreamBundle) -> _Builder:
             spawner = b.places[-1]
             assert spawner.symbol is not None
             lead = Symbol(comp, WAIT, s.goal, spawner.symbol.start, s.start)
-            w = b.place("ordinary", lead, comp)
+            w = b.place("auto", lead, comp)      # the thesis's auto-inserted place
             last_transition.outputs[w.id] = False
             t = b.transition()
             t.inputs[w.id] = 1
@@ -319,7 +321,7 @@ def _to_net(b: _Builder, name: str) -> Net:
         k += 1
         s = p.symbol
         nb.place(names[p.id], color="Dur", annotations={
-            "kind": "ordinary", "component": s.component, "primitive": s.primitive,
+            "kind": p.kind, "component": s.component, "primitive": s.primitive,
             "goal": tuple(s.goal), "duration": s.duration, "start": s.start, "end": s.end})
     by_id = {p.id: p for p in b.places}
     j = 0
@@ -328,13 +330,14 @@ def _to_net(b: _Builder, name: str) -> Net:
             continue
         tname = f"T{j}"
         j += 1
-        main = [pid for pid in t.inputs if by_id[pid].kind in ("start", "ordinary")]
+        main = [pid for pid in t.inputs if by_id[pid].kind in ("start", "ordinary", "auto")]
         if len(main) != 1:  # pragma: no cover - every transition leaves one symbol place
             raise TPNError(f"transition {tname} has {len(main)} symbol inputs")
         source = by_id[main[0]]
         options: dict[str, object] = {}
-        if source.kind == "ordinary" and source.is_wait:
-            options["after"] = f"d * {_ratio(t.delay if t.delay is not None else 0.0, source.duration)}"
+        if source.kind in ("ordinary", "auto") and source.is_wait:
+            delay = t.delay if t.delay is not None else 0.0
+            options["after"] = f"d * {_ratio(delay, source.duration)}"
         elif source.kind == "ordinary":
             options["on"] = end_event(names[source.id])
         annotations = {"loop": t.loop} if t.loop else {}

@@ -227,6 +227,23 @@ class TPNController:
                     self._executor_for(d.symbol.component).cancel(d.symbol.id)
         self._drain()
 
+    def advance(self, dt: float | None = None) -> list[ExecSymbol]:
+        """One step of an external loop (the thesis calls ``advance()`` at 300 Hz): take
+        in completions, move ``dt`` seconds on (default: one tick), expire overdue
+        symbols; returns the execution symbols dispatched meanwhile."""
+        self._drain()
+        if dt is None and self.runner.mode != "tick":
+            raise RunnerError("advance() needs dt in exact mode")
+        self.runner.advance(dt)
+        self._drain()
+        self._expire()
+        return self.exec_symbols()
+
+    def report(self) -> ExecutionReport:
+        last = max([self.runner.time, *(d.end for d in self.dispatched if d.end is not None)])
+        return ExecutionReport(list(self.dispatched), list(self.skipped), list(self.failed),
+                               list(self.ignored), last, self._finished())
+
     def run(self, *, until: float | None = None, max_steps: int = 10_000_000) -> ExecutionReport:
         """Run until the task is over (or ``until``); executors are closed by the caller."""
         r = self.runner
@@ -257,9 +274,7 @@ class TPNController:
             if deadline is not None and r.time + 1e-12 >= deadline:
                 self._expire()
         self._drain()
-        last = max([r.time, *(d.end for d in self.dispatched if d.end is not None)])
-        return ExecutionReport(list(self.dispatched), list(self.skipped), list(self.failed),
-                               list(self.ignored), last, self._finished())
+        return self.report()
 
     def _finished(self) -> bool:
         if self.failed or any(d.status != "done" for d in self.dispatched):

@@ -19,7 +19,7 @@ from petrikit.io.demo import Demonstration
 from petrikit.profiles.tpn.construct import build_tpn
 from petrikit.profiles.tpn.symbols import Symbol
 
-__all__ = ["learn", "segment"]
+__all__ = ["learn", "learn_midi", "segment"]
 
 
 def segment(demo: Demonstration, *, segmenter: str = "velocity",
@@ -38,3 +38,12 @@ def learn(demo: Demonstration, *, segmenter: str = "velocity",
     streams = {c: s for c, s in segment(demo, segmenter=segmenter, options=options).items()
                if s}
     return build_tpn(streams, name=name, tolerance=tolerance)
+
+
+def learn_midi(path: str, *, options: Mapping[str, Any] | None = None, name: str = "task",
+               tolerance: float = 0.05) -> Net:
+    """The task Petri net of a MIDI performance (``midi-notes`` segmenter)."""
+    from petrikit.plugins import registry
+
+    seg = registry().create("segmenter", "midi-notes", options or {})
+    return build_tpn(seg.streams(path), name=name, tolerance=tolerance)
