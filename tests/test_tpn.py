@@ -351,3 +351,12 @@ def test_midi_performance_as_a_demonstration(tmp_path, capsys):
     played = [json.loads(x) for x in capsys.readouterr().out.splitlines() if '"id"' in x]
     starts = sorted(p["start"] for p in played)
     assert starts == pytest.approx([0.0, 0.5, 1.0, 1.5], abs=1e-6)
+
+
+def test_components_must_share_the_clock():
+    t = np.linspace(0, 1, 11)
+    demo = Demonstration(t, {"arm": np.zeros((11, 1)), "hand": np.zeros((6, 1))},
+                         {"arm": ["x"], "hand": ["q"]})
+    with pytest.raises(PluginError, match="'hand': need one sample per time stamp, got 11 "
+                                          "times and 6 samples"):
+        learn(demo)
