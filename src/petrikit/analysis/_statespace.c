@@ -186,6 +186,24 @@ static int note_edge(Run *r, uint32_t target, Py_ssize_t t) {
     return 0;
 }
 
+/* Before expanding state s: check in now and then, and open its row of edges.
+   Returns nonzero to stop (interrupted, callback error, or out of memory). */
+static int begin_state(Run *r, size_t s, size_t *next_report) {
+    if (s >= *next_report) {
+        *next_report += (size_t)r->progress_every;
+        if (check_in(r)) return 1;
+    }
+    if (r->keep_edges) {
+        if (vec_reserve(&r->offsets, s + 1) < 0) {
+            r->status = NOMEMORY;
+            return 1;
+        }
+        AT(r->offsets, int64_t, s) = r->n_edges;
+        r->offsets.len = s + 1;
+    }
+    return 0;
+}
+
 static inline int enabled_in(const Net *n, const uint64_t *key, Py_ssize_t t) {
     for (int64_t a = n->in_ptr[t]; a < n->in_ptr[t + 1]; ++a) {
         int64_t p = n->in_place[a];
@@ -227,15 +245,7 @@ static void run_one_word(const Net *n, Run *r) {
     }
     size_t s = 0;
     for (; s < r->states.len; ++s) {
-        if (s >= next_report) {
-            next_report += (size_t)r->progress_every;
-            if (check_in(r)) break;
-        }
-        if (r->keep_edges) {
-            if (vec_reserve(&r->offsets, s + 1) < 0) { r->status = NOMEMORY; break; }
-            AT(r->offsets, int64_t, s) = r->n_edges;
-            r->offsets.len = s + 1;
-        }
+        if (begin_state(r, s, &next_report)) break;
         const uint64_t key = AT(r->states, uint64_t, s);
         size_t mask = size - 1;
         Py_ssize_t m = 0;
@@ -327,15 +337,7 @@ static void run_general(const Net *n, Run *r) {
     table[hash_key((const uint64_t *)r->states.data, W) & (size - 1)] = 0;
     size_t s = 0;
     for (; s < r->states.len; ++s) {
-        if (s >= next_report) {
-            next_report += (size_t)r->progress_every;
-            if (check_in(r)) break;
-        }
-        if (r->keep_edges) {
-            if (vec_reserve(&r->offsets, s + 1) < 0) { r->status = NOMEMORY; break; }
-            AT(r->offsets, int64_t, s) = r->n_edges;
-            r->offsets.len = s + 1;
-        }
+        if (begin_state(r, s, &next_report)) break;
         int any = 0;
         for (Py_ssize_t t = 0; t < n->n_trans; ++t) {
             const uint64_t *key = (const uint64_t *)(r->states.data + s * item);
