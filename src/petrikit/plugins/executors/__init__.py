@@ -1,9 +1,12 @@
-"""Built-in executors: ``record`` (a dry run) and ``sim`` (simulated components)."""
+"""Built-in executors: ``record`` (a dry run), ``sim`` (simulated components),
+``midi`` (notes, via mido) and ``can`` (CAN frames, via python-can)."""
 
 from __future__ import annotations
 
 from collections.abc import Iterable
 
+from petrikit.plugins.executors.can_bus import CanOptions
+from petrikit.plugins.executors.midi import MidiOptions
 from petrikit.plugins.executors.sim import SimExecutor, SimOptions
 from petrikit.plugins.hookspecs import hookimpl
 from petrikit.plugins.interfaces import Executor
@@ -30,4 +33,20 @@ def petrikit_executors() -> Iterable[ExecutorSpec]:
     return [ExecutorSpec("record", lambda options: RecordingExecutor(), NoOptions,
                          "completes every command at once and records it (a dry run)"),
             ExecutorSpec("sim", SimExecutor, SimOptions,
-                         "simulated components with a latency model, faster than real time")]
+                         "simulated components with a latency model, faster than real time"),
+            ExecutorSpec("midi", _midi, MidiOptions,
+                         "symbols as notes: a MIDI file, or a MIDI port (the 'midi' extra)"),
+            ExecutorSpec("can", _can, CanOptions,
+                         "symbols as CAN frames with python-can; completions read back")]
+
+
+def _midi(options: MidiOptions) -> Executor:
+    from petrikit.plugins.executors.midi import MidiExecutor  # mido is imported late
+
+    return MidiExecutor(options)
+
+
+def _can(options: CanOptions) -> Executor:
+    from petrikit.plugins.executors.can_bus import CanExecutor  # python-can is imported late
+
+    return CanExecutor(options)
