@@ -420,6 +420,56 @@ def play(file: str, executor_name: str, executor_options: tuple[str, ...], speed
         raise Finding("the task was not carried out completely: " + report.summary())
 
 
+@cli.group()
+def demo() -> None:
+    """Bundled demonstrations."""
+
+
+@demo.command("keyboard")
+@click.option("--speeds", default="1,2,3", show_default=True,
+              help="Comma-separated speeds (2 = twice as fast).")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=str),
+              default="keyboard-demo", show_default=True,
+              help="Directory for the MIDI files, the learned net, report.json and plots.")
+@click.option("--seed", type=int, default=5, show_default=True)
+@click.option("--json", "as_json", is_flag=True, help="Print report.json instead of a table.")
+def demo_keyboard(speeds: str, out_dir: str, seed: int, as_json: bool) -> None:
+    """The thesis's keyboard experiment: demonstrate, learn, reproduce at several speeds."""
+    from petrikit.demos.keyboard import run_demo
+
+    try:
+        chosen = [float(s) for s in speeds.split(",") if s.strip()]
+    except ValueError:
+        raise click.BadParameter(f"{speeds!r}: give numbers like 1,2,3",
+                                 param_hint="--speeds") from None
+    if not chosen or any(s <= 0 for s in chosen):
+        raise click.BadParameter("speeds must be positive numbers", param_hint="--speeds")
+    from rich.console import Console
+
+    err = Console(stderr=True)
+    with err.status("keyboard demo") as status:
+        report = run_demo(speeds=chosen, seed=seed, out=out_dir,
+                          progress=lambda text: status.update(f"keyboard demo: {text}"))
+    if as_json:
+        click.echo(json.dumps(report))
+        return
+    from rich.table import Table
+
+    table = Table("method", "speed", "notes", "ETE mean (ms)", "ETE std", "IETE mean (ms)",
+                  "IETE std", "mean |IETE|", title="Keyboard reproduction (cf. thesis Table 5.1)")
+    for r in report["runs"]:
+        table.add_row(r["method"], f"x{r['speed']:g}", f"{r['notes']}"
+                      + ("" if r["in_order"] else " (wrong)"),
+                      f"{r['ete_mean']:.1f}", f"{r['ete_std']:.1f}", f"{r['iete_mean']:.1f}",
+                      f"{r['iete_std']:.1f}", f"{r['iete_abs_mean']:.1f}")
+    console = Console()
+    console.print(table)
+    net = report["net"]
+    console.print(f"learned task net: {net['places']} places, {net['transitions']} "
+                  f"transitions; written to {out_dir}/ with MIDI files, report.json, "
+                  "ete.png, iete.png")
+
+
 # ---------------------------------------------------------------- formats
 
 

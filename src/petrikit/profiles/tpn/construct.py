@@ -17,7 +17,10 @@
    instance; the transition that led into the next instance becomes the
    looping transition (annotation ``loop = "back"``) with a count place holding
    one token per repetition, the one that left the last instance the loop exit
-   (``loop = "exit"``).
+   (``loop = "exit"``).  Each fold is kept only if the folded net still
+   starts the same symbols at the same times (played with ideal executors);
+   a loop whose passes synchronize differently with other branches stays
+   unfolded.
 
 The result is an ordinary :class:`~petrikit.core.petri.net.Net`: places
 colored ``Dur`` (non-negative reals; a token's value is the duration of the
@@ -190,17 +193,43 @@ def _equal(a: _Place, b: _Place, tolerance: float) -> bool:
     return abs(sa.duration - sb.duration) <= tolerance * max(1.0, sa.duration, sb.duration)
 
 
-def _fold(b: _Builder, tolerance: float) -> None:
-    """Algorithm 4.3, repeated until no repetition is left (per branch, longest first)."""
+def _fold(b: _Builder, tolerance: float, name: str) -> _Builder:
+    """Algorithm 4.3, repeated until no repetition is left (per branch, longest first).
+
+    Every fold is checked: the folded net, played with zero-latency simulated
+    executors, must start the same symbols at the same times as the net before
+    the fold.  A fold that would change the behaviour (a loop whose passes
+    synchronize differently with the other branches) is undone and skipped.
+    """
+    import copy
+
+    reference = _behaviour(_to_net(b, name))
+    rejected: set[tuple[int, ...]] = set()
     while True:
-        found = _find_repetition(b, tolerance)
+        found = _find_repetition(b, tolerance, rejected)
         if found is None:
-            return
+            return b
         seq, count = found
-        _merge(b, seq, count)
+        trial = copy.deepcopy(b)
+        _merge(trial, [[trial.places[p.id] for p in inst] for inst in seq], count)
+        if _behaviour(_to_net(trial, name)) == reference:
+            b = trial
+        else:
+            rejected.add((*tuple(p.id for p in seq[0]), len(seq)))
 
 
-def _find_repetition(b: _Builder, tolerance: float) -> tuple[list[list[_Place]], int] | None:
+def _behaviour(net: Net) -> list[tuple[str, str, float]]:
+    """What the net does with ideal executors: (component, primitive, start) in order."""
+    from petrikit.plugins.executors.sim import SimExecutor
+    from petrikit.profiles.tpn.controller import TPNController
+
+    report = TPNController(net, SimExecutor()).run()
+    return [(d.symbol.component, d.symbol.primitive, round(d.start, 9))
+            for d in report.dispatched]
+
+
+def _find_repetition(b: _Builder, tolerance: float, rejected: set[tuple[int, ...]]
+                     ) -> tuple[list[list[_Place]], int] | None:
     branches: dict[str | None, list[_Place]] = {}
     for p in b.live_places():
         branches.setdefault(p.branch, []).append(p)
@@ -215,7 +244,7 @@ def _find_repetition(b: _Builder, tolerance: float) -> tuple[list[list[_Place]],
                         for j in range(length)):
                     instances.append(places[k + length:k + 2 * length])
                     k += length
-                if len(instances) > 1:
+                if len(instances) > 1 and ((*tuple(p.id for p in instances[0]), len(instances))) not in rejected:
                     return instances, len(instances) - 1
     return None
 
@@ -296,7 +325,7 @@ def build_tpn(streams: dict[str, list[Symbol]] | StreamBundle, *, name: str = "t
     b = _naive(bundle)
     _enforce_concurrency(b)
     if fold:
-        _fold(b, tolerance)
+        b = _fold(b, tolerance, name)
     return _to_net(b, name)
 
 

@@ -8,6 +8,12 @@ execution symbol (the duration is the token's value) and starts it on the
 component's executor; when the executor reports it done, the controller
 signals ``end_<place>`` so the synchronized transition can fire.
 
+With ``compensate=True`` the controller measures how late each symbol of a
+component completed and shortens (or lengthens) that component's next
+symbols by the accumulated delay, by at most half of each: the thesis's
+future-work "information propagation", reported beside the plain TPN by
+the keyboard demo.
+
 Faults: a failed symbol, or one not reported within
 ``duration * timeout_factor + timeout_margin`` seconds, stops that
 component: nothing more is dispatched to it, and the run ends when nothing
@@ -90,7 +96,7 @@ class TPNController:
                  seed: float = 1.0, mode: Literal["exact", "tick"] = "exact",
                  tick: float | None = None, policy: Any = "loop-first",
                  timeout_factor: float = 3.0, timeout_margin: float = 1.0,
-                 grace: float = 0.2) -> None:
+                 grace: float = 0.2, compensate: bool = False) -> None:
         if not (isinstance(seed, int | float) and math.isfinite(seed) and seed > 0):
             raise RunnerError(f"the time seed must be a positive number, got {seed!r}")
         if "start" not in net.place_names:
@@ -125,6 +131,8 @@ class TPNController:
         self.timeout_factor = timeout_factor
         self.timeout_margin = timeout_margin
         self.grace = grace
+        self.compensate = compensate
+        self._lag: dict[str, float] = {}     # per component: measured delay not yet made up
         self._exec_places = {p.name for p in net.places
                              if dict(p.annotations).get("kind") == "ordinary"
                              and dict(p.annotations).get("primitive") != WAIT}
@@ -168,8 +176,17 @@ class TPNController:
             assert isinstance(tokens, Multiset)
             values = [v for v, _ in tokens.items() if v > 0] or [0.0]
             info = dict(self.net.place(place).annotations)
-            symbol = ExecSymbol(self._next_id, str(info["component"]), str(info["primitive"]),
-                                info.get("goal", ()), float(max(values)))
+            duration = float(max(values))
+            component = str(info["component"])
+            if self.compensate:
+                # the thesis's "information propagation": make up the measured delay of
+                # earlier symbols of this component, by at most half of this one
+                lag = self._lag.get(component, 0.0)
+                adjust = max(-0.5 * duration, min(0.5 * duration, lag))
+                duration -= adjust
+                self._lag[component] = lag - adjust
+            symbol = ExecSymbol(self._next_id, component, str(info["primitive"]),
+                                info.get("goal", ()), duration)
             self._next_id += 1
             if symbol.component in self.failed:
                 self.skipped.append(place)
@@ -195,6 +212,8 @@ class TPNController:
             d.end = max(c.time, d.start)
             if c.status == "done":
                 d.status = "done"
+                late = d.end - d.start - d.symbol.duration
+                self._lag[d.symbol.component] = self._lag.get(d.symbol.component, 0.0) + late
                 event = end_event(d.place)
                 if event in self._events:   # a branch's last place has nothing to release
                     self.runner.signal(event, at=max(d.end, self.runner.time))
