@@ -360,3 +360,23 @@ def test_components_must_share_the_clock():
     with pytest.raises(PluginError, match="'hand': need one sample per time stamp, got 11 "
                                           "times and 6 samples"):
         learn(demo)
+
+
+def test_realtime_mode_follows_the_wall_clock_and_records_jitter():
+    import time
+
+    streams = {"x": [Symbol("x", "move", 1, 0.0, 0.05), Symbol("x", "wait", 1, 0.05, 0.1),
+                     Symbol("x", "move", 2, 0.1, 0.15)]}
+    c = TPNController(build_tpn(streams), SimExecutor(SimOptions(realtime=True)),
+                      realtime=True)
+    started = time.perf_counter()
+    report = c.run()
+    assert report.ok
+    assert time.perf_counter() - started >= 0.14       # it waited for the wall clock
+    stats = c.jitter_stats()
+    assert stats is not None
+    assert stats["count"] == 2
+    assert stats["max_ms"] >= stats["p99_ms"]
+    # on the wall clock a late dispatch delays what follows it: no exact times here
+    intended = [i for i, _ in c.jitter]
+    assert intended == pytest.approx([0.0, 0.1], abs=0.01)

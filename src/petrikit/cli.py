@@ -381,28 +381,38 @@ def learn(demo: str, output: str | None, segmenter: str, options: tuple[str, ...
               show_default=True, help="2 plays twice as fast (time seed 0.5).")
 @click.option("--tick", type=float, default=None,
               help="Fixed-rate controller with this step (s), e.g. 0.00333 for 300 Hz.")
+@click.option("--realtime", is_flag=True,
+              help="Follow the wall clock and report the dispatch jitter (mean, p99, max).")
+@click.option("--compensate", is_flag=True,
+              help="Make up measured execution delays on the following symbols.")
 @click.option("--json", "as_json", is_flag=True, help="One JSON object per execution symbol.")
 @_define_option
 def play(file: str, executor_name: str, executor_options: tuple[str, ...], speed: float,
-         tick: float | None, as_json: bool, defines: tuple[str, ...]) -> None:
+         tick: float | None, realtime: bool, compensate: bool, as_json: bool,
+         defines: tuple[str, ...]) -> None:
     """Play a task Petri net through an executor until the task is over."""
     from petrikit.plugins import registry
     from petrikit.profiles.tpn.controller import TPNController
 
     net = _load(file, defines)
-    executor = registry().create("executor", executor_name, _key_values(executor_options))
+    values = _key_values(executor_options)
+    if realtime and executor_name == "sim":
+        values.setdefault("realtime", True)
+    executor = registry().create("executor", executor_name, values)
     try:
         controller = TPNController(net, executor, seed=1.0 / speed,
-                                   mode="tick" if tick else "exact", tick=tick)
+                                   mode="tick" if tick else "exact", tick=tick,
+                                   realtime=realtime, compensate=compensate)
         report = controller.run()
     finally:
         executor.close()
+    jitter = controller.jitter_stats()
     if as_json:
         for d in report.dispatched:
             click.echo(json.dumps(d.to_dict()))
         click.echo(json.dumps({"kind": "end", "time": report.time, "finished": report.finished,
                                "failed_components": report.failed_components,
-                               "not_executed": report.skipped}))
+                               "not_executed": report.skipped, "jitter": jitter}))
     else:
         from rich.console import Console
         from rich.table import Table
@@ -416,6 +426,10 @@ def play(file: str, executor_name: str, executor_options: tuple[str, ...], speed
                           f"{s.duration:.3f}", d.status)
         Console().print(table)
         click.echo(report.summary())
+        if jitter is not None:
+            click.echo(f"dispatch jitter over {int(jitter['count'])} symbols: mean "
+                       f"{jitter['mean_ms']:.3f} ms, p99 {jitter['p99_ms']:.3f} ms, max "
+                       f"{jitter['max_ms']:.3f} ms")
     if not report.ok:
         raise Finding("the task was not carried out completely: " + report.summary())
 

@@ -183,7 +183,7 @@ def _play_tpn(net: Net, demo: Demonstration, speed: float, *, seed: int,
               compensate: bool) -> KeyboardRun:
     from petrikit.profiles.tpn.metrics import delays
 
-    sim = SimExecutor(SimOptions(latency=THESIS_LATENCY, seed=seed))
+    sim = SimExecutor(SimOptions.model_validate({"latency": THESIS_LATENCY, "seed": seed}))
     report = TPNController(net, sim, seed=1.0 / speed, compensate=compensate).run()
     sim.close()
     tracks = _reproduced_tracks(demo, sim.log, report.time)

@@ -4,11 +4,13 @@ Each symbol completes after its duration plus a latency drawn per component
 from a normal distribution (``latency`` maps a component name, or ``"*"``
 for all, to ``{"mean": s, "std": s}``; zero by default), reproducibly from
 ``seed``.  ``fail`` and ``hang`` name symbol ids that fail or never complete,
-to rehearse faults.
+to rehearse faults.  With ``realtime`` each completion is reported when it
+happens on the wall clock (under a controller run with ``realtime=True``).
 """
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 
 import numpy as np
@@ -33,6 +35,8 @@ class SimOptions(PluginOptions):
     seed: int = 0
     fail: list[int] = Field(default_factory=list, description="symbol ids that fail")
     hang: list[int] = Field(default_factory=list, description="symbol ids that never complete")
+    realtime: bool = Field(False, description="report each completion when it happens (wall "
+                           "clock, from a timer thread) instead of at once")
 
 
 class SimExecutor(Executor):
@@ -40,7 +44,7 @@ class SimExecutor(Executor):
 
     def __init__(self, options: SimOptions | None = None) -> None:
         super().__init__()
-        self.options = options or SimOptions()
+        self.options = options or SimOptions.model_validate({})
         self._rng = np.random.default_rng(self.options.seed)
         self.clock: Callable[[], float] = lambda: 0.0
         self.log: list[tuple[ExecSymbol, float, float]] = []    # symbol, start, end
@@ -63,4 +67,10 @@ class SimExecutor(Executor):
             return
         end = now + max(0.0, symbol.duration + self.latency(symbol.component))
         self.log.append((symbol, now, end))
-        self._done(symbol, at=end)
+        if self.options.realtime:
+            timer = threading.Timer(max(0.0, end - self.clock()), self._done, args=(symbol,),
+                                    kwargs={"at": end})
+            timer.daemon = True
+            timer.start()
+        else:
+            self._done(symbol, at=end)

@@ -22,7 +22,9 @@ executed.  A completion for an unknown id, or a second one for the same id,
 is ignored and listed (``ignored``).  Completions may arrive from any thread.
 
 ``run()`` is event-driven by default (exact); ``mode="tick", tick=1/300``
-advances at a fixed rate like the thesis's controller.
+advances at a fixed rate like the thesis's controller.  ``realtime=True``
+follows the wall clock (executors get it as their clock) and records, for
+every execution symbol, how late it was dispatched (:meth:`jitter_stats`).
 """
 
 from __future__ import annotations
@@ -30,9 +32,12 @@ from __future__ import annotations
 import contextlib
 import math
 import queue
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
+
+import numpy as np
 
 from petrikit.core.petri.colors import Multiset
 from petrikit.core.petri.net import Net
@@ -96,7 +101,7 @@ class TPNController:
                  seed: float = 1.0, mode: Literal["exact", "tick"] = "exact",
                  tick: float | None = None, policy: Any = "loop-first",
                  timeout_factor: float = 3.0, timeout_margin: float = 1.0,
-                 grace: float = 0.2, compensate: bool = False) -> None:
+                 grace: float = 0.2, compensate: bool = False, realtime: bool = False) -> None:
         if not (isinstance(seed, int | float) and math.isfinite(seed) and seed > 0):
             raise RunnerError(f"the time seed must be a positive number, got {seed!r}")
         if "start" not in net.place_names:
@@ -110,8 +115,13 @@ class TPNController:
                                           tick=tick, events="latch")
         self.runner.observe(self._on_fire)
         self._events = set(self.runner.events)
+        self.realtime = realtime
+        self._t0 = time.perf_counter()
+        # (intended, actual) dispatch times, in seconds since the start (real time only)
+        self.jitter: list[tuple[float, float]] = []
         self._executors = executors
         self._inbox: queue.SimpleQueue[Completion] = queue.SimpleQueue()
+        self._peeked: list[Completion] = []     # taken off the queue while waiting
         bound: set[int] = set()
         for ex in self._all_executors():
             if id(ex) in bound:
@@ -120,7 +130,7 @@ class TPNController:
             ex.bind(self._inbox.put)
             set_clock = getattr(ex, "set_clock", None)
             if callable(set_clock):
-                set_clock(lambda: self.runner.time)
+                set_clock(self.clock)
         self._by_id: dict[int, Dispatch] = {}
         self._new: list[ExecSymbol] = []
         self.dispatched: list[Dispatch] = []
@@ -133,9 +143,45 @@ class TPNController:
         self.grace = grace
         self.compensate = compensate
         self._lag: dict[str, float] = {}     # per component: measured delay not yet made up
-        self._exec_places = {p.name for p in net.places
-                             if dict(p.annotations).get("kind") == "ordinary"
-                             and dict(p.annotations).get("primitive") != WAIT}
+        exec_places = {p.name for p in net.places
+                       if dict(p.annotations).get("kind") == "ordinary"
+                       and dict(p.annotations).get("primitive") != WAIT}
+        # per transition: the move places it marks (so a firing is handled in O(outputs))
+        self._outputs_of: dict[str, list[tuple[str, int, dict[str, Any]]]] = {}
+        for a in net.arcs:
+            if a.kind == "output" and a.place in exec_places:
+                self._outputs_of.setdefault(a.transition, []).append(
+                    (a.place, net.place_index(a.place), dict(net.place(a.place).annotations)))
+
+    def clock(self) -> float:
+        """Controller time: the runner's (simulated) or the wall clock since the start."""
+        if self.realtime:
+            return time.perf_counter() - self._t0
+        return self.runner.time
+
+    def _sleep_until(self, target: float) -> bool:
+        """Wait for the wall clock (blocking on the completions queue most of the way,
+        spinning the last stretch).  True when a completion came in first."""
+        while True:
+            left = target - self.clock()
+            if left <= 0:
+                return False
+            if self._peeked or not self._inbox.empty():
+                return True
+            if left > 0.002:
+                try:
+                    self._peeked.append(self._inbox.get(timeout=left - 0.0015))
+                except queue.Empty:
+                    continue
+                return True
+
+    def jitter_stats(self) -> dict[str, float] | None:
+        """Mean, p99 and max of actual minus intended dispatch time (ms), real time only."""
+        if not self.jitter:
+            return None
+        late = np.array([a - i for i, a in self.jitter]) * 1000.0
+        return {"mean_ms": float(late.mean()), "p99_ms": float(np.percentile(late, 99)),
+                "max_ms": float(late.max()), "count": float(len(late))}
 
     # ---------------------------------------------------------- executors
 
@@ -168,14 +214,11 @@ class TPNController:
     # ---------------------------------------------------------- running
 
     def _on_fire(self, firing: Firing) -> None:
-        t = self.net.transition(firing.transition)
-        outputs = [a.place for a in self.net.arcs if a.transition == t.name and a.kind == "output"
-                   and a.place in self._exec_places]
-        for place in outputs:
-            tokens = firing.marking[place]
+        stamp = self.clock() if self.realtime else 0.0     # before any work of ours
+        for place, index, info in self._outputs_of.get(firing.transition, ()):
+            tokens = firing.marking.colored[index]
             assert isinstance(tokens, Multiset)
             values = [v for v, _ in tokens.items() if v > 0] or [0.0]
-            info = dict(self.net.place(place).annotations)
             duration = float(max(values))
             component = str(info["component"])
             if self.compensate:
@@ -192,6 +235,8 @@ class TPNController:
                 self.skipped.append(place)
                 continue
             now = self.runner.time
+            if self.realtime:
+                self.jitter.append((now, stamp))
             d = Dispatch(symbol, place, now, now + symbol.duration * self.timeout_factor
                          + self.timeout_margin)
             self._by_id[symbol.id] = d
@@ -201,10 +246,13 @@ class TPNController:
 
     def _drain(self) -> None:
         while True:
-            try:
-                c = self._inbox.get_nowait()
-            except queue.Empty:
-                return
+            if self._peeked:
+                c = self._peeked.pop(0)
+            else:
+                try:
+                    c = self._inbox.get_nowait()
+                except queue.Empty:
+                    return
             d = self._by_id.get(c.id)
             if d is None or d.status != "running":
                 self.ignored.append(c)
@@ -224,11 +272,12 @@ class TPNController:
 
     def _await_completion(self) -> bool:
         """Before a deadline passes, give executors on other threads a moment (wall time)."""
+        if self._peeked:
+            return True
         try:
-            c = self._inbox.get(timeout=self.grace)
+            self._peeked.append(self._inbox.get(timeout=self.grace))
         except queue.Empty:
             return False
-        self._inbox.put(c)
         return True
 
     def _stop(self, component: str) -> None:
@@ -266,6 +315,8 @@ class TPNController:
     def run(self, *, until: float | None = None, max_steps: int = 10_000_000) -> ExecutionReport:
         """Run until the task is over (or ``until``); executors are closed by the caller."""
         r = self.runner
+        if self.realtime:   # the wall clock starts with the run, at the runner's time
+            self._t0 = time.perf_counter() - r.time
         for _ in range(max_steps):
             self._drain()
             running = [d.deadline for d in self.dispatched if d.status == "running"]
@@ -280,12 +331,15 @@ class TPNController:
                     break
                 continue
             target = min(times)
-            if deadline is not None and target == deadline and self._await_completion():
+            if (not self.realtime and deadline is not None and target == deadline
+                    and self._await_completion()):
                 continue   # a completion came in from another thread: take it first
             if until is not None and target > until:
                 r.advance_to(until)
                 self._drain()
                 break
+            if self.realtime and self._sleep_until(target):
+                continue            # a completion came in while waiting: it may come first
             if r.mode == "tick":
                 r.advance()
             else:
