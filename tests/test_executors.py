@@ -140,3 +140,21 @@ def test_a_device_failure_reaches_the_controller():
 def test_can_options_are_checked():
     with pytest.raises(PluginError, match="components: Field required"):
         executor("can")
+
+
+def test_replay_executor_lags_more_at_low_stiffness():
+    from petrikit.plugins.executors.replay import ReplayExecutor, ReplayOptions, settling_time
+
+    assert settling_time(1.0, 0.001, 0.02) == pytest.approx(1.0)      # stiff: with the ramp
+    slow = settling_time(0.2, 0.1, 0.02)
+    assert slow > 0.2 + 0.1                                         # soft: well after it
+    streams = {"x": [Symbol("x", "move", 1, 0, 0.5), Symbol("x", "move", 2, 0.5, 1.0),
+                     Symbol("x", "move", 3, 1.0, 1.5)]}
+    ends = []
+    for tau in (0.005, 0.2):
+        ex = ReplayExecutor(ReplayOptions(tau=tau))
+        report = TPNController(build_tpn(streams), ex).run()
+        assert report.ok
+        ends.append(report.time)
+    assert ends[0] == pytest.approx(1.5, abs=0.01)
+    assert ends[1] > ends[0] + 0.3

@@ -336,7 +336,7 @@ def plugins(as_json: bool) -> None:
 
 
 @cli.command()
-@click.argument("demo", type=_FILE)
+@click.argument("demo", type=click.Path(path_type=str))   # a ROS 2 bag is a directory
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=str), default=None,
               help="Write the learned net here (DSL); default: print it.")
 @click.option("--segmenter", default="velocity", show_default=True, metavar="NAME",
@@ -346,22 +346,38 @@ def plugins(as_json: bool) -> None:
 @click.option("--tolerance", type=float, default=0.05, show_default=True,
               help="How close goals and durations must be for symbols to count as equal "
                    "when folding loops.")
+@click.option("--component", "bag_components", multiple=True,
+              metavar="NAME=TOPIC:FIELD,...",
+              help="For a ROS bag: a component, its topic and message fields (repeatable).")
+@click.option("--rate", type=float, default=None, help="For a ROS bag: the common clock's "
+              "samples per second (default: the fastest topic's rate).")
 def learn(demo: str, output: str | None, segmenter: str, options: tuple[str, ...],
-          tolerance: float) -> None:
+          tolerance: float, bag_components: tuple[str, ...], rate: float | None) -> None:
     """Learn a task Petri net from a demonstration: a CSV file (time, <component>.<dim>,
-    ...) or a MIDI performance (.mid, one component per key)."""
+    ...), a MIDI performance (.mid, one component per key) or a ROS bag (with
+    --component NAME=TOPIC:FIELDS)."""
     from petrikit.dsl import print_net
     from petrikit.io.demo import load_csv
     from petrikit.profiles.tpn.learn import learn as learn_net
 
     name = pathlib.Path(demo).stem.replace("-", "_") or "task"
-    if pathlib.Path(demo).suffix.lower() in (".mid", ".midi"):
+    is_bag = pathlib.Path(demo).suffix.lower() in (".bag", ".mcap", ".db3") or (
+        pathlib.Path(demo).is_dir() and (pathlib.Path(demo) / "metadata.yaml").exists())
+    if is_bag or bag_components:
+        from petrikit.io.bag import load_bag, parse_component_spec
+
+        specs = [parse_component_spec(c) for c in bag_components]
+        recording = load_bag(demo, {n: (t, f) for n, t, f in specs}, rate=rate)
+        net = learn_net(recording, segmenter=segmenter, options=_key_values(options),
+                        name=name, tolerance=tolerance)
+    elif pathlib.Path(demo).suffix.lower() in (".mid", ".midi"):
         from petrikit.profiles.tpn.learn import learn_midi
 
         net = learn_midi(demo, options=_key_values(options), name=name, tolerance=tolerance)
     else:
         net = learn_net(load_csv(demo), segmenter=segmenter, options=_key_values(options),
                         name=name, tolerance=tolerance)
+    # (the learned net is written below)
     text = print_net(net)
     if output is None:
         click.echo(text, nl=False)

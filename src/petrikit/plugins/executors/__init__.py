@@ -1,5 +1,6 @@
 """Built-in executors: ``record`` (a dry run), ``sim`` (simulated components),
-``midi`` (notes, via mido) and ``can`` (CAN frames, via python-can)."""
+``midi`` (notes, via mido), ``can`` (CAN frames, via python-can) and ``replay``
+(the thesis's first-order-lag baseline)."""
 
 from __future__ import annotations
 
@@ -7,13 +8,14 @@ from collections.abc import Iterable
 
 from petrikit.plugins.executors.can_bus import CanOptions
 from petrikit.plugins.executors.midi import MidiOptions
+from petrikit.plugins.executors.replay import ReplayExecutor, ReplayOptions
 from petrikit.plugins.executors.sim import SimExecutor, SimOptions
 from petrikit.plugins.hookspecs import hookimpl
 from petrikit.plugins.interfaces import Executor
 from petrikit.plugins.specs import ExecutorSpec, NoOptions
 from petrikit.profiles.tpn.symbols import ExecSymbol
 
-__all__ = ["RecordingExecutor", "SimExecutor", "SimOptions"]
+__all__ = ["RecordingExecutor", "ReplayExecutor", "ReplayOptions", "SimExecutor", "SimOptions"]
 
 
 class RecordingExecutor(Executor):
@@ -37,7 +39,9 @@ def petrikit_executors() -> Iterable[ExecutorSpec]:
             ExecutorSpec("midi", _midi, MidiOptions,
                          "symbols as notes: a MIDI file, or a MIDI port (the 'midi' extra)"),
             ExecutorSpec("can", _can, CanOptions,
-                         "symbols as CAN frames with python-can; completions read back")]
+                         "symbols as CAN frames with python-can; completions read back"),
+            ExecutorSpec("replay", ReplayExecutor, ReplayOptions,
+                         "the thesis's baseline: each move through a first-order lag")]
 
 
 def _midi(options: MidiOptions) -> Executor:
