@@ -133,7 +133,7 @@ def test_duplicate_names_are_rejected_naming_both_origins():
 
 def test_unknown_names_list_the_choices():
     with pytest.raises(UnknownPluginError, match="no executor named 'robot'; choose one of: "
-                                                 "can, midi, record, sim"):
+                                                 "can, midi, record, replay, sim"):
         registry_with().get("executor", "robot")
 
 

@@ -75,7 +75,7 @@ def load_bag(path: str | pathlib.Path,
     try:
         with AnyReader([p]) as reader:
             topics = {c.topic: c for c in reader.connections}
-            wanted = {}
+            wanted: dict[str, list[str]] = {}
             for comp, (topic, _fields) in components.items():
                 if topic not in topics:
                     raise InterchangeError(f"{p}: no topic {topic!r} (topics: "
@@ -92,7 +92,7 @@ def load_bag(path: str | pathlib.Path,
                     rows.append([_field(msg, f, where) for f in fields])
     except InterchangeError:
         raise
-    except Exception as err:  # rosbags raises its own errors for broken bags
+    except Exception as err:  # noqa: BLE001 - rosbags raises many kinds for broken bags
         raise InterchangeError(f"cannot read bag {p}: {type(err).__name__}: {err}") from None
     for comp, (times, _rows) in series.items():
         if len(times) < 2:
