@@ -222,7 +222,11 @@ class Runner:
         return self._events.pending
 
     def observe(self, on_fire: Observer, *, on_drop: DropObserver | None = None) -> None:
-        """Call ``on_fire(firing)`` after every firing (and ``on_drop(event)`` for drops)."""
+        """Call ``on_fire(firing)`` after every firing (and ``on_drop(event)`` for drops).
+
+        Observers are called as soon as the marking has changed; they may read the
+        runner and signal events, but must not advance or step it.
+        """
         self._observers.append(on_fire)
         if on_drop is not None:
             self._drop_observers.append(on_drop)
@@ -450,21 +454,26 @@ class Runner:
         self._clocks.discard(key)
         self._since.pop(key, None)
         self._enabled.pop(cand.transition, None)
-        self._refresh(self._affected[cand.transition])
-        if collect is not None or self._observers:
-            firing = Firing(self._time, cand.name, cand.binding, self._marking, event)
-            if collect is not None:
-                collect.append(firing)
-            for observer in self._observers:
-                observer(firing)
+        # Observers hear of the firing as soon as the marking has changed, before the
+        # enabled sets are recomputed, so that a controller dispatches with the least delay.
+        try:
+            if collect is not None or self._observers:
+                firing = Firing(self._time, cand.name, cand.binding, self._marking, event)
+                if collect is not None:
+                    collect.append(firing)
+                for observer in self._observers:
+                    observer(firing)
+        finally:
+            self._refresh(self._affected[cand.transition])
 
     def _forget_disabled(self, transitions: Sequence[int], marking: Marking) -> None:
+        """Drop the clocks of timed elements that are not enabled in ``marking``."""
         net = self._net
         for t in transitions:
             old = self._enabled.get(t)
-            if not old:
-                continue
             ct = net._compiled[t]
+            if not old or ct.delay is None:   # only clocks follow the intermediate rule
+                continue
             alive = set(bindings(net, marking, t) if ct.plain
                         else list(_iter_bindings(net, marking, ct, None)))
             if ct.fields:
