@@ -236,3 +236,10 @@ def test_reach_json_and_dot(tmp_path, capsys):
     assert text.count(" -> ") == 9
     assert 's0 [label="P0=1", peripheries=2];' in text
     assert main(["reach", str(EXAMPLES / "fig3_3.pn"), "--dot", str(dot), "--no-edges"]) == 2
+
+
+def test_unwritable_output_is_a_one_line_error(capsys):
+    assert main(["convert", str(EXAMPLES / "fig3_3.pn"), "--to", "pn", "-o",
+                 "/nonexistent/dir/out.pn"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("petrikit: error: No such file or directory: /nonexistent/dir/out.pn")

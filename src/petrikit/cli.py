@@ -770,6 +770,10 @@ def main(argv: list[str] | None = None) -> int:
     except PetriError as err:
         click.echo(f"petrikit: error: {err}", err=True)
         return 2
+    except OSError as err:     # a file that cannot be written or read, a full disk ...
+        where = f": {err.filename}" if getattr(err, "filename", None) else ""
+        click.echo(f"petrikit: error: {err.strerror or err}{where}", err=True)
+        return 2
     except KeyboardInterrupt:
         click.echo("interrupted", err=True)
         return 2
