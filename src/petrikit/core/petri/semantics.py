@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from petrikit.core.petri._compiled import CompiledTransition
 from petrikit.core.petri.colors import Multiset
 from petrikit.core.petri.expr import (
     Const,
@@ -41,7 +42,7 @@ from petrikit.core.petri.expr import (
     format_value_safe,
 )
 from petrikit.core.petri.marking import Marking
-from petrikit.core.petri.net import CompiledTransition, Net
+from petrikit.core.petri.net import Net
 from petrikit.errors import (
     ColorError,
     EvaluationError,
