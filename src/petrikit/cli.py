@@ -588,15 +588,17 @@ class _Progress:
             from rich.console import Console
             from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
+            # refreshed from the callback only: no display thread competing with the kernel
             self.display = Progress(SpinnerColumn(), TextColumn("{task.description}"),
                                     TimeElapsedColumn(), console=Console(stderr=True),
-                                    transient=True)
+                                    transient=True, auto_refresh=False)
             self.display.start()
             self.task = self.display.add_task("exploring")
         rate = states / elapsed if elapsed > 0 else 0.0
         self.display.update(self.task, description=(
             f"exploring: {states:,} states, {edges:,} edges, {rate:,.0f} states/s, "
             f"{_memory_mb():,.0f} MB"))
+        self.display.refresh()
 
     def close(self) -> None:
         if self.display is not None:
