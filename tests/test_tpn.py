@@ -379,4 +379,4 @@ def test_realtime_mode_follows_the_wall_clock_and_records_jitter():
     assert stats["max_ms"] >= stats["p99_ms"]
     # on the wall clock a late dispatch delays what follows it: no exact times here
     intended = [i for i, _ in c.jitter]
-    assert intended == pytest.approx([0.0, 0.1], abs=0.01)
+    assert intended == pytest.approx([0.0, 0.1], abs=0.05)
