@@ -312,7 +312,7 @@ class Slow(Executor):
     """Completes from another thread, after the call returns."""
 
     def _start(self, symbol):
-        threading.Timer(0.01, self._done, args=(symbol,)).start()
+        threading.Timer(0.3, self._done, args=(symbol,)).start()   # well after cancel()
 
 
 def test_executor_contract():
