@@ -1,8 +1,13 @@
 from __future__ import annotations
 
 import pytest
+from hypothesis import settings
 
 from petrikit import EnumColors, Net, NetBuilder
+
+# no per-example deadlines: a loaded CI machine must not turn slowness into failures
+settings.register_profile("petrikit", deadline=None, print_blob=True)
+settings.load_profile("petrikit")
 
 
 def build_fig3_3() -> Net:
