@@ -125,6 +125,12 @@ def test_the_python_explorer_agrees_with_the_kernel():
                                                          fast.counts().tolist()}
 
 
+needs_kernel = pytest.mark.skipif(
+    __import__("petrikit.analysis.reachability", fromlist=["_statespace"])._statespace is None,
+    reason="the C state-space kernel was not built here (no compiler)")
+
+
+@needs_kernel
 def test_fields_are_widened_when_a_count_outgrows_them():
     net = parse_net("place p = 1\nplace q\ntransition t : p -> p + q")
     g = reachability_graph(net, max_states=300, bounds=[1, 2])   # 2 tokens fit 2 bits
@@ -133,6 +139,7 @@ def test_fields_are_widened_when_a_count_outgrows_them():
     assert g._layout.width[1] >= 9
 
 
+@needs_kernel
 def test_markings_wider_than_one_word_are_explored():
     b = NetBuilder("wide")
     for i in range(12):
