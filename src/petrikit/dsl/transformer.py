@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from lark import Token, Tree, v_args
+from lark import Token, v_args
 
 from petrikit.core.petri.expr import Const, Node, _ToAST
 
@@ -242,6 +242,3 @@ class ToDSL(_ToAST):
 def _pos(tok: Token) -> Pos:
     return Pos(tok.line or 0, tok.column or 0)
 
-
-def is_tree(value: Any) -> bool:
-    return isinstance(value, Tree)
