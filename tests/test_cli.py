@@ -187,7 +187,8 @@ def test_check_json_has_the_documented_keys(capsys):
     assert data["state_space"] == {"complete": True, "reason": "complete", "states": 27,
                                    "edges": 63, "max_tokens_in_place": 1,
                                    "max_tokens_per_marking": 6,
-                                   "seconds": data["state_space"]["seconds"]}
+                                   "seconds": data["state_space"]["seconds"],
+                                   "engine": "packed C kernel"}
     assert data["deadlock"]["count"] == 2
     assert len(data["deadlock"]["trace"]) == 3
 

@@ -122,6 +122,7 @@ class ReachabilityGraph:
     _layout: _Layout | None = None
     _markings: list[Marking] | None = None
     _parent_binding: list[Binding | None] | None = None
+    engine: str = "packed C kernel"          # or "python" (colored nets, or no compiler)
     _stats: dict[str, int] = field(default_factory=dict)
 
     # ------------------------------------------------------------ states
@@ -479,4 +480,4 @@ def _explore_objects(net: Net, *, max_states: int, edges: bool, parents: bool,
         parents=np.array(par, dtype=np.int64) if parents else None,
         via=np.array(via, dtype=np.int64) if parents else None,
         edge_bindings=bindings_of if edges else None, _markings=markings,
-        _parent_binding=parent_binding)
+        _parent_binding=parent_binding, engine="python")

@@ -96,7 +96,7 @@ def state_space_summary(graph: ReachabilityGraph) -> dict[str, Any]:
     return {"complete": graph.complete, "reason": graph.reason, "states": graph.n_states,
             "edges": graph.n_edges, "max_tokens_in_place": graph.max_tokens_in_place,
             "max_tokens_per_marking": graph.max_tokens_per_marking,
-            "seconds": round(graph.seconds, 6)}
+            "seconds": round(graph.seconds, 6), "engine": graph.engine}
 
 
 def _invariants(net: Net) -> dict[str, Any]:
