@@ -286,16 +286,12 @@ def _tables(net: Net, layout: _Layout) -> dict[str, npt.NDArray[np.int64]]:
     delta = np.zeros((len(net.transitions), layout.n_words), dtype=np.uint64)
     mask = (1 << 64) - 1
     for ct in net._compiled:
-        change: dict[int, int] = {}
         for p, w in ct.inputs_plain:
             in_place.append(p)
             in_w.append(w)
-            change[p] = change.get(p, 0) - w
-        for p, w in ct.outputs_plain:
-            change[p] = change.get(p, 0) + w
         in_ptr.append(len(in_place))
         words = [0] * layout.n_words
-        for p, d in change.items():
+        for p, d in ct.change:
             if d > 0:
                 up_place.append(p)
                 up_val.append(d)

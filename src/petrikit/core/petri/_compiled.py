@@ -55,6 +55,7 @@ class CompiledTransition:
     delay: Evaluator | None
     variables: tuple[str, ...]
     fields: tuple[str, ...]
+    change: tuple[tuple[int, int], ...] = ()  # (place, net change) of plain arcs, non-zero only
 
 
 def _pattern_binds(node: Node, constants: Mapping[str, Any]) -> tuple[str, ...] | None:
@@ -153,7 +154,13 @@ def compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransit
                 element=t.name)
     plain = not in_colored and not out_colored and not bound and (
         t.guard is None or guard_constant is not None)
+    net_change: dict[int, int] = {}
+    for p, w in in_plain:
+        net_change[p] = net_change.get(p, 0) - w
+    for p, w in out_plain:
+        net_change[p] = net_change.get(p, 0) + w
     return CompiledTransition(
+        change=tuple(sorted((p, d) for p, d in net_change.items() if d)),
         index=index, name=t.name, plain=plain,
         inputs_plain=tuple(in_plain), inputs_colored=tuple(in_colored),
         outputs_plain=tuple(out_plain), outputs_colored=tuple(out_colored),

@@ -162,13 +162,8 @@ class _Tables:
         # per plain transition: input checks and the net change, for fire()
         self.delta: list[tuple[npt.NDArray[np.intp], npt.NDArray[np.int64]]] = []
         for ct in net._compiled:
-            change: dict[int, int] = {}
-            for p, w in ct.inputs_plain:
-                change[p] = change.get(p, 0) - w
-            for p, w in ct.outputs_plain:
-                change[p] = change.get(p, 0) + w
-            idx = np.array(sorted(k for k, v in change.items() if v), dtype=np.intp)
-            self.delta.append((idx, np.array([change[int(i)] for i in idx], dtype=np.int64)))
+            self.delta.append((np.array([p for p, _ in ct.change], dtype=np.intp),
+                               np.array([d for _, d in ct.change], dtype=np.int64)))
         self.matchers: dict[int, list[_Term]] = {}
 
 

@@ -59,14 +59,9 @@ class _Tables:
         d_val: list[int] = []
         affected: list[int] = []
         for ct in cts:
-            change: dict[int, int] = {}
-            for p, w in ct.inputs_plain:
-                change[p] = change.get(p, 0) - w
-            for p, w in ct.outputs_plain:
-                change[p] = change.get(p, 0) + w
-            moved = sorted(p for p, v in change.items() if v)
+            moved = [p for p, _ in ct.change]
             d_place.extend(moved)
-            d_val.extend(change[p] for p in moved)
+            d_val.extend(d for _, d in ct.change)
             self.d_ptr[ct.index + 1] = len(d_place)
             touched = sorted({u for p in moved for u in consumers.get(p, ())})
             affected.extend(touched)
