@@ -48,6 +48,21 @@ def build_fig3_5() -> Net:
     return b.build()
 
 
+def build_choice() -> Net:
+    """One token in p, two transitions that want it: ta (defined first) and tz."""
+    b = NetBuilder("c")
+    b.place("p", tokens=1)
+    b.place("a")
+    b.place("z")
+    b.transition("ta")
+    b.transition("tz")
+    b.arc("p", "ta")
+    b.arc("ta", "a")
+    b.arc("p", "tz")
+    b.arc("tz", "z")
+    return b.build()
+
+
 @pytest.fixture
 def fig3_3() -> Net:
     return build_fig3_3()

@@ -84,19 +84,11 @@ def test_hook_petrikit_executors():
 
 
 def test_hook_petrikit_conflict_policies():
+    from conftest import build_choice
+
     reg = registry_with(LocalPlugin())
-    b = NetBuilder("c")
-    b.place("p", tokens=1)
-    b.place("a")
-    b.place("z")
-    b.transition("ta")
-    b.transition("tz")
-    b.arc("p", "ta")
-    b.arc("ta", "a")
-    b.arc("p", "tz")
-    b.arc("tz", "z")
     policy = reg.create("conflict-policy", "last")
-    assert [f.transition for f in Runner(b.build(), policy=policy).advance_to(0)] == ["tz"]
+    assert [f.transition for f in Runner(build_choice(), policy=policy).advance_to(0)] == ["tz"]
 
 
 def test_every_hookspec_has_a_test_and_a_docs_entry():

@@ -299,17 +299,9 @@ class Last:
 
 
 def test_custom_policy_chooses_among_candidates():
-    b = NetBuilder("c")
-    b.place("p", tokens=1)
-    b.place("a")
-    b.place("z")
-    b.transition("ta")
-    b.transition("tz")
-    b.arc("p", "ta")
-    b.arc("ta", "a")
-    b.arc("p", "tz")
-    b.arc("tz", "z")
-    r = Runner(b.build(), policy=Last())
+    from conftest import build_choice
+
+    r = Runner(build_choice(), policy=Last())
     assert [f.transition for f in r.advance_to(0)] == ["tz"]
 
     class Broken:
@@ -317,7 +309,7 @@ def test_custom_policy_chooses_among_candidates():
             return 99
 
     with pytest.raises(RunnerError, match="returned 99"):
-        Runner(b.build(), policy=Broken()).advance_to(0)
+        Runner(build_choice(), policy=Broken()).advance_to(0)
 
 
 # ------------------------------------------------------------ the batched token game
