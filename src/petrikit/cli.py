@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 import click
 
 from petrikit.errors import PetriError
+from petrikit.io.jsonout import jsonable, marking_json
 
 if TYPE_CHECKING:
     from petrikit.core.petri.marking import Marking
@@ -31,24 +32,6 @@ __all__ = ["main"]
 
 class Finding(Exception):
     """A check that failed: exit code 1, with a message."""
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    return value
-
-
-def _marking_json(marking: Marking) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for name, value in marking.to_dict(skip_empty=True).items():
-        if isinstance(value, dict):
-            out[name] = [[_jsonable(v), n] for v, n in value.items()]
-        else:
-            out[name] = value
-    return out
 
 
 def _marking_text(marking: Marking) -> str:
@@ -110,12 +93,12 @@ def _trace(runner: Runner, as_json: bool, firings: list[Firing], dropped: list[E
     if as_json:
         for f in firings:
             click.echo(json.dumps({"kind": "firing", "time": f.time, "transition": f.transition,
-                                   "binding": _jsonable(dict(f.binding)),
+                                   "binding": jsonable(dict(f.binding)),
                                    "event": f.event.name if f.event else None,
-                                   "marking": _marking_json(f.marking)}))
+                                   "marking": marking_json(f.marking)}))
         for e in dropped:
             click.echo(json.dumps({"kind": "dropped", "time": e.time, "event": e.name,
-                                   "payload": _jsonable(dict(e.payload))}))
+                                   "payload": jsonable(dict(e.payload))}))
         return
     from rich.console import Console
     from rich.table import Table
@@ -246,7 +229,7 @@ def run(file: str, until: float | None, events_file: str | None, seed: int | Non
     if as_json:
         click.echo(json.dumps({"kind": "end", "time": runner.time, "fired": result.fired,
                                "reason": result.reason,
-                               "marking": _marking_json(runner.marking)}))
+                               "marking": marking_json(runner.marking)}))
     else:
         click.echo(f"stopped at t={runner.time:g}s after {result.fired} firing(s): "
                    f"{reasons[result.reason]}; marking {_marking_text(runner.marking)}")

@@ -21,6 +21,7 @@ from petrikit.analysis.reachability import (
     reachability_graph,
 )
 from petrikit.core.petri.net import Net
+from petrikit.io.jsonout import jsonable, marking_json
 
 __all__ = ["CheckReport", "check", "state_space_summary"]
 
@@ -69,8 +70,7 @@ class CheckReport:
         b = self.behaviour
         if b is not None and b.deadlocks and self.graph is not None:
             out["deadlock"] = {"trace": b.deadlock_trace,
-                               "marking": self.graph.marking(b.deadlocks[0]).to_dict(
-                                   skip_empty=True),
+                               "marking": marking_json(self.graph.marking(b.deadlocks[0])),
                                "count": len(b.deadlocks)}
         else:
             out["deadlock"] = None
@@ -80,16 +80,8 @@ class CheckReport:
         out["invariants"] = self.invariants
         out["methods"] = self.bounds.methods
         out["seconds"] = round(self.seconds, 6)
-        plain: dict[str, Any] = _plain(out)
+        plain: dict[str, Any] = jsonable(out)
         return plain
-
-
-def _plain(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
-    return value
 
 
 def state_space_summary(graph: ReachabilityGraph) -> dict[str, Any]:
