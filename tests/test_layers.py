@@ -33,7 +33,7 @@ def test_core_imports_nothing_above_it():
 
 
 def test_import_petrikit_loads_no_heavy_or_edge_libraries():
-    code = ("import sys, petrikit; bad = [m for m in ('pydantic', 'mido', 'can', 'click', "
+    code = ("import sys, petrikit; bad = [m for m in ('pydantic', 'mido', 'can', 'click', 'scipy', "
             "'rich', 'pluggy') if m in sys.modules]; print(bad)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()

@@ -32,11 +32,10 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
-import scipy.sparse as sp
 
 from petrikit.core.petri._compiled import CompiledTransition, compile_transition
 from petrikit.core.petri.colors import (
@@ -59,6 +58,9 @@ from petrikit.core.petri.expr import (
 )
 from petrikit.core.petri.marking import Marking
 from petrikit.errors import ColorError, ExpressionError, NetStructureError
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 __all__ = [
     "Arc",
@@ -313,6 +315,8 @@ class Net:
     def _sparse(self, kind: str) -> sp.csc_array:
         key = "sparse_" + kind
         if key not in self._cache:
+            import scipy.sparse as sp  # made on demand: importing scipy costs ~0.1 s
+
             rows, cols, vals = [], [], []
             for a in self._arcs:
                 if a.kind == kind:
