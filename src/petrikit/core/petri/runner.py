@@ -58,6 +58,7 @@ import numpy as np
 import numpy.typing as npt
 
 from petrikit.core.petri import tokengame
+from petrikit.core.petri._compiled import CompiledTransition
 from petrikit.core.petri.conflict import Candidate, ConflictPolicy, PriorityPolicy, RandomPolicy
 from petrikit.core.petri.marking import Marking
 from petrikit.core.petri.net import Net
@@ -474,10 +475,7 @@ class Runner:
             ct = net._compiled[t]
             if not old or ct.delay is None:   # only clocks follow the intermediate rule
                 continue
-            alive = set(bindings(net, marking, t) if ct.plain
-                        else list(_iter_bindings(net, marking, ct, None)))
-            if ct.fields:
-                alive = {_strip_fields(ct.fields, b) for b in alive}
+            alive = set(_enabling_bindings(net, marking, ct))
             for b in old:
                 if b not in alive:
                     self._since.pop((t, b), None)
@@ -489,10 +487,7 @@ class Runner:
         now = self._time
         for t in transitions:
             ct = net._compiled[t]
-            found = bindings(net, self._marking, t) if ct.plain else \
-                list(_iter_bindings(net, self._marking, ct, None))
-            if ct.fields:
-                found = [_strip_fields(ct.fields, b) for b in found]
+            found = _enabling_bindings(net, self._marking, ct)
             alive = set(found)
             old = self._enabled.get(t, [])
             for b in old:
@@ -554,6 +549,15 @@ class Runner:
                 return RunResult(fired, self._time, "until", recorded if trace else None)
             return RunResult(fired, self._time, "dead", recorded if trace else None)
         return RunResult(fired, self._time, "max_firings", recorded if trace else None)
+
+
+def _enabling_bindings(net: Net, marking: Marking, ct: CompiledTransition) -> list[Binding]:
+    """The bindings that enable ``ct`` before any event: event fields left out."""
+    found = bindings(net, marking, ct.index) if ct.plain else \
+        list(_iter_bindings(net, marking, ct, None))
+    if ct.fields:
+        found = [_strip_fields(ct.fields, b) for b in found]
+    return found
 
 
 def _strip_fields(fields: tuple[str, ...], binding: Binding) -> Binding:
