@@ -110,12 +110,6 @@ def keyboard_notes(times: npt.ArrayLike, tracks: Mapping[str, npt.ArrayLike]
     return [e[0] for e in events], [e[1] for e in events]
 
 
-def _resample(times: npt.NDArray[np.float64], values: npt.NDArray[np.float64],
-              rate: float = 1000.0) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    fine = np.arange(times[0], times[-1], 1.0 / rate)
-    return fine, np.interp(fine, times, values)
-
-
 def replay(demo: Demonstration, *, tau: float, speed: float = 1.0,
            rate: float = 1000.0) -> dict[str, npt.NDArray[np.float64]]:
     """The thesis's baseline: the demonstrated trajectory, played ``speed`` times faster
@@ -170,7 +164,7 @@ class KeyboardRun:
                 else 0.0}
 
 
-def _measure(run: KeyboardRun, demo_onsets: list[float], demo_notes: list[int]) -> KeyboardRun:
+def _measure(run: KeyboardRun, demo_onsets: list[float]) -> KeyboardRun:
     scaled = [t / run.speed for t in demo_onsets]
     n = min(len(scaled), len(run.onsets))
     if n:
@@ -207,12 +201,11 @@ def run_demo(*, speeds: Sequence[float] = (1, 2, 3), seed: int = 5,
         say(f"reproducing at speed {speed:g}")
         for compensate in (False, True):
             runs.append(_measure(_play_tpn(net, demo, speed, seed=seed, compensate=compensate),
-                                 demo_onsets, demo_notes))
+                                 demo_onsets))
         for name, tau in (("replay-high", 0.01), ("replay-low", 0.06)):
             tracks = replay(demo, tau=tau, speed=speed)
             onsets, notes = keyboard_notes(tracks["__time__"], tracks)
-            runs.append(_measure(KeyboardRun(name, speed, onsets, notes), demo_onsets,
-                                 demo_notes))
+            runs.append(_measure(KeyboardRun(name, speed, onsets, notes), demo_onsets))
     report: dict[str, Any] = {
         "melody": [NOTE[n] for n in MELODY], "demonstration_notes": demo_notes,
         "demonstration_onsets": demo_onsets, "net": {"places": len(net.places),
