@@ -77,9 +77,21 @@ def structural_boundedness(net: Net) -> StructuralResult:
 
 
 def state_equation_bounds(net: Net, *, places: list[int] | None = None) -> list[int | None]:
-    """Upper bound of each place's tokens over the state equation (``None``: no bound)."""
-    n_p = len(net.places)
-    chosen = list(range(n_p)) if places is None else places
+    """Upper bound of each place's tokens over the state equation (``None``: no bound).
+
+    The bounds of all places are computed once per net (``check`` needs them both to
+    prove bounds and to size the state-space kernel's fields).
+    """
+    if places is None:
+        cached: list[int | None] | None = net._cache.get("state_equation_bounds")
+        if cached is None:
+            cached = _state_equation_bounds(net, list(range(len(net.places))))
+            net._cache["state_equation_bounds"] = cached
+        return list(cached)
+    return _state_equation_bounds(net, places)
+
+
+def _state_equation_bounds(net: Net, chosen: list[int]) -> list[int | None]:
     if not net.counts_exact:
         return [None] * len(chosen)
     w = net.incidence.astype(float)
