@@ -119,7 +119,8 @@ def test_the_python_explorer_agrees_with_the_kernel():
 
     net = example("kanban", N=2)
     fast = reachability_graph(net)
-    slow = _explore_objects(net, max_states=10_000, edges=True, parents=True, progress=None)
+    slow = _explore_objects(net, max_states=10_000, edges=True, parents=True,
+                            check_in=lambda states, edges: False)
     assert (slow.n_states, slow.n_edges) == (fast.n_states, fast.n_edges)
     assert {tuple(r) for r in slow.counts().tolist()} == {tuple(r) for r in
                                                          fast.counts().tolist()}
@@ -149,7 +150,7 @@ def test_markings_wider_than_one_word_are_explored():
         b.arc(f"p{i}", f"t{i}")
         b.arc(f"t{i}", f"p{i + 1}")
     net = b.build()
-    g = reachability_graph(net, max_states=5000)
+    g = reachability_graph(net, max_states=5000, bounds=[200] * 12)   # 8 bits a place
     assert g._layout.n_words > 1
     ref = reference_bfs(net, 5000)
     if ref is not None:

@@ -128,7 +128,8 @@ typedef struct {
     PyObject *progress;
 } Run;
 
-enum { COMPLETE = 0, LIMIT = 1, OVERFLOW = 2, INTERRUPTED = 3, NOMEMORY = 4, PYERROR = 5 };
+enum { COMPLETE = 0, LIMIT = 1, OVERFLOW = 2, INTERRUPTED = 3, NOMEMORY = 4, PYERROR = 5,
+       BUDGET = 6 };
 
 static inline uint64_t mix(uint64_t h) {
     h ^= h >> 33;
@@ -145,7 +146,8 @@ static inline uint64_t hash_key(const uint64_t *k, int w) {
     return h;
 }
 
-/* Ctrl-C and the progress callback; returns nonzero to stop. */
+/* Ctrl-C and the check-in callback; returns nonzero to stop.  The callback reports
+   progress and polls the caller's budget: a true result stops with status BUDGET. */
 static int check_in(Run *r) {
     if (PyErr_CheckSignals() < 0) {
         PyErr_Clear();
@@ -164,7 +166,16 @@ static int check_in(Run *r) {
             }
             return 1;
         }
+        int stop = PyObject_IsTrue(res);
         Py_DECREF(res);
+        if (stop < 0) {
+            r->status = PYERROR;
+            return 1;
+        }
+        if (stop) {
+            r->status = BUDGET;
+            return 1;
+        }
     }
     return 0;
 }
@@ -226,14 +237,37 @@ static inline int64_t overflows(const Net *n, const uint64_t *key, Py_ssize_t t)
 
 #define NO_KEY 0xFFFFFFFFFFFFFFFFULL
 
+/* The successors of one packed state, their hashes, and a prefetch of each one's table
+   slot; returns how many, or -1 after an overflow (the place is in *overflow). */
+static inline Py_ssize_t expand_one_word(const Net *n, uint64_t key, uint64_t *succ,
+                                         uint64_t *hv, Py_ssize_t *tr,
+                                         const unsigned char *table, size_t mask, size_t S,
+                                         int64_t *overflow) {
+    Py_ssize_t m = 0;
+    for (Py_ssize_t t = 0; t < n->n_trans; ++t) {
+        if (!enabled_in(n, &key, t)) continue;
+        int64_t p = overflows(n, &key, t);
+        if (p >= 0) { *overflow = p; return -1; }
+        succ[m] = key + n->delta[t];
+        hv[m] = mix(succ[m]);
+        tr[m] = t;
+        __builtin_prefetch(table + (hv[m] & mask) * S);
+        ++m;
+    }
+    return m;
+}
+
 static void run_one_word(const Net *n, Run *r) {
     const int with_idx = r->keep_edges || r->keep_parents;
     const size_t S = with_idx ? 16 : 8;   /* slot: key, and index when needed */
+    const size_t T1 = (size_t)(n->n_trans + 1);
     size_t size = 1 << 12;
     unsigned char *table = malloc(size * S);
-    uint64_t *succ = malloc(sizeof(uint64_t) * (size_t)(n->n_trans + 1));
-    uint64_t *hv = malloc(sizeof(uint64_t) * (size_t)(n->n_trans + 1));
-    Py_ssize_t *tr = malloc(sizeof(Py_ssize_t) * (size_t)(n->n_trans + 1));
+    /* two sets of successor buffers: state s+1 is expanded (and its slots prefetched)
+       before the successors of s are probed, so twice as many loads are in flight */
+    uint64_t *succ = malloc(sizeof(uint64_t) * 2 * T1);
+    uint64_t *hv = malloc(sizeof(uint64_t) * 2 * T1);
+    Py_ssize_t *tr = malloc(sizeof(Py_ssize_t) * 2 * T1);
     size_t next_report = (size_t)r->progress_every;
     if (!table || !succ || !hv || !tr) { r->status = NOMEMORY; goto done; }
     for (size_t i = 0; i < size; ++i) *(uint64_t *)(table + i * S) = NO_KEY;
@@ -243,22 +277,31 @@ static void run_one_word(const Net *n, Run *r) {
         *(uint64_t *)(table + h * S) = k0;
         if (with_idx) *(uint32_t *)(table + h * S + 8) = 0;
     }
-    size_t s = 0;
+    size_t s = 0, ready = (size_t)-1;   /* ready: the state already expanded in buffer nb */
+    Py_ssize_t m_ready = 0;
+    int cb = 0;                          /* buffer of the current state */
     for (; s < r->states.len; ++s) {
         if (begin_state(r, s, &next_report)) break;
-        const uint64_t key = AT(r->states, uint64_t, s);
         size_t mask = size - 1;
-        Py_ssize_t m = 0;
-        for (Py_ssize_t t = 0; t < n->n_trans; ++t) {
-            if (!enabled_in(n, &key, t)) continue;
-            int64_t p = overflows(n, &key, t);
-            if (p >= 0) { r->overflow_place = p; r->status = OVERFLOW; goto done; }
-            succ[m] = key + n->delta[t];
-            hv[m] = mix(succ[m]);
-            tr[m] = t;
-            __builtin_prefetch(table + (hv[m] & mask) * S);
-            ++m;
+        Py_ssize_t m;
+        int64_t ov = -1;
+        if (ready == s) {
+            cb ^= 1;
+            m = m_ready;
+        } else {
+            m = expand_one_word(n, AT(r->states, uint64_t, s), succ + cb * T1, hv + cb * T1,
+                                tr + cb * T1, table, mask, S, &ov);
         }
+        if (m >= 0 && s + 1 < r->states.len) {
+            int nb = cb ^ 1;
+            m_ready = expand_one_word(n, AT(r->states, uint64_t, s + 1), succ + nb * T1,
+                                      hv + nb * T1, tr + nb * T1, table, mask, S, &ov);
+            ready = m_ready >= 0 ? s + 1 : (size_t)-1;
+            if (m_ready < 0) m = -1;
+        }
+        if (m < 0) { r->overflow_place = ov; r->status = OVERFLOW; goto done; }
+        uint64_t *succ_c = succ + cb * T1, *hv_c = hv + cb * T1;
+        Py_ssize_t *tr_c = tr + cb * T1;
         if (m == 0 && vec_push_u32(&r->dead, (uint32_t)s) < 0) { r->status = NOMEMORY; break; }
         if (r->keep_edges && (vec_reserve(&r->targets, r->targets.len + (size_t)m) < 0 ||
                               vec_reserve(&r->labels, r->labels.len + (size_t)m) < 0)) {
@@ -267,13 +310,13 @@ static void run_one_word(const Net *n, Run *r) {
         }
         for (Py_ssize_t i = 0; i < m; ++i) {
             mask = size - 1;
-            size_t h = hv[i] & mask;
+            size_t h = hv_c[i] & mask;
             uint32_t found = 0xFFFFFFFFu;
             int hit = 0;
             for (;;) {
                 uint64_t k = *(uint64_t *)(table + h * S);
                 if (k == NO_KEY) break;
-                if (k == succ[i]) {
+                if (k == succ_c[i]) {
                     hit = 1;
                     if (with_idx) found = *(uint32_t *)(table + h * S + 8);
                     break;
@@ -284,12 +327,12 @@ static void run_one_word(const Net *n, Run *r) {
                 if ((long long)r->states.len >= r->max_states) { r->status = LIMIT; goto done; }
                 size_t idx = r->states.len;
                 if (vec_reserve(&r->states, idx + 1) < 0) { r->status = NOMEMORY; goto done; }
-                AT(r->states, uint64_t, idx) = succ[i];
+                AT(r->states, uint64_t, idx) = succ_c[i];
                 r->states.len = idx + 1;
-                *(uint64_t *)(table + h * S) = succ[i];
+                *(uint64_t *)(table + h * S) = succ_c[i];
                 if (with_idx) *(uint32_t *)(table + h * S + 8) = (uint32_t)idx;
                 found = (uint32_t)idx;
-                if (note_parent(r, s, tr[i]) < 0) { r->status = NOMEMORY; goto done; }
+                if (note_parent(r, s, tr_c[i]) < 0) { r->status = NOMEMORY; goto done; }
                 if (r->states.len * 10 > size * 7) { /* keep the load at most 0.7 */
                     size_t new_size = size * 2;
                     unsigned char *nt = malloc(new_size * S);
@@ -307,11 +350,11 @@ static void run_one_word(const Net *n, Run *r) {
                     size = new_size;
                 }
             }
-            r->fired[tr[i]] = 1;
+            r->fired[tr_c[i]] = 1;
             r->n_edges++;
             if (r->keep_edges) { /* room reserved above */
                 AT(r->targets, uint32_t, r->targets.len++) = found;
-                AT(r->labels, uint32_t, r->labels.len++) = (uint32_t)tr[i];
+                AT(r->labels, uint32_t, r->labels.len++) = (uint32_t)tr_c[i];
             }
         }
     }
@@ -423,6 +466,38 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
         PyErr_SetString(PyExc_ValueError, "bad n_words, max_states or progress_every");
         goto release;
     }
+    {   /* the tables come from Python: check every index before trusting it */
+        Py_ssize_t P = v[0].len, T = v[4].len - 1;
+        const char *bad = NULL;
+        if (v[1].len != P || v[2].len != P) bad = "field arrays differ in length";
+        else if (v[3].len != n_words) bad = "initial must have n_words words";
+        else if (T < 0 || v[7].len != T + 1) bad = "in_ptr and up_ptr must have one entry per "
+                                                   "transition plus one";
+        else if (v[10].len != T * (Py_ssize_t)n_words) bad = "delta must have n_words words per "
+                                                           "transition";
+        else if (v[5].len != v[6].len || v[8].len != v[9].len) bad = "arc arrays differ in "
+                                                                     "length";
+        for (Py_ssize_t p = 0; !bad && p < P; ++p)
+            if (v[0].data[p] < 0 || v[0].data[p] >= n_words || v[1].data[p] < 0 ||
+                v[1].data[p] > 63 || v[2].data[p] < 0)
+                bad = "a place's field lies outside the key";
+        for (Py_ssize_t t = 0; !bad && t < T; ++t) {
+            if (v[4].data[t] < 0 || v[4].data[t] > v[4].data[t + 1] ||
+                v[4].data[t + 1] > v[5].len || v[7].data[t] < 0 ||
+                v[7].data[t] > v[7].data[t + 1] || v[7].data[t + 1] > v[8].len)
+                bad = "arc offsets are not increasing within their arrays";
+        }
+        for (Py_ssize_t a = 0; !bad && a < v[5].len; ++a)
+            if (v[5].data[a] < 0 || v[5].data[a] >= P || v[6].data[a] < 0)
+                bad = "an input arc names no place or has a negative weight";
+        for (Py_ssize_t a = 0; !bad && a < v[8].len; ++a)
+            if (v[8].data[a] < 0 || v[8].data[a] >= P || v[9].data[a] < 0)
+                bad = "an output change names no place or is negative";
+        if (bad) {
+            PyErr_Format(PyExc_ValueError, "explore: %s", bad);
+            goto release;
+        }
+    }
     {
         Net net = {n_words, v[4].len - 1, v[0].data, v[1].data, v[2].data, v[4].data,
                    v[5].data, v[6].data, v[7].data, v[8].data, v[9].data,
@@ -506,9 +581,80 @@ release:
     return result;
 }
 
+
+/* ------------------------------------------------------------ bound statistics */
+
+/* Per place the largest and smallest count over all stored states, and the largest
+   total count of one marking, read straight off the packed keys. */
+static PyObject *bound_stats(PyObject *self, PyObject *args, PyObject *kw) {
+    (void)self;
+    static char *kwlist[] = {"keys", "n_words", "field_word", "field_shift", "field_max", NULL};
+    PyObject *ko, *o[3];
+    int n_words;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "OiOOO", kwlist, &ko, &n_words, &o[0], &o[1],
+                                     &o[2]))
+        return NULL;
+    Py_buffer keys;
+    if (PyObject_GetBuffer(ko, &keys, PyBUF_C_CONTIGUOUS) < 0) return NULL;
+    ivec v[3];
+    int got = 0;
+    PyObject *result = NULL;
+    static const char *names[3] = {"field_word", "field_shift", "field_max"};
+    for (; got < 3; ++got)
+        if (get_ivec(o[got], &v[got], names[got]) < 0) goto release;
+    Py_ssize_t P = v[0].len;
+    if (n_words < 1 || v[1].len != P || v[2].len != P ||
+        keys.len % (Py_ssize_t)(8 * (size_t)n_words) != 0) {
+        PyErr_SetString(PyExc_ValueError, "bound_stats: inconsistent layout");
+        goto release;
+    }
+    for (Py_ssize_t p = 0; p < P; ++p)
+        if (v[0].data[p] < 0 || v[0].data[p] >= n_words || v[1].data[p] < 0 ||
+            v[1].data[p] > 63) {
+            PyErr_SetString(PyExc_ValueError, "bound_stats: a field lies outside the key");
+            goto release;
+        }
+    {
+        size_t n = (size_t)keys.len / (8 * (size_t)n_words);
+        int64_t *hi = calloc((size_t)(P > 0 ? P : 1), sizeof(int64_t));
+        int64_t *lo = malloc(sizeof(int64_t) * (size_t)(P > 0 ? P : 1));
+        if (!hi || !lo) { free(hi); free(lo); PyErr_NoMemory(); goto release; }
+        for (Py_ssize_t p = 0; p < P; ++p) lo[p] = n ? INT64_MAX : 0;
+        int64_t best_total = 0;
+        const uint64_t *k = (const uint64_t *)keys.buf;
+        Py_BEGIN_ALLOW_THREADS
+        for (size_t s = 0; s < n; ++s, k += n_words) {
+            int64_t total = 0;
+            for (Py_ssize_t p = 0; p < P; ++p) {
+                int64_t c = (int64_t)((k[v[0].data[p]] >> v[1].data[p]) &
+                                      (uint64_t)v[2].data[p]);
+                total += c;
+                if (c > hi[p]) hi[p] = c;
+                if (c < lo[p]) lo[p] = c;
+            }
+            if (total > best_total) best_total = total;
+        }
+        Py_END_ALLOW_THREADS
+        PyObject *h = wrap(hi, (Py_ssize_t)(P * 8));
+        PyObject *l = wrap(lo, (Py_ssize_t)(P * 8));
+        if (h && l)
+            result = Py_BuildValue("NNL", h, l, (long long)best_total);
+        else {
+            Py_XDECREF(h);
+            Py_XDECREF(l);
+        }
+    }
+release:
+    for (int i = 0; i < got; ++i) PyBuffer_Release(&v[i].view);
+    PyBuffer_Release(&keys);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"explore", (PyCFunction)(void (*)(void))explore, METH_VARARGS | METH_KEYWORDS,
      "Breadth-first exploration of a packed place/transition net."},
+    {"bound_stats", (PyCFunction)(void (*)(void))bound_stats, METH_VARARGS | METH_KEYWORDS,
+     "Per-place maxima and minima and the largest marking total of packed states."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -36,6 +36,7 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
+from petrikit.analysis.budget import Budget
 from petrikit.core.petri.marking import Marking
 from petrikit.core.petri.net import Net
 from petrikit.core.petri.semantics import Binding, _fire_colored, _iter_bindings
@@ -48,10 +49,12 @@ except ImportError:  # pragma: no cover - exercised only where the build failed
 
 __all__ = ["DEFAULT_MAX_STATES", "AnalysisError", "ReachabilityGraph", "reachability_graph"]
 
-DEFAULT_MAX_STATES = 10_000_000
+# the kernel numbers states in 32 bits; memory (Budget.max_memory) is the practical limit
+DEFAULT_MAX_STATES = 1_000_000_000
 Progress = Callable[[int, int], object]
-Reason = Literal["complete", "max_states", "interrupted"]
-_STATUS: dict[int, Reason] = {0: "complete", 1: "max_states", 3: "interrupted"}
+Reason = Literal["complete", "max_states", "interrupted", "timeout", "memory", "budget"]
+_STATUS: dict[int, Reason] = {0: "complete", 1: "max_states", 3: "interrupted", 6: "budget"}
+_CHECK_EVERY = 1 << 13          # states between two check-ins of the kernel
 
 
 class AnalysisError(PetriError):
@@ -98,8 +101,9 @@ class ReachabilityGraph:
     States are numbered in breadth-first order from the initial marking (0),
     so state ``i`` is at least as far from M0 as every state before it.
     ``complete`` is False when the exploration stopped early (``reason`` says
-    why: ``max_states`` or ``interrupted``); then only the first ``expanded``
-    states have all their edges.  ``n_edges`` counts firings: one per state
+    why: ``max_states``, ``timeout``, ``memory``, ``interrupted`` or the
+    signal that stopped it); then only the first ``expanded`` states have all
+    their edges.  ``n_edges`` counts firings: one per state
     and enabled transition (per binding, for colored nets).
     """
 
@@ -169,20 +173,48 @@ class ReachabilityGraph:
         matches = np.flatnonzero((self._keys == key).all(axis=1))
         return int(matches[0]) if len(matches) else None
 
+    def column(self, place: int, start: int = 0, stop: int | None = None
+               ) -> npt.NDArray[np.int64]:
+        """Token counts of one place (by index) in states ``start:stop``."""
+        stop = self.n_states if stop is None else min(stop, self.n_states)
+        if self._markings is not None or self._keys is None or self._layout is None:
+            return self.counts(start, stop)[:, place]
+        lay = self._layout
+        col = self._keys[start:stop, lay.word[place]] >> np.uint64(lay.shift[place])
+        return (col & np.uint64((1 << lay.width[place]) - 1)).astype(np.int64)
+
     def _bound_stats(self) -> None:
         if "max_place" in self._stats:
             return
-        best_place = np.zeros(len(self.net.places), dtype=np.int64)
-        best_total = 0
-        chunk = 1 << 20
-        for start in range(0, self.n_states, chunk):
-            block = self.counts(start, start + chunk)
-            if len(block):
-                best_place = np.maximum(best_place, block.max(axis=0))
-                best_total = max(best_total, int(block.sum(axis=1).max()))
+        n_p = len(self.net.places)
+        if self._keys is not None and self._layout is not None and _statespace is not None:
+            lay = self._layout
+            hi, lo, best_total = _statespace.bound_stats(
+                keys=self._keys, n_words=lay.n_words, field_word=lay.word,
+                field_shift=lay.shift, field_max=lay.maximum)
+            best_place = np.frombuffer(hi, dtype=np.int64)
+            least = np.frombuffer(lo, dtype=np.int64)
+        else:
+            best_place = np.zeros(n_p, dtype=np.int64)
+            least = np.full(n_p, np.iinfo(np.int64).max, dtype=np.int64)
+            best_total = 0
+            chunk = 1 << 20
+            for start in range(0, self.n_states, chunk):
+                block = self.counts(start, start + chunk)
+                if len(block):
+                    best_place = np.maximum(best_place, block.max(axis=0))
+                    least = np.minimum(least, block.min(axis=0))
+                    best_total = max(best_total, int(block.sum(axis=1).max()))
         self._place_max = best_place
+        self._place_min = least
         self._stats["max_place"] = int(best_place.max()) if len(best_place) else 0
-        self._stats["max_total"] = best_total
+        self._stats["max_total"] = int(best_total)
+
+    @property
+    def place_minima(self) -> npt.NDArray[np.int64]:
+        """Per place, the fewest tokens it holds in an explored state."""
+        self._bound_stats()
+        return self._place_min
 
     @property
     def place_maxima(self) -> npt.NDArray[np.int64]:
@@ -270,13 +302,19 @@ class ReachabilityGraph:
 
 
 def _initial_widths(net: Net, bounds: list[int | None] | None) -> list[int]:
+    """Field widths to start with: a known bound's, else room for twice M0 (at least 3).
+
+    A field that proves too narrow is widened and the exploration restarted; narrow
+    fields keep more nets in one-word keys, the kernel's fastest case.
+    """
     m0 = net.initial_marking.counts.tolist()
     widths = []
     for p, count in enumerate(m0):
         bound = bounds[p] if bounds is not None else None
-        top = max(bound if bound is not None else 0, count)
-        widths.append(max(1, top.bit_length()) if bound is not None else
-                      max(4, (count + 1).bit_length() + 1))
+        if bound is not None:
+            widths.append(max(1, max(bound, count).bit_length()))
+        else:
+            widths.append(max(2, (2 * count + 1).bit_length()))
     return widths
 
 
@@ -307,15 +345,17 @@ def _tables(net: Net, layout: _Layout) -> dict[str, npt.NDArray[np.int64]]:
             "delta": np.ascontiguousarray(delta.reshape(-1)).view(np.int64)}
 
 
-def reachability_graph(net: Net, *, max_states: int = DEFAULT_MAX_STATES, edges: bool = True,
+def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool = True,
                        parents: bool = True, progress: Progress | None = None,
-                       bounds: list[int | None] | None = None) -> ReachabilityGraph:
+                       bounds: list[int | None] | None = None,
+                       budget: Budget | None = None) -> ReachabilityGraph:
     """Explore every marking reachable from ``net.initial_marking``.
 
     Parameters
     ----------
     max_states:
-        Stop (``complete=False``, ``reason="max_states"``) rather than exceed this.
+        Stop (``complete=False``, ``reason="max_states"``) rather than exceed this
+        (default: the budget's ``max_states``, else :data:`DEFAULT_MAX_STATES`).
     edges:
         Keep the edges (needed for liveness, reversibility, ``successors``);
         without them only states are kept, the cheapest way to count.
@@ -327,50 +367,128 @@ def reachability_graph(net: Net, *, max_states: int = DEFAULT_MAX_STATES, edges:
         exploration and returns what was found (``reason="interrupted"``).
     bounds:
         Known upper bounds per place (``None`` where unknown), to size the
-        packed fields; by default state-equation bounds are computed for nets
-        of up to 300 places.
+        packed fields; fields without one start narrow and are widened on demand.
+    budget:
+        A :class:`~petrikit.analysis.budget.Budget`: its deadline, memory ceiling
+        and state count stop the exploration (``reason`` says which), checked
+        every few thousand states.
 
     Raises
     ------
     AnalysisError
         For transitions whose outputs depend on event payloads.
     """
+    if max_states is None:
+        max_states = budget.max_states if budget is not None and budget.max_states else \
+            DEFAULT_MAX_STATES
+    elif budget is not None and budget.max_states:
+        max_states = min(max_states, budget.max_states)
     if isinstance(max_states, bool) or not isinstance(max_states, int) or max_states < 1:
         raise AnalysisError(f"max_states must be a whole number >= 1, got {max_states!r}")
-    if net.is_plain and _statespace is not None and max_states < 0xFFFFFFF0:
-        return _explore_packed(net, max_states=max_states, edges=edges, parents=parents,
-                               progress=progress, bounds=bounds)
-    return _explore_objects(net, max_states=max_states, edges=edges, parents=parents,
-                            progress=progress)
+    check_in = _check_in(progress, budget)
+    if net.is_plain and _statespace is not None:
+        graph = _explore_packed(net, max_states=min(max_states, 0xFFFFFFF0), edges=edges,
+                                parents=parents, check_in=check_in, bounds=bounds)
+    else:
+        graph = _explore_objects(net, max_states=max_states, edges=edges, parents=parents,
+                                 check_in=check_in)
+    if graph.reason == "budget" and budget is not None:
+        graph.reason = _budget_reason(budget)
+    return graph
+
+
+def _run_kernel(net: Net, widths: list[int], *, max_states: int, edges: bool, parents: bool,
+                check_in: Callable[[int, int], bool]) -> tuple[_Layout, dict[str, Any]]:
+    layout = _Layout.pack(widths)
+    tables = _tables(net, layout)
+    initial = layout.encode(net.initial_marking.counts.tolist()).view(np.int64)
+    out = _statespace.explore(
+        n_words=layout.n_words, field_word=layout.word, field_shift=layout.shift,
+        field_max=layout.maximum, initial=initial, max_states=max_states,
+        keep_edges=edges, keep_parents=parents,
+        progress=check_in, progress_every=_CHECK_EVERY, **tables)
+    if out["status"] == 4:  # pragma: no cover - the kernel raises MemoryError instead
+        raise MemoryError("state space exploration ran out of memory")
+    return layout, out
+
+
+def _observed(layout: _Layout, out: dict[str, Any]) -> npt.NDArray[np.int64]:
+    hi, _, _ = _statespace.bound_stats(keys=out["keys"], n_words=layout.n_words,
+                                       field_word=layout.word, field_shift=layout.shift,
+                                       field_max=layout.maximum)
+    return np.frombuffer(hi, dtype=np.int64)
+
+
+def _widened(net: Net, widths: list[int], layout: _Layout, out: dict[str, Any]) -> list[int]:
+    """After an overflow: double the overflowing field, and widen every field that the
+    explored states already fill to its maximum (it is likely to overflow next)."""
+    p = int(out["overflow_place"])
+    if widths[p] >= 63:
+        raise AnalysisError(f"place {net.place_names[p]!r} would hold more than 2**63 - 1 "
+                            "tokens")
+    seen = _observed(layout, out)
+    top = layout.maximum
+    new = list(widths)
+    for q in range(len(new)):
+        if seen[q] >= top[q] and q != p:
+            new[q] = min(63, new[q] + 1)
+    new[p] = min(63, widths[p] * 2)
+    return new
+
+
+def _pilot_widths(net: Net, check_in: Callable[[int, int], bool]) -> list[int]:
+    """Size the fields from a short exploration: the counts its states reach, exactly.
+
+    Exact widths keep most nets in one-word keys; a count beyond them later only
+    costs a restart with that field (and every full one) widened.
+    """
+    widths = [max(4, w) for w in _initial_widths(net, None)]
+    while True:
+        layout, out = _run_kernel(net, widths, max_states=_PILOT_STATES, edges=False,
+                                  parents=False, check_in=check_in)
+        if out["status"] != 2:
+            break
+        widths = _widened(net, widths, layout, out)
+    return [max(1, int(c).bit_length()) for c in _observed(layout, out).tolist()]
+
+
+def _budget_reason(budget: Budget) -> Reason:
+    why = budget.exhausted() or "budget"
+    if why in ("timeout", "memory"):
+        return why  # type: ignore[return-value]
+    return "interrupted"
+
+
+def _check_in(progress: Progress | None, budget: Budget | None) -> Callable[[int, int], bool]:
+    """The kernel's check-in: report progress, and say whether the budget is spent."""
+    def check_in(states: int, edges: int) -> bool:
+        if progress is not None:
+            progress(states, edges)
+        return budget is not None and budget.exhausted() is not None
+
+    return check_in
+
+
+_PILOT_STATES = 1 << 15
 
 
 def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
-                    progress: Progress | None,
+                    check_in: Callable[[int, int], bool],
                     bounds: list[int | None] | None) -> ReachabilityGraph:
-    if bounds is None and len(net.places) <= 300:
-        from petrikit.analysis.structural import state_equation_bounds
-
-        bounds = state_equation_bounds(net)
-    widths = _initial_widths(net, bounds)
     started = time.perf_counter()
+    if bounds is None and len(net.places):
+        widths = _pilot_widths(net, check_in)
+    else:
+        widths = _initial_widths(net, bounds)
     while True:
-        layout = _Layout.pack(widths)
-        tables = _tables(net, layout)
-        initial = layout.encode(net.initial_marking.counts.tolist()).view(np.int64)
-        out = _statespace.explore(
-            n_words=layout.n_words, field_word=layout.word, field_shift=layout.shift,
-            field_max=layout.maximum, initial=initial, max_states=max_states,
-            keep_edges=edges, keep_parents=parents,
-            progress=progress, progress_every=1 << 18, **tables)
-        if out["status"] == 4:  # pragma: no cover - the kernel raised MemoryError instead
-            raise MemoryError("state space exploration ran out of memory")
+        layout, out = _run_kernel(net, widths, max_states=max_states, edges=edges,
+                                  parents=parents, check_in=check_in)
         if out["status"] != 2:
             break
-        p = int(out["overflow_place"])
-        if widths[p] >= 63:
-            raise AnalysisError(f"place {net.place_names[p]!r} would hold more than 2**63 - 1 "
-                                "tokens")
-        widths[p] = min(63, widths[p] * 2)       # promote the field and start again
+        widths = _widened(net, widths, layout, out)
+        if check_in(0, 0):                        # the budget may be spent by now
+            out["status"] = 6
+            break
     n = int(out["states"])
     keys = np.frombuffer(out["keys"], dtype=np.uint64).reshape(n, layout.n_words)
 
@@ -396,7 +514,7 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
 
 
 def _explore_objects(net: Net, *, max_states: int, edges: bool, parents: bool,
-                     progress: Progress | None) -> ReachabilityGraph:
+                     check_in: Callable[[int, int], bool]) -> ReachabilityGraph:
     """Breadth-first search over Marking objects (colored nets, or no C kernel)."""
     for ct in net._compiled:
         if ct.fields:
@@ -419,16 +537,17 @@ def _explore_objects(net: Net, *, max_states: int, edges: bool, parents: bool,
     n_edges = 0
     reason: Reason = "complete"
     expanded = 0
-    next_report = 1 << 14
+    next_report = 1 << 10
     compiled = net._compiled
     try:
         for s in range(max_states + 1):
             if s >= len(markings):
                 break
             if s >= next_report:
-                next_report += 1 << 14
-                if progress is not None:
-                    progress(len(markings), n_edges)
+                next_report += 1 << 10
+                if check_in(len(markings), n_edges):
+                    reason = "budget"
+                    break
             m = markings[s]
             offsets.append(n_edges)
             any_enabled = False

@@ -30,6 +30,7 @@ from __future__ import annotations
 import functools
 import math
 import operator
+import pathlib
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -43,6 +44,7 @@ from lark.exceptions import (
     VisitError,
 )
 
+from petrikit.core.petri._lark import cache_file
 from petrikit.core.petri.colors import Multiset, sort_key
 from petrikit.errors import EvaluationError, ExpressionError, ExpressionSyntaxError
 
@@ -356,7 +358,9 @@ class _ToAST(Transformer[Token, Node]):
 
 @functools.cache
 def _parser() -> Lark:
-    return Lark.open("expr.lark", rel_to=__file__, parser="lalr", propagate_positions=False)
+    grammar = (pathlib.Path(__file__).parent / "expr.lark").read_text()
+    return Lark(grammar, parser="lalr", propagate_positions=False,
+                cache=cache_file("expr", grammar))
 
 
 def _describe_token(err: UnexpectedInput) -> str:

@@ -1,0 +1,150 @@
+"""One budget for every analysis method: a deadline, a memory ceiling, a state count.
+
+Every method that may run long receives a :class:`Budget` and polls it
+cooperatively (the C state-space kernel through its check-in callback), so a
+caller gets its answer, or an honest "not decided", within about the time it
+allowed.  A budget is also where a signal handler leaves word that the user
+wants to stop (:meth:`Budget.cancel`): the running method returns what it has,
+and the report that follows marks the rest unknown.
+
+Examples
+--------
+>>> b = Budget(timeout=10, max_states=1000)
+>>> b.exhausted() is None
+True
+>>> b.cancel("SIGTERM")
+>>> b.exhausted()
+'SIGTERM'
+>>> Budget(max_memory="2G").max_memory
+2147483648
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+
+from petrikit.errors import PetriError
+
+__all__ = ["Budget", "BudgetExhausted", "parse_size", "rss_bytes"]
+
+
+class BudgetExhausted(PetriError):
+    """A method ran out of its budget (time, memory, states) or was cancelled."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+_UNITS = {"": 1, "B": 1, "K": 1 << 10, "M": 1 << 20, "G": 1 << 30, "T": 1 << 40}
+
+
+def parse_size(text: str | int) -> int:
+    """``"512M"``, ``"2G"``, ``"1500000000"`` -> bytes (``ValueError`` when malformed)."""
+    if isinstance(text, int):
+        if text <= 0:
+            raise ValueError(f"a memory size must be positive, got {text}")
+        return text
+    s = text.strip().upper().removesuffix("IB").removesuffix("B")
+    unit = s[-1:] if s[-1:].isalpha() else ""
+    number = s[: len(s) - len(unit)].strip()
+    try:
+        value = float(number)
+    except ValueError:
+        raise ValueError(f"not a memory size: {text!r} (write e.g. 512M or 2G)") from None
+    if unit not in _UNITS or not 0 < value < float("inf"):
+        raise ValueError(f"not a memory size: {text!r} (write e.g. 512M or 2G)")
+    return int(value * _UNITS[unit])
+
+
+def rss_bytes() -> int:
+    """This process's resident memory now (0 where it cannot be read)."""
+    try:
+        with open("/proc/self/statm", "rb") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError):  # pragma: no cover - not Linux
+        return 0
+
+
+@dataclass
+class Budget:
+    """Limits shared by the methods of one analysis.
+
+    ``timeout`` is in seconds from the budget's creation, ``max_memory`` the
+    resident size of the whole process in bytes (or a size such as ``"4G"``),
+    ``max_states`` the most states one exploration may store.  ``None`` means
+    no limit of that kind.
+    """
+
+    timeout: float | None = None
+    max_memory: int | str | None = None
+    max_states: int | None = None
+    started: float = field(default_factory=time.monotonic)
+    cancelled: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.timeout is not None and not self.timeout > 0:
+            raise ValueError(f"timeout must be positive, got {self.timeout!r}")
+        if self.max_memory is not None:
+            self.max_memory = parse_size(self.max_memory)
+        if self.max_states is not None and (isinstance(self.max_states, bool)
+                                            or self.max_states < 1):
+            raise ValueError(f"max_states must be a whole number >= 1, got {self.max_states!r}")
+
+    @property
+    def deadline(self) -> float | None:
+        return None if self.timeout is None else self.started + self.timeout
+
+    def remaining(self) -> float | None:
+        """Seconds left (never below zero), or None without a deadline."""
+        d = self.deadline
+        return None if d is None else max(0.0, d - time.monotonic())
+
+    def elapsed(self) -> float:
+        return time.monotonic() - self.started
+
+    def cancel(self, reason: str = "interrupted") -> None:
+        """Ask every method polling this budget to stop (safe in a signal handler)."""
+        self.cancelled = reason
+
+    def exhausted(self) -> str | None:
+        """Why the methods must stop now (``"timeout"``, ``"memory"``, a signal), or None."""
+        if self.cancelled is not None:
+            return self.cancelled
+        d = self.deadline
+        if d is not None and time.monotonic() >= d:
+            return "timeout"
+        if self.max_memory is not None and rss_bytes() > int(self.max_memory):
+            return "memory"
+        return None
+
+    def check(self) -> None:
+        """Raise :class:`BudgetExhausted` when the budget is spent."""
+        why = self.exhausted()
+        if why is not None:
+            raise BudgetExhausted(why)
+
+    def slice(self, fraction: float) -> Budget:
+        """A budget for one method: ``fraction`` of the time left, the same other limits.
+
+        Cancelling the parent is seen by the slice (they share the cancel check).
+        """
+        left = self.remaining()
+        child = _Slice(timeout=None if left is None else max(left * fraction, 1e-3),
+                       max_memory=self.max_memory, max_states=self.max_states)
+        child.parent = self
+        return child
+
+
+class _Slice(Budget):
+    parent: Budget | None = None
+
+    def exhausted(self) -> str | None:
+        if self.parent is not None:
+            why = self.parent.exhausted()
+            if why is not None:
+                return why
+        return super().exhausted()
+
