@@ -7,14 +7,14 @@ it must:
    bounded, for any initial marking;
 2. *state equation* (LP): a finite maximum of ``M(p)`` over ``M = M0 + W x``
    proves ``p`` bounded by it;
-3. *coverability*: the minimal coverability set decides every remaining
-   place: an ``OMEGA`` proves it unbounded, a finite maximum is its exact
-   bound;
-4. for every unbounded place a *witness*: a firing sequence ``prefix`` from
-   M0 to some M, and a sequence ``pump`` from M to M' >= M with
-   M'(p) > M(p); firing ``prefix`` then ``pump`` as often as you like makes
-   ``p`` grow without end.  Witnesses are replayed with :func:`fire` before
-   they are reported.
+3. *pumping sequence*: before any coverability construction, a depth-first
+   search for a firing sequence ``prefix`` from M0 to some M, and a sequence
+   ``pump`` from M to M' >= M with M'(p) > M(p); firing ``prefix`` then
+   ``pump`` as often as you like makes ``p`` grow without end.  Witnesses are
+   replayed with :func:`fire` before they are reported
+   (:mod:`petrikit.analysis.pumping`);
+4. *coverability*: for the places still open, the minimal coverability set:
+   an ``OMEGA`` proves a place unbounded, a finite maximum is its exact bound.
 
 Bounds from LP are upper bounds (``exact=False``) unless a reachable marking
 attains them or a complete state space is given.
@@ -35,16 +35,16 @@ from __future__ import annotations
 
 import heapq
 import time
-from collections import deque
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from petrikit.analysis.budget import Budget
 from petrikit.analysis.coverability import OMEGA, minimal_coverability_set
+from petrikit.analysis.pumping import Witness, find_pumps
 from petrikit.analysis.structural import state_equation_bounds, structural_boundedness
 from petrikit.core.petri.net import Net
-from petrikit.core.petri.semantics import fire_sequence
 
 if TYPE_CHECKING:
     from petrikit.analysis.reachability import ReachabilityGraph
@@ -59,21 +59,6 @@ __all__ = [
     "is_safe",
     "place_bounds",
 ]
-
-
-@dataclass(frozen=True)
-class Witness:
-    """``prefix`` leads from M0 to ``before``; ``pump`` from there to ``after`` >= ``before``."""
-
-    place: str
-    prefix: list[str]
-    pump: list[str]
-    before: dict[str, int]
-    after: dict[str, int]
-
-    def to_dict(self) -> dict[str, object]:
-        return {"place": self.place, "prefix": self.prefix, "pump": self.pump,
-                "before": self.before, "after": self.after}
 
 
 @dataclass(frozen=True)
@@ -128,6 +113,31 @@ class BoundednessReport:
         return [p.place for p in self.places if p.decided and p.bound is None]
 
 
+def _attained_places(net: Net, bound: list[int | None], budget: Budget | None,
+                     sample: int = 1 << 17) -> set[int]:
+    """The places whose bound some reachable marking attains: read off a breadth-first
+    sample of the state space first, then a best-first search per remaining place."""
+    from petrikit.analysis.reachability import reachability_graph
+
+    if budget is not None and budget.exhausted():
+        return set()
+    graph = reachability_graph(net, max_states=sample, edges=False, parents=False,
+                               budget=budget)
+    seen = graph.place_maxima.tolist()
+    hit = {p for p, b in enumerate(bound) if b is not None and seen[p] >= b}
+    if graph.complete:
+        return hit
+    rest = [p for p, b in enumerate(bound) if b is not None and p not in hit]
+    for p in rest[:200]:
+        if budget is not None and budget.exhausted():
+            break
+        b = bound[p]
+        assert b is not None
+        if _attained(net, p, b, budget=5_000):
+            hit.add(p)
+    return hit
+
+
 def _attained(net: Net, place: int, target: int, budget: int = 20_000) -> bool:
     """Best-first search for a reachable marking with ``target`` tokens in ``place``."""
     pre = net.pre.T
@@ -153,71 +163,6 @@ def _attained(net: Net, place: int, target: int, budget: int = 20_000) -> bool:
     return False
 
 
-def _witnesses(net: Net, wanted: set[int], *, budget: int) -> dict[int, Witness]:
-    """Breadth-first search over concrete markings; a marking that covers one of its
-    ancestors, and exceeds it on a wanted place, gives that place's witness."""
-    pre = net.pre.T
-    inc = net.incidence.T
-    names = net.transition_names
-    places = net.place_names
-    m0 = net.initial_marking.counts.astype(np.int64)
-    nodes: list[np.ndarray] = [m0]
-    parent = [-1]
-    via = [-1]
-    seen = {m0.tobytes()}
-    found: dict[int, Witness] = {}
-    queue = deque([0])
-
-    def path(i: int) -> list[int]:
-        out = []
-        while i > 0:
-            out.append(i)
-            i = parent[i]
-        return out[::-1]
-
-    while queue and len(nodes) < budget and len(found) < len(wanted):
-        n = queue.popleft()
-        m = nodes[n]
-        for t in np.flatnonzero((m >= pre).all(axis=1)).tolist():
-            m2 = m + inc[t]
-            k2 = m2.tobytes()
-            if k2 in seen:
-                continue
-            seen.add(k2)
-            k = len(nodes)
-            nodes.append(m2)
-            parent.append(n)
-            via.append(t)
-            queue.append(k)
-            chain = [0, *path(n)]
-            for a in chain:
-                ma = nodes[a]
-                if (ma <= m2).all():
-                    gain = {int(p) for p in np.flatnonzero(m2 > ma)} & wanted
-                    gain -= set(found)
-                    if gain:
-                        full = path(k)
-                        cut = full.index(a) + 1 if a in full else 0
-                        prefix = [names[via[i]] for i in full[:cut]]
-                        pump = [names[via[i]] for i in full[cut:]]
-                        before = dict(zip(places, ma.tolist(), strict=True))
-                        after = dict(zip(places, m2.tolist(), strict=True))
-                        for p in gain:
-                            found[p] = Witness(places[p], prefix, pump,
-                                               {k_: v for k_, v in before.items() if v},
-                                               {k_: v for k_, v in after.items() if v})
-    # replay every witness: it must really pump its place
-    for p, w in list(found.items()):
-        start = fire_sequence(net, net.initial_marking, w.prefix)
-        end = fire_sequence(net, start, w.pump)
-        again = fire_sequence(net, end, w.pump)
-        ok = bool((end.counts >= start.counts).all()) and end.counts[p] > start.counts[p] \
-            and again.counts[p] > end.counts[p]
-        if not ok:  # pragma: no cover - would be a bug in the search above
-            del found[p]
-    return found
-
-
 def _colored_lp(net: Net, started: float, note: str) -> BoundednessReport:
     """Colored nets whose arcs move fixed token numbers: bound the counts by LP."""
     bounds = state_equation_bounds(net)     # [None, ...] unless net.counts_exact
@@ -230,8 +175,12 @@ def _colored_lp(net: Net, started: float, note: str) -> BoundednessReport:
 
 def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
                 max_nodes: int = 2_000_000, witness_budget: int = 200_000,
-                check_attained: bool = True) -> BoundednessReport:
-    """Decide boundedness place by place (see the module docs)."""
+                check_attained: bool = True, budget: Budget | None = None) -> BoundednessReport:
+    """Decide boundedness place by place (see the module docs).
+
+    Within ``budget`` (a :class:`~petrikit.analysis.budget.Budget`); a place not
+    decided when it runs out is reported with ``decided=False``.
+    """
     started = time.perf_counter()
     names = net.place_names
     n = len(names)
@@ -241,12 +190,11 @@ def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
                                        for p, b in zip(names, maxima, strict=True)],
                                  time.perf_counter() - started, ["state space"])
     if not net.is_plain:
-        if graph is not None and not graph.complete:
-            return _colored_lp(net, started, f"state space (incomplete: {graph.reason})")
         if graph is None:
             from petrikit.analysis.reachability import reachability_graph
 
-            graph = reachability_graph(net, max_states=max_nodes, edges=False, parents=False)
+            graph = reachability_graph(net, max_states=max_nodes, edges=False, parents=False,
+                                       budget=budget)
         if graph.complete:
             maxima = graph.place_maxima.tolist()
             return BoundednessReport(net, [PlaceBound(p, int(b), True, "state space")
@@ -262,40 +210,55 @@ def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
         for p in range(n):
             bound[p] = structural.bounds[p]
             how[p] = "structural (LP)"
-    lp = state_equation_bounds(net)
+    lp = state_equation_bounds(net, budget=budget)
     if any(b is not None for b in lp):
         methods.append("state equation (LP)")
     for p, b in enumerate(lp):
         if b is not None and (bound[p] is None or b < bound[p]):  # type: ignore[operator]
             bound[p] = b
             how[p] = "state equation (LP)"
+
+    attained: set[int] | None = None
+
+    def finite(p: int, method: str) -> PlaceBound:
+        nonlocal attained
+        b = bound[p]
+        assert b is not None
+        if attained is None:
+            attained = _attained_places(net, bound, budget) if check_attained else set()
+        exact = p in attained
+        return PlaceBound(names[p], b, exact, method + (", attained" if exact
+                                                        else ", upper bound"))
+
+    open_places = {p for p in range(n) if bound[p] is None}
+    if not open_places:
+        places = [finite(p, how[p]) for p in range(n)]
+        return BoundednessReport(net, places, time.perf_counter() - started, methods)
+    # a pumping sequence proves unboundedness at once, with its witness
+    witnesses = find_pumps(net, wanted=open_places, budget=budget, max_nodes=witness_budget)
+    if witnesses:
+        methods.append("pumping sequence (replayed)")
+    undecided = open_places - set(witnesses)
+    cover = None
+    if undecided and (budget is None or budget.exhausted() is None):
+        cover = minimal_coverability_set(net, max_nodes=max_nodes, budget=budget)
+        methods.append(cover.method + ("" if cover.complete else " (incomplete)"))
     places: list[PlaceBound] = []
-    if all(b is not None for b in bound):
-        for p in range(n):
-            b = bound[p]
-            assert b is not None
-            exact = check_attained and _attained(net, p, b)
-            places.append(PlaceBound(names[p], b, exact, how[p] + (", attained" if exact
-                                                                   else ", upper bound")))
-        return BoundednessReport(net, places, time.perf_counter() - started, methods)
-    cover = minimal_coverability_set(net, max_nodes=max_nodes)
-    methods.append(cover.method)
-    if not cover.complete:
-        for p in range(n):
-            if bound[p] is not None:
-                places.append(PlaceBound(names[p], bound[p], False, how[p] + ", upper bound"))
-            else:
-                places.append(PlaceBound(names[p], None, False, "not decided", decided=False))
-        return BoundednessReport(net, places, time.perf_counter() - started, methods)
-    top = cover.markings.max(axis=0) if len(cover.markings) else np.zeros(n, dtype=np.int64)
-    unbounded = {p for p in range(n) if top[p] >= OMEGA}
-    witnesses = _witnesses(net, unbounded, budget=witness_budget) if unbounded else {}
+    top = None
+    if cover is not None and cover.complete:
+        top = cover.markings.max(axis=0) if len(cover.markings) else np.zeros(n, np.int64)
     for p in range(n):
-        if p in unbounded:
-            places.append(PlaceBound(names[p], None, False, "coverability (omega)",
-                                     witness=witnesses.get(p)))
-        else:
+        if p in witnesses:
+            places.append(PlaceBound(names[p], None, False, "pumping sequence",
+                                     witness=witnesses[p]))
+        elif top is not None and top[p] >= OMEGA:
+            places.append(PlaceBound(names[p], None, False, "coverability (omega)"))
+        elif top is not None:
             places.append(PlaceBound(names[p], int(top[p]), True, "coverability"))
+        elif bound[p] is not None:
+            places.append(finite(p, how[p]))
+        else:
+            places.append(PlaceBound(names[p], None, False, "not decided", decided=False))
     return BoundednessReport(net, places, time.perf_counter() - started, methods)
 
 

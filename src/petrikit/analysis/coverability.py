@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
+from petrikit.analysis.budget import Budget
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError
 
@@ -207,42 +208,99 @@ def _conservative(net: Net) -> bool:
     return bool(res.status == 0)
 
 
-def minimal_coverability_set(net: Net, *, max_nodes: int = 2_000_000) -> CoverabilitySet:
-    """The minimal coverability set (see the module docs for the method)."""
+def minimal_coverability_set(net: Net, *, max_nodes: int = 2_000_000,
+                             budget: Budget | None = None) -> CoverabilitySet:
+    """The minimal coverability set (see the module docs for the method).
+
+    ``complete`` is False when ``max_nodes`` or ``budget`` stopped it.
+    """
     _check(net)
     started = time.perf_counter()
     if _conservative(net):
         from petrikit.analysis.reachability import reachability_graph
 
-        graph = reachability_graph(net, max_states=max_nodes, edges=False, parents=False)
+        graph = reachability_graph(net, max_states=max_nodes, edges=False, parents=False,
+                                   budget=budget)
         return CoverabilitySet(net, graph.counts(), "reachability set (conservative net)",
                                time.perf_counter() - started, graph.complete, graph.n_states)
-    return _mp(net, max_nodes=max_nodes, started=started)
+    return _mp(net, max_nodes=max_nodes, started=started, budget=budget)
 
 
-def _mp(net: Net, *, max_nodes: int, started: float) -> CoverabilitySet:
+class _Antichain:
+    """The active nodes: their markings in one growing matrix, with a liveness mask.
+
+    Both questions MP asks of every successor -- is it covered by an active node,
+    which active nodes does it cover -- are one vectorised comparison over the
+    matrix; deactivating a node clears its mask bit, nothing is rebuilt.
+    """
+
+    def __init__(self, n_places: int) -> None:
+        self.rows = np.zeros((1024, n_places), dtype=np.int64)
+        self.node = np.zeros(1024, dtype=np.int64)      # tree node of each row
+        self.alive = np.zeros(1024, dtype=bool)
+        self.row_of: dict[int, int] = {}
+        self.used = 0
+
+    def add(self, node: int, m: I64) -> None:
+        if self.used == len(self.rows):
+            grow = len(self.rows)
+            self.rows = np.vstack([self.rows, np.zeros_like(self.rows[:grow])])
+            self.node = np.concatenate([self.node, np.zeros(grow, dtype=np.int64)])
+            self.alive = np.concatenate([self.alive, np.zeros(grow, dtype=bool)])
+        i = self.used
+        self.used += 1
+        self.rows[i] = m
+        self.node[i] = node
+        self.alive[i] = True
+        self.row_of[node] = i
+
+    def covers(self, m: I64) -> bool:
+        live = self.alive[: self.used]
+        return bool(((self.rows[: self.used] >= m).all(axis=1) & live).any())
+
+    def covered_by(self, m: I64) -> list[int]:
+        live = self.alive[: self.used]
+        hit = np.flatnonzero((self.rows[: self.used] <= m).all(axis=1) & live)
+        return self.node[hit].tolist()
+
+    def is_active(self, node: int) -> bool:
+        i = self.row_of.get(node)
+        return i is not None and bool(self.alive[i])
+
+    def deactivate(self, node: int) -> None:
+        i = self.row_of.get(node)
+        if i is not None:
+            self.alive[i] = False
+
+    def markings(self) -> I64:
+        return self.rows[: self.used][self.alive[: self.used]].copy()
+
+
+def _mp(net: Net, *, max_nodes: int, started: float,
+        budget: Budget | None = None) -> CoverabilitySet:
     pre, inc = _tables(net)
     m0 = net.initial_marking.counts.astype(np.int64)
     labels: list[I64] = [m0]
     parent: list[int] = [-1]
     children: list[list[int]] = [[]]
-    active: dict[int, None] = {0: None}        # insertion-ordered set of active nodes
-    active_keys: dict[bytes, int] = {m0.tobytes(): 0}
+    active = _Antichain(len(net.places))
+    active.add(0, m0)
     queue = [0]
     complete = True
+    steps = 0
     while queue:
+        steps += 1
+        if budget is not None and steps % 128 == 0 and budget.exhausted():
+            complete = False
+            break
         n = queue.pop()
-        if n not in active:
+        if not active.is_active(n):
             continue
-        enabled, succ = _successors(labels[n], pre, inc)
-        for t, m in zip(enabled.tolist(), succ, strict=True):
-            del t
-            if n not in active:
+        _, succ = _successors(labels[n], pre, inc)
+        for m in succ:
+            if not active.is_active(n):
                 break
-            if m.tobytes() in active_keys:
-                continue
-            act = np.array([labels[a] for a in active])
-            if (act >= m).all(axis=1).any():
+            if active.covers(m):
                 continue
             chain = []
             a = n
@@ -250,7 +308,7 @@ def _mp(net: Net, *, max_nodes: int, started: float) -> CoverabilitySet:
                 chain.append(a)
                 a = parent[a]
             m = _accelerate(m, np.array([labels[a] for a in chain]))
-            if m.tobytes() in active_keys or (act >= m).all(axis=1).any():
+            if active.covers(m):
                 continue
             if len(labels) >= max_nodes:
                 complete = False
@@ -262,20 +320,13 @@ def _mp(net: Net, *, max_nodes: int, started: float) -> CoverabilitySet:
             children.append([])
             children[n].append(k)
             # deactivate every active node the new one covers, with its subtree
-            ids = list(active)
-            covered = [ids[i] for i in np.flatnonzero((act <= m).all(axis=1))]
-            for c in covered:
+            for c in active.covered_by(m):
                 stack = [c]
                 while stack:
                     x = stack.pop()
-                    if x in active:
-                        del active[x]
-                        active_keys.pop(labels[x].tobytes(), None)
+                    active.deactivate(x)
                     stack.extend(children[x])
-            active[k] = None
-            active_keys[m.tobytes()] = k
+            active.add(k, m)
             queue.append(k)
-    rows = np.array([labels[a] for a in active]) if active else np.zeros(
-        (0, len(net.places)), dtype=np.int64)
-    return CoverabilitySet(net, rows, "minimal coverability set (MP algorithm)",
+    return CoverabilitySet(net, active.markings(), "minimal coverability set (MP algorithm)",
                            time.perf_counter() - started, complete, len(labels))

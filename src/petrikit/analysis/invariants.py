@@ -28,6 +28,7 @@ from __future__ import annotations
 from fractions import Fraction
 from math import gcd
 
+from petrikit.analysis.budget import Budget
 from petrikit.core.petri.net import Net
 
 __all__ = [
@@ -49,7 +50,8 @@ def _normalize(row: list[int]) -> list[int]:
     return [x // g for x in row] if g > 1 else row
 
 
-def farkas(matrix: list[list[int]], *, max_rows: int = MAX_ROWS) -> list[tuple[int, ...]]:
+def farkas(matrix: list[list[int]], *, max_rows: int = MAX_ROWS,
+           budget: Budget | None = None) -> list[tuple[int, ...]]:
     """Minimal semi-positive solutions ``y >= 0`` of ``y^T A = 0`` (``A`` given by rows).
 
     Raises
@@ -57,6 +59,8 @@ def farkas(matrix: list[list[int]], *, max_rows: int = MAX_ROWS) -> list[tuple[i
     ArithmeticError
         When more than ``max_rows`` candidate rows would be needed (the number
         of minimal invariants can grow exponentially).
+    BudgetExhausted
+        When ``budget`` runs out first (it is polled every thousand combinations).
     """
     n = len(matrix)
     m = len(matrix[0]) if n else 0
@@ -79,10 +83,12 @@ def farkas(matrix: list[list[int]], *, max_rows: int = MAX_ROWS) -> list[tuple[i
                 combined = _normalize([ka * x + kb * y for x, y in zip(a[0] + a[1], b[0] + b[1],
                                                                           strict=True)])
                 new.append((combined[:m], combined[m:], support))
+                if budget is not None and len(new) % 1000 == 0:
+                    budget.check()
                 if len(keep) + len(new) > max_rows:
                     raise ArithmeticError(f"the Farkas algorithm needs more than {max_rows:,} "
                                           "rows here; the net has too many minimal invariants")
-        rows = _minimal(keep + new)
+        rows = _minimal(keep + new, budget)
     return sorted({tuple(_normalize(r[1])) for r in rows if any(r[1])}, reverse=True)
 
 
@@ -92,13 +98,15 @@ def _cost(rows: list[tuple[list[int], list[int], int]], c: int) -> int:
     return pos * neg - pos - neg
 
 
-def _minimal(rows: list[tuple[list[int], list[int], int]]) -> list[tuple[list[int], list[int],
-                                                                          int]]:
+def _minimal(rows: list[tuple[list[int], list[int], int]], budget: Budget | None = None
+             ) -> list[tuple[list[int], list[int], int]]:
     """Drop rows whose support strictly contains another's (and duplicate supports)."""
     rows = sorted(rows, key=lambda r: r[2].bit_count())
     kept: list[tuple[list[int], list[int], int]] = []
     supports: list[int] = []
-    for r in rows:
+    for i, r in enumerate(rows):
+        if budget is not None and i % 256 == 255:
+            budget.check()
         s = r[2]
         if any(t & s == t for t in supports):
             continue
@@ -107,14 +115,14 @@ def _minimal(rows: list[tuple[list[int], list[int], int]]) -> list[tuple[list[in
     return kept
 
 
-def p_invariants(net: Net) -> list[tuple[int, ...]]:
+def p_invariants(net: Net, *, budget: Budget | None = None) -> list[tuple[int, ...]]:
     """Minimal semi-positive P-invariants, as tuples indexed like ``net.places``."""
-    return farkas(net.incidence.tolist())
+    return farkas(net.incidence.tolist(), budget=budget)
 
 
-def t_invariants(net: Net) -> list[tuple[int, ...]]:
+def t_invariants(net: Net, *, budget: Budget | None = None) -> list[tuple[int, ...]]:
     """Minimal semi-positive T-invariants, as tuples indexed like ``net.transitions``."""
-    return farkas(net.incidence.T.tolist())
+    return farkas(net.incidence.T.tolist(), budget=budget)
 
 
 def _null_space(matrix: list[list[int]], n: int) -> list[tuple[int, ...]]:

@@ -34,12 +34,11 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from petrikit.analysis.budget import Budget
 from petrikit.core.petri.net import Net
 
-__all__ = ["StructuralResult", "state_equation_bounds", "structural_boundedness"]
-
-_TOL = 1e-7
-
+__all__ = ["StructuralResult", "linear_bound", "state_equation_bounds",
+           "structural_boundedness"]
 
 @dataclass(frozen=True)
 class StructuralResult:
@@ -72,41 +71,61 @@ def structural_boundedness(net: Net) -> StructuralResult:
         return StructuralResult(False)
     y = np.asarray(res.x)
     total = float(y @ m0)
-    bounds = tuple(math.floor(total / y[p] + _TOL) for p in range(n_p))
+    bounds = tuple(_floor(total / y[p]) for p in range(n_p))
     return StructuralResult(True, y, bounds)
 
 
-def state_equation_bounds(net: Net, *, places: list[int] | None = None) -> list[int | None]:
+def state_equation_bounds(net: Net, *, places: list[int] | None = None,
+                          budget: Budget | None = None) -> list[int | None]:
     """Upper bound of each place's tokens over the state equation (``None``: no bound).
 
-    The bounds of all places are computed once per net (``check`` needs them both to
-    prove bounds and to size the state-space kernel's fields).
+    One LP bounds the total token count first (which bounds every place); one LP
+    per place then tightens each bound, as long as ``budget`` lasts.  Bounds are
+    kept per net, so ``check`` and the examinations never solve the same LP twice.
     """
-    if places is None:
-        cached: list[int | None] | None = net._cache.get("state_equation_bounds")
-        if cached is None:
-            cached = _state_equation_bounds(net, list(range(len(net.places))))
-            net._cache["state_equation_bounds"] = cached
-        return list(cached)
-    return _state_equation_bounds(net, places)
-
-
-def _state_equation_bounds(net: Net, chosen: list[int]) -> list[int | None]:
+    chosen = list(range(len(net.places))) if places is None else list(places)
     if not net.counts_exact:
         return [None] * len(chosen)
+    known: dict[int, int | None] = net._cache.setdefault("state_equation_bounds", {})
+    missing = [p for p in chosen if p not in known]
+    for p in missing:
+        if budget is not None and budget.exhausted():
+            break
+        known[p] = linear_bound(net, _unit(len(net.places), p))
+    if all(p in known for p in chosen):
+        return [known[p] for p in chosen]
+    # out of budget: the total token count bounds the places not reached
+    if "total_bound" not in net._cache:
+        net._cache["total_bound"] = linear_bound(net, np.ones(len(net.places)))
+    total: int | None = net._cache["total_bound"]
+    return [known[p] if p in known else total for p in chosen]
+
+
+def _unit(n: int, p: int) -> npt.NDArray[np.float64]:
+    e = np.zeros(n)
+    e[p] = 1.0
+    return e
+
+
+def _floor(value: float) -> int:
+    """Round an LP optimum down to a whole bound, leaning up against solver tolerance."""
+    return math.floor(value + 1e-6 * max(1.0, abs(value)))
+
+
+def linear_bound(net: Net, weights: Any) -> int | None:
+    """The largest ``weights . M`` over the state equation, rounded down; None if unbounded.
+
+    ``weights`` must be non-negative for the bound to mean "tokens"; any weights
+    give a sound upper bound of the weighted sum over the reachable markings.
+    """
     w = net.incidence.astype(float)
     m0 = net.initial_marking.counts.astype(float)
+    c = np.asarray(weights, dtype=float)
+    base = float(c @ m0)
     n_t = w.shape[1]
     if n_t == 0:
-        return [int(m0[p]) for p in chosen]
-    linprog = _linprog()
-    out: list[int | None] = []
-    for p in chosen:
-        res = linprog(-w[p], A_ub=-w, b_ub=m0, bounds=[(0, None)] * n_t, method="highs")
-        if res.status == 3:        # unbounded
-            out.append(None)
-        elif res.status == 0:
-            out.append(math.floor(m0[p] - res.fun + _TOL))
-        else:                       # numerical trouble: claim nothing
-            out.append(None)
-    return out
+        return _floor(base)
+    res = _linprog()(-(c @ w), A_ub=-w, b_ub=m0, bounds=[(0, None)] * n_t, method="highs")
+    if res.status == 0:
+        return _floor(base - res.fun)
+    return None          # unbounded (status 3) or numerical trouble: claim nothing

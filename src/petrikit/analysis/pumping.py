@@ -1,0 +1,281 @@
+"""Unboundedness with proof: search for a pumping sequence.
+
+A place/transition net is unbounded exactly when some firing sequence
+``σ1 σ2`` leads ``M0 –σ1→ M1 –σ2→ M2`` with ``M2 >= M1`` and ``M2 != M1``
+(Karp and Miller): ``σ2`` is enabled again at ``M2`` (it only needs what it
+needed at ``M1``), so it can be repeated for ever and every place where
+``M2 > M1`` grows without end.
+
+:func:`find_pumps` looks for such sequences depth first, which reaches large
+markings fast: along the current path it compares each new marking with every
+marking on the path before it.  Transitions that add tokens are tried first.
+Every sequence it returns has been replayed with the engine's own firing rule
+(twice round the pump), so a witness is a proof, whatever search found it; a
+search that finds none proves nothing, and the coverability set decides.
+
+Examples
+--------
+>>> from petrikit.dsl import parse_net
+>>> net = parse_net("place idle = 1\\nplace buf\\ntransition produce : idle -> idle + buf")
+>>> [(w.place, w.prefix, w.pump) for w in find_pumps(net).values()]
+[('buf', [], ['produce'])]
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from petrikit.analysis.budget import Budget
+from petrikit.core.petri.net import Net
+from petrikit.core.petri.semantics import fire_sequence
+
+__all__ = ["Witness", "find_pumps", "replay_pump", "value_oblivious"]
+
+_WINDOW = 128   # path markings each new marking is compared with
+
+
+@dataclass(frozen=True)
+class Witness:
+    """``prefix`` leads from M0 to ``before``; ``pump`` from there to ``after`` >= ``before``."""
+
+    place: str
+    prefix: list[str]
+    pump: list[str]
+    before: dict[str, int]
+    after: dict[str, int]
+
+    def to_dict(self) -> dict[str, object]:
+        return {"place": self.place, "prefix": self.prefix, "pump": self.pump,
+                "before": self.before, "after": self.after}
+
+
+def replay_pump(net: Net, prefix: list[str], pump: list[str]) -> set[int] | None:
+    """Fire ``prefix`` then ``pump`` twice from M0; the places the pump grows, or None
+    when the sequence is not a pumping sequence (not enabled, or it loses tokens)."""
+    from petrikit.errors import PetriError
+
+    if not pump:
+        return None
+    try:
+        start = fire_sequence(net, net.initial_marking, prefix)
+        end = fire_sequence(net, start, pump)
+        again = fire_sequence(net, end, pump)
+    except PetriError:
+        return None
+    a, b, c = start.counts, end.counts, again.counts
+    if not ((b >= a).all() and (c >= b).all()):
+        return None
+    grown = {int(p) for p in np.flatnonzero(b > a)}
+    if not grown or grown != {int(p) for p in np.flatnonzero(c > b)}:
+        return None
+    return grown
+
+
+def value_oblivious(net: Net) -> bool:
+    """Does a colored net fire exactly as its token-count skeleton does?
+
+    True when no transition has a guard or event fields, every colored input arc
+    is one fresh variable (any token binds it), and every output is a plain
+    token, or integer arithmetic (``+ - *``) of bound variables and integer
+    constants into an unrestricted ``int`` place.  Then every firing sequence of
+    the skeleton is one of the colored net, so a skeleton pump proves the colored
+    net's counts unbounded.
+    """
+    from petrikit.core.petri.colors import IntColors
+    from petrikit.core.petri.expr import BinOp, Const, Name, UnaryOp
+
+    if not net.counts_exact:
+        return False
+    colors = {p.name: p.color for p in net.places}
+
+    def arithmetic(node: object, bound: set[str]) -> bool:
+        if isinstance(node, Name):
+            return node.id in bound
+        if isinstance(node, Const):
+            return isinstance(node.value, int) and not isinstance(node.value, bool)
+        if isinstance(node, UnaryOp):
+            return node.op == "-" and arithmetic(node.operand, bound)
+        if isinstance(node, BinOp):
+            return node.op in ("+", "-", "*") and arithmetic(node.left, bound) \
+                and arithmetic(node.right, bound)
+        return False
+
+    for t in net.transitions:
+        ct = net._compiled[net.transition_index(t.name)]
+        if t.guard is not None or ct.fields:
+            return False
+        bound: set[str] = set()
+        source: dict[str, str] = {}
+        arcs = [a for a in net.arcs if a.transition == t.name]
+        for place, weight, terms, *_ in ct.inputs_colored:
+            # exactly one term binding one fresh variable: a pattern naming a constant
+            # or an enum value would select tokens by value
+            if weight != 1 or len(terms) != 1 or not isinstance(terms[0].pattern, Name) \
+                    or len(terms[0].binds) != 1 or terms[0].binds[0] in bound:
+                return False
+            var = terms[0].binds[0]
+            arc = next(a for a in arcs if a.kind == "input" and a.place == net.place_names[place])
+            if not isinstance(arc.inscription, Name):
+                return False
+            bound.add(var)
+            source[var] = net.place_names[place]
+        for a in arcs:
+            if a.kind != "output" or a.inscription is None:
+                continue
+            node = a.inscription
+            if isinstance(node, Name) and node.id in bound and \
+                    colors[source[node.id]] == colors[a.place]:
+                continue
+            c = colors[a.place]
+            if not (isinstance(c, IntColors) and c.low is None and c.high is None
+                    and arithmetic(node, bound)
+                    and all(isinstance(colors[source[v]], IntColors) for v in
+                            node.free_names() if v in source)):
+                return False
+    return True
+
+
+def find_pumps(net: Net, *, wanted: set[int] | None = None, budget: Budget | None = None,
+               max_nodes: int = 200_000) -> dict[int, Witness]:
+    """Witnesses of unboundedness, one per place they prove unbounded.
+
+    ``wanted`` restricts the search to pumps that grow one of these places
+    (default: any place); it stops once each wanted place has a witness, or
+    after ``max_nodes`` markings in all, or when ``budget`` runs out.  Depth-first
+    rounds with a growing depth limit (128, 1,024, 8,192) keep witnesses short;
+    each prefix is then shortened to the nearest marking, in breadth-first order,
+    from which its pump can start.
+    """
+    if not net.is_plain and not value_oblivious(net):
+        return {}
+    targets = set(range(len(net.places))) if wanted is None else set(wanted)
+    found: dict[int, Witness] = {}
+    for depth, share in ((128, 0.25), (1024, 0.35), (8192, 0.4)):
+        if targets <= set(found) or (budget is not None and budget.exhausted()):
+            break
+        more = _depth_first(net, targets - set(found), budget, int(max_nodes * share), depth)
+        for p, w in more.items():
+            found.setdefault(p, w)
+    return _shortened(net, found, budget)
+
+
+def _needs(net: Net, pump: list[str]) -> I64:
+    """The least marking that enables the whole sequence ``pump``."""
+    pre, inc = net.pre.T, net.incidence.T
+    need = np.zeros(len(net.places), dtype=np.int64)
+    change = np.zeros(len(net.places), dtype=np.int64)
+    for name in pump:
+        t = net.transition_index(name)
+        need = np.maximum(need, pre[t] - change)
+        change = change + inc[t]
+    return need
+
+
+def _shortened(net: Net, found: dict[int, Witness], budget: Budget | None,
+               sample: int = 1 << 17) -> dict[int, Witness]:
+    """Give each witness the shortest prefix (within a breadth-first sample) that
+    reaches a marking enabling its pump; replayed again before it is kept."""
+    long = {p: w for p, w in found.items() if len(w.prefix) > 8}
+    if not long or not net.is_plain or (budget is not None and budget.exhausted()):
+        return found
+    from petrikit.analysis.reachability import reachability_graph
+
+    graph = reachability_graph(net, max_states=sample, edges=False, parents=True,
+                               budget=budget)
+    counts = graph.counts()
+    out = dict(found)
+    done: dict[tuple[str, ...], Witness | None] = {}
+    for p, w in long.items():
+        key = tuple(w.pump)
+        if key not in done:
+            need = _needs(net, w.pump)
+            hits = np.flatnonzero((counts >= need).all(axis=1))
+            done[key] = None
+            if len(hits) and (prefix := graph.trace_to(int(hits[0]))) is not None \
+                    and len(prefix) < len(w.prefix):
+                done[key] = _witness(net, p, prefix, w.pump)
+        better = done[key]
+        if better is not None and replay_pump(net, better.prefix, better.pump):
+            grown = replay_pump(net, better.prefix, better.pump) or set()
+            if p in grown:
+                out[p] = Witness(w.place, better.prefix, better.pump, better.before,
+                                 better.after)
+    return out
+
+
+def _witness(net: Net, p: int, prefix: list[str], pump: list[str]) -> Witness:
+    start = fire_sequence(net, net.initial_marking, prefix)
+    end = fire_sequence(net, start, pump)
+    names = net.place_names
+    return Witness(names[p], prefix, pump,
+                   {q: int(v) for q, v in zip(names, start.counts.tolist(), strict=True) if v},
+                   {q: int(v) for q, v in zip(names, end.counts.tolist(), strict=True) if v})
+
+
+def _depth_first(net: Net, targets: set[int], budget: Budget | None, max_nodes: int,
+                 max_depth: int) -> dict[int, Witness]:
+    n_p = len(net.places)
+    pre = np.ascontiguousarray(net.pre.T)
+    inc = np.ascontiguousarray(net.incidence.T)
+    names, places = net.transition_names, net.place_names
+    # try the transitions that add the most tokens first: pumps are found sooner
+    order = np.argsort(-inc.sum(axis=1), kind="stable")
+    pre_o, inc_o = pre[order], inc[order]
+    m0 = net.initial_marking.counts.astype(np.int64)
+    path = np.empty((max_depth + 1, n_p), dtype=np.int64)
+    path[0] = m0
+    via: list[int] = []                          # transition index fired at each depth
+    choices: list[npt.NDArray[np.intp]] = []     # the untried transitions at each depth
+    seen = {m0.tobytes()}
+    found: dict[int, Witness] = {}
+    nodes = 1
+    choices.append(np.flatnonzero((m0 >= pre_o).all(axis=1)))
+    while choices and nodes < max_nodes and not targets <= set(found):
+        if budget is not None and nodes % 512 == 0 and budget.exhausted():
+            break
+        depth = len(choices) - 1
+        if not len(choices[-1]) or depth >= max_depth:
+            choices.pop()
+            if via:
+                via.pop()
+            continue
+        k, choices[-1] = int(choices[-1][0]), choices[-1][1:]
+        m = path[depth] + inc_o[k]
+        key = m.tobytes()
+        if key in seen:
+            continue
+        seen.add(key)
+        nodes += 1
+        # the last WINDOW markings of the path: pumps are short, and comparing with the
+        # whole of a deep path would make each step cost its depth
+        low = max(0, depth + 1 - _WINDOW)
+        below = path[low: depth + 1]
+        covered = np.flatnonzero((below <= m).all(axis=1)) + low
+        below = path
+        for a in covered.tolist():
+            gain = {int(p) for p in np.flatnonzero(m > below[a])} & targets
+            if not gain or gain <= set(found):
+                continue
+            seq = [names[int(order[t])] for t in [*via, k]]
+            prefix, pump = seq[:a], seq[a:]
+            grown = replay_pump(net, prefix, pump)
+            if grown is None:  # pragma: no cover - the path is a real firing sequence
+                continue
+            before = dict(zip(places, below[a].tolist(), strict=True))
+            after = dict(zip(places, m.tolist(), strict=True))
+            for p in sorted(grown & targets):
+                found.setdefault(p, Witness(places[p], prefix, pump,
+                                            {q: v for q, v in before.items() if v},
+                                            {q: v for q, v in after.items() if v}))
+            break
+        if covered.size and (m > below[covered[0]]).any():
+            # m strictly covers an ancestor: exploring past it only pumps further
+            continue
+        path[depth + 1] = m
+        via.append(k)
+        choices.append(np.flatnonzero((m >= pre_o).all(axis=1)))
+    return found
+
