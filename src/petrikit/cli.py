@@ -1,6 +1,8 @@
 """The ``petrikit`` command.
 
-Exit codes: 0 success, 1 a finding (a check that failed), 2 bad input or usage.
+Exit codes: 0 done, 1 a finding (a ``--require`` or a query that failed),
+2 bad input or usage, 3 incomplete (a budget, ``--max-states``, SIGINT or SIGTERM
+stopped an analysis before it decided everything; the report is still printed).
 Errors are one-line messages (DSL errors add the source line and a caret),
 never tracebacks.
 """
@@ -32,6 +34,74 @@ __all__ = ["main"]
 
 class Finding(Exception):
     """A check that failed: exit code 1, with a message."""
+
+
+class Incomplete(Exception):
+    """An analysis that stopped before it decided everything: exit code 3."""
+
+
+EXIT_CODES = """Exit codes: 0 done, 1 a --require or query failed, 2 bad input,
+3 incomplete (budget, --max-states, SIGINT or SIGTERM; the report is still printed)."""
+
+
+def _budget_options(f: Callable[..., Any]) -> Callable[..., Any]:
+    f = click.option("--max-memory", default=None, metavar="SIZE",
+                     help="Stop analysing when the process holds this much memory, e.g. 4G "
+                          "(default: 80% of the machine's memory).")(f)
+    f = click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=None,
+                     metavar="SECONDS", help="Stop analysing after this long; what was "
+                                             "decided is still reported.")(f)
+    return f
+
+
+def _make_budget(timeout: float | None, max_memory: str | None,
+                 max_states: int | None) -> Any:
+    from petrikit.analysis.budget import Budget, parse_size
+
+    if max_memory is None:
+        memory: int | None = _default_memory()
+    else:
+        try:
+            memory = parse_size(max_memory)
+        except ValueError as err:
+            raise click.BadParameter(str(err), param_hint="--max-memory") from None
+    return Budget(timeout=timeout, max_memory=memory, max_states=max_states)
+
+
+def _default_memory() -> int | None:
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") * 0.8)
+    except (ValueError, OSError):  # pragma: no cover - not POSIX
+        return None
+
+
+class _Signals:
+    """While an analysis runs, SIGINT and SIGTERM cancel its budget instead of killing
+    the process, so the report of what was decided is still printed."""
+
+    def __init__(self, budget: Any) -> None:
+        self.budget = budget
+        self.saved: dict[int, Any] = {}
+
+    def __enter__(self) -> _Signals:
+        import signal
+
+        def stop(signum: int, frame: Any) -> None:
+            del frame
+            self.budget.cancel(signal.Signals(signum).name)
+
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                self.saved[sig] = signal.signal(sig, stop)
+            except ValueError:  # pragma: no cover - not the main thread
+                pass
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        import signal
+
+        for sig, handler in self.saved.items():
+            signal.signal(sig, handler)
 
 
 def _marking_text(marking: Marking) -> str:
@@ -616,36 +686,72 @@ def _yes_no(value: bool | None) -> str:
     return "not decided" if value is None else ("yes" if value else "no")
 
 
-@cli.command()
+@cli.command(epilog=EXIT_CODES)
 @click.argument("file", type=_FILE)
 @click.option("--json", "as_json", is_flag=True, help="One JSON object (see docs/analysis.md).")
-@click.option("--max-states", type=click.IntRange(min=1), default=10_000_000, show_default=True,
-              help="Explore at most this many states.")
+@click.option("--max-states", type=click.IntRange(min=1), default=None,
+              help="Explore at most this many states (default: no limit but memory).")
+@_budget_options
 @click.option("--require", "require", default=None, metavar="PROPS",
               help="Exit 1 unless these hold, e.g. bounded,safe,deadlock-free,live "
-                   "(also quasi-live, reversible).")
+                   "(also quasi-live, reversible); only these are analysed.")
 @_define_option
-def check(file: str, as_json: bool, max_states: int, require: str | None,
-          defines: tuple[str, ...]) -> None:
-    """Analyse a net: boundedness with witnesses, deadlocks, liveness, invariants."""
+def check(file: str, as_json: bool, max_states: int | None, timeout: float | None,
+          max_memory: str | None, require: str | None, defines: tuple[str, ...]) -> None:
+    """Analyse a net: boundedness with witnesses, deadlocks, liveness, invariants,
+    and the queries written in the file."""
     from petrikit.analysis.report import check as run_check
 
     wanted = _requirements(require)
     net = _load(file, defines)
+    budget = _make_budget(timeout, max_memory, max_states)
     progress = _Progress(not as_json and sys.stderr.isatty())
-    try:
-        report = run_check(net, max_states=max_states, progress=progress)
-    finally:
-        progress.close()
+    with _Signals(budget):
+        try:
+            report = run_check(net, budget=budget, progress=progress,
+                               wanted=wanted or None)
+            queries = _file_queries(net, budget)
+        finally:
+            progress.close()
     data = report.to_json()
+    if queries is not None:
+        data["queries"] = [r.to_json() for r in queries]
+        data["complete"] = data["complete"] and all(r.value is not None for r in queries)
     if as_json:
         click.echo(json.dumps(data))
     else:
         _print_check(report, data)
-    failed = [w for w in wanted if data[w.replace("-", "_")] is not True]
-    if failed:
+        if queries:
+            _print_query_results(queries)
+    failed = [w for w in wanted if data[w.replace("-", "_")] is False]
+    failed_queries = [r for r in queries or [] if r.value is False and r.kind != "bound"]
+    if failed or failed_queries:
         shown = ", ".join(f"{w} ({_yes_no(data[w.replace('-', '_')])})" for w in failed)
-        raise Finding(f"required propert{'y' if len(failed) == 1 else 'ies'} not shown: {shown}")
+        shown_q = ", ".join(r.name for r in failed_queries)
+        raise Finding("; ".join(x for x in (
+            shown and f"required propert{'y' if len(failed) == 1 else 'ies'} not shown: "
+                      f"{shown}",
+            shown_q and f"queries false: {shown_q}") if x))
+    undecided = [w for w in wanted if data[w.replace("-", "_")] is None]
+    if not data["complete"] or undecided:
+        raise Incomplete(f"incomplete ({data['stopped'] or 'not decided'}): "
+                         + (", ".join(undecided) + " not decided" if undecided else
+                            "some answers are unknown"))
+
+
+def _file_queries(net: Net, budget: Any) -> list[Any] | None:
+    """The queries a .pn file carries (``query`` blocks), answered."""
+    from petrikit.analysis.query import net_queries, run_queries
+
+    found = net_queries(net)
+    if not found:
+        return None
+    return run_queries(net, found, budget=budget)
+
+
+def _print_query_results(results: list[Any]) -> None:
+    for r in results:
+        click.echo(r.text())
 
 
 def _print_check(report: Any, data: dict[str, Any]) -> None:
@@ -697,15 +803,18 @@ def _print_check(report: Any, data: dict[str, Any]) -> None:
                       f"(cover every transition: {_yes_no(inv['t_covered'])})")
 
 
-@cli.command()
+@cli.command(epilog=EXIT_CODES)
 @click.argument("file", type=_FILE)
 @click.option("--json", "as_json", is_flag=True, help="Print the state_space object as JSON.")
 @click.option("--no-edges", is_flag=True, help="Keep states only: the cheapest way to count.")
-@click.option("--max-states", type=click.IntRange(min=1), default=10_000_000, show_default=True)
+@click.option("--max-states", type=click.IntRange(min=1), default=None,
+              help="Explore at most this many states (default: no limit but memory).")
+@_budget_options
 @click.option("--dot", "dot_file", type=click.Path(dir_okay=False, path_type=str), default=None,
               help="Write the reachability graph as DOT to this file.")
 @_define_option
-def reach(file: str, as_json: bool, no_edges: bool, max_states: int, dot_file: str | None,
+def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
+          timeout: float | None, max_memory: str | None, dot_file: str | None,
           defines: tuple[str, ...]) -> None:
     """Explore the reachability graph and report its size."""
     from petrikit.analysis.reachability import reachability_graph
@@ -714,12 +823,14 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int, dot_file: s
     if dot_file and no_edges:
         raise click.UsageError("--dot needs the edges; drop --no-edges")
     net = _load(file, defines)
+    budget = _make_budget(timeout, max_memory, max_states)
     progress = _Progress(not as_json and sys.stderr.isatty())
-    try:
-        graph = reachability_graph(net, max_states=max_states, edges=not no_edges,
-                                   parents=False, progress=progress)
-    finally:
-        progress.close()
+    with _Signals(budget):
+        try:
+            graph = reachability_graph(net, edges=not no_edges, parents=False,
+                                       progress=progress, budget=budget)
+        finally:
+            progress.close()
     summary = state_space_summary(graph)
     if dot_file:
         from petrikit.io.dot import graph_to_dot
@@ -727,14 +838,16 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int, dot_file: s
         pathlib.Path(dot_file).write_text(graph_to_dot(graph), encoding="utf-8")
     if as_json:
         click.echo(json.dumps(summary))
-        return
-    flag = "complete" if graph.complete else f"incomplete ({graph.reason})"
-    rate = graph.n_states / graph.seconds if graph.seconds else 0.0
-    most = "at most" if graph.complete else "the explored states hold up to"
-    click.echo(f"{net.name}: {graph.n_states:,} states, {graph.n_edges:,} edges, {flag}, "
-               f"{graph.seconds:.3f} s ({rate:,.0f} states/s); {most} "
-               f"{graph.max_tokens_in_place} tokens in a place, "
-               f"{graph.max_tokens_per_marking} in a marking")
+    else:
+        flag = "complete" if graph.complete else f"incomplete ({graph.reason})"
+        rate = graph.n_states / graph.seconds if graph.seconds else 0.0
+        most = "at most" if graph.complete else "the explored states hold up to"
+        click.echo(f"{net.name}: {graph.n_states:,} states, {graph.n_edges:,} edges, {flag}, "
+                   f"{graph.seconds:.3f} s ({rate:,.0f} states/s); {most} "
+                   f"{graph.max_tokens_in_place} tokens in a place, "
+                   f"{graph.max_tokens_per_marking} in a marking")
+    if not graph.complete:
+        raise Incomplete(f"the state space is incomplete ({graph.reason})")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -752,6 +865,9 @@ def main(argv: list[str] | None = None) -> int:
     except Finding as err:
         click.echo(f"petrikit: {err}", err=True)
         return 1
+    except Incomplete as err:
+        click.echo(f"petrikit: {err}", err=True)
+        return 3
     except PetriError as err:
         click.echo(f"petrikit: error: {err}", err=True)
         return 2

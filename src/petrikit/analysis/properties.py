@@ -101,7 +101,9 @@ def analyse(net: Net, *, graph: ReachabilityGraph | None = None,
     trace = graph.trace_to(dead[0]) if dead and graph.parents is not None else None
     names = net.transition_names
     if not graph.complete or graph.offsets is None:
-        return BehaviourReport(graph, dead, trace, None, None, None, None, None, None)
+        # what a partial graph still proves: every transition seen firing
+        quasi_seen = True if len(names) and bool(graph.fired.all()) else None
+        return BehaviourReport(graph, dead, trace, quasi_seen, None, None, None, None, None)
     quasi = bool(graph.fired.all()) if len(names) else True
     n_comp, comp = strongly_connected(graph)
     src = _edge_sources(graph)

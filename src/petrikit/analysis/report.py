@@ -12,10 +12,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from petrikit.analysis.boundedness import BoundednessReport, boundedness
+from petrikit.analysis.budget import Budget, BudgetExhausted
 from petrikit.analysis.invariants import p_invariants, t_invariants
 from petrikit.analysis.properties import BehaviourReport, analyse
 from petrikit.analysis.reachability import (
-    DEFAULT_MAX_STATES,
     Progress,
     ReachabilityGraph,
     reachability_graph,
@@ -23,7 +23,9 @@ from petrikit.analysis.reachability import (
 from petrikit.core.petri.net import Net
 from petrikit.io.jsonout import jsonable, marking_json
 
-__all__ = ["CheckReport", "check", "state_space_summary"]
+__all__ = ["PROPERTIES", "CheckReport", "check", "state_space_summary"]
+
+PROPERTIES = ("bounded", "safe", "deadlock_free", "quasi_live", "live", "reversible")
 
 # an unbounded net's state space is infinite: look for deadlocks in this many states only
 UNBOUNDED_BUDGET = 1_000_000
@@ -37,25 +39,39 @@ class CheckReport:
     graph: ReachabilityGraph | None
     invariants: dict[str, Any]
     seconds: float
+    wanted: tuple[str, ...] = PROPERTIES
+    stopped: str | None = None          # why the budget stopped a method, if it did
 
     def properties(self) -> dict[str, bool | None]:
         b = self.behaviour
         deadlock_free = None
         if b is not None:
             deadlock_free = b.deadlock_free
-        return {
+        live = b.live if b else None
+        if live is None and b is not None and (b.deadlocks or b.quasi_live is False) and \
+                len(self.net.transitions):
+            live = False                # a deadlock, or a transition that never fires
+        values = {
             "bounded": self.bounds.bounded,
             "safe": self.bounds.safe,
             "deadlock_free": deadlock_free,
             "quasi_live": b.quasi_live if b else None,
-            "live": b.live if b else None,
+            "live": live,
             "reversible": b.reversible if b else None,
         }
+        return {k: (v if k in self.wanted else None) for k, v in values.items()}
+
+    @property
+    def complete(self) -> bool:
+        """Every property asked for was decided."""
+        props = self.properties()
+        return all(props[k] is not None for k in self.wanted)
 
     def to_json(self) -> dict[str, Any]:
         net = self.net
         out: dict[str, Any] = {"net": net.name, "places": len(net.places),
-                               "transitions": len(net.transitions)}
+                               "transitions": len(net.transitions),
+                               "complete": self.complete, "stopped": self.stopped}
         out.update(self.properties())
         out["place_bounds"] = {p.place: (p.bound if p.bound is not None else
                                          ("inf" if p.decided else None))
@@ -91,13 +107,17 @@ def state_space_summary(graph: ReachabilityGraph) -> dict[str, Any]:
             "seconds": round(graph.seconds, 6), "engine": graph.engine}
 
 
-def _invariants(net: Net) -> dict[str, Any]:
+def _invariants(net: Net, budget: Budget | None) -> dict[str, Any]:
+    none: dict[str, Any] = {"p": None, "t": None, "p_covered": None, "t_covered": None}
     if not net.counts_exact:
-        return {"p": None, "t": None, "p_covered": None, "t_covered": None}
+        return none
     try:
-        ps, ts = p_invariants(net), t_invariants(net)
+        ps = p_invariants(net, budget=budget)
+        ts = t_invariants(net, budget=budget)
     except ArithmeticError as err:
-        return {"p": None, "t": None, "p_covered": None, "t_covered": None, "note": str(err)}
+        return {**none, "note": str(err)}
+    except BudgetExhausted as err:
+        return {**none, "note": f"not computed within the budget ({err.reason})"}
     p_cover = all(any(y[i] for y in ps) for i in range(len(net.places)))
     t_cover = all(any(x[j] for x in ts) for j in range(len(net.transitions)))
     names_p, names_t = net.place_names, net.transition_names
@@ -106,23 +126,70 @@ def _invariants(net: Net) -> dict[str, Any]:
             "t_invariants": [{names_t[i]: v for i, v in enumerate(x) if v} for x in ts[:20]]}
 
 
-def check(net: Net, *, max_states: int = DEFAULT_MAX_STATES,
-          progress: Progress | None = None) -> CheckReport:
-    """Boundedness, invariants, and (within ``max_states``) every behavioural property."""
+def check(net: Net, *, max_states: int | None = None, progress: Progress | None = None,
+          budget: Budget | None = None,
+          wanted: tuple[str, ...] | list[str] | None = None) -> CheckReport:
+    """Boundedness, invariants, and every behavioural property the budget allows.
+
+    ``wanted`` names the properties to decide (from :data:`PROPERTIES`; default
+    all, with invariants); methods that only serve the others are skipped.
+    """
     started = time.perf_counter()
+    budget = budget if budget is not None else Budget(max_states=max_states)
+    if max_states is not None and budget.max_states is None:
+        budget.max_states = max_states
+    chosen = tuple(PROPERTIES if wanted is None else
+                   [w.replace("-", "_") for w in wanted])
+    unknown = [w for w in chosen if w not in PROPERTIES]
+    if unknown:
+        raise ValueError(f"unknown property {unknown[0]!r}; choose from {', '.join(PROPERTIES)}")
+    full = wanted is None
+    behavioural = {"deadlock_free", "quasi_live", "live", "reversible"} & set(chosen)
+    graph: ReachabilityGraph | None = None
     if net.is_plain:
-        bounds = boundedness(net, max_nodes=min(max_states, 2_000_000))
-        budget = max_states if bounds.bounded is not False else min(max_states,
-                                                                     UNBOUNDED_BUDGET)
-        graph = reachability_graph(net, max_states=budget, edges=True, parents=True,
-                                   progress=progress)
-        if graph.complete:
-            bounds = boundedness(net, graph=graph)
+        need_exact = full or "safe" in chosen
+        bounds = boundedness(net, budget=budget, check_attained=need_exact)
+        settled = bounds.bounded is not None and (
+            "safe" not in chosen or bounds.safe is not None)
+        inexact = any(p.decided and p.bound is not None and not p.exact for p in bounds.places)
+        explore = behavioural or not settled or (full and inexact)
+        if explore and budget.exhausted() is None:
+            cap = None if bounds.bounded is not False else UNBOUNDED_BUDGET
+            graph = reachability_graph(net, max_states=cap, edges=True, parents=True,
+                                       progress=progress, budget=budget)
+            if graph.complete:
+                bounds = boundedness(net, graph=graph)
     else:
-        # colored: the state space is the only evidence; explore it once
-        graph = reachability_graph(net, max_states=max_states, edges=True, parents=True,
-                                   progress=progress)
-        bounds = boundedness(net, graph=graph)
-    behaviour = analyse(net, graph=graph)
-    return CheckReport(net, bounds, behaviour, graph, _invariants(net),
-                       time.perf_counter() - started)
+        # colored: the state space is the main evidence; explore it once
+        graph = reachability_graph(net, edges=True, parents=True, progress=progress,
+                                   budget=budget)
+        bounds = boundedness(net, graph=graph, budget=budget)
+        if not graph.complete and net.counts_exact:
+            from petrikit.analysis.pumping import find_pumps
+
+            pumps = find_pumps(net, budget=budget)
+            if pumps:
+                bounds = _with_pumps(bounds, pumps)
+    behaviour = analyse(net, graph=graph) if graph is not None else None
+    invariants = _invariants(net, budget) if full and budget.exhausted() is None else (
+        {"p": None, "t": None, "p_covered": None, "t_covered": None} | (
+            {"note": "not computed within the budget"} if full else {}))
+    stopped = budget.exhausted()
+    if stopped is None and graph is not None and not graph.complete:
+        stopped = graph.reason
+    return CheckReport(net, bounds, behaviour, graph, invariants,
+                       time.perf_counter() - started, chosen, stopped)
+
+
+def _with_pumps(bounds: BoundednessReport, pumps: dict[int, Any]) -> BoundednessReport:
+    from petrikit.analysis.boundedness import PlaceBound
+
+    places = []
+    for i, p in enumerate(bounds.places):
+        if i in pumps and not (p.decided and p.bound is None):
+            places.append(PlaceBound(p.place, None, False, "pumping sequence (token counts)",
+                                     witness=pumps[i]))
+        else:
+            places.append(p)
+    return BoundednessReport(bounds.net, places, bounds.seconds,
+                             [*bounds.methods, "pumping sequence (token counts, replayed)"])

@@ -67,8 +67,12 @@ def _whole(text: str | None, what: str, default: int) -> int:
     return value
 
 
-def loads_pnml(data: str | bytes, *, source: str = "<pnml>") -> Net:
+def loads_pnml(data: str | bytes, *, source: str = "<pnml>", ids: bool = False) -> Net:
     """Read a PNML document (text or bytes).
+
+    Places and transitions are named by their PNML ``<name>`` where every one has
+    a distinct name, else by their ids; ``ids=True`` always uses the ids (the Model
+    Checking Contest's property files refer to ids).
 
     Raises
     ------
@@ -99,7 +103,7 @@ def loads_pnml(data: str | bytes, *, source: str = "<pnml>") -> Net:
     if not net_type.rstrip("/").endswith(("ptnet", "PTNet")):
         raise InterchangeError(f"{source}: net type {net_type!r} is not a place/transition net; "
                                "petrikit reads colored nets only from its own PNML")
-    return _from_pt(net_elem, source)
+    return _from_pt(net_elem, source, ids)
 
 
 def _from_toolspecific(tool: ET.Element, source: str) -> Net:
@@ -114,7 +118,7 @@ def _from_toolspecific(tool: ET.Element, source: str) -> Net:
         raise InterchangeError(f"{source}: petrikit part does not parse: {err}") from None
 
 
-def _from_pt(net_elem: ET.Element, source: str) -> Net:
+def _from_pt(net_elem: ET.Element, source: str, ids: bool = False) -> Net:
     places: list[tuple[str, str | None, int]] = []      # id, name, tokens
     transitions: list[tuple[str, str | None]] = []
     arcs: list[tuple[str, str, str, int]] = []          # id, source, target, weight
@@ -171,7 +175,7 @@ def _from_pt(net_elem: ET.Element, source: str) -> Net:
 
     # petrikit names: the PNML names where they are present and unique, else the ids
     labels = [n for _, n, _ in places] + [n for _, n in transitions]
-    use_names = all(labels) and len(set(labels)) == len(labels)
+    use_names = not ids and all(labels) and len(set(labels)) == len(labels)
     name_of: dict[str, str] = {}
     for ident, label, _ in places:
         name_of[ident] = label if use_names and label else ident
@@ -204,14 +208,14 @@ def _from_pt(net_elem: ET.Element, source: str) -> Net:
         raise InterchangeError(f"{source}: {err}") from None
 
 
-def load_pnml(path: str | pathlib.Path) -> Net:
-    """Read a PNML file."""
+def load_pnml(path: str | pathlib.Path, *, ids: bool = False) -> Net:
+    """Read a PNML file (``ids``: see :func:`loads_pnml`)."""
     p = pathlib.Path(path)
     try:
         data = p.read_bytes()
     except OSError as err:
         raise InterchangeError(f"cannot read {p}: {err.strerror or err}") from None
-    return loads_pnml(data, source=str(p))
+    return loads_pnml(data, source=str(p), ids=ids)
 
 
 _BAD_ID = re.compile(r"[^A-Za-z0-9_.-]")

@@ -1,0 +1,50 @@
+"""Queries: ask a net "can this be reached?", "does this always hold?", "how many at most?".
+
+>>> from petrikit.dsl import parse_net
+>>> net = parse_net("place p = 2\\nplace q\\ntransition t : p -> q")
+>>> r = query(net, "EF q >= 2")
+>>> r.value, r.techniques, r.witness
+(True, ('EXPLICIT',), ['t', 't'])
+>>> query(net, "AG p + q == 2").value
+True
+>>> query(net, "bound(q)").value
+2
+
+The language is in :mod:`.parse`, the objects in :mod:`.formula`, the methods
+and their order in :mod:`.solve`; the Model Checking Contest's XML property
+files are read by :mod:`.mccxml` into the same objects.
+"""
+
+from __future__ import annotations
+
+from petrikit.analysis.budget import Budget
+from petrikit.analysis.query.formula import Query
+from petrikit.analysis.query.mccxml import PropertyError, load_properties, parse_properties
+from petrikit.analysis.query.parse import QueryError, parse_query
+from petrikit.analysis.query.solve import QueryResult, Solver
+from petrikit.core.petri.net import Net
+
+__all__ = ["PropertyError", "Query", "QueryError", "QueryResult", "Solver", "load_properties",
+           "net_queries", "parse_properties", "parse_query", "query", "run_queries"]
+
+
+def query(net: Net, text: str | Query, *, budget: Budget | None = None,
+          timeout: float | None = None) -> QueryResult:
+    """Answer one query (text in petrikit's language, or a :class:`Query`)."""
+    q = parse_query(text, net) if isinstance(text, str) else text
+    b = budget if budget is not None else Budget(timeout=timeout)
+    return Solver(net, b).solve([q])[0]
+
+
+def run_queries(net: Net, queries: list[Query], *, budget: Budget | None = None
+                ) -> list[QueryResult]:
+    """Answer several queries, sharing one state space and the LPs among them."""
+    return Solver(net, budget if budget is not None else Budget()).solve(queries)
+
+
+def net_queries(net: Net) -> list[Query]:
+    """The queries written in a net's ``query`` declarations, parsed (in file order)."""
+    out = []
+    for name, text in net.queries:
+        out.append(parse_query(text, net, name=name, where=f"query {name}"))
+    return out

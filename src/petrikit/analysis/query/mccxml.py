@@ -1,0 +1,284 @@
+"""The Model Checking Contest's property files, read into :mod:`.formula` queries.
+
+A property file (``UpperBounds.xml``, ``ReachabilityCardinality.xml``,
+``ReachabilityFireability.xml``) is a ``<property-set>`` of ``<property>``
+elements, each with an ``<id>`` and a ``<formula>``:
+
+- ``<place-bound>`` with ``<place>`` children: a bound query;
+- ``<exists-path><finally>φ`` (EF) and ``<all-paths><globally>φ`` (AG);
+- φ is built from ``<negation>``, ``<conjunction>``, ``<disjunction>``,
+  ``<true/>``, ``<false/>``, ``<is-fireable>`` (``<transition>`` children),
+  ``<deadlock/>`` and ``<integer-le>`` between integer expressions:
+  ``<integer-constant>``, ``<tokens-count>`` (``<place>`` children),
+  ``<integer-sum>``, ``<integer-difference>`` and ``<integer-product>`` with
+  at most one non-constant factor.
+
+The XML is parsed hardened, with the same refusals as the PNML reader: no DTD,
+so no entity expansion ("billion laughs") and no external entities; a size
+limit; a depth limit.  Every error is one line naming the file, the line and
+column, and the element: :class:`PropertyError`.  Elements outside the
+reachability fragment (CTL or LTL operators) are refused by name; the
+examinations runner skips such a property instead of answering it.
+"""
+
+from __future__ import annotations
+
+import pathlib
+import xml.parsers.expat
+from dataclasses import dataclass, field
+
+from petrikit.analysis.query.formula import (
+    And,
+    Const,
+    Deadlock,
+    Fireable,
+    Formula,
+    Le,
+    Linear,
+    Not,
+    Or,
+    Query,
+)
+from petrikit.core.petri.net import Net
+from petrikit.errors import PetriError
+
+__all__ = ["MAX_BYTES", "PropertyError", "load_properties", "parse_properties"]
+
+MAX_BYTES = 64 << 20        # the contest's largest property files are a few MB
+MAX_DEPTH = 2_000
+
+
+class PropertyError(PetriError, ValueError):
+    """A property file is malformed, hostile, or names what the net does not have."""
+
+
+@dataclass
+class _El:
+    tag: str
+    line: int
+    column: int
+    children: list[_El] = field(default_factory=list)
+    text: str = ""
+
+
+def _tree(data: bytes, where: str) -> _El:
+    """A hardened expat parse into a small tree that remembers positions."""
+    if len(data) > MAX_BYTES:
+        raise PropertyError(f"{where}: larger than {MAX_BYTES >> 20} MB; not read")
+    parser = xml.parsers.expat.ParserCreate()
+    stack: list[_El] = []
+    root: list[_El] = []
+
+    def refuse(what: str) -> None:
+        raise PropertyError(f"{where}:{parser.CurrentLineNumber}:"
+                            f"{parser.CurrentColumnNumber + 1}: {what} refused "
+                            "(property files need none)")
+
+    def start(tag: str, attrs: dict[str, str]) -> None:
+        del attrs
+        el = _El(tag.rsplit("}", 1)[-1].rsplit(":", 1)[-1], parser.CurrentLineNumber,
+                 parser.CurrentColumnNumber + 1)
+        if len(stack) >= MAX_DEPTH:
+            raise PropertyError(f"{where}:{el.line}:{el.column}: elements nested more than "
+                                f"{MAX_DEPTH} deep")
+        if stack:
+            stack[-1].children.append(el)
+        else:
+            root.append(el)
+        stack.append(el)
+
+    def end(tag: str) -> None:
+        del tag
+        stack.pop()
+
+    def chars(text: str) -> None:
+        if stack:
+            stack[-1].text += text
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = end
+    parser.CharacterDataHandler = chars
+    parser.StartDoctypeDeclHandler = lambda *a: refuse("a DTD")
+    parser.EntityDeclHandler = lambda *a: refuse("an entity declaration")
+    parser.ExternalEntityRefHandler = lambda *a: refuse("an external entity")  # type: ignore
+    parser.ProcessingInstructionHandler = None
+    try:
+        parser.Parse(data, True)
+    except xml.parsers.expat.ExpatError as err:
+        raise PropertyError(f"{where}:{err.lineno}:{err.offset + 1}: not well-formed XML "
+                            f"({xml.parsers.expat.errors.messages[err.code]})") from None
+    if not root:
+        raise PropertyError(f"{where}: no XML element")
+    return root[0]
+
+
+class _Reader:
+    def __init__(self, net: Net, where: str) -> None:
+        self.net = net
+        self.where = where
+
+    def fail(self, el: _El, message: str) -> PropertyError:
+        return PropertyError(f"{self.where}:{el.line}:{el.column}: <{el.tag}>: {message}")
+
+    def only(self, el: _El, n: int | None = None) -> list[_El]:
+        kids = el.children
+        if n is not None and len(kids) != n:
+            raise self.fail(el, f"expected {n} child element{'s' if n != 1 else ''}, "
+                                f"found {len(kids)}")
+        return kids
+
+    def place(self, el: _El) -> int:
+        name = el.text.strip()
+        if el.tag != "place":
+            raise self.fail(el, "expected <place>")
+        if name not in self.net._place_index:
+            raise self.fail(el, f"unknown place {name!r}")
+        return self.net.place_index(name)
+
+    def transition(self, el: _El) -> int:
+        name = el.text.strip()
+        if el.tag != "transition":
+            raise self.fail(el, "expected <transition>")
+        if name not in self.net._transition_index:
+            raise self.fail(el, f"unknown transition {name!r}")
+        return self.net.transition_index(name)
+
+    def integer(self, el: _El) -> Linear:
+        tag = el.tag
+        if tag == "integer-constant":
+            try:
+                return Linear((), int(el.text.strip()))
+            except ValueError:
+                raise self.fail(el, f"not an integer: {el.text.strip()!r}") from None
+        if tag == "tokens-count":
+            acc: dict[int, int] = {}
+            for c in self.only(el):
+                p = self.place(c)
+                acc[p] = acc.get(p, 0) + 1
+            if not acc:
+                raise self.fail(el, "names no place")
+            return Linear.of(acc)
+        if tag in ("integer-sum", "integer-difference"):
+            parts = [self.integer(c) for c in self.only(el)]
+            if not parts:
+                raise self.fail(el, "has no operand")
+            acc_l = parts[0]
+            for x in parts[1:]:
+                acc_l = acc_l.minus(x) if tag == "integer-difference" else acc_l.minus(
+                    Linear.of({p: -c for p, c in x.terms}, -x.constant))
+            return acc_l
+        if tag == "integer-product":
+            parts = [self.integer(c) for c in self.only(el)]
+            variable = [x for x in parts if x.terms]
+            if len(variable) > 1:
+                raise self.fail(el, "a product of token counts is not linear; not supported")
+            k = 1
+            for x in parts:
+                if not x.terms:
+                    k *= x.constant
+            if not variable:
+                return Linear((), k)
+            v = variable[0]
+            return Linear.of({p: c * k for p, c in v.terms}, v.constant * k)
+        raise self.fail(el, "not a supported integer expression")
+
+    def state(self, el: _El) -> Formula:
+        tag = el.tag
+        if tag == "negation":
+            return Not(self.state(self.only(el, 1)[0]))
+        if tag in ("conjunction", "disjunction"):
+            items = tuple(self.state(c) for c in self.only(el))
+            if not items:
+                raise self.fail(el, "has no operand")
+            return And(items) if tag == "conjunction" else Or(items)
+        if tag in ("true", "false"):
+            return Const(tag == "true")
+        if tag == "deadlock":
+            return Deadlock()
+        if tag == "is-fireable":
+            ts = tuple(sorted({self.transition(c) for c in self.only(el)}))
+            if not ts:
+                raise self.fail(el, "names no transition")
+            return Fireable(ts)
+        if tag in ("integer-le", "integer-ge", "integer-lt", "integer-gt", "integer-eq"):
+            a, b = (self.integer(c) for c in self.only(el, 2))
+            if tag == "integer-ge":
+                a, b = b, a
+            if tag == "integer-gt":
+                a, b = b, a
+            if tag in ("integer-lt", "integer-gt"):
+                return Le(a.minus(b).minus(Linear((), -1)))
+            if tag == "integer-eq":
+                return And((Le(a.minus(b)), Le(b.minus(a))))
+            return Le(a.minus(b))
+        raise self.fail(el, "not supported in a state formula (petrikit answers the "
+                            "reachability fragment: EF, AG and bounds)")
+
+    def formula(self, el: _El) -> tuple[str, Formula | None, tuple[int, ...]]:
+        body = self.only(el, 1)[0]
+        if body.tag == "place-bound":
+            places = tuple(sorted({self.place(c) for c in self.only(body)}))
+            if not places:
+                raise self.fail(body, "names no place")
+            return "bound", None, places
+        if body.tag in ("exists-path", "all-paths"):
+            inner = self.only(body, 1)[0]
+            want = "finally" if body.tag == "exists-path" else "globally"
+            if inner.tag != want:
+                raise self.fail(inner, f"after <{body.tag}> petrikit reads <{want}> only "
+                                       "(the reachability fragment)")
+            kind = "EF" if want == "finally" else "AG"
+            return kind, self.state(self.only(inner, 1)[0]), ()
+        raise self.fail(body, "not a reachability formula or a place bound")
+
+
+def parse_properties(data: str | bytes, net: Net, *, source: str = "<properties>",
+                     skip_unsupported: bool = False) -> list[Query]:
+    """The queries of an MCC property file, in file order.
+
+    With ``skip_unsupported`` a property whose formula petrikit does not read is
+    left out (the contest's convention for a property one does not answer)
+    instead of failing the whole file; a malformed file still fails.
+    """
+    raw = data.encode() if isinstance(data, str) else data
+    root = _tree(raw, source)
+    reader = _Reader(net, source)
+    if root.tag != "property-set":
+        raise reader.fail(root, "expected <property-set>")
+    out: list[Query] = []
+    seen: set[str] = set()
+    for prop in root.children:
+        if prop.tag != "property":
+            raise reader.fail(prop, "expected <property>")
+        ids = [c for c in prop.children if c.tag == "id"]
+        forms = [c for c in prop.children if c.tag == "formula"]
+        if len(ids) != 1 or len(forms) != 1:
+            raise reader.fail(prop, "needs exactly one <id> and one <formula>")
+        ident = ids[0].text.strip()
+        if not ident:
+            raise reader.fail(ids[0], "empty id")
+        if ident in seen:
+            raise reader.fail(ids[0], f"duplicate property id {ident!r}")
+        seen.add(ident)
+        try:
+            kind, formula, places = reader.formula(forms[0])
+        except PropertyError:
+            if skip_unsupported:
+                continue
+            raise
+        out.append(Query(kind, formula, places, ident))  # type: ignore[arg-type]
+    return out
+
+
+def load_properties(path: str | pathlib.Path, net: Net, *,
+                    skip_unsupported: bool = False) -> list[Query]:
+    """Read an MCC property file (see :func:`parse_properties`)."""
+    p = pathlib.Path(path)
+    try:
+        size = p.stat().st_size
+        if size > MAX_BYTES:
+            raise PropertyError(f"{p}: larger than {MAX_BYTES >> 20} MB; not read")
+        data = p.read_bytes()
+    except OSError as err:
+        raise PropertyError(f"{p}: cannot be read ({err.strerror or err})") from None
+    return parse_properties(data, net, source=str(p), skip_unsupported=skip_unsupported)

@@ -1,0 +1,503 @@
+"""Answering queries: each answer comes from a method that proves it, or stays unknown.
+
+For ``EF φ`` (``AG φ`` is ``not EF not φ``), in this order:
+
+1. *initial marking*: φ holds at M0, so EF φ is TRUE (empty witness);
+2. *state equation* (``STATE_EQUATION``): φ is put in disjunctive normal form
+   over linear constraints on the marking; every reachable marking satisfies
+   ``M = M0 + W x`` with ``x`` a whole vector >= 0, so if no clause is
+   feasible together with it (an LP, then the same with ``x`` integer through
+   scipy's ``milp``), no reachable marking satisfies φ: EF φ is FALSE;
+3. *explicit* (``EXPLICIT``): the state space, explored once for all the
+   queries within the budget, is searched breadth first; the first marking
+   satisfying φ gives TRUE with a shortest witness; a complete space with none
+   gives FALSE;
+4. *random walk* (``RANDOM_WALK``): seeded random firing sequences from M0; a
+   marking satisfying φ gives TRUE with that sequence as witness.
+
+Every witness is replayed with the engine's firing rule before it is reported.
+
+For ``bound(P)``: the state equation gives an upper bound of the sum (LP, then
+ILP); the explored markings give a lower one; the answer is printed when they
+meet, or when the state space is complete.  A pumping sequence that grows one
+of the places proves the bound infinite.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from petrikit.analysis.budget import Budget
+from petrikit.analysis.query.formula import (
+    And,
+    Const,
+    Deadlock,
+    Fireable,
+    Formula,
+    Le,
+    Not,
+    Or,
+    Query,
+    evaluate,
+    negate,
+)
+from petrikit.core.petri.net import Net
+
+__all__ = ["QueryResult", "Solver"]
+
+MAX_CLAUSES = 256          # beyond this the DNF is not built (the LP step is skipped)
+INF = math.inf
+
+
+@dataclass
+class QueryResult:
+    """The answer to one query: ``value`` is True/False, a bound (``math.inf`` when
+    unbounded), or None when no method proved anything within the budget."""
+
+    query: Query
+    value: bool | int | float | None
+    techniques: tuple[str, ...] = ()
+    witness: list[str] | None = None
+    note: str = ""
+    seconds: float = 0.0
+
+    @property
+    def kind(self) -> str:
+        return self.query.kind
+
+    @property
+    def name(self) -> str:
+        return self.query.name or self.query.text
+
+    def answer_text(self) -> str:
+        v = self.value
+        if v is None:
+            return "unknown"
+        if isinstance(v, bool):
+            return "TRUE" if v else "FALSE"
+        return "inf" if v == INF else str(int(v))
+
+    def to_json(self) -> dict[str, Any]:
+        v = self.value
+        value: Any = v
+        if v == INF and not isinstance(v, bool):
+            value = "inf"
+        return {"name": self.query.name, "query": self.query.text, "kind": self.kind,
+                "value": value, "techniques": list(self.techniques), "witness": self.witness,
+                "note": self.note or None, "seconds": round(self.seconds, 6)}
+
+    def text(self) -> str:
+        label = self.query.name or self.query.text
+        how = f" ({', '.join(self.techniques)})" if self.techniques else ""
+        line = f"{label}: {self.answer_text()}{how}"
+        if self.witness is not None:
+            line += f"; witness: {' '.join(self.witness) or '(M0 itself)'}"
+        if self.note:
+            line += f"; {self.note}"
+        return line
+
+
+# ---------------------------------------------------------------- normal forms
+
+Clause = list[tuple[dict[int, int], int]]      # rows "coef . M <= bound"
+
+
+def _atoms_of_fireable(net: Net, t: int) -> list[tuple[dict[int, int], int]]:
+    """``t`` enabled, as constraints ``-M(p) <= -w`` for each input place."""
+    pre = net.pre
+    return [({int(p): -1}, -int(pre[p, t])) for p in np.flatnonzero(pre[:, t])]
+
+
+def _dnf(f: Formula, net: Net) -> list[Clause] | None:
+    """Disjunctive normal form over linear rows, or None when too large / not linear."""
+    if isinstance(f, Const):
+        return [[]] if f.value else []
+    if isinstance(f, Le):
+        return [[(dict(f.expr.terms), -f.expr.constant)]]
+    if isinstance(f, Fireable):
+        return [_atoms_of_fireable(net, t) for t in f.transitions]
+    if isinstance(f, Not) and isinstance(f.item, Fireable | Deadlock):
+        ts = f.item.transitions if isinstance(f.item, Fireable) else range(len(net.transitions))
+        if isinstance(f.item, Deadlock):      # not deadlock: some transition enabled
+            return [_atoms_of_fireable(net, t) for t in ts]
+        # no listed transition enabled: for each, one input place short
+        parts: list[list[Clause]] = []
+        for t in ts:
+            rows = _atoms_of_fireable(net, t)
+            if not rows:
+                return []                     # a transition without inputs is always enabled
+            parts.append([[({p: -c for p, c in coef.items()}, -bound - 1)]
+                          for coef, bound in rows])
+        return _product(parts)
+    if isinstance(f, Deadlock):
+        return _dnf(Not(Fireable(tuple(range(len(net.transitions))))), net)
+    if isinstance(f, Not):
+        return _dnf(negate(f.item), net)
+    if isinstance(f, Or):
+        out: list[Clause] = []
+        for x in f.items:
+            sub = _dnf(x, net)
+            if sub is None:
+                return None
+            out.extend(sub)
+            if len(out) > MAX_CLAUSES:
+                return None
+        return out
+    if isinstance(f, And):
+        subs = []
+        for x in f.items:
+            sub = _dnf(x, net)
+            if sub is None:
+                return None
+            subs.append(sub)
+        return _product(subs)
+    return None
+
+
+def _product(parts: list[list[Clause]]) -> list[Clause] | None:
+    size = 1
+    for p in parts:
+        size *= len(p)
+        if size > MAX_CLAUSES:
+            return None
+    return [[row for clause in combo for row in clause] for combo in itertools.product(*parts)]
+
+
+# ---------------------------------------------------------------- the solver
+
+
+@dataclass
+class Solver:
+    """Answers queries about one net, sharing the state space and the LPs among them."""
+
+    net: Net
+    budget: Budget = field(default_factory=Budget)
+    seed: int = 0
+    walk_steps: int = 200_000
+    _graph: Any = None
+    _pumps: dict[int, Any] | None = None
+
+    # -------------------------------------------------------- public
+
+    def solve(self, queries: list[Query], *, explore: bool = True) -> list[QueryResult]:
+        """Answer ``queries`` (cheap methods for all first, then the shared ones)."""
+        started = time.perf_counter()
+        results: list[QueryResult] = [QueryResult(q, None) for q in queries]
+        for r in results:
+            if self.budget.exhausted():
+                break
+            self._cheap(r)
+        open_ = [r for r in results if r.value is None]
+        if open_ and explore and not self.budget.exhausted():
+            graph = self.graph()
+            if graph is not None:
+                for r in open_:
+                    self._explicit(r, graph)
+        open_ = [r for r in results if r.value is None and r.kind != "bound"]
+        if open_ and not self.budget.exhausted():
+            self._random_walk(open_)
+        for r in results:
+            if r.value is None and r.kind == "bound" and not self.budget.exhausted():
+                self._unbounded(r)
+        spent = time.perf_counter() - started
+        for r in results:
+            r.seconds = spent
+            if r.value is None and not r.note:
+                why = self.budget.exhausted()
+                r.note = f"not decided within the budget ({why})" if why else "not decided"
+        return results
+
+    def graph(self) -> Any:
+        """The state space, explored once (breadth first, with parents, within budget)."""
+        if self._graph is None:
+            from petrikit.analysis.reachability import reachability_graph
+
+            self._graph = reachability_graph(self.net, edges=not self.net.is_plain,
+                                             parents=True, budget=self.budget)
+        return self._graph
+
+    # -------------------------------------------------------- methods
+
+    def _cheap(self, r: QueryResult) -> None:
+        q = r.query
+        if q.kind == "bound":
+            if self.net.counts_exact:
+                upper = self._bound_upper(q.places)
+                at_m0 = int(self.net.initial_marking.counts[list(q.places)].sum())
+                if upper is not None and at_m0 >= upper:
+                    r.value, r.techniques = upper, ("STATE_EQUATION", "INITIAL_MARKING")
+            return
+        assert q.formula is not None
+        target = q.formula if q.kind == "EF" else negate(q.formula)
+        if self._holds_at_m0(target):
+            self._decide(r, target, [], ("INITIAL_MARKING",))
+            return
+        # a colored transition may be disabled by its guard whatever the counts, so
+        # enabling is linear (M >= pre) only in place/transition nets
+        linear = self.net.is_plain or not _uses_enabling(target)
+        if self.net.counts_exact and linear and self._state_equation_refutes(target):
+            self._decide(r, target, None, ("STATE_EQUATION",))
+
+    def _decide(self, r: QueryResult, target: Formula, witness: list[str] | None,
+                techniques: tuple[str, ...]) -> None:
+        """``target`` (φ for EF, ¬φ for AG) is reachable with ``witness``, or not (None)."""
+        found = witness is not None
+        r.value = found if r.kind == "EF" else not found
+        r.techniques = techniques
+        r.witness = witness
+
+    def _holds_at_m0(self, f: Formula) -> bool:
+        m0 = self.net.initial_marking
+        if self.net.is_plain:
+            counts = m0.counts
+            return bool(evaluate(f, self.net, lambda p: counts[p:p + 1].astype(np.int64),
+                                 1)[0])
+        if _uses_enabling(f):
+            return False            # colored enabling needs bindings: left to exploration
+        counts = m0.counts
+        return bool(evaluate(f, self.net, lambda p: counts[p:p + 1].astype(np.int64), 1)[0])
+
+    def _state_equation_refutes(self, f: Formula) -> bool:
+        clauses = _dnf(f, self.net)
+        if clauses is None:
+            return False
+        for clause in clauses:
+            if self.budget.exhausted():
+                return False
+            if _feasible(self.net, clause, self.budget):
+                return False
+        return True
+
+    def _explicit(self, r: QueryResult, graph: Any) -> None:
+        q = r.query
+        n = graph.n_states
+        if q.kind == "bound":
+            total = np.zeros(0, dtype=np.int64)
+            best = 0
+            chunk = 1 << 21
+            for start in range(0, n, chunk):
+                stop = min(n, start + chunk)
+                total = np.zeros(stop - start, dtype=np.int64)
+                for p in q.places:
+                    total += graph.column(p, start, stop)
+                best = max(best, int(total.max()) if len(total) else 0)
+            if graph.complete:
+                r.value, r.techniques = best, ("EXPLICIT",)
+                return
+            upper = self._bound_upper(q.places) if self.net.counts_exact else None
+            if upper is not None and best >= upper:
+                r.value, r.techniques = upper, ("STATE_EQUATION", "EXPLICIT")
+            return
+        assert q.formula is not None
+        target = q.formula if q.kind == "EF" else negate(q.formula)
+        hit = self._first_state(target, graph)
+        if hit is not None:
+            self._decide(r, target, graph.trace_to(hit), ("EXPLICIT",))
+        elif graph.complete:
+            self._decide(r, target, None, ("EXPLICIT",))
+
+    def _first_state(self, f: Formula, graph: Any) -> int | None:
+        n = graph.n_states
+        chunk = 1 << 20
+        enabled = None
+        if not self.net.is_plain and _uses_enabling(f):
+            enabled = _edge_enabling(graph)
+        for start in range(0, n, chunk):
+            stop = min(n, start + chunk)
+            if enabled is not None:
+                stop = min(stop, graph.expanded)       # enabling known for expanded only
+                if stop <= start:
+                    break
+            mask = evaluate(f, self.net, lambda p, a=start, b=stop: graph.column(p, a, b),
+                            stop - start, enabled=None if enabled is None else
+                            (lambda t, a=start, b=stop: enabled(t)[a:b]))
+            hits = np.flatnonzero(mask)
+            if len(hits):
+                return start + int(hits[0])
+        return None
+
+    def _random_walk(self, results: list[QueryResult]) -> None:
+        if not self.net.is_plain:
+            return
+        net = self.net
+        pre = np.ascontiguousarray(net.pre.T)
+        inc = np.ascontiguousarray(net.incidence.T)
+        names = net.transition_names
+        rng = np.random.default_rng(self.seed)
+        targets = {id(r): (r.query.formula if r.kind == "EF" else negate(r.query.formula))
+                   for r in results if r.query.formula is not None}
+        pending = list(results)
+        steps_done = 0
+        batch = 512
+        while pending and steps_done < self.walk_steps and not self.budget.exhausted():
+            m = net.initial_marking.counts.astype(np.int64)
+            trace: list[int] = []
+            offset = 0                     # steps of this walk before the current block
+            rows = [m]
+            dead = False
+            while not dead and len(trace) < 4096 and pending:
+                enabled = np.flatnonzero((m >= pre).all(axis=1))
+                if len(enabled):
+                    t = int(enabled[rng.integers(len(enabled))])
+                    m = m + inc[t]
+                    trace.append(t)
+                    rows.append(m)
+                else:
+                    dead = True
+                if len(rows) < batch and not dead and len(trace) < 4096:
+                    continue
+                block = np.array(rows)
+                for r in list(pending):
+                    target = targets[id(r)]
+                    mask = evaluate(target, net, lambda p, b=block: b[:, p], len(block))
+                    hits = np.flatnonzero(mask)
+                    if len(hits):
+                        witness = [names[t] for t in trace[: offset + int(hits[0])]]
+                        if _replays(net, witness, target):
+                            self._decide(r, target, witness, ("RANDOM_WALK",))
+                            pending.remove(r)
+                offset += len(rows) - 1
+                rows = [m]
+                if self.budget.exhausted():
+                    break
+            steps_done += len(trace) + 1
+
+    def _bound_upper(self, places: tuple[int, ...]) -> int | None:
+        from petrikit.analysis.structural import linear_bound
+
+        key = ("bound_upper", places)
+        cache = self.net._cache.setdefault("query_bounds", {})
+        if key not in cache:
+            weights = np.zeros(len(self.net.places))
+            weights[list(places)] = 1.0
+            upper = linear_bound(self.net, weights)
+            if upper is not None and not self.budget.exhausted():
+                better = _integer_bound(self.net, weights, self.budget)
+                if better is not None:
+                    upper = min(upper, better)
+            cache[key] = upper
+        value: int | None = cache[key]
+        return value
+
+    def _unbounded(self, r: QueryResult) -> None:
+        if self._pumps is None:
+            from petrikit.analysis.pumping import find_pumps
+
+            self._pumps = find_pumps(self.net, budget=self.budget.slice(0.5))
+        for p in r.query.places:
+            w = self._pumps.get(p)
+            if w is not None:
+                r.value, r.techniques = INF, ("PUMPING_SEQUENCE",)
+                r.witness = [*w.prefix, *w.pump]
+                r.note = f"repeat [{' '.join(w.pump)}] after the prefix"
+                return
+
+
+# ---------------------------------------------------------------- helpers
+
+
+def _uses_enabling(f: Formula) -> bool:
+    if isinstance(f, Fireable | Deadlock):
+        return True
+    if isinstance(f, Not):
+        return _uses_enabling(f.item)
+    if isinstance(f, And | Or):
+        return any(_uses_enabling(x) for x in f.items)
+    return False
+
+
+def _edge_enabling(graph: Any) -> Any:
+    """For colored nets: which expanded states have an edge of transition t."""
+    offsets, labels = graph.offsets, graph.labels
+    src = np.repeat(np.arange(graph.n_states), np.diff(offsets))
+    cache: dict[int, npt.NDArray[np.bool_]] = {}
+
+    def enabled(t: int) -> npt.NDArray[np.bool_]:
+        if t not in cache:
+            mask = np.zeros(graph.n_states, dtype=bool)
+            mask[src[labels == t]] = True
+            cache[t] = mask
+        return cache[t]
+
+    return enabled
+
+
+def _replays(net: Net, witness: list[str], target: Formula) -> bool:
+    from petrikit.core.petri.semantics import fire_sequence
+    from petrikit.errors import PetriError
+
+    try:
+        m = fire_sequence(net, net.initial_marking, witness)
+    except PetriError:
+        return False
+    counts = m.counts
+    return bool(evaluate(target, net, lambda p: counts[p:p + 1].astype(np.int64), 1)[0])
+
+
+def _system(net: Net, clause: Clause) -> tuple[Any, Any]:
+    """Rows ``A x <= b`` over the firing counts x for ``M >= 0`` and the clause's rows,
+    each relaxed by 1/2: the data are whole numbers, so the whole solutions are the
+    same, and a solver's rounding cannot turn a feasible system infeasible."""
+    w = net.incidence.astype(float)
+    m0 = net.initial_marking.counts.astype(float)
+    rows = [-w]
+    rhs = [m0 + 0.5]
+    for coef, bound in clause:
+        c = np.zeros(len(net.places))
+        for p, k in coef.items():
+            c[p] = k
+        rows.append((c @ w)[None, :])
+        rhs.append(np.array([bound - c @ m0 + 0.5]))
+    return np.vstack(rows), np.concatenate(rhs)
+
+
+def _feasible(net: Net, clause: Clause, budget: Budget) -> bool:
+    """Might some reachable marking satisfy ``clause``?  False only when proved not."""
+    from scipy.optimize import LinearConstraint, linprog, milp
+
+    n_t = len(net.transitions)
+    if n_t == 0:
+        m0 = net.initial_marking.counts
+        return all(sum(k * int(m0[p]) for p, k in coef.items()) <= bound
+                   for coef, bound in clause)
+    a, b = _system(net, clause)
+    res = linprog(np.zeros(n_t), A_ub=a, b_ub=b, bounds=[(0, None)] * n_t, method="highs")
+    if res.status == 2:
+        return False
+    if res.status != 0:
+        return True                     # unbounded or numerical trouble: claim nothing
+    left = budget.remaining()
+    limit = 2.0 if left is None else max(0.05, min(2.0, left / 4))
+    res = milp(np.zeros(n_t), constraints=[LinearConstraint(a, -np.inf, b)],
+               integrality=np.ones(n_t), bounds=None, options={"time_limit": limit})
+    return res.status != 2              # 2: proved infeasible
+
+
+def _integer_bound(net: Net, weights: Any, budget: Budget) -> int | None:
+    """The ILP maximum of ``weights . M`` over the integer state equation, if solved."""
+    from scipy.optimize import Bounds, LinearConstraint, milp
+
+    n_t = len(net.transitions)
+    if n_t == 0:
+        return None
+    w = net.incidence.astype(float)
+    m0 = net.initial_marking.counts.astype(float)
+    left = budget.remaining()
+    limit = 2.0 if left is None else max(0.05, min(2.0, left / 8))
+    res = milp(-(weights @ w), constraints=[LinearConstraint(-w, -np.inf, m0 + 0.5)],
+               integrality=np.ones(n_t), bounds=Bounds(0, np.inf),
+               options={"time_limit": limit})
+    if res.status != 0 or res.fun is None:
+        return None
+    dual = getattr(res, "mip_dual_bound", None)
+    best = -float(dual) if dual is not None and np.isfinite(dual) else -float(res.fun)
+    value = float(weights @ m0) + best
+    return math.floor(value + 1e-6 * max(1.0, abs(value)))
+
