@@ -35,6 +35,7 @@ from petrikit.core.petri.semantics import fire_sequence
 __all__ = ["Witness", "find_pumps", "replay_pump", "value_oblivious"]
 
 _WINDOW = 128   # path markings each new marking is compared with
+I64 = npt.NDArray[np.int64]
 
 
 @dataclass(frozen=True)

@@ -98,7 +98,7 @@ def state_equation_bounds(net: Net, *, places: list[int] | None = None,
     if "total_bound" not in net._cache:
         net._cache["total_bound"] = linear_bound(net, np.ones(len(net.places)))
     total: int | None = net._cache["total_bound"]
-    return [known[p] if p in known else total for p in chosen]
+    return [known.get(p, total) for p in chosen]
 
 
 def _unit(n: int, p: int) -> npt.NDArray[np.float64]:

@@ -198,8 +198,7 @@ class Solver:
         if open_ and explore and not self.budget.exhausted():
             graph = self.graph()
             if graph is not None:
-                for r in open_:
-                    self._explicit(r, graph)
+                self._explicit(open_, graph)
         open_ = [r for r in results if r.value is None and r.kind != "bound"]
         if open_ and not self.budget.exhausted():
             self._random_walk(open_)
@@ -219,8 +218,10 @@ class Solver:
         if self._graph is None:
             from petrikit.analysis.reachability import reachability_graph
 
+            # most of what is left, so that reading the states and the random walks
+            # still have time when the exploration does not finish
             self._graph = reachability_graph(self.net, edges=not self.net.is_plain,
-                                             parents=True, budget=self.budget)
+                                             parents=True, budget=self.budget.slice(0.6))
         return self._graph
 
     # -------------------------------------------------------- methods
@@ -275,53 +276,71 @@ class Solver:
                 return False
         return True
 
-    def _explicit(self, r: QueryResult, graph: Any) -> None:
-        q = r.query
+    def _explicit(self, results: list[QueryResult], graph: Any) -> None:
+        """Read every open query off the explored states, one chunk of states at a time
+        (each place's column is unpacked once per chunk for all the queries)."""
         n = graph.n_states
-        if q.kind == "bound":
-            total = np.zeros(0, dtype=np.int64)
-            best = 0
-            chunk = 1 << 21
-            for start in range(0, n, chunk):
-                stop = min(n, start + chunk)
-                total = np.zeros(stop - start, dtype=np.int64)
-                for p in q.places:
-                    total += graph.column(p, start, stop)
-                best = max(best, int(total.max()) if len(total) else 0)
-            if graph.complete:
-                r.value, r.techniques = best, ("EXPLICIT",)
-                return
-            upper = self._bound_upper(q.places) if self.net.counts_exact else None
-            if upper is not None and best >= upper:
-                r.value, r.techniques = upper, ("STATE_EQUATION", "EXPLICIT")
-            return
-        assert q.formula is not None
-        target = q.formula if q.kind == "EF" else negate(q.formula)
-        hit = self._first_state(target, graph)
-        if hit is not None:
-            self._decide(r, target, graph.trace_to(hit), ("EXPLICIT",))
-        elif graph.complete:
-            self._decide(r, target, None, ("EXPLICIT",))
-
-    def _first_state(self, f: Formula, graph: Any) -> int | None:
-        n = graph.n_states
-        chunk = 1 << 20
-        enabled = None
-        if not self.net.is_plain and _uses_enabling(f):
-            enabled = _edge_enabling(graph)
+        chunk = 1 << 19
+        enabled_all = None
+        if not self.net.is_plain:
+            enabled_all = _edge_enabling(graph)
+        targets: dict[int, Formula] = {}
+        best: dict[int, int] = {}
+        for r in results:
+            if r.kind == "bound":
+                best[id(r)] = 0
+            else:
+                assert r.query.formula is not None
+                targets[id(r)] = r.query.formula if r.kind == "EF" else negate(r.query.formula)
+        pending = list(results)
+        finished = True
         for start in range(0, n, chunk):
+            if not pending:
+                break
+            if self.budget.exhausted():
+                finished = False
+                break
             stop = min(n, start + chunk)
-            if enabled is not None:
-                stop = min(stop, graph.expanded)       # enabling known for expanded only
-                if stop <= start:
-                    break
-            mask = evaluate(f, self.net, lambda p, a=start, b=stop: graph.column(p, a, b),
-                            stop - start, enabled=None if enabled is None else
-                            (lambda t, a=start, b=stop: enabled(t)[a:b]))
-            hits = np.flatnonzero(mask)
-            if len(hits):
-                return start + int(hits[0])
-        return None
+            cache: dict[int, npt.NDArray[np.int64]] = {}
+
+            def col(p: int, a: int = start, b: int = stop,
+                    cache: dict[int, npt.NDArray[np.int64]] = cache) -> npt.NDArray[np.int64]:
+                if p not in cache:
+                    cache[p] = graph.column(p, a, b)
+                return cache[p]
+
+            for r in list(pending):
+                if r.kind == "bound":
+                    total = np.zeros(stop - start, dtype=np.int64)
+                    for p in r.query.places:
+                        total += col(p)
+                    best[id(r)] = max(best[id(r)], int(total.max()) if len(total) else 0)
+                    continue
+                target = targets[id(r)]
+                size = stop - start
+                enabled = None
+                if enabled_all is not None and _uses_enabling(target):
+                    size = max(0, min(stop, graph.expanded) - start)   # known when expanded
+                    enabled = (lambda t, a=start, k=size: enabled_all(t)[a:a + k])
+                if size <= 0:
+                    continue
+                mask = evaluate(target, self.net,
+                                (lambda p, k=size: col(p)[:k]), size, enabled=enabled)
+                hits = np.flatnonzero(mask)
+                if len(hits):
+                    self._decide(r, target, graph.trace_to(start + int(hits[0])),
+                                 ("EXPLICIT",))
+                    pending.remove(r)
+        for r in pending:
+            if r.kind == "bound":
+                if graph.complete and finished:
+                    r.value, r.techniques = best[id(r)], ("EXPLICIT",)
+                    continue
+                upper = self._bound_upper(r.query.places) if self.net.counts_exact else None
+                if upper is not None and best[id(r)] >= upper:
+                    r.value, r.techniques = upper, ("STATE_EQUATION", "EXPLICIT")
+            elif graph.complete and finished:
+                self._decide(r, targets[id(r)], None, ("EXPLICIT",))
 
     def _random_walk(self, results: list[QueryResult]) -> None:
         if not self.net.is_plain:

@@ -1,0 +1,260 @@
+"""The Model Checking Contest's examinations, with the contest's input and output conventions.
+
+A contest run gives a directory holding ``model.pnml`` and the property
+files, and names the examination (``BK_EXAMINATION``) and the time budget
+(``BK_TIME_CONFINEMENT``, seconds).  :func:`run` answers the examination and
+returns the lines a contest tool prints: ``STATE_SPACE ...``, ``FORMULA <id>
+<answer> TECHNIQUES ...``, ``CANNOT_COMPUTE`` or ``DO_NOT_COMPETE``.  A line is
+printed only for an answer that a method proved (see ``docs/analysis.md``);
+what was not decided within the budget is left out.
+
+Examples
+--------
+>>> import pathlib, tempfile
+>>> from petrikit.dsl import parse_net
+>>> from petrikit.io.pnml import save_pnml
+>>> folder = pathlib.Path(tempfile.mkdtemp())
+>>> save_pnml(parse_net("place p = 1\\nplace q\\ntransition t : p -> q"), folder / "model.pnml")
+>>> for line in run(folder, "ReachabilityDeadlock").lines:
+...     print(line)
+FORMULA ReachabilityDeadlock TRUE TECHNIQUES EXPLICIT
+>>> run(folder, "StateSpace").lines[0]
+'STATE_SPACE STATES 2 TECHNIQUES EXPLICIT'
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from petrikit.analysis.budget import Budget
+from petrikit.analysis.query.formula import Deadlock, Fireable, Le, Linear, Or, Query
+from petrikit.analysis.query.mccxml import load_properties
+from petrikit.analysis.query.solve import QueryResult, Solver
+from petrikit.core.petri.net import Net
+from petrikit.errors import PetriError
+
+__all__ = ["EXAMINATIONS", "GLOBAL", "PROPERTY_FILES", "MCCError", "Outcome", "run"]
+
+PROPERTY_FILES = ("UpperBounds", "ReachabilityCardinality", "ReachabilityFireability")
+GLOBAL = ("ReachabilityDeadlock", "OneSafe", "StableMarking", "QuasiLiveness", "Liveness")
+EXAMINATIONS = ("StateSpace", *PROPERTY_FILES, *GLOBAL)
+NOT_HANDLED = ("CTLCardinality", "CTLFireability", "LTLCardinality", "LTLFireability")
+
+
+class MCCError(PetriError):
+    """An MCC directory or examination that cannot be used (missing model, bad name)."""
+
+
+@dataclass
+class Outcome:
+    """The lines to print, and what stands behind them."""
+
+    examination: str
+    lines: list[str] = field(default_factory=list)
+    results: list[QueryResult] = field(default_factory=list)
+    complete: bool = True
+    seconds: float = 0.0
+    note: str = ""
+
+    def to_json(self) -> dict[str, Any]:
+        return {"examination": self.examination, "lines": self.lines,
+                "complete": self.complete, "seconds": round(self.seconds, 3),
+                "note": self.note or None, "results": [r.to_json() for r in self.results]}
+
+
+def _formula_line(ident: str, answer: str, techniques: tuple[str, ...]) -> str:
+    return f"FORMULA {ident} {answer} TECHNIQUES {' '.join(techniques) or 'EXPLICIT'}"
+
+
+def run(directory: str | pathlib.Path = ".", examination: str | None = None, *,
+        timeout: float | None = None, budget: Budget | None = None) -> Outcome:
+    """Answer one examination on the model in ``directory``.
+
+    ``examination`` and ``timeout`` default to ``BK_EXAMINATION`` and
+    ``BK_TIME_CONFINEMENT``; the work stops a little before the time is up
+    (90 %), so that the answers are printed in time.
+    """
+    started = time.perf_counter()
+    exam = examination or os.environ.get("BK_EXAMINATION")
+    if not exam:
+        raise MCCError("no examination: give one or set BK_EXAMINATION")
+    if exam in NOT_HANDLED:
+        return Outcome(exam, ["DO_NOT_COMPETE"], complete=False,
+                       note="petrikit answers the reachability fragment only")
+    if exam not in EXAMINATIONS:
+        raise MCCError(f"unknown examination {exam!r}; petrikit answers "
+                       f"{', '.join(EXAMINATIONS)}")
+    if budget is None:
+        if timeout is None and os.environ.get("BK_TIME_CONFINEMENT"):
+            try:
+                timeout = float(os.environ["BK_TIME_CONFINEMENT"])
+            except ValueError:
+                raise MCCError("BK_TIME_CONFINEMENT must be a number of seconds, got "
+                               f"{os.environ['BK_TIME_CONFINEMENT']!r}") from None
+        budget = Budget(timeout=None if timeout is None else max(timeout * 0.9, 0.1))
+    folder = pathlib.Path(directory)
+    model = folder / "model.pnml"
+    if not model.is_file():
+        raise MCCError(f"{folder}: no model.pnml")
+    from petrikit.io.pnml import load_pnml
+
+    try:
+        net = load_pnml(model, ids=True)
+    except PetriError as err:
+        out = Outcome(exam, ["CANNOT_COMPUTE"], complete=False, note=str(err))
+        out.seconds = time.perf_counter() - started
+        return out
+    if exam in PROPERTY_FILES:
+        xml = folder / f"{exam}.xml"
+        if not xml.is_file():
+            raise MCCError(f"{folder}: no {exam}.xml")
+        queries = load_properties(xml, net, skip_unsupported=True)
+        outcome = _properties(net, exam, queries, budget)
+    elif exam == "StateSpace":
+        outcome = _state_space(net, budget)
+    else:
+        outcome = _global(net, exam, budget)
+    outcome.seconds = time.perf_counter() - started
+    if not outcome.lines:
+        outcome.lines = ["CANNOT_COMPUTE"]
+        outcome.complete = False
+    return outcome
+
+
+def _properties(net: Net, exam: str, queries: list[Query], budget: Budget) -> Outcome:
+    results = Solver(net, budget).solve(queries)
+    out = Outcome(exam, results=results)
+    for r in results:
+        if r.value is None:
+            out.complete = False
+            continue
+        out.lines.append(_formula_line(r.query.name, r.answer_text(), r.techniques))
+    return out
+
+
+def _state_space(net: Net, budget: Budget) -> Outcome:
+    from petrikit.analysis.reachability import reachability_graph
+
+    out = Outcome("StateSpace")
+    graph = reachability_graph(net, edges=False, parents=False, budget=budget)
+    if not graph.complete:
+        out.complete = False
+        out.note = f"state space incomplete ({graph.reason})"
+        return out
+    tech = "TECHNIQUES EXPLICIT"
+    out.lines = [f"STATE_SPACE STATES {graph.n_states} {tech}",
+                 f"STATE_SPACE TRANSITIONS {graph.n_edges} {tech}",
+                 f"STATE_SPACE MAX_TOKEN_IN_PLACE {graph.max_tokens_in_place} {tech}",
+                 f"STATE_SPACE MAX_TOKEN_PER_MARKING {graph.max_tokens_per_marking} {tech}"]
+    return out
+
+
+def _global(net: Net, exam: str, budget: Budget) -> Outcome:
+    answer: tuple[bool, tuple[str, ...]] | None
+    if exam == "ReachabilityDeadlock":
+        r = Solver(net, budget).solve([Query("EF", Deadlock(), name=exam)])[0]
+        answer = None if r.value is None else (bool(r.value), r.techniques)
+    elif exam == "OneSafe":
+        answer = _one_safe(net, budget)
+    elif exam == "StableMarking":
+        answer = _stable(net, budget)
+    elif exam == "QuasiLiveness":
+        answer = _quasi_live(net, budget)
+    else:
+        answer = _live(net, budget)
+    out = Outcome(exam)
+    if answer is None:
+        out.complete = False
+    else:
+        out.lines = [_formula_line(exam, "TRUE" if answer[0] else "FALSE", answer[1])]
+    return out
+
+
+def _one_safe(net: Net, budget: Budget) -> tuple[bool, tuple[str, ...]] | None:
+    from petrikit.analysis.structural import state_equation_bounds
+
+    if net.counts_exact:
+        bounds = state_equation_bounds(net, budget=budget)
+        if all(b is not None and b <= 1 for b in bounds):
+            return True, ("STATE_EQUATION",)
+    more = Or(tuple(Le(Linear(((p, -1),), 2)) for p in range(len(net.places))))
+    r = Solver(net, budget).solve([Query("EF", more, name="OneSafe")])[0]
+    if r.value is None:
+        return None
+    return (not r.value), r.techniques
+
+
+def _stable(net: Net, budget: Budget) -> tuple[bool, tuple[str, ...]] | None:
+    from petrikit.analysis.reachability import reachability_graph
+
+    inc = net.incidence
+    # a place no transition changes keeps its tokens (self-loops only)
+    if len(net.places) and net.is_plain and (~inc.any(axis=1)).any():
+        return True, ("TOPOLOGICAL",)
+    if net.counts_exact and len(net.places) <= 2_000:
+        from petrikit.analysis.structural import linear_bound, state_equation_bounds
+
+        upper = state_equation_bounds(net, budget=budget)
+        m0 = net.initial_marking.counts
+        for p, b in enumerate(upper):
+            if budget.exhausted():
+                break
+            if b is None or b != m0[p]:
+                continue
+            weights = np.zeros(len(net.places))
+            weights[p] = -1.0
+            low = linear_bound(net, weights)         # max of -M(p) = -(min of M(p))
+            if low is not None and -low == m0[p]:
+                return True, ("STATE_EQUATION",)
+    graph = reachability_graph(net, edges=False, parents=False, budget=budget)
+    if not len(net.places):
+        return None
+    varies = graph.place_minima < graph.place_maxima
+    if bool(varies.all()):
+        return False, ("EXPLICIT",)
+    if graph.complete:
+        return True, ("EXPLICIT",)
+    return None
+
+
+def _quasi_live(net: Net, budget: Budget) -> tuple[bool, tuple[str, ...]] | None:
+    if not len(net.transitions):
+        return True, ("TOPOLOGICAL",)
+    queries = [Query("EF", Fireable((t,)), name=name)
+               for t, name in enumerate(net.transition_names)]
+    results = Solver(net, budget).solve(queries)
+    if any(r.value is False for r in results):
+        dead = next(r for r in results if r.value is False)
+        return False, dead.techniques
+    if all(r.value is True for r in results):
+        used = sorted({t for r in results for t in r.techniques})
+        return True, tuple(used)
+    return None
+
+
+def _live(net: Net, budget: Budget) -> tuple[bool, tuple[str, ...]] | None:
+    from petrikit.analysis.properties import analyse
+    from petrikit.analysis.reachability import reachability_graph
+
+    if not len(net.transitions):
+        return True, ("TOPOLOGICAL",)
+    quasi = _quasi_live(net, budget.slice(0.3))
+    if quasi is not None and not quasi[0]:
+        return False, quasi[1]
+    dead = Solver(net, budget.slice(0.3)).solve([Query("EF", Deadlock())])[0]
+    if dead.value is True:
+        return False, dead.techniques
+    graph = reachability_graph(net, edges=True, parents=False, budget=budget)
+    if not graph.complete:
+        return None
+    report = analyse(net, graph=graph)
+    if report.live is None:
+        return None
+    return report.live, ("EXPLICIT",)
+
