@@ -351,10 +351,14 @@ def test_a_dead_transition_breaks_quasi_liveness():
     assert r.not_live == ["never"]
 
 
-def test_incomplete_graphs_decide_nothing():
+def test_incomplete_graphs_decide_only_what_they_witnessed():
     net = parse_net("place p = 1\nplace q\ntransition t : p -> p + q")
     r = analyse(net, max_states=10)
-    assert (r.live, r.reversible, r.quasi_live, r.deadlock_free) == (None, None, None, None)
+    assert (r.live, r.reversible, r.deadlock_free) == (None, None, None)
+    assert r.quasi_live is True           # t was seen firing: that much is proved
+    net = parse_net("place p = 1\nplace q\nplace z\ntransition t : p -> p + q\n"
+                    "transition u : z -> z")
+    assert analyse(net, max_states=10).quasi_live is None   # u never seen: unknown
 
 
 def test_shortest_sequences():

@@ -196,8 +196,10 @@ def test_check_json_has_the_documented_keys(capsys):
 def test_check_unbounded_net_reports_inf_and_a_witness(tmp_path, capsys):
     net = tmp_path / "grow.pn"
     net.write_text("place p = 1\nplace q\ntransition t : p -> p + q\n")
-    assert main(["check", str(net), "--json", "--max-states", "1000"]) == 0
+    # exit 3: liveness and the rest stay unknown in an infinite state space
+    assert main(["check", str(net), "--json", "--max-states", "1000"]) == 3
     data = json.loads(capsys.readouterr().out)
+    assert data["complete"] is False
     assert data["bounded"] is False
     assert data["place_bounds"] == {"p": 1, "q": "inf"}
     assert data["witnesses"]["q"]["pump"] == ["t"]
@@ -217,7 +219,7 @@ def test_check_require_exits_1_when_a_property_fails(capsys):
 
 def test_check_human_report(capsys):
     assert main(["check", str(EXAMPLES / "kanban.pn"), "-D", "N=20", "--max-states",
-                 "1000"]) == 0
+                 "1000"]) == 3                        # incomplete: the state cap stopped it
     out = capsys.readouterr().out
     assert "state equation (LP), attained" in out
     assert "bounded: yes" in out

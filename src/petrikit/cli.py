@@ -850,6 +850,86 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
         raise Incomplete(f"the state space is incomplete ({graph.reason})")
 
 
+@cli.command("query", epilog=EXIT_CODES)
+@click.argument("file", type=_FILE)
+@click.argument("queries", nargs=-1)
+@click.option("--json", "as_json", is_flag=True, help="One JSON object per query, one per line.")
+@_budget_options
+@_define_option
+def query_cmd(file: str, queries: tuple[str, ...], as_json: bool, timeout: float | None,
+              max_memory: str | None, defines: tuple[str, ...]) -> None:
+    """Ask questions of a net: 'EF (p >= 2 and fireable(t))', 'AG not deadlock',
+    'bound(p, q)'.  Without QUERIES, the file's own query declarations are asked.
+    The language is in docs/analysis.md."""
+    from petrikit.analysis.query import net_queries, parse_query, run_queries
+
+    net = _load(file, defines)
+    asked = [parse_query(text, net, where=f"query {i + 1}") for i, text in enumerate(queries)]
+    if not asked:
+        asked = net_queries(net)
+        if not asked:
+            raise click.UsageError(f"{file} declares no query; give one, e.g. "
+                                   "'EF deadlock'")
+    budget = _make_budget(timeout, max_memory, None)
+    with _Signals(budget):
+        results = run_queries(net, asked, budget=budget)
+    for r in results:
+        click.echo(json.dumps(r.to_json()) if as_json else r.text())
+    if any(r.value is False for r in results):
+        raise Finding(f"{sum(r.value is False for r in results)} of {len(results)} "
+                      "queries answered FALSE")
+    if any(r.value is None for r in results):
+        raise Incomplete(f"{sum(r.value is None for r in results)} of {len(results)} "
+                         "queries not decided")
+
+
+@cli.command("mcc", epilog=EXIT_CODES)
+@click.argument("directory", default=".", type=click.Path(file_okay=False, path_type=str))
+@click.option("--examination", default=None, metavar="NAME",
+              help="StateSpace, UpperBounds, ReachabilityCardinality, ReachabilityFireability, "
+                   "ReachabilityDeadlock, OneSafe, StableMarking, QuasiLiveness, Liveness "
+                   "(default: $BK_EXAMINATION, else all of them).")
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=None,
+              metavar="SECONDS", help="Time for each examination (default: "
+                                      "$BK_TIME_CONFINEMENT, else none).")
+@click.option("--max-memory", default=None, metavar="SIZE",
+              help="Stop when the process holds this much memory (default: 80% of RAM).")
+@click.option("--json", "as_json", is_flag=True,
+              help="One JSON object per examination instead of the contest's lines.")
+def mcc_cmd(directory: str, examination: str | None, timeout: float | None,
+            max_memory: str | None, as_json: bool) -> None:
+    """Run Model Checking Contest examinations on DIRECTORY (model.pnml and the property
+    files), printing the contest's FORMULA / STATE_SPACE / CANNOT_COMPUTE lines."""
+    from petrikit.analysis import mcc
+
+    exams = [examination or os.environ.get("BK_EXAMINATION") or ""]
+    if not exams[0]:
+        exams = list(mcc.EXAMINATIONS)
+    if timeout is None and os.environ.get("BK_TIME_CONFINEMENT"):
+        try:
+            timeout = float(os.environ["BK_TIME_CONFINEMENT"])
+        except ValueError:
+            raise click.BadParameter("BK_TIME_CONFINEMENT must be a number of seconds",
+                                     param_hint="BK_TIME_CONFINEMENT") from None
+    incomplete = False
+    for exam in exams:
+        budget = _make_budget(None if timeout is None else timeout * 0.9, max_memory, None)
+        with _Signals(budget):
+            outcome = mcc.run(directory, exam, budget=budget)
+        if as_json:
+            click.echo(json.dumps(outcome.to_json()))
+        else:
+            for line in outcome.lines:
+                click.echo(line)
+        if outcome.note and not as_json:
+            click.echo(f"petrikit: {exam}: {outcome.note}", err=True)
+        incomplete = incomplete or not outcome.complete
+        if budget.cancelled:
+            break
+    if incomplete:
+        raise Incomplete("some answers were not decided")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI, turning errors into messages and exit codes."""
     try:

@@ -256,7 +256,8 @@ def _depth_first(net: Net, targets: set[int], budget: Budget | None, max_nodes: 
         below = path[low: depth + 1]
         covered = np.flatnonzero((below <= m).all(axis=1)) + low
         below = path
-        for a in covered.tolist():
+        # the latest ancestor that m covers gives the shortest pump
+        for a in reversed(covered.tolist()):
             gain = {int(p) for p in np.flatnonzero(m > below[a])} & targets
             if not gain or gain <= set(found):
                 continue
@@ -272,9 +273,6 @@ def _depth_first(net: Net, targets: set[int], budget: Budget | None, max_nodes: 
                                             {q: v for q, v in before.items() if v},
                                             {q: v for q, v in after.items() if v}))
             break
-        if covered.size and (m > below[covered[0]]).any():
-            # m strictly covers an ancestor: exploring past it only pumps further
-            continue
         path[depth + 1] = m
         via.append(k)
         choices.append(np.flatnonzero((m >= pre_o).all(axis=1)))

@@ -53,6 +53,7 @@ from petrikit.dsl.transformer import (
     ParamDecl,
     PlaceDecl,
     Pos,
+    QueryDecl,
     Statement,
     TransitionDecl,
 )
@@ -161,6 +162,12 @@ class _Compiler:
         for decl, loop in self.walk(self.statements, {}):
             if isinstance(decl, TransitionDecl):
                 self.transition(decl, loop)
+        for statement in top:
+            if isinstance(statement, QueryDecl):
+                try:
+                    self.builder.query(statement.name, statement.text)
+                except NetStructureError as err:
+                    raise self.error(str(err), statement.pos) from None
         try:
             return self.builder.build()
         except NetStructureError as err:
@@ -171,8 +178,9 @@ class _Compiler:
         for s in statements:
             if isinstance(s, ForBlock):
                 self.check_nesting(s.body, depth + 1)
-            elif depth and isinstance(s, ParamDecl | ColorsetDecl | NetDecl):
-                kind = {ParamDecl: "param", ColorsetDecl: "colorset", NetDecl: "net"}[type(s)]
+            elif depth and isinstance(s, ParamDecl | ColorsetDecl | NetDecl | QueryDecl):
+                kind = {ParamDecl: "param", ColorsetDecl: "colorset", NetDecl: "net",
+                        QueryDecl: "query"}[type(s)]
                 raise self.error(f"'{kind}' belongs at the top of the file, not inside a for "
                                  "loop", s.pos)
 

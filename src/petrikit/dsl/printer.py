@@ -171,4 +171,7 @@ def print_net(net: Net) -> str:
         for a in net.arcs:
             by_transition[a.transition].append(a)
         out.extend(_transition(t, by_transition[t.name]) for t in net.transitions)
+    if net.queries:
+        out.append("")
+        out.extend(f"query {name} = {format_value(text)}" for name, text in net.queries)
     return "\n".join(out) + "\n"

@@ -24,6 +24,7 @@ __all__ = [
     "ParamDecl",
     "PlaceDecl",
     "Pos",
+    "QueryDecl",
     "Statement",
     "ToDSL",
     "TransitionDecl",
@@ -59,6 +60,13 @@ class Annotation:
 @dataclass(frozen=True, slots=True)
 class NetDecl:
     name: NameRef
+    pos: Pos = field(default=Pos(), compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class QueryDecl:
+    name: str
+    text: str
     pos: Pos = field(default=Pos(), compare=False)
 
 
@@ -123,7 +131,8 @@ class ForBlock:
     pos: Pos = field(default=Pos(), compare=False)
 
 
-Statement = NetDecl | ParamDecl | ColorsetDecl | PlaceDecl | TransitionDecl | ForBlock
+Statement = (NetDecl | ParamDecl | ColorsetDecl | PlaceDecl | TransitionDecl | ForBlock
+             | QueryDecl)
 
 
 def _s(tok: Token | None) -> str:
@@ -146,6 +155,11 @@ class ToDSL(_ToAST):
 
     def net_decl(self, kw: Token, name: NameRef) -> NetDecl:
         return NetDecl(name, _pos(kw))
+
+    def query_decl(self, kw: Token, name: Token, text: Token) -> QueryDecl:
+        value = self.string(text)
+        assert isinstance(value, Const)
+        return QueryDecl(_s(name), value.value, _pos(kw))
 
     def param_decl(self, kw: Token, name: Token, value: Node) -> ParamDecl:
         return ParamDecl(_s(name), value, _pos(kw))

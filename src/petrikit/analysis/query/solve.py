@@ -53,6 +53,7 @@ from petrikit.core.petri.net import Net
 __all__ = ["QueryResult", "Solver"]
 
 MAX_CLAUSES = 256          # beyond this the DNF is not built (the LP step is skipped)
+SAMPLE_STATES = 1 << 16    # the breadth-first sample explored before the whole space
 INF = math.inf
 
 
@@ -194,6 +195,18 @@ class Solver:
             if self.budget.exhausted():
                 break
             self._cheap(r)
+        open_ = [r for r in results if r.value is None]
+        if open_ and explore and not self.budget.exhausted():
+            # a small breadth-first sample first: witnesses and attained bounds are
+            # usually near M0, and then the whole space is never needed
+            from petrikit.analysis.reachability import reachability_graph
+
+            sample = reachability_graph(self.net, max_states=SAMPLE_STATES,
+                                        edges=not self.net.is_plain, parents=True,
+                                        budget=self.budget)
+            if sample.complete:
+                self._graph = sample
+            self._explicit(open_, sample)
         open_ = [r for r in results if r.value is None]
         if open_ and explore and not self.budget.exhausted():
             graph = self.graph()

@@ -164,6 +164,7 @@ class Net:
         "_place_index",
         "_place_names",
         "_places",
+        "_queries",
         "_transition_index",
         "_transitions",
     )
@@ -181,11 +182,15 @@ class Net:
     _constants: dict[str, Any]
     _compiled: tuple[CompiledTransition, ...]
     _initial: Marking
+    _queries: tuple[tuple[str, str], ...]
 
     def __init__(self, name: str, places: tuple[Place, ...], transitions: tuple[Transition, ...],
                  arcs: tuple[Arc, ...], params: Mapping[str, Any] | None = None,
-                 colorsets: Mapping[str, ColorSet] | None = None) -> None:
+                 colorsets: Mapping[str, ColorSet] | None = None,
+                 queries: tuple[tuple[str, str], ...] = ()) -> None:
         builder = NetBuilder(name, params=params)
+        for qname, qtext in queries:
+            builder.query(qname, qtext)
         for cname, cs in (colorsets or {}).items():
             if cname not in BUILTIN_COLORS:
                 builder.colorset(cname, cs)
@@ -203,10 +208,12 @@ class Net:
     @classmethod
     def _make(cls, name: str, places: tuple[Place, ...], transitions: tuple[Transition, ...],
               arcs: tuple[Arc, ...], params: dict[str, Any],
-              colorsets: dict[str, ColorSet]) -> Net:
+              colorsets: dict[str, ColorSet],
+              queries: tuple[tuple[str, str], ...] = ()) -> Net:
         net = object.__new__(cls)
         sa = object.__setattr__
         sa(net, "_name", name)
+        sa(net, "_queries", tuple(queries))
         sa(net, "_places", places)
         sa(net, "_transitions", transitions)
         sa(net, "_arcs", arcs)
@@ -263,6 +270,12 @@ class Net:
     @property
     def params(self) -> Mapping[str, Any]:
         return dict(self._params)
+
+    @property
+    def queries(self) -> tuple[tuple[str, str], ...]:
+        """``(name, text)`` of each query declared with the net (``query`` in the DSL);
+        :func:`petrikit.analysis.query.net_queries` parses them."""
+        return self._queries
 
     @property
     def colorsets(self) -> Mapping[str, ColorSet]:
@@ -534,6 +547,7 @@ class NetBuilder:
         self._places: dict[str, Place] = {}
         self._transitions: dict[str, Transition] = {}
         self._arcs: dict[tuple[str, str, str], Arc] = {}
+        self._queries: dict[str, str] = {}
         for k, v in (params or {}).items():
             self.param(k, v)
 
@@ -593,6 +607,18 @@ class NetBuilder:
         if name in self._places or name in self._transitions:
             other = "place" if name in self._places else "transition"
             raise NetStructureError(f"duplicate name {name!r}: already a {other}")
+
+    def query(self, name: str, text: str) -> None:
+        """Attach a named query (petrikit's query language) for ``check`` to answer.
+
+        The text is parsed when it is answered, against the finished net.
+        """
+        _check_name("query", name)
+        if name in self._queries:
+            raise NetStructureError(f"query {name!r} is declared twice", element=name)
+        if not isinstance(text, str) or not text.strip():
+            raise NetStructureError(f"query {name!r} has no text", element=name)
+        self._queries[name] = text
 
     def place(self, name: str, *, color: str | ColorSet = "unit", tokens: Any = None,
               annotations: Mapping[str, Any] | None = None) -> None:
@@ -712,7 +738,7 @@ class NetBuilder:
                           key=lambda a: (order[a.transition], a.kind != "input"))
             return Net._make(self._name, tuple(self._places.values()),
                              tuple(self._transitions.values()), tuple(arcs),
-                             self._params, self._colorsets)
+                             self._params, self._colorsets, tuple(self._queries.items()))
         except ExpressionError as err:
             raise NetStructureError(str(err)) from None
 
