@@ -9,6 +9,7 @@ never tracebacks.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -16,7 +17,7 @@ import pathlib
 import sys
 import time
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Self
 
 import click
 
@@ -48,10 +49,9 @@ def _budget_options(f: Callable[..., Any]) -> Callable[..., Any]:
     f = click.option("--max-memory", default=None, metavar="SIZE",
                      help="Stop analysing when the process holds this much memory, e.g. 4G "
                           "(default: 80% of the machine's memory).")(f)
-    f = click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=None,
-                     metavar="SECONDS", help="Stop analysing after this long; what was "
-                                             "decided is still reported.")(f)
-    return f
+    return click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=None,
+                        metavar="SECONDS", help="Stop analysing after this long; what was "
+                                                "decided is still reported.")(f)
 
 
 def _make_budget(timeout: float | None, max_memory: str | None,
@@ -83,7 +83,7 @@ class _Signals:
         self.budget = budget
         self.saved: dict[int, Any] = {}
 
-    def __enter__(self) -> _Signals:
+    def __enter__(self) -> Self:
         import signal
 
         def stop(signum: int, frame: Any) -> None:
@@ -91,10 +91,8 @@ class _Signals:
             self.budget.cancel(signal.Signals(signum).name)
 
         for sig in (signal.SIGINT, signal.SIGTERM):
-            try:
+            with contextlib.suppress(ValueError):   # not the main thread: leave it be
                 self.saved[sig] = signal.signal(sig, stop)
-            except ValueError:  # pragma: no cover - not the main thread
-                pass
         return self
 
     def __exit__(self, *exc: object) -> None:

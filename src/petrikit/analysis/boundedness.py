@@ -232,8 +232,8 @@ def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
 
     open_places = {p for p in range(n) if bound[p] is None}
     if not open_places:
-        places = [finite(p, how[p]) for p in range(n)]
-        return BoundednessReport(net, places, time.perf_counter() - started, methods)
+        return BoundednessReport(net, [finite(p, how[p]) for p in range(n)],
+                                 time.perf_counter() - started, methods)
     # a pumping sequence proves unboundedness at once, with its witness
     witnesses = find_pumps(net, wanted=open_places, budget=budget, max_nodes=witness_budget)
     if witnesses:

@@ -261,7 +261,7 @@ class _Antichain:
     def covered_by(self, m: I64) -> list[int]:
         live = self.alive[: self.used]
         hit = np.flatnonzero((self.rows[: self.used] <= m).all(axis=1) & live)
-        return self.node[hit].tolist()
+        return [int(x) for x in self.node[hit]]
 
     def is_active(self, node: int) -> bool:
         i = self.row_of.get(node)

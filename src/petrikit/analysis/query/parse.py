@@ -117,7 +117,7 @@ class _Build(Transformer[Token, Any]):
         return Linear.of({p: c * k for p, c in ref.terms}, ref.constant * k)
 
     def sum(self, items: list[Any]) -> Linear:
-        acc = items[0]
+        acc: Linear = items[0]
         for sign, term in zip(items[1::2], items[2::2], strict=True):
             acc = acc.minus(term) if str(sign) == "-" else acc.minus(
                 Linear.of({p: -c for p, c in term.terms}, -term.constant))
@@ -178,7 +178,7 @@ def parse_query(text: str, net: Net, *, name: str = "", where: str = "query") ->
         raise QueryError(f"{where}: the query ends too early") from None
     except UnexpectedCharacters as err:
         raise QueryError(f"{where}:{err.line}:{err.column}: unexpected character "
-                         f"{text[err.pos_in_stream]!r}") from None
+                         f"{text[err.pos_in_stream or 0]!r}") from None
     except UnexpectedInput as err:
         tok = getattr(err, "token", None)
         shown = "end of query" if tok is None or tok.type == "$END" else repr(str(tok))

@@ -337,8 +337,10 @@ class Solver:
                     enabled = (lambda t, a=start, k=size: enabled_all(t)[a:a + k])
                 if size <= 0:
                     continue
-                mask = evaluate(target, self.net,
-                                (lambda p, k=size: col(p)[:k]), size, enabled=enabled)
+                def cut(p: int, k: int = size) -> npt.NDArray[np.int64]:
+                    return col(p)[:k]
+
+                mask = evaluate(target, self.net, cut, size, enabled=enabled)
                 hits = np.flatnonzero(mask)
                 if len(hits):
                     self._decide(r, target, graph.trace_to(start + int(hits[0])),
@@ -386,9 +388,12 @@ class Solver:
                 if len(rows) < batch and not dead and len(trace) < 4096:
                     continue
                 block = np.array(rows)
+                def rows_of(p: int, b: npt.NDArray[np.int64] = block) -> npt.NDArray[np.int64]:
+                    return b[:, p]
+
                 for r in list(pending):
                     target = targets[id(r)]
-                    mask = evaluate(target, net, lambda p, b=block: b[:, p], len(block))
+                    mask = evaluate(target, net, rows_of, len(block))
                     hits = np.flatnonzero(mask)
                     if len(hits):
                         witness = [names[t] for t in trace[: offset + int(hits[0])]]
@@ -509,7 +514,7 @@ def _feasible(net: Net, clause: Clause, budget: Budget) -> bool:
     limit = 2.0 if left is None else max(0.05, min(2.0, left / 4))
     res = milp(np.zeros(n_t), constraints=[LinearConstraint(a, -np.inf, b)],
                integrality=np.ones(n_t), bounds=None, options={"time_limit": limit})
-    return res.status != 2              # 2: proved infeasible
+    return bool(res.status != 2)        # 2: proved infeasible
 
 
 def _integer_bound(net: Net, weights: Any, budget: Budget) -> int | None:
