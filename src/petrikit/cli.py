@@ -754,6 +754,7 @@ def _print_query_results(results: list[Any]) -> None:
 
 def _print_check(report: Any, data: dict[str, Any]) -> None:
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     console = Console()
@@ -772,28 +773,29 @@ def _print_check(report: Any, data: dict[str, Any]) -> None:
     for p in report.bounds.places:
         bound = "unbounded" if p.decided and p.bound is None else (
             "?" if p.bound is None else str(p.bound) + ("" if p.exact else " (at most)"))
-        table.add_row(p.place, bound, p.method)
+        table.add_row(escape(p.place), bound, p.method)
     console.print(table)
     for p in report.bounds.places:
         if p.witness is not None:
             w = p.witness
-            console.print(f"witness that {p.place} is unbounded: fire "
-                          f"[{' '.join(w.prefix) or 'nothing'}] from M0, then repeat "
-                          f"[{' '.join(w.pump)}]: each round adds "
-                          f"{w.after.get(p.place, 0) - w.before.get(p.place, 0)} token(s)")
+            console.print(escape(
+                f"witness that {p.place} is unbounded: fire "
+                f"[{' '.join(w.prefix) or 'nothing'}] from M0, then repeat "
+                f"[{' '.join(w.pump)}]: each round adds "
+                f"{w.after.get(p.place, 0) - w.before.get(p.place, 0)} token(s)"))
     lines = [("bounded", data["bounded"]), ("safe", data["safe"]),
              ("deadlock-free", data["deadlock_free"]), ("quasi-live", data["quasi_live"]),
              ("live", data["live"]), ("reversible", data["reversible"])]
     console.print("  ".join(f"{name}: {_yes_no(v)}" for name, v in lines))
     if data["deadlock"]:
         d = data["deadlock"]
-        console.print(f"deadlock ({d['count']} in all), shortest trace: "
-                      f"{' '.join(d['trace']) or '(M0 itself)'} -> {d['marking']}")
+        console.print(escape(f"deadlock ({d['count']} in all), shortest trace: "
+                             f"{' '.join(d['trace']) or '(M0 itself)'} -> {d['marking']}"))
     if data["not_live"]:
-        console.print(f"not live: {', '.join(data['not_live'][:10])}"
-                      + (" ..." if len(data["not_live"]) > 10 else ""))
+        console.print(escape(f"not live: {', '.join(data['not_live'][:10])}"
+                             + (" ..." if len(data["not_live"]) > 10 else "")))
     if data["dead_transitions"]:
-        console.print(f"never fire: {', '.join(data['dead_transitions'][:10])}")
+        console.print(escape(f"never fire: {', '.join(data['dead_transitions'][:10])}"))
     inv = data["invariants"]
     if inv.get("p") is not None:
         console.print(f"invariants: {inv['p']} minimal P-invariants (cover every place: "

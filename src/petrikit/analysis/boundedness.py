@@ -174,9 +174,13 @@ def _colored_lp(net: Net, started: float, note: str) -> BoundednessReport:
 
 
 def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
-                max_nodes: int = 2_000_000, witness_budget: int = 200_000,
-                check_attained: bool = True, budget: Budget | None = None) -> BoundednessReport:
+                max_nodes: int = 2_000_000, witness_budget: int = 60_000,
+                check_attained: bool = True, budget: Budget | None = None,
+                tight: bool = True) -> BoundednessReport:
     """Decide boundedness place by place (see the module docs).
+
+    With ``tight=False`` a structural proof that every place is bounded ends the
+    work (one LP; its bounds may be loose), for when only the yes or no matters.
 
     Within ``budget`` (a :class:`~petrikit.analysis.budget.Budget`); a place not
     decided when it runs out is reported with ``decided=False``.
@@ -210,7 +214,8 @@ def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
         for p in range(n):
             bound[p] = structural.bounds[p]
             how[p] = "structural (LP)"
-    lp = state_equation_bounds(net, budget=budget)
+    lp = [None] * n if structural.bounded and not tight else \
+        state_equation_bounds(net, budget=budget)
     if any(b is not None for b in lp):
         methods.append("state equation (LP)")
     for p, b in enumerate(lp):
@@ -235,13 +240,22 @@ def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
         return BoundednessReport(net, [finite(p, how[p]) for p in range(n)],
                                  time.perf_counter() - started, methods)
     # a pumping sequence proves unboundedness at once, with its witness
-    witnesses = find_pumps(net, wanted=open_places, budget=budget, max_nodes=witness_budget)
+    witnesses = find_pumps(net, wanted=open_places, budget=budget, max_nodes=witness_budget,
+                           first=not tight)
     if witnesses:
         methods.append("pumping sequence (replayed)")
     undecided = open_places - set(witnesses)
     cover = None
-    if undecided and (budget is None or budget.exhausted() is None):
-        cover = minimal_coverability_set(net, max_nodes=max_nodes, budget=budget)
+    # once a pump has settled "unbounded", the coverability set only names more places:
+    # skip it when only the yes or no is wanted, and keep it short otherwise
+    if undecided and (budget is None or budget.exhausted() is None) and \
+            (tight or not witnesses):
+        nodes = max_nodes if not witnesses else min(max_nodes, 50_000)
+        if witnesses:   # it only names more places: a share of the time, 10 s at most
+            cover_budget: Budget | None = (budget or Budget()).slice(0.5, at_most=10.0)
+        else:
+            cover_budget = budget
+        cover = minimal_coverability_set(net, max_nodes=nodes, budget=cover_budget)
         methods.append(cover.method + ("" if cover.complete else " (incomplete)"))
     places: list[PlaceBound] = []
     top = None

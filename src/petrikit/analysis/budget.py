@@ -126,14 +126,16 @@ class Budget:
         if why is not None:
             raise BudgetExhausted(why)
 
-    def slice(self, fraction: float) -> Budget:
-        """A budget for one method: ``fraction`` of the time left, the same other limits.
-
-        Cancelling the parent is seen by the slice (they share the cancel check).
+    def slice(self, fraction: float, at_most: float | None = None) -> Budget:
+        """A budget for one method: ``fraction`` of the time left (and no more than
+        ``at_most`` seconds, which also caps a budget without a deadline), the same
+        other limits.  Cancelling the parent is seen by the slice.
         """
         left = self.remaining()
-        child = _Slice(timeout=None if left is None else max(left * fraction, 1e-3),
-                       max_memory=self.max_memory, max_states=self.max_states)
+        share = None if left is None else max(left * fraction, 1e-3)
+        if at_most is not None:
+            share = at_most if share is None else min(share, at_most)
+        child = _Slice(timeout=share, max_memory=self.max_memory, max_states=self.max_states)
         child.parent = self
         return child
 

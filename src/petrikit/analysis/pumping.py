@@ -140,12 +140,13 @@ def value_oblivious(net: Net) -> bool:
 
 
 def find_pumps(net: Net, *, wanted: set[int] | None = None, budget: Budget | None = None,
-               max_nodes: int = 200_000) -> dict[int, Witness]:
+               max_nodes: int = 60_000, first: bool = False) -> dict[int, Witness]:
     """Witnesses of unboundedness, one per place they prove unbounded.
 
     ``wanted`` restricts the search to pumps that grow one of these places
     (default: any place); it stops once each wanted place has a witness, or
-    after ``max_nodes`` markings in all, or when ``budget`` runs out.  Depth-first
+    after ``max_nodes`` markings in all, or when ``budget`` runs out (with
+    ``first``, after the first pump: enough to prove the net unbounded).  Depth-first
     rounds with a growing depth limit (128, 1,024, 8,192) keep witnesses short;
     each prefix is then shortened to the nearest marking, in breadth-first order,
     from which its pump can start.
@@ -157,9 +158,12 @@ def find_pumps(net: Net, *, wanted: set[int] | None = None, budget: Budget | Non
     for depth, share in ((128, 0.25), (1024, 0.35), (8192, 0.4)):
         if targets <= set(found) or (budget is not None and budget.exhausted()):
             break
-        more = _depth_first(net, targets - set(found), budget, int(max_nodes * share), depth)
+        more = _depth_first(net, targets - set(found), budget, int(max_nodes * share), depth,
+                            first)
         for p, w in more.items():
             found.setdefault(p, w)
+        if first and found:
+            break
     return _shortened(net, found, budget)
 
 
@@ -217,7 +221,7 @@ def _witness(net: Net, p: int, prefix: list[str], pump: list[str]) -> Witness:
 
 
 def _depth_first(net: Net, targets: set[int], budget: Budget | None, max_nodes: int,
-                 max_depth: int) -> dict[int, Witness]:
+                 max_depth: int, first: bool = False) -> dict[int, Witness]:
     n_p = len(net.places)
     pre = np.ascontiguousarray(net.pre.T)
     inc = np.ascontiguousarray(net.incidence.T)
@@ -234,7 +238,8 @@ def _depth_first(net: Net, targets: set[int], budget: Budget | None, max_nodes: 
     found: dict[int, Witness] = {}
     nodes = 1
     choices.append(np.flatnonzero((m0 >= pre_o).all(axis=1)))
-    while choices and nodes < max_nodes and not targets <= set(found):
+    while choices and nodes < max_nodes and not targets <= set(found) and \
+            not (first and found):
         if budget is not None and nodes % 512 == 0 and budget.exhausted():
             break
         depth = len(choices) - 1

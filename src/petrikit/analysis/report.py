@@ -29,6 +29,8 @@ PROPERTIES = ("bounded", "safe", "deadlock_free", "quasi_live", "live", "reversi
 
 # an unbounded net's state space is infinite: look for deadlocks in this many states only
 UNBOUNDED_BUDGET = 1_000_000
+COLORED_UNBOUNDED_BUDGET = 50_000        # colored states are explored in Python
+INVARIANT_SECONDS = 10.0
 
 
 @dataclass
@@ -148,7 +150,7 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
     graph: ReachabilityGraph | None = None
     if net.is_plain:
         need_exact = full or "safe" in chosen
-        bounds = boundedness(net, budget=budget, check_attained=need_exact)
+        bounds = boundedness(net, budget=budget, check_attained=need_exact, tight=need_exact)
         settled = bounds.bounded is not None and (
             "safe" not in chosen or bounds.safe is not None)
         inexact = any(p.decided and p.bound is not None and not p.exact for p in bounds.places)
@@ -160,18 +162,27 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
             if graph.complete:
                 bounds = boundedness(net, graph=graph)
     else:
-        # colored: the state space is the main evidence; explore it once
-        graph = reachability_graph(net, edges=True, parents=True, progress=progress,
-                                   budget=budget)
-        bounds = boundedness(net, graph=graph, budget=budget)
-        if not graph.complete and net.counts_exact:
-            from petrikit.analysis.pumping import find_pumps
+        # colored: a pump on the token counts (value-oblivious nets) proves unboundedness
+        # at once; otherwise the state space is the evidence, explored once
+        from petrikit.analysis.boundedness import _colored_lp
+        from petrikit.analysis.pumping import find_pumps
 
-            pumps = find_pumps(net, budget=budget)
-            if pumps:
-                bounds = _with_pumps(bounds, pumps)
+        bounds = _colored_lp(net, started, "state equation (token counts)")
+        pumps = {} if bounds.bounded else find_pumps(
+            net, wanted={i for i, p in enumerate(bounds.places) if p.bound is None},
+            budget=budget, max_nodes=20_000)
+        if pumps:
+            bounds = _with_pumps(bounds, pumps)
+        if behavioural or bounds.bounded is None or full:
+            cap = COLORED_UNBOUNDED_BUDGET if bounds.bounded is False else None
+            graph = reachability_graph(net, max_states=cap, edges=True, parents=True,
+                                       progress=progress, budget=budget)
+            if graph.complete:
+                bounds = boundedness(net, graph=graph)
     behaviour = analyse(net, graph=graph) if graph is not None else None
-    invariants = _invariants(net, budget) if full and budget.exhausted() is None else (
+    # the minimal invariants can be exponentially many: a share of the time, 10 s at most
+    invariants = _invariants(net, budget.slice(0.25, at_most=INVARIANT_SECONDS)) \
+        if full and budget.exhausted() is None else (
         {"p": None, "t": None, "p_covered": None, "t_covered": None} | (
             {"note": "not computed within the budget"} if full else {}))
     stopped = budget.exhausted()

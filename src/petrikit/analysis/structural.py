@@ -64,6 +64,11 @@ def structural_boundedness(net: Net) -> StructuralResult:
     if n_p == 0:
         return StructuralResult(True, np.zeros(0), ())
     m0 = net.initial_marking.counts.astype(float)
+    if n_t and (w.sum(axis=0) <= 0).all():
+        # y = 1 already works (no transition adds tokens): no LP, and no scipy import
+        y1 = np.ones(n_p)
+        total1 = float(m0.sum())
+        return StructuralResult(True, y1, tuple(_floor(total1) for _ in range(n_p)))
     c = m0 + 1e-6          # prefer small weights where M0 is empty, for tight bounds
     res = _linprog()(c, A_ub=w.T if n_t else None, b_ub=np.zeros(n_t) if n_t else None,
                      bounds=[(1, None)] * n_p, method="highs")

@@ -356,6 +356,14 @@ class Net:
         """W+ as a scipy sparse CSC array (places x transitions)."""
         return self._sparse("output")
 
+    def _weights(self, kind: str) -> IntMatrix:
+        """The dense weight matrix of one arc kind, straight from the arcs (no scipy)."""
+        m = np.zeros((len(self._places), len(self._transitions)), dtype=np.int64)
+        for a in self._arcs:
+            if a.kind == kind:
+                m[self._place_index[a.place], self._transition_index[a.transition]] += a.weight
+        return m
+
     def _dense(self, key: str, make: Any) -> IntMatrix:
         if key not in self._cache:
             arr = np.ascontiguousarray(make(), dtype=np.int64)
@@ -367,12 +375,12 @@ class Net:
     @property
     def pre(self) -> IntMatrix:
         """W-: input arc weights, read-only ``int64``, places x transitions."""
-        return self._dense("pre", lambda: self.pre_sparse.toarray())
+        return self._dense("pre", lambda: self._weights("input"))
 
     @property
     def post(self) -> IntMatrix:
         """W+: output arc weights, read-only ``int64``, places x transitions."""
-        return self._dense("post", lambda: self.post_sparse.toarray())
+        return self._dense("post", lambda: self._weights("output"))
 
     @property
     def incidence(self) -> IntMatrix:
