@@ -42,7 +42,8 @@ from petrikit.analysis.query.formula import (
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError
 
-__all__ = ["MAX_BYTES", "PropertyError", "load_properties", "parse_properties"]
+__all__ = ["MAX_BYTES", "PropertyError", "UnsupportedProperty", "load_properties",
+           "parse_properties"]
 
 MAX_BYTES = 64 << 20        # the contest's largest property files are a few MB
 MAX_DEPTH = 2_000
@@ -50,6 +51,10 @@ MAX_DEPTH = 2_000
 
 class PropertyError(PetriError, ValueError):
     """A property file is malformed, hostile, or names what the net does not have."""
+
+
+class UnsupportedProperty(PropertyError):
+    """A well-formed property outside the fragment petrikit answers (CTL, LTL, ...)."""
 
 
 @dataclass
@@ -117,8 +122,9 @@ class _Reader:
         self.net = net
         self.where = where
 
-    def fail(self, el: _El, message: str) -> PropertyError:
-        return PropertyError(f"{self.where}:{el.line}:{el.column}: <{el.tag}>: {message}")
+    def fail(self, el: _El, message: str, kind: type[PropertyError] = PropertyError
+             ) -> PropertyError:
+        return kind(f"{self.where}:{el.line}:{el.column}: <{el.tag}>: {message}")
 
     def only(self, el: _El, n: int | None = None) -> list[_El]:
         kids = el.children
@@ -171,7 +177,8 @@ class _Reader:
             parts = [self.integer(c) for c in self.only(el)]
             variable = [x for x in parts if x.terms]
             if len(variable) > 1:
-                raise self.fail(el, "a product of token counts is not linear; not supported")
+                raise self.fail(el, "a product of token counts is not linear; not supported",
+                                UnsupportedProperty)
             k = 1
             for x in parts:
                 if not x.terms:
@@ -180,7 +187,7 @@ class _Reader:
                 return Linear((), k)
             v = variable[0]
             return Linear.of({p: c * k for p, c in v.terms}, v.constant * k)
-        raise self.fail(el, "not a supported integer expression")
+        raise self.fail(el, "not a supported integer expression", UnsupportedProperty)
 
     def state(self, el: _El) -> Formula:
         tag = el.tag
@@ -212,7 +219,7 @@ class _Reader:
                 return And((Le(a.minus(b)), Le(b.minus(a))))
             return Le(a.minus(b))
         raise self.fail(el, "not supported in a state formula (petrikit answers the "
-                            "reachability fragment: EF, AG and bounds)")
+                            "reachability fragment: EF, AG and bounds)", UnsupportedProperty)
 
     def formula(self, el: _El) -> tuple[str, Formula | None, tuple[int, ...]]:
         body = self.only(el, 1)[0]
@@ -226,10 +233,11 @@ class _Reader:
             want = "finally" if body.tag == "exists-path" else "globally"
             if inner.tag != want:
                 raise self.fail(inner, f"after <{body.tag}> petrikit reads <{want}> only "
-                                       "(the reachability fragment)")
+                                       "(the reachability fragment)", UnsupportedProperty)
             kind = "EF" if want == "finally" else "AG"
             return kind, self.state(self.only(inner, 1)[0]), ()
-        raise self.fail(body, "not a reachability formula or a place bound")
+        raise self.fail(body, "not a reachability formula or a place bound",
+                        UnsupportedProperty)
 
 
 def parse_properties(data: str | bytes, net: Net, *, source: str = "<properties>",
@@ -262,7 +270,7 @@ def parse_properties(data: str | bytes, net: Net, *, source: str = "<properties>
         seen.add(ident)
         try:
             kind, formula, places = reader.formula(forms[0])
-        except PropertyError:
+        except UnsupportedProperty:
             if skip_unsupported:
                 continue
             raise

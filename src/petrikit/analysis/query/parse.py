@@ -185,7 +185,11 @@ def parse_query(text: str, net: Net, *, name: str = "", where: str = "query") ->
         expected = sorted({_READABLE.get(e, e.lower()) for e in
                            getattr(err, "expected", ()) or ()})
         hint = f"; expected {', '.join(expected[:8])}" if expected else ""
-        raise QueryError(f"{where}:{err.line}:{err.column}: unexpected {shown}{hint}") from None
+        line, column = err.line, err.column
+        if tok is None or tok.type == "$END":       # point just past the text
+            line = text.count("\n") + 1
+            column = len(text.rsplit("\n", 1)[-1]) + 1
+        raise QueryError(f"{where}:{line}:{column}: unexpected {shown}{hint}") from None
     except RecursionError:
         raise QueryError(f"{where}: the query is nested too deeply") from None
     return Query(q.kind, q.formula, q.places, name, text)

@@ -1,0 +1,188 @@
+"""Budgets: every method stops when its budget is spent, and says so; signals keep the report."""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from petrikit.analysis import boundedness, minimal_coverability_set, reachability_graph
+from petrikit.analysis.budget import Budget, BudgetExhausted, parse_size
+from petrikit.analysis.invariants import farkas
+from petrikit.analysis.pumping import find_pumps, value_oblivious
+from petrikit.analysis.report import check
+from petrikit.cli import main
+from petrikit.dsl import parse_net
+
+try:
+    from petrikit.analysis import _statespace  # type: ignore[attr-defined]  # noqa: F401
+    HAVE_KERNEL = True
+except ImportError:  # pragma: no cover
+    HAVE_KERNEL = False
+needs_kernel = pytest.mark.skipif(not HAVE_KERNEL, reason="the C kernel was not built")
+EXAMPLES = pathlib.Path(__file__).resolve().parents[1] / "examples"
+
+# an unbounded net whose state space and coverability set are large
+WIDE = "\n".join(["place s = 1"] + [f"place a{i}" for i in range(12)] +
+                 [f"transition t{i} : s -> s + a{i}" for i in range(12)] +
+                 [f"transition u{i} : a{i} -> a{(i + 1) % 12}" for i in range(12)])
+
+
+def test_sizes_and_limits():
+    assert parse_size("512M") == 512 << 20
+    assert parse_size("1.5G") == int(1.5 * (1 << 30))
+    assert parse_size("2gib") == 2 << 30
+    assert parse_size(4096) == 4096
+    for bad in ("lots", "-1G", "0", "inf", "3X"):
+        with pytest.raises(ValueError, match="memory size"):
+            parse_size(bad)
+    with pytest.raises(ValueError, match="timeout"):
+        Budget(timeout=0)
+    with pytest.raises(ValueError, match="max_states"):
+        Budget(max_states=0)
+
+
+def test_slices_share_the_parent_cancel_and_cap_time():
+    parent = Budget(timeout=100)
+    child = parent.slice(0.5, at_most=2.0)
+    assert child.timeout is not None
+    assert child.timeout <= 2.0
+    assert Budget().slice(0.5).timeout is None
+    assert Budget().slice(0.5, at_most=3.0).timeout == 3.0
+    parent.cancel("SIGTERM")
+    assert child.exhausted() == "SIGTERM"
+    with pytest.raises(BudgetExhausted, match="SIGTERM"):
+        child.check()
+
+
+def test_memory_ceiling_is_read_from_the_process():
+    assert Budget(max_memory=1).exhausted() == "memory"
+    assert Budget(max_memory="1T").exhausted() is None
+
+
+@needs_kernel
+def test_the_kernel_stops_on_the_deadline_and_names_it():
+    net = parse_net(WIDE)
+    started = time.monotonic()
+    g = reachability_graph(net, edges=False, parents=False, budget=Budget(timeout=0.5))
+    elapsed = time.monotonic() - started
+    assert (g.complete, g.reason) == (False, "timeout")
+    assert elapsed < 2.0
+    g = reachability_graph(net, edges=False, parents=False, budget=Budget(max_states=5000))
+    assert (g.reason, g.n_states) == ("max_states", 5000)
+
+
+def test_coverability_and_invariants_stop_on_the_budget():
+    # tokens can be thrown away: not conservative, so MP runs, over many markings
+    lossy = (EXAMPLES / "kanban.pn").read_text() + "transition lose : Pm[1] ->\n"
+    net = parse_net(lossy, defines={"N": 6})
+    b = Budget(timeout=0.3)
+    started = time.monotonic()
+    cover = minimal_coverability_set(net, budget=b)
+    assert cover.complete is False
+    assert time.monotonic() - started < 1.5
+    rows = np.eye(14, dtype=int).tolist()
+    big = [[1 if (i + j) % 3 else -1 for j in range(14)] for i in range(40)]
+    b = Budget(timeout=0.001)
+    time.sleep(0.01)
+    with pytest.raises(BudgetExhausted):
+        farkas(big, budget=b)
+    assert farkas(rows) == []
+
+
+def test_a_spent_budget_leaves_answers_unknown_not_wrong():
+    net = parse_net(WIDE)
+    b = Budget(timeout=0.001)
+    time.sleep(0.01)
+    report = check(net, budget=b)
+    data = report.to_json()
+    assert data["complete"] is False
+    assert data["stopped"] == "timeout"
+    assert (data["live"], data["reversible"]) == (None, None)
+
+
+def test_pumps_prove_unboundedness_and_replay():
+    nested = parse_net("place s = 1\nplace a\nplace b\ntransition t1 : s -> s + a\n"
+                       "transition t2 : 2 a -> b")
+    found = find_pumps(nested)
+    assert set(found) == {1, 2}
+    assert (found[2].pump[-1], found[2].prefix) == ("t2", [])
+    assert boundedness(parse_net(WIDE), tight=False).bounded is False
+
+
+def test_colored_pumps_only_where_values_do_not_matter():
+    from petrikit.io import load
+
+    pc = load(EXAMPLES / "producer_consumer.pn")
+    assert value_oblivious(pc)
+    assert [w.pump for w in find_pumps(pc).values()] == [["produce", "consume"]]
+    guarded = parse_net("place p : int = 1\nplace q : int\n"
+                        "transition t when x < 3 : p(x) -> p(x + 1) + q(x)")
+    assert not value_oblivious(guarded)
+    assert find_pumps(guarded) == {}
+    constant = parse_net("colorset C = enum { r, g }\nplace p : C = r\nplace q : C\n"
+                         "transition t : p(r) -> p(r) + q(r)")
+    assert not value_oblivious(constant)       # p(r) selects tokens by value
+
+
+@needs_kernel
+def test_the_kernel_refuses_tables_that_do_not_fit_together():
+    from petrikit.analysis import _statespace  # type: ignore[attr-defined]
+
+    def arr(*xs: int) -> np.ndarray:
+        return np.array(xs, dtype=np.int64)
+
+    good = {"n_words": 1, "field_word": arr(0), "field_shift": arr(0), "field_max": arr(7),
+            "initial": arr(1), "in_ptr": arr(0, 1), "in_place": arr(0), "in_w": arr(1),
+            "up_ptr": arr(0, 0), "up_place": arr(), "up_val": arr(), "delta": arr(-1),
+            "max_states": 10, "keep_edges": False, "keep_parents": False,
+            "progress": None, "progress_every": 100}
+    assert _statespace.explore(**good)["states"] == 2
+    for key, value, message in [("in_place", arr(5), "names no place"),
+                                ("initial", arr(), "initial must have"),
+                                ("in_ptr", arr(0, 9), "not increasing"),
+                                ("field_shift", arr(70), "outside the key"),
+                                ("delta", arr(), "delta must have")]:
+        with pytest.raises(ValueError, match=message):
+            _statespace.explore(**{**good, key: value})
+
+
+def test_check_with_a_timeout_prints_the_report_and_exits_3(tmp_path, capsys):
+    path = tmp_path / "wide.pn"
+    path.write_text(WIDE)
+    started = time.monotonic()
+    assert main(["check", str(path), "--json", "--timeout", "1"]) == 3
+    assert time.monotonic() - started < 3.0
+    data = json.loads(capsys.readouterr().out)
+    assert data["complete"] is False
+    assert data["bounded"] is False                    # decided before the time was up
+    assert main(["reach", str(path), "--json", "--timeout", "0.5"]) == 3
+    assert json.loads(capsys.readouterr().out)["reason"] == "timeout"
+    assert main(["check", str(path), "--max-memory", "lots"]) == 2
+    assert "not a memory size" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_still_prints_the_report(sig):
+    # Kanban(9): bounded, with a state space far too large to finish in the test
+    proc = subprocess.Popen([sys.executable, "-m", "petrikit.cli", "check",
+                             str(EXAMPLES / "kanban.pn"), "-D", "N=9", "--json"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    time.sleep(2.0)
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 3, err
+    data = json.loads(out)
+    assert data["complete"] is False
+    assert data["stopped"] == sig.name
+    assert data["bounded"] is True                     # the LP had proved it already
+    assert data["state_space"]["complete"] is False

@@ -1,0 +1,118 @@
+"""The Model Checking Contest examinations against the contest's consensus answers.
+
+``tests/data/mcc`` holds twelve place/transition models of the public MCC 2025
+development set with their property files and ``expected.txt``.  Every answer
+petrikit prints must be the expected one; on the bounded models every question
+must be answered.
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+import pytest
+
+from petrikit.analysis import mcc
+from petrikit.cli import main
+
+DATA = pathlib.Path(__file__).parent / "data" / "mcc"
+MODELS = sorted(p.name for p in DATA.iterdir() if "-PT-" in p.name)
+UNBOUNDED = {"DoubleLock-PT-p1s1", "FunctionPointer-PT-a002"}
+
+
+def _expected(folder: pathlib.Path) -> dict[str, str]:
+    out = {}
+    for line in (folder / "expected.txt").read_text().splitlines():
+        words = line.split()
+        if words[0] == "FORMULA":
+            out[words[1]] = words[2]
+        elif words[0] == "STATE_SPACE":
+            out["STATE_SPACE " + words[1]] = words[2]
+    return out
+
+
+def _check(folder: pathlib.Path, outcome: mcc.Outcome) -> int:
+    """Assert every printed answer is the contest's; return how many were printed."""
+    expected = _expected(folder)
+    answered = 0
+    for line in outcome.lines:
+        words = line.split()
+        if words[0] == "FORMULA":
+            assert expected[words[1]] == words[2], (folder.name, line)
+            assert words[3] == "TECHNIQUES", line
+            assert len(words) > 4, line
+            answered += 1
+        elif words[0] == "STATE_SPACE":
+            assert expected["STATE_SPACE " + words[1]] == words[2], (folder.name, line)
+            answered += 1
+        else:
+            assert line == "CANNOT_COMPUTE", line
+    return answered
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_every_answer_is_the_contests_and_bounded_models_are_answered_fully(model):
+    folder = DATA / model
+    timeout = 3.0 if model in UNBOUNDED else 120.0
+    for exam in mcc.EXAMINATIONS:
+        outcome = mcc.run(folder, exam, timeout=timeout)
+        answered = _check(folder, outcome)
+        if model in UNBOUNDED:
+            continue
+        if exam in mcc.PROPERTY_FILES:
+            assert answered == 16, (exam, outcome.lines)
+        elif exam == "StateSpace":
+            assert answered == 4, outcome.lines
+        else:
+            assert answered == 1, (exam, outcome.lines)
+        assert outcome.complete
+
+
+@pytest.mark.parametrize("model", sorted(UNBOUNDED))
+def test_unbounded_models_answer_the_global_examinations_and_skip_the_state_space(model):
+    folder = DATA / model
+    for exam in mcc.GLOBAL:
+        assert _check(folder, mcc.run(folder, exam, timeout=5)) == 1, exam
+    assert mcc.run(folder, "StateSpace", timeout=1).lines == ["CANNOT_COMPUTE"]
+
+
+def test_a_colored_model_gets_cannot_compute_not_a_traceback():
+    outcome = mcc.run(DATA / "Philosophers-COL-000005", "ReachabilityDeadlock", timeout=5)
+    assert outcome.lines == ["CANNOT_COMPUTE"]
+    assert "symmetricnet" in outcome.note
+
+
+def test_the_cli_follows_the_benchkit_conventions(monkeypatch, capsys):
+    folder = DATA / "CircadianClock-PT-000001"
+    monkeypatch.chdir(folder)
+    monkeypatch.setenv("BK_EXAMINATION", "UpperBounds")
+    monkeypatch.setenv("BK_TIME_CONFINEMENT", "30")
+    assert main(["mcc"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 16
+    assert all(line.startswith("FORMULA CircadianClock-PT-000001-UpperBounds-") for line in lines)
+    _check(folder, mcc.Outcome("UpperBounds", lines))
+    monkeypatch.setenv("BK_EXAMINATION", "LTLFireability")
+    assert main(["mcc"]) == 3
+    assert capsys.readouterr().out.strip() == "DO_NOT_COMPETE"
+
+
+def test_the_cli_json_and_bad_input(tmp_path, capsys):
+    folder = DATA / "RobotManipulation-PT-00002"
+    assert main(["mcc", str(folder), "--examination", "OneSafe", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["lines"] == ["FORMULA OneSafe FALSE TECHNIQUES INITIAL_MARKING"]
+    assert main(["mcc", str(tmp_path), "--examination", "OneSafe"]) == 2
+    assert "no model.pnml" in capsys.readouterr().err
+    assert main(["mcc", str(folder), "--examination", "Nonsense"]) == 2
+    assert "unknown examination 'Nonsense'" in capsys.readouterr().err
+    (tmp_path / "model.pnml").write_bytes((folder / "model.pnml").read_bytes())
+    (tmp_path / "UpperBounds.xml").write_text("<property-set><property><id>x</id>"
+                                              "<formula><place-bound><place>nope</place>"
+                                              "</place-bound></formula></property>"
+                                              "</property-set>")
+    assert main(["mcc", str(tmp_path), "--examination", "UpperBounds"]) == 2
+    err = capsys.readouterr().err
+    assert "UpperBounds.xml:1:" in err
+    assert "unknown place 'nope'" in err
