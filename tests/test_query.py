@@ -189,7 +189,8 @@ def test_bad_property_files_get_a_positioned_one_line_error(data, message):
     with pytest.raises(PropertyError) as err:
         parse_properties(data, TOKEN, source="p.xml")
     text = str(err.value)
-    assert text.startswith("p.xml:") and message in text, text
+    assert text.startswith("p.xml:"), text
+    assert message in text, text
     assert "\n" not in text
 
 

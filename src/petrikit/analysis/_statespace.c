@@ -113,7 +113,7 @@ static int get_ivec(PyObject *obj, ivec *v, const char *name) {
 
 typedef struct {
     int W;
-    Py_ssize_t n_trans;
+    Py_ssize_t n_trans, n_places;
     const int64_t *fword, *fshift, *fmax;
     const int64_t *in_ptr, *in_place, *in_w;
     const int64_t *up_ptr, *up_place, *up_val;
@@ -123,6 +123,8 @@ typedef struct {
 typedef struct {
     vec states, offsets, targets, labels, parents, via, dead;
     uint8_t *fired;
+    int64_t *hi, *lo;            /* per place: most and fewest tokens in a stored state */
+    long long best_total;        /* most tokens in one stored state */
     long long n_edges, overflow_place, expanded, max_states, progress_every;
     int status, keep_edges, keep_parents;
     PyObject *progress;
@@ -233,21 +235,76 @@ static inline int64_t overflows(const Net *n, const uint64_t *key, Py_ssize_t t)
     return -1;
 }
 
+/* Bound statistics of a newly stored state, kept as the exploration goes, so that
+   nobody has to unpack the states afterwards. */
+static inline void note_state(Run *r, const Net *n, const uint64_t *key) {
+    long long total = 0;
+    for (Py_ssize_t p = 0; p < n->n_places; ++p) {
+        int64_t c = (int64_t)((key[n->fword[p]] >> n->fshift[p]) & (uint64_t)n->fmax[p]);
+        total += c;
+        if (c > r->hi[p]) r->hi[p] = c;
+        if (c < r->lo[p]) r->lo[p] = c;
+    }
+    if (total > r->best_total) r->best_total = total;
+}
+
 /* ------------------------------------------------------------ one-word keys */
 
 #define NO_KEY 0xFFFFFFFFFFFFFFFFULL
 
+/* One-word keys compare fields in place: with the field's mask and the arc weight
+   shifted to its position, "count >= w" is one AND and one comparison, and
+   "count + d overflows" is one AND, one addition and one comparison. */
+typedef struct {
+    uint64_t *in_mask, *in_need, *up_mask, *up_add;
+} Packed;
+
+static int pack_arcs(const Net *n, Packed *k) {
+    int64_t n_in = n->in_ptr[n->n_trans], n_up = n->up_ptr[n->n_trans];
+    k->in_mask = malloc(sizeof(uint64_t) * (size_t)(n_in + 1));
+    k->in_need = malloc(sizeof(uint64_t) * (size_t)(n_in + 1));
+    k->up_mask = malloc(sizeof(uint64_t) * (size_t)(n_up + 1));
+    k->up_add = malloc(sizeof(uint64_t) * (size_t)(n_up + 1));
+    if (!k->in_mask || !k->in_need || !k->up_mask || !k->up_add) return -1;
+    for (int64_t a = 0; a < n_in; ++a) {
+        int64_t p = n->in_place[a];
+        k->in_mask[a] = (uint64_t)n->fmax[p] << n->fshift[p];
+        /* a weight beyond the field can never be met: it is kept as a need above the mask */
+        k->in_need[a] = (uint64_t)n->in_w[a] > (uint64_t)n->fmax[p]
+                            ? k->in_mask[a] + 1 : (uint64_t)n->in_w[a] << n->fshift[p];
+    }
+    for (int64_t a = 0; a < n_up; ++a) {
+        int64_t p = n->up_place[a];
+        k->up_mask[a] = (uint64_t)n->fmax[p] << n->fshift[p];
+        k->up_add[a] = (uint64_t)n->up_val[a] > (uint64_t)n->fmax[p]
+                           ? k->up_mask[a] + 1 : (uint64_t)n->up_val[a] << n->fshift[p];
+    }
+    return 0;
+}
+
+static void free_packed(Packed *k) {
+    free(k->in_mask); free(k->in_need); free(k->up_mask); free(k->up_add);
+}
+
 /* The successors of one packed state, their hashes, and a prefetch of each one's table
    slot; returns how many, or -1 after an overflow (the place is in *overflow). */
-static inline Py_ssize_t expand_one_word(const Net *n, uint64_t key, uint64_t *succ,
-                                         uint64_t *hv, Py_ssize_t *tr,
+static inline Py_ssize_t expand_one_word(const Net *n, const Packed *k, uint64_t key,
+                                         uint64_t *succ, uint64_t *hv, Py_ssize_t *tr,
                                          const unsigned char *table, size_t mask, size_t S,
                                          int64_t *overflow) {
     Py_ssize_t m = 0;
     for (Py_ssize_t t = 0; t < n->n_trans; ++t) {
-        if (!enabled_in(n, &key, t)) continue;
-        int64_t p = overflows(n, &key, t);
-        if (p >= 0) { *overflow = p; return -1; }
+        int64_t a = n->in_ptr[t], end = n->in_ptr[t + 1];
+        for (; a < end; ++a)
+            if ((key & k->in_mask[a]) < k->in_need[a]) break;
+        if (a < end) continue;
+        for (int64_t u = n->up_ptr[t]; u < n->up_ptr[t + 1]; ++u) {
+            uint64_t field = key & k->up_mask[u];
+            if (k->up_add[u] > k->up_mask[u] - field) {
+                *overflow = n->up_place[u];
+                return -1;
+            }
+        }
         succ[m] = key + n->delta[t];
         hv[m] = mix(succ[m]);
         tr[m] = t;
@@ -269,7 +326,11 @@ static void run_one_word(const Net *n, Run *r) {
     uint64_t *hv = malloc(sizeof(uint64_t) * 2 * T1);
     Py_ssize_t *tr = malloc(sizeof(Py_ssize_t) * 2 * T1);
     size_t next_report = (size_t)r->progress_every;
-    if (!table || !succ || !hv || !tr) { r->status = NOMEMORY; goto done; }
+    Packed pk = {NULL, NULL, NULL, NULL};
+    if (!table || !succ || !hv || !tr || pack_arcs(n, &pk) < 0) {
+        r->status = NOMEMORY;
+        goto done;
+    }
     for (size_t i = 0; i < size; ++i) *(uint64_t *)(table + i * S) = NO_KEY;
     {
         uint64_t k0 = AT(r->states, uint64_t, 0);
@@ -289,12 +350,12 @@ static void run_one_word(const Net *n, Run *r) {
             cb ^= 1;
             m = m_ready;
         } else {
-            m = expand_one_word(n, AT(r->states, uint64_t, s), succ + cb * T1, hv + cb * T1,
+            m = expand_one_word(n, &pk, AT(r->states, uint64_t, s), succ + cb * T1, hv + cb * T1,
                                 tr + cb * T1, table, mask, S, &ov);
         }
         if (m >= 0 && s + 1 < r->states.len) {
             int nb = cb ^ 1;
-            m_ready = expand_one_word(n, AT(r->states, uint64_t, s + 1), succ + nb * T1,
+            m_ready = expand_one_word(n, &pk, AT(r->states, uint64_t, s + 1), succ + nb * T1,
                                       hv + nb * T1, tr + nb * T1, table, mask, S, &ov);
             ready = m_ready >= 0 ? s + 1 : (size_t)-1;
             if (m_ready < 0) m = -1;
@@ -328,6 +389,7 @@ static void run_one_word(const Net *n, Run *r) {
                 size_t idx = r->states.len;
                 if (vec_reserve(&r->states, idx + 1) < 0) { r->status = NOMEMORY; goto done; }
                 AT(r->states, uint64_t, idx) = succ_c[i];
+                note_state(r, n, &succ_c[i]);
                 r->states.len = idx + 1;
                 *(uint64_t *)(table + h * S) = succ_c[i];
                 if (with_idx) *(uint32_t *)(table + h * S + 8) = (uint32_t)idx;
@@ -360,6 +422,7 @@ static void run_one_word(const Net *n, Run *r) {
     }
     r->expanded = (long long)s;
 done:
+    free_packed(&pk);
     free(table);
     free(succ);
     free(hv);
@@ -368,69 +431,117 @@ done:
 
 /* ------------------------------------------------------------ multi-word keys */
 
+/* Slots hold the whole key, and the state index after it when edges or parents are
+   kept, so a probe touches one slot and never the state array; the slots of all
+   successors of a state are prefetched before any is probed, as in the one-word case.
+   Every word of a key leaves its top bit free, so a first word of NO_KEY marks a free
+   slot. */
+#define EMPTY 0xFFFFFFFFu
+
+static inline uint32_t get_idx(const unsigned char *p) {
+    uint32_t x;
+    memcpy(&x, p, sizeof x);      /* slots of 8W + 4 bytes: the index may be unaligned */
+    return x;
+}
+
+static inline void set_idx(unsigned char *p, uint32_t x) { memcpy(p, &x, sizeof x); }
+
 static void run_general(const Net *n, Run *r) {
     const int W = n->W;
+    const int with_idx = r->keep_edges || r->keep_parents;
+    const size_t KB = sizeof(uint64_t) * (size_t)W;      /* key bytes */
+    const size_t S = KB + (with_idx ? 4 : 0);             /* slot: key [, index] */
+    const size_t T1 = (size_t)(n->n_trans + 1);
     size_t size = 1 << 12;
-    uint32_t *table = malloc(size * sizeof(uint32_t));
-    uint64_t *succ = malloc(sizeof(uint64_t) * (size_t)W);
+    unsigned char *table = malloc(size * S);
+    uint64_t *succ = malloc(KB * T1);
+    uint64_t *hv = malloc(sizeof(uint64_t) * T1);
+    Py_ssize_t *tr = malloc(sizeof(Py_ssize_t) * T1);
     size_t next_report = (size_t)r->progress_every;
     const size_t item = r->states.item;
-    if (!table || !succ) { r->status = NOMEMORY; goto done; }
-    memset(table, 0xFF, size * sizeof(uint32_t));
-    table[hash_key((const uint64_t *)r->states.data, W) & (size - 1)] = 0;
+#define SLOT_FREE(tb, h) (*(const uint64_t *)((tb) + (h) * S) == NO_KEY)
+#define CLEAR(tb, h) (*(uint64_t *)((tb) + (h) * S) = NO_KEY)
+    if (!table || !succ || !hv || !tr) { r->status = NOMEMORY; goto done; }
+    for (size_t i = 0; i < size; ++i) CLEAR(table, i);
+    {
+        size_t h = hash_key((const uint64_t *)r->states.data, W) & (size - 1);
+        memcpy(table + h * S, r->states.data, KB);
+        if (with_idx) set_idx(table + h * S + KB, 0);
+    }
     size_t s = 0;
     for (; s < r->states.len; ++s) {
         if (begin_state(r, s, &next_report)) break;
-        int any = 0;
+        const uint64_t *key = (const uint64_t *)(r->states.data + s * item);
+        size_t mask = size - 1;
+        Py_ssize_t m = 0;
         for (Py_ssize_t t = 0; t < n->n_trans; ++t) {
-            const uint64_t *key = (const uint64_t *)(r->states.data + s * item);
             if (!enabled_in(n, key, t)) continue;
-            any = 1;
             int64_t p = overflows(n, key, t);
             if (p >= 0) { r->overflow_place = p; r->status = OVERFLOW; goto done; }
-            for (int w = 0; w < W; ++w) succ[w] = key[w] + n->delta[t * W + w];
-            size_t mask = size - 1, h = hash_key(succ, W) & mask;
-            uint32_t found = 0xFFFFFFFFu;
-            while (table[h] != 0xFFFFFFFFu) {
-                if (memcmp(r->states.data + (size_t)table[h] * item, succ, item) == 0) {
-                    found = table[h];
+            uint64_t *out = succ + (size_t)m * (size_t)W;
+            for (int w = 0; w < W; ++w) out[w] = key[w] + n->delta[t * W + w];
+            hv[m] = hash_key(out, W);
+            tr[m] = t;
+            __builtin_prefetch(table + (hv[m] & mask) * S);
+            ++m;
+        }
+        if (m == 0 && vec_push_u32(&r->dead, (uint32_t)s) < 0) { r->status = NOMEMORY; break; }
+        for (Py_ssize_t i = 0; i < m; ++i) {
+            const uint64_t *cand = succ + (size_t)i * (size_t)W;
+            mask = size - 1;
+            size_t h = hv[i] & mask;
+            uint32_t found = EMPTY;
+            int hit = 0;
+            for (;;) {
+                if (SLOT_FREE(table, h)) break;
+                if (memcmp(table + h * S, cand, KB) == 0) {
+                    hit = 1;
+                    if (with_idx) found = get_idx(table + h * S + KB);
                     break;
                 }
                 h = (h + 1) & mask;
             }
-            if (found == 0xFFFFFFFFu) {
+            if (!hit) {
                 if ((long long)r->states.len >= r->max_states) { r->status = LIMIT; goto done; }
                 size_t idx = r->states.len;
                 if (vec_reserve(&r->states, idx + 1) < 0) { r->status = NOMEMORY; goto done; }
-                memcpy(r->states.data + idx * item, succ, item);
+                memcpy(r->states.data + idx * item, cand, item);
+                note_state(r, n, cand);
                 r->states.len = idx + 1;
-                table[h] = (uint32_t)idx;
+                memcpy(table + h * S, cand, KB);
+                if (with_idx) set_idx(table + h * S + KB, (uint32_t)idx);
                 found = (uint32_t)idx;
-                if (note_parent(r, s, t) < 0) { r->status = NOMEMORY; goto done; }
+                if (note_parent(r, s, tr[i]) < 0) { r->status = NOMEMORY; goto done; }
                 if (r->states.len * 10 > size * 7) {
                     size_t new_size = size * 2;
-                    uint32_t *nt = malloc(new_size * sizeof(uint32_t));
+                    unsigned char *nt = malloc(new_size * S);
                     if (!nt) { r->status = NOMEMORY; goto done; }
-                    memset(nt, 0xFF, new_size * sizeof(uint32_t));
-                    for (size_t i = 0; i < r->states.len; ++i) {
-                        size_t h2 = hash_key((const uint64_t *)(r->states.data + i * item), W) &
+                    for (size_t j = 0; j < new_size; ++j) CLEAR(nt, j);
+                    for (size_t j = 0; j < size; ++j) {
+                        if (SLOT_FREE(table, j)) continue;
+                        size_t h2 = hash_key((const uint64_t *)(table + j * S), W) &
                                     (new_size - 1);
-                        while (nt[h2] != 0xFFFFFFFFu) h2 = (h2 + 1) & (new_size - 1);
-                        nt[h2] = (uint32_t)i;
+                        while (!SLOT_FREE(nt, h2)) h2 = (h2 + 1) & (new_size - 1);
+                        memcpy(nt + h2 * S, table + j * S, S);
                     }
                     free(table);
                     table = nt;
                     size = new_size;
                 }
+                /* the state array may have moved: key must be re-read */
+                key = (const uint64_t *)(r->states.data + s * item);
             }
-            if (note_edge(r, found, t) < 0) { r->status = NOMEMORY; goto done; }
+            if (note_edge(r, found, tr[i]) < 0) { r->status = NOMEMORY; goto done; }
         }
-        if (!any && vec_push_u32(&r->dead, (uint32_t)s) < 0) { r->status = NOMEMORY; break; }
     }
+#undef SLOT_FREE
+#undef CLEAR
     r->expanded = (long long)s;
 done:
     free(table);
     free(succ);
+    free(hv);
+    free(tr);
 }
 
 /* ------------------------------------------------------------ entry point */
@@ -438,6 +549,7 @@ done:
 static void free_run(Run *r) {
     free(r->states.data); free(r->offsets.data); free(r->targets.data); free(r->labels.data);
     free(r->parents.data); free(r->via.data); free(r->dead.data); free(r->fired);
+    free(r->hi); free(r->lo);
 }
 
 static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
@@ -499,7 +611,7 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
         }
     }
     {
-        Net net = {n_words, v[4].len - 1, v[0].data, v[1].data, v[2].data, v[4].data,
+        Net net = {n_words, v[4].len - 1, v[0].len, v[0].data, v[1].data, v[2].data, v[4].data,
                    v[5].data, v[6].data, v[7].data, v[8].data, v[9].data,
                    (const uint64_t *)v[10].data};
         Run r;
@@ -521,6 +633,15 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
             goto release;
         }
         memcpy(r.states.data, v[3].data, r.states.item);
+        r.hi = calloc((size_t)(net.n_places > 0 ? net.n_places : 1), sizeof(int64_t));
+        r.lo = malloc(sizeof(int64_t) * (size_t)(net.n_places > 0 ? net.n_places : 1));
+        if (!r.hi || !r.lo) {
+            free_run(&r);
+            PyErr_NoMemory();
+            goto release;
+        }
+        for (Py_ssize_t p = 0; p < net.n_places; ++p) r.lo[p] = INT64_MAX;
+        note_state(&r, &net, (const uint64_t *)r.states.data);
         r.states.len = 1;
         if (keep_parents && (vec_push_u32(&r.parents, 0xFFFFFFFFu) < 0 ||
                              vec_push_u32(&r.via, 0xFFFFFFFFu) < 0)) {
@@ -564,16 +685,21 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
                                     : (free(r.parents.data), Py_NewRef(Py_None));
         PyObject *vi = keep_parents ? wrap(r.via.data, (Py_ssize_t)(r.via.len * 4))
                                     : (free(r.via.data), Py_NewRef(Py_None));
-        if (st && fi && de && of && ta && la && pa && vi)
-            result = Py_BuildValue("{s:i,s:L,s:L,s:L,s:L,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N}",
+        PyObject *hi = wrap(r.hi, (Py_ssize_t)(net.n_places * 8));
+        PyObject *lo = wrap(r.lo, (Py_ssize_t)(net.n_places * 8));
+        if (st && fi && de && of && ta && la && pa && vi && hi && lo)
+            result = Py_BuildValue("{s:i,s:L,s:L,s:L,s:L,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,"
+                                   "s:N,s:N,s:L}",
                                    "status", r.status, "states", (long long)r.states.len,
                                    "edges", r.n_edges, "expanded", r.expanded,
                                    "overflow_place", r.overflow_place, "keys", st, "fired", fi,
                                    "dead", de, "offsets", of, "targets", ta, "labels", la,
-                                   "parents", pa, "via", vi);
+                                   "parents", pa, "via", vi, "place_max", hi, "place_min", lo,
+                                   "max_total", r.best_total);
         else {
             Py_XDECREF(st); Py_XDECREF(fi); Py_XDECREF(de); Py_XDECREF(of);
             Py_XDECREF(ta); Py_XDECREF(la); Py_XDECREF(pa); Py_XDECREF(vi);
+            Py_XDECREF(hi); Py_XDECREF(lo);
         }
     }
 release:

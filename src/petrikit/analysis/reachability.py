@@ -128,6 +128,8 @@ class ReachabilityGraph:
     _parent_binding: list[Binding | None] | None = None
     engine: str = "packed C kernel"          # or "python" (colored nets, or no compiler)
     _stats: dict[str, int] = field(default_factory=dict)
+    _place_max: npt.NDArray[np.int64] | None = None    # kept by the kernel as it explores
+    _place_min: npt.NDArray[np.int64] | None = None
 
     # ------------------------------------------------------------ states
 
@@ -187,7 +189,10 @@ class ReachabilityGraph:
         if "max_place" in self._stats:
             return
         n_p = len(self.net.places)
-        if self._keys is not None and self._layout is not None and _statespace is not None:
+        if self._place_max is not None and self._place_min is not None:
+            best_place, least = self._place_max, self._place_min
+            best_total = self._stats.get("max_total", 0)
+        elif self._keys is not None and self._layout is not None and _statespace is not None:
             lay = self._layout
             hi, lo, best_total = _statespace.bound_stats(
                 keys=self._keys, n_words=lay.n_words, field_word=lay.word,
@@ -413,10 +418,8 @@ def _run_kernel(net: Net, widths: list[int], *, max_states: int, edges: bool, pa
 
 
 def _observed(layout: _Layout, out: dict[str, Any]) -> npt.NDArray[np.int64]:
-    hi, _, _ = _statespace.bound_stats(keys=out["keys"], n_words=layout.n_words,
-                                       field_word=layout.word, field_shift=layout.shift,
-                                       field_max=layout.maximum)
-    return np.frombuffer(hi, dtype=np.int64)
+    del layout
+    return np.frombuffer(out["place_max"], dtype=np.int64)
 
 
 def _widened(net: Net, widths: list[int], layout: _Layout, out: dict[str, Any]) -> list[int]:
@@ -497,6 +500,8 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
         return None if buf is None else np.frombuffer(buf, dtype=dtype)
 
     reason = _STATUS[int(out["status"])]
+    stats = {"max_place": int(np.frombuffer(out["place_max"], dtype=np.int64).max())
+             if len(net.places) else 0, "max_total": int(out["max_total"])}
     parents_arr = arr("parents", np.uint32)
     par = None
     if parents_arr is not None:
@@ -510,7 +515,9 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
         dead=np.frombuffer(out["dead"], dtype=np.uint32).astype(np.int64),
         offsets=arr("offsets", np.int64), targets=arr("targets", np.uint32),
         labels=arr("labels", np.uint32), parents=par, via=arr("via", np.uint32),
-        _keys=keys, _layout=layout)
+        _keys=keys, _layout=layout, _stats=stats,
+        _place_max=np.frombuffer(out["place_max"], dtype=np.int64),
+        _place_min=np.frombuffer(out["place_min"], dtype=np.int64))
 
 
 def _explore_objects(net: Net, *, max_states: int, edges: bool, parents: bool,
