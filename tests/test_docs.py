@@ -19,14 +19,18 @@ def _blocks(name: str) -> list[str]:
 
 @pytest.mark.parametrize("block", _blocks("dsl.md"), ids=lambda b: b.splitlines()[0][:40])
 def test_every_dsl_block_in_the_reference_parses(block):
+    from petrikit.analysis.query import net_queries
+
     net = parse_net(block)
     assert net.places
+    assert len(net_queries(net)) == len(net.queries)       # and every query in it parses
 
 
 def test_the_reference_has_a_block_per_construct():
     text = "\n".join(_blocks("dsl.md"))
     for construct in ("net ", "param ", "colorset ", "enum", "place ", "transition ", " when ",
-                      " after ", " on ", " priority ", " with ", "for ", "'", "++", '"'):
+                      " after ", " on ", " priority ", " with ", "for ", "'", "++", '"',
+                      "query "):
         assert construct in text, construct
 
 
