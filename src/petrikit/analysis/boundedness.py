@@ -208,7 +208,7 @@ def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
     methods: list[str] = []
     bound: list[int | None] = [None] * n
     how: list[str] = [""] * n
-    structural = structural_boundedness(net)
+    structural = structural_boundedness(net, budget)
     if structural.bounded and structural.bounds is not None:
         methods.append("structural boundedness (LP)")
         for p in range(n):

@@ -44,6 +44,7 @@ __all__ = ["EXAMINATIONS", "GLOBAL", "PROPERTY_FILES", "MCCError", "Outcome", "r
 PROPERTY_FILES = ("UpperBounds", "ReachabilityCardinality", "ReachabilityFireability")
 GLOBAL = ("ReachabilityDeadlock", "OneSafe", "StableMarking", "QuasiLiveness", "Liveness")
 EXAMINATIONS = ("StateSpace", *PROPERTY_FILES, *GLOBAL)
+SCC_SECONDS_PER_EDGE = 2e-7      # scipy's strongly connected components, measured generously
 NOT_HANDLED = ("CTLCardinality", "CTLFireability", "LTLCardinality", "LTLFireability")
 
 
@@ -209,7 +210,7 @@ def _stable(net: Net, budget: Budget) -> tuple[bool, tuple[str, ...]] | None:
                 continue
             weights = np.zeros(len(net.places))
             weights[p] = -1.0
-            low = linear_bound(net, weights)         # max of -M(p) = -(min of M(p))
+            low = linear_bound(net, weights, budget)  # max of -M(p) = -(min of M(p))
             if low is not None and -low == m0[p]:
                 return True, ("STATE_EQUATION",)
     graph = reachability_graph(net, edges=False, parents=False, budget=budget)
@@ -253,6 +254,9 @@ def _live(net: Net, budget: Budget) -> tuple[bool, tuple[str, ...]] | None:
     graph = reachability_graph(net, edges=True, parents=False, budget=budget)
     if not graph.complete:
         return None
+    left = budget.remaining()
+    if left is not None and left < graph.n_edges * SCC_SECONDS_PER_EDGE:
+        return None      # the components cannot be interrupted: do not start them late
     report = analyse(net, graph=graph)
     if report.live is None:
         return None

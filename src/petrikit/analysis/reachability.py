@@ -219,12 +219,14 @@ class ReachabilityGraph:
     def place_minima(self) -> npt.NDArray[np.int64]:
         """Per place, the fewest tokens it holds in an explored state."""
         self._bound_stats()
+        assert self._place_min is not None
         return self._place_min
 
     @property
     def place_maxima(self) -> npt.NDArray[np.int64]:
         """Per place, the most tokens it holds in an explored state."""
         self._bound_stats()
+        assert self._place_max is not None
         return self._place_max
 
     @property

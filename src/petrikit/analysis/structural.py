@@ -55,7 +55,13 @@ def _linprog() -> Any:
     return linprog
 
 
-def structural_boundedness(net: Net) -> StructuralResult:
+def lp_options(budget: Budget | None) -> dict[str, float]:
+    """HiGHS options that keep one solve inside what is left of ``budget``."""
+    left = None if budget is None else budget.remaining()
+    return {} if left is None else {"time_limit": max(left, 0.01)}
+
+
+def structural_boundedness(net: Net, budget: Budget | None = None) -> StructuralResult:
     """Look for ``y >= 1`` with ``y^T W <= 0`` (minimizing ``y^T M0`` for tight bounds)."""
     if not net.counts_exact:
         return StructuralResult(False)
@@ -71,7 +77,7 @@ def structural_boundedness(net: Net) -> StructuralResult:
         return StructuralResult(True, y1, tuple(_floor(total1) for _ in range(n_p)))
     c = m0 + 1e-6          # prefer small weights where M0 is empty, for tight bounds
     res = _linprog()(c, A_ub=w.T if n_t else None, b_ub=np.zeros(n_t) if n_t else None,
-                     bounds=[(1, None)] * n_p, method="highs")
+                     bounds=[(1, None)] * n_p, method="highs", options=lp_options(budget))
     if res.status != 0:
         return StructuralResult(False)
     y = np.asarray(res.x)
@@ -96,12 +102,12 @@ def state_equation_bounds(net: Net, *, places: list[int] | None = None,
     for p in missing:
         if budget is not None and budget.exhausted():
             break
-        known[p] = linear_bound(net, _unit(len(net.places), p))
+        known[p] = linear_bound(net, _unit(len(net.places), p), budget)
     if all(p in known for p in chosen):
         return [known[p] for p in chosen]
     # out of budget: the total token count bounds the places not reached
     if "total_bound" not in net._cache:
-        net._cache["total_bound"] = linear_bound(net, np.ones(len(net.places)))
+        net._cache["total_bound"] = linear_bound(net, np.ones(len(net.places)), budget)
     total: int | None = net._cache["total_bound"]
     return [known.get(p, total) for p in chosen]
 
@@ -117,7 +123,7 @@ def _floor(value: float) -> int:
     return math.floor(value + 1e-6 * max(1.0, abs(value)))
 
 
-def linear_bound(net: Net, weights: Any) -> int | None:
+def linear_bound(net: Net, weights: Any, budget: Budget | None = None) -> int | None:
     """The largest ``weights . M`` over the state equation, rounded down; None if unbounded.
 
     ``weights`` must be non-negative for the bound to mean "tokens"; any weights
@@ -130,7 +136,8 @@ def linear_bound(net: Net, weights: Any) -> int | None:
     n_t = w.shape[1]
     if n_t == 0:
         return _floor(base)
-    res = _linprog()(-(c @ w), A_ub=-w, b_ub=m0, bounds=[(0, None)] * n_t, method="highs")
+    res = _linprog()(-(c @ w), A_ub=-w, b_ub=m0, bounds=[(0, None)] * n_t, method="highs",
+                     options=lp_options(budget))
     if res.status == 0:
         return _floor(base - res.fun)
     return None          # unbounded (status 3) or numerical trouble: claim nothing

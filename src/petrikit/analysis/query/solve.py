@@ -414,7 +414,7 @@ class Solver:
         if key not in cache:
             weights = np.zeros(len(self.net.places))
             weights[list(places)] = 1.0
-            upper = linear_bound(self.net, weights)
+            upper = linear_bound(self.net, weights, self.budget)
             if upper is not None and not self.budget.exhausted():
                 better = _integer_bound(self.net, weights, self.budget)
                 if better is not None:
@@ -505,7 +505,10 @@ def _feasible(net: Net, clause: Clause, budget: Budget) -> bool:
         return all(sum(k * int(m0[p]) for p, k in coef.items()) <= bound
                    for coef, bound in clause)
     a, b = _system(net, clause)
-    res = linprog(np.zeros(n_t), A_ub=a, b_ub=b, bounds=[(0, None)] * n_t, method="highs")
+    from petrikit.analysis.structural import lp_options
+
+    res = linprog(np.zeros(n_t), A_ub=a, b_ub=b, bounds=[(0, None)] * n_t, method="highs",
+                  options=lp_options(budget))
     if res.status == 2:
         return False
     if res.status != 0:
