@@ -183,7 +183,6 @@ class Solver:
     seed: int = 0
     walk_steps: int = 200_000
     _graph: Any = None
-    _pumps: dict[int, Any] | None = None
 
     # -------------------------------------------------------- public
 
@@ -195,6 +194,12 @@ class Solver:
             if self.budget.exhausted():
                 break
             self._cheap(r)
+        # a bound the state equation cannot cap may be infinite: look for a pump before
+        # spending the budget on a state space that may have no end
+        uncapped = [r for r in results if r.value is None and r.kind == "bound" and
+                    (not self.net.counts_exact or self._bound_upper(r.query.places) is None)]
+        if uncapped and not self.budget.exhausted():
+            self._unbounded(uncapped)
         open_ = [r for r in results if r.value is None]
         if open_ and explore and not self.budget.exhausted():
             # a small breadth-first sample first: witnesses and attained bounds are
@@ -215,9 +220,6 @@ class Solver:
         open_ = [r for r in results if r.value is None and r.kind != "bound"]
         if open_ and not self.budget.exhausted():
             self._random_walk(open_)
-        for r in results:
-            if r.value is None and r.kind == "bound" and not self.budget.exhausted():
-                self._unbounded(r)
         spent = time.perf_counter() - started
         for r in results:
             r.seconds = spent
@@ -280,8 +282,8 @@ class Solver:
 
     def _state_equation_refutes(self, f: Formula) -> bool:
         clauses = _dnf(f, self.net)
-        if clauses is None:
-            return False
+        if clauses is None:         # too many clauses: one integer program with indicators
+            return _milp_refutes(self.net, f, self.budget)
         for clause in clauses:
             if self.budget.exhausted():
                 return False
@@ -423,18 +425,21 @@ class Solver:
         value: int | None = cache[key]
         return value
 
-    def _unbounded(self, r: QueryResult) -> None:
-        if self._pumps is None:
-            from petrikit.analysis.pumping import find_pumps
+    def _unbounded(self, results: list[QueryResult]) -> None:
+        """Bounds that a replayed pumping sequence proves infinite."""
+        from petrikit.analysis.pumping import find_pumps
 
-            self._pumps = find_pumps(self.net, budget=self.budget.slice(0.5))
-        for p in r.query.places:
-            w = self._pumps.get(p)
-            if w is not None:
-                r.value, r.techniques = INF, ("PUMPING_SEQUENCE",)
-                r.witness = [*w.prefix, *w.pump]
-                r.note = f"repeat [{' '.join(w.pump)}] after the prefix"
-                return
+        wanted = {p for r in results for p in r.query.places}
+        pumps = find_pumps(self.net, wanted=wanted, max_nodes=2_000_000,
+                           budget=self.budget.slice(0.3, at_most=20.0))
+        for r in results:
+            for p in r.query.places:
+                w = pumps.get(p)
+                if w is not None:
+                    r.value, r.techniques = INF, ("PUMPING_SEQUENCE",)
+                    r.witness = [*w.prefix, *w.pump]
+                    r.note = f"repeat [{' '.join(w.pump)}] after the prefix"
+                    break
 
 
 # ---------------------------------------------------------------- helpers
@@ -518,6 +523,124 @@ def _feasible(net: Net, clause: Clause, budget: Budget) -> bool:
     res = milp(np.zeros(n_t), constraints=[LinearConstraint(a, -np.inf, b)],
                integrality=np.ones(n_t), bounds=None, options={"time_limit": limit})
     return bool(res.status != 2)        # 2: proved infeasible
+
+
+# ---------------------------------------------------------------- indicator encoding
+
+Tree = tuple[Any, ...]      # ("and", [..]) | ("or", [..]) | ("row", coef, bound) | ("const", b)
+
+
+def _tree(f: Formula, net: Net) -> Tree:
+    """``f`` in negation normal form over rows ``coef . M <= bound``."""
+    if isinstance(f, Const):
+        return ("const", f.value)
+    if isinstance(f, Le):
+        return ("row", dict(f.expr.terms), -f.expr.constant)
+    if isinstance(f, Fireable):
+        return ("or", [("and", [("row", c, b) for c, b in _atoms_of_fireable(net, t)])
+                       for t in f.transitions])
+    if isinstance(f, Deadlock):
+        return _tree(Not(Fireable(tuple(range(len(net.transitions))))), net)
+    if isinstance(f, Not):
+        inner = f.item
+        if isinstance(inner, Fireable | Deadlock):
+            if isinstance(inner, Deadlock):
+                return _tree(Fireable(tuple(range(len(net.transitions)))), net)
+            return ("and", [("or", [("row", {p: -k for p, k in c.items()}, -b - 1)
+                                    for c, b in _atoms_of_fireable(net, t)])
+                            for t in inner.transitions])
+        return _tree(negate(inner), net)
+    if isinstance(f, And):
+        return ("and", [_tree(x, net) for x in f.items])
+    if isinstance(f, Or):
+        return ("or", [_tree(x, net) for x in f.items])
+    raise TypeError(f"not a state formula: {f!r}")
+
+
+def _milp_refutes(net: Net, f: Formula, budget: Budget, max_binaries: int = 20_000) -> bool:
+    """Is ``f`` infeasible with the integer state equation?  Disjunctions get one binary
+    per alternative; a row that a binary may switch off is relaxed by a big-M taken
+    from the places' state-equation bounds (so every place it reads must be bounded)."""
+    from scipy.optimize import Bounds, LinearConstraint, milp
+
+    from petrikit.analysis.structural import state_equation_bounds
+
+    n_t, n_p = len(net.transitions), len(net.places)
+    if n_t == 0:
+        return False
+    ub = state_equation_bounds(net, budget=budget)
+    w = net.incidence.astype(float)
+    m0 = net.initial_marking.counts.astype(float)
+    rows: list[tuple[npt.NDArray[np.float64], dict[int, float], float]] = []
+    n_bin = 0
+
+    def add(node: Tree, act: int | None) -> bool:
+        """Constrain ``node`` to hold when binary ``act`` is 1 (always when None)."""
+        nonlocal n_bin
+        kind = node[0]
+        if kind == "const":
+            if not node[1]:
+                if act is None:
+                    rows.append((np.zeros(n_t), {}, -1.0))          # 0 <= -1: infeasible
+                else:
+                    rows.append((np.zeros(n_t), {act: 1.0}, 0.0))   # b <= 0
+            return True
+        if kind == "and":
+            return all(add(child, act) for child in node[1])
+        if kind == "or":
+            kids = []
+            for child in node[1]:
+                n_bin += 1
+                if n_bin > max_binaries:
+                    return False
+                b = n_t + n_bin - 1
+                kids.append(b)
+                if not add(child, b):
+                    return False
+            # sum of the alternatives' binaries >= act (or >= 1)
+            coefs = dict.fromkeys(kids, -1.0)
+            if act is not None:
+                coefs[act] = 1.0
+            rows.append((np.zeros(n_t), coefs, 0.0 if act is not None else -1.0))
+            return True
+        coef, bound = node[1], float(node[2])
+        c = np.zeros(n_p)
+        for p, k in coef.items():
+            c[p] = k
+        lhs = c @ w
+        rhs = bound - float(c @ m0) + 0.5
+        if act is None:
+            rows.append((lhs, {}, rhs))
+            return True
+        top = 0.0
+        for p, k in coef.items():
+            if k > 0:
+                if ub[p] is None:
+                    return False                   # no big-M: the encoding is not sound
+                top += k * float(ub[p])
+        big = max(0.0, top - bound) + 1.0
+        rows.append((lhs, {act: big}, rhs + big))     # c.M <= bound + big * (1 - b)
+        return True
+
+    if not add(_tree(f, net), None):
+        return False
+    n_var = n_t + n_bin
+    a = np.zeros((len(rows) + n_p, n_var))
+    b = np.zeros(len(rows) + n_p)
+    for i, (lhs, extra, rhs) in enumerate(rows):
+        a[i, :n_t] = lhs
+        for j, k in extra.items():
+            a[i, j] = k
+        b[i] = rhs
+    a[len(rows):, :n_t] = -w                          # M >= 0
+    b[len(rows):] = m0 + 0.5
+    left = budget.remaining()
+    limit = 5.0 if left is None else max(0.05, min(5.0, left / 4))
+    upper = np.concatenate([np.full(n_t, np.inf), np.ones(n_bin)])
+    res = milp(np.zeros(n_var), constraints=[LinearConstraint(a, -np.inf, b)],
+               integrality=np.ones(n_var), bounds=Bounds(0, upper),
+               options={"time_limit": limit})
+    return bool(res.status == 2)
 
 
 def _integer_bound(net: Net, weights: Any, budget: Budget) -> int | None:
