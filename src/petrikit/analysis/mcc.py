@@ -143,6 +143,19 @@ def _state_space(net: Net, budget: Budget) -> Outcome:
     from petrikit.analysis.reachability import reachability_graph
 
     out = Outcome("StateSpace")
+    if net.is_plain:
+        from petrikit.analysis.pumping import find_pumps
+        from petrikit.analysis.structural import structural_boundedness
+
+        # an unbounded net has no finite state space: say so early, with the proof
+        if not structural_boundedness(net, budget).bounded:
+            pumps = find_pumps(net, budget=budget.slice(0.2, at_most=10.0), first=True)
+            if pumps:
+                w = next(iter(pumps.values()))
+                out.complete = False
+                out.note = (f"unbounded: place {w.place} grows by repeating "
+                            f"[{' '.join(w.pump)}] after [{' '.join(w.prefix)}]")
+                return out
     graph = reachability_graph(net, edges=False, parents=False, budget=budget)
     if not graph.complete:
         out.complete = False
