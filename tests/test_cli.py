@@ -223,7 +223,8 @@ def test_check_human_report(capsys):
     out = capsys.readouterr().out
     assert "state equation (LP), attained" in out
     assert "bounded: yes" in out
-    assert "deadlock-free: not decided" in out
+    assert "deadlock-free: yes" in out                 # the state equation rules them out
+    assert "live: not decided" in out
 
 
 def test_reach_json_and_dot(tmp_path, capsys):

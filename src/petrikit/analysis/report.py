@@ -8,7 +8,7 @@ layout is documented in ``docs/analysis.md``.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from petrikit.analysis.boundedness import BoundednessReport, boundedness
@@ -29,7 +29,7 @@ PROPERTIES = ("bounded", "safe", "deadlock_free", "quasi_live", "live", "reversi
 
 # an unbounded net's state space is infinite: look for deadlocks in this many states only
 UNBOUNDED_BUDGET = 1_000_000
-COLORED_UNBOUNDED_BUDGET = 50_000        # colored states are explored in Python
+COLORED_UNBOUNDED_BUDGET = 20_000        # colored states are explored in Python
 INVARIANT_SECONDS = 10.0
 
 
@@ -43,6 +43,7 @@ class CheckReport:
     seconds: float
     wanted: tuple[str, ...] = PROPERTIES
     stopped: str | None = None          # why the budget stopped a method, if it did
+    proved: dict[str, bool] = field(default_factory=dict)   # decided without the graph
 
     def properties(self) -> dict[str, bool | None]:
         b = self.behaviour
@@ -53,6 +54,8 @@ class CheckReport:
         if live is None and b is not None and (b.deadlocks or b.quasi_live is False) and \
                 len(self.net.transitions):
             live = False                # a deadlock, or a transition that never fires
+        if deadlock_free is None:
+            deadlock_free = self.proved.get("deadlock_free")
         values = {
             "bounded": self.bounds.bounded,
             "safe": self.bounds.safe,
@@ -96,7 +99,9 @@ class CheckReport:
         out["dead_transitions"] = b.dead_transitions if b and b.quasi_live is not None else None
         out["not_live"] = b.not_live if b and b.live is not None else None
         out["invariants"] = self.invariants
-        out["methods"] = self.bounds.methods
+        out["methods"] = self.bounds.methods + (
+            ["deadlock freedom: state equation (ILP)"] if self.proved.get("deadlock_free")
+            else [])
         out["seconds"] = round(self.seconds, 6)
         plain: dict[str, Any] = jsonable(out)
         return plain
@@ -148,6 +153,7 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
     full = wanted is None
     behavioural = {"deadlock_free", "quasi_live", "live", "reversible"} & set(chosen)
     graph: ReachabilityGraph | None = None
+    proved: dict[str, bool] = {}
     if net.is_plain:
         need_exact = full or "safe" in chosen
         bounds = boundedness(net, budget=budget, check_attained=need_exact, tight=need_exact)
@@ -173,13 +179,23 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
             budget=budget, max_nodes=20_000)
         if pumps:
             bounds = _with_pumps(bounds, pumps)
-        if behavioural or bounds.bounded is None or full:
+        explore = bool(behavioural) or bounds.bounded is None or full
+        if bounds.bounded is False:
+            # an infinite state space: a part of it can only show a deadlock, or every
+            # transition firing; the state equation may settle deadlocks without it
+            if "deadlock_free" in chosen and _no_deadlock(net, budget):
+                proved["deadlock_free"] = True
+            explore = explore and ("quasi_live" in chosen or "deadlock_free" not in proved)
+        if explore:
             cap = COLORED_UNBOUNDED_BUDGET if bounds.bounded is False else None
             graph = reachability_graph(net, max_states=cap, edges=True, parents=True,
                                        progress=progress, budget=budget)
             if graph.complete:
                 bounds = boundedness(net, graph=graph)
     behaviour = analyse(net, graph=graph) if graph is not None else None
+    if "deadlock_free" in chosen and "deadlock_free" not in proved and (
+            behaviour is None or behaviour.deadlock_free is None) and _no_deadlock(net, budget):
+        proved["deadlock_free"] = True      # none in what was explored, none at all
     # the minimal invariants can be exponentially many: a share of the time, 10 s at most
     invariants = _invariants(net, budget.slice(0.25, at_most=INVARIANT_SECONDS)) \
         if full and budget.exhausted() is None else (
@@ -189,7 +205,18 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
     if stopped is None and graph is not None and not graph.complete:
         stopped = graph.reason
     return CheckReport(net, bounds, behaviour, graph, invariants,
-                       time.perf_counter() - started, chosen, stopped)
+                       time.perf_counter() - started, chosen, stopped, proved)
+
+
+def _no_deadlock(net: Net, budget: Budget) -> bool:
+    """Does the state equation rule out every deadlock?"""
+    if budget.exhausted() is not None or not net.counts_exact:
+        return False
+    from petrikit.analysis.query import Solver
+    from petrikit.analysis.query.formula import Deadlock, Query
+
+    [dead] = Solver(net, budget.slice(0.5)).solve([Query("EF", Deadlock())], explore=False)
+    return dead.value is False
 
 
 def _with_pumps(bounds: BoundednessReport, pumps: dict[int, Any]) -> BoundednessReport:

@@ -257,9 +257,17 @@ class Solver:
             return
         # a colored transition may be disabled by its guard whatever the counts, so
         # enabling is linear (M >= pre) only in place/transition nets
-        linear = self.net.is_plain or not _uses_enabling(target)
+        linear = self.net.is_plain or not _uses_enabling(target) or self._oblivious()
         if self.net.counts_exact and linear and self._state_equation_refutes(target):
             self._decide(r, target, None, ("STATE_EQUATION",))
+
+    def _oblivious(self) -> bool:
+        """Colored, but enabled exactly when the counts allow (see pumping.value_oblivious)."""
+        from petrikit.analysis.pumping import value_oblivious
+
+        if "value_oblivious" not in self.net._cache:
+            self.net._cache["value_oblivious"] = value_oblivious(self.net)
+        return bool(self.net._cache["value_oblivious"])
 
     def _decide(self, r: QueryResult, target: Formula, witness: list[str] | None,
                 techniques: tuple[str, ...]) -> None:
