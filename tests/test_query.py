@@ -266,3 +266,16 @@ def test_check_answers_the_files_queries(tmp_path, capsys):
     assert main(["check", str(path), "--json", "--max-states", "100"]) == 3
     data = json.loads(capsys.readouterr().out)
     assert [(q["name"], q["value"]) for q in data["queries"]] == [("one", True), ("two", True)]
+
+
+def test_marked_traps_are_found_among_the_empty_places():
+    from petrikit.analysis.query.solve import _marked_trap_emptied
+
+    ring = parse_net("place p0 = 1\nplace p1\nplace p2\nplace z\ntransition a : p0 -> p1\n"
+                     "transition b : p1 -> p2\ntransition c : p2 -> p0\ntransition d : z -> z")
+    import numpy as np
+
+    assert _marked_trap_emptied(ring, np.array([0, 0, 0, 1])) == [0, 1, 2]
+    assert _marked_trap_emptied(ring, np.array([0, 1, 0, 0])) is None     # {p0, p2, z}: no
+    leak = parse_net("place p = 1\nplace q\ntransition t : p -> q\ntransition u : q ->")
+    assert _marked_trap_emptied(leak, np.array([0, 0])) is None           # u empties q

@@ -7,7 +7,8 @@ For ``EF φ`` (``AG φ`` is ``not EF not φ``), in this order:
    over linear constraints on the marking; every reachable marking satisfies
    ``M = M0 + W x`` with ``x`` a whole vector >= 0, so if no clause is
    feasible together with it (an LP, then the same with ``x`` integer through
-   scipy's ``milp``), no reachable marking satisfies φ: EF φ is FALSE;
+   scipy's ``milp``, refined by trap constraints), no reachable marking
+   satisfies φ: EF φ is FALSE;
 3. *explicit* (``EXPLICIT``): the state space, explored once for all the
    queries within the budget, is searched breadth first; the first marking
    satisfying φ gives TRUE with a shortest witness; a complete space with none
@@ -54,6 +55,7 @@ __all__ = ["QueryResult", "Solver"]
 
 MAX_CLAUSES = 256          # beyond this the DNF is not built (the LP step is skipped)
 SAMPLE_STATES = 1 << 16    # the breadth-first sample explored before the whole space
+MAX_TRAP_CUTS = 20         # trap constraints added to one integer state equation
 INF = math.inf
 
 
@@ -526,11 +528,49 @@ def _feasible(net: Net, clause: Clause, budget: Budget) -> bool:
         return False
     if res.status != 0:
         return True                     # unbounded or numerical trouble: claim nothing
-    left = budget.remaining()
-    limit = 2.0 if left is None else max(0.05, min(2.0, left / 4))
-    res = milp(np.zeros(n_t), constraints=[LinearConstraint(a, -np.inf, b)],
-               integrality=np.ones(n_t), bounds=None, options={"time_limit": limit})
-    return bool(res.status != 2)        # 2: proved infeasible
+    # the integer state equation, refined by traps: a trap (every transition that takes
+    # from it puts back into it) marked in M0 stays marked, so a solution that empties
+    # one is spurious, and "the trap holds a token" is added as a cut
+    w = net.incidence.astype(float)
+    m0 = net.initial_marking.counts
+    for _ in range(MAX_TRAP_CUTS + 1):
+        left = budget.remaining()
+        if left is not None and left <= 0.05:
+            return True
+        limit = 2.0 if left is None else max(0.05, min(2.0, left / 4))
+        res = milp(np.zeros(n_t), constraints=[LinearConstraint(a, -np.inf, b)],
+                   integrality=np.ones(n_t), bounds=None, options={"time_limit": limit})
+        if res.status == 2:
+            return False                # proved infeasible
+        if res.status != 0 or res.x is None:
+            return True
+        marking = m0 + np.rint(w @ np.rint(res.x)).astype(np.int64)
+        trap = _marked_trap_emptied(net, marking)
+        if trap is None:
+            return True
+        row = np.zeros(len(net.places))
+        row[trap] = -1.0                # -sum(M(trap)) <= -1, over x: -(row.W) x ...
+        a = np.vstack([a, (row @ w)[None, :]])
+        b = np.concatenate([b, [-1.0 - float(row @ m0) + 0.5]])
+    return True
+
+
+def _marked_trap_emptied(net: Net, marking: npt.NDArray[np.int64]) -> list[int] | None:
+    """The largest trap among the places ``marking`` leaves empty, if M0 marks it."""
+    pre, post = net.pre, net.post
+    empty = set(np.flatnonzero(marking == 0).tolist())
+    changed = True
+    while changed:
+        changed = False
+        for p in list(empty):
+            for t in np.flatnonzero(pre[p]).tolist():
+                if not any(post[q, t] for q in empty):
+                    empty.discard(p)
+                    changed = True
+                    break
+    if not empty or not any(net.initial_marking.counts[p] for p in empty):
+        return None
+    return sorted(empty)
 
 
 # ---------------------------------------------------------------- indicator encoding
