@@ -448,13 +448,23 @@ def _pilot_widths(net: Net, check_in: Callable[[int, int], bool]) -> list[int]:
     costs a restart with that field (and every full one) widened.
     """
     widths = [max(4, w) for w in _initial_widths(net, None)]
-    while True:
-        layout, out = _run_kernel(net, widths, max_states=_PILOT_STATES, edges=False,
-                                  parents=False, check_in=check_in)
-        if out["status"] != 2:
-            break
-        widths = _widened(net, widths, layout, out)
+    layout, out = _widening(net, widths, max_states=_PILOT_STATES, edges=False, parents=False,
+                            check_in=check_in)
     return [max(1, int(c).bit_length()) for c in _observed(layout, out).tolist()]
+
+
+def _widening(net: Net, widths: list[int], *, max_states: int, edges: bool, parents: bool,
+              check_in: Callable[[int, int], bool]) -> tuple[_Layout, dict[str, Any]]:
+    """Run the kernel, widening fields and starting again until no count overflows."""
+    while True:
+        layout, out = _run_kernel(net, widths, max_states=max_states, edges=edges,
+                                  parents=parents, check_in=check_in)
+        if out["status"] != 2:
+            return layout, out
+        widths = _widened(net, widths, layout, out)
+        if check_in(0, 0):                        # the budget may be spent by now
+            out["status"] = 6
+            return layout, out
 
 
 def _budget_reason(budget: Budget) -> Reason:
@@ -485,15 +495,8 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
         widths = _pilot_widths(net, check_in)
     else:
         widths = _initial_widths(net, bounds)
-    while True:
-        layout, out = _run_kernel(net, widths, max_states=max_states, edges=edges,
-                                  parents=parents, check_in=check_in)
-        if out["status"] != 2:
-            break
-        widths = _widened(net, widths, layout, out)
-        if check_in(0, 0):                        # the budget may be spent by now
-            out["status"] = 6
-            break
+    layout, out = _widening(net, widths, max_states=max_states, edges=edges, parents=parents,
+                            check_in=check_in)
     n = int(out["states"])
     keys = np.frombuffer(out["keys"], dtype=np.uint64).reshape(n, layout.n_words)
 
