@@ -186,3 +186,34 @@ def test_a_signal_still_prints_the_report(sig):
     assert data["stopped"] == sig.name
     assert data["bounded"] is True                     # the LP had proved it already
     assert data["state_space"]["complete"] is False
+
+
+def test_a_net_too_large_for_dense_matrices_still_gets_an_honest_report(tmp_path, capsys):
+    from petrikit.analysis._matrices import is_small
+    from petrikit.core.petri.net import NetBuilder
+    from petrikit.io.pnml import save_pnml
+
+    n = 2500        # 2,500 x 2,500: the sparse paths (dense would be 50 MB a matrix)
+    b = NetBuilder("bigring")
+    for i in range(n):
+        b.place(f"p{i}", tokens=1 if i % 3 == 0 else 0)
+    for i in range(n):
+        b.transition(f"t{i}")
+        b.arc(f"p{i}", f"t{i}")
+        b.arc(f"p{(i + 3) % n}", f"t{i}")
+        b.arc(f"t{i}", f"p{(i + 1) % n}")
+        b.arc(f"t{i}", f"p{(i + 4) % n}")
+    net = b.build()
+    assert not is_small(net)
+    path = tmp_path / "model.pnml"
+    save_pnml(net, path)
+    started = time.monotonic()
+    code = main(["check", str(path), "--json", "--timeout", "3"])
+    assert time.monotonic() - started < 15
+    data = json.loads(capsys.readouterr().out)
+    assert code == 3
+    assert data["bounded"] is True                # y = 1: no transition adds tokens
+    assert data["invariants"]["note"].startswith("not computed")
+    assert main(["query", str(path), "EF p1 >= 1", "AG p0 + p1 <= 9999"]) in (0, 3)
+    out = capsys.readouterr().out
+    assert "EF p1 >= 1: TRUE" in out

@@ -40,6 +40,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from petrikit.analysis._matrices import steps
 from petrikit.analysis.budget import Budget
 from petrikit.analysis.coverability import OMEGA, minimal_coverability_set
 from petrikit.analysis.pumping import Witness, find_pumps
@@ -140,8 +141,7 @@ def _attained_places(net: Net, bound: list[int | None], budget: Budget | None,
 
 def _attained(net: Net, place: int, target: int, budget: int = 20_000) -> bool:
     """Best-first search for a reachable marking with ``target`` tokens in ``place``."""
-    pre = net.pre.T
-    inc = net.incidence.T
+    st = steps(net)
     m0 = net.initial_marking.counts.astype(np.int64)
     if m0[place] >= target:
         return True
@@ -151,8 +151,8 @@ def _attained(net: Net, place: int, target: int, budget: int = 20_000) -> bool:
     while heap and len(seen) < budget:
         _, _, key = heapq.heappop(heap)
         m = np.frombuffer(key, dtype=np.int64)
-        for t in np.flatnonzero((m >= pre).all(axis=1)):
-            m2 = m + inc[t]
+        for t in np.flatnonzero(st.enabled(m)).tolist():
+            m2 = st.fire(m, t)
             if m2[place] >= target:
                 return True
             k2 = m2.tobytes()

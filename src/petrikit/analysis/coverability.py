@@ -199,7 +199,9 @@ def _conservative(net: Net) -> bool:
     """Is there y >= 1 with y^T W = 0 (every transition keeps a positive weighted sum)?"""
     from scipy.optimize import linprog
 
-    w = net.incidence.astype(float)
+    from petrikit.analysis._matrices import incidence
+
+    w = incidence(net)
     n_p, n_t = w.shape
     if n_t == 0:
         return True
@@ -216,6 +218,12 @@ def minimal_coverability_set(net: Net, *, max_nodes: int = 2_000_000,
     """
     _check(net)
     started = time.perf_counter()
+    from petrikit.analysis._matrices import is_small
+
+    if not is_small(net):   # the construction compares dense markings: not for nets this size
+        return CoverabilitySet(net, np.zeros((0, len(net.places)), dtype=np.int64),
+                               "minimal coverability set (not tried: net too large)",
+                               time.perf_counter() - started, False, 0)
     if _conservative(net):
         from petrikit.analysis.reachability import reachability_graph
 

@@ -205,11 +205,12 @@ def _one_safe(net: Net, budget: Budget) -> tuple[bool, tuple[str, ...]] | None:
 
 
 def _stable(net: Net, budget: Budget) -> tuple[bool, tuple[str, ...]] | None:
+    from petrikit.analysis._matrices import steps
     from petrikit.analysis.reachability import reachability_graph
 
-    inc = net.incidence
     # a place no transition changes keeps its tokens (self-loops only)
-    if len(net.places) and net.is_plain and (~inc.any(axis=1)).any():
+    changed = set(steps(net).change_place.tolist())
+    if len(net.places) and net.is_plain and len(changed) < len(net.places):
         return True, ("TOPOLOGICAL",)
     if net.counts_exact and len(net.places) <= 2_000:
         from petrikit.analysis.structural import linear_bound, state_equation_bounds

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from petrikit.analysis._matrices import is_small, steps
 from petrikit.analysis.budget import Budget
 from petrikit.core.petri.net import Net
 from petrikit.core.petri.semantics import fire_sequence
@@ -169,13 +170,15 @@ def find_pumps(net: Net, *, wanted: set[int] | None = None, budget: Budget | Non
 
 def _needs(net: Net, pump: list[str]) -> I64:
     """The least marking that enables the whole sequence ``pump``."""
-    pre, inc = net.pre.T, net.incidence.T
-    need = np.zeros(len(net.places), dtype=np.int64)
-    change = np.zeros(len(net.places), dtype=np.int64)
+    st = steps(net)
+    n_p = len(net.places)
+    need = np.zeros(n_p, dtype=np.int64)
+    change = np.zeros(n_p, dtype=np.int64)
     for name in pump:
         t = net.transition_index(name)
-        need = np.maximum(need, pre[t] - change)
-        change = change + inc[t]
+        places, weights = st.inputs(t)
+        need[places] = np.maximum(need[places], weights - change[places])
+        change = change + st.change(t, n_p)
     return need
 
 
@@ -220,66 +223,81 @@ def _witness(net: Net, p: int, prefix: list[str], pump: list[str]) -> Witness:
                    {q: int(v) for q, v in zip(names, end.counts.tolist(), strict=True) if v})
 
 
+class _Path:
+    """The markings along the current path, in one matrix that grows by doubling."""
+
+    def __init__(self, m0: I64) -> None:
+        self.rows = np.empty((64, len(m0)), dtype=np.int64)
+        self.rows[0] = m0
+        self.size = 1
+
+    def append(self, m: I64) -> None:
+        if self.size == len(self.rows):
+            self.rows = np.concatenate([self.rows, np.empty_like(self.rows)])
+        self.rows[self.size] = m
+        self.size += 1
+
+    def pop(self) -> None:
+        self.size -= 1
+
+
 def _depth_first(net: Net, targets: set[int], budget: Budget | None, max_nodes: int,
                  max_depth: int, first: bool = False) -> dict[int, Witness]:
-    n_p = len(net.places)
-    pre = np.ascontiguousarray(net.pre.T)
-    inc = np.ascontiguousarray(net.incidence.T)
+    st = steps(net)
     names, places = net.transition_names, net.place_names
     # try the transitions that add the most tokens first: pumps are found sooner
-    order = np.argsort(-inc.sum(axis=1), kind="stable")
-    pre_o, inc_o = pre[order], inc[order]
+    order = np.argsort(-st.gains(), kind="stable")
+    window = _WINDOW if is_small(net) else 16   # comparisons cost window x places
     m0 = net.initial_marking.counts.astype(np.int64)
-    path = np.empty((max_depth + 1, n_p), dtype=np.int64)
-    path[0] = m0
-    via: list[int] = []                          # transition index fired at each depth
-    choices: list[npt.NDArray[np.intp]] = []     # the untried transitions at each depth
+    path = _Path(m0)
+    via: list[int] = []                          # transition fired at each depth
+    choices: list[npt.NDArray[np.int64]] = []    # the untried transitions at each depth
     seen = {m0.tobytes()}
     found: dict[int, Witness] = {}
     nodes = 1
-    choices.append(np.flatnonzero((m0 >= pre_o).all(axis=1)))
+    choices.append(order[st.enabled(m0)[order]])
     while choices and nodes < max_nodes and not targets <= set(found) and \
             not (first and found):
-        if budget is not None and nodes % 512 == 0 and budget.exhausted():
+        if budget is not None and nodes % 256 == 0 and budget.exhausted():
             break
         depth = len(choices) - 1
         if not len(choices[-1]) or depth >= max_depth:
-            choices.pop()
+            choices.pop()              # path, choices and via grow and shrink together
+            path.pop()
             if via:
                 via.pop()
             continue
-        k, choices[-1] = int(choices[-1][0]), choices[-1][1:]
-        m = path[depth] + inc_o[k]
+        t, choices[-1] = int(choices[-1][0]), choices[-1][1:]
+        m = st.fire(path.rows[depth], t)
         key = m.tobytes()
         if key in seen:
             continue
         seen.add(key)
         nodes += 1
-        # the last WINDOW markings of the path: pumps are short, and comparing with the
+        # the last markings of the path only: pumps are short, and comparing with the
         # whole of a deep path would make each step cost its depth
-        low = max(0, depth + 1 - _WINDOW)
-        below = path[low: depth + 1]
-        covered = np.flatnonzero((below <= m).all(axis=1)) + low
-        below = path
+        low = max(0, depth + 1 - window)
+        below = path.rows[low: depth + 1]
+        covered = np.flatnonzero((below <= m).all(axis=1))
         # the latest ancestor that m covers gives the shortest pump
-        for a in reversed(covered.tolist()):
-            gain = {int(p) for p in np.flatnonzero(m > below[a])} & targets
+        for i in reversed(covered.tolist()):
+            a = low + i
+            gain = {int(p) for p in np.flatnonzero(m > below[i])} & targets
             if not gain or gain <= set(found):
                 continue
-            seq = [names[int(order[t])] for t in [*via, k]]
+            seq = [names[x] for x in [*via, t]]
             prefix, pump = seq[:a], seq[a:]
             grown = replay_pump(net, prefix, pump)
             if grown is None:  # pragma: no cover - the path is a real firing sequence
                 continue
-            before = dict(zip(places, below[a].tolist(), strict=True))
+            before = dict(zip(places, below[i].tolist(), strict=True))
             after = dict(zip(places, m.tolist(), strict=True))
             for p in sorted(grown & targets):
                 found.setdefault(p, Witness(places[p], prefix, pump,
                                             {q: v for q, v in before.items() if v},
                                             {q: v for q, v in after.items() if v}))
             break
-        path[depth + 1] = m
-        via.append(k)
-        choices.append(np.flatnonzero((m >= pre_o).all(axis=1)))
+        path.append(m)
+        via.append(t)
+        choices.append(order[st.enabled(m)[order]])
     return found
-

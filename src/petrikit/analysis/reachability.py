@@ -413,10 +413,17 @@ def _run_kernel(net: Net, widths: list[int], *, max_states: int, edges: bool, pa
         n_words=layout.n_words, field_word=layout.word, field_shift=layout.shift,
         field_max=layout.maximum, initial=initial, max_states=max_states,
         keep_edges=edges, keep_parents=parents,
-        progress=check_in, progress_every=_CHECK_EVERY, **tables)
+        progress=check_in, progress_every=_check_every(net), **tables)
     if out["status"] == 4:  # pragma: no cover - the kernel raises MemoryError instead
         raise MemoryError("state space exploration ran out of memory")
     return layout, out
+
+
+def _check_every(net: Net) -> int:
+    """States between two check-ins: about four million arc tests, at most 8,192 states,
+    so that a large net still looks at its budget many times a second."""
+    work = len(net.arcs) + len(net.transitions) + 1
+    return max(1, min(_CHECK_EVERY, (1 << 22) // work))
 
 
 def _observed(layout: _Layout, out: dict[str, Any]) -> npt.NDArray[np.int64]:

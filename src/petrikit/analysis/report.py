@@ -115,9 +115,13 @@ def state_space_summary(graph: ReachabilityGraph) -> dict[str, Any]:
 
 
 def _invariants(net: Net, budget: Budget | None) -> dict[str, Any]:
+    from petrikit.analysis._matrices import is_small
+
     none: dict[str, Any] = {"p": None, "t": None, "p_covered": None, "t_covered": None}
     if not net.counts_exact:
         return none
+    if not is_small(net):
+        return {**none, "note": "not computed: the net is too large for exact elimination"}
     try:
         ps = p_invariants(net, budget=budget)
         ts = t_invariants(net, budget=budget)

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from petrikit.analysis._matrices import incidence, steps
 from petrikit.analysis.budget import Budget
 from petrikit.core.petri.net import Net
 
@@ -65,17 +66,17 @@ def structural_boundedness(net: Net, budget: Budget | None = None) -> Structural
     """Look for ``y >= 1`` with ``y^T W <= 0`` (minimizing ``y^T M0`` for tight bounds)."""
     if not net.counts_exact:
         return StructuralResult(False)
-    w = net.incidence.astype(float)
-    n_p, n_t = w.shape
+    n_p, n_t = len(net.places), len(net.transitions)
     if n_p == 0:
         return StructuralResult(True, np.zeros(0), ())
     m0 = net.initial_marking.counts.astype(float)
-    if n_t and (w.sum(axis=0) <= 0).all():
+    if n_t and (steps(net).gains() <= 0).all():
         # y = 1 already works (no transition adds tokens): no LP, and no scipy import
         y1 = np.ones(n_p)
         total1 = float(m0.sum())
         return StructuralResult(True, y1, tuple(_floor(total1) for _ in range(n_p)))
     c = m0 + 1e-6          # prefer small weights where M0 is empty, for tight bounds
+    w = incidence(net)
     res = _linprog()(c, A_ub=w.T if n_t else None, b_ub=np.zeros(n_t) if n_t else None,
                      bounds=[(1, None)] * n_p, method="highs", options=lp_options(budget))
     if res.status != 0:
@@ -129,14 +130,14 @@ def linear_bound(net: Net, weights: Any, budget: Budget | None = None) -> int | 
     ``weights`` must be non-negative for the bound to mean "tokens"; any weights
     give a sound upper bound of the weighted sum over the reachable markings.
     """
-    w = net.incidence.astype(float)
     m0 = net.initial_marking.counts.astype(float)
     c = np.asarray(weights, dtype=float)
     base = float(c @ m0)
-    n_t = w.shape[1]
+    n_t = len(net.transitions)
     if n_t == 0:
         return _floor(base)
-    res = _linprog()(-(c @ w), A_ub=-w, b_ub=m0, bounds=[(0, None)] * n_t, method="highs",
+    w = incidence(net)
+    res = _linprog()(-(w.T @ c), A_ub=-w, b_ub=m0, bounds=[(0, None)] * n_t, method="highs",
                      options=lp_options(budget))
     if res.status == 0:
         return _floor(base - res.fun)

@@ -152,8 +152,10 @@ def places_of(f: Formula, net: Net) -> set[int]:
     if isinstance(f, Le):
         return {p for p, _ in f.expr.terms}
     if isinstance(f, Fireable):
-        pre = net.pre
-        return {int(p) for t in f.transitions for p in np.flatnonzero(pre[:, t])}
+        from petrikit.analysis._matrices import steps
+
+        st = steps(net)
+        return {int(p) for t in f.transitions for p in st.inputs(t)[0]}
     if isinstance(f, Deadlock):
         return set(range(len(net.places)))
     if isinstance(f, Not):
@@ -181,12 +183,15 @@ def evaluate(f: Formula, net: Net, columns: Callable[[int], npt.NDArray[np.int64
             cache[p] = columns(p)
         return cache[p]
 
-    pre = net.pre
+    from petrikit.analysis._matrices import steps
+
+    st = steps(net)
 
     def by_counts(t: int) -> npt.NDArray[np.bool_]:
         ok = np.ones(n, dtype=bool)
-        for p in np.flatnonzero(pre[:, t]).tolist():
-            ok &= col(p) >= pre[p, t]
+        places, weights = st.inputs(t)
+        for p, w in zip(places.tolist(), weights.tolist(), strict=True):
+            ok &= col(p) >= w
         return ok
 
     if enabled is None:

@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from petrikit.analysis._matrices import incidence, steps
 from petrikit.analysis.budget import Budget
 from petrikit.analysis.query.formula import (
     And,
@@ -114,8 +115,9 @@ Clause = list[tuple[dict[int, int], int]]      # rows "coef . M <= bound"
 
 def _atoms_of_fireable(net: Net, t: int) -> list[tuple[dict[int, int], int]]:
     """``t`` enabled, as constraints ``-M(p) <= -w`` for each input place."""
-    pre = net.pre
-    return [({int(p): -1}, -int(pre[p, t])) for p in np.flatnonzero(pre[:, t])]
+    places, weights = steps(net).inputs(t)
+    return [({int(p): -1}, -int(w)) for p, w in zip(places.tolist(), weights.tolist(),
+                                                   strict=True)]
 
 
 def _dnf(f: Formula, net: Net) -> list[Clause] | None:
@@ -373,8 +375,7 @@ class Solver:
         if not self.net.is_plain:
             return
         net = self.net
-        pre = np.ascontiguousarray(net.pre.T)
-        inc = np.ascontiguousarray(net.incidence.T)
+        st = steps(net)
         names = net.transition_names
         rng = np.random.default_rng(self.seed)
         targets = {id(r): (r.query.formula if r.kind == "EF" else negate(r.query.formula))
@@ -389,10 +390,10 @@ class Solver:
             rows = [m]
             dead = False
             while not dead and len(trace) < 4096 and pending:
-                enabled = np.flatnonzero((m >= pre).all(axis=1))
+                enabled = np.flatnonzero(st.enabled(m))
                 if len(enabled):
                     t = int(enabled[rng.integers(len(enabled))])
-                    m = m + inc[t]
+                    m = st.fire(m, t)
                     trace.append(t)
                     rows.append(m)
                 else:
@@ -497,7 +498,9 @@ def _system(net: Net, clause: Clause) -> tuple[Any, Any]:
     """Rows ``A x <= b`` over the firing counts x for ``M >= 0`` and the clause's rows,
     each relaxed by 1/2: the data are whole numbers, so the whole solutions are the
     same, and a solver's rounding cannot turn a feasible system infeasible."""
-    w = net.incidence.astype(float)
+    import scipy.sparse as sp
+
+    w = incidence(net)
     m0 = net.initial_marking.counts.astype(float)
     rows = [-w]
     rhs = [m0 + 0.5]
@@ -505,9 +508,9 @@ def _system(net: Net, clause: Clause) -> tuple[Any, Any]:
         c = np.zeros(len(net.places))
         for p, k in coef.items():
             c[p] = k
-        rows.append((c @ w)[None, :])
+        rows.append(sp.csr_array((w.T @ c)[None, :]))
         rhs.append(np.array([bound - c @ m0 + 0.5]))
-    return np.vstack(rows), np.concatenate(rhs)
+    return sp.vstack(rows, format="csr"), np.concatenate(rhs)
 
 
 def _feasible(net: Net, clause: Clause, budget: Budget) -> bool:
@@ -531,7 +534,9 @@ def _feasible(net: Net, clause: Clause, budget: Budget) -> bool:
     # the integer state equation, refined by traps: a trap (every transition that takes
     # from it puts back into it) marked in M0 stays marked, so a solution that empties
     # one is spurious, and "the trap holds a token" is added as a cut
-    w = net.incidence.astype(float)
+    import scipy.sparse as sp
+
+    w = incidence(net)
     m0 = net.initial_marking.counts
     for _ in range(MAX_TRAP_CUTS + 1):
         left = budget.remaining()
@@ -549,22 +554,38 @@ def _feasible(net: Net, clause: Clause, budget: Budget) -> bool:
         if trap is None:
             return True
         row = np.zeros(len(net.places))
-        row[trap] = -1.0                # -sum(M(trap)) <= -1, over x: -(row.W) x ...
-        a = np.vstack([a, (row @ w)[None, :]])
+        row[trap] = -1.0                # -sum(M(trap)) <= -1, written over x
+        a = sp.vstack([a, sp.csr_array((w.T @ row)[None, :])], format="csr")
         b = np.concatenate([b, [-1.0 - float(row @ m0) + 0.5]])
     return True
 
 
+def _trap_tables(net: Net) -> tuple[list[list[int]], list[set[int]]]:
+    """Per place the transitions that take from it; per transition its output places."""
+    if "trap_tables" not in net._cache:
+        consumers: list[list[int]] = [[] for _ in net.places]
+        outputs: list[set[int]] = [set() for _ in net.transitions]
+        for a in net.arcs:
+            p, t = net._place_index[a.place], net._transition_index[a.transition]
+            if a.kind == "input":
+                consumers[p].append(t)
+            else:
+                outputs[t].add(p)
+        net._cache["trap_tables"] = (consumers, outputs)
+    tables: tuple[list[list[int]], list[set[int]]] = net._cache["trap_tables"]
+    return tables
+
+
 def _marked_trap_emptied(net: Net, marking: npt.NDArray[np.int64]) -> list[int] | None:
     """The largest trap among the places ``marking`` leaves empty, if M0 marks it."""
-    pre, post = net.pre, net.post
+    consumers, outputs = _trap_tables(net)
     empty = set(np.flatnonzero(marking == 0).tolist())
     changed = True
     while changed:
         changed = False
         for p in list(empty):
-            for t in np.flatnonzero(pre[p]).tolist():
-                if not any(post[q, t] for q in empty):
+            for t in consumers[p]:
+                if outputs[t].isdisjoint(empty):     # t takes from p and gives nothing back
                     empty.discard(p)
                     changed = True
                     break
@@ -617,7 +638,7 @@ def _milp_refutes(net: Net, f: Formula, budget: Budget, max_binaries: int = 20_0
     if n_t == 0:
         return False
     ub = state_equation_bounds(net, budget=budget)
-    w = net.incidence.astype(float)
+    w = incidence(net)
     m0 = net.initial_marking.counts.astype(float)
     rows: list[tuple[npt.NDArray[np.float64], dict[int, float], float]] = []
     n_bin = 0
@@ -655,7 +676,7 @@ def _milp_refutes(net: Net, f: Formula, budget: Budget, max_binaries: int = 20_0
         c = np.zeros(n_p)
         for p, k in coef.items():
             c[p] = k
-        lhs = c @ w
+        lhs = w.T @ c
         rhs = bound - float(c @ m0) + 0.5
         if act is None:
             rows.append((lhs, {}, rhs))
@@ -672,16 +693,20 @@ def _milp_refutes(net: Net, f: Formula, budget: Budget, max_binaries: int = 20_0
 
     if not add(_tree(f, net), None):
         return False
+    import scipy.sparse as sp
+
     n_var = n_t + n_bin
-    a = np.zeros((len(rows) + n_p, n_var))
-    b = np.zeros(len(rows) + n_p)
+    top = np.zeros((len(rows), n_var))
+    b_top = np.zeros(len(rows))
     for i, (lhs, extra, rhs) in enumerate(rows):
-        a[i, :n_t] = lhs
+        top[i, :n_t] = lhs
         for j, k in extra.items():
-            a[i, j] = k
-        b[i] = rhs
-    a[len(rows):, :n_t] = -w                          # M >= 0
-    b[len(rows):] = m0 + 0.5
+            top[i, j] = k
+        b_top[i] = rhs
+    # M >= 0 for every place, the binaries not involved
+    nonneg = sp.hstack([-w, sp.csr_array((n_p, n_bin))], format="csr")
+    a = sp.vstack([sp.csr_array(top), nonneg], format="csr")
+    b = np.concatenate([b_top, m0 + 0.5])
     left = budget.remaining()
     limit = 5.0 if left is None else max(0.05, min(5.0, left / 4))
     upper = np.concatenate([np.full(n_t, np.inf), np.ones(n_bin)])
@@ -698,11 +723,11 @@ def _integer_bound(net: Net, weights: Any, budget: Budget) -> int | None:
     n_t = len(net.transitions)
     if n_t == 0:
         return None
-    w = net.incidence.astype(float)
+    w = incidence(net)
     m0 = net.initial_marking.counts.astype(float)
     left = budget.remaining()
     limit = 2.0 if left is None else max(0.05, min(2.0, left / 8))
-    res = milp(-(weights @ w), constraints=[LinearConstraint(-w, -np.inf, m0 + 0.5)],
+    res = milp(-(w.T @ weights), constraints=[LinearConstraint(-w, -np.inf, m0 + 0.5)],
                integrality=np.ones(n_t), bounds=Bounds(0, np.inf),
                options={"time_limit": limit})
     if res.status != 0 or res.fun is None:

@@ -1,0 +1,143 @@
+"""The net's matrices in the form each analysis can afford.
+
+Dense ``places x transitions`` matrices are fastest for small nets and
+impossible for large ones (a 20,000-place net would need 3 GB each).  These
+helpers give sparse forms, built once per net from its arcs and kept in the
+net's cache:
+
+- :func:`incidence` as a scipy CSR matrix (floats, for the LPs);
+- :class:`Steps`: per transition its input places and weights and its net
+  change, for enabling tests and firing one marking at a time in O(arcs).
+
+Token counts are read off arc weights, which is exact for place/transition
+nets and for colored nets whose arcs move fixed numbers of tokens
+(``Net.counts_exact``); the analyses that use them check that first.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from petrikit.core.petri.net import Net
+
+__all__ = ["DENSE_LIMIT", "Steps", "incidence", "is_small", "steps"]
+
+I64 = npt.NDArray[np.int64]
+DENSE_LIMIT = 4_000_000       # places x transitions below which dense matrices are used
+
+
+def is_small(net: Net) -> bool:
+    """Can the dense matrices be made and scanned cheaply?"""
+    return len(net.places) * len(net.transitions) <= DENSE_LIMIT
+
+
+def _arcs(net: Net, kind: str) -> tuple[I64, I64, I64]:
+    rows, cols, vals = [], [], []
+    p_index, t_index = net._place_index, net._transition_index
+    for a in net.arcs:
+        if a.kind == kind:
+            rows.append(p_index[a.place])
+            cols.append(t_index[a.transition])
+            vals.append(a.weight)
+    return (np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64),
+            np.array(vals, dtype=np.int64))
+
+
+def incidence(net: Net) -> Any:
+    """W = W+ - W- as a scipy CSR matrix of floats (places x transitions)."""
+    if "incidence_csr" not in net._cache:
+        import scipy.sparse as sp
+
+        shape = (len(net.places), len(net.transitions))
+        r_in, c_in, v_in = _arcs(net, "input")
+        r_out, c_out, v_out = _arcs(net, "output")
+        w = sp.csr_array((np.concatenate([-v_in, v_out]).astype(float),
+                          (np.concatenate([r_in, r_out]), np.concatenate([c_in, c_out]))),
+                         shape=shape)
+        w.sum_duplicates()
+        w.eliminate_zeros()
+        net._cache["incidence_csr"] = w
+    return net._cache["incidence_csr"]
+
+
+@dataclass(frozen=True)
+class Steps:
+    """Inputs and changes of every transition, in compressed rows."""
+
+    n_transitions: int
+    in_ptr: I64
+    in_place: I64
+    in_weight: I64
+    in_owner: I64          # the transition of each input arc
+    change_ptr: I64
+    change_place: I64
+    change_value: I64
+
+    def inputs(self, t: int) -> tuple[I64, I64]:
+        a, b = self.in_ptr[t], self.in_ptr[t + 1]
+        return self.in_place[a:b], self.in_weight[a:b]
+
+    def enabled(self, m: I64) -> npt.NDArray[np.bool_]:
+        """Which transitions ``m`` enables (one pass over the input arcs)."""
+        short = m[self.in_place] < self.in_weight
+        enabled: npt.NDArray[np.bool_] = np.bincount(
+            self.in_owner[short], minlength=self.n_transitions) == 0
+        return enabled
+
+    def fire(self, m: I64, t: int) -> I64:
+        out = m.copy()
+        a, b = self.change_ptr[t], self.change_ptr[t + 1]
+        out[self.change_place[a:b]] += self.change_value[a:b]
+        return out
+
+    def change(self, t: int, n_places: int) -> I64:
+        out = np.zeros(n_places, dtype=np.int64)
+        a, b = self.change_ptr[t], self.change_ptr[t + 1]
+        out[self.change_place[a:b]] = self.change_value[a:b]
+        return out
+
+    def gains(self) -> I64:
+        """Per transition, the tokens it adds in all (negative: it removes)."""
+        owner = np.repeat(np.arange(self.n_transitions), np.diff(self.change_ptr))
+        return np.bincount(owner, weights=self.change_value,
+                           minlength=self.n_transitions).astype(np.int64)
+
+
+def steps(net: Net) -> Steps:
+    """The :class:`Steps` of ``net`` (cached)."""
+    if "steps" not in net._cache:
+        n_t = len(net.transitions)
+        r_in, c_in, v_in = _arcs(net, "input")
+        order = np.lexsort((r_in, c_in))
+        r_in, c_in, v_in = r_in[order], c_in[order], v_in[order]
+        # parallel arcs between one place and one transition add up
+        change: dict[tuple[int, int], int] = {}
+        need: dict[tuple[int, int], int] = {}
+        for p, t, w in zip(r_in.tolist(), c_in.tolist(), v_in.tolist(), strict=True):
+            need[(t, p)] = need.get((t, p), 0) + w
+            change[(t, p)] = change.get((t, p), 0) - w
+        r_out, c_out, v_out = _arcs(net, "output")
+        for p, t, w in zip(r_out.tolist(), c_out.tolist(), v_out.tolist(), strict=True):
+            change[(t, p)] = change.get((t, p), 0) + w
+        ins = sorted(need.items())
+        chg = sorted((k, v) for k, v in change.items() if v)
+
+        def ptr(keys: list[int]) -> I64:
+            return np.searchsorted(np.array(keys, dtype=np.int64),
+                                   np.arange(n_t + 1)).astype(np.int64)
+
+        net._cache["steps"] = Steps(
+            n_t,
+            ptr([t for (t, _), _ in ins]),
+            np.array([p for (_, p), _ in ins], dtype=np.int64),
+            np.array([w for _, w in ins], dtype=np.int64),
+            np.array([t for (t, _), _ in ins], dtype=np.int64),
+            ptr([t for (t, _), _ in chg]),
+            np.array([p for (_, p), _ in chg], dtype=np.int64),
+            np.array([v for _, v in chg], dtype=np.int64))
+    result: Steps = net._cache["steps"]
+    return result
