@@ -708,79 +708,9 @@ release:
 }
 
 
-/* ------------------------------------------------------------ bound statistics */
-
-/* Per place the largest and smallest count over all stored states, and the largest
-   total count of one marking, read straight off the packed keys. */
-static PyObject *bound_stats(PyObject *self, PyObject *args, PyObject *kw) {
-    (void)self;
-    static char *kwlist[] = {"keys", "n_words", "field_word", "field_shift", "field_max", NULL};
-    PyObject *ko, *o[3];
-    int n_words;
-    if (!PyArg_ParseTupleAndKeywords(args, kw, "OiOOO", kwlist, &ko, &n_words, &o[0], &o[1],
-                                     &o[2]))
-        return NULL;
-    Py_buffer keys;
-    if (PyObject_GetBuffer(ko, &keys, PyBUF_C_CONTIGUOUS) < 0) return NULL;
-    ivec v[3];
-    int got = 0;
-    PyObject *result = NULL;
-    static const char *names[3] = {"field_word", "field_shift", "field_max"};
-    for (; got < 3; ++got)
-        if (get_ivec(o[got], &v[got], names[got]) < 0) goto release;
-    Py_ssize_t P = v[0].len;
-    if (n_words < 1 || v[1].len != P || v[2].len != P ||
-        keys.len % (Py_ssize_t)(8 * (size_t)n_words) != 0) {
-        PyErr_SetString(PyExc_ValueError, "bound_stats: inconsistent layout");
-        goto release;
-    }
-    for (Py_ssize_t p = 0; p < P; ++p)
-        if (v[0].data[p] < 0 || v[0].data[p] >= n_words || v[1].data[p] < 0 ||
-            v[1].data[p] > 63) {
-            PyErr_SetString(PyExc_ValueError, "bound_stats: a field lies outside the key");
-            goto release;
-        }
-    {
-        size_t n = (size_t)keys.len / (8 * (size_t)n_words);
-        int64_t *hi = calloc((size_t)(P > 0 ? P : 1), sizeof(int64_t));
-        int64_t *lo = malloc(sizeof(int64_t) * (size_t)(P > 0 ? P : 1));
-        if (!hi || !lo) { free(hi); free(lo); PyErr_NoMemory(); goto release; }
-        for (Py_ssize_t p = 0; p < P; ++p) lo[p] = n ? INT64_MAX : 0;
-        int64_t best_total = 0;
-        const uint64_t *k = (const uint64_t *)keys.buf;
-        Py_BEGIN_ALLOW_THREADS
-        for (size_t s = 0; s < n; ++s, k += n_words) {
-            int64_t total = 0;
-            for (Py_ssize_t p = 0; p < P; ++p) {
-                int64_t c = (int64_t)((k[v[0].data[p]] >> v[1].data[p]) &
-                                      (uint64_t)v[2].data[p]);
-                total += c;
-                if (c > hi[p]) hi[p] = c;
-                if (c < lo[p]) lo[p] = c;
-            }
-            if (total > best_total) best_total = total;
-        }
-        Py_END_ALLOW_THREADS
-        PyObject *h = wrap(hi, (Py_ssize_t)(P * 8));
-        PyObject *l = wrap(lo, (Py_ssize_t)(P * 8));
-        if (h && l)
-            result = Py_BuildValue("NNL", h, l, (long long)best_total);
-        else {
-            Py_XDECREF(h);
-            Py_XDECREF(l);
-        }
-    }
-release:
-    for (int i = 0; i < got; ++i) PyBuffer_Release(&v[i].view);
-    PyBuffer_Release(&keys);
-    return result;
-}
-
 static PyMethodDef methods[] = {
     {"explore", (PyCFunction)(void (*)(void))explore, METH_VARARGS | METH_KEYWORDS,
      "Breadth-first exploration of a packed place/transition net."},
-    {"bound_stats", (PyCFunction)(void (*)(void))bound_stats, METH_VARARGS | METH_KEYWORDS,
-     "Per-place maxima and minima and the largest marking total of packed states."},
     {NULL, NULL, 0, NULL},
 };
 

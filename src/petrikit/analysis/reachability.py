@@ -101,9 +101,9 @@ class ReachabilityGraph:
     States are numbered in breadth-first order from the initial marking (0),
     so state ``i`` is at least as far from M0 as every state before it.
     ``complete`` is False when the exploration stopped early (``reason`` says
-    why: ``max_states``, ``timeout``, ``memory``, ``interrupted`` or the
-    signal that stopped it); then only the first ``expanded`` states have all
-    their edges.  ``n_edges`` counts firings: one per state
+    why: ``max_states``, ``timeout``, ``memory``, or ``interrupted`` by Ctrl-C,
+    a signal or a cancelled budget); then only the first ``expanded`` states
+    have all their edges.  ``n_edges`` counts firings: one per state
     and enabled transition (per binding, for colored nets).
     """
 
@@ -190,15 +190,8 @@ class ReachabilityGraph:
             return
         n_p = len(self.net.places)
         if self._place_max is not None and self._place_min is not None:
-            best_place, least = self._place_max, self._place_min
+            best_place, least = self._place_max, self._place_min     # kept by the kernel
             best_total = self._stats.get("max_total", 0)
-        elif self._keys is not None and self._layout is not None and _statespace is not None:
-            lay = self._layout
-            hi, lo, best_total = _statespace.bound_stats(
-                keys=self._keys, n_words=lay.n_words, field_word=lay.word,
-                field_shift=lay.shift, field_max=lay.maximum)
-            best_place = np.frombuffer(hi, dtype=np.int64)
-            least = np.frombuffer(lo, dtype=np.int64)
         else:
             best_place = np.zeros(n_p, dtype=np.int64)
             least = np.full(n_p, np.iinfo(np.int64).max, dtype=np.int64)
@@ -309,7 +302,7 @@ class ReachabilityGraph:
 
 
 def _initial_widths(net: Net, bounds: list[int | None] | None) -> list[int]:
-    """Field widths to start with: a known bound's, else room for twice M0 (at least 3).
+    """Field widths to start with: a known bound's, else room for twice M0 (at least 2 bits).
 
     A field that proves too narrow is widened and the exploration restarted; narrow
     fields keep more nets in one-word keys, the kernel's fastest case.
@@ -426,8 +419,8 @@ def _check_every(net: Net) -> int:
     return max(1, min(_CHECK_EVERY, (1 << 22) // work))
 
 
-def _observed(layout: _Layout, out: dict[str, Any]) -> npt.NDArray[np.int64]:
-    del layout
+def _observed(out: dict[str, Any]) -> npt.NDArray[np.int64]:
+    """Per place, the most tokens in the states a kernel run stored."""
     return np.frombuffer(out["place_max"], dtype=np.int64)
 
 
@@ -438,7 +431,7 @@ def _widened(net: Net, widths: list[int], layout: _Layout, out: dict[str, Any]) 
     if widths[p] >= 63:
         raise AnalysisError(f"place {net.place_names[p]!r} would hold more than 2**63 - 1 "
                             "tokens")
-    seen = _observed(layout, out)
+    seen = _observed(out)
     top = layout.maximum
     new = list(widths)
     for q in range(len(new)):
@@ -455,9 +448,9 @@ def _pilot_widths(net: Net, check_in: Callable[[int, int], bool]) -> list[int]:
     costs a restart with that field (and every full one) widened.
     """
     widths = [max(4, w) for w in _initial_widths(net, None)]
-    layout, out = _widening(net, widths, max_states=_PILOT_STATES, edges=False, parents=False,
-                            check_in=check_in)
-    return [max(1, int(c).bit_length()) for c in _observed(layout, out).tolist()]
+    _, out = _widening(net, widths, max_states=_PILOT_STATES, edges=False, parents=False,
+                       check_in=check_in)
+    return [max(1, int(c).bit_length()) for c in _observed(out).tolist()]
 
 
 def _widening(net: Net, widths: list[int], *, max_states: int, edges: bool, parents: bool,
@@ -512,8 +505,9 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
         return None if buf is None else np.frombuffer(buf, dtype=dtype)
 
     reason = _STATUS[int(out["status"])]
-    stats = {"max_place": int(np.frombuffer(out["place_max"], dtype=np.int64).max())
-             if len(net.places) else 0, "max_total": int(out["max_total"])}
+    place_max = _observed(out)
+    stats = {"max_place": int(place_max.max()) if len(net.places) else 0,
+             "max_total": int(out["max_total"])}
     parents_arr = arr("parents", np.uint32)
     par = None
     if parents_arr is not None:
@@ -528,8 +522,7 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
         offsets=arr("offsets", np.int64), targets=arr("targets", np.uint32),
         labels=arr("labels", np.uint32), parents=par, via=arr("via", np.uint32),
         _keys=keys, _layout=layout, _stats=stats,
-        _place_max=np.frombuffer(out["place_max"], dtype=np.int64),
-        _place_min=np.frombuffer(out["place_min"], dtype=np.int64))
+        _place_max=place_max, _place_min=np.frombuffer(out["place_min"], dtype=np.int64))
 
 
 def _explore_objects(net: Net, *, max_states: int, edges: bool, parents: bool,
