@@ -139,14 +139,9 @@ class ReachabilityGraph:
         if self._markings is not None:
             rows = [m.counts for m in self._markings[start:stop]]
             return np.array(rows, dtype=np.int64).reshape(len(rows), len(self.net.places))
-        assert self._keys is not None
-        assert self._layout is not None
-        keys = self._keys[start:stop]
-        lay = self._layout
-        out = np.empty((len(keys), len(self.net.places)), dtype=np.int64)
+        out = np.empty((max(0, stop - start), len(self.net.places)), dtype=np.int64)
         for p in range(len(self.net.places)):
-            column = keys[:, lay.word[p]] >> np.uint64(lay.shift[p])
-            out[:, p] = (column & np.uint64((1 << lay.width[p]) - 1)).astype(np.int64)
+            out[:, p] = self.column(p, start, stop)
         return out
 
     def marking(self, index: int) -> Marking:
@@ -179,8 +174,10 @@ class ReachabilityGraph:
                ) -> npt.NDArray[np.int64]:
         """Token counts of one place (by index) in states ``start:stop``."""
         stop = self.n_states if stop is None else min(stop, self.n_states)
-        if self._markings is not None or self._keys is None or self._layout is None:
+        if self._markings is not None:
             return self.counts(start, stop)[:, place]
+        assert self._keys is not None
+        assert self._layout is not None
         lay = self._layout
         col = self._keys[start:stop, lay.word[place]] >> np.uint64(lay.shift[place])
         return (col & np.uint64((1 << lay.width[place]) - 1)).astype(np.int64)
