@@ -29,7 +29,7 @@ from petrikit.core.petri.net import Net
 
 __all__ = [
     "And", "Const", "Deadlock", "Fireable", "Formula", "Le", "Linear", "Not", "Or", "Query",
-    "compare", "evaluate", "negate", "places_of",
+    "compare", "evaluate", "negate",
 ]
 
 
@@ -145,27 +145,6 @@ def negate(f: Formula) -> Formula:
     if isinstance(f, Le):            # not (e <= 0)  <=>  e >= 1  <=>  -e + 1 <= 0
         return Le(Linear((), 1).minus(f.expr))
     return Not(f)
-
-
-def places_of(f: Formula, net: Net) -> set[int]:
-    """The places whose counts ``f`` reads."""
-    if isinstance(f, Le):
-        return {p for p, _ in f.expr.terms}
-    if isinstance(f, Fireable):
-        from petrikit.analysis._matrices import steps
-
-        st = steps(net)
-        return {int(p) for t in f.transitions for p in st.inputs(t)[0]}
-    if isinstance(f, Deadlock):
-        return set(range(len(net.places)))
-    if isinstance(f, Not):
-        return places_of(f.item, net)
-    if isinstance(f, And | Or):
-        out: set[int] = set()
-        for x in f.items:
-            out |= places_of(x, net)
-        return out
-    return set()
 
 
 def evaluate(f: Formula, net: Net, columns: Callable[[int], npt.NDArray[np.int64]],

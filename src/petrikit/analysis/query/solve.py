@@ -218,9 +218,7 @@ class Solver:
             self._explicit(open_, sample)
         open_ = [r for r in results if r.value is None]
         if open_ and explore and not self.budget.exhausted():
-            graph = self.graph()
-            if graph is not None:
-                self._explicit(open_, graph)
+            self._explicit(open_, self.graph())
         open_ = [r for r in results if r.value is None and r.kind != "bound"]
         if open_ and not self.budget.exhausted():
             self._random_walk(open_)
@@ -254,8 +252,7 @@ class Solver:
                 if upper is not None and at_m0 >= upper:
                     r.value, r.techniques = upper, ("STATE_EQUATION", "INITIAL_MARKING")
             return
-        assert q.formula is not None
-        target = q.formula if q.kind == "EF" else negate(q.formula)
+        target = _target(q)
         if self._holds_at_m0(target):
             self._decide(r, target, [], ("INITIAL_MARKING",))
             return
@@ -282,15 +279,9 @@ class Solver:
         r.witness = witness
 
     def _holds_at_m0(self, f: Formula) -> bool:
-        m0 = self.net.initial_marking
-        if self.net.is_plain:
-            counts = m0.counts
-            return bool(evaluate(f, self.net, lambda p: counts[p:p + 1].astype(np.int64),
-                                 1)[0])
-        if _uses_enabling(f):
+        if not self.net.is_plain and _uses_enabling(f):
             return False            # colored enabling needs bindings: left to exploration
-        counts = m0.counts
-        return bool(evaluate(f, self.net, lambda p: counts[p:p + 1].astype(np.int64), 1)[0])
+        return _holds(self.net, self.net.initial_marking.counts, f)
 
     def _state_equation_refutes(self, f: Formula) -> bool:
         clauses = _dnf(f, self.net)
@@ -317,8 +308,7 @@ class Solver:
             if r.kind == "bound":
                 best[id(r)] = 0
             else:
-                assert r.query.formula is not None
-                targets[id(r)] = r.query.formula if r.kind == "EF" else negate(r.query.formula)
+                targets[id(r)] = _target(r.query)
         pending = list(results)
         finished = True
         for start in range(0, n, chunk):
@@ -378,8 +368,7 @@ class Solver:
         st = steps(net)
         names = net.transition_names
         rng = np.random.default_rng(self.seed)
-        targets = {id(r): (r.query.formula if r.kind == "EF" else negate(r.query.formula))
-                   for r in results if r.query.formula is not None}
+        targets = {id(r): _target(r.query) for r in results}
         pending = list(results)
         steps_done = 0
         batch = 512
@@ -456,6 +445,12 @@ class Solver:
 # ---------------------------------------------------------------- helpers
 
 
+def _target(q: Query) -> Formula:
+    """What a reachable marking must satisfy: φ for ``EF φ``, ``not φ`` for ``AG φ``."""
+    assert q.formula is not None
+    return q.formula if q.kind == "EF" else negate(q.formula)
+
+
 def _uses_enabling(f: Formula) -> bool:
     if isinstance(f, Fireable | Deadlock):
         return True
@@ -490,8 +485,12 @@ def _replays(net: Net, witness: list[str], target: Formula) -> bool:
         m = fire_sequence(net, net.initial_marking, witness)
     except PetriError:
         return False
-    counts = m.counts
-    return bool(evaluate(target, net, lambda p: counts[p:p + 1].astype(np.int64), 1)[0])
+    return _holds(net, m.counts, target)
+
+
+def _holds(net: Net, counts: npt.NDArray[np.int64], f: Formula) -> bool:
+    """Does ``f`` hold in the one marking with these token counts?"""
+    return bool(evaluate(f, net, lambda p: counts[p:p + 1].astype(np.int64), 1)[0])
 
 
 def _system(net: Net, clause: Clause) -> tuple[Any, Any]:
