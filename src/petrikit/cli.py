@@ -657,13 +657,14 @@ class _Progress:
 
 
 def _memory_mb() -> float:
-    try:
-        with open("/proc/self/statm") as f:
-            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
-    except (OSError, ValueError, IndexError):  # pragma: no cover - not Linux
+    from petrikit.analysis.budget import rss_bytes
+
+    rss = rss_bytes()
+    if not rss:  # pragma: no cover - not Linux: the peak is the best there is
         import resource
 
         return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return rss / 2**20
 
 
 _REQUIRABLE = ("bounded", "safe", "deadlock-free", "quasi-live", "live", "reversible")
@@ -905,15 +906,10 @@ def mcc_cmd(directory: str, examination: str | None, timeout: float | None,
     exams = [examination or os.environ.get("BK_EXAMINATION") or ""]
     if not exams[0]:
         exams = list(mcc.EXAMINATIONS)
-    if timeout is None and os.environ.get("BK_TIME_CONFINEMENT"):
-        try:
-            timeout = float(os.environ["BK_TIME_CONFINEMENT"])
-        except ValueError:
-            raise click.BadParameter("BK_TIME_CONFINEMENT must be a number of seconds",
-                                     param_hint="BK_TIME_CONFINEMENT") from None
+    seconds = mcc.working_seconds(timeout)
     incomplete = False
     for exam in exams:
-        budget = _make_budget(None if timeout is None else timeout * 0.9, max_memory, None)
+        budget = _make_budget(seconds, max_memory, None)
         with _Signals(budget):
             outcome = mcc.run(directory, exam, budget=budget)
         if as_json:

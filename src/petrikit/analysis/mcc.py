@@ -39,7 +39,8 @@ from petrikit.analysis.query.solve import QueryResult, Solver
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError
 
-__all__ = ["EXAMINATIONS", "GLOBAL", "PROPERTY_FILES", "MCCError", "Outcome", "run"]
+__all__ = ["EXAMINATIONS", "GLOBAL", "PROPERTY_FILES", "MCCError", "Outcome", "run",
+           "working_seconds"]
 
 PROPERTY_FILES = ("UpperBounds", "ReachabilityCardinality", "ReachabilityFireability")
 GLOBAL = ("ReachabilityDeadlock", "OneSafe", "StableMarking", "QuasiLiveness", "Liveness")
@@ -73,6 +74,18 @@ def _formula_line(ident: str, answer: str, techniques: tuple[str, ...]) -> str:
     return f"FORMULA {ident} {answer} TECHNIQUES {' '.join(techniques) or 'EXPLICIT'}"
 
 
+def working_seconds(timeout: float | None = None) -> float | None:
+    """The time to work: ``timeout`` (else ``BK_TIME_CONFINEMENT``) less a tenth, so that
+    the answers are printed before the contest's clock runs out; None without either."""
+    if timeout is None and os.environ.get("BK_TIME_CONFINEMENT"):
+        try:
+            timeout = float(os.environ["BK_TIME_CONFINEMENT"])
+        except ValueError:
+            raise MCCError("BK_TIME_CONFINEMENT must be a number of seconds, got "
+                           f"{os.environ['BK_TIME_CONFINEMENT']!r}") from None
+    return None if timeout is None else max(timeout * 0.9, 0.1)
+
+
 def run(directory: str | pathlib.Path = ".", examination: str | None = None, *,
         timeout: float | None = None, budget: Budget | None = None) -> Outcome:
     """Answer one examination on the model in ``directory``.
@@ -92,13 +105,7 @@ def run(directory: str | pathlib.Path = ".", examination: str | None = None, *,
         raise MCCError(f"unknown examination {exam!r}; petrikit answers "
                        f"{', '.join(EXAMINATIONS)}")
     if budget is None:
-        if timeout is None and os.environ.get("BK_TIME_CONFINEMENT"):
-            try:
-                timeout = float(os.environ["BK_TIME_CONFINEMENT"])
-            except ValueError:
-                raise MCCError("BK_TIME_CONFINEMENT must be a number of seconds, got "
-                               f"{os.environ['BK_TIME_CONFINEMENT']!r}") from None
-        budget = Budget(timeout=None if timeout is None else max(timeout * 0.9, 0.1))
+        budget = Budget(timeout=working_seconds(timeout))
     folder = pathlib.Path(directory)
     model = folder / "model.pnml"
     if not model.is_file():
