@@ -24,6 +24,7 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -193,34 +194,45 @@ def _shortened(net: Net, found: dict[int, Witness], budget: Budget | None,
 
     graph = reachability_graph(net, max_states=sample, edges=False, parents=True,
                                budget=budget)
-    counts = graph.counts()
     out = dict(found)
-    done: dict[tuple[str, ...], Witness | None] = {}
+    shorter: dict[tuple[str, ...], tuple[list[str], set[int]] | None] = {}
     for p, w in long.items():
         key = tuple(w.pump)
-        if key not in done:
-            need = _needs(net, w.pump)
-            hits = np.flatnonzero((counts >= need).all(axis=1))
-            done[key] = None
-            if len(hits) and (prefix := graph.trace_to(int(hits[0]))) is not None \
-                    and len(prefix) < len(w.prefix):
-                done[key] = _witness(net, p, prefix, w.pump)
-        better = done[key]
-        if better is not None and replay_pump(net, better.prefix, better.pump):
-            grown = replay_pump(net, better.prefix, better.pump) or set()
-            if p in grown:
-                out[p] = Witness(w.place, better.prefix, better.pump, better.before,
-                                 better.after)
+        if key not in shorter:
+            shorter[key] = _shorter_prefix(net, graph, w)
+        better = shorter[key]
+        if better is not None and p in better[1]:
+            out[p] = _witness(net, p, better[0], w.pump)
     return out
+
+
+def _shorter_prefix(net: Net, graph: Any, w: Witness) -> tuple[list[str], set[int]] | None:
+    """The first state of ``graph`` that enables ``w.pump``: its trace, if shorter than
+    ``w.prefix`` and still a pumping sequence, with the places the pump then grows."""
+    need = _needs(net, w.pump)
+    ok = np.ones(graph.n_states, dtype=bool)
+    for q in np.flatnonzero(need).tolist():          # only the places the pump needs
+        ok &= graph.column(q) >= need[q]
+    hits = np.flatnonzero(ok)
+    if not len(hits):
+        return None
+    prefix = graph.trace_to(int(hits[0]))
+    if len(prefix) >= len(w.prefix):
+        return None
+    grown = replay_pump(net, prefix, w.pump)
+    return None if grown is None else (prefix, grown)
+
+
+def _nonzero(names: tuple[str, ...], counts: list[int]) -> dict[str, int]:
+    return {q: int(v) for q, v in zip(names, counts, strict=True) if v}
 
 
 def _witness(net: Net, p: int, prefix: list[str], pump: list[str]) -> Witness:
     start = fire_sequence(net, net.initial_marking, prefix)
     end = fire_sequence(net, start, pump)
     names = net.place_names
-    return Witness(names[p], prefix, pump,
-                   {q: int(v) for q, v in zip(names, start.counts.tolist(), strict=True) if v},
-                   {q: int(v) for q, v in zip(names, end.counts.tolist(), strict=True) if v})
+    return Witness(names[p], prefix, pump, _nonzero(names, start.counts.tolist()),
+                   _nonzero(names, end.counts.tolist()))
 
 
 class _Path:
@@ -290,12 +302,9 @@ def _depth_first(net: Net, targets: set[int], budget: Budget | None, max_nodes: 
             grown = replay_pump(net, prefix, pump)
             if grown is None:  # pragma: no cover - the path is a real firing sequence
                 continue
-            before = dict(zip(places, below[i].tolist(), strict=True))
-            after = dict(zip(places, m.tolist(), strict=True))
+            before, after = _nonzero(places, below[i].tolist()), _nonzero(places, m.tolist())
             for p in sorted(grown & targets):
-                found.setdefault(p, Witness(places[p], prefix, pump,
-                                            {q: v for q, v in before.items() if v},
-                                            {q: v for q, v in after.items() if v}))
+                found.setdefault(p, Witness(places[p], prefix, pump, before, after))
             break
         path.append(m)
         via.append(t)
