@@ -25,7 +25,7 @@ from typing import Any
 from lark import Lark
 from lark.exceptions import UnexpectedInput
 
-from petrikit.core.petri._lark import cache_file
+from petrikit.core.petri._lark import cached_lalr
 from petrikit.core.petri.expr import compile_expression, parse_expression
 from petrikit.core.petri.net import Net
 from petrikit.dsl.compile import compile_net
@@ -70,8 +70,8 @@ def _build(**options: Any) -> Lark:
     # always reads "->" as one token, which the contextual lexer would not.  The
     # transformer runs inside the parser: no parse tree is built.
     tag = "dsl-fast" if options else "dsl"
-    return Lark(_grammar(), parser="lalr", lexer="basic", maybe_placeholders=True,
-                transformer=ToDSL(), cache=cache_file(tag, _grammar()), **options)
+    return cached_lalr(_grammar(), tag, lexer="basic", maybe_placeholders=True,
+                       transformer=ToDSL(), **options)
 
 
 @functools.cache

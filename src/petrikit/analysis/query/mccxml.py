@@ -134,20 +134,19 @@ class _Reader:
         return kids
 
     def place(self, el: _El) -> int:
-        name = el.text.strip()
-        if el.tag != "place":
-            raise self.fail(el, "expected <place>")
-        if name not in self.net._place_index:
-            raise self.fail(el, f"unknown place {name!r}")
-        return self.net.place_index(name)
+        return self._named(el, "place", self.net._place_index)
 
     def transition(self, el: _El) -> int:
+        return self._named(el, "transition", self.net._transition_index)
+
+    def _named(self, el: _El, kind: str, index: dict[str, int]) -> int:
+        """The index of the place or transition that ``<kind>name</kind>`` names."""
         name = el.text.strip()
-        if el.tag != "transition":
-            raise self.fail(el, "expected <transition>")
-        if name not in self.net._transition_index:
-            raise self.fail(el, f"unknown transition {name!r}")
-        return self.net.transition_index(name)
+        if el.tag != kind:
+            raise self.fail(el, f"expected <{kind}>")
+        if name not in index:
+            raise self.fail(el, f"unknown {kind} {name!r}")
+        return index[name]
 
     def integer(self, el: _El) -> Linear:
         tag = el.tag

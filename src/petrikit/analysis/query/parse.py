@@ -47,7 +47,7 @@ from petrikit.analysis.query.formula import (
     Query,
     compare,
 )
-from petrikit.core.petri._lark import cache_file
+from petrikit.core.petri._lark import cached_lalr
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError
 
@@ -63,8 +63,7 @@ class QueryError(PetriError, ValueError):
 @functools.cache
 def _parser() -> Lark:
     grammar = (pathlib.Path(__file__).parent / "query.lark").read_text()
-    return Lark(grammar, parser="lalr", propagate_positions=False,
-                cache=cache_file("query", grammar))
+    return cached_lalr(grammar, "query", propagate_positions=False)
 
 
 def _unquote(tok: Token) -> str:

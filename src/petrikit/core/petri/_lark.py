@@ -12,6 +12,9 @@ from __future__ import annotations
 import hashlib
 import os
 import pathlib
+from typing import Any
+
+from lark import Lark
 
 
 def cache_file(tag: str, grammar: str) -> str | bool:
@@ -28,3 +31,8 @@ def cache_file(tag: str, grammar: str) -> str | bool:
         return False
     digest = hashlib.sha256(grammar.encode()).hexdigest()[:16]
     return str(folder / f"lark-{tag}-{digest}.cache")
+
+
+def cached_lalr(grammar: str, tag: str, **options: Any) -> Lark:
+    """An LALR parser for ``grammar`` whose tables come from the cache when they can."""
+    return Lark(grammar, parser="lalr", cache=cache_file(tag, grammar), **options)

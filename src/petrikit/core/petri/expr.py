@@ -44,7 +44,7 @@ from lark.exceptions import (
     VisitError,
 )
 
-from petrikit.core.petri._lark import cache_file
+from petrikit.core.petri._lark import cached_lalr
 from petrikit.core.petri.colors import Multiset, sort_key
 from petrikit.errors import EvaluationError, ExpressionError, ExpressionSyntaxError
 
@@ -359,8 +359,7 @@ class _ToAST(Transformer[Token, Node]):
 @functools.cache
 def _parser() -> Lark:
     grammar = (pathlib.Path(__file__).parent / "expr.lark").read_text()
-    return Lark(grammar, parser="lalr", propagate_positions=False,
-                cache=cache_file("expr", grammar))
+    return cached_lalr(grammar, "expr", propagate_positions=False)
 
 
 def _describe_token(err: UnexpectedInput) -> str:
