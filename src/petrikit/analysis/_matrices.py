@@ -35,26 +35,14 @@ def is_small(net: Net) -> bool:
     return len(net.places) * len(net.transitions) <= DENSE_LIMIT
 
 
-def _arcs(net: Net, kind: str) -> tuple[I64, I64, I64]:
-    rows, cols, vals = [], [], []
-    p_index, t_index = net._place_index, net._transition_index
-    for a in net.arcs:
-        if a.kind == kind:
-            rows.append(p_index[a.place])
-            cols.append(t_index[a.transition])
-            vals.append(a.weight)
-    return (np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64),
-            np.array(vals, dtype=np.int64))
-
-
 def incidence(net: Net) -> Any:
     """W = W+ - W- as a scipy CSR matrix of floats (places x transitions)."""
     if "incidence_csr" not in net._cache:
         import scipy.sparse as sp
 
         shape = (len(net.places), len(net.transitions))
-        r_in, c_in, v_in = _arcs(net, "input")
-        r_out, c_out, v_out = _arcs(net, "output")
+        r_in, c_in, v_in = net._arc_triples("input")
+        r_out, c_out, v_out = net._arc_triples("output")
         w = sp.csr_array((np.concatenate([-v_in, v_out]).astype(float),
                           (np.concatenate([r_in, r_out]), np.concatenate([c_in, c_out]))),
                          shape=shape)
@@ -111,7 +99,7 @@ def steps(net: Net) -> Steps:
     """The :class:`Steps` of ``net`` (cached)."""
     if "steps" not in net._cache:
         n_t = len(net.transitions)
-        r_in, c_in, v_in = _arcs(net, "input")
+        r_in, c_in, v_in = net._arc_triples("input")
         order = np.lexsort((r_in, c_in))
         r_in, c_in, v_in = r_in[order], c_in[order], v_in[order]
         # parallel arcs between one place and one transition add up
@@ -120,7 +108,7 @@ def steps(net: Net) -> Steps:
         for p, t, w in zip(r_in.tolist(), c_in.tolist(), v_in.tolist(), strict=True):
             need[(t, p)] = need.get((t, p), 0) + w
             change[(t, p)] = change.get((t, p), 0) - w
-        r_out, c_out, v_out = _arcs(net, "output")
+        r_out, c_out, v_out = net._arc_triples("output")
         for p, t, w in zip(r_out.tolist(), c_out.tolist(), v_out.tolist(), strict=True):
             change[(t, p)] = change.get((t, p), 0) + w
         ins = sorted(need.items())

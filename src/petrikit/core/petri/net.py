@@ -330,16 +330,9 @@ class Net:
         if key not in self._cache:
             import scipy.sparse as sp  # made on demand: importing scipy costs ~0.1 s
 
-            rows, cols, vals = [], [], []
-            for a in self._arcs:
-                if a.kind == kind:
-                    rows.append(self._place_index[a.place])
-                    cols.append(self._transition_index[a.transition])
-                    vals.append(a.weight)
+            rows, cols, vals = self._arc_triples(kind)
             shape = (len(self._places), len(self._transitions))
-            m = sp.csc_array((np.array(vals, dtype=np.int64),
-                              (np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64))),
-                             shape=shape, dtype=np.int64)
+            m = sp.csc_array((vals, (rows, cols)), shape=shape, dtype=np.int64)
             m.sum_duplicates()
             m.sort_indices()
             self._cache[key] = m
@@ -356,12 +349,25 @@ class Net:
         """W+ as a scipy sparse CSC array (places x transitions)."""
         return self._sparse("output")
 
+    def _arc_triples(self, kind: str) -> tuple[IntMatrix, IntMatrix, IntMatrix]:
+        """Place index, transition index and weight of every arc of one kind, in arc
+        order (parallel arcs stay separate: whoever builds a matrix adds them up)."""
+        key = "arcs_" + kind
+        if key not in self._cache:
+            chosen = [a for a in self._arcs if a.kind == kind]
+            self._cache[key] = (
+                np.array([self._place_index[a.place] for a in chosen], dtype=np.int64),
+                np.array([self._transition_index[a.transition] for a in chosen],
+                         dtype=np.int64),
+                np.array([a.weight for a in chosen], dtype=np.int64))
+        triples: tuple[IntMatrix, IntMatrix, IntMatrix] = self._cache[key]
+        return triples
+
     def _weights(self, kind: str) -> IntMatrix:
         """The dense weight matrix of one arc kind, straight from the arcs (no scipy)."""
         m = np.zeros((len(self._places), len(self._transitions)), dtype=np.int64)
-        for a in self._arcs:
-            if a.kind == kind:
-                m[self._place_index[a.place], self._transition_index[a.transition]] += a.weight
+        rows, cols, vals = self._arc_triples(kind)
+        np.add.at(m, (rows, cols), vals)
         return m
 
     def _dense(self, key: str, make: Any) -> IntMatrix:
