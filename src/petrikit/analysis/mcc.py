@@ -215,9 +215,11 @@ def _stable(net: Net, budget: Budget) -> tuple[bool, tuple[str, ...]] | None:
     from petrikit.analysis._matrices import steps
     from petrikit.analysis.reachability import reachability_graph
 
+    if not len(net.places):
+        return None
     # a place no transition changes keeps its tokens (self-loops only)
     changed = set(steps(net).change_place.tolist())
-    if len(net.places) and net.is_plain and len(changed) < len(net.places):
+    if net.is_plain and len(changed) < len(net.places):
         return True, ("TOPOLOGICAL",)
     if net.counts_exact and len(net.places) <= 2_000:
         from petrikit.analysis.structural import linear_bound, state_equation_bounds
@@ -235,8 +237,6 @@ def _stable(net: Net, budget: Budget) -> tuple[bool, tuple[str, ...]] | None:
             if low is not None and -low == m0[p]:
                 return True, ("STATE_EQUATION",)
     graph = reachability_graph(net, edges=False, parents=False, budget=budget)
-    if not len(net.places):
-        return None
     varies = graph.place_minima < graph.place_maxima
     if bool(varies.all()):
         return False, ("EXPLICIT",)
