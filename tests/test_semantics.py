@@ -13,6 +13,7 @@ from petrikit import (
     MarkingError,
     Multiset,
     NetBuilder,
+    NetStructureError,
     NotEnabledError,
     bindings,
     characteristic_vector,
@@ -50,9 +51,9 @@ def test_firing_a_disabled_transition_names_the_place(fig3_3):
 
 def test_transitions_by_index_and_unknown_names(fig3_3):
     assert fire(fig3_3, fig3_3.initial_marking, 0) == fire(fig3_3, fig3_3.initial_marking, "T0")
-    with pytest.raises(Exception, match="no transition 'T9'"):
+    with pytest.raises(NetStructureError, match="no transition 'T9'"):
         fire(fig3_3, fig3_3.initial_marking, "T9")
-    with pytest.raises(Exception, match="out of range"):
+    with pytest.raises(NetStructureError, match="out of range"):
         fire(fig3_3, fig3_3.initial_marking, 7)
 
 
@@ -257,7 +258,7 @@ def test_markings_are_canonical_values(fig3_5):
 
 
 def test_fundamental_equation_refuses_multiset_inscriptions(fig3_5):
-    with pytest.raises(Exception, match="do not follow M \\+ W s"):
+    with pytest.raises(NetStructureError, match="do not follow M \\+ W s"):
         fundamental_equation(fig3_5, fig3_5.initial_marking, [1])
 
 

@@ -59,6 +59,7 @@ from petrikit.errors import (
     NotEnabledError,
     PetriError,
     RunnerError,
+    TokenOverflowError,
     ZenoError,
 )
 
@@ -126,6 +127,7 @@ __all__ = [
     "RunnerError",
     "StringColors",
     "Transition",
+    "TokenOverflowError",
     "Trigger",
     "ZenoError",
     "__version__",

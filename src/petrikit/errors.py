@@ -11,6 +11,7 @@ the same meaning it is mixed in, so ``except ValueError`` keeps working::
      |    +-- ExpressionSyntaxError(ExpressionError, ValueError)
      |    +-- EvaluationError(ExpressionError)        failed while firing
      +-- MarkingError(PetriError, ValueError)         a marking that does not fit its net
+     |    +-- TokenOverflowError(MarkingError)        a count past 2**63 - 1
      +-- NotEnabledError(PetriError)                  firing a transition that may not fire
      +-- RunnerError(PetriError)                      the non-autonomous runner
      |    +-- ZenoError(RunnerError)                  endless firing at one instant
@@ -43,6 +44,7 @@ __all__ = [
     "PetriError",
     "PluginError",
     "RunnerError",
+    "TokenOverflowError",
     "UnboundedError",
     "UnknownPluginError",
     "ZenoError",
@@ -88,6 +90,14 @@ class EvaluationError(ExpressionError):
 
 class MarkingError(PetriError, ValueError):
     """A marking does not fit its net (wrong size, negative counts, unknown place)."""
+
+
+class TokenOverflowError(MarkingError):
+    """A place would hold more than 2**63 - 1 tokens, the most an ``int64`` count holds.
+
+    Every path raises it, the C kernels and the Python fallbacks alike: a count is
+    exact or refused, never wrapped.
+    """
 
 
 class NotEnabledError(PetriError):

@@ -37,10 +37,10 @@ import numpy as np
 import numpy.typing as npt
 
 from petrikit.analysis.budget import Budget
-from petrikit.core.petri.marking import Marking
+from petrikit.core.petri.marking import MAX_TOKENS, Marking
 from petrikit.core.petri.net import Net
 from petrikit.core.petri.semantics import Binding, _fire_colored, _iter_bindings
-from petrikit.errors import PetriError
+from petrikit.errors import PetriError, TokenOverflowError
 
 try:  # the C kernel; without it the pure-Python explorer below is used
     from petrikit.analysis import _statespace  # type: ignore[attr-defined]
@@ -199,7 +199,7 @@ class ReachabilityGraph:
                 if len(block):
                     best_place = np.maximum(best_place, block.max(axis=0))
                     least = np.minimum(least, block.min(axis=0))
-                    best_total = max(best_total, int(block.sum(axis=1).max()))
+                    best_total = max(best_total, _most_tokens(block))
         self._place_max = best_place
         self._place_min = least
         self._stats["max_place"] = int(best_place.max()) if len(best_place) else 0
@@ -298,6 +298,16 @@ class ReachabilityGraph:
 # ---------------------------------------------------------------- exploration
 
 
+def _most_tokens(block: npt.NDArray[np.int64]) -> int:
+    """The largest row sum of ``block``, exact: int64 sums wrap past 2**63 - 1."""
+    approx = block.sum(axis=1, dtype=np.float64)
+    safe = approx < 2.0**62
+    best = int(block[safe].sum(axis=1).max()) if safe.any() else 0
+    for row in block[~safe]:
+        best = max(best, sum(row.tolist()))
+    return best
+
+
 def _initial_widths(net: Net, bounds: list[int | None] | None) -> list[int]:
     """Field widths to start with: a known bound's, else room for twice M0 (at least 2 bits).
 
@@ -305,6 +315,8 @@ def _initial_widths(net: Net, bounds: list[int | None] | None) -> list[int]:
     fields keep more nets in one-word keys, the kernel's fastest case.
     """
     m0 = net.initial_marking.counts.tolist()
+    if bounds is not None:
+        _check_bounds(net, bounds)
     widths = []
     for p, count in enumerate(m0):
         bound = bounds[p] if bounds is not None else None
@@ -313,6 +325,19 @@ def _initial_widths(net: Net, bounds: list[int | None] | None) -> list[int]:
         else:
             widths.append(max(2, (2 * count + 1).bit_length()))
     return widths
+
+
+def _check_bounds(net: Net, bounds: list[int | None]) -> None:
+    if len(bounds) != len(net.places):
+        raise AnalysisError(f"bounds= needs one entry per place ({len(net.places)}), "
+                            f"got {len(bounds)}")
+    for name, bound in zip(net.place_names, bounds, strict=True):
+        if bound is None:
+            continue
+        if isinstance(bound, bool) or not isinstance(bound, int | np.integer) \
+                or not 0 <= bound <= MAX_TOKENS:
+            raise AnalysisError(f"bounds=: place {name!r} has bound {bound!r}; a bound is "
+                                "None or a whole number from 0 to 2**63 - 1")
 
 
 def _tables(net: Net, layout: _Layout) -> dict[str, npt.NDArray[np.int64]]:
@@ -426,8 +451,8 @@ def _widened(net: Net, widths: list[int], layout: _Layout, out: dict[str, Any]) 
     explored states already fill to its maximum (it is likely to overflow next)."""
     p = int(out["overflow_place"])
     if widths[p] >= 63:
-        raise AnalysisError(f"place {net.place_names[p]!r} would hold more than 2**63 - 1 "
-                            "tokens")
+        raise TokenOverflowError(f"place {net.place_names[p]!r} would hold more than 2**63 - 1 "
+                                 "tokens in a reachable marking")
     seen = _observed(out)
     top = layout.maximum
     new = list(widths)
@@ -504,7 +529,7 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
     reason = _STATUS[int(out["status"])]
     place_max = _observed(out)
     stats = {"max_place": int(place_max.max()) if len(net.places) else 0,
-             "max_total": int(out["max_total"])}
+             "max_total": (int(out["max_total_hi"]) << 64) | int(out["max_total_lo"])}
     parents_arr = arr("parents", np.uint32)
     par = None
     if parents_arr is not None:

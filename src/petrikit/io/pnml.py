@@ -60,11 +60,13 @@ def _text_of(elem: ET.Element | None) -> str | None:
 def _whole(text: str | None, what: str, default: int) -> int:
     if text is None or text == "":
         return default
-    try:
-        value = int(text)
-    except ValueError:
-        raise InterchangeError(f"{what}: expected a whole number, got {text!r}") from None
-    return value
+    if not text.isascii() or not text.isdigit():    # int() would take "1_000" and "٣"
+        shown = repr(text) if len(text) <= 40 else f"{text[:40]!r}... ({len(text)} characters)"
+        raise InterchangeError(f"{what}: expected a whole number, got {shown}")
+    if len(text.lstrip("0")) > 19:
+        raise InterchangeError(f"{what}: a {len(text)}-digit number is more than 2**63 - 1, "
+                               "the most tokens a place can hold")
+    return int(text)
 
 
 def loads_pnml(data: str | bytes, *, source: str = "<pnml>", ids: bool = False) -> Net:

@@ -284,20 +284,30 @@ def _unquote(text: str) -> str:
     return "".join(out)
 
 
+MAX_DIGITS = 4300
+"""The longest integer literal read: Python's own limit for converting text to int."""
+
+
 def _number(text: str) -> int | float:
     if any(c in text for c in ".eE"):
         return float(text)
+    if len(text) > MAX_DIGITS:
+        raise ExpressionSyntaxError(f"a whole number of {len(text)} digits is too long "
+                                    f"(at most {MAX_DIGITS})")
     return int(text)
 
 
 @v_args(inline=True)
 class _ToAST(Transformer[Token, Node]):
     def number(self, tok: Token) -> Node:
-        value = _number(str(tok))
+        where = {"line": getattr(tok, "line", 0) or 0, "column": getattr(tok, "column", 0) or 0}
+        try:
+            value = _number(str(tok))
+        except ExpressionSyntaxError as err:
+            raise ExpressionSyntaxError(str(err), text=str(tok)[:40], **where) from None
         if isinstance(value, float) and not math.isfinite(value):
             raise ExpressionSyntaxError(f"the number {tok} is too large", text=str(tok),
-                                        line=getattr(tok, "line", 0) or 0,
-                                        column=getattr(tok, "column", 0) or 0)
+                                        **where)
         return Const(value)
 
     def string(self, tok: Token) -> Node:

@@ -28,11 +28,28 @@ import numpy as np
 import numpy.typing as npt
 
 from petrikit.core.petri.colors import Multiset
-from petrikit.errors import MarkingError
+from petrikit.errors import MarkingError, TokenOverflowError
 
-__all__ = ["Marking"]
+__all__ = ["MAX_TOKENS", "Marking", "checked_count"]
 
 Counts = npt.NDArray[np.int64]
+
+MAX_TOKENS = 2**63 - 1
+"""The most tokens one place holds: counts are ``int64`` in every path, kernels included."""
+
+
+def checked_count(count: int, where: str) -> int:
+    """``count`` when a place can hold it, else :class:`TokenOverflowError` naming ``where``."""
+    if count > MAX_TOKENS:
+        raise TokenOverflowError(f"{where} would hold {_digits(count)} tokens, more than "
+                                 "2**63 - 1 (the most a place can hold)")
+    return count
+
+
+def _digits(n: int) -> str:
+    """A huge count shown without converting all of it (str() refuses 4,300+ digits)."""
+    bits = n.bit_length()
+    return str(n) if bits <= 200 else f"about 2**{bits - 1}"
 
 
 class Marking:
@@ -47,7 +64,12 @@ class Marking:
 
     def __init__(self, places: tuple[str, ...], counts: Any,
                  colored: tuple[Multiset | None, ...] | None = None) -> None:
-        arr = np.array(counts, dtype=np.int64, copy=True)
+        try:
+            arr = np.array(counts, dtype=np.int64, copy=True)
+        except OverflowError:
+            for name, n in zip(places, counts, strict=False):
+                checked_count(int(n), f"place {name!r}")
+            raise MarkingError("a marking's counts must be whole numbers >= 0") from None
         if arr.shape != (len(places),):
             raise MarkingError(f"a marking of {len(places)} places needs {len(places)} counts, "
                                f"got shape {arr.shape}")

@@ -56,8 +56,8 @@ from petrikit.core.petri.expr import (
     Node,
     parse_expression,
 )
-from petrikit.core.petri.marking import Marking
-from petrikit.errors import ColorError, ExpressionError, NetStructureError
+from petrikit.core.petri.marking import MAX_TOKENS, Marking, checked_count
+from petrikit.errors import ColorError, ExpressionError, NetStructureError, TokenOverflowError
 
 if TYPE_CHECKING:
     import scipy.sparse as sp
@@ -525,7 +525,7 @@ def _tokens_for(place: Place | tuple[str, ColorSet], value: Any) -> int | Multis
             raise ColorError(f"{where} is plain: its tokens are a whole number, got {value!r}")
         if value < 0:
             raise ColorError(f"{where}: token count must be >= 0, got {value}")
-        return int(value)
+        return checked_count(int(value), where)
     if isinstance(value, Multiset):
         pairs: Iterable[tuple[Any, int]] = value.items()
     elif isinstance(value, Mapping):
@@ -537,7 +537,9 @@ def _tokens_for(place: Place | tuple[str, ColorSet], value: Any) -> int | Multis
     else:
         raise ColorError(f"{where} has color {color.describe()}: give its tokens as a list of "
                          f"values or a {{value: count}} mapping, got {value!r}")
-    return Multiset((color.check(v, where), n) for v, n in pairs)
+    tokens = Multiset((color.check(v, where), n) for v, n in pairs)
+    checked_count(tokens.size, where)
+    return tokens
 
 
 class NetBuilder:
@@ -643,7 +645,7 @@ class NetBuilder:
             tokens = 0 if cs.is_unit else ()
         try:
             initial = _tokens_for((name, cs), tokens)
-        except ColorError as err:
+        except (ColorError, TokenOverflowError) as err:
             raise NetStructureError(f"initial marking: {err}") from None
         self._places[name] = Place(name, cs, initial, _annotations(annotations, name))
 
@@ -710,6 +712,9 @@ class NetBuilder:
             raise NetStructureError(f"{label}: unknown place or transition")
         if isinstance(weight, bool) or not isinstance(weight, int | np.integer) or weight < 1:
             raise NetStructureError(f"{label}: weight must be a whole number >= 1, got {weight!r}")
+        if weight > MAX_TOKENS:
+            raise NetStructureError(f"{label}: weight {weight} is more than 2**63 - 1, the most "
+                                    "tokens a place can hold")
         key = (kind, place, transition)
         if key in self._arcs:
             raise NetStructureError(f"duplicate {label}: give the one arc a larger weight "

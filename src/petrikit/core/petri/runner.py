@@ -74,7 +74,7 @@ from petrikit.core.petri.semantics import (
 )
 from petrikit.core.petri.sync import Event, EventMode, EventQueue
 from petrikit.core.petri.timed import ClockTable, check_delay, time_tolerance
-from petrikit.errors import EvaluationError, MarkingError, RunnerError, ZenoError
+from petrikit.errors import EvaluationError, RunnerError, TokenOverflowError, ZenoError
 
 __all__ = [
     "Candidate",
@@ -538,8 +538,8 @@ class Runner:
                 for observer in self._observers:
                     observer(firing)
         if outcome.status == tokengame.OVERFLOW:
-            raise MarkingError("a token count would pass 2**63 - 1; the run stopped after "
-                               f"{fired} firings")
+            raise TokenOverflowError("a token count would pass 2**63 - 1; the run stopped after "
+                                     f"{fired} firings")
         if outcome.status == tokengame.BUDGET and max_firings is None:
             raise ZenoError(f"more than {self._limit} firings at t={self._time} and still "
                             "going: the net is live and untimed, so give run() max_firings=")

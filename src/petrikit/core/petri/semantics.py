@@ -25,7 +25,7 @@ array([0, 2])
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator, Mapping, Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 import numpy.typing as npt
@@ -41,7 +41,7 @@ from petrikit.core.petri.expr import (
     compile_expression,
     format_value_safe,
 )
-from petrikit.core.petri.marking import Marking
+from petrikit.core.petri.marking import Counts, Marking, checked_count
 from petrikit.core.petri.net import Net
 from petrikit.errors import (
     ColorError,
@@ -473,6 +473,8 @@ def fire(net: Net, marking: Marking, transition: TransitionRef,
         idx, delta = _tables(net).delta[ct.index]
         new = counts.copy()
         new[idx] += delta
+        if new[idx].min(initial=0) < 0:  # counts and gains are >= 0: a negative sum wrapped
+            _overflowed(net, ct, counts, idx, delta)
         new.flags.writeable = False
         return Marking._trusted(marking.places, new, marking._colored)
     return _fire_colored(net, marking, ct, _choose_binding(net, marking, ct, binding, payload))
@@ -539,7 +541,8 @@ def _produce(net: Net, intermediate: Marking, ct: CompiledTransition,
     counts = intermediate.counts.copy()
     colored = list(intermediate.colored)
     for p, w in ct.outputs_plain:
-        counts[p] += w
+        counts[p] = checked_count(int(counts[p]) + w,
+                                  f"firing {ct.name!r}: place {net.place_names[p]!r}")
     places = net.places
     for p, weight, evaluator, arc in ct.outputs_colored:
         try:
@@ -556,9 +559,17 @@ def _produce(net: Net, intermediate: Marking, ct: CompiledTransition,
         ms = colored[p]
         assert ms is not None
         colored[p] = ms + produced
-        counts[p] += produced.size
+        counts[p] = checked_count(int(counts[p]) + produced.size,
+                                  f"firing {ct.name!r}: place {places[p].name!r}")
     counts.flags.writeable = False
     return Marking._trusted(intermediate.places, counts, tuple(colored))
+
+
+def _overflowed(net: Net, ct: CompiledTransition, counts: Counts, idx: npt.NDArray[np.intp],
+                delta: npt.NDArray[np.int64]) -> NoReturn:
+    for p, d in zip(idx.tolist(), delta.tolist(), strict=True):
+        checked_count(int(counts[p]) + d, f"firing {ct.name!r}: place {net.place_names[p]!r}")
+    raise AssertionError("unreachable: a count wrapped without passing 2**63 - 1")
 
 
 def fire_sequence(net: Net, marking: Marking,
