@@ -62,7 +62,7 @@ def test_huge_pnml_markings_and_weights_are_refused():
 
     with pytest.raises(InterchangeError, match="place 'p' would hold"):
         loads_pnml(pnml("9223372036854775808", "1"))
-    with pytest.raises(InterchangeError, match="weight .* more than 2\\*\\*63 - 1"):
+    with pytest.raises(InterchangeError, match=r"weight .* more than 2\*\*63 - 1"):
         loads_pnml(pnml("1", "9" * 30))
     with pytest.raises(InterchangeError, match="5000-digit number is more than"):
         loads_pnml(pnml("9" * 5000, "1"))
@@ -145,7 +145,8 @@ def test_bounds_outside_what_a_place_holds_are_refused():
         with pytest.raises(AnalysisError, match="bounds="):
             reachability_graph(net, bounds=bad)
     g = reachability_graph(net, bounds=[2, MAX_TOKENS])
-    assert g.counts().min() >= 0 and g.n_states == 3
+    assert g.counts().min() >= 0
+    assert g.n_states == 3
 
 
 def test_marking_error_is_the_common_ancestor():
