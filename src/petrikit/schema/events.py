@@ -6,13 +6,13 @@
 
 from __future__ import annotations
 
-import json
 import math
 import pathlib
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from petrikit.errors import InterchangeError
+from petrikit.schema.jsonin import JSONInputError, loads_json
 
 __all__ = ["EventRecord", "read_events"]
 
@@ -50,9 +50,9 @@ def read_events(path: str | pathlib.Path) -> list[EventRecord]:
         if not line.strip() or line.lstrip().startswith("#"):
             continue
         try:
-            data = json.loads(line)
-        except json.JSONDecodeError as err:
-            raise InterchangeError(f"{p}:{number}: not JSON: {err.msg}") from None
+            data = loads_json(line)
+        except JSONInputError as err:
+            raise InterchangeError(f"{p}:{number}: {err}") from None
         try:
             records.append(EventRecord.model_validate(data))
         except ValidationError as err:

@@ -1,0 +1,7 @@
+"""``python -m petrikit``: the same as the ``petrikit`` command."""
+
+import sys
+
+from petrikit.cli import main
+
+sys.exit(main())

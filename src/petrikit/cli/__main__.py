@@ -1,0 +1,7 @@
+"""``python -m petrikit.cli``."""
+
+import sys
+
+from petrikit.cli import main
+
+sys.exit(main())

@@ -1,0 +1,61 @@
+"""The ``petrikit`` command group and its entry point.
+
+Exit codes: 0 done, 1 a finding (a ``--require`` or a query that failed),
+2 bad input or usage, 3 incomplete (a budget, ``--max-states``, SIGINT or SIGTERM
+stopped an analysis before it decided everything; the report is still printed).
+Errors are one-line messages (DSL errors add the source line and a caret),
+never tracebacks.
+"""
+
+from __future__ import annotations
+
+import click
+
+from petrikit.cli._common import Finding, Incomplete
+from petrikit.errors import PetriError
+
+
+@click.group(invoke_without_command=True, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="petrikit", prog_name="petrikit")
+@click.pass_context
+def cli(ctx: click.Context) -> None:
+    """petrikit: non-autonomous colored Petri nets.
+
+    Run without a command, it plays the bundled example (petrikit example).
+    Every command has its own --help with an example.
+    """
+    if ctx.invoked_subcommand is None:
+        ctx.invoke(cli.commands["example"])
+
+
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: run the CLI, turning errors into messages and exit codes."""
+    try:
+        cli.main(args=argv, prog_name="petrikit", standalone_mode=False)
+    except click.exceptions.Abort:
+        click.echo("aborted", err=True)
+        return 2
+    except click.ClickException as err:
+        err.show()
+        return 2 if err.exit_code != 0 else 0
+    except click.exceptions.Exit as err:
+        return int(err.exit_code)
+    except Finding as err:
+        click.echo(f"petrikit: {err}", err=True)
+        return 1
+    except Incomplete as err:
+        click.echo(f"petrikit: {err}", err=True)
+        return 3
+    except PetriError as err:
+        click.echo(f"petrikit: error: {err}", err=True)
+        return 2
+    except OSError as err:     # a file that cannot be written or read, a full disk ...
+        where = f": {err.filename}" if getattr(err, "filename", None) else ""
+        click.echo(f"petrikit: error: {err.strerror or err}{where}", err=True)
+        return 2
+    except KeyboardInterrupt:
+        click.echo("interrupted", err=True)
+        return 2
+    return 0

@@ -1,0 +1,151 @@
+"""What every command shares: exit-code exceptions, budgets and signals, loading a net,
+KEY=VALUE options and the policy lookup."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, Self
+
+import click
+
+if TYPE_CHECKING:
+    from petrikit.core.petri.net import Net
+
+class Finding(Exception):
+    """A check that failed: exit code 1, with a message."""
+
+
+class Incomplete(Exception):
+    """An analysis that stopped before it decided everything: exit code 3."""
+
+
+EXIT_CODES = """Exit codes: 0 done, 1 a --require or query failed, 2 bad input,
+3 incomplete (budget, --max-states, SIGINT or SIGTERM; the report is still printed)."""
+
+
+def _budget_options(f: Callable[..., Any]) -> Callable[..., Any]:
+    f = click.option("--max-memory", default=None, metavar="SIZE",
+                     help="Stop analysing when the process holds this much memory, e.g. 4G "
+                          "(default: 80% of the machine's memory).")(f)
+    return click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=None,
+                        metavar="SECONDS", help="Stop analysing after this long; what was "
+                                                "decided is still reported.")(f)
+
+
+def _make_budget(timeout: float | None, max_memory: str | None,
+                 max_states: int | None) -> Any:
+    from petrikit.analysis.budget import Budget, parse_size
+
+    if max_memory is None:
+        memory: int | None = _default_memory()
+    else:
+        try:
+            memory = parse_size(max_memory)
+        except ValueError as err:
+            raise click.BadParameter(str(err), param_hint="--max-memory") from None
+    return Budget(timeout=timeout, max_memory=memory, max_states=max_states)
+
+
+def _default_memory() -> int | None:
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") * 0.8)
+    except (ValueError, OSError):  # pragma: no cover - not POSIX
+        return None
+
+
+class _Signals:
+    """While an analysis runs, SIGINT and SIGTERM cancel its budget instead of killing
+    the process, so the report of what was decided is still printed."""
+
+    def __init__(self, budget: Any) -> None:
+        self.budget = budget
+        self.saved: dict[int, Any] = {}
+
+    def __enter__(self) -> Self:
+        import signal
+
+        def stop(signum: int, frame: Any) -> None:
+            del frame
+            self.budget.cancel(signal.Signals(signum).name)
+
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            with contextlib.suppress(ValueError):   # not the main thread: leave it be
+                self.saved[sig] = signal.signal(sig, stop)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        import signal
+
+        for sig, handler in self.saved.items():
+            signal.signal(sig, handler)
+
+
+def _defines(values: tuple[str, ...]) -> dict[str, Any]:
+    from petrikit.dsl import parse_define
+
+    out: dict[str, Any] = {}
+    for text in values:
+        name, value = parse_define(text)
+        out[name] = value
+    return out
+
+
+def _load(file: str, defines: tuple[str, ...]) -> Net:
+    from petrikit.io import load
+
+    return load(file, defines=_defines(defines))
+
+
+def _define_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    return click.option("-D", "defines", multiple=True, metavar="NAME=VALUE",
+                        help="Set a net parameter (repeatable), e.g. -D N=7.")(f)
+
+
+_FILE = click.Path(dir_okay=False, path_type=str)
+
+
+def _key_values(items: tuple[str, ...], option: str = "--option") -> dict[str, Any]:
+    """KEY=VALUE pairs.  A value is JSON when it starts with ``[`` or ``{``, a list
+    when it has commas (``components=arm,finger``), else an expression literal
+    (3, 0.5, true, "x") or text."""
+    from petrikit.dsl import parse_define
+    from petrikit.schema.jsonin import JSONInputError, loads_json
+
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, raw = item.partition("=")
+        key = key.strip()
+        if not sep or not key.isidentifier():
+            raise click.BadParameter(f"{item!r}: write KEY=VALUE", param_hint=option)
+        if raw.strip()[:1] in ("[", "{"):
+            try:
+                out[key] = loads_json(raw)
+            except JSONInputError as err:
+                raise click.BadParameter(f"{key}: the value is not JSON: {err}",
+                                         param_hint=option) from None
+        elif "," in raw and not raw.strip().startswith('"'):
+            out[key] = [parse_define(f"{key}={part.strip()}")[1] for part in raw.split(",")]
+        else:
+            out[key] = parse_define(item)[1]
+    return out
+
+
+def _policy(name: str | None, options: tuple[str, ...], seed: int | None) -> Any:
+    from petrikit.core.petri.conflict import PriorityPolicy, RandomPolicy
+
+    if name is None:
+        if options:
+            raise click.UsageError("--policy-option goes with --policy")
+        return RandomPolicy(seed) if seed is not None else PriorityPolicy()
+    from petrikit.plugins import registry
+
+    values = _key_values(options)
+    reg = registry()
+    if seed is not None:
+        if "seed" not in reg.get("conflict-policy", name).spec.options.model_fields:
+            raise click.UsageError(f"policy {name!r} takes no seed")
+        values.setdefault("seed", seed)
+    return reg.create("conflict-policy", name, values)
+

@@ -1,0 +1,188 @@
+"""How results are shown: text for markings and payloads, firing tables, the progress
+line, the check report."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from typing import TYPE_CHECKING, Any
+
+import click
+
+from petrikit.io.jsonout import jsonable, marking_json
+
+if TYPE_CHECKING:
+    from petrikit.core.petri.marking import Marking
+    from petrikit.core.petri.runner import Firing, Runner
+    from petrikit.core.petri.sync import Event
+
+
+def echo_json(obj: Any, default: Any = None) -> None:
+    """One JSON document on one line.  NaN and the infinities are not JSON: they are
+    written as null (a reader would refuse the line otherwise)."""
+    click.echo(json.dumps(_finite(obj), allow_nan=False, default=default))
+
+
+def _finite(obj: Any) -> Any:
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+def _marking_text(marking: Marking) -> str:
+    parts = []
+    for name, value in marking.to_dict(skip_empty=True).items():
+        if isinstance(value, dict):
+            inner = " ".join(f"{n}'{v}" for v, n in value.items())
+            parts.append(f"{name}[{inner}]")
+        else:
+            parts.append(f"{name}={value}")
+    return " ".join(parts) or "(empty)"
+
+
+def _payload_text(payload: Any) -> str:
+    return ", ".join(f"{k}={v}" for k, v in payload.items())
+
+
+
+def _trace(runner: Runner, as_json: bool, firings: list[Firing], dropped: list[Event],
+           title: str) -> None:
+    if as_json:
+        for f in firings:
+            echo_json({"kind": "firing", "time": f.time, "transition": f.transition,
+                                   "binding": jsonable(dict(f.binding)),
+                                   "event": f.event.name if f.event else None,
+                                   "marking": marking_json(f.marking)})
+        for e in dropped:
+            echo_json({"kind": "dropped", "time": e.time, "event": e.name,
+                                   "payload": jsonable(dict(e.payload))})
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    console.print(title)
+    table = Table("time (s)", "transition", "binding", "event", "marking after")
+    for f in firings:
+        table.add_row(f"{f.time:.3f}", f.transition,
+                      ", ".join(f"{k}={v}" for k, v in f.binding.items()),
+                      f.event.name if f.event else "", _marking_text(f.marking))
+    console.print(table)
+    for e in dropped:
+        console.print(f"dropped at t={e.time:g}s: event {e.name}({_payload_text(e.payload)}): "
+                      "no enabled transition took it")
+
+
+
+class _Progress:
+    """A rich progress line (states, rate, memory) shown once a run passes a second."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.enabled = enabled
+        self.started = time.perf_counter()
+        self.display: Any = None
+        self.task: Any = None
+
+    def __call__(self, states: int, edges: int) -> None:
+        if not self.enabled:
+            return
+        elapsed = time.perf_counter() - self.started
+        if self.display is None:
+            if elapsed < 1.0:
+                return
+            from rich.console import Console
+            from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+            # refreshed from the callback only: no display thread competing with the kernel
+            self.display = Progress(SpinnerColumn(), TextColumn("{task.description}"),
+                                    TimeElapsedColumn(), console=Console(stderr=True),
+                                    transient=True, auto_refresh=False)
+            self.display.start()
+            self.task = self.display.add_task("exploring")
+        rate = states / elapsed if elapsed > 0 else 0.0
+        self.display.update(self.task, description=(
+            f"exploring: {states:,} states, {edges:,} edges, {rate:,.0f} states/s, "
+            f"{_memory_mb():,.0f} MB"))
+        self.display.refresh()
+
+    def close(self) -> None:
+        if self.display is not None:
+            self.display.stop()
+
+
+def _memory_mb() -> float:
+    from petrikit.analysis.budget import rss_bytes
+
+    rss = rss_bytes()
+    if not rss:  # pragma: no cover - not Linux: the peak is the best there is
+        import resource
+
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return rss / 2**20
+
+
+def _yes_no(value: bool | None) -> str:
+    return "not decided" if value is None else ("yes" if value else "no")
+
+
+
+def _print_query_results(results: list[Any]) -> None:
+    for r in results:
+        click.echo(r.text())
+
+
+def _print_check(report: Any, data: dict[str, Any]) -> None:
+    from rich.console import Console
+    from rich.markup import escape
+    from rich.table import Table
+
+    console = Console()
+    net = report.net
+    console.print(f"[bold]{net.name}[/]: {len(net.places)} places, {len(net.transitions)} "
+                  f"transitions, {len(net.arcs)} arcs")
+    space = data["state_space"]
+    if space is not None:
+        flag = "complete" if space["complete"] else f"incomplete ({space['reason']})"
+        most = "at most" if space["complete"] else "the explored states hold up to"
+        console.print(f"state space: {space['states']:,} states, {space['edges']:,} edges, "
+                      f"{flag}, {space['seconds']:.2f} s; {most} "
+                      f"{space['max_tokens_in_place']} tokens in a place, "
+                      f"{space['max_tokens_per_marking']} in a marking")
+    table = Table("place", "bound", "how it is known")
+    for p in report.bounds.places:
+        bound = "unbounded" if p.decided and p.bound is None else (
+            "?" if p.bound is None else str(p.bound) + ("" if p.exact else " (at most)"))
+        table.add_row(escape(p.place), bound, p.method)
+    console.print(table)
+    for p in report.bounds.places:
+        if p.witness is not None:
+            w = p.witness
+            console.print(escape(
+                f"witness that {p.place} is unbounded: fire "
+                f"[{' '.join(w.prefix) or 'nothing'}] from M0, then repeat "
+                f"[{' '.join(w.pump)}]: each round adds "
+                f"{w.after.get(p.place, 0) - w.before.get(p.place, 0)} token(s)"))
+    lines = [("bounded", data["bounded"]), ("safe", data["safe"]),
+             ("deadlock-free", data["deadlock_free"]), ("quasi-live", data["quasi_live"]),
+             ("live", data["live"]), ("reversible", data["reversible"])]
+    console.print("  ".join(f"{name}: {_yes_no(v)}" for name, v in lines))
+    if data["deadlock"]:
+        d = data["deadlock"]
+        console.print(escape(f"deadlock ({d['count']} in all), shortest trace: "
+                             f"{' '.join(d['trace']) or '(M0 itself)'} -> {d['marking']}"))
+    if data["not_live"]:
+        console.print(escape(f"not live: {', '.join(data['not_live'][:10])}"
+                             + (" ..." if len(data["not_live"]) > 10 else "")))
+    if data["dead_transitions"]:
+        console.print(escape(f"never fire: {', '.join(data['dead_transitions'][:10])}"))
+    inv = data["invariants"]
+    if inv.get("p") is not None:
+        console.print(f"invariants: {inv['p']} minimal P-invariants (cover every place: "
+                      f"{_yes_no(inv['p_covered'])}), {inv['t']} minimal T-invariants "
+                      f"(cover every transition: {_yes_no(inv['t_covered'])})")
+

@@ -1,0 +1,230 @@
+"""Analysis: ``check``, ``reach``, ``query`` and ``mcc``."""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import sys
+from typing import TYPE_CHECKING, Any
+
+import click
+
+from petrikit.cli._app import cli
+from petrikit.cli._common import (
+    _FILE,
+    EXIT_CODES,
+    Finding,
+    Incomplete,
+    _budget_options,
+    _define_option,
+    _load,
+    _make_budget,
+    _Signals,
+)
+from petrikit.cli._render import _print_check, _print_query_results, _Progress, _yes_no, echo_json
+
+if TYPE_CHECKING:
+    from petrikit.core.petri.net import Net
+
+
+_REQUIRABLE = ("bounded", "safe", "deadlock-free", "quasi-live", "live", "reversible")
+
+
+def _requirements(text: str | None) -> list[str]:
+    if not text:
+        return []
+    wanted = [w.strip() for w in text.split(",") if w.strip()]
+    unknown = [w for w in wanted if w not in _REQUIRABLE]
+    if unknown:
+        raise click.BadParameter(f"unknown property {unknown[0]!r}; choose from "
+                                 f"{', '.join(_REQUIRABLE)}", param_hint="--require")
+    return wanted
+
+
+
+@cli.command(epilog=EXIT_CODES)
+@click.argument("file", type=_FILE)
+@click.option("--json", "as_json", is_flag=True, help="One JSON object (see docs/analysis.md).")
+@click.option("--max-states", type=click.IntRange(min=1), default=None,
+              help="Explore at most this many states (default: no limit but memory).")
+@_budget_options
+@click.option("--require", "require", default=None, metavar="PROPS",
+              help="Exit 1 unless these hold, e.g. bounded,safe,deadlock-free,live "
+                   "(also quasi-live, reversible); only these are analysed.")
+@_define_option
+def check(file: str, as_json: bool, max_states: int | None, timeout: float | None,
+          max_memory: str | None, require: str | None, defines: tuple[str, ...]) -> None:
+    """Analyse a net: boundedness with witnesses, deadlocks, liveness, invariants,
+    and the queries written in the file."""
+    from petrikit.analysis.report import check as run_check
+
+    wanted = _requirements(require)
+    net = _load(file, defines)
+    budget = _make_budget(timeout, max_memory, max_states)
+    progress = _Progress(not as_json and sys.stderr.isatty())
+    with _Signals(budget):
+        try:
+            report = run_check(net, budget=budget, progress=progress,
+                               wanted=wanted or None)
+            queries = _file_queries(net, budget)
+        finally:
+            progress.close()
+    data = report.to_json()
+    if queries is not None:
+        data["queries"] = [r.to_json() for r in queries]
+        data["complete"] = data["complete"] and all(r.value is not None for r in queries)
+    if as_json:
+        echo_json(data)
+    else:
+        _print_check(report, data)
+        if queries:
+            _print_query_results(queries)
+    failed = [w for w in wanted if data[w.replace("-", "_")] is False]
+    failed_queries = [r for r in queries or [] if r.value is False and r.kind != "bound"]
+    if failed or failed_queries:
+        shown = ", ".join(f"{w} ({_yes_no(data[w.replace('-', '_')])})" for w in failed)
+        shown_q = ", ".join(r.name for r in failed_queries)
+        raise Finding("; ".join(x for x in (
+            shown and f"required propert{'y' if len(failed) == 1 else 'ies'} not shown: "
+                      f"{shown}",
+            shown_q and f"queries false: {shown_q}") if x))
+    undecided = [w for w in wanted if data[w.replace("-", "_")] is None]
+    if not data["complete"] or undecided:
+        raise Incomplete(f"incomplete ({data['stopped'] or 'not decided'}): "
+                         + (", ".join(undecided) + " not decided" if undecided else
+                            "some answers are unknown"))
+
+
+def _file_queries(net: Net, budget: Any) -> list[Any] | None:
+    """The queries a .pn file carries (``query`` blocks), answered."""
+    from petrikit.analysis.query import net_queries, run_queries
+
+    found = net_queries(net)
+    if not found:
+        return None
+    return run_queries(net, found, budget=budget)
+
+
+
+
+@cli.command(epilog=EXIT_CODES)
+@click.argument("file", type=_FILE)
+@click.option("--json", "as_json", is_flag=True, help="Print the state_space object as JSON.")
+@click.option("--no-edges", is_flag=True, help="Keep states only: the cheapest way to count.")
+@click.option("--max-states", type=click.IntRange(min=1), default=None,
+              help="Explore at most this many states (default: no limit but memory).")
+@_budget_options
+@click.option("--dot", "dot_file", type=click.Path(dir_okay=False, path_type=str), default=None,
+              help="Write the reachability graph as DOT to this file.")
+@_define_option
+def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
+          timeout: float | None, max_memory: str | None, dot_file: str | None,
+          defines: tuple[str, ...]) -> None:
+    """Explore the reachability graph and report its size."""
+    from petrikit.analysis.reachability import reachability_graph
+    from petrikit.analysis.report import state_space_summary
+
+    if dot_file and no_edges:
+        raise click.UsageError("--dot needs the edges; drop --no-edges")
+    net = _load(file, defines)
+    budget = _make_budget(timeout, max_memory, max_states)
+    progress = _Progress(not as_json and sys.stderr.isatty())
+    with _Signals(budget):
+        try:
+            graph = reachability_graph(net, edges=not no_edges, parents=False,
+                                       progress=progress, budget=budget)
+        finally:
+            progress.close()
+    summary = state_space_summary(graph)
+    if dot_file:
+        from petrikit.io.dot import graph_to_dot
+
+        pathlib.Path(dot_file).write_text(graph_to_dot(graph), encoding="utf-8")
+    if as_json:
+        echo_json(summary)
+    else:
+        flag = "complete" if graph.complete else f"incomplete ({graph.reason})"
+        rate = graph.n_states / graph.seconds if graph.seconds else 0.0
+        most = "at most" if graph.complete else "the explored states hold up to"
+        click.echo(f"{net.name}: {graph.n_states:,} states, {graph.n_edges:,} edges, {flag}, "
+                   f"{graph.seconds:.3f} s ({rate:,.0f} states/s); {most} "
+                   f"{graph.max_tokens_in_place} tokens in a place, "
+                   f"{graph.max_tokens_per_marking} in a marking")
+    if not graph.complete:
+        raise Incomplete(f"the state space is incomplete ({graph.reason})")
+
+
+@cli.command("query", epilog=EXIT_CODES)
+@click.argument("file", type=_FILE)
+@click.argument("queries", nargs=-1)
+@click.option("--json", "as_json", is_flag=True, help="One JSON object per query, one per line.")
+@_budget_options
+@_define_option
+def query_cmd(file: str, queries: tuple[str, ...], as_json: bool, timeout: float | None,
+              max_memory: str | None, defines: tuple[str, ...]) -> None:
+    """Ask questions of a net: 'EF (p >= 2 and fireable(t))', 'AG not deadlock',
+    'bound(p, q)'.  Without QUERIES, the file's own query declarations are asked.
+    The language is in docs/analysis.md."""
+    from petrikit.analysis.query import net_queries, parse_query, run_queries
+
+    net = _load(file, defines)
+    asked = [parse_query(text, net, where=f"query {i + 1}") for i, text in enumerate(queries)]
+    if not asked:
+        asked = net_queries(net)
+        if not asked:
+            raise click.UsageError(f"{file} declares no query; give one, e.g. "
+                                   "'EF deadlock'")
+    budget = _make_budget(timeout, max_memory, None)
+    with _Signals(budget):
+        results = run_queries(net, asked, budget=budget)
+    for r in results:
+        echo_json(r.to_json()) if as_json else click.echo(r.text())
+    if any(r.value is False for r in results):
+        raise Finding(f"{sum(r.value is False for r in results)} of {len(results)} "
+                      "queries answered FALSE")
+    if any(r.value is None for r in results):
+        raise Incomplete(f"{sum(r.value is None for r in results)} of {len(results)} "
+                         "queries not decided")
+
+
+@cli.command("mcc", epilog=EXIT_CODES)
+@click.argument("directory", default=".", type=click.Path(file_okay=False, path_type=str))
+@click.option("--examination", default=None, metavar="NAME",
+              help="StateSpace, UpperBounds, ReachabilityCardinality, ReachabilityFireability, "
+                   "ReachabilityDeadlock, OneSafe, StableMarking, QuasiLiveness, Liveness "
+                   "(default: $BK_EXAMINATION, else all of them).")
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=None,
+              metavar="SECONDS", help="Time for each examination (default: "
+                                      "$BK_TIME_CONFINEMENT, else none).")
+@click.option("--max-memory", default=None, metavar="SIZE",
+              help="Stop when the process holds this much memory (default: 80% of RAM).")
+@click.option("--json", "as_json", is_flag=True,
+              help="One JSON object per examination instead of the contest's lines.")
+def mcc_cmd(directory: str, examination: str | None, timeout: float | None,
+            max_memory: str | None, as_json: bool) -> None:
+    """Run Model Checking Contest examinations on DIRECTORY (model.pnml and the property
+    files), printing the contest's FORMULA / STATE_SPACE / CANNOT_COMPUTE lines."""
+    from petrikit.analysis import mcc
+
+    exams = [examination or os.environ.get("BK_EXAMINATION") or ""]
+    if not exams[0]:
+        exams = list(mcc.EXAMINATIONS)
+    seconds = mcc.working_seconds(timeout)
+    incomplete = False
+    for exam in exams:
+        budget = _make_budget(seconds, max_memory, None)
+        with _Signals(budget):
+            outcome = mcc.run(directory, exam, budget=budget)
+        if as_json:
+            echo_json(outcome.to_json())
+        else:
+            for line in outcome.lines:
+                click.echo(line)
+        if outcome.note and not as_json:
+            click.echo(f"petrikit: {exam}: {outcome.note}", err=True)
+        incomplete = incomplete or not outcome.complete
+        if budget.cancelled:
+            break
+    if incomplete:
+        raise Incomplete("some answers were not decided")
+

@@ -1,0 +1,74 @@
+"""Formats: ``fmt`` and ``convert``."""
+
+from __future__ import annotations
+
+import pathlib
+
+import click
+
+from petrikit.cli._app import cli
+from petrikit.cli._common import _FILE, Finding, _define_option, _load
+
+
+@cli.command()
+@click.argument("file", type=_FILE)
+@click.option("--check", is_flag=True,
+              help="Exit 1 if FILE is not in canonical form (nothing is written).")
+@click.option("--write", is_flag=True, help="Rewrite FILE in canonical form.")
+@_define_option
+def fmt(file: str, check: bool, write: bool, defines: tuple[str, ...]) -> None:
+    """Print a net in canonical DSL form.
+
+    The canonical form is the net itself: loops are expanded, parameters take
+    their values, comments are dropped.
+    """
+    from petrikit.dsl import print_net
+
+    net = _load(file, defines)
+    text = print_net(net)
+    if check or write:
+        path = pathlib.Path(file)
+        if path.suffix.lower() != ".pn":
+            raise click.UsageError("--check and --write work on .pn files")
+        current = path.read_text(encoding="utf-8")
+        if check:
+            if current != text:
+                raise Finding(f"{file} is not in canonical form (petrikit fmt --write {file})")
+            return
+        if current != text:
+            path.write_text(text, encoding="utf-8")
+        return
+    click.echo(text, nl=False)
+
+
+@cli.command()
+@click.argument("file", type=_FILE)
+@click.option("--to", "to", type=click.Choice(["pn", "pnml", "dot", "svg", "png"]),
+              required=True, help="Output format.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=str), default=None,
+              help="Output file (default: standard output for text formats).")
+@_define_option
+def convert(file: str, to: str, output: str | None, defines: tuple[str, ...]) -> None:
+    """Convert a net between the DSL, PNML, DOT, and (with Graphviz) SVG or PNG."""
+    from petrikit.io import save
+
+    net = _load(file, defines)
+    if output is None:
+        if to in ("svg", "png"):
+            raise click.UsageError(f"--to {to} needs -o OUT")
+        if to == "pn":
+            from petrikit.dsl import print_net
+
+            text = print_net(net)
+        elif to == "pnml":
+            from petrikit.io.pnml import dumps_pnml
+
+            text = dumps_pnml(net)
+        else:
+            from petrikit.io.dot import to_dot
+
+            text = to_dot(net)
+        click.echo(text, nl=False)
+        return
+    save(net, output, to=to)
+

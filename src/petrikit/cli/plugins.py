@@ -1,0 +1,51 @@
+"""``petrikit plugins``: what is installed, and what failed to load."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import click
+
+from petrikit.cli._app import cli
+from petrikit.cli._render import echo_json
+
+
+@cli.command()
+@click.option("--json", "as_json", is_flag=True, help="A JSON object instead of a table.")
+def plugins(as_json: bool) -> None:
+    """List every segmenter, executor and conflict policy, and where it comes from."""
+    from petrikit.plugins import registry
+    from petrikit.plugins.specs import Kind
+
+    reg = registry()
+    rows: list[dict[str, Any]] = []
+    kinds: tuple[Kind, ...] = ("segmenter", "executor", "conflict-policy")
+    for kind in kinds:
+        for entry in reg.entries(kind):
+            spec = entry.spec
+            rows.append({"kind": kind, "name": spec.name, "description": spec.description,
+                         "plugin": entry.origin.plugin,
+                         "distribution": entry.origin.distribution,
+                         "version": entry.origin.version,
+                         "options": {k: {"type": str(f.annotation),
+                                         "default": None if f.is_required() else f.default,
+                                         "required": f.is_required()}
+                                     for k, f in spec.options.model_fields.items()}})
+    failures = [{"entry_point": f.entry_point, "value": f.value, "error": f.error}
+                for f in reg.failures]
+    if as_json:
+        echo_json({"plugins": rows, "failed": failures}, default=str)
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table("kind", "name", "description", "from")
+    for r in rows:
+        table.add_row(r["kind"], r["name"], r["description"],
+                      f"{r['distribution']} {r['version']}".strip())
+    console = Console()
+    console.print(table)
+    for f in failures:
+        console.print(f"[red]failed to load[/] plugin {f['entry_point']} ({f['value']}): "
+                      f"{f['error']}")
+

@@ -1,0 +1,177 @@
+"""Task Petri nets: ``learn``, ``play`` and ``demo keyboard``."""
+
+from __future__ import annotations
+
+import pathlib
+
+import click
+
+from petrikit.cli._app import cli
+from petrikit.cli._common import _FILE, Finding, _define_option, _key_values, _load
+from petrikit.cli._render import echo_json
+
+
+@cli.command()
+@click.argument("demo", type=click.Path(path_type=str))   # a ROS 2 bag is a directory
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=str), default=None,
+              help="Write the learned net here (DSL); default: print it.")
+@click.option("--segmenter", default="velocity", show_default=True, metavar="NAME",
+              help="Segmenter plugin for every component.")
+@click.option("--option", "options", multiple=True, metavar="KEY=VALUE",
+              help="An option of the segmenter (repeatable).")
+@click.option("--tolerance", type=float, default=0.05, show_default=True,
+              help="How close goals and durations must be for symbols to count as equal "
+                   "when folding loops.")
+@click.option("--component", "bag_components", multiple=True,
+              metavar="NAME=TOPIC:FIELD,...",
+              help="For a ROS bag: a component, its topic and message fields (repeatable).")
+@click.option("--rate", type=float, default=None, help="For a ROS bag: the common clock's "
+              "samples per second (default: the fastest topic's rate).")
+def learn(demo: str, output: str | None, segmenter: str, options: tuple[str, ...],
+          tolerance: float, bag_components: tuple[str, ...], rate: float | None) -> None:
+    """Learn a task Petri net from a demonstration: a CSV file (time, <component>.<dim>,
+    ...), a MIDI performance (.mid, one component per key) or a ROS bag (with
+    --component NAME=TOPIC:FIELDS)."""
+    from petrikit.dsl import print_net
+    from petrikit.io.demo import load_csv
+    from petrikit.profiles.tpn.learn import learn as learn_net
+
+    name = pathlib.Path(demo).stem.replace("-", "_") or "task"
+    is_bag = pathlib.Path(demo).suffix.lower() in (".bag", ".mcap", ".db3") or (
+        pathlib.Path(demo).is_dir() and (pathlib.Path(demo) / "metadata.yaml").exists())
+    if is_bag or bag_components:
+        from petrikit.io.bag import load_bag, parse_component_spec
+
+        specs = [parse_component_spec(c) for c in bag_components]
+        recording = load_bag(demo, {n: (t, f) for n, t, f in specs}, rate=rate)
+        net = learn_net(recording, segmenter=segmenter, options=_key_values(options),
+                        name=name, tolerance=tolerance)
+    elif pathlib.Path(demo).suffix.lower() in (".mid", ".midi"):
+        from petrikit.profiles.tpn.learn import learn_midi
+
+        net = learn_midi(demo, options=_key_values(options), name=name, tolerance=tolerance)
+    else:
+        net = learn_net(load_csv(demo), segmenter=segmenter, options=_key_values(options),
+                        name=name, tolerance=tolerance)
+    # (the learned net is written below)
+    text = print_net(net)
+    if output is None:
+        click.echo(text, nl=False)
+        return
+    pathlib.Path(output).write_text(text, encoding="utf-8")
+    moves = sum(1 for p in net.places if dict(p.annotations).get("kind") == "ordinary")
+    click.echo(f"{output}: {len(net.places)} places ({moves} symbols), "
+               f"{len(net.transitions)} transitions", err=True)
+
+
+@cli.command()
+@click.argument("file", type=_FILE)
+@click.option("--executor", "executor_name", default="sim", show_default=True, metavar="NAME")
+@click.option("--option", "executor_options", multiple=True, metavar="KEY=VALUE",
+              help="An option of the executor (repeatable).")
+@click.option("--speed", type=click.FloatRange(min=0, min_open=True), default=1.0,
+              show_default=True, help="2 plays twice as fast (time seed 0.5).")
+@click.option("--tick", type=float, default=None,
+              help="Fixed-rate controller with this step (s), e.g. 0.00333 for 300 Hz.")
+@click.option("--realtime", is_flag=True,
+              help="Follow the wall clock and report the dispatch jitter (mean, p99, max).")
+@click.option("--compensate", is_flag=True,
+              help="Make up measured execution delays on the following symbols.")
+@click.option("--json", "as_json", is_flag=True, help="One JSON object per execution symbol.")
+@_define_option
+def play(file: str, executor_name: str, executor_options: tuple[str, ...], speed: float,
+         tick: float | None, realtime: bool, compensate: bool, as_json: bool,
+         defines: tuple[str, ...]) -> None:
+    """Play a task Petri net through an executor until the task is over."""
+    from petrikit.plugins import registry
+    from petrikit.profiles.tpn.controller import TPNController
+
+    net = _load(file, defines)
+    values = _key_values(executor_options)
+    if realtime and executor_name == "sim":
+        values.setdefault("realtime", True)
+    executor = registry().create("executor", executor_name, values)
+    try:
+        controller = TPNController(net, executor, seed=1.0 / speed,
+                                   mode="tick" if tick else "exact", tick=tick,
+                                   realtime=realtime, compensate=compensate)
+        report = controller.run()
+    finally:
+        executor.close()
+    jitter = controller.jitter_stats()
+    if as_json:
+        for d in report.dispatched:
+            echo_json(d.to_dict())
+        echo_json({"kind": "end", "time": report.time, "finished": report.finished,
+                               "failed_components": report.failed_components,
+                               "not_executed": report.skipped, "jitter": jitter})
+    else:
+        from rich.console import Console
+        from rich.table import Table
+
+        table = Table("id", "component", "primitive", "goal", "start (s)", "duration (s)",
+                      "status")
+        for d in report.dispatched:
+            s = d.symbol
+            table.add_row(str(s.id), s.component, s.primitive,
+                          ", ".join(f"{g:g}" for g in s.goal), f"{d.start:.3f}",
+                          f"{s.duration:.3f}", d.status)
+        Console().print(table)
+        click.echo(report.summary())
+        if jitter is not None:
+            click.echo(f"dispatch jitter over {int(jitter['count'])} symbols: mean "
+                       f"{jitter['mean_ms']:.3f} ms, p99 {jitter['p99_ms']:.3f} ms, max "
+                       f"{jitter['max_ms']:.3f} ms")
+    if not report.ok:
+        raise Finding("the task was not carried out completely: " + report.summary())
+
+
+@cli.group()
+def demo() -> None:
+    """Bundled demonstrations."""
+
+
+@demo.command("keyboard")
+@click.option("--speeds", default="1,2,3", show_default=True,
+              help="Comma-separated speeds (2 = twice as fast).")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=str),
+              default="keyboard-demo", show_default=True,
+              help="Directory for the MIDI files, the learned net, report.json and plots.")
+@click.option("--seed", type=int, default=5, show_default=True)
+@click.option("--json", "as_json", is_flag=True, help="Print report.json instead of a table.")
+def demo_keyboard(speeds: str, out_dir: str, seed: int, as_json: bool) -> None:
+    """The thesis's keyboard experiment: demonstrate, learn, reproduce at several speeds."""
+    from petrikit.demos.keyboard import run_demo
+
+    try:
+        chosen = [float(s) for s in speeds.split(",") if s.strip()]
+    except ValueError:
+        raise click.BadParameter(f"{speeds!r}: give numbers like 1,2,3",
+                                 param_hint="--speeds") from None
+    if not chosen or any(s <= 0 for s in chosen):
+        raise click.BadParameter("speeds must be positive numbers", param_hint="--speeds")
+    from rich.console import Console
+
+    err = Console(stderr=True)
+    with err.status("keyboard demo") as status:
+        report = run_demo(speeds=chosen, seed=seed, out=out_dir,
+                          progress=lambda text: status.update(f"keyboard demo: {text}"))
+    if as_json:
+        echo_json(report)
+        return
+    from rich.table import Table
+
+    table = Table("method", "speed", "notes", "ETE mean (ms)", "ETE std", "IETE mean (ms)",
+                  "IETE std", "mean |IETE|", title="Keyboard reproduction (cf. thesis Table 5.1)")
+    for r in report["runs"]:
+        table.add_row(r["method"], f"x{r['speed']:g}", f"{r['notes']}"
+                      + ("" if r["in_order"] else " (wrong)"),
+                      f"{r['ete_mean']:.1f}", f"{r['ete_std']:.1f}", f"{r['iete_mean']:.1f}",
+                      f"{r['iete_std']:.1f}", f"{r['iete_abs_mean']:.1f}")
+    console = Console()
+    console.print(table)
+    net = report["net"]
+    console.print(f"learned task net: {net['places']} places, {net['transitions']} "
+                  f"transitions; written to {out_dir}/ with MIDI files, report.json, "
+                  "ete.png, iete.png")
+

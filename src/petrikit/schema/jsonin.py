@@ -1,0 +1,72 @@
+"""Reading JSON from users: every failure is one :class:`ValueError` with a readable
+reason, never a traceback.
+
+The standard library's decoder raises ``RecursionError`` on deeply nested arrays,
+``ValueError`` on integers past Python's 4,300-digit conversion limit, and accepts
+``NaN`` and ``Infinity``, which are not JSON.  :func:`loads_json` turns each into
+a :class:`JSONInputError` naming the problem.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+__all__ = ["MAX_DEPTH", "JSONInputError", "loads_json"]
+
+MAX_DEPTH = 100
+"""The deepest nesting of arrays and objects read; deeper input is refused up front."""
+
+
+class JSONInputError(ValueError):
+    """A text that is not JSON petrikit reads; the message says why."""
+
+
+def _refuse_constant(name: str) -> Any:
+    raise JSONInputError(f"{name} is not a JSON value")
+
+
+def loads_json(text: str) -> Any:
+    """Parse ``text`` as JSON, or raise :class:`JSONInputError`.
+
+    >>> loads_json('{"a": [1, 2.5, "x"]}')
+    {'a': [1, 2.5, 'x']}
+    >>> loads_json("[" * 200 + "]" * 200)
+    Traceback (most recent call last):
+    ...
+    petrikit.schema.jsonin.JSONInputError: nested more than 100 levels deep
+    """
+    if text.count("[") + text.count("{") > MAX_DEPTH and _depth(text) > MAX_DEPTH:
+        raise JSONInputError(f"nested more than {MAX_DEPTH} levels deep")
+    try:
+        return json.loads(text, parse_constant=_refuse_constant)
+    except JSONInputError:
+        raise
+    except json.JSONDecodeError as err:
+        raise JSONInputError(f"not JSON: {err.msg} (column {err.colno})") from None
+    except RecursionError:  # pragma: no cover - _depth refuses this first
+        raise JSONInputError(f"nested more than {MAX_DEPTH} levels deep") from None
+    except ValueError as err:   # an integer too long to convert
+        raise JSONInputError(str(err).split(";")[0]) from None
+
+
+def _depth(text: str) -> int:
+    """The deepest bracket nesting outside strings (an upper bound on the JSON depth)."""
+    deepest = depth = 0
+    in_string = escaped = False
+    for ch in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_string = False
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth -= 1
+    return deepest
