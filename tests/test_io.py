@@ -145,7 +145,10 @@ def test_hostile_xml_is_refused_fast_with_a_clear_error(text):
          "</net></pnml>"), "arc 'a' joins two places"),
         ('<pnml><net id="n"><place id="p"/><arc id="a" source="p" target="zz"/></net></pnml>',
          "refers to 'zz'"),
-        ('<pnml><net id="n"><place id="p"/><place id="p"/></net></pnml>', "duplicate name 'p'"),
+        ('<pnml><net id="n"><place id="p"/><place id="p"/></net></pnml>', "id 'p' is used twice"),
+        (('<pnml><net id="n"><place id="p"/><transition id="t"/><arc id="a" source="p" '
+          'target="t"/><arc id="a" source="p" target="t"/></net></pnml>'), "id 'a' is used twice"),
+        (b'<?xml version="1.0" encoding="no-such-codec"?><pnml/>', "encoding Python does not know"),
         (('<pnml><net id="n"><place id="p"/><transition id="t"/><arc id="a" source="p" '
          'target="t"><type value="inhibitor"/></arc></net></pnml>'), "type 'inhibitor'"),
     ],
@@ -196,3 +199,11 @@ def test_rendering_calls_dot_with_the_format(tmp_path, monkeypatch):
     save(build_fig3_3(), out)
     assert (tmp_path / "args").read_text().split() == ["-Tpng", "-o", str(out)]
     assert (tmp_path / "input").read_text() == to_dot(build_fig3_3())
+
+
+def test_pages_nested_thousands_deep_are_read_without_recursion():
+    pages = "".join(f'<page id="g{i}">' for i in range(5000))
+    text = ('<pnml><net id="n">' + pages + '<place id="p"><initialMarking><text>2</text>'
+            "</initialMarking></place>" + "</page>" * 5000 + "</net></pnml>")
+    net = loads_pnml(text)
+    assert net.initial_marking.counts.tolist() == [2]

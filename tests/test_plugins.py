@@ -154,8 +154,45 @@ def test_a_hook_returning_the_wrong_records_is_named():
         def petrikit_executors(self):
             return [ConflictPolicySpec("x", lambda o: None, NoOptions, "")]
 
+    reg = registry_with(Wrong())
+    (failure,) = reg.failures
+    assert "petrikit_executors() must return executor specs" in failure.error
+    assert "x" not in reg.names("executor")
+    assert "sim" in reg.names("executor")
+
+
+def test_strict_mode_raises_for_a_hook_returning_the_wrong_records(monkeypatch):
+    class Wrong:
+        @hookimpl
+        def petrikit_executors(self):
+            return [None]
+
+    monkeypatch.setenv("PETRIKIT_STRICT_PLUGINS", "1")
     with pytest.raises(PluginError, match="petrikit_executors\\(\\) must return executor specs"):
         registry_with(Wrong())
+
+
+@pytest.mark.parametrize("body, error", [
+    ("import sys\nsys.exit(3)\n", "SystemExit: 3"),
+    ("from petrikit.plugins import hookimpl\n@hookimpl\ndef petrikit_executors():\n"
+     "    raise RuntimeError('hook exploded')\n", "raised RuntimeError: hook exploded"),
+    ("from petrikit.plugins import hookimpl\n@hookimpl\ndef petrikit_executor():\n"
+     "    return []\n", "unknown hook 'petrikit_executor'"),
+])
+def test_each_broken_plugin_is_isolated(fake_distributions, monkeypatch, body, error):
+    # one more distribution, broken in its own way: the others and the built-ins still load
+    monkeypatch.delitem(sys.modules, "worse_mod", raising=False)
+    (fake_distributions / "worse_mod.py").write_text(body)
+    info = fake_distributions / "worse-1.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: worse\nVersion: 1.0\n")
+    (info / "entry_points.txt").write_text("[petrikit]\nworse = worse_mod\n")
+    reg = registry_with(entry_points=True)
+    assert "good" in reg.names("conflict-policy")
+    assert "sim" in reg.names("executor")
+    errors = {f.entry_point: f.error for f in reg.failures}
+    assert error in errors["worse"]
+    assert errors["brokenplug"] == "ImportError: needs a robot driver"
 
 
 @pytest.fixture

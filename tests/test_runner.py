@@ -441,3 +441,22 @@ def test_a_single_server_consumer_takes_one_item_per_period():
     ''')
     r = Runner(net)
     assert [(f.time, f.binding["n"]) for f in r.advance_to(10)] == [(2.0, 1), (4.0, 2), (6.0, 3)]
+
+
+class _Broken:
+    def choose(self, net, marking, candidates, time):
+        raise ValueError("policy broke")
+
+
+def test_a_policy_that_raises_ends_the_run_with_an_error_naming_it():
+    b = NetBuilder("conflict")
+    b.place("p", tokens=1)
+    for t in ("left", "right"):
+        b.place(f"{t}_done")
+        b.transition(t)
+        b.arc("p", t)
+        b.arc(t, f"{t}_done")
+    runner = Runner(b.build(), policy=_Broken())
+    with pytest.raises(RunnerError, match=r"conflict policy _Broken failed at t=0 choosing "
+                                          r"among left, right: ValueError: policy broke"):
+        runner.run()

@@ -143,6 +143,48 @@ def test_a_command_that_never_completes_times_out():
     assert not report.finished
 
 
+def test_a_completion_after_its_deadline_is_a_timeout_in_simulated_time_too():
+    slow = SimExecutor(SimOptions.model_validate({"latency": {"X": {"mean": 5.0}}}))
+    report = TPNController(build_tpn(fig4_6()), slow, timeout_factor=2.0,
+                           timeout_margin=0.5).run()
+    late = [d for d in report.dispatched if d.status == "timeout"]
+    assert late, report.summary()
+    assert all(d.symbol.component == "X" for d in late)
+    assert "after its deadline" in late[0].detail
+    assert not report.ok
+
+
+class DocsExample(Executor):
+    """Written as docs/plugins.md shows: ``self._done(symbol)``, no time given."""
+
+    def _start(self, symbol):
+        self._done(symbol)
+
+
+def test_a_completion_without_a_time_is_stamped_on_the_controllers_clock():
+    report = TPNController(build_tpn(fig4_6()), DocsExample()).run()
+    assert report.ok
+    starts = [d.start for d in report.dispatched]
+    assert all(d.end == d.start for d in report.dispatched)     # done at once, simulated
+    assert max(starts) < 10.0                                   # not seconds since boot
+
+
+class Raising(Executor):
+    def _start(self, symbol):
+        if symbol.id == 2:
+            raise RuntimeError("motor on fire")
+        self._done(symbol)
+
+
+def test_an_executor_that_raises_fails_that_symbol_and_the_run_ends_cleanly():
+    report = TPNController(build_tpn(fig4_6()), Raising()).run()
+    (bad,) = [d for d in report.dispatched if d.status == "failed"]
+    assert bad.symbol.id == 2
+    assert bad.detail == "the executor raised RuntimeError: motor on fire"
+    assert bad.symbol.component in report.failed_components
+    assert not report.ok
+
+
 class Threaded(Executor):
     """Completes from other threads, once, and then once more (a duplicate).  Like any
     executor it must not wait for its own completion inside _start (the lock is held)."""

@@ -37,7 +37,11 @@ def load_csv(path: str | pathlib.Path) -> Demonstration:
     p = pathlib.Path(path)
     try:
         with p.open(newline="", encoding="utf-8") as f:
-            rows = list(csv.reader(f))
+            reader = csv.reader(f)
+            try:
+                rows = list(reader)
+            except csv.Error as err:    # e.g. a field over the module's 128 KiB limit
+                raise InterchangeError(f"{p}:{reader.line_num}: not CSV: {err}") from None
     except OSError as err:
         raise InterchangeError(f"cannot read {p}: {err.strerror or err}") from None
     except UnicodeDecodeError:

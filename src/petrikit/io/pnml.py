@@ -17,6 +17,7 @@ from __future__ import annotations
 import pathlib
 import re
 import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
 
 import defusedxml.ElementTree as SafeET
 from defusedxml import DefusedXmlException
@@ -89,6 +90,11 @@ def loads_pnml(data: str | bytes, *, source: str = "<pnml>", ids: bool = False) 
                                f"({type(err).__name__}); PNML needs neither") from None
     except ET.ParseError as err:
         raise InterchangeError(f"{source}: not well-formed XML: {err}") from None
+    except LookupError as err:      # <?xml encoding="no-such-codec"?>
+        raise InterchangeError(f"{source}: the XML declares an encoding Python does not "
+                               f"know ({err})") from None
+    except RecursionError:
+        raise InterchangeError(f"{source}: the XML is nested too deeply to read") from None
     if _local(root.tag) != "pnml":
         raise InterchangeError(f"{source}: the root element is <{_local(root.tag)}>, not <pnml>")
     nets = _children(root, "net")
@@ -120,94 +126,118 @@ def _from_toolspecific(tool: ET.Element, source: str) -> Net:
         raise InterchangeError(f"{source}: petrikit part does not parse: {err}") from None
 
 
+@dataclass
+class _Parts:
+    """The P/T elements of a PNML net, in document order, before names are chosen."""
+
+    places: list[tuple[str, str | None, int]] = field(default_factory=list)  # id, name, tokens
+    transitions: list[tuple[str, str | None]] = field(default_factory=list)
+    arcs: list[tuple[str, str, str, int]] = field(default_factory=list)  # id, src, dst, weight
+    refs: dict[str, str] = field(default_factory=dict)       # reference id -> what it names
+    seen: set[str] = field(default_factory=set)
+
+
+_IDENTIFIED = ("place", "transition", "arc", "referencePlace", "referenceTransition", "page")
+
+
 def _from_pt(net_elem: ET.Element, source: str, ids: bool = False) -> Net:
-    places: list[tuple[str, str | None, int]] = []      # id, name, tokens
-    transitions: list[tuple[str, str | None]] = []
-    arcs: list[tuple[str, str, str, int]] = []          # id, source, target, weight
-    refs: dict[str, str] = {}
+    parts = _collect(net_elem, source)
+    name_of = _names(parts, ids)
+    net_name = _text_of(_child(net_elem, "name")) or net_elem.get("id") or "pnml"
+    try:
+        return _build(parts, name_of, net_name, source)
+    except NetStructureError as err:
+        raise InterchangeError(f"{source}: {err}") from None
 
-    def walk(container: ET.Element) -> None:
-        for elem in container:
-            kind = _local(elem.tag)
-            ident = elem.get("id")
-            if kind in ("place", "transition", "arc", "referencePlace",
-                        "referenceTransition", "page") and not ident:
-                raise InterchangeError(f"{source}: a <{kind}> has no id")
-            assert ident is not None or kind not in ("place", "transition", "arc")
-            if kind == "page":
-                walk(elem)
-            elif kind == "place":
-                assert ident is not None
-                tokens = _whole(_text_of(_child(elem, "initialMarking")),
-                                f"{source}: initial marking of place {ident!r}", 0)
-                places.append((ident, _text_of(_child(elem, "name")), tokens))
-            elif kind == "transition":
-                assert ident is not None
-                transitions.append((ident, _text_of(_child(elem, "name"))))
-            elif kind == "arc":
-                assert ident is not None
-                src, dst = elem.get("source"), elem.get("target")
-                if not src or not dst:
-                    raise InterchangeError(f"{source}: arc {ident!r} lacks a source or target")
-                arc_type = _child(elem, "type")
-                if arc_type is not None and arc_type.get("value", "normal") != "normal":
-                    raise InterchangeError(f"{source}: arc {ident!r} is of type "
-                                           f"{arc_type.get('value')!r}; petrikit reads normal "
-                                           "arcs only")
-                weight = _whole(_text_of(_child(elem, "inscription")),
-                                f"{source}: weight of arc {ident!r}", 1)
-                arcs.append((ident, src, dst, weight))
-            elif kind in ("referencePlace", "referenceTransition"):
-                assert ident is not None
-                ref = elem.get("ref")
-                if not ref:
-                    raise InterchangeError(f"{source}: {kind} {ident!r} has no ref")
-                refs[ident] = ref
 
-    walk(net_elem)
+def _collect(net_elem: ET.Element, source: str) -> _Parts:
+    """Walk the pages (with a stack, so that deep nesting cannot exhaust recursion)."""
+    parts = _Parts()
+    stack = [iter(net_elem)]
+    while stack:
+        elem = next(stack[-1], None)
+        if elem is None:
+            stack.pop()
+            continue
+        kind = _local(elem.tag)
+        if kind not in _IDENTIFIED:
+            continue
+        ident = elem.get("id")
+        if not ident:
+            raise InterchangeError(f"{source}: a <{kind}> has no id")
+        if ident in parts.seen:
+            raise InterchangeError(f"{source}: the id {ident!r} is used twice (ids are unique "
+                                   "in a PNML document)")
+        parts.seen.add(ident)
+        if kind == "page":
+            stack.append(iter(elem))
+        elif kind == "place":
+            tokens = _whole(_text_of(_child(elem, "initialMarking")),
+                            f"{source}: initial marking of place {ident!r}", 0)
+            parts.places.append((ident, _text_of(_child(elem, "name")), tokens))
+        elif kind == "transition":
+            parts.transitions.append((ident, _text_of(_child(elem, "name"))))
+        elif kind == "arc":
+            parts.arcs.append(_arc(elem, ident, source))
+        else:
+            ref = elem.get("ref")
+            if not ref:
+                raise InterchangeError(f"{source}: {kind} {ident!r} has no ref")
+            parts.refs[ident] = ref
+    return parts
 
+
+def _arc(elem: ET.Element, ident: str, source: str) -> tuple[str, str, str, int]:
+    src, dst = elem.get("source"), elem.get("target")
+    if not src or not dst:
+        raise InterchangeError(f"{source}: arc {ident!r} lacks a source or target")
+    arc_type = _child(elem, "type")
+    if arc_type is not None and arc_type.get("value", "normal") != "normal":
+        raise InterchangeError(f"{source}: arc {ident!r} is of type "
+                               f"{arc_type.get('value')!r}; petrikit reads normal arcs only")
+    weight = _whole(_text_of(_child(elem, "inscription")),
+                    f"{source}: weight of arc {ident!r}", 1)
+    return ident, src, dst, weight
+
+
+def _names(parts: _Parts, ids: bool) -> dict[str, str]:
+    """petrikit names: the PNML names where all are present and distinct, else the ids."""
+    labels = [n for _, n, _ in parts.places] + [n for _, n in parts.transitions]
+    use_names = not ids and all(labels) and len(set(labels)) == len(labels)
+    return {ident: label if use_names and label else ident
+            for ident, label in [(i, n) for i, n, _ in parts.places] + parts.transitions}
+
+
+def _build(parts: _Parts, name_of: dict[str, str], net_name: str, source: str) -> Net:
     def target(ident: str) -> str:
         seen = set()
-        while ident in refs:
+        while ident in parts.refs:
             if ident in seen:
                 raise InterchangeError(f"{source}: reference {ident!r} refers to itself")
             seen.add(ident)
-            ident = refs[ident]
+            ident = parts.refs[ident]
         return ident
 
-    # petrikit names: the PNML names where they are present and unique, else the ids
-    labels = [n for _, n, _ in places] + [n for _, n in transitions]
-    use_names = not ids and all(labels) and len(set(labels)) == len(labels)
-    name_of: dict[str, str] = {}
-    for ident, label, _ in places:
-        name_of[ident] = label if use_names and label else ident
-    for ident, label in transitions:
-        name_of[ident] = label if use_names and label else ident
-    place_ids = {p for p, _, _ in places}
-    net_name = _text_of(_child(net_elem, "name")) or net_elem.get("id") or "pnml"
-    try:
-        b = NetBuilder(net_name)
-        for ident, _, tokens in places:
-            b.place(name_of[ident], tokens=tokens)
-        for ident, _ in transitions:
-            b.transition(name_of[ident])
-        weights: dict[tuple[str, str], int] = {}
-        for ident, src, dst in ((a, target(s), target(d)) for a, s, d, _ in arcs):
-            for end in (src, dst):
-                if end not in name_of:
-                    raise InterchangeError(f"{source}: arc {ident!r} refers to {end!r}, which "
-                                           "is neither a place nor a transition")
-            if (src in place_ids) == (dst in place_ids):
-                kind = "places" if src in place_ids else "transitions"
-                raise InterchangeError(f"{source}: arc {ident!r} joins two {kind}")
-        for _ident, s, d, w in arcs:
-            key = (target(s), target(d))
-            weights[key] = weights.get(key, 0) + w   # parallel arcs add up
-        for (src, dst), w in weights.items():
-            b.arc(name_of[src], name_of[dst], weight=w)
-        return b.build()
-    except NetStructureError as err:
-        raise InterchangeError(f"{source}: {err}") from None
+    place_ids = {p for p, _, _ in parts.places}
+    b = NetBuilder(net_name)
+    for ident, _, tokens in parts.places:
+        b.place(name_of[ident], tokens=tokens)
+    for ident, _ in parts.transitions:
+        b.transition(name_of[ident])
+    weights: dict[tuple[str, str], int] = {}
+    for ident, s, d, w in parts.arcs:
+        src, dst = target(s), target(d)
+        for end in (src, dst):
+            if end not in name_of:
+                raise InterchangeError(f"{source}: arc {ident!r} refers to {end!r}, which is "
+                                       "neither a place nor a transition")
+        if (src in place_ids) == (dst in place_ids):
+            kind = "places" if src in place_ids else "transitions"
+            raise InterchangeError(f"{source}: arc {ident!r} joins two {kind}")
+        weights[src, dst] = weights.get((src, dst), 0) + w   # parallel arcs add up
+    for (src, dst), w in weights.items():
+        b.arc(name_of[src], name_of[dst], weight=w)
+    return b.build()
 
 
 def load_pnml(path: str | pathlib.Path, *, ids: bool = False) -> Net:

@@ -37,9 +37,8 @@ and offers ``_done(symbol)`` / ``_failed(symbol, detail)``.
 from __future__ import annotations
 
 import threading
-import time as _time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Literal, Protocol, runtime_checkable
 
 import numpy.typing as npt
@@ -54,11 +53,12 @@ Status = Literal["done", "failed", "timeout"]
 
 @dataclass(frozen=True)
 class Completion:
-    """How a symbol ended; ``time`` is the executor's clock (wall or simulated)."""
+    """How a symbol ended.  ``time`` is when, on the controller's clock (simulated or
+    wall); leave it ``None`` and the controller stamps the moment it is told."""
 
     id: int
     status: Status = "done"
-    time: float = field(default_factory=_time.monotonic)
+    time: float | None = None
     detail: str = ""
 
 
@@ -145,4 +145,4 @@ class Executor:
                 return
             report = self._report
         assert report is not None
-        report(Completion(symbol.id, status, _time.monotonic() if at is None else at, detail))
+        report(Completion(symbol.id, status, at, detail))

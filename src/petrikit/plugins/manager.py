@@ -114,8 +114,25 @@ def get_plugin_manager(*, entry_points: bool = True,
         name = getattr(plugin, "__name__", None) or type(plugin).__name__
         pm.register(plugin, name=name)
         pm.petrikit_origins[name] = Origin(name, "(registered)", "")  # type: ignore[attr-defined]
-    pm.check_pending()
+    _drop_unknown_hooks(pm)
     return pm
+
+
+def _drop_unknown_hooks(pm: pluggy.PluginManager) -> None:
+    """A plugin implementing a hook that does not exist (a typo, an older petrikit) is
+    unregistered and reported, so that the other plugins still load."""
+    strict = os.environ.get(STRICT, "") not in ("", "0")
+    while True:
+        try:
+            pm.check_pending()
+            return
+        except pluggy.PluginValidationError as err:
+            name = pm.get_name(err.plugin) or repr(err.plugin)
+            if strict or name in BUILTIN_MODULES:
+                raise PluginError(f"plugin {name!r}: {err}") from None
+            pm.unregister(err.plugin)
+            pm.petrikit_origins.pop(name, None)  # type: ignore[attr-defined]
+            _report(pm, LoadFailure(name, getattr(err.plugin, "__name__", name), str(err)))
 
 
 def _load_entry_points(pm: pluggy.PluginManager) -> None:
@@ -132,17 +149,19 @@ def _load_entry_points(pm: pluggy.PluginManager) -> None:
         try:
             plugin = ep.load()
             pm.register(plugin, name=ep.name)
-        except Exception as err:
+        except (Exception, SystemExit) as err:  # noqa: BLE001 - its sys.exit must not end us
             if strict:
                 raise PluginError(f"plugin {ep.name!r} ({ep.value}) from {origin.distribution} "
-                                  f"failed to load: {type(err).__name__}: {err}") from err
-            text = f"{type(err).__name__}: {err}"
-            pm.petrikit_failures.append(  # type: ignore[attr-defined]
-                LoadFailure(ep.name, ep.value, text))
-            log.warning("petrikit plugin %r (%s) failed to load and is skipped: %s "
-                        "(set %s=1 to make this an error)", ep.name, ep.value, text, STRICT)
+                                  f"failed to load: {type(err).__name__}: {err}") from None
+            _report(pm, LoadFailure(ep.name, ep.value, f"{type(err).__name__}: {err}"))
             continue
         pm.petrikit_origins[ep.name] = origin  # type: ignore[attr-defined]
+
+
+def _report(pm: pluggy.PluginManager, failure: LoadFailure) -> None:
+    pm.petrikit_failures.append(failure)  # type: ignore[attr-defined]
+    log.warning("petrikit plugin %r (%s) is skipped: %s (set %s=1 to make this an error)",
+                failure.entry_point, failure.value, failure.error, STRICT)
 
 
 class Registry:
@@ -160,6 +179,7 @@ class Registry:
         self.failures: list[LoadFailure] = list(getattr(pm, "petrikit_failures", []))
         self._by_kind: dict[Kind, dict[str, Registered]] = {k: {} for k in _HOOK_OF}
         origins: Mapping[str, Origin] = getattr(pm, "petrikit_origins", {})
+        strict = os.environ.get(STRICT, "") not in ("", "0")
         for kind, hook_name in _HOOK_OF.items():
             hook = getattr(pm.hook, hook_name)
             for impl in hook.get_hookimpls():
@@ -167,13 +187,19 @@ class Registry:
                 origin = origins.get(plugin_name, Origin(plugin_name, "?", "?"))
                 try:
                     specs = list(impl.function() or [])
-                except Exception as err:
-                    raise PluginError(f"plugin {origin}: {hook_name}() raised "
-                                      f"{type(err).__name__}: {err}") from err
+                    bad = [x for x in specs if not isinstance(x, Spec) or x.kind != kind]
+                    if bad:
+                        raise PluginError(f"{hook_name}() must return {kind} specs, "
+                                          f"got {bad[0]!r}")
+                except (Exception, SystemExit) as err:  # noqa: BLE001 - skips one plugin
+                    problem = (str(err) if isinstance(err, PluginError) else
+                               f"{hook_name}() raised {type(err).__name__}: {err}")
+                    if strict or plugin_name in BUILTIN_MODULES:
+                        raise PluginError(f"plugin {origin}: {problem}") from None
+                    self.failures.append(LoadFailure(plugin_name, str(origin), problem))
+                    log.warning("petrikit plugin %s is skipped: %s", origin, problem)
+                    continue
                 for spec in specs:
-                    if not isinstance(spec, Spec) or spec.kind != kind:
-                        raise PluginError(f"plugin {origin}: {hook_name}() must return "
-                                          f"{kind} specs, got {spec!r}")
                     known = self._by_kind[kind].get(spec.name)
                     if known is not None:
                         raise DuplicatePluginError(

@@ -47,7 +47,8 @@ def loads_json(text: str) -> Any:
     except RecursionError:  # pragma: no cover - _depth refuses this first
         raise JSONInputError(f"nested more than {MAX_DEPTH} levels deep") from None
     except ValueError as err:   # an integer too long to convert
-        raise JSONInputError(str(err).split(";")[0]) from None
+        raise JSONInputError(f"a number is too long to read ({str(err).split(';')[0]})") \
+            from None
 
 
 def _depth(text: str) -> int:

@@ -74,7 +74,13 @@ from petrikit.core.petri.semantics import (
 )
 from petrikit.core.petri.sync import Event, EventMode, EventQueue
 from petrikit.core.petri.timed import ClockTable, check_delay, time_tolerance
-from petrikit.errors import EvaluationError, RunnerError, TokenOverflowError, ZenoError
+from petrikit.errors import (
+    EvaluationError,
+    PetriError,
+    RunnerError,
+    TokenOverflowError,
+    ZenoError,
+)
 
 __all__ = [
     "Candidate",
@@ -396,11 +402,19 @@ class Runner:
         return fired, False
 
     def _pick(self, candidates: Sequence[Candidate]) -> Candidate:
-        index = self._policy.choose(self._net, self._marking, candidates, self._time)
+        try:
+            index = self._policy.choose(self._net, self._marking, candidates, self._time)
+        except PetriError:
+            raise
+        except Exception as err:  # noqa: BLE001 - a plugin's fault: name it, end the run
+            names = ", ".join(c.name for c in candidates[:5])
+            raise RunnerError(f"conflict policy {type(self._policy).__name__} failed at "
+                              f"t={self._time:g} choosing among {names}: "
+                              f"{type(err).__name__}: {err}") from None
         if isinstance(index, bool) or not isinstance(index, int | np.integer) \
                 or not 0 <= index < len(candidates):
-            raise RunnerError(f"policy {self._policy!r} returned {index!r}; it must return an "
-                              f"index in 0..{len(candidates) - 1}")
+            raise RunnerError(f"conflict policy {type(self._policy).__name__} returned "
+                              f"{index!r}; it must return an index in 0..{len(candidates) - 1}")
         return candidates[int(index)]
 
     def _candidates(self) -> list[Candidate]:

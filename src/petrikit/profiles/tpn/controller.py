@@ -30,6 +30,7 @@ every execution symbol, how late it was dispatched (:meth:`jitter_stats`).
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import queue
 import time
@@ -127,7 +128,7 @@ class TPNController:
             if id(ex) in bound:
                 continue
             bound.add(id(ex))
-            ex.bind(self._inbox.put)
+            ex.bind(self._receive)
             set_clock = getattr(ex, "set_clock", None)
             if callable(set_clock):
                 set_clock(self.clock)
@@ -152,6 +153,13 @@ class TPNController:
             if a.kind == "output" and a.place in exec_places:
                 self._outputs_of.setdefault(a.transition, []).append(
                     (a.place, net.place_index(a.place), dict(net.place(a.place).annotations)))
+
+    def _receive(self, completion: Completion) -> None:
+        """What executors call: a completion without a time is stamped with the
+        controller's clock (simulated or wall) as it arrives."""
+        if completion.time is None:
+            completion = dataclasses.replace(completion, time=self.clock())
+        self._inbox.put(completion)
 
     def clock(self) -> float:
         """Controller time: the runner's (simulated) or the wall clock since the start."""
@@ -242,7 +250,13 @@ class TPNController:
             self._by_id[symbol.id] = d
             self.dispatched.append(d)
             self._new.append(symbol)
-            self._executor_for(symbol.component).start(symbol)
+            try:
+                self._executor_for(symbol.component).start(symbol)
+            except Exception as err:  # noqa: BLE001 - fails its symbol, not the run
+                d.status = "failed"
+                d.end = now
+                d.detail = f"the executor raised {type(err).__name__}: {err}"
+                self._stop(symbol.component)
 
     def _drain(self) -> None:
         while True:
@@ -257,8 +271,15 @@ class TPNController:
             if d is None or d.status != "running":
                 self.ignored.append(c)
                 continue
+            assert c.time is not None     # stamped by _receive
             d.end = max(c.time, d.start)
-            if c.status == "done":
+            if c.status == "done" and d.end > d.deadline + 1e-9:
+                # as the wall clock would have it: past the deadline is a timeout
+                d.status = "timeout"
+                d.detail = (f"completed at t={d.end:g}s, after its deadline "
+                            f"t={d.deadline:g}s")
+                self._stop(d.symbol.component)
+            elif c.status == "done":
                 d.status = "done"
                 late = d.end - d.start - d.symbol.duration
                 self._lag[d.symbol.component] = self._lag.get(d.symbol.component, 0.0) + late
