@@ -14,7 +14,7 @@ from petrikit.io.jsonout import jsonable, marking_json
 
 if TYPE_CHECKING:
     from petrikit.core.petri.marking import Marking
-    from petrikit.core.petri.runner import Firing, Runner
+    from petrikit.core.petri.runner import Firing
     from petrikit.core.petri.sync import Event
 
 
@@ -50,18 +50,20 @@ def _payload_text(payload: Any) -> str:
 
 
 
-def _trace(runner: Runner, as_json: bool, firings: list[Firing], dropped: list[Event],
+def firing_json(f: Firing) -> dict[str, Any]:
+    return {"kind": "firing", "time": f.time, "transition": f.transition,
+            "binding": jsonable(dict(f.binding)), "event": f.event.name if f.event else None,
+            "marking": marking_json(f.marking)}
+
+
+def dropped_json(e: Event) -> dict[str, Any]:
+    return {"kind": "dropped", "time": e.time, "event": e.name,
+            "payload": jsonable(dict(e.payload))}
+
+
+def _trace(firings: list[Firing], dropped: tuple[Event, ...] | list[Event],
            title: str) -> None:
-    if as_json:
-        for f in firings:
-            echo_json({"kind": "firing", "time": f.time, "transition": f.transition,
-                                   "binding": jsonable(dict(f.binding)),
-                                   "event": f.event.name if f.event else None,
-                                   "marking": marking_json(f.marking)})
-        for e in dropped:
-            echo_json({"kind": "dropped", "time": e.time, "event": e.name,
-                                   "payload": jsonable(dict(e.payload))})
-        return
+    """The firings as a table (the JSON form is streamed: firing_json, dropped_json)."""
     from rich.console import Console
     from rich.table import Table
 
@@ -76,7 +78,6 @@ def _trace(runner: Runner, as_json: bool, firings: list[Firing], dropped: list[E
     for e in dropped:
         console.print(f"dropped at t={e.time:g}s: event {e.name}({_payload_text(e.payload)}): "
                       "no enabled transition took it")
-
 
 
 class _Progress:

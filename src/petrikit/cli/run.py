@@ -9,11 +9,11 @@ import click
 
 from petrikit.cli._app import cli
 from petrikit.cli._common import _FILE, _define_option, _key_values, _load, _policy
-from petrikit.cli._render import _marking_text, _trace, echo_json
+from petrikit.cli._render import _marking_text, _trace, dropped_json, echo_json, firing_json
 from petrikit.io.jsonout import marking_json
 
 if TYPE_CHECKING:
-    from petrikit.core.petri.runner import Firing
+    from petrikit.core.petri.runner import Firing, Runner, RunResult
 
 
 @cli.command()
@@ -37,8 +37,13 @@ def example(as_json: bool, until: float, tick: float | None) -> None:
     title = (f"[bold]{net.name}[/]: {len(net.places)} places, {len(net.transitions)} "
              "transitions; sensor events at "
              + ", ".join(f"t={t:g}s ({p['celsius']} °C)" for t, _, p in PLANT_EVENTS))
-    _trace(runner, as_json, firings, runner.dropped_events, title)
-    if not as_json:
+    if as_json:
+        for f in firings:
+            echo_json(firing_json(f))
+        for e in runner.dropped_events:
+            echo_json(dropped_json(e))
+    else:
+        _trace(firings, runner.dropped_events, title)
         click.echo(f"at t={runner.time:g}s: {_marking_text(runner.marking)}")
 
 
@@ -99,21 +104,29 @@ def run(file: str, until: float | None, events_file: str | None, seed: int | Non
                 runner.signal(record.event, at=record.time, **record.payload)
             except RunnerError as err:
                 raise RunnerError(f"{events_file}: event {number}: {err}") from None
-    firings: list[Firing] = []
-    runner.observe(firings.append)
     bridge = None
     if executor is not None:
         from petrikit.plugins.bridge import CommandBridge
 
         bridge = CommandBridge(runner, executor)
+    title = (f"[bold]{net.name}[/]: {len(net.places)} places, {len(net.transitions)} "
+             f"transitions")
+    firings: list[Firing] = []
     try:
-        result = runner.run(until=until, max_firings=max_firings)
+        if as_json:     # streamed as they happen: memory does not grow with the run
+            runner.observe(lambda f: echo_json(firing_json(f)),
+                           on_drop=lambda e: echo_json(dropped_json(e)))
+            result = runner.run(until=until, max_firings=max_firings)
+        else:
+            result = _run_for_table(runner, firings, until, max_firings)
     finally:
         if executor is not None:
             executor.close()
-    title = (f"[bold]{net.name}[/]: {len(net.places)} places, {len(net.transitions)} "
-             f"transitions")
-    _trace(runner, as_json, firings, runner.dropped_events, title)
+        if not as_json:
+            _trace(firings, runner.dropped_events, title)
+    if not as_json and result.fired > len(firings):
+        click.echo(f"(the table shows the first {len(firings):,} firings; --json streams "
+                   "them all)")
     reasons = {"dead": "nothing can happen any more", "until": "reached the time limit",
                "max_firings": "used up --max-firings"}
     if bridge is not None:
@@ -128,9 +141,26 @@ def run(file: str, until: float | None, events_file: str | None, seed: int | Non
                        f"{len(bridge.completions)} reported back")
     if as_json:
         echo_json({"kind": "end", "time": runner.time, "fired": result.fired,
-                               "reason": result.reason,
-                               "marking": marking_json(runner.marking)})
+                   "reason": result.reason, "marking": marking_json(runner.marking)})
     else:
         click.echo(f"stopped at t={runner.time:g}s after {result.fired} firing(s): "
                    f"{reasons[result.reason]}; marking {_marking_text(runner.marking)}")
 
+
+
+TABLE_ROWS = 1000
+"""Firings a table shows; the rest of a long run goes on at full speed, unobserved."""
+
+
+def _run_for_table(runner: Runner, firings: list[Firing], until: float | None,
+                   max_firings: int) -> RunResult:
+    from petrikit.core.petri.runner import RunResult
+
+    collect = firings.append
+    runner.observe(collect)
+    first = runner.run(until=until, max_firings=min(max_firings, TABLE_ROWS))
+    runner.unobserve(collect)
+    if first.reason != "max_firings" or max_firings <= TABLE_ROWS:
+        return first
+    rest = runner.run(until=until, max_firings=max_firings - first.fired)
+    return RunResult(first.fired + rest.fired, rest.time, rest.reason, None)

@@ -148,8 +148,11 @@ def demo_keyboard(speeds: str, out_dir: str, seed: int, as_json: bool) -> None:
     except ValueError:
         raise click.BadParameter(f"{speeds!r}: give numbers like 1,2,3",
                                  param_hint="--speeds") from None
-    if not chosen or any(s <= 0 for s in chosen):
-        raise click.BadParameter("speeds must be positive numbers", param_hint="--speeds")
+    from petrikit.demos.keyboard import SPEEDS
+
+    if not chosen or not all(SPEEDS[0] <= s <= SPEEDS[1] for s in chosen):
+        raise click.BadParameter(f"speeds are numbers from {SPEEDS[0]:g} to {SPEEDS[1]:g}, "
+                                 "e.g. 1,2,3", param_hint="--speeds")
     from rich.console import Console
 
     err = Console(stderr=True)

@@ -27,6 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from petrikit.core.petri.net import Net
+from petrikit.errors import RunnerError
 from petrikit.io.demo import Demonstration
 from petrikit.plugins.executors.sim import Latency, SimExecutor, SimOptions
 from petrikit.profiles.tpn.controller import TPNController
@@ -186,10 +187,23 @@ def _play_tpn(net: Net, demo: Demonstration, speed: float, *, seed: int,
     return KeyboardRun(method, speed, onsets, notes, delays=delays(report.dispatched))
 
 
+SPEEDS = (0.1, 10.0)
+"""The slowest and fastest reproduction the demo plays."""
+
+
 def run_demo(*, speeds: Sequence[float] = (1, 2, 3), seed: int = 5,
              out: str | pathlib.Path | None = None,
              progress: Callable[[str], object] | None = None) -> dict[str, Any]:
-    """The whole experiment; writes MIDI, the net, report.json and plots to ``out``."""
+    """The whole experiment; writes MIDI, the net, report.json and plots to ``out``.
+
+    ``speeds`` lie between :data:`SPEEDS` (0.1 to 10 times the demonstration's pace):
+    the reproduction is sampled at 1 kHz, so its memory grows as 1 / speed.
+    """
+    low, high = SPEEDS
+    for speed in speeds:
+        if not (isinstance(speed, int | float) and low <= speed <= high):
+            raise RunnerError(f"speed {speed!r} is outside {low:g} to {high:g} (times the "
+                              "demonstration's pace)")
     say = progress or (lambda text: None)
     say("recording the demonstration")
     demo, demo_onsets = demonstration(seed=seed)

@@ -92,6 +92,12 @@ __all__ = [
     "Runner",
 ]
 
+MIN_TICK = 1e-6
+"""The finest fixed-rate step, a microsecond: a thousand times finer than a 1 kHz loop."""
+
+_TRACE_CHUNK = 1 << 16
+"""Firings the batched path records per kernel call (then hands them on, or keeps them)."""
+
 StopReason = Literal["dead", "until", "max_firings"]
 
 
@@ -165,6 +171,10 @@ class Runner:
                     or not math.isfinite(tick) or tick <= 0:
                 raise RunnerError(f"tick mode needs tick= a positive number of seconds, "
                                   f"got {tick!r}")
+            if tick < MIN_TICK:
+                raise RunnerError(f"tick={tick!r} is below {MIN_TICK:g} s, the finest step "
+                                  "the runner takes (instants closer than 1e-9 relative are "
+                                  "one instant)")
         elif tick is not None:
             raise RunnerError("tick= is only used with mode='tick'")
         if not isinstance(start, int | float) or not math.isfinite(start):
@@ -237,6 +247,14 @@ class Runner:
         self._observers.append(on_fire)
         if on_drop is not None:
             self._drop_observers.append(on_drop)
+
+    def unobserve(self, on_fire: Observer) -> None:
+        """Stop calling ``on_fire`` (and the drop observer registered with it)."""
+        for i, known in enumerate(self._observers):
+            if known is on_fire:
+                del self._observers[i]
+                return
+        raise RunnerError(f"{on_fire!r} is not observing this runner")
 
     def next_due(self) -> float | None:
         """The next time something is scheduled (a clock or a future event), or None."""
@@ -532,25 +550,37 @@ class Runner:
         policy = self._policy
         assert isinstance(policy, PriorityPolicy | RandomPolicy)
         steps = self._limit if max_firings is None else max_firings
-        want_trace = trace or bool(self._observers)
+        watched = bool(self._observers)
+        # fired transitions come back in chunks, so that memory follows what fired (and,
+        # with only observers watching, one chunk), never what max_firings allowed
+        chunk = min(steps, _TRACE_CHUNK) if trace or watched else 0
+        buffer = np.empty(chunk, dtype=np.int64) if chunk else None
+        kept: list[npt.NDArray[np.int64]] = []
         counts = np.array(self._marking.counts, dtype=np.int64)
-        start = self._marking
-        buffer = np.empty(steps, dtype=np.int64) if want_trace else None
-        outcome = tokengame.play(self._net, counts, policy, steps, buffer)
+        m = self._marking
+        fired = 0
+        while True:
+            outcome = tokengame.play(self._net, counts, policy,
+                                     min(steps - fired, chunk) if chunk else steps, buffer)
+            if buffer is not None:
+                done = buffer[:outcome.fired]
+                if trace:
+                    kept.append(done.copy())
+                for t in done.tolist() if watched else ():
+                    m = fire(self._net, m, t)
+                    firing = Firing(self._time, self._net.transitions[t].name, EMPTY_BINDING, m)
+                    for observer in self._observers:
+                        observer(firing)
+            fired += outcome.fired
+            if not chunk or outcome.status != tokengame.BUDGET or fired >= steps:
+                break
         counts.flags.writeable = False
-        self._marking = Marking._trusted(start.places, counts, None)
+        self._marking = Marking._trusted(self._marking.places, counts, None)
         self._enabled.clear()
         self._since.clear()
         self._refresh(range(len(self._net.transitions)))
-        fired = outcome.fired
-        recorded = buffer[:fired] if buffer is not None else None
-        if self._observers and recorded is not None:
-            m = start
-            for t in recorded.tolist():
-                m = fire(self._net, m, t)
-                firing = Firing(self._time, self._net.transitions[t].name, EMPTY_BINDING, m)
-                for observer in self._observers:
-                    observer(firing)
+        recorded = (np.concatenate(kept) if kept else np.empty(0, dtype=np.int64)) \
+            if trace else None
         if outcome.status == tokengame.OVERFLOW:
             raise TokenOverflowError("a token count would pass 2**63 - 1; the run stopped after "
                                      f"{fired} firings")
@@ -560,9 +590,9 @@ class Runner:
         if outcome.status == tokengame.DEAD:
             if until is not None and math.isfinite(until):
                 self._move_to(float(until))
-                return RunResult(fired, self._time, "until", recorded if trace else None)
-            return RunResult(fired, self._time, "dead", recorded if trace else None)
-        return RunResult(fired, self._time, "max_firings", recorded if trace else None)
+                return RunResult(fired, self._time, "until", recorded)
+            return RunResult(fired, self._time, "dead", recorded)
+        return RunResult(fired, self._time, "max_firings", recorded)
 
 
 def _enabling_bindings(net: Net, marking: Marking, ct: CompiledTransition) -> list[Binding]:

@@ -361,10 +361,10 @@ class TPNController:
                 break
             if self.realtime and self._sleep_until(target):
                 continue            # a completion came in while waiting: it may come first
-            if r.mode == "tick":
-                r.advance()
+            if r.mode == "tick" and self.realtime:
+                r.advance()             # paced by the wall clock, one tick at a time
             else:
-                r.advance_to(max(target, r.time))
+                r.advance_to(max(target, r.time))   # idle ticks are skipped, not stepped
             if deadline is not None and r.time + 1e-12 >= deadline:
                 self._expire()
         self._drain()
