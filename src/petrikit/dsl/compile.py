@@ -149,6 +149,7 @@ class _Compiler:
         net_name = self.resolve(names[0].name, {}) if names else self.default_name
         self.check_nesting(self.statements)
         self.declare_params([s for s in top if isinstance(s, ParamDecl)])
+        self.count_instances(self.statements, {}, 0)
         try:
             self.builder = NetBuilder(net_name, params=self.params)
         except NetStructureError as err:
@@ -202,23 +203,50 @@ class _Compiler:
             self.params[d.name] = value
             self.constants[d.name] = value
 
+    def count_instances(self, statements: tuple[Statement, ...], loop: dict[str, Any],
+                        total: int) -> int:
+        """Declarations the loops expand to, refused past MAX_INSTANCES before any is
+        built: the limit is on the product of nested ranges, not on each range."""
+        for s in statements:
+            if isinstance(s, PlaceDecl | TransitionDecl):
+                total += 1
+            elif isinstance(s, ForBlock):
+                low, high = self.bounds(s, loop)
+                if not any(isinstance(b, ForBlock) for b in s.body):   # O(1) for the innermost
+                    total += (high - low + 1) * len(s.body)
+                else:
+                    for value in range(low, high + 1):
+                        total = self.count_instances(s.body, {**loop, s.var: value}, total)
+                        if total > MAX_INSTANCES:
+                            break
+            if total > MAX_INSTANCES:
+                if loop:        # inside a loop: let the outermost one be named
+                    return total
+                raise self.error(f"the loops expand to more than {MAX_INSTANCES:,} places and "
+                                 "transitions (the most one net may have)", s.pos)
+        return total
+
+    def bounds(self, s: ForBlock, loop: dict[str, Any]) -> tuple[int, int]:
+        if s.var in self.constants or s.var in loop:
+            raise self.error(f"loop variable {s.var!r} hides a parameter, enum member or "
+                             "outer loop variable of that name", s.pos)
+        low = self.whole(s.low, s.pos, f"the start of the range of {s.var!r}", loop)
+        high = self.whole(s.high, s.pos, f"the end of the range of {s.var!r}", loop)
+        if high < low:
+            raise self.error(f"the range {low}..{high} of loop variable {s.var!r} is "
+                             "empty", s.pos)
+        if high - low + 1 > MAX_INSTANCES:
+            raise self.error(f"the range {low}..{high} of loop variable {s.var!r} has "
+                             f"{high - low + 1:,} values; at most {MAX_INSTANCES:,} are "
+                             "allowed", s.pos)
+        return low, high
+
     def walk(self, statements: tuple[Statement, ...],
              loop: dict[str, Any]
              ) -> Iterator[tuple[PlaceDecl | TransitionDecl, dict[str, Any]]]:
         for s in statements:
             if isinstance(s, ForBlock):
-                if s.var in self.constants or s.var in loop:
-                    raise self.error(f"loop variable {s.var!r} hides a parameter, enum member or "
-                                     "outer loop variable of that name", s.pos)
-                low = self.whole(s.low, s.pos, f"the start of the range of {s.var!r}", loop)
-                high = self.whole(s.high, s.pos, f"the end of the range of {s.var!r}", loop)
-                if high < low:
-                    raise self.error(f"the range {low}..{high} of loop variable {s.var!r} is "
-                                     "empty", s.pos)
-                if high - low + 1 > MAX_INSTANCES:
-                    raise self.error(f"the range {low}..{high} of loop variable {s.var!r} has "
-                                     f"{high - low + 1:,} values; at most {MAX_INSTANCES:,} are "
-                                     "allowed", s.pos)
+                low, high = self.bounds(s, loop)
                 for value in range(low, high + 1):
                     yield from self.walk(s.body, {**loop, s.var: value})
             elif isinstance(s, PlaceDecl | TransitionDecl):
