@@ -448,14 +448,30 @@ def _is_number(v: Any) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool)
 
 
+MAX_INT_BITS = 4096
+"""The widest integer a token value or an expression may hold (about 1,233 digits)."""
+
+MAX_TEXT = 1 << 20
+"""The longest text a token value or an expression may hold (a mebibyte of characters)."""
+
+
 def _arith(symbol: str, fn: Callable[[Any, Any], Any]) -> Callable[[Any, Any], Any]:
+    # values may not grow without limit (text doubled, integers squared at every firing):
+    # every result is checked, so one operation costs at most twice the limit
     def apply(a: Any, b: Any) -> Any:
         if symbol == "+" and isinstance(a, str) and isinstance(b, str):
+            if len(a) + len(b) > MAX_TEXT:
+                raise ValueError(f"the text would be {len(a) + len(b):,} characters long, "
+                                 f"more than {MAX_TEXT:,}")
             return a + b
         if not (_is_number(a) and _is_number(b)):
             raise TypeError(f"'{symbol}' needs numbers, got {format_value_safe(a)} and "
                             f"{format_value_safe(b)}")
-        return fn(a, b)
+        result = fn(a, b)
+        if isinstance(result, int) and result.bit_length() > MAX_INT_BITS:
+            raise ValueError(f"the result of '{symbol}' has {result.bit_length():,} bits, more "
+                             f"than {MAX_INT_BITS:,}")
+        return result
 
     return apply
 
@@ -476,6 +492,15 @@ _COMPARE: dict[str, Callable[[Any, Any], bool]] = {
 
 
 def format_value_safe(v: Any) -> str:
+    """A value for a message: as expression text, with huge texts and integers cut short
+    (a message must not carry a megabyte of token value)."""
+    if isinstance(v, str) and len(v) > 80:
+        return format_value(v[:40]).rstrip('"') + f'..." ({len(v):,} characters)'
+    if isinstance(v, int) and not isinstance(v, bool) and v.bit_length() > 256:
+        return f"an integer of {v.bit_length():,} bits"
+    if isinstance(v, tuple) and v:
+        inner = ", ".join(format_value_safe(x) for x in v)
+        return f"({inner},)" if len(v) == 1 else f"({inner})"
     try:
         return format_value(v)
     except ExpressionError:
