@@ -135,8 +135,8 @@ def test_unexpected_character():
          1, 1),
         ("for i in 1..2000 { for j in 1..1000 { place p[i,j] } }\n",
          "the loops expand to more than 1,000,000 places and transitions", 1, 1),
-        ("place q\nfor i in 1..1000 { for j in 1..1000 { for k in 1..1000 { place p[i,j,k] } } }"
-         "\n", "the loops expand to more than 1,000,000", 2, 1),
+        (("place q\nfor i in 1..1000 { for j in 1..1000 { for k in 1..1000 { place p[i,j,k] } } }"
+         "\n"), "the loops expand to more than 1,000,000", 2, 1),
         ("for i in 1..1000 { for j in 1..i { place p[i,j] transition t[i,j] : p[i,j] -> } }\n",
          "the loops expand to more than 1,000,000", 1, 1),
         ("place p = M\n", "'M' is not a parameter", 1, 1),

@@ -25,7 +25,7 @@ def _doubling(color: str, initial: object, inscription: str) -> Runner:
     return Runner(b.build())
 
 
-@pytest.mark.parametrize("color, initial, inscription, message", [
+@pytest.mark.parametrize(("color", "initial", "inscription", "message"), [
     ("string", "ab", "x + x", f"more than {MAX_TEXT:,}"),
     ("int", 3, "x * x", f"more than {MAX_INT_BITS:,}"),
     ("int", 2, "x * x * x", f"more than {MAX_INT_BITS:,}"),
@@ -38,7 +38,7 @@ def test_token_values_cannot_grow_without_limit(color, initial, inscription, mes
     assert len(str(err.value)) < 400          # the value is cut short in the message
 
 
-@pytest.mark.parametrize("text, message", [
+@pytest.mark.parametrize(("text", "message"), [
     ("[" * 5000 + "]" * 5000, "nested more than 100 levels deep"),
     ("9" * 5000, "a number is too long"),
     ("NaN", "NaN is not a JSON value"),
@@ -69,7 +69,7 @@ def test_a_csv_field_over_the_module_limit_is_named(tmp_path):
         load_csv(path)
 
 
-@pytest.mark.parametrize("args, message", [
+@pytest.mark.parametrize(("args", "message"), [
     (["demo", "keyboard", "--speeds", "1e-9"], "speeds are numbers from 0.1 to 10"),
     (["run", "{net}", "--tick", "1e-12"], "below 1e-06 s"),
 ])

@@ -172,12 +172,12 @@ def test_strict_mode_raises_for_a_hook_returning_the_wrong_records(monkeypatch):
         registry_with(Wrong())
 
 
-@pytest.mark.parametrize("body, error", [
+@pytest.mark.parametrize(("body", "error"), [
     ("import sys\nsys.exit(3)\n", "SystemExit: 3"),
-    ("from petrikit.plugins import hookimpl\n@hookimpl\ndef petrikit_executors():\n"
-     "    raise RuntimeError('hook exploded')\n", "raised RuntimeError: hook exploded"),
-    ("from petrikit.plugins import hookimpl\n@hookimpl\ndef petrikit_executor():\n"
-     "    return []\n", "unknown hook 'petrikit_executor'"),
+    (("from petrikit.plugins import hookimpl\n@hookimpl\ndef petrikit_executors():\n"
+     "    raise RuntimeError('hook exploded')\n"), "raised RuntimeError: hook exploded"),
+    (("from petrikit.plugins import hookimpl\n@hookimpl\ndef petrikit_executor():\n"
+     "    return []\n"), "unknown hook 'petrikit_executor'"),
 ])
 def test_each_broken_plugin_is_isolated(fake_distributions, monkeypatch, body, error):
     # one more distribution, broken in its own way: the others and the built-ins still load
