@@ -17,7 +17,7 @@ from petrikit.plugins.interfaces import Completion, Executor
 from petrikit.plugins.segmenters.velocity import VelocityOptions, VelocitySegmenter
 from petrikit.profiles.tpn.construct import TPNError, build_tpn
 from petrikit.profiles.tpn.controller import TPNController
-from petrikit.profiles.tpn.learn import learn
+from petrikit.profiles.tpn.learn import learn, learn_midi
 from petrikit.profiles.tpn.metrics import ete, iete
 from petrikit.profiles.tpn.symbols import StreamBundle, Symbol
 
@@ -422,3 +422,17 @@ def test_realtime_mode_follows_the_wall_clock_and_records_jitter():
     # on the wall clock a late dispatch delays what follows it: no exact times here
     intended = [i for i, _ in c.jitter]
     assert intended == pytest.approx([0.0, 0.1], abs=0.05)
+
+
+@pytest.mark.parametrize("notes", [25, 100])
+def test_repeated_notes_fold_into_one_loop_and_replay_the_same(tmp_path, notes):
+    # learning used to be cubic in the repetitions (100 notes: over two minutes)
+    path = tmp_path / "rep.mid"
+    _midi(path, [(60, 0.5 * i, 0.5 * i + 0.25) for i in range(notes)])
+    net = learn_midi(path)
+    loops = [t for t in net.transitions if dict(t.annotations).get("loop") == "back"]
+    assert loops
+    assert len(net.places) <= notes + 5        # unfolded: two places (press, wait) a note
+    report = TPNController(net, SimExecutor()).run()
+    starts = [d.start for d in report.dispatched if d.symbol.primitive == "press"]
+    assert starts == pytest.approx([0.5 * i for i in range(notes)])

@@ -68,6 +68,7 @@ class _Place:
     branch: str | None
     tokens: int = 0
     deleted: bool = False
+    loop: int | None = None        # the loop (its head's id) whose body holds this place
 
     @property
     def is_wait(self) -> bool:
@@ -194,7 +195,8 @@ def _equal(a: _Place, b: _Place, tolerance: float) -> bool:
 
 
 def _fold(b: _Builder, tolerance: float, name: str) -> _Builder:
-    """Algorithm 4.3, repeated until no repetition is left (per branch, longest first).
+    """Algorithm 4.3, repeated until no repetition is left (per branch, longest first;
+    loops are not nested in loops).
 
     Every fold is checked: the folded net, played with zero-latency simulated
     executors, must start the same symbols at the same times as the net before
@@ -237,6 +239,13 @@ def _find_repetition(b: _Builder, tolerance: float, rejected: set[tuple[int, ...
         n = len(places)
         for length in range(n // 2, 1, -1):
             for i in range(n - 2 * length + 1):
+                inner = places[i].loop
+                if inner is not None and places[i + length - 1].loop == inner:
+                    # the first instance lies in one loop's body (bodies are contiguous):
+                    # loops are not nested.  A nested loop's count is not restored on the
+                    # next pass, so such folds almost always fail the behaviour check, and
+                    # trying the O(n^2) of them, a simulation each, made learning cubic
+                    continue
                 k = i
                 instances = [places[i:i + length]]
                 while k + 2 * length <= n and all(
@@ -257,6 +266,8 @@ def _merge(b: _Builder, instances: list[list[_Place]], repetitions: int) -> None
             mapping[gone.id] = keep.id
             gone.deleted = True
     head, tail = first[0].id, first[-1].id
+    for p in first:
+        p.loop = head
     # rewire every transition onto the surviving places
     for t in b.transitions:
         if t.deleted:
