@@ -214,16 +214,23 @@ def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
         for p in range(n):
             bound[p] = structural.bounds[p]
             how[p] = "structural (LP)"
-    lp = [None] * n if structural.bounded and not tight else \
-        state_equation_bounds(net, budget=budget)
+    attained: set[int] | None = None
+    if structural.bounded and tight and check_attained:
+        # a structural bound that a reachable marking attains is exact: no LP can lower it
+        attained = _attained_places(net, bound, budget)
+    tighten = [] if structural.bounded and not tight else \
+        [p for p in range(n) if attained is None or p not in attained]
+    lp = state_equation_bounds(net, places=tighten, budget=budget) if tighten else []
     if any(b is not None for b in lp):
         methods.append("state equation (LP)")
-    for p, b in enumerate(lp):
+    lowered = False
+    for p, b in zip(tighten, lp, strict=True):
         if b is not None and (bound[p] is None or b < bound[p]):  # type: ignore[operator]
             bound[p] = b
             how[p] = "state equation (LP)"
-
-    attained: set[int] | None = None
+            lowered = True
+    if lowered:
+        attained = None     # ask again: a lowered bound may be attained now
 
     def finite(p: int, method: str) -> PlaceBound:
         nonlocal attained

@@ -43,6 +43,12 @@ __all__ = [
 MAX_ROWS = 200_000
 
 
+Row = tuple[dict[int, int], dict[int, int], int]
+"""A candidate: the non-zero entries of ``y^T A`` left to eliminate, the non-zero entries
+of ``y``, and the support of ``y`` as a bit set.  Rows are sparse: an MCC net's incidence
+matrix has a handful of entries per row, so work follows the arcs, not places x transitions."""
+
+
 def _normalize(row: list[int]) -> list[int]:
     g = 0
     for x in row:
@@ -63,56 +69,81 @@ def farkas(matrix: list[list[int]], *, max_rows: int = MAX_ROWS,
         When ``budget`` runs out first (it is polled every thousand combinations).
     """
     n = len(matrix)
-    m = len(matrix[0]) if n else 0
-    # each row: (remaining columns of A, identity part, support bit set)
-    rows = [(list(matrix[i]), [1 if j == i else 0 for j in range(n)], 1 << i) for i in range(n)]
-    remaining = list(range(m))
+    rows: list[Row] = [({j: v for j, v in enumerate(r) if v}, {i: 1}, 1 << i)
+                       for i, r in enumerate(matrix)]
+    remaining = {j for r in rows for j in r[0]}
+    made = 0
     while remaining:
-        # eliminate the column that creates the fewest new rows first
-        costs = {c: _cost(rows, c) for c in remaining}
-        col = min(remaining, key=costs.__getitem__)
-        remaining.remove(col)
-        keep = [r for r in rows if r[0][col] == 0]
-        pos = [r for r in rows if r[0][col] > 0]
-        neg = [r for r in rows if r[0][col] < 0]
-        new = []
+        col = _cheapest(rows, remaining)
+        remaining.discard(col)
+        keep = [r for r in rows if col not in r[0]]
+        pos = [r for r in rows if r[0].get(col, 0) > 0]
+        neg = [r for r in rows if r[0].get(col, 0) < 0]
+        new: list[Row] = []
         for a in pos:
             for b in neg:
-                support = a[2] | b[2]
-                ka, kb = -b[0][col], a[0][col]
-                combined = _normalize([ka * x + kb * y for x, y in zip(a[0] + a[1], b[0] + b[1],
-                                                                          strict=True)])
-                new.append((combined[:m], combined[m:], support))
-                if budget is not None and len(new) % 1000 == 0:
+                new.append(_combine(a, b, col))
+                made += 1
+                if budget is not None and made % 1000 == 0:
                     budget.check()
                 if len(keep) + len(new) > max_rows:
                     raise ArithmeticError(f"the Farkas algorithm needs more than {max_rows:,} "
                                           "rows here; the net has too many minimal invariants")
-        rows = _minimal(keep + new, budget)
-    return sorted({tuple(_normalize(r[1])) for r in rows if any(r[1])}, reverse=True)
+        rows = _minimal(keep, new, budget)
+    found = set()
+    for _a, y, _s in rows:
+        if y:
+            found.add(tuple(_normalize([y.get(i, 0) for i in range(n)])))
+    return sorted(found, reverse=True)
 
 
-def _cost(rows: list[tuple[list[int], list[int], int]], c: int) -> int:
-    pos = sum(1 for r in rows if r[0][c] > 0)
-    neg = sum(1 for r in rows if r[0][c] < 0)
-    return pos * neg - pos - neg
+def _cheapest(rows: list[Row], remaining: set[int]) -> int:
+    """The column whose elimination makes the fewest new rows (ties: the lowest index)."""
+    pos: dict[int, int] = {}
+    neg: dict[int, int] = {}
+    for a, _y, _s in rows:
+        for j, v in a.items():
+            counts = pos if v > 0 else neg
+            counts[j] = counts.get(j, 0) + 1
+    return min(remaining, key=lambda c: (pos.get(c, 0) * neg.get(c, 0) - pos.get(c, 0)
+                                         - neg.get(c, 0), c))
 
 
-def _minimal(rows: list[tuple[list[int], list[int], int]], budget: Budget | None = None
-             ) -> list[tuple[list[int], list[int], int]]:
-    """Drop rows whose support strictly contains another's (and duplicate supports)."""
-    rows = sorted(rows, key=lambda r: r[2].bit_count())
-    kept: list[tuple[list[int], list[int], int]] = []
-    supports: list[int] = []
-    for i, r in enumerate(rows):
+def _combine(a: Row, b: Row, col: int) -> Row:
+    ka, kb = -b[0][col], a[0][col]        # both > 0: the combination stays semi-positive
+    left: dict[int, int] = {}
+    for j in a[0].keys() | b[0].keys():
+        v = ka * a[0].get(j, 0) + kb * b[0].get(j, 0)
+        if v:
+            left[j] = v
+    y = {i: ka * a[1].get(i, 0) + kb * b[1].get(i, 0) for i in a[1].keys() | b[1].keys()}
+    g = 0
+    for v in (*left.values(), *y.values()):
+        g = gcd(g, v)
+    if g > 1:
+        left = {j: v // g for j, v in left.items()}
+        y = {i: v // g for i, v in y.items()}
+    return left, y, a[2] | b[2]
+
+
+def _minimal(keep: list[Row], new: list[Row], budget: Budget | None = None) -> list[Row]:
+    """Keep the rows of minimal support.  The kept rows were minimal among themselves, so
+    only the new rows are checked against everything, and the kept ones against them."""
+    new = sorted(new, key=lambda r: r[2].bit_count())
+    supports = [r[2] for r in keep]
+    fresh: list[Row] = []
+    for i, r in enumerate(new):
         if budget is not None and i % 256 == 255:
             budget.check()
         s = r[2]
         if any(t & s == t for t in supports):
-            continue
-        kept.append(r)
+            continue        # contains (or equals) a support already kept
+        fresh.append(r)
         supports.append(s)
-    return kept
+    if fresh:
+        small = [r[2] for r in fresh]
+        keep = [r for r in keep if not any(r[2] & s == s for s in small)]
+    return keep + fresh
 
 
 def p_invariants(net: Net, *, budget: Budget | None = None) -> list[tuple[int, ...]]:
