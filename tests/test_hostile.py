@@ -91,3 +91,45 @@ def test_a_long_run_keeps_memory_flat_and_streams_json(tmp_path, capsys):
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 3001
     assert json.loads(lines[-1])["fired"] == 3000
+
+
+def test_a_failed_write_leaves_the_source_whole_and_no_temporary(tmp_path, capsys,
+                                                                  monkeypatch):
+    import os
+
+    from petrikit.io import atomic
+
+    source = tmp_path / "model.pn"
+    original = "for i in 1..3000 { place p[i] = 1 }\n"
+    source.write_text(original)
+    source.chmod(0o640)
+    real_replace = os.replace
+
+    def full_disk(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(atomic.os, "replace", full_disk)
+    assert main(["fmt", "--write", str(source)]) == 2
+    assert f"No space left on device: {source}" in capsys.readouterr().err
+    assert source.read_text() == original
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["model.pn"]
+    monkeypatch.setattr(atomic.os, "replace", real_replace)
+    assert main(["fmt", "--write", str(source)]) == 0
+    assert source.read_text().startswith("net model\n")
+    assert source.stat().st_mode & 0o777 == 0o640          # the mode is kept
+
+
+@pytest.mark.parametrize("args", [["convert", "{src}", "--to", "pnml", "-o", "{out}"],
+                                  ["convert", "{src}", "--to", "dot", "-o", "{out}"]])
+def test_convert_writes_atomically_too(tmp_path, monkeypatch, capsys, args):
+    from petrikit.io import atomic
+
+    src = tmp_path / "n.pn"
+    src.write_text("place p = 1\n")
+    out = tmp_path / "out.file"
+    out.write_text("precious")
+    monkeypatch.setattr(atomic.os, "fsync", lambda fd: (_ for _ in ()).throw(
+        OSError(5, "Input/output error")))
+    assert main([a.format(src=src, out=out) for a in args]) == 2
+    assert out.read_text() == "precious"
+    assert "Input/output error" in capsys.readouterr().err

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import pathlib
 import sys
 from typing import TYPE_CHECKING, Any
 
@@ -22,6 +21,7 @@ from petrikit.cli._common import (
     _Signals,
 )
 from petrikit.cli._render import _print_check, _print_query_results, _Progress, _yes_no, echo_json
+from petrikit.io.atomic import write_text
 
 if TYPE_CHECKING:
     from petrikit.core.petri.net import Net
@@ -139,7 +139,7 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
     if dot_file:
         from petrikit.io.dot import graph_to_dot
 
-        pathlib.Path(dot_file).write_text(graph_to_dot(graph), encoding="utf-8")
+        write_text(dot_file, graph_to_dot(graph))
     if as_json:
         echo_json(summary)
     else:

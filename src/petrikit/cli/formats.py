@@ -8,6 +8,7 @@ import click
 
 from petrikit.cli._app import cli
 from petrikit.cli._common import _FILE, Finding, _define_option, _load
+from petrikit.io.atomic import write_text
 
 
 @cli.command()
@@ -36,7 +37,7 @@ def fmt(file: str, check: bool, write: bool, defines: tuple[str, ...]) -> None:
                 raise Finding(f"{file} is not in canonical form (petrikit fmt --write {file})")
             return
         if current != text:
-            path.write_text(text, encoding="utf-8")
+            write_text(path, text)
         return
     click.echo(text, nl=False)
 

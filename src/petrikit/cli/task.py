@@ -9,6 +9,7 @@ import click
 from petrikit.cli._app import cli
 from petrikit.cli._common import _FILE, Finding, _define_option, _key_values, _load
 from petrikit.cli._render import echo_json
+from petrikit.io.atomic import write_text
 
 
 @cli.command()
@@ -58,7 +59,7 @@ def learn(demo: str, output: str | None, segmenter: str, options: tuple[str, ...
     if output is None:
         click.echo(text, nl=False)
         return
-    pathlib.Path(output).write_text(text, encoding="utf-8")
+    write_text(output, text)
     moves = sum(1 for p in net.places if dict(p.annotations).get("kind") == "ordinary")
     click.echo(f"{output}: {len(net.places)} places ({moves} symbols), "
                f"{len(net.transitions)} transitions", err=True)

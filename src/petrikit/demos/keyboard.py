@@ -28,6 +28,7 @@ import numpy.typing as npt
 
 from petrikit.core.petri.net import Net
 from petrikit.errors import RunnerError
+from petrikit.io.atomic import write_text
 from petrikit.io.demo import Demonstration
 from petrikit.plugins.executors.sim import Latency, SimExecutor, SimOptions
 from petrikit.profiles.tpn.controller import TPNController
@@ -238,13 +239,13 @@ def _write(out: pathlib.Path, net: Net, demo_onsets: list[float], demo_notes: li
     from petrikit.plugins.executors.midi import write_midi
 
     out.mkdir(parents=True, exist_ok=True)
-    (out / "keyboard.pn").write_text(print_net(net), encoding="utf-8")
+    write_text(out / "keyboard.pn", print_net(net))
     write_midi(str(out / "demonstration.mid"),
                [(n, t, t + 0.25) for n, t in zip(demo_notes, demo_onsets, strict=True)])
     for r in runs:
         write_midi(str(out / f"{r.method}-x{r.speed:g}.mid"),
                    [(n, t, t + 0.25 / r.speed) for n, t in zip(r.notes, r.onsets, strict=True)])
-    (out / "report.json").write_text(json.dumps(report, indent=2), encoding="utf-8")
+    write_text(out / "report.json", json.dumps(report, indent=2))
     _plots(out, runs)
 
 

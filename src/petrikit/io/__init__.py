@@ -11,6 +11,7 @@ from typing import Any
 
 from petrikit.core.petri.net import Net
 from petrikit.errors import InterchangeError
+from petrikit.io.atomic import write_text
 
 __all__ = ["FORMATS", "load", "save"]
 
@@ -41,7 +42,7 @@ def save(net: Net, path: str | pathlib.Path, *, to: str | None = None) -> None:
     if fmt == "pn":
         from petrikit.dsl import print_net
 
-        p.write_text(print_net(net), encoding="utf-8")
+        write_text(p, print_net(net))
     elif fmt == "pnml":
         from petrikit.io.pnml import save_pnml
 
@@ -49,7 +50,7 @@ def save(net: Net, path: str | pathlib.Path, *, to: str | None = None) -> None:
     elif fmt == "dot":
         from petrikit.io.dot import to_dot
 
-        p.write_text(to_dot(net), encoding="utf-8")
+        write_text(p, to_dot(net))
     elif fmt in ("svg", "png"):
         from petrikit.io.dot import render
 

@@ -15,6 +15,7 @@ from typing import Any
 from petrikit.core.petri.colors import Multiset
 from petrikit.core.petri.net import Net
 from petrikit.errors import InterchangeError
+from petrikit.io.atomic import replacing
 
 __all__ = ["GRAPHVIZ_HINT", "graph_to_dot", "render", "to_dot"]
 
@@ -86,13 +87,15 @@ def render(net: Net, path: str | pathlib.Path, *, fmt: str = "svg") -> None:
     dot = shutil.which("dot")
     if dot is None:
         raise InterchangeError(GRAPHVIZ_HINT)
-    try:
-        result = subprocess.run([dot, f"-T{fmt}", "-o", str(path)], input=to_dot(net),
-                                text=True, capture_output=True, timeout=120, check=False)
-    except (OSError, subprocess.TimeoutExpired) as err:
-        raise InterchangeError(f"Graphviz failed: {err}") from None
-    if result.returncode != 0:
-        raise InterchangeError(f"Graphviz failed: {result.stderr.strip() or result.returncode}")
+    with replacing(path) as tmp:
+        try:
+            result = subprocess.run([dot, f"-T{fmt}", "-o", str(tmp)], input=to_dot(net),
+                                    text=True, capture_output=True, timeout=120, check=False)
+        except (OSError, subprocess.TimeoutExpired) as err:
+            raise InterchangeError(f"Graphviz failed: {err}") from None
+        if result.returncode != 0:
+            raise InterchangeError(f"Graphviz failed: "
+                                   f"{result.stderr.strip() or result.returncode}")
 
 
 def graph_to_dot(graph: Any) -> str:

@@ -24,6 +24,7 @@ from defusedxml import DefusedXmlException
 
 from petrikit.core.petri.net import Net, NetBuilder
 from petrikit.errors import DSLError, InterchangeError, NetStructureError
+from petrikit.io.atomic import write_text
 
 __all__ = ["PNML_NS", "dumps_pnml", "load_pnml", "loads_pnml", "save_pnml"]
 
@@ -312,4 +313,4 @@ def dumps_pnml(net: Net) -> str:
 
 
 def save_pnml(net: Net, path: str | pathlib.Path) -> None:
-    pathlib.Path(path).write_text(dumps_pnml(net), encoding="utf-8")
+    write_text(path, dumps_pnml(net))

@@ -20,6 +20,7 @@ from collections.abc import Callable
 from pydantic import Field
 
 from petrikit.errors import PluginError
+from petrikit.io.atomic import replacing
 from petrikit.plugins.interfaces import Executor
 from petrikit.plugins.specs import PluginOptions
 from petrikit.profiles.tpn.symbols import ExecSymbol
@@ -56,7 +57,8 @@ def write_midi(path: str, notes: list[tuple[int, float, float]], *, velocity: in
         track.append(mido.Message(kind, note=n, velocity=velocity if on else 0,
                                   channel=channel, time=max(0, tick - now)))
         now = max(now, tick)
-    mid.save(path)
+    with replacing(path) as tmp:
+        mid.save(tmp)
 
 
 class MidiExecutor(Executor):
