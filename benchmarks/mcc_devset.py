@@ -13,7 +13,7 @@ import pathlib
 import sys
 import time
 
-from petrikit.analysis import mcc
+from petrikit import mcc
 
 
 def _expected(folder: pathlib.Path) -> dict[str, str]:

@@ -13,7 +13,7 @@ import pathlib
 
 import pytest
 
-from petrikit.analysis import mcc
+from petrikit import mcc
 from petrikit.cli import main
 
 DATA = pathlib.Path(__file__).parent / "data" / "mcc"

@@ -10,7 +10,7 @@ import threading
 import pytest
 
 from petrikit import NetBuilder, Runner
-from petrikit.errors import DuplicatePluginError, PluginError, UnknownPluginError
+from petrikit.errors import DuplicatePluginError, PluginError, RunnerError, UnknownPluginError
 from petrikit.plugins import (
     Completion,
     ConflictPolicySpec,
@@ -22,6 +22,7 @@ from petrikit.plugins import (
     SegmenterSpec,
     get_plugin_manager,
     hookimpl,
+    resolve_policy,
 )
 from petrikit.plugins import hookspecs as hookspec_module
 from petrikit.profiles.tpn.symbols import ExecSymbol, Symbol
@@ -267,9 +268,9 @@ def _choice_net():
 
 
 def test_loop_first_runs_the_loop_before_the_exit():
-    r = Runner(_choice_net(), policy="loop-first")
+    r = Runner(_choice_net(), policy=resolve_policy("loop-first"))
     assert [f.transition for f in r.advance_to(0)] == ["again"] * 3 + ["exit"]
-    r = Runner(_choice_net(), policy="priority")
+    r = Runner(_choice_net(), policy=resolve_policy("priority"))
     assert [f.transition for f in r.advance_to(0)] == ["exit"]
 
 
@@ -289,7 +290,7 @@ def test_fifo_fires_the_longest_waiting_first():
     b.arc("old", "done_a")
     b.arc("b", "new")
     b.arc("new", "done_b")
-    r = Runner(b.build(), policy="fifo")
+    r = Runner(b.build(), policy=resolve_policy("fifo"))
     fired = [(f.time, f.transition) for f in r.advance_to(5)]
     # at t=2 both are due; 'old' has been enabled since 0, 'new' only since 1
     assert fired == [(1.0, "make_b"), (2.0, "old"), (2.0, "new")]
@@ -305,23 +306,34 @@ def test_weighted_follows_the_weights_and_the_seed():
         b.arc(name, "p")
         b.arc(name, f"n_{name}")
     net = b.build()
-    r = Runner(net, policy="weighted", policy_options={"seed": 4})
+    r = Runner(net, policy=resolve_policy("weighted", {"seed": 4}))
     r.run(max_firings=2000)
     share = r.marking["n_often"] / 2000
     assert 0.85 < share < 0.95
-    again = Runner(net, policy="weighted", policy_options={"seed": 4})
+    again = Runner(net, policy=resolve_policy("weighted", {"seed": 4}))
     again.run(max_firings=2000)
     assert again.marking == r.marking
 
 
-def test_runner_takes_a_policy_by_name_or_object():
-    from petrikit.core.petri.conflict import RandomPolicy
+def test_resolve_policy_by_name_object_or_default():
+    from petrikit.core.petri.conflict import PriorityPolicy, RandomPolicy
 
-    r = Runner(_choice_net(), policy="random", policy_options={"seed": 9})
-    assert isinstance(r.policy, RandomPolicy)
-    assert r.policy.seed == 9
+    chosen = resolve_policy("random", {"seed": 9})
+    assert isinstance(chosen, RandomPolicy)
+    assert chosen.seed == 9
+    assert resolve_policy("random", seed=3).seed == 3
+    assert isinstance(resolve_policy(), PriorityPolicy)
+    assert resolve_policy(seed=5).seed == 5
+    mine = PriorityPolicy()
+    assert resolve_policy(mine) is mine
     with pytest.raises(UnknownPluginError, match="choose one of"):
-        Runner(_choice_net(), policy="nope")
+        resolve_policy("nope")
+    with pytest.raises(PluginError, match="takes no seed"):
+        resolve_policy("loop-first", seed=1)
+    with pytest.raises(PluginError, match="already built"):
+        resolve_policy(mine, {"seed": 1})
+    with pytest.raises(RunnerError, match=r"resolve_policy\('fifo'\)"):
+        Runner(_choice_net(), policy="fifo")
 
 
 # ------------------------------------------------------------ the Executor base class

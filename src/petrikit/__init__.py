@@ -8,7 +8,6 @@ array([0, 1])
 """
 
 from importlib.metadata import PackageNotFoundError, version
-from typing import Any
 
 from petrikit.core.petri import (
     BOOL,
@@ -48,7 +47,7 @@ from petrikit.core.petri import (
     is_enabled,
     parse_expression,
 )
-from petrikit.core.petri.runner import Runner as _CoreRunner
+from petrikit.core.petri.runner import Runner
 from petrikit.errors import (
     ColorError,
     EvaluationError,
@@ -62,29 +61,6 @@ from petrikit.errors import (
     TokenOverflowError,
     ZenoError,
 )
-
-
-class Runner(_CoreRunner):
-    """The core :class:`~petrikit.core.petri.runner.Runner`, taking a policy by name too.
-
-    ``Runner(net, policy="loop-first")`` or ``policy="random", policy_options={"seed": 1}``
-    looks the policy up among the plugins (built-in or installed); an object is used
-    as it is.
-    """
-
-    def __init__(self, net: Net, *, policy: ConflictPolicy | str | None = None,
-                 policy_options: dict[str, object] | None = None, **options: Any) -> None:
-        chosen: ConflictPolicy | None
-        if isinstance(policy, str):
-            from petrikit.plugins import policy as named_policy
-
-            chosen = named_policy(policy, **(policy_options or {}))
-        elif policy_options:
-            raise RunnerError("policy_options= goes with a policy given by name")
-        else:
-            chosen = policy
-        super().__init__(net, policy=chosen, **options)
-
 
 try:
     __version__ = version("petrikit")

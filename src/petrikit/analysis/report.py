@@ -20,8 +20,8 @@ from petrikit.analysis.reachability import (
     ReachabilityGraph,
     reachability_graph,
 )
+from petrikit.core.petri.jsonout import jsonable, marking_json
 from petrikit.core.petri.net import Net
-from petrikit.io.jsonout import jsonable, marking_json
 
 __all__ = ["PROPERTIES", "CheckReport", "check", "state_space_summary"]
 

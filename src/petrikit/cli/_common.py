@@ -133,19 +133,8 @@ def _key_values(items: tuple[str, ...], option: str = "--option") -> dict[str, A
 
 
 def _policy(name: str | None, options: tuple[str, ...], seed: int | None) -> Any:
-    from petrikit.core.petri.conflict import PriorityPolicy, RandomPolicy
+    from petrikit.plugins import resolve_policy
 
-    if name is None:
-        if options:
-            raise click.UsageError("--policy-option goes with --policy")
-        return RandomPolicy(seed) if seed is not None else PriorityPolicy()
-    from petrikit.plugins import registry
-
-    values = _key_values(options)
-    reg = registry()
-    if seed is not None:
-        if "seed" not in reg.get("conflict-policy", name).spec.options.model_fields:
-            raise click.UsageError(f"policy {name!r} takes no seed")
-        values.setdefault("seed", seed)
-    return reg.create("conflict-policy", name, values)
-
+    if name is None and options:
+        raise click.UsageError("--policy-option goes with --policy")
+    return resolve_policy(name, _key_values(options, "--policy-option"), seed=seed)

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from petrikit.io.jsonout import jsonable, marking_json
+from petrikit.core.petri.jsonout import jsonable, marking_json
 
 if TYPE_CHECKING:
     from petrikit.core.petri.marking import Marking

@@ -204,7 +204,7 @@ def mcc_cmd(directory: str, examination: str | None, timeout: float | None,
             max_memory: str | None, as_json: bool) -> None:
     """Run Model Checking Contest examinations on DIRECTORY (model.pnml and the property
     files), printing the contest's FORMULA / STATE_SPACE / CANNOT_COMPUTE lines."""
-    from petrikit.analysis import mcc
+    from petrikit import mcc
 
     exams = [examination or os.environ.get("BK_EXAMINATION") or ""]
     if not exams[0]:

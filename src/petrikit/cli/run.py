@@ -10,7 +10,7 @@ import click
 from petrikit.cli._app import cli
 from petrikit.cli._common import _FILE, _define_option, _key_values, _load, _policy
 from petrikit.cli._render import _marking_text, _trace, dropped_json, echo_json, firing_json
-from petrikit.io.jsonout import marking_json
+from petrikit.core.petri.jsonout import marking_json
 
 if TYPE_CHECKING:
     from petrikit.core.petri.runner import Firing, Runner, RunResult

@@ -34,27 +34,26 @@ def learn(demo: str, output: str | None, segmenter: str, options: tuple[str, ...
     ...), a MIDI performance (.mid, one component per key) or a ROS bag (with
     --component NAME=TOPIC:FIELDS)."""
     from petrikit.dsl import print_net
+    from petrikit.io import demo_kind
     from petrikit.io.demo import load_csv
     from petrikit.profiles.tpn.learn import learn as learn_net
 
     name = pathlib.Path(demo).stem.replace("-", "_") or "task"
-    is_bag = pathlib.Path(demo).suffix.lower() in (".bag", ".mcap", ".db3") or (
-        pathlib.Path(demo).is_dir() and (pathlib.Path(demo) / "metadata.yaml").exists())
-    if is_bag or bag_components:
+    kind = demo_kind(demo)
+    if kind == "bag" or bag_components:
         from petrikit.io.bag import load_bag, parse_component_spec
 
         specs = [parse_component_spec(c) for c in bag_components]
         recording = load_bag(demo, {n: (t, f) for n, t, f in specs}, rate=rate)
         net = learn_net(recording, segmenter=segmenter, options=_key_values(options),
                         name=name, tolerance=tolerance)
-    elif pathlib.Path(demo).suffix.lower() in (".mid", ".midi"):
+    elif kind == "midi":
         from petrikit.profiles.tpn.learn import learn_midi
 
         net = learn_midi(demo, options=_key_values(options), name=name, tolerance=tolerance)
     else:
         net = learn_net(load_csv(demo), segmenter=segmenter, options=_key_values(options),
                         name=name, tolerance=tolerance)
-    # (the learned net is written below)
     text = print_net(net)
     if output is None:
         click.echo(text, nl=False)

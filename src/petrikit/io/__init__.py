@@ -13,9 +13,27 @@ from petrikit.core.petri.net import Net
 from petrikit.errors import InterchangeError
 from petrikit.io.atomic import write_text
 
-__all__ = ["FORMATS", "load", "save"]
+__all__ = ["DEMO_KINDS", "FORMATS", "demo_kind", "load", "save"]
 
 FORMATS = ("pn", "pnml", "dot", "svg", "png")
+
+DEMO_KINDS = ("bag", "midi", "csv")
+
+
+def demo_kind(path: str | pathlib.Path) -> str:
+    """What a demonstration file is, from its name: ``bag`` (a ROS 1 ``.bag``, an MCAP
+    file, or a ROS 2 bag directory with ``metadata.yaml``), ``midi`` or ``csv``.
+
+    >>> demo_kind("take1.mid"), demo_kind("take1.csv"), demo_kind("run.mcap")
+    ('midi', 'csv', 'bag')
+    """
+    p = pathlib.Path(path)
+    suffix = p.suffix.lower()
+    if suffix in (".bag", ".mcap", ".db3") or (p.is_dir() and (p / "metadata.yaml").exists()):
+        return "bag"
+    if suffix in (".mid", ".midi"):
+        return "midi"
+    return "csv"
 
 
 def load(path: str | pathlib.Path, *, defines: Mapping[str, Any] | None = None) -> Net:

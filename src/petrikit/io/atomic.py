@@ -29,7 +29,10 @@ def replacing(path: str | pathlib.Path) -> Iterator[pathlib.Path]:
     'place p = 1\\n'
     """
     target = pathlib.Path(path)
-    fd, name = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        fd, name = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    except OSError as err:      # no such directory, no permission: name the target
+        raise OSError(err.errno, err.strerror, str(target)) from None
     os.close(fd)
     tmp = pathlib.Path(name)
     try:

@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from petrikit.core.petri.runner import Firing, Runner
-from petrikit.plugins.interfaces import Completion, ExecutorProtocol
-from petrikit.profiles.tpn.symbols import ExecSymbol
+from petrikit.plugins.interfaces import ExecutorProtocol
+from petrikit.symbols import Completion, ExecSymbol
 
 __all__ = ["CommandBridge"]
 

@@ -38,29 +38,14 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from typing import Literal, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 import numpy.typing as npt
 
 from petrikit.errors import PluginError
-from petrikit.profiles.tpn.symbols import ExecSymbol, Symbol
+from petrikit.symbols import Completion, ExecSymbol, Status, Symbol
 
 __all__ = ["Completion", "Executor", "ExecutorProtocol", "Report", "Segmenter"]
-
-Status = Literal["done", "failed", "timeout"]
-
-
-@dataclass(frozen=True)
-class Completion:
-    """How a symbol ended.  ``time`` is when, on the controller's clock (simulated or
-    wall); leave it ``None`` and the controller stamps the moment it is told."""
-
-    id: int
-    status: Status = "done"
-    time: float | None = None
-    detail: str = ""
-
 
 Report = Callable[[Completion], None]
 

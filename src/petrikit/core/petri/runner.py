@@ -161,6 +161,9 @@ class Runner:
             raise RunnerError(f"Runner needs a Net, got {type(net).__name__}")
         self._net = net
         self._policy: ConflictPolicy = policy if policy is not None else PriorityPolicy()
+        if isinstance(policy, str):
+            raise RunnerError(f"policy={policy!r}: give a policy object; for one by name, "
+                              f"policy=petrikit.plugins.resolve_policy({policy!r})")
         if not callable(getattr(self._policy, "choose", None)):
             raise RunnerError(f"policy {self._policy!r} has no choose() method")
         self._marking = _as_marking(net, marking) if marking is not None else net.initial_marking

@@ -13,7 +13,7 @@ from petrikit.plugins.executors.sim import SimExecutor, SimOptions
 from petrikit.plugins.hookspecs import hookimpl
 from petrikit.plugins.interfaces import Executor
 from petrikit.plugins.specs import ExecutorSpec, NoOptions
-from petrikit.profiles.tpn.symbols import ExecSymbol
+from petrikit.symbols import ExecSymbol
 
 __all__ = ["RecordingExecutor", "ReplayExecutor", "ReplayOptions", "SimExecutor", "SimOptions"]
 

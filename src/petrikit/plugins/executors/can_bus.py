@@ -26,7 +26,7 @@ from pydantic import Field
 from petrikit.errors import PluginError
 from petrikit.plugins.interfaces import Completion, Executor
 from petrikit.plugins.specs import PluginOptions
-from petrikit.profiles.tpn.symbols import ExecSymbol
+from petrikit.symbols import ExecSymbol
 
 __all__ = ["COMPLETION_OFFSET", "CanExecutor", "CanOptions", "decode_command",
            "encode_command", "encode_completion"]

@@ -23,7 +23,7 @@ from petrikit.errors import PluginError
 from petrikit.io.atomic import replacing
 from petrikit.plugins.interfaces import Executor
 from petrikit.plugins.specs import PluginOptions
-from petrikit.profiles.tpn.symbols import ExecSymbol
+from petrikit.symbols import ExecSymbol
 
 __all__ = ["MidiExecutor", "MidiOptions", "write_midi"]
 

@@ -24,7 +24,7 @@ from pydantic import Field
 
 from petrikit.plugins.interfaces import Executor
 from petrikit.plugins.specs import PluginOptions
-from petrikit.profiles.tpn.symbols import ExecSymbol
+from petrikit.symbols import ExecSymbol
 
 __all__ = ["ReplayExecutor", "ReplayOptions", "settling_time"]
 

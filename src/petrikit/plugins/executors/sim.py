@@ -18,7 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from petrikit.plugins.interfaces import Executor
 from petrikit.plugins.specs import PluginOptions
-from petrikit.profiles.tpn.symbols import ExecSymbol
+from petrikit.symbols import ExecSymbol
 
 __all__ = ["Latency", "SimExecutor", "SimOptions"]
 

@@ -18,10 +18,10 @@ import numpy as np
 import numpy.typing as npt
 from pydantic import Field
 
-from petrikit.errors import InterchangeError
+from petrikit.io.midi import read_notes
 from petrikit.plugins.segmenters.velocity import check_trajectory
 from petrikit.plugins.specs import PluginOptions
-from petrikit.profiles.tpn.symbols import WAIT, Symbol
+from petrikit.symbols import WAIT, Symbol
 
 __all__ = ["PRESS", "MidiNotesOptions", "MidiNotesSegmenter"]
 
@@ -47,23 +47,7 @@ class MidiNotesSegmenter:
 
     def notes(self, path: str | pathlib.Path) -> list[tuple[int, float, float]]:
         """(note, on, off) of every note of a MIDI file, in order of onset."""
-        import mido
-
-        try:
-            mid = mido.MidiFile(str(path))
-        except (OSError, EOFError, ValueError, KeyError) as err:
-            raise InterchangeError(f"cannot read MIDI file {path}: {err}") from None
-        t = 0.0
-        down: dict[int, float] = {}
-        out: list[tuple[int, float, float]] = []
-        for msg in mid:
-            t += msg.time
-            if msg.type == "note_on" and msg.velocity > 0:
-                down.setdefault(msg.note, t)
-            elif msg.type in ("note_off", "note_on") and msg.note in down:
-                out.append((msg.note, down.pop(msg.note), t))
-        out.extend((n, on, t) for n, on in down.items())   # held to the end
-        return sorted(out, key=lambda x: (x[1], x[0]))
+        return read_notes(path)
 
     def streams(self, path: str | pathlib.Path) -> dict[str, list[Symbol]]:
         """One stream per component from a MIDI file."""

@@ -26,7 +26,7 @@ from pydantic import Field, model_validator
 
 from petrikit.errors import PluginError
 from petrikit.plugins.specs import PluginOptions
-from petrikit.profiles.tpn.symbols import WAIT, Symbol
+from petrikit.symbols import WAIT, Symbol
 
 __all__ = ["MOVE", "VelocityOptions", "VelocitySegmenter", "check_trajectory"]
 

@@ -1,5 +1,5 @@
 """The task Petri net profile (thesis chapter 4)."""
 
-from petrikit.profiles.tpn.symbols import WAIT, ExecSymbol, StreamBundle, Symbol
+from petrikit.symbols import WAIT, ExecSymbol, StreamBundle, Symbol
 
 __all__ = ["WAIT", "ExecSymbol", "StreamBundle", "Symbol"]

@@ -43,7 +43,7 @@ import numpy as np
 from petrikit.core.petri.colors import RealColors
 from petrikit.core.petri.net import Net, NetBuilder
 from petrikit.errors import PetriError
-from petrikit.profiles.tpn.symbols import WAIT, StreamBundle, Symbol
+from petrikit.symbols import WAIT, StreamBundle, Symbol, end_event
 
 __all__ = ["TPNError", "build_tpn", "end_event"]
 
@@ -53,11 +53,6 @@ MIN_DURATION = 1e-6
 
 class TPNError(PetriError):
     """A task Petri net cannot be built from these streams."""
-
-
-def end_event(place: str) -> str:
-    """The event that tells the net the execution symbol of ``place`` has completed."""
-    return f"end_{place}"
 
 
 @dataclass

@@ -44,9 +44,8 @@ from petrikit.core.petri.colors import Multiset
 from petrikit.core.petri.net import Net
 from petrikit.core.petri.runner import Firing, Runner
 from petrikit.errors import PluginError, RunnerError
-from petrikit.plugins.interfaces import Completion, ExecutorProtocol
-from petrikit.profiles.tpn.construct import end_event
-from petrikit.profiles.tpn.symbols import WAIT, ExecSymbol
+from petrikit.plugins.interfaces import ExecutorProtocol
+from petrikit.symbols import WAIT, Completion, ExecSymbol, end_event
 
 __all__ = ["Dispatch", "ExecutionReport", "TPNController"]
 
@@ -107,12 +106,12 @@ class TPNController:
             raise RunnerError(f"the time seed must be a positive number, got {seed!r}")
         if "start" not in net.place_names:
             raise RunnerError(f"net {net.name!r} has no start place: not a task Petri net")
-        from petrikit import Runner as NamedRunner
+        from petrikit.plugins import resolve_policy
 
         marking = net.marking({**_initial(net), "start": [float(seed)]})
         self.net = net
         self.seed = float(seed)
-        self.runner: Runner = NamedRunner(net, policy=policy, marking=marking, mode=mode,
+        self.runner: Runner = Runner(net, policy=resolve_policy(policy), marking=marking, mode=mode,
                                           tick=tick, events="latch")
         self.runner.observe(self._on_fire)
         self._events = set(self.runner.events)

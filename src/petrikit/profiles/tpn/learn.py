@@ -17,7 +17,7 @@ from typing import Any
 from petrikit.core.petri.net import Net
 from petrikit.io.demo import Demonstration
 from petrikit.profiles.tpn.construct import build_tpn
-from petrikit.profiles.tpn.symbols import Symbol
+from petrikit.symbols import Symbol
 
 __all__ = ["learn", "learn_midi", "segment"]
 

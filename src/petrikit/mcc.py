@@ -1,5 +1,10 @@
 """The Model Checking Contest's examinations, with the contest's input and output conventions.
 
+This module sits at the application layer, beside the command line: it reads the
+contest's directory (``model.pnml`` through :mod:`petrikit.io`, the property files
+through :mod:`petrikit.analysis.query.mccxml`) and prints the contest's lines, so
+that :mod:`petrikit.analysis` itself imports no I/O.
+
 A contest run gives a directory holding ``model.pnml`` and the property
 files, and names the examination (``BK_EXAMINATION``) and the time budget
 (``BK_TIME_CONFINEMENT``, seconds).  :func:`run` answers the examination and
@@ -38,6 +43,7 @@ from petrikit.analysis.query.mccxml import load_properties
 from petrikit.analysis.query.solve import QueryResult, Solver
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError
+from petrikit.io.pnml import load_pnml
 
 __all__ = ["EXAMINATIONS", "GLOBAL", "PROPERTY_FILES", "MCCError", "Outcome", "run",
            "working_seconds"]
@@ -110,8 +116,6 @@ def run(directory: str | pathlib.Path = ".", examination: str | None = None, *,
     model = folder / "model.pnml"
     if not model.is_file():
         raise MCCError(f"{folder}: no model.pnml")
-    from petrikit.io.pnml import load_pnml
-
     try:
         net = load_pnml(model, ids=True)
     except PetriError as err:
