@@ -197,7 +197,11 @@ def test_rendering_calls_dot_with_the_format(tmp_path, monkeypatch):
     monkeypatch.setenv("PATH", f"{tmp_path}{os.pathsep}{os.environ['PATH']}")
     out = tmp_path / "net.png"
     save(build_fig3_3(), out)
-    assert (tmp_path / "args").read_text().split() == ["-Tpng", "-o", str(out)]
+    fmt, flag, target = (tmp_path / "args").read_text().split()
+    assert (fmt, flag) == ("-Tpng", "-o")
+    assert pathlib.Path(target).parent == tmp_path     # a temporary beside the output ...
+    assert out.read_text() == "done\n"                 # ... renamed onto it
+    assert not pathlib.Path(target).exists()
     assert (tmp_path / "input").read_text() == to_dot(build_fig3_3())
 
 

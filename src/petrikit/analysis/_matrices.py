@@ -36,20 +36,22 @@ def is_small(net: Net) -> bool:
 
 
 def incidence(net: Net) -> Any:
-    """W = W+ - W- as a scipy CSR matrix of floats (places x transitions)."""
-    if "incidence_csr" not in net._cache:
-        import scipy.sparse as sp
+    """W = W+ - W- as a scipy CSR matrix of floats (places x transitions), kept per net."""
+    return net.derived(_incidence)
 
-        shape = (len(net.places), len(net.transitions))
-        r_in, c_in, v_in = net._arc_triples("input")
-        r_out, c_out, v_out = net._arc_triples("output")
-        w = sp.csr_array((np.concatenate([-v_in, v_out]).astype(float),
-                          (np.concatenate([r_in, r_out]), np.concatenate([c_in, c_out]))),
-                         shape=shape)
-        w.sum_duplicates()
-        w.eliminate_zeros()
-        net._cache["incidence_csr"] = w
-    return net._cache["incidence_csr"]
+
+def _incidence(net: Net) -> Any:
+    import scipy.sparse as sp
+
+    shape = (len(net.places), len(net.transitions))
+    r_in, c_in, v_in = net.arc_arrays("input")
+    r_out, c_out, v_out = net.arc_arrays("output")
+    w = sp.csr_array((np.concatenate([-v_in, v_out]).astype(float),
+                      (np.concatenate([r_in, r_out]), np.concatenate([c_in, c_out]))),
+                     shape=shape)
+    w.sum_duplicates()
+    w.eliminate_zeros()
+    return w
 
 
 @dataclass(frozen=True)
@@ -96,36 +98,38 @@ class Steps:
 
 
 def steps(net: Net) -> Steps:
-    """The :class:`Steps` of ``net`` (cached)."""
-    if "steps" not in net._cache:
-        n_t = len(net.transitions)
-        r_in, c_in, v_in = net._arc_triples("input")
-        order = np.lexsort((r_in, c_in))
-        r_in, c_in, v_in = r_in[order], c_in[order], v_in[order]
-        # parallel arcs between one place and one transition add up
-        change: dict[tuple[int, int], int] = {}
-        need: dict[tuple[int, int], int] = {}
-        for p, t, w in zip(r_in.tolist(), c_in.tolist(), v_in.tolist(), strict=True):
-            need[(t, p)] = need.get((t, p), 0) + w
-            change[(t, p)] = change.get((t, p), 0) - w
-        r_out, c_out, v_out = net._arc_triples("output")
-        for p, t, w in zip(r_out.tolist(), c_out.tolist(), v_out.tolist(), strict=True):
-            change[(t, p)] = change.get((t, p), 0) + w
-        ins = sorted(need.items())
-        chg = sorted((k, v) for k, v in change.items() if v)
+    """The :class:`Steps` of ``net``: its P/T skeleton, where every arc, colored ones
+    too, moves its weight in tokens (kept per net)."""
+    return net.derived(_steps)
 
-        def ptr(keys: list[int]) -> I64:
-            return np.searchsorted(np.array(keys, dtype=np.int64),
-                                   np.arange(n_t + 1)).astype(np.int64)
 
-        net._cache["steps"] = Steps(
-            n_t,
-            ptr([t for (t, _), _ in ins]),
-            np.array([p for (_, p), _ in ins], dtype=np.int64),
-            np.array([w for _, w in ins], dtype=np.int64),
-            np.array([t for (t, _), _ in ins], dtype=np.int64),
-            ptr([t for (t, _), _ in chg]),
-            np.array([p for (_, p), _ in chg], dtype=np.int64),
-            np.array([v for _, v in chg], dtype=np.int64))
-    result: Steps = net._cache["steps"]
-    return result
+def _steps(net: Net) -> Steps:
+    n_t = len(net.transitions)
+    r_in, c_in, v_in = net.arc_arrays("input")
+    order = np.lexsort((r_in, c_in))
+    r_in, c_in, v_in = r_in[order], c_in[order], v_in[order]
+    # parallel arcs between one place and one transition add up
+    change: dict[tuple[int, int], int] = {}
+    need: dict[tuple[int, int], int] = {}
+    for p, t, w in zip(r_in.tolist(), c_in.tolist(), v_in.tolist(), strict=True):
+        need[(t, p)] = need.get((t, p), 0) + w
+        change[(t, p)] = change.get((t, p), 0) - w
+    r_out, c_out, v_out = net.arc_arrays("output")
+    for p, t, w in zip(r_out.tolist(), c_out.tolist(), v_out.tolist(), strict=True):
+        change[(t, p)] = change.get((t, p), 0) + w
+    ins = sorted(need.items())
+    chg = sorted((k, v) for k, v in change.items() if v)
+
+    def ptr(keys: list[int]) -> I64:
+        return np.searchsorted(np.array(keys, dtype=np.int64),
+                               np.arange(n_t + 1)).astype(np.int64)
+
+    return Steps(
+        n_t,
+        ptr([t for (t, _), _ in ins]),
+        np.array([p for (_, p), _ in ins], dtype=np.int64),
+        np.array([w for _, w in ins], dtype=np.int64),
+        np.array([t for (t, _), _ in ins], dtype=np.int64),
+        ptr([t for (t, _), _ in chg]),
+        np.array([p for (_, p), _ in chg], dtype=np.int64),
+        np.array([v for _, v in chg], dtype=np.int64))

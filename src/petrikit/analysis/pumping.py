@@ -107,7 +107,7 @@ def value_oblivious(net: Net) -> bool:
         return False
 
     for t in net.transitions:
-        ct = net._compiled[net.transition_index(t.name)]
+        ct = net.compiled[net.transition_index(t.name)]
         if t.guard is not None or ct.fields:
             return False
         bound: set[str] = set()

@@ -39,7 +39,7 @@ import numpy.typing as npt
 from petrikit.analysis.budget import Budget
 from petrikit.core.petri.marking import MAX_TOKENS, Marking
 from petrikit.core.petri.net import Net
-from petrikit.core.petri.semantics import Binding, _fire_colored, _iter_bindings
+from petrikit.core.petri.semantics import Binding, fire_binding, iter_bindings
 from petrikit.errors import PetriError, TokenOverflowError
 
 try:  # the C kernel; without it the pure-Python explorer below is used
@@ -341,15 +341,14 @@ def _check_bounds(net: Net, bounds: list[int | None]) -> None:
 
 
 def _tables(net: Net, layout: _Layout) -> dict[str, npt.NDArray[np.int64]]:
-    in_ptr, in_place, in_w = [0], [], []
+    """The kernel's tables for one packed layout: the net's plain inputs (from the shared
+    tables), the gains per transition (for the overflow test) and each transition's
+    change as one addition per key word (a negative change wraps to subtraction)."""
+    shared = net.tables
     up_ptr, up_place, up_val = [0], [], []
     delta = np.zeros((len(net.transitions), layout.n_words), dtype=np.uint64)
     mask = (1 << 64) - 1
-    for ct in net._compiled:
-        for p, w in ct.inputs_plain:
-            in_place.append(p)
-            in_w.append(w)
-        in_ptr.append(len(in_place))
+    for ct in net.compiled:
         words = [0] * layout.n_words
         for p, d in ct.change:
             if d > 0:
@@ -359,10 +358,12 @@ def _tables(net: Net, layout: _Layout) -> dict[str, npt.NDArray[np.int64]]:
                                           + (d << int(layout.shift[p]))) & mask
         up_ptr.append(len(up_place))
         delta[ct.index] = words
+
     def as64(xs: list[int]) -> npt.NDArray[np.int64]:
         return np.array(xs, dtype=np.int64)
 
-    return {"in_ptr": as64(in_ptr), "in_place": as64(in_place), "in_w": as64(in_w),
+    return {"in_ptr": shared.in_ptr, "in_place": shared.plain_place,
+            "in_w": shared.plain_weight,
             "up_ptr": as64(up_ptr), "up_place": as64(up_place), "up_val": as64(up_val),
             "delta": np.ascontiguousarray(delta.reshape(-1)).view(np.int64)}
 
@@ -550,7 +551,7 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
 def _explore_objects(net: Net, *, max_states: int, edges: bool, parents: bool,
                      check_in: Callable[[int, int], bool]) -> ReachabilityGraph:
     """Breadth-first search over Marking objects (colored nets, or no C kernel)."""
-    for ct in net._compiled:
+    for ct in net.compiled:
         if ct.fields:
             raise AnalysisError(
                 f"transition {ct.name!r} binds the event fields {', '.join(ct.fields)}: its "
@@ -572,7 +573,7 @@ def _explore_objects(net: Net, *, max_states: int, edges: bool, parents: bool,
     reason: Reason = "complete"
     expanded = 0
     next_report = 1 << 10
-    compiled = net._compiled
+    compiled = net.compiled
     try:
         for s in range(max_states + 1):
             if s >= len(markings):
@@ -587,9 +588,9 @@ def _explore_objects(net: Net, *, max_states: int, edges: bool, parents: bool,
             any_enabled = False
             stop = False
             for ct in compiled:
-                for b in _iter_bindings(net, m, ct, None):
+                for b in iter_bindings(net, m, ct.index):
                     any_enabled = True
-                    m2 = _fire_colored(net, m, ct, b)
+                    m2 = fire_binding(net, m, ct.index, b)
                     j = index.get(m2)
                     if j is None:
                         if len(markings) >= max_states:

@@ -98,19 +98,33 @@ def state_equation_bounds(net: Net, *, places: list[int] | None = None,
     chosen = list(range(len(net.places))) if places is None else list(places)
     if not net.counts_exact:
         return [None] * len(chosen)
-    known: dict[int, int | None] = net._cache.setdefault("state_equation_bounds", {})
+    known = net.derived(_place_bounds)
+    memo = net.derived(_total_bound)
     missing = [p for p in chosen if p not in known]
     for p in missing:
         if budget is not None and budget.exhausted():
             break
-        known[p] = linear_bound(net, _unit(len(net.places), p), budget)
+        found = linear_bound(net, _unit(len(net.places), p), budget)
+        if found is not None or budget is None or budget.exhausted() is None:
+            known[p] = found    # a None the time limit cut short is not kept as an answer
     if all(p in known for p in chosen):
         return [known[p] for p in chosen]
     # out of budget: the total token count bounds the places not reached
-    if "total_bound" not in net._cache:
-        net._cache["total_bound"] = linear_bound(net, np.ones(len(net.places)), budget)
-    total: int | None = net._cache["total_bound"]
+    if "total" not in memo:
+        memo["total"] = linear_bound(net, np.ones(len(net.places)), budget)
+    total = memo["total"]
     return [known.get(p, total) for p in chosen]
+
+
+def _place_bounds(net: Net) -> dict[int, int | None]:
+    """Per place, its state-equation bound once an LP gave one (filled as they are)."""
+    del net
+    return {}
+
+
+def _total_bound(net: Net) -> dict[str, int | None]:
+    del net
+    return {}
 
 
 def _unit(n: int, p: int) -> npt.NDArray[np.float64]:

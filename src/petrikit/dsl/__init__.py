@@ -25,8 +25,8 @@ from typing import Any
 from lark import Lark
 from lark.exceptions import UnexpectedInput
 
-from petrikit.core.petri._lark import cached_lalr
 from petrikit.core.petri.expr import compile_expression, parse_expression
+from petrikit.core.petri.lark_tables import cached_lalr
 from petrikit.core.petri.net import Net
 from petrikit.dsl.compile import compile_net
 from petrikit.dsl.errors import syntax_error

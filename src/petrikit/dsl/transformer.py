@@ -12,7 +12,7 @@ from typing import Any
 
 from lark import Token, v_args
 
-from petrikit.core.petri.expr import Const, Node, _ToAST
+from petrikit.core.petri.expr import Const, ExpressionTransformer, Node
 
 __all__ = [
     "Annotation",
@@ -140,7 +140,7 @@ def _s(tok: Token | None) -> str:
 
 
 @v_args(inline=True)
-class ToDSL(_ToAST):
+class ToDSL(ExpressionTransformer):
     """Extends the expression transformer with the DSL's statements.
 
     It runs inside the LALR parser (``Lark(transformer=...)``), so no parse

@@ -134,19 +134,22 @@ class _Reader:
         return kids
 
     def place(self, el: _El) -> int:
-        return self._named(el, "place", self.net._place_index)
+        name = self._name(el, "place")
+        if not self.net.has_place(name):
+            raise self.fail(el, f"unknown place {name!r}")
+        return self.net.place_index(name)
 
     def transition(self, el: _El) -> int:
-        return self._named(el, "transition", self.net._transition_index)
+        name = self._name(el, "transition")
+        if not self.net.has_transition(name):
+            raise self.fail(el, f"unknown transition {name!r}")
+        return self.net.transition_index(name)
 
-    def _named(self, el: _El, kind: str, index: dict[str, int]) -> int:
-        """The index of the place or transition that ``<kind>name</kind>`` names."""
-        name = el.text.strip()
+    def _name(self, el: _El, kind: str) -> str:
+        """The name that ``<kind>name</kind>`` gives."""
         if el.tag != kind:
             raise self.fail(el, f"expected <{kind}>")
-        if name not in index:
-            raise self.fail(el, f"unknown {kind} {name!r}")
-        return index[name]
+        return el.text.strip()
 
     def integer(self, el: _El) -> Linear:
         tag = el.tag

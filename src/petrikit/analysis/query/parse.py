@@ -47,7 +47,7 @@ from petrikit.analysis.query.formula import (
     Query,
     compare,
 )
-from petrikit.core.petri._lark import cached_lalr
+from petrikit.core.petri.lark_tables import cached_lalr
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError
 
@@ -88,13 +88,13 @@ class _Build(Transformer[Token, Any]):
 
     def _place(self, tok: Token) -> int:
         name = _unquote(tok)
-        if name not in self.net._place_index:
+        if not self.net.has_place(name):
             raise self._fail(tok, f"unknown place {name!r}")
         return self.net.place_index(name)
 
     def _transition(self, tok: Token) -> int:
         name = _unquote(tok)
-        if name not in self.net._transition_index:
+        if not self.net.has_transition(name):
             raise self._fail(tok, f"unknown transition {name!r}")
         return self.net.transition_index(name)
 

@@ -266,9 +266,7 @@ class Solver:
         """Colored, but enabled exactly when the counts allow (see pumping.value_oblivious)."""
         from petrikit.analysis.pumping import value_oblivious
 
-        if "value_oblivious" not in self.net._cache:
-            self.net._cache["value_oblivious"] = value_oblivious(self.net)
-        return bool(self.net._cache["value_oblivious"])
+        return bool(self.net.derived(value_oblivious))
 
     def _decide(self, r: QueryResult, target: Formula, witness: list[str] | None,
                 techniques: tuple[str, ...]) -> None:
@@ -412,7 +410,7 @@ class Solver:
         from petrikit.analysis.structural import linear_bound
 
         key = ("bound_upper", places)
-        cache = self.net._cache.setdefault("query_bounds", {})
+        cache = self.net.derived(_query_bounds)
         if key not in cache:
             weights = np.zeros(len(self.net.places))
             weights[list(places)] = 1.0
@@ -559,20 +557,27 @@ def _feasible(net: Net, clause: Clause, budget: Budget) -> bool:
     return True
 
 
+def _query_bounds(net: Net) -> dict[tuple[str, tuple[int, ...]], int | None]:
+    """Bounds of place sums proved once, kept for every query of the net."""
+    del net
+    return {}
+
+
 def _trap_tables(net: Net) -> tuple[list[list[int]], list[set[int]]]:
     """Per place the transitions that take from it; per transition its output places."""
-    if "trap_tables" not in net._cache:
-        consumers: list[list[int]] = [[] for _ in net.places]
-        outputs: list[set[int]] = [set() for _ in net.transitions]
-        for a in net.arcs:
-            p, t = net._place_index[a.place], net._transition_index[a.transition]
-            if a.kind == "input":
-                consumers[p].append(t)
-            else:
-                outputs[t].add(p)
-        net._cache["trap_tables"] = (consumers, outputs)
-    tables: tuple[list[list[int]], list[set[int]]] = net._cache["trap_tables"]
-    return tables
+    return net.derived(_build_trap_tables)
+
+
+def _build_trap_tables(net: Net) -> tuple[list[list[int]], list[set[int]]]:
+    consumers: list[list[int]] = [[] for _ in net.places]
+    outputs: list[set[int]] = [set() for _ in net.transitions]
+    r_in, c_in, _ = net.arc_arrays("input")
+    for p, t in zip(r_in.tolist(), c_in.tolist(), strict=True):
+        consumers[p].append(t)
+    r_out, c_out, _ = net.arc_arrays("output")
+    for p, t in zip(r_out.tolist(), c_out.tolist(), strict=True):
+        outputs[t].add(p)
+    return consumers, outputs
 
 
 def _marked_trap_emptied(net: Net, marking: npt.NDArray[np.int64]) -> list[int] | None:

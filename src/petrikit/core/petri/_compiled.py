@@ -1,9 +1,16 @@
-"""What the semantics needs of each transition, computed once when a net is built.
+"""Every table the engine derives from a net, in one place.
 
 :func:`compile_transition` splits a transition's arcs into plain and colored
 inputs and outputs, turns input inscriptions into binding terms, compiles
 guards, delays and output inscriptions, and checks that every variable they
-use is bound by an input arc or an event field.
+use is bound by an input arc or an event field; it runs once, when a net is built.
+
+:func:`tables` derives the rest, once per net on first use (``net.derived(tables)``):
+the flat input arrays of the vectorized enabled check, each plain transition's net
+change, the consumers of each place, the transitions whose enabling a firing may
+change, and the compressed rows and priority groups that the token-game kernel and
+its Python twin read.  The state-space kernel's packed layout depends on field
+widths chosen per exploration and is built from these in ``analysis.reachability``.
 """
 
 from __future__ import annotations
@@ -11,6 +18,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import numpy.typing as npt
 
 from petrikit.core.petri.expr import (
     Const,
@@ -27,7 +37,7 @@ from petrikit.errors import NetStructureError
 if TYPE_CHECKING:
     from petrikit.core.petri.net import Arc, Net
 
-__all__ = ["CompiledTransition", "InputTerm", "compile_transition"]
+__all__ = ["CompiledTransition", "InputTerm", "NetTables", "compile_transition", "tables"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -166,3 +176,116 @@ def compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransit
         outputs_plain=tuple(out_plain), outputs_colored=tuple(out_colored),
         guard=guard, guard_constant=guard_constant, delay=delay,
         variables=tuple(bound), fields=t.trigger.fields)
+
+
+# ---------------------------------------------------------------- derived tables
+
+Ints = npt.NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class NetTables:
+    """Tables derived from a net's compiled transitions (see the module docs).
+
+    Arrays ending in ``_ptr`` are compressed rows: the entries of transition ``t`` are
+    ``[ptr[t], ptr[t + 1])`` of the arrays that follow them.
+    """
+
+    # the enabled check: one entry per input arc, plain or colored (a colored arc
+    # needs at least its weight in tokens of some value)
+    in_place: npt.NDArray[np.intp]
+    in_weight: Ints
+    in_owner: npt.NDArray[np.intp]
+    never: npt.NDArray[np.bool_]          # a guard that is constantly false
+    colored: tuple[int, ...]              # transitions with colored arcs or variables
+    # per transition: the places whose count changes and by how much (plain arcs)
+    delta: tuple[tuple[npt.NDArray[np.intp], Ints], ...]
+    # per place: the transitions with an input arc from it
+    consumers: tuple[tuple[int, ...], ...]
+    # per transition: those whose enabling may change when it fires (itself included)
+    affected: tuple[tuple[int, ...], ...]
+    # the token game's compressed rows: plain inputs, net changes, and the transitions
+    # that read a place whose count changes
+    in_ptr: Ints
+    plain_place: Ints
+    plain_weight: Ints
+    d_ptr: Ints
+    d_place: Ints
+    d_val: Ints
+    a_ptr: Ints
+    a_t: Ints
+    # priority groups: positions sorted by priority (highest first), then definition order
+    trans_at: Ints
+    pos_of: Ints
+    group_of: Ints
+    group_start: Ints
+
+
+def tables(net: Net) -> NetTables:
+    """The derived tables of ``net``; use ``net.derived(tables)`` to build them once."""
+    cts = net._compiled
+    nt, n_p = len(cts), len(net.places)
+    in_place: list[int] = []
+    in_weight: list[int] = []
+    in_owner: list[int] = []
+    consumers: list[set[int]] = [set() for _ in range(n_p)]
+    plain_consumers: list[list[int]] = [[] for _ in range(n_p)]
+    for ct in cts:
+        for p, w in ct.inputs_plain:
+            in_place.append(p)
+            in_weight.append(w)
+            in_owner.append(ct.index)
+            consumers[p].add(ct.index)
+            plain_consumers[p].append(ct.index)
+        for p, w, _terms, _where in ct.inputs_colored:
+            in_place.append(p)
+            in_weight.append(w)
+            in_owner.append(ct.index)
+            consumers[p].add(ct.index)
+    affected = []
+    for ct in cts:
+        touched = {p for p, _ in ct.inputs_plain} | {p for p, _ in ct.outputs_plain}
+        touched |= {p for p, *_ in ct.inputs_colored} | {p for p, *_ in ct.outputs_colored}
+        affected.append(tuple(sorted({u for p in touched for u in consumers[p]} | {ct.index})))
+    in_ptr, d_ptr, a_ptr = [0], [0], [0]
+    plain_place: list[int] = []
+    plain_weight: list[int] = []
+    d_place: list[int] = []
+    d_val: list[int] = []
+    a_t: list[int] = []
+    for ct in cts:
+        plain_place.extend(p for p, _ in ct.inputs_plain)
+        plain_weight.extend(w for _, w in ct.inputs_plain)
+        in_ptr.append(len(plain_place))
+        d_place.extend(p for p, _ in ct.change)
+        d_val.extend(d for _, d in ct.change)
+        d_ptr.append(len(d_place))
+        a_t.extend(sorted({u for p, _ in ct.change for u in plain_consumers[p]}))
+        a_ptr.append(len(a_t))
+    prios = [t.priority for t in net.transitions]
+    order = sorted(range(nt), key=lambda i: (-prios[i], i))
+    pos_of = np.empty(nt, dtype=np.int64)
+    pos_of[order] = np.arange(nt, dtype=np.int64)
+    starts = [0]
+    group_of = np.zeros(nt, dtype=np.int64)
+    for pos in range(1, nt):
+        if prios[order[pos]] != prios[order[pos - 1]]:
+            starts.append(pos)
+        group_of[pos] = len(starts) - 1
+    starts.append(nt)
+
+    def ints(values: list[int]) -> Ints:
+        return np.array(values, dtype=np.int64)
+
+    return NetTables(
+        in_place=np.array(in_place, dtype=np.intp), in_weight=ints(in_weight),
+        in_owner=np.array(in_owner, dtype=np.intp),
+        never=np.array([ct.guard_constant is False for ct in cts], dtype=bool),
+        colored=tuple(ct.index for ct in cts if not ct.plain),
+        delta=tuple((np.array([p for p, _ in ct.change], dtype=np.intp),
+                     ints([d for _, d in ct.change])) for ct in cts),
+        consumers=tuple(tuple(sorted(c)) for c in consumers), affected=tuple(affected),
+        in_ptr=ints(in_ptr), plain_place=ints(plain_place), plain_weight=ints(plain_weight),
+        d_ptr=ints(d_ptr), d_place=ints(d_place), d_val=ints(d_val),
+        a_ptr=ints(a_ptr), a_t=ints(a_t), trans_at=ints(order), pos_of=pos_of,
+        group_of=group_of, group_start=ints(starts if nt else [0, 0]))

@@ -44,8 +44,8 @@ from lark.exceptions import (
     VisitError,
 )
 
-from petrikit.core.petri._lark import cached_lalr
 from petrikit.core.petri.colors import Multiset, sort_key
+from petrikit.core.petri.lark_tables import cached_lalr
 from petrikit.errors import EvaluationError, ExpressionError, ExpressionSyntaxError
 
 __all__ = [
@@ -57,6 +57,7 @@ __all__ = [
     "Const",
     "Copies",
     "Evaluator",
+    "ExpressionTransformer",
     "MSum",
     "Name",
     "Node",
@@ -298,7 +299,9 @@ def _number(text: str) -> int | float:
 
 
 @v_args(inline=True)
-class _ToAST(Transformer[Token, Node]):
+class ExpressionTransformer(Transformer[Token, Node]):
+    """The parse tree of an expression as AST nodes; the DSL's transformer extends it."""
+
     def number(self, tok: Token) -> Node:
         where = {"line": getattr(tok, "line", 0) or 0, "column": getattr(tok, "column", 0) or 0}
         try:
@@ -416,7 +419,7 @@ def ast_from_tree(tree: Any) -> Node:
     if isinstance(tree, Node):
         return tree
     try:
-        result = _ToAST().transform(tree)
+        result = ExpressionTransformer().transform(tree)
     except VisitError as err:
         if isinstance(err.orig_exc, ExpressionSyntaxError):
             raise err.orig_exc from None

@@ -30,14 +30,19 @@ array([[-1],
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Hashable, Iterable, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
-from petrikit.core.petri._compiled import CompiledTransition, compile_transition
+from petrikit.core.petri._compiled import (
+    CompiledTransition,
+    NetTables,
+    compile_transition,
+    tables,
+)
 from petrikit.core.petri.colors import (
     BOOL,
     INT,
@@ -58,6 +63,8 @@ from petrikit.core.petri.expr import (
 )
 from petrikit.core.petri.marking import MAX_TOKENS, Marking, checked_count
 from petrikit.errors import ColorError, ExpressionError, NetStructureError, TokenOverflowError
+
+T = TypeVar("T")
 
 if TYPE_CHECKING:
     import scipy.sparse as sp
@@ -178,7 +185,7 @@ class Net:
     _place_names: tuple[str, ...]
     _place_index: dict[str, int]
     _transition_index: dict[str, int]
-    _cache: dict[str, Any]  # derived data (matrices, semantic tables), made on demand
+    _cache: dict[Any, Any]  # derived data (matrices, semantic tables): see derived()
     _constants: dict[str, Any]
     _compiled: tuple[CompiledTransition, ...]
     _initial: Marking
@@ -348,6 +355,51 @@ class Net:
     def post_sparse(self) -> sp.csc_array:
         """W+ as a scipy sparse CSC array (places x transitions)."""
         return self._sparse("output")
+
+    def derived(self, factory: Callable[[Net], T], key: Hashable = None) -> T:
+        """``factory(self)``, made once and kept with the net (a Net is immutable, so
+        whatever is derived from it stays true).
+
+        The cache is keyed by ``factory`` (and ``key``, for one factory that derives
+        several things): every table the engine or an analysis derives from a net goes
+        through here, so no two modules build the same one.
+
+        >>> from petrikit import NetBuilder
+        >>> b = NetBuilder("n"); b.place("p", tokens=1)
+        >>> net = b.build()
+        >>> net.derived(lambda n: len(n.places))
+        1
+        """
+        slot = factory if key is None else (factory, key)
+        try:
+            found: T = self._cache[slot]
+        except KeyError:
+            found = self._cache[slot] = factory(self)
+        return found
+
+    @property
+    def tables(self) -> NetTables:
+        """The tables the engine derives from the net (inputs, changes, consumers,
+        affected transitions, priority groups), built once: see ``core/petri/_compiled``."""
+        return self.derived(tables)
+
+    @property
+    def compiled(self) -> tuple[CompiledTransition, ...]:
+        """Each transition as the semantics sees it (arcs split into plain and colored,
+        inscriptions, guard and delay compiled); an internal view for the analyses."""
+        return self._compiled
+
+    def has_place(self, name: str) -> bool:
+        return name in self._place_index
+
+    def has_transition(self, name: str) -> bool:
+        return name in self._transition_index
+
+    def arc_arrays(self, kind: Literal["input", "output"]
+                   ) -> tuple[IntMatrix, IntMatrix, IntMatrix]:
+        """Place index, transition index and weight of every arc of one kind, in arc
+        order (parallel arcs stay separate: whoever builds a matrix adds them up)."""
+        return self._arc_triples(kind)
 
     def _arc_triples(self, kind: str) -> tuple[IntMatrix, IntMatrix, IntMatrix]:
         """Place index, transition index and weight of every arc of one kind, in arc

@@ -58,7 +58,7 @@ import numpy as np
 import numpy.typing as npt
 
 from petrikit.core.petri import tokengame
-from petrikit.core.petri._compiled import CompiledTransition
+from petrikit.core.petri._compiled import CompiledTransition, tables
 from petrikit.core.petri.conflict import Candidate, ConflictPolicy, PriorityPolicy, RandomPolicy
 from petrikit.core.petri.marking import Marking
 from petrikit.core.petri.net import Net
@@ -203,7 +203,7 @@ class Runner:
             if trig.kind == "on":
                 assert trig.event is not None
                 self._synced.setdefault(trig.event, []).append(ct.index)
-        self._affected = _affected_transitions(net)
+        self._affected = net.derived(tables).affected
         self._refresh(range(len(net.transitions)))
 
     # ------------------------------------------------------------ state
@@ -612,18 +612,3 @@ def _strip_fields(fields: tuple[str, ...], binding: Binding) -> Binding:
         return binding
     return Binding((k, v) for k, v in binding.items() if k not in fields)
 
-
-def _affected_transitions(net: Net) -> list[list[int]]:
-    """Per transition: the transitions whose enabling may change when it fires."""
-    consumers: dict[int, set[int]] = {}
-    for ct in net._compiled:
-        for p, _w in ct.inputs_plain:
-            consumers.setdefault(p, set()).add(ct.index)
-        for p, _w, _t, _where in ct.inputs_colored:
-            consumers.setdefault(p, set()).add(ct.index)
-    out: list[list[int]] = []
-    for ct in net._compiled:
-        touched = {p for p, _ in ct.inputs_plain} | {p for p, _ in ct.outputs_plain}
-        touched |= {p for p, *_ in ct.inputs_colored} | {p for p, *_ in ct.outputs_colored}
-        out.append(sorted({u for p in touched for u in consumers.get(p, ())} | {ct.index}))
-    return out

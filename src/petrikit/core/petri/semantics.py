@@ -30,7 +30,7 @@ from typing import Any, NoReturn
 import numpy as np
 import numpy.typing as npt
 
-from petrikit.core.petri._compiled import CompiledTransition
+from petrikit.core.petri._compiled import CompiledTransition, tables
 from petrikit.core.petri.colors import Multiset
 from petrikit.core.petri.expr import (
     Const,
@@ -58,9 +58,11 @@ __all__ = [
     "enabled",
     "enabled_transitions",
     "fire",
+    "fire_binding",
     "fire_sequence",
     "fundamental_equation",
     "is_enabled",
+    "iter_bindings",
 ]
 
 TransitionRef = str | int
@@ -138,41 +140,10 @@ def _as_transition(net: Net, transition: TransitionRef) -> CompiledTransition:
 _Term = tuple[int, int, Evaluator, Any, Evaluator, frozenset[str], str]
 
 
-class _Tables:
-    """Flat arrays for the vectorized enabled check, built once per net."""
-
-    def __init__(self, net: Net) -> None:
-        places, weights, owners = [], [], []
-        for ct in net._compiled:
-            for p, w in ct.inputs_plain:
-                places.append(p)
-                weights.append(w)
-                owners.append(ct.index)
-            for p, w, _terms, _where in ct.inputs_colored:
-                # any colored input needs at least `weight` tokens of some value
-                places.append(p)
-                weights.append(w)
-                owners.append(ct.index)
-        self.in_place = np.array(places, dtype=np.intp)
-        self.in_weight = np.array(weights, dtype=np.int64)
-        self.in_owner = np.array(owners, dtype=np.intp)
-        self.n = len(net._compiled)
-        self.never = np.array([ct.guard_constant is False for ct in net._compiled], dtype=bool)
-        self.colored = [ct.index for ct in net._compiled if not ct.plain]
-        # per plain transition: input checks and the net change, for fire()
-        self.delta: list[tuple[npt.NDArray[np.intp], npt.NDArray[np.int64]]] = []
-        for ct in net._compiled:
-            self.delta.append((np.array([p for p, _ in ct.change], dtype=np.intp),
-                               np.array([d for _, d in ct.change], dtype=np.int64)))
-        self.matchers: dict[int, list[_Term]] = {}
-
-
-def _tables(net: Net) -> _Tables:
-    tables: _Tables | None = net._cache.get("semantics")
-    if tables is None:
-        tables = _Tables(net)
-        net._cache["semantics"] = tables
-    return tables
+def _matchers(net: Net) -> dict[int, list[_Term]]:
+    """Per colored transition, its input terms made ready for binding (filled lazily)."""
+    del net
+    return {}
 
 
 # --------------------------------------------------------------- enabled
@@ -188,9 +159,9 @@ def enabled(net: Net, marking: Marking) -> npt.NDArray[np.bool_]:
     arrives.
     """
     marking = _as_marking(net, marking)
-    tb = _tables(net)
+    tb = net.derived(tables)
     ok = marking.counts[tb.in_place] >= tb.in_weight
-    bad = np.bincount(tb.in_owner[~ok], minlength=tb.n)
+    bad = np.bincount(tb.in_owner[~ok], minlength=len(net.transitions))
     result: npt.NDArray[np.bool_] = (bad == 0) & ~tb.never
     for t in tb.colored:
         if result[t]:
@@ -278,8 +249,8 @@ def _terms(net: Net, ct: CompiledTransition) -> list[_Term]:
     matcher that binds variables from a token; every term has ``value_of``,
     which gives the token value under a full binding.
     """
-    tb = _tables(net)
-    found = tb.matchers.get(ct.index)
+    memo = net.derived(_matchers)
+    found = memo.get(ct.index)
     if found is not None:
         return found
     constants = net._constants
@@ -295,8 +266,20 @@ def _terms(net: Net, ct: CompiledTransition) -> list[_Term]:
             else:
                 exprs.append((p, weight, term.count, None, value_of, frozenset(), arc))
     found = binders + exprs
-    tb.matchers[ct.index] = found
+    memo[ct.index] = found
     return found
+
+
+def iter_bindings(net: Net, marking: Marking, transition: int) -> Iterator[Binding]:
+    """The enabling bindings of transition number ``transition`` in canonical order, for
+    the analyses' inner loops: no argument checks, and an event's fields left unbound
+    (as before the event arrives).  Plain transitions yield one empty binding."""
+    return _iter_bindings(net, marking, net._compiled[transition], None)
+
+
+def fire_binding(net: Net, marking: Marking, transition: int, binding: Binding) -> Marking:
+    """Fire a binding that :func:`iter_bindings` gave: the marking after, unchecked."""
+    return _fire_colored(net, marking, net._compiled[transition], binding)
 
 
 def _iter_bindings(net: Net, marking: Marking, ct: CompiledTransition,
@@ -470,7 +453,7 @@ def fire(net: Net, marking: Marking, transition: TransitionRef,
                 raise NotEnabledError(
                     f"transition {ct.name!r} is not enabled: place {net.place_names[p]!r} has "
                     f"{counts[p]} token(s), the arc needs {w}")
-        idx, delta = _tables(net).delta[ct.index]
+        idx, delta = net.derived(tables).delta[ct.index]
         new = counts.copy()
         new[idx] += delta
         if new[idx].min(initial=0) < 0:  # counts and gains are >= 0: a negative sum wrapped

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from petrikit.core.petri._compiled import NetTables, tables
 from petrikit.core.petri.conflict import PriorityPolicy, RandomPolicy
 from petrikit.core.petri.net import Net
 
@@ -37,64 +38,6 @@ class Outcome:
     status: int   # BUDGET (max_steps reached), DEAD (nothing enabled), OVERFLOW
 
 
-class _Tables:
-    def __init__(self, net: Net) -> None:
-        cts = net._compiled
-        nt = len(cts)
-        self.in_ptr = np.zeros(nt + 1, dtype=np.int64)
-        places: list[int] = []
-        weights: list[int] = []
-        consumers: dict[int, list[int]] = {}
-        for ct in cts:
-            for p, w in ct.inputs_plain:
-                places.append(p)
-                weights.append(w)
-                consumers.setdefault(p, []).append(ct.index)
-            self.in_ptr[ct.index + 1] = len(places)
-        self.in_place = np.array(places, dtype=np.int64)
-        self.in_w = np.array(weights, dtype=np.int64)
-        self.d_ptr = np.zeros(nt + 1, dtype=np.int64)
-        self.a_ptr = np.zeros(nt + 1, dtype=np.int64)
-        d_place: list[int] = []
-        d_val: list[int] = []
-        affected: list[int] = []
-        for ct in cts:
-            moved = [p for p, _ in ct.change]
-            d_place.extend(moved)
-            d_val.extend(d for _, d in ct.change)
-            self.d_ptr[ct.index + 1] = len(d_place)
-            touched = sorted({u for p in moved for u in consumers.get(p, ())})
-            affected.extend(touched)
-            self.a_ptr[ct.index + 1] = len(affected)
-        self.d_place = np.array(d_place, dtype=np.int64)
-        self.d_val = np.array(d_val, dtype=np.int64)
-        self.a_t = np.array(affected, dtype=np.int64)
-        # positions sorted by priority (highest first), then definition order
-        prios = [t.priority for t in net.transitions]
-        order = sorted(range(nt), key=lambda i: (-prios[i], i))
-        self.trans_at = np.array(order, dtype=np.int64)
-        self.pos_of = np.empty(nt, dtype=np.int64)
-        self.pos_of[self.trans_at] = np.arange(nt, dtype=np.int64)
-        starts = [0]
-        group_of = np.zeros(nt, dtype=np.int64)
-        for pos in range(1, nt):
-            if prios[order[pos]] != prios[order[pos - 1]]:
-                starts.append(pos)
-            group_of[pos] = len(starts) - 1
-        starts.append(nt)
-        self.group_of = group_of
-        self.group_start = np.array(starts if nt else [0, 0], dtype=np.int64)
-        self.never = any(ct.guard_constant is False for ct in cts)
-
-
-def _tables(net: Net) -> _Tables:
-    tables: _Tables | None = net._cache.get("tokengame")
-    if tables is None:
-        tables = _Tables(net)
-        net._cache["tokengame"] = tables
-    return tables
-
-
 def supports(net: Net, policy: object) -> bool:
     """Whether a run of ``net`` under ``policy`` can take the batched path."""
     return (type(policy) in (PriorityPolicy, RandomPolicy) and net.is_autonomous
@@ -105,12 +48,12 @@ def supports(net: Net, policy: object) -> bool:
 def play(net: Net, counts: I64, policy: PriorityPolicy | RandomPolicy, max_steps: int,
          trace: I64 | None, *, use_kernel: bool = True) -> Outcome:
     """Fire up to ``max_steps`` transitions in place on ``counts`` (int64, writable)."""
-    tb = _tables(net)
+    tb = net.derived(tables)
     is_random = isinstance(policy, RandomPolicy)
     state = policy.state if isinstance(policy, RandomPolicy) else 0
     if use_kernel and _tokengame is not None:
         fired, state, status = _tokengame.run(
-            counts, tb.in_ptr, tb.in_place, tb.in_w, tb.d_ptr, tb.d_place, tb.d_val,
+            counts, tb.in_ptr, tb.plain_place, tb.plain_weight, tb.d_ptr, tb.d_place, tb.d_val,
             tb.a_ptr, tb.a_t, tb.pos_of, tb.trans_at, tb.group_of, tb.group_start,
             1 if is_random else 0, state, max_steps, trace)
     else:
@@ -120,11 +63,11 @@ def play(net: Net, counts: I64, policy: PriorityPolicy | RandomPolicy, max_steps
     return Outcome(int(fired), int(status))
 
 
-def _play_python(tb: _Tables, counts: I64, policy: PriorityPolicy | RandomPolicy,
+def _play_python(tb: NetTables, counts: I64, policy: PriorityPolicy | RandomPolicy,
                  max_steps: int, trace: I64 | None) -> tuple[int, int, int]:
     """The kernel's algorithm in Python: same enabled set, same choices, same draws."""
     c = counts.tolist()
-    in_ptr, in_place, in_w = tb.in_ptr.tolist(), tb.in_place.tolist(), tb.in_w.tolist()
+    in_ptr, in_place, in_w = tb.in_ptr.tolist(), tb.plain_place.tolist(), tb.plain_weight.tolist()
     d_ptr, d_place, d_val = tb.d_ptr.tolist(), tb.d_place.tolist(), tb.d_val.tolist()
     a_ptr, a_t = tb.a_ptr.tolist(), tb.a_t.tolist()
     pos_of, trans_at = tb.pos_of.tolist(), tb.trans_at.tolist()

@@ -261,8 +261,8 @@ def _merge(b: _Builder, instances: list[list[_Place]], repetitions: int) -> None
             mapping[gone.id] = keep.id
             gone.deleted = True
     head, tail = first[0].id, first[-1].id
-    for p in first:
-        p.loop = head
+    for place in first:
+        place.loop = head
     # rewire every transition onto the surviving places
     for t in b.transitions:
         if t.deleted:
