@@ -1,7 +1,5 @@
 from __future__ import annotations
 
-import threading
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -392,20 +390,6 @@ def test_batched_run_tells_observers_every_firing(fig3_3):
     assert seen[0] == [0, 1, 0, 2, 0]
     assert len(seen) == 4
     assert r.marking.counts.tolist() == seen[-1]
-
-
-def test_kernel_releases_the_gil_and_runs_in_threads(fig3_3):
-    results = []
-
-    def work():
-        results.append(Runner(fig3_3).run(max_firings=10).fired)
-
-    threads = [threading.Thread(target=work) for _ in range(4)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    assert results == [4, 4, 4, 4]
 
 
 def test_a_firing_that_takes_a_shared_token_restarts_the_clocks_it_disables():

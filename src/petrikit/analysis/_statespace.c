@@ -99,9 +99,17 @@ typedef struct {
     Py_ssize_t len;
 } ivec;
 
+/* int64 and nothing else: 8-byte items are not enough (float64 is 8 bytes too) */
+static int is_int64(const Py_buffer *view) {
+    const char *f = view->format;
+    if (f == NULL) return 0;
+    if (*f == '@' || *f == '=' || *f == '<' || *f == '>' || *f == '!') ++f;
+    return (f[0] == 'q' || f[0] == 'l') && f[1] == '\0' && view->itemsize == 8;
+}
+
 static int get_ivec(PyObject *obj, ivec *v, const char *name) {
     if (PyObject_GetBuffer(obj, &v->view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return -1;
-    if (v->view.itemsize != 8 || v->view.ndim != 1) {
+    if (v->view.ndim != 1 || !is_int64(&v->view)) {
         PyErr_Format(PyExc_TypeError, "%s must be a 1-D 64-bit integer array", name);
         PyBuffer_Release(&v->view);
         return -1;
@@ -592,7 +600,11 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
                                                                      "length";
         for (Py_ssize_t p = 0; !bad && p < P; ++p)
             if (v[0].data[p] < 0 || v[0].data[p] >= n_words || v[1].data[p] < 0 ||
-                v[1].data[p] > 63 || v[2].data[p] < 0)
+                v[1].data[p] > 63 || v[2].data[p] < 0 ||
+                (uint64_t)v[2].data[p] > (UINT64_MAX >> v[1].data[p]) >> 1 ||
+                (v[2].data[p] & (v[2].data[p] + 1)) != 0)
+                /* a field is 2^k - 1 wide and leaves its word's top bit free for the
+                   carry of the overflow test */
                 bad = "a place's field lies outside the key";
         for (Py_ssize_t t = 0; !bad && t < T; ++t) {
             if (v[4].data[t] < 0 || v[4].data[t] > v[4].data[t + 1] ||
@@ -722,5 +734,17 @@ static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_statespace",
 
 PyMODINIT_FUNC PyInit__statespace(void) {
     if (PyType_Ready(&BufferType) < 0) return NULL;
-    return PyModule_Create(&module);
+    PyObject *m = PyModule_Create(&module);
+    if (m == NULL) return NULL;
+    if (PyModule_AddIntConstant(m, "COMPLETE", COMPLETE) < 0 ||
+        PyModule_AddIntConstant(m, "LIMIT", LIMIT) < 0 ||
+        PyModule_AddIntConstant(m, "OVERFLOW", OVERFLOW) < 0 ||
+        PyModule_AddIntConstant(m, "INTERRUPTED", INTERRUPTED) < 0 ||
+        PyModule_AddIntConstant(m, "NOMEMORY", NOMEMORY) < 0 ||
+        PyModule_AddIntConstant(m, "PYERROR", PYERROR) < 0 ||
+        PyModule_AddIntConstant(m, "BUDGET", BUDGET) < 0) {
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
 }

@@ -37,15 +37,14 @@ import numpy as np
 import numpy.typing as npt
 
 from petrikit.analysis.budget import Budget
+from petrikit.core.petri import kernels
 from petrikit.core.petri.marking import MAX_TOKENS, Marking
 from petrikit.core.petri.net import Net
 from petrikit.core.petri.semantics import Binding, fire_binding, iter_bindings
 from petrikit.errors import PetriError, TokenOverflowError
 
-try:  # the C kernel; without it the pure-Python explorer below is used
-    from petrikit.analysis import _statespace  # type: ignore[attr-defined]
-except ImportError:  # pragma: no cover - exercised only where the build failed
-    _statespace = None
+# the C kernel; without it the pure-Python explorer below is used (see core kernels.py)
+_statespace: Any = kernels.load("state space")
 
 __all__ = ["DEFAULT_MAX_STATES", "AnalysisError", "ReachabilityGraph", "reachability_graph"]
 
@@ -53,7 +52,11 @@ __all__ = ["DEFAULT_MAX_STATES", "AnalysisError", "ReachabilityGraph", "reachabi
 DEFAULT_MAX_STATES = 1_000_000_000
 Progress = Callable[[int, int], object]
 Reason = Literal["complete", "max_states", "interrupted", "timeout", "memory", "budget"]
-_STATUS: dict[int, Reason] = {0: "complete", 1: "max_states", 3: "interrupted", 6: "budget"}
+if _statespace is not None:   # the kernel's status codes, by name (defined in C)
+    _STATUS: dict[int, Reason] = {_statespace.COMPLETE: "complete",
+                                  _statespace.LIMIT: "max_states",
+                                  _statespace.INTERRUPTED: "interrupted",
+                                  _statespace.BUDGET: "budget"}
 _CHECK_EVERY = 1 << 13          # states between two check-ins of the kernel
 
 
@@ -315,8 +318,6 @@ def _initial_widths(net: Net, bounds: list[int | None] | None) -> list[int]:
     fields keep more nets in one-word keys, the kernel's fastest case.
     """
     m0 = net.initial_marking.counts.tolist()
-    if bounds is not None:
-        _check_bounds(net, bounds)
     widths = []
     for p, count in enumerate(m0):
         bound = bounds[p] if bounds is not None else None
@@ -408,11 +409,15 @@ def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool =
         max_states = min(max_states, budget.max_states)
     if isinstance(max_states, bool) or not isinstance(max_states, int) or max_states < 1:
         raise AnalysisError(f"max_states must be a whole number >= 1, got {max_states!r}")
+    if bounds is not None:
+        _check_bounds(net, bounds)
     check_in = _check_in(progress, budget)
     if net.is_plain and _statespace is not None:
         graph = _explore_packed(net, max_states=min(max_states, 0xFFFFFFF0), edges=edges,
                                 parents=parents, check_in=check_in, bounds=bounds)
     else:
+        if net.is_plain:
+            kernels.warn_missing("state space")
         graph = _explore_objects(net, max_states=max_states, edges=edges, parents=parents,
                                  check_in=check_in)
     if graph.reason == "budget" and budget is not None:
@@ -430,7 +435,7 @@ def _run_kernel(net: Net, widths: list[int], *, max_states: int, edges: bool, pa
         field_max=layout.maximum, initial=initial, max_states=max_states,
         keep_edges=edges, keep_parents=parents,
         progress=check_in, progress_every=_check_every(net), **tables)
-    if out["status"] == 4:  # pragma: no cover - the kernel raises MemoryError instead
+    if out["status"] == _statespace.NOMEMORY:  # pragma: no cover - it raises MemoryError
         raise MemoryError("state space exploration ran out of memory")
     return layout, out
 
@@ -482,11 +487,11 @@ def _widening(net: Net, widths: list[int], *, max_states: int, edges: bool, pare
     while True:
         layout, out = _run_kernel(net, widths, max_states=max_states, edges=edges,
                                   parents=parents, check_in=check_in)
-        if out["status"] != 2:
+        if out["status"] != _statespace.OVERFLOW:
             return layout, out
         widths = _widened(net, widths, layout, out)
         if check_in(0, 0):                        # the budget may be spent by now
-            out["status"] = 6
+            out["status"] = _statespace.BUDGET
             return layout, out
 
 

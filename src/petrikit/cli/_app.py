@@ -16,7 +16,9 @@ from petrikit.errors import PetriError
 
 
 @click.group(invoke_without_command=True, context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(package_name="petrikit", prog_name="petrikit")
+@click.option("--version", is_flag=True, expose_value=False, is_eager=True,
+              callback=lambda ctx, _param, value: _version(ctx) if value else None,
+              help="Show the version and the engines (C kernels or Python) and exit.")
 @click.pass_context
 def cli(ctx: click.Context) -> None:
     """petrikit: non-autonomous colored Petri nets.
@@ -28,6 +30,14 @@ def cli(ctx: click.Context) -> None:
         ctx.invoke(cli.commands["example"])
 
 
+def _version(ctx: click.Context) -> None:
+    from petrikit import __version__
+    from petrikit.core.petri.kernels import engines
+
+    click.echo(f"petrikit {__version__}")
+    for what, engine in engines().items():
+        click.echo(f"  {what}: {engine}")
+    ctx.exit()
 
 
 def main(argv: list[str] | None = None) -> int:

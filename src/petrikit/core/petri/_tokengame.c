@@ -23,10 +23,20 @@ typedef struct {
     Py_ssize_t len;
 } vec;
 
+enum { BUDGET = 0, DEAD = 1, OVERFLOW = 2 };
+
+/* int64 and nothing else: 8-byte items are not enough (float64 is 8 bytes too) */
+static int is_int64(const Py_buffer *view) {
+    const char *f = view->format;
+    if (f == NULL) return 0;
+    if (*f == '@' || *f == '=' || *f == '<' || *f == '>' || *f == '!') ++f;
+    return (f[0] == 'q' || f[0] == 'l') && f[1] == '\0' && view->itemsize == 8;
+}
+
 static int get_vec(PyObject *obj, vec *v, int writable, const char *name) {
     int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
     if (PyObject_GetBuffer(obj, &v->view, flags) < 0) return -1;
-    if (v->view.itemsize != 8 || v->view.ndim != 1) {
+    if (v->view.ndim != 1 || !is_int64(&v->view)) {
         PyErr_Format(PyExc_TypeError, "%s must be a 1-D int64 array", name);
         PyBuffer_Release(&v->view);
         return -1;
@@ -89,6 +99,55 @@ static PyObject *run(PyObject *self, PyObject *args) {
         PyBuffer_Release(&trace.view);
         goto done;
     }
+    {   /* the tables come from Python: check every length and index before trusting it */
+        const char *bad = NULL;
+        Py_ssize_t P = v[0].len, T = v[9].len;
+        int64_t G = v[12].len - 1;
+        if (max_steps < 0) bad = "max_steps is negative";
+        else if (policy != 0 && policy != 1) bad = "policy must be 0 (priority) or 1 (random)";
+        else if (v[1].len != T + 1 || v[4].len != T + 1 || v[7].len != T + 1)
+            bad = "in_ptr, d_ptr and a_ptr need one entry per transition plus one";
+        else if (v[10].len != T || v[11].len != T) bad = "trans_at and group_of need one "
+                                                        "entry per transition";
+        else if (v[2].len != v[3].len || v[5].len != v[6].len) bad = "arc arrays differ in "
+                                                                     "length";
+        else if (G < 0 || (T > 0 && G < 1)) bad = "group_start is too short";
+        for (int k = 1; !bad && k <= 7; k += 3) {         /* in_ptr, d_ptr, a_ptr */
+            const int64_t *ptr = v[k].data;
+            Py_ssize_t end = v[k == 1 ? 2 : k == 4 ? 5 : 8].len;
+            if (ptr[0] != 0) bad = "an offset array must start at 0";
+            for (Py_ssize_t t = 0; !bad && t < T; ++t)
+                if (ptr[t] > ptr[t + 1] || ptr[t + 1] > end)
+                    bad = "offsets are not increasing within their arrays";
+        }
+        for (Py_ssize_t i = 0; !bad && i < v[2].len; ++i)
+            if (v[2].data[i] < 0 || v[2].data[i] >= P || v[3].data[i] < 0)
+                bad = "an input arc names no place or has a negative weight";
+        for (Py_ssize_t i = 0; !bad && i < v[5].len; ++i)
+            if (v[5].data[i] < 0 || v[5].data[i] >= P) bad = "a change names no place";
+        for (Py_ssize_t i = 0; !bad && i < v[8].len; ++i)
+            if (v[8].data[i] < 0 || v[8].data[i] >= T) bad = "an affected entry names no "
+                                                             "transition";
+        for (Py_ssize_t t = 0; !bad && t < T; ++t)
+            if (v[9].data[t] < 0 || v[9].data[t] >= T || v[10].data[t] < 0 ||
+                v[10].data[t] >= T || v[9].data[v[10].data[t]] != t ||
+                v[11].data[t] < 0 || v[11].data[t] >= G)
+                bad = "pos_of, trans_at and group_of do not describe one ordering";
+        for (int64_t g = 0; !bad && g < G; ++g)
+            if (v[12].data[g] > v[12].data[g + 1]) bad = "group_start is not increasing";
+        if (!bad && G >= 0 && (v[12].data[0] != 0 || v[12].data[G] != T))
+            bad = "group_start must run from 0 to the number of transitions";
+        for (int64_t g = 0; !bad && g < G; ++g)
+            for (int64_t pos = v[12].data[g]; !bad && pos < v[12].data[g + 1]; ++pos)
+                if (v[11].data[pos] != g) bad = "group_of disagrees with group_start";
+        for (Py_ssize_t p = 0; !bad && p < P; ++p)
+            if (v[0].data[p] < 0) bad = "a count is negative";
+        if (bad) {
+            PyErr_Format(PyExc_ValueError, "run: %s", bad);
+            if (have_trace) PyBuffer_Release(&trace.view);
+            goto done;
+        }
+    }
     {
         int64_t *counts = v[0].data, *in_ptr = v[1].data, *in_place = v[2].data,
                 *in_w = v[3].data, *d_ptr = v[4].data, *d_place = v[5].data, *d_val = v[6].data,
@@ -100,7 +159,7 @@ static PyObject *run(PyObject *self, PyObject *args) {
         int64_t *gcount = calloc((size_t)(ng > 0 ? ng : 1), sizeof(int64_t));
         uint64_t state = (uint64_t)state_in;
         long long fired = 0;
-        int status = 0; /* 0 budget used up, 1 dead (nothing enabled), 2 count overflow */
+        int status = BUDGET;  /* BUDGET used up, DEAD (nothing enabled), count OVERFLOW */
         if (!bits || !gcount) {
             free(bits);
             free(gcount);
@@ -122,7 +181,7 @@ static PyObject *run(PyObject *self, PyObject *args) {
         while (fired < max_steps) {
             int64_t g = 0;
             while (g < ng && gcount[g] == 0) ++g;
-            if (g == ng) { status = 1; break; }
+            if (g == ng) { status = DEAD; break; }
             int64_t pos;
             if (policy == 1 && gcount[g] > 1)
                 pos = select_bit(bits, group_start[g], group_start[g + 1],
@@ -134,7 +193,7 @@ static PyObject *run(PyObject *self, PyObject *args) {
             for (int64_t d = d_ptr[t]; d < d_ptr[t + 1]; ++d) {
                 if (d_val[d] > 0 && counts[d_place[d]] > INT64_MAX - d_val[d]) overflow = 1;
             }
-            if (overflow) { status = 2; break; }
+            if (overflow) { status = OVERFLOW; break; }
             for (int64_t d = d_ptr[t]; d < d_ptr[t + 1]; ++d) counts[d_place[d]] += d_val[d];
             if (have_trace) trace.data[fired] = t;
             ++fired;
@@ -169,4 +228,14 @@ static PyMethodDef methods[] = {
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_tokengame",
                                     "C kernel of petrikit's token game.", -1, methods};
 
-PyMODINIT_FUNC PyInit__tokengame(void) { return PyModule_Create(&module); }
+PyMODINIT_FUNC PyInit__tokengame(void) {
+    PyObject *m = PyModule_Create(&module);
+    if (m == NULL) return NULL;
+    if (PyModule_AddIntConstant(m, "BUDGET", BUDGET) < 0 ||
+        PyModule_AddIntConstant(m, "DEAD", DEAD) < 0 ||
+        PyModule_AddIntConstant(m, "OVERFLOW", OVERFLOW) < 0) {
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
+}

@@ -11,25 +11,28 @@ same random draws), only slower.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
+from petrikit.core.petri import kernels
 from petrikit.core.petri._compiled import NetTables, tables
 from petrikit.core.petri.conflict import PriorityPolicy, RandomPolicy
 from petrikit.core.petri.net import Net
 
-try:  # the optional C kernel (setup.py builds it; petrikit runs without it)
-    from petrikit.core.petri import _tokengame  # type: ignore[attr-defined]
-except ImportError:  # pragma: no cover - exercised only where the build failed
-    _tokengame = None
+# the optional C kernel (setup.py builds it; petrikit runs without it, see kernels.py)
+_tokengame: Any = kernels.load("token game")
 
 __all__ = ["HAVE_KERNEL", "Outcome", "play", "supports"]
 
 HAVE_KERNEL = _tokengame is not None
 I64 = npt.NDArray[np.int64]
 
-BUDGET, DEAD, OVERFLOW = 0, 1, 2
+# how a batch ended: the kernel's codes, by name (defined in C); the Python twin uses
+# the same values, so that either engine's outcome reads the same
+BUDGET, DEAD, OVERFLOW = ((_tokengame.BUDGET, _tokengame.DEAD, _tokengame.OVERFLOW)
+                          if _tokengame is not None else (0, 1, 2))
 
 
 @dataclass(frozen=True, slots=True)
@@ -57,6 +60,8 @@ def play(net: Net, counts: I64, policy: PriorityPolicy | RandomPolicy, max_steps
             tb.a_ptr, tb.a_t, tb.pos_of, tb.trans_at, tb.group_of, tb.group_start,
             1 if is_random else 0, state, max_steps, trace)
     else:
+        if use_kernel:
+            kernels.warn_missing("token game")
         fired, state, status = _play_python(tb, counts, policy, max_steps, trace)
     if isinstance(policy, RandomPolicy):
         policy.state = state
