@@ -1,6 +1,15 @@
-"""Build the optional C kernels (token game, state space); petrikit works without them."""
+"""Build the optional C kernels (token game, state space); petrikit works without them.
+
+A failed kernel build leaves a working, slower petrikit (it says so at first use).
+``PETRIKIT_REQUIRE_KERNELS=1`` makes a failed build an error instead: the wheel builds
+(cibuildwheel, see pyproject.toml) set it, so no wheel ships without its kernels.
+"""
+
+import os
 
 from setuptools import Extension, setup
+
+required = os.environ.get("PETRIKIT_REQUIRE_KERNELS", "") not in ("", "0")
 
 setup(
     ext_modules=[
@@ -8,13 +17,13 @@ setup(
             "petrikit.core.petri._tokengame",
             ["src/petrikit/core/petri/_tokengame.c"],
             extra_compile_args=["-O3"],
-            optional=True,
+            optional=not required,
         ),
         Extension(
             "petrikit.analysis._statespace",
             ["src/petrikit/analysis/_statespace.c"],
             extra_compile_args=["-O3"],
-            optional=True,
+            optional=not required,
         ),
     ]
 )
