@@ -1,12 +1,15 @@
 from __future__ import annotations
 
 import json
+import pathlib
 import subprocess
 import sys
 
 import pytest
 
+import petrikit
 from petrikit.cli import main
+from petrikit.dsl import load_net
 
 
 def test_bare_petrikit_runs_the_bundled_example(capsys):
@@ -48,7 +51,19 @@ def test_usage_errors_exit_2_without_traceback(capsys):
 def test_version_and_console_script():
     out = subprocess.run([sys.executable, "-m", "petrikit.cli", "--version"],
                          capture_output=True, text=True, check=True).stdout
-    assert out.startswith("petrikit, version ")
+    assert out.startswith(f"petrikit {petrikit.__version__}\n")
+    assert "token game: " in out
+    assert "state space: " in out
+    for module in ("petrikit", "petrikit.cli"):       # python -m works on both
+        again = subprocess.run([sys.executable, "-m", module, "--version"],
+                               capture_output=True, text=True, check=True).stdout
+        assert again == out
+
+
+def test_tables_are_not_cut_when_piped(tmp_path, capsys):
+    assert main(["run", str(EXAMPLES / "fig3_3.pn")]) == 0
+    out = capsys.readouterr().out
+    assert "…" not in out
 
 
 def test_library_errors_become_one_line_messages(capsys, monkeypatch):
@@ -130,7 +145,7 @@ def test_dsl_error_shows_position_and_caret(tmp_path, capsys):
 
 def test_missing_file_and_unknown_parameter(capsys):
     assert main(["run", "nowhere.pn"]) == 2
-    assert "no such file: nowhere.pn" in capsys.readouterr().err
+    assert "no such net file: nowhere.pn" in capsys.readouterr().err
     assert main(["run", str(EXAMPLES / "kanban.pn"), "-D", "M=2"]) == 2
     assert "the net has no parameter 'M' (parameters: N)" in capsys.readouterr().err
     assert main(["run", str(EXAMPLES / "kanban.pn"), "-D", "oops"]) == 2
@@ -247,3 +262,88 @@ def test_unwritable_output_is_a_one_line_error(capsys):
                  "/nonexistent/dir/out.pn"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("petrikit: error: No such file or directory: /nonexistent/dir/out.pn")
+
+
+def test_every_command_has_help_for_every_option_and_an_example():
+    import click
+
+    from petrikit.cli import EXAMPLES, cli
+
+    def walk(cmd, path):
+        if isinstance(cmd, click.Group):
+            for name, sub in cmd.commands.items():
+                yield from walk(sub, [*path, name])
+        else:
+            yield " ".join(path), cmd
+
+    for name, cmd in walk(cli, []):
+        assert name in EXAMPLES, name
+        assert "Examples:" in (cmd.epilog or ""), name
+        for param in cmd.params:
+            if isinstance(param, click.Option):
+                assert param.help, f"{name} {param.opts}"
+
+
+def test_the_examples_in_the_help_run(tmp_path, monkeypatch, capsys):
+    import shlex
+
+    from petrikit.cli import EXAMPLES
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    monkeypatch.chdir(tmp_path)
+    import mido
+
+    mid = mido.MidiFile()
+    track = mido.MidiTrack()
+    mid.tracks.append(track)
+    for note in (60, 62, 60, 62):
+        track.append(mido.Message("note_on", note=note, velocity=64, time=0))
+        track.append(mido.Message("note_off", note=note, velocity=0, time=240))
+    mid.save(tmp_path / "take.mid")
+    for lines in EXAMPLES.values():
+        for line in lines:
+            if "--executor can" in line:
+                continue        # needs a device answering on the bus
+            args = [a.replace("examples/", f"{root}/examples/")
+                     .replace("tests/data/", f"{root}/tests/data/")
+                    for a in shlex.split(line)[1:]]
+            code = main(args)
+            err = capsys.readouterr().err
+            assert code in (0, 1, 3), (line, code, err)
+            assert "Traceback" not in err
+
+
+def test_learn_json_summarises_the_net(tmp_path, capsys):
+    out = tmp_path / "task.pn"
+    assert main(["learn", str(EXAMPLES / "reach_and_tap.csv"), "-o", str(out), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["output"] == str(out)
+    assert data["text"] is None
+    assert data["places"] == len(load_net(out).places)
+    assert sum(data["symbols"].values()) >= 2
+
+
+def test_a_missing_file_is_named_and_is_a_file_not_found_error(capsys):
+    from petrikit.errors import MissingFileError
+
+    assert main(["check", "nope.pn"]) == 2
+    assert capsys.readouterr().err == "petrikit: error: no such net file: nope.pn\n"
+    with pytest.raises(FileNotFoundError) as err:
+        load_net("missing.pn")
+    assert isinstance(err.value, MissingFileError)
+    assert err.value.filename == "missing.pn"
+
+
+def test_play_with_a_real_world_executor_runs_in_real_time(tmp_path, capsys, monkeypatch):
+    from petrikit.plugins.executors.sim import SimExecutor
+
+    monkeypatch.setattr(SimExecutor, "wall_clock", True)
+    task = tmp_path / "task.pn"
+    assert main(["learn", str(EXAMPLES / "reach_and_tap.csv"), "-o", str(task)]) == 0
+    capsys.readouterr()
+    assert main(["play", str(task), "--speed", "8", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert "played in real time (--realtime)" in captured.err
+    end = json.loads(captured.out.splitlines()[-1])
+    assert end["finished"] is True
+    assert end["jitter"] is not None           # measured: it ran against the wall clock

@@ -19,6 +19,7 @@ the same meaning it is mixed in, so ``except ValueError`` keeps working::
      +-- DSLError(PetriError)                        file:line:column: message
      |    +-- DSLSyntaxError(DSLError)
      +-- InterchangeError(PetriError, ValueError)    PNML and other files
+     +-- MissingFileError(PetriError, FileNotFoundError)   a file to read is not there
      +-- PluginError(PetriError)
           +-- DuplicatePluginError(PluginError)
           +-- UnknownPluginError(PluginError, LookupError)
@@ -39,6 +40,7 @@ __all__ = [
     "ExpressionSyntaxError",
     "InterchangeError",
     "MarkingError",
+    "MissingFileError",
     "NetStructureError",
     "NotEnabledError",
     "PetriError",
@@ -144,6 +146,8 @@ class DSLError(PetriError):
         return err
 
     def __str__(self) -> str:
+        if not self.filename and not self.line:
+            return self.message
         where = self.filename or "<text>"
         if self.line:
             head = f"{where}:{self.line}:{self.column}: {self.message}"
@@ -161,6 +165,23 @@ class DSLSyntaxError(DSLError):
 
 class InterchangeError(PetriError, ValueError):
     """A PNML, DOT or other interchange file cannot be read or written."""
+
+
+class MissingFileError(PetriError, FileNotFoundError):
+    """A file petrikit was asked to read does not exist.
+
+    It is a :class:`FileNotFoundError` too (``errno``, ``filename``), so callers catch
+    it as they would any missing file.
+    """
+
+    def __init__(self, path: object, what: str = "file") -> None:
+        import errno
+
+        super().__init__(errno.ENOENT, "No such file or directory", str(path))
+        self.what = what
+
+    def __str__(self) -> str:
+        return f"no such {self.what}: {self.filename}"
 
 
 class PluginError(PetriError):

@@ -18,6 +18,18 @@ if TYPE_CHECKING:
     from petrikit.core.petri.sync import Event
 
 
+def console(stderr: bool = False) -> Any:
+    """A rich console.  Piped or redirected, it does not cut tables at 80 columns (names
+    like replay-high and replay-low must stay apart): it is as wide as the content."""
+    import sys
+
+    from rich.console import Console
+
+    stream = sys.stderr if stderr else sys.stdout
+    wide = None if stream.isatty() else 250
+    return Console(stderr=stderr, width=wide)
+
+
 def echo_json(obj: Any, default: Any = None) -> None:
     """One JSON document on one line.  NaN and the infinities are not JSON: they are
     written as null (a reader would refuse the line otherwise)."""
@@ -64,19 +76,18 @@ def dropped_json(e: Event) -> dict[str, Any]:
 def _trace(firings: list[Firing], dropped: tuple[Event, ...] | list[Event],
            title: str) -> None:
     """The firings as a table (the JSON form is streamed: firing_json, dropped_json)."""
-    from rich.console import Console
     from rich.table import Table
 
-    console = Console()
-    console.print(title)
+    out = console()
+    out.print(title)
     table = Table("time (s)", "transition", "binding", "event", "marking after")
     for f in firings:
         table.add_row(f"{f.time:.3f}", f.transition,
                       ", ".join(f"{k}={v}" for k, v in f.binding.items()),
                       f.event.name if f.event else "", _marking_text(f.marking))
-    console.print(table)
+    out.print(table)
     for e in dropped:
-        console.print(f"dropped at t={e.time:g}s: event {e.name}({_payload_text(e.payload)}): "
+        out.print(f"dropped at t={e.time:g}s: event {e.name}({_payload_text(e.payload)}): "
                       "no enabled transition took it")
 
 
@@ -96,12 +107,11 @@ class _Progress:
         if self.display is None:
             if elapsed < 1.0:
                 return
-            from rich.console import Console
             from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
             # refreshed from the callback only: no display thread competing with the kernel
             self.display = Progress(SpinnerColumn(), TextColumn("{task.description}"),
-                                    TimeElapsedColumn(), console=Console(stderr=True),
+                                    TimeElapsedColumn(), console=console(stderr=True),
                                     transient=True, auto_refresh=False)
             self.display.start()
             self.task = self.display.add_task("exploring")
@@ -138,19 +148,18 @@ def _print_query_results(results: list[Any]) -> None:
 
 
 def _print_check(report: Any, data: dict[str, Any]) -> None:
-    from rich.console import Console
     from rich.markup import escape
     from rich.table import Table
 
-    console = Console()
+    out = console()
     net = report.net
-    console.print(f"[bold]{net.name}[/]: {len(net.places)} places, {len(net.transitions)} "
+    out.print(f"[bold]{net.name}[/]: {len(net.places)} places, {len(net.transitions)} "
                   f"transitions, {len(net.arcs)} arcs")
     space = data["state_space"]
     if space is not None:
         flag = "complete" if space["complete"] else f"incomplete ({space['reason']})"
         most = "at most" if space["complete"] else "the explored states hold up to"
-        console.print(f"state space: {space['states']:,} states, {space['edges']:,} edges, "
+        out.print(f"state space: {space['states']:,} states, {space['edges']:,} edges, "
                       f"{flag}, {space['seconds']:.2f} s; {most} "
                       f"{space['max_tokens_in_place']} tokens in a place, "
                       f"{space['max_tokens_per_marking']} in a marking")
@@ -159,11 +168,11 @@ def _print_check(report: Any, data: dict[str, Any]) -> None:
         bound = "unbounded" if p.decided and p.bound is None else (
             "?" if p.bound is None else str(p.bound) + ("" if p.exact else " (at most)"))
         table.add_row(escape(p.place), bound, p.method)
-    console.print(table)
+    out.print(table)
     for p in report.bounds.places:
         if p.witness is not None:
             w = p.witness
-            console.print(escape(
+            out.print(escape(
                 f"witness that {p.place} is unbounded: fire "
                 f"[{' '.join(w.prefix) or 'nothing'}] from M0, then repeat "
                 f"[{' '.join(w.pump)}]: each round adds "
@@ -171,19 +180,19 @@ def _print_check(report: Any, data: dict[str, Any]) -> None:
     lines = [("bounded", data["bounded"]), ("safe", data["safe"]),
              ("deadlock-free", data["deadlock_free"]), ("quasi-live", data["quasi_live"]),
              ("live", data["live"]), ("reversible", data["reversible"])]
-    console.print("  ".join(f"{name}: {_yes_no(v)}" for name, v in lines))
+    out.print("  ".join(f"{name}: {_yes_no(v)}" for name, v in lines))
     if data["deadlock"]:
         d = data["deadlock"]
-        console.print(escape(f"deadlock ({d['count']} in all), shortest trace: "
+        out.print(escape(f"deadlock ({d['count']} in all), shortest trace: "
                              f"{' '.join(d['trace']) or '(M0 itself)'} -> {d['marking']}"))
     if data["not_live"]:
-        console.print(escape(f"not live: {', '.join(data['not_live'][:10])}"
+        out.print(escape(f"not live: {', '.join(data['not_live'][:10])}"
                              + (" ..." if len(data["not_live"]) > 10 else "")))
     if data["dead_transitions"]:
-        console.print(escape(f"never fire: {', '.join(data['dead_transitions'][:10])}"))
+        out.print(escape(f"never fire: {', '.join(data['dead_transitions'][:10])}"))
     inv = data["invariants"]
     if inv.get("p") is not None:
-        console.print(f"invariants: {inv['p']} minimal P-invariants (cover every place: "
+        out.print(f"invariants: {inv['p']} minimal P-invariants (cover every place: "
                       f"{_yes_no(inv['p_covered'])}), {inv['t']} minimal T-invariants "
                       f"(cover every transition: {_yes_no(inv['t_covered'])})")
 

@@ -7,7 +7,7 @@ from typing import Any
 import click
 
 from petrikit.cli._app import cli
-from petrikit.cli._render import echo_json
+from petrikit.cli._render import console, echo_json
 
 
 @cli.command()
@@ -36,16 +36,15 @@ def plugins(as_json: bool) -> None:
     if as_json:
         echo_json({"plugins": rows, "failed": failures}, default=str)
         return
-    from rich.console import Console
     from rich.table import Table
 
     table = Table("kind", "name", "description", "from")
     for r in rows:
         table.add_row(r["kind"], r["name"], r["description"],
                       f"{r['distribution']} {r['version']}".strip())
-    console = Console()
-    console.print(table)
+    out = console()
+    out.print(table)
     for f in failures:
-        console.print(f"[red]failed to load[/] plugin {f['entry_point']} ({f['value']}): "
+        out.print(f"[red]failed to load[/] plugin {f['entry_point']} ({f['value']}): "
                       f"{f['error']}")
 

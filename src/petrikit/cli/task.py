@@ -8,7 +8,7 @@ import click
 
 from petrikit.cli._app import cli
 from petrikit.cli._common import _FILE, Finding, _define_option, _key_values, _load
-from petrikit.cli._render import echo_json
+from petrikit.cli._render import console, echo_json
 from petrikit.io.atomic import write_text
 
 
@@ -28,8 +28,12 @@ from petrikit.io.atomic import write_text
               help="For a ROS bag: a component, its topic and message fields (repeatable).")
 @click.option("--rate", type=float, default=None, help="For a ROS bag: the common clock's "
               "samples per second (default: the fastest topic's rate).")
+@click.option("--json", "as_json", is_flag=True,
+              help="A JSON summary (places, symbols per component, the output file, and "
+                   "the net's text when there is no -o) instead of the net's text.")
 def learn(demo: str, output: str | None, segmenter: str, options: tuple[str, ...],
-          tolerance: float, bag_components: tuple[str, ...], rate: float | None) -> None:
+          tolerance: float, bag_components: tuple[str, ...], rate: float | None,
+          as_json: bool) -> None:
     """Learn a task Petri net from a demonstration: a CSV file (time, <component>.<dim>,
     ...), a MIDI performance (.mid, one component per key) or a ROS bag (with
     --component NAME=TOPIC:FIELDS)."""
@@ -55,18 +59,29 @@ def learn(demo: str, output: str | None, segmenter: str, options: tuple[str, ...
         net = learn_net(load_csv(demo), segmenter=segmenter, options=_key_values(options),
                         name=name, tolerance=tolerance)
     text = print_net(net)
-    if output is None:
+    if output is not None:
+        write_text(output, text)
+    symbols: dict[str, int] = {}
+    for p in net.places:
+        info = dict(p.annotations)
+        if info.get("kind") == "ordinary":
+            symbols[str(info.get("component"))] = symbols.get(str(info.get("component")), 0) + 1
+    if as_json:
+        echo_json({"net": net.name, "places": len(net.places),
+                   "transitions": len(net.transitions), "symbols": symbols,
+                   "output": output, "text": None if output else text})
+    elif output is None:
         click.echo(text, nl=False)
-        return
-    write_text(output, text)
-    moves = sum(1 for p in net.places if dict(p.annotations).get("kind") == "ordinary")
-    click.echo(f"{output}: {len(net.places)} places ({moves} symbols), "
-               f"{len(net.transitions)} transitions", err=True)
+    else:
+        click.echo(f"{output}: {len(net.places)} places ({sum(symbols.values())} symbols), "
+                   f"{len(net.transitions)} transitions", err=True)
 
 
 @cli.command()
 @click.argument("file", type=_FILE)
-@click.option("--executor", "executor_name", default="sim", show_default=True, metavar="NAME")
+@click.option("--executor", "executor_name", default="sim", show_default=True, metavar="NAME",
+              help="The executor plugin that carries out the symbols (see 'petrikit plugins'): "
+                   "sim, midi, can, replay or an installed one.")
 @click.option("--option", "executor_options", multiple=True, metavar="KEY=VALUE",
               help="An option of the executor (repeatable).")
 @click.option("--speed", type=click.FloatRange(min=0, min_open=True), default=1.0,
@@ -91,6 +106,11 @@ def play(file: str, executor_name: str, executor_options: tuple[str, ...], speed
     if realtime and executor_name == "sim":
         values.setdefault("realtime", True)
     executor = registry().create("executor", executor_name, values)
+    if getattr(executor, "wall_clock", False) and not realtime:
+        # its completions come from the world: simulated time would time them all out
+        click.echo(f"petrikit: the {executor_name} executor works in the real world, so the "
+                   "task is played in real time (--realtime)", err=True)
+        realtime = True
     try:
         controller = TPNController(net, executor, seed=1.0 / speed,
                                    mode="tick" if tick else "exact", tick=tick,
@@ -106,7 +126,6 @@ def play(file: str, executor_name: str, executor_options: tuple[str, ...], speed
                                "failed_components": report.failed_components,
                                "not_executed": report.skipped, "jitter": jitter})
     else:
-        from rich.console import Console
         from rich.table import Table
 
         table = Table("id", "component", "primitive", "goal", "start (s)", "duration (s)",
@@ -116,7 +135,7 @@ def play(file: str, executor_name: str, executor_options: tuple[str, ...], speed
             table.add_row(str(s.id), s.component, s.primitive,
                           ", ".join(f"{g:g}" for g in s.goal), f"{d.start:.3f}",
                           f"{s.duration:.3f}", d.status)
-        Console().print(table)
+        console().print(table)
         click.echo(report.summary())
         if jitter is not None:
             click.echo(f"dispatch jitter over {int(jitter['count'])} symbols: mean "
@@ -137,7 +156,8 @@ def demo() -> None:
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=str),
               default="keyboard-demo", show_default=True,
               help="Directory for the MIDI files, the learned net, report.json and plots.")
-@click.option("--seed", type=int, default=5, show_default=True)
+@click.option("--seed", type=int, default=5, show_default=True,
+              help="Seed of the simulated teacher's timing noise and the executors' latency.")
 @click.option("--json", "as_json", is_flag=True, help="Print report.json instead of a table.")
 def demo_keyboard(speeds: str, out_dir: str, seed: int, as_json: bool) -> None:
     """The thesis's keyboard experiment: demonstrate, learn, reproduce at several speeds."""
@@ -153,9 +173,8 @@ def demo_keyboard(speeds: str, out_dir: str, seed: int, as_json: bool) -> None:
     if not chosen or not all(SPEEDS[0] <= s <= SPEEDS[1] for s in chosen):
         raise click.BadParameter(f"speeds are numbers from {SPEEDS[0]:g} to {SPEEDS[1]:g}, "
                                  "e.g. 1,2,3", param_hint="--speeds")
-    from rich.console import Console
 
-    err = Console(stderr=True)
+    err = console(stderr=True)
     with err.status("keyboard demo") as status:
         report = run_demo(speeds=chosen, seed=seed, out=out_dir,
                           progress=lambda text: status.update(f"keyboard demo: {text}"))
@@ -171,10 +190,10 @@ def demo_keyboard(speeds: str, out_dir: str, seed: int, as_json: bool) -> None:
                       + ("" if r["in_order"] else " (wrong)"),
                       f"{r['ete_mean']:.1f}", f"{r['ete_std']:.1f}", f"{r['iete_mean']:.1f}",
                       f"{r['iete_std']:.1f}", f"{r['iete_abs_mean']:.1f}")
-    console = Console()
-    console.print(table)
+    out = console()
+    out.print(table)
     net = report["net"]
-    console.print(f"learned task net: {net['places']} places, {net['transitions']} "
+    out.print(f"learned task net: {net['places']} places, {net['transitions']} "
                   f"transitions; written to {out_dir}/ with MIDI files, report.json, "
                   "ete.png, iete.png")
 

@@ -32,7 +32,13 @@ from petrikit.dsl.compile import compile_net
 from petrikit.dsl.errors import syntax_error
 from petrikit.dsl.printer import format_name, print_net
 from petrikit.dsl.transformer import Statement, ToDSL
-from petrikit.errors import DSLError, DSLSyntaxError, ExpressionError, ExpressionSyntaxError
+from petrikit.errors import (
+    DSLError,
+    DSLSyntaxError,
+    ExpressionError,
+    ExpressionSyntaxError,
+    MissingFileError,
+)
 
 __all__ = [
     "format_name",
@@ -155,7 +161,7 @@ def load_net(path: str | pathlib.Path, *, defines: Mapping[str, Any] | None = No
     try:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise DSLError(f"no such file: {p}") from None
+        raise MissingFileError(p, "net file") from None
     except (OSError, UnicodeDecodeError) as err:
         raise DSLError(f"cannot read {p}: {err}") from None
     return parse_net(text, filename=str(p), defines=defines)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from petrikit.errors import InterchangeError
+from petrikit.errors import InterchangeError, MissingFileError
 
 __all__ = ["Demonstration", "load_csv"]
 
@@ -42,6 +42,8 @@ def load_csv(path: str | pathlib.Path) -> Demonstration:
                 rows = list(reader)
             except csv.Error as err:    # e.g. a field over the module's 128 KiB limit
                 raise InterchangeError(f"{p}:{reader.line_num}: not CSV: {err}") from None
+    except FileNotFoundError:
+        raise MissingFileError(p, "demonstration file") from None
     except OSError as err:
         raise InterchangeError(f"cannot read {p}: {err.strerror or err}") from None
     except UnicodeDecodeError:

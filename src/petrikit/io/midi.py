@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import pathlib
 
-from petrikit.errors import InterchangeError
+from petrikit.errors import InterchangeError, MissingFileError
 
 __all__ = ["read_notes"]
 
@@ -34,6 +34,8 @@ def read_notes(path: str | pathlib.Path) -> list[tuple[int, float, float]]:
     try:
         mid = mido.MidiFile(str(path))
         messages = list(mid)
+    except FileNotFoundError:
+        raise MissingFileError(path, "MIDI file") from None
     except OSError as err:
         raise InterchangeError(f"cannot read MIDI file {path}: "
                                f"{err.strerror or type(err).__name__}") from None

@@ -23,7 +23,7 @@ import defusedxml.ElementTree as SafeET
 from defusedxml import DefusedXmlException
 
 from petrikit.core.petri.net import Net, NetBuilder
-from petrikit.errors import DSLError, InterchangeError, NetStructureError
+from petrikit.errors import DSLError, InterchangeError, MissingFileError, NetStructureError
 from petrikit.io.atomic import write_text
 
 __all__ = ["PNML_NS", "dumps_pnml", "load_pnml", "loads_pnml", "save_pnml"]
@@ -246,6 +246,8 @@ def load_pnml(path: str | pathlib.Path, *, ids: bool = False) -> Net:
     p = pathlib.Path(path)
     try:
         data = p.read_bytes()
+    except FileNotFoundError:
+        raise MissingFileError(p, "PNML file") from None
     except OSError as err:
         raise InterchangeError(f"cannot read {p}: {err.strerror or err}") from None
     return loads_pnml(data, source=str(p), ids=ids)

@@ -69,7 +69,14 @@ class ExecutorProtocol(Protocol):
 
 
 class Executor:
-    """Base class for executors (see the module docs for the contract)."""
+    """Base class for executors (see the module docs for the contract).
+
+    ``wall_clock`` says the executor's completions come from the world (a robot on a
+    bus, a MIDI port): a controller must then run against the wall clock, and
+    ``petrikit play`` does so by itself.
+    """
+
+    wall_clock: bool = False
 
     def __init__(self) -> None:
         self._lock = threading.RLock()

@@ -11,7 +11,7 @@ import pathlib
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from petrikit.errors import InterchangeError
+from petrikit.errors import InterchangeError, MissingFileError
 from petrikit.schema.jsonin import JSONInputError, loads_json
 
 __all__ = ["EventRecord", "read_events"]
@@ -41,6 +41,8 @@ def read_events(path: str | pathlib.Path) -> list[EventRecord]:
     p = pathlib.Path(path)
     try:
         lines = p.read_text(encoding="utf-8").splitlines()
+    except FileNotFoundError:
+        raise MissingFileError(p, "events file") from None
     except OSError as err:
         raise InterchangeError(f"cannot read events file {p}: {err.strerror or err}") from None
     except UnicodeDecodeError:

@@ -59,6 +59,8 @@ def encode_completion(symbol_id: int, status: int = 0) -> bytes:
 
 
 class CanExecutor(Executor):
+    wall_clock = True           # the completions come over the bus, from another process
+
     def __init__(self, options: CanOptions) -> None:
         super().__init__()
         import can

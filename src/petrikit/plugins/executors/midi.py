@@ -85,6 +85,11 @@ class MidiExecutor(Executor):
                 raise PluginError(f"cannot open MIDI port {self.options.port!r}: {err}") \
                     from None
 
+    @property
+    def wall_clock(self) -> bool:  # type: ignore[override]
+        """A port plays in real time; a file is written from simulated time."""
+        return self._port is not None
+
     def set_clock(self, clock: Callable[[], float]) -> None:
         if not self.realtime:
             self.clock = clock
