@@ -55,7 +55,11 @@ class CommandBridge:
         if done is not None:
             self._events[symbol.id] = str(done)
         self.sent.append(symbol)
-        self.executor.start(symbol)
+        try:
+            self.executor.start(symbol)
+        except Exception as err:  # noqa: BLE001 - the executor's fault fails its command
+            self._inbox.put(Completion(symbol.id, "failed", self.runner.time,
+                                       f"the executor raised {type(err).__name__}: {err}"))
         self.drain()
 
     def drain(self) -> int:
