@@ -552,88 +552,111 @@ def compile_expression(node: Node, constants: Mapping[str, Any] | None = None) -
     ExpressionError
         When a constant part cannot be computed (``1/0``) or a function is unknown.
     """
-    consts = constants or {}
+    evaluator = _Compiler(constants or {}, node).closure(node)
+    return _guarded(evaluator, str(node))
 
-    def build(n: Node) -> tuple[bool, Any]:
-        """Return (is_constant, value) or (False, closure)."""
-        if isinstance(n, Const):
-            return True, n.value
-        if isinstance(n, Name):
-            if n.id in consts:
-                return True, consts[n.id]
-            name = n.id
 
-            def lookup(env: Env) -> Any:
-                try:
-                    return env[name]
-                except KeyError:
-                    raise EvaluationError(f"variable {name!r} has no value") from None
+Part = tuple[bool, Any]
+"""A compiled sub-expression: ``(True, value)`` when constant, else ``(False, closure)``."""
 
-            return False, lookup
-        if isinstance(n, Call):
-            if n.function not in FUNCTIONS:
-                raise ExpressionError(
-                    f"unknown function {n.function!r}; the functions are "
-                    f"{', '.join(sorted(FUNCTIONS))}")
-            fn, lo, hi = FUNCTIONS[n.function]
-            if not lo <= len(n.args) <= hi:
-                raise ExpressionError(f"{n.function}() takes {lo}..{hi} arguments, "
-                                      f"got {len(n.args)}")
-            return combine([build(a) for a in n.args], lambda *xs: fn(*xs))
-        parts: list[tuple[bool, Any]]
-        if isinstance(n, TupleExpr):
-            return combine([build(i) for i in n.items], lambda *xs: tuple(xs))
-        if isinstance(n, UnaryOp):
-            if n.op == "not":
-                return combine([build(n.operand)], lambda x: not _truth(x, "the operand of not"))
 
-            def neg(x: Any) -> Any:
-                if not _is_number(x):
-                    raise TypeError(f"'-' needs a number, got {format_value_safe(x)}")
-                return -x
+class _Compiler:
+    """Turns each kind of node into a :data:`Part`; constant parts are folded as they go."""
 
-            return combine([build(n.operand)], neg)
-        if isinstance(n, BinOp):
-            if n.op in ("and", "or"):
-                return short_circuit(n)
-            parts = [build(n.left), build(n.right)]
-            return combine(parts, _BINARY[n.op])
-        if isinstance(n, Compare):
-            op = n.op
-            return combine([build(n.left), build(n.right)], lambda a, b: _compare(a, b, op))
-        if isinstance(n, Copies):
-            return combine([build(n.count), build(n.value)], _copies)
-        if isinstance(n, MSum):
-            def total(*xs: Any) -> Multiset:
-                out = Multiset()
-                for x in xs:
-                    out = out + _as_multiset(x)
-                return out
+    def __init__(self, constants: Mapping[str, Any], root: Node) -> None:
+        self.constants = constants
+        self.root = root
 
-            return combine([build(t) for t in n.terms], total)
-        if isinstance(n, Cond):
-            test, then, orelse = build(n.test), build(n.then), build(n.orelse)
-            if test[0]:
-                return then if _truth(run_const(lambda: test[1]), "the if condition") else orelse
-            tf, a, b = test[1], as_closure(then), as_closure(orelse)
+    def closure(self, n: Node) -> Evaluator:
+        return _as_closure(self.build(n))
 
-            def cond(env: Env) -> Any:
-                return a(env) if _truth(tf(env), "the if condition") else b(env)
+    def build(self, n: Node) -> Part:
+        method = _BUILDERS.get(type(n))
+        if method is None:
+            raise ExpressionError(f"not an expression node: {n!r}")
+        return method(self, n)
 
-            return False, cond
-        raise ExpressionError(f"not an expression node: {n!r}")
+    def const(self, n: Const) -> Part:
+        return True, n.value
 
-    def run_const(fn: Callable[[], Any]) -> Any:
-        try:
-            return fn()
-        except (TypeError, ValueError, ArithmeticError) as err:
-            raise ExpressionError(f"cannot compute {node}: {err}") from None
+    def name(self, n: Name) -> Part:
+        if n.id in self.constants:
+            return True, self.constants[n.id]
+        name = n.id
 
-    def combine(parts: list[tuple[bool, Any]], fn: Callable[..., Any]) -> tuple[bool, Any]:
+        def lookup(env: Env) -> Any:
+            try:
+                return env[name]
+            except KeyError:
+                raise EvaluationError(f"variable {name!r} has no value") from None
+
+        return False, lookup
+
+    def call(self, n: Call) -> Part:
+        if n.function not in FUNCTIONS:
+            raise ExpressionError(f"unknown function {n.function!r}; the functions are "
+                                  f"{', '.join(sorted(FUNCTIONS))}")
+        fn, lo, hi = FUNCTIONS[n.function]
+        if not lo <= len(n.args) <= hi:
+            raise ExpressionError(f"{n.function}() takes {lo}..{hi} arguments, "
+                                  f"got {len(n.args)}")
+        return self.combine([self.build(a) for a in n.args], lambda *xs: fn(*xs))
+
+    def tuple_(self, n: TupleExpr) -> Part:
+        return self.combine([self.build(x) for x in n.items], lambda *xs: tuple(xs))
+
+    def unary(self, n: UnaryOp) -> Part:
+        if n.op == "not":
+            return self.combine([self.build(n.operand)],
+                                lambda x: not _truth(x, "the operand of not"))
+        return self.combine([self.build(n.operand)], _negate)
+
+    def binary(self, n: BinOp) -> Part:
+        if n.op in ("and", "or"):
+            return self.short_circuit(n)
+        return self.combine([self.build(n.left), self.build(n.right)], _BINARY[n.op])
+
+    def compare(self, n: Compare) -> Part:
+        op = n.op
+        return self.combine([self.build(n.left), self.build(n.right)],
+                            lambda a, b: _compare(a, b, op))
+
+    def copies(self, n: Copies) -> Part:
+        return self.combine([self.build(n.count), self.build(n.value)], _copies)
+
+    def msum(self, n: MSum) -> Part:
+        return self.combine([self.build(t) for t in n.terms], _multiset_sum)
+
+    def cond(self, n: Cond) -> Part:
+        test, then, orelse = self.build(n.test), self.build(n.then), self.build(n.orelse)
+        if test[0]:
+            chosen = _truth(self.run_const(lambda: test[1]), "the if condition")
+            return then if chosen else orelse
+        tf, a, b = test[1], _as_closure(then), _as_closure(orelse)
+
+        def pick(env: Env) -> Any:
+            return a(env) if _truth(tf(env), "the if condition") else b(env)
+
+        return False, pick
+
+    def short_circuit(self, n: BinOp) -> Part:
+        left, right = self.closure(n.left), self.closure(n.right)
+        what = f"the operands of {n.op}"
+        if n.op == "and":
+            def both(env: Env) -> Any:
+                return _truth(left(env), what) and _truth(right(env), what)
+            return False, both
+
+        def either(env: Env) -> Any:
+            return _truth(left(env), what) or _truth(right(env), what)
+        return False, either
+
+    def combine(self, parts: list[Part], fn: Callable[..., Any]) -> Part:
+        """``fn`` over compiled parts: computed now if all are constant."""
         if all(c for c, _ in parts):
             values = [v for _, v in parts]
-            return True, run_const(lambda: fn(*values))
-        closures = [as_closure(p) for p in parts]
+            return True, self.run_const(lambda: fn(*values))
+        closures = [_as_closure(p) for p in parts]
         if len(closures) == 1:
             (f0,) = closures
             return False, lambda env: fn(f0(env))
@@ -642,27 +665,44 @@ def compile_expression(node: Node, constants: Mapping[str, Any] | None = None) -
             return False, lambda env: fn(f0(env), f1(env))
         return False, lambda env: fn(*[f(env) for f in closures])
 
-    def short_circuit(n: BinOp) -> tuple[bool, Any]:
-        left, right = as_closure(build(n.left)), as_closure(build(n.right))
-        what = f"the operands of {n.op}"
-        if n.op == "and":
-            def f(env: Env) -> Any:
-                return _truth(left(env), what) and _truth(right(env), what)
-        else:
-            def f(env: Env) -> Any:
-                return _truth(left(env), what) or _truth(right(env), what)
-        return False, f
+    def run_const(self, fn: Callable[[], Any]) -> Any:
+        try:
+            return fn()
+        except (TypeError, ValueError, ArithmeticError) as err:
+            raise ExpressionError(f"cannot compute {self.root}: {err}") from None
 
-    def as_closure(part: tuple[bool, Any]) -> Evaluator:
-        is_const, v = part
-        if is_const:
-            return lambda env: v
-        fn: Evaluator = v
-        return fn
 
-    evaluator = as_closure(build(node))
-    text = str(node)
+_BUILDERS: dict[type, Callable[[_Compiler, Any], Part]] = {
+    Const: _Compiler.const, Name: _Compiler.name, Call: _Compiler.call,
+    TupleExpr: _Compiler.tuple_, UnaryOp: _Compiler.unary, BinOp: _Compiler.binary,
+    Compare: _Compiler.compare, Copies: _Compiler.copies, MSum: _Compiler.msum,
+    Cond: _Compiler.cond,
+}
 
+
+def _as_closure(part: Part) -> Evaluator:
+    is_const, v = part
+    if is_const:
+        return lambda env: v
+    fn: Evaluator = v
+    return fn
+
+
+def _negate(x: Any) -> Any:
+    if not _is_number(x):
+        raise TypeError(f"'-' needs a number, got {format_value_safe(x)}")
+    return -x
+
+
+def _multiset_sum(*xs: Any) -> Multiset:
+    out = Multiset()
+    for x in xs:
+        out = out + _as_multiset(x)
+    return out
+
+
+def _guarded(evaluator: Evaluator, text: str) -> Evaluator:
+    """Errors while evaluating become EvaluationErrors that quote the expression."""
     def guarded(env: Env) -> Any:
         try:
             return evaluator(env)
