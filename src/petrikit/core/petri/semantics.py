@@ -286,93 +286,118 @@ def _iter_bindings(net: Net, marking: Marking, ct: CompiledTransition,
                    payload: Mapping[str, Any] | None,
                    given: Mapping[str, Any] | None = None) -> Iterator[Binding]:
     """Enabling bindings in canonical order; ``given`` fixes some variables up front."""
-    counts = marking.counts
     if ct.guard_constant is False:
         return
+    counts = marking.counts
     for p, w in ct.inputs_plain:
         if counts[p] < w:
             return
-    env0: dict[str, Any] = dict(given) if given else {}
+    env: dict[str, Any] = dict(given) if given else {}
     check_guard = ct.guard is not None and ct.guard_constant is None
     if ct.fields:
         if payload is None:
             # enabling up to the event: fields unknown, guard decided when it arrives
             check_guard = check_guard and not _guard_reads_fields(net, ct)
         else:
-            env0.update({f: payload[f] for f in ct.fields})
-    terms = _terms(net, ct)
-    colored = marking.colored
-    remaining: dict[int, dict[Any, int]] = {}
-    for p, *_rest in terms:
-        if p not in remaining:
-            ms = colored[p]
-            remaining[p] = dict(ms.items()) if ms is not None else {}
-    where = f"transition {ct.name!r}"
-    seen: set[Binding] = set()
+            env.update({f: payload[f] for f in ct.fields})
+    yield from _BindingSearch(net, marking, ct, check_guard).search(0, env)
 
-    def count_of(evaluator: Evaluator, weight: int, env: dict[str, Any], arc: str) -> int:
+
+class _BindingSearch:
+    """Depth-first over a transition's input terms: a term with a free variable tries
+    every distinct token value of its place, a term whose variables are bound takes
+    its tokens; the tokens taken are held back from later terms, and each complete
+    binding that passes the guard is yielded once."""
+
+    def __init__(self, net: Net, marking: Marking, ct: CompiledTransition,
+                 check_guard: bool) -> None:
+        self.ct = ct
+        self.check_guard = check_guard
+        self.terms = _terms(net, ct)
+        colored = marking.colored
+        self.pools: dict[int, dict[Any, int]] = {}     # place -> value -> tokens left
+        for p, *_rest in self.terms:
+            if p not in self.pools:
+                ms = colored[p]
+                self.pools[p] = dict(ms.items()) if ms is not None else {}
+        self.seen: set[Binding] = set()
+
+    def search(self, i: int, env: dict[str, Any]) -> Iterator[Binding]:
+        if i == len(self.terms):
+            if self._accepted(env):
+                b = Binding(env)
+                if b not in self.seen:
+                    self.seen.add(b)
+                    yield b
+            return
+        _p, _weight, _count, matcher, _value, binds, _arc = self.terms[i]
+        if matcher is not None and not binds <= env.keys():
+            yield from self._bind_free(i, env)
+        else:
+            yield from self._take_bound(i, env)
+
+    def _bind_free(self, i: int, env: dict[str, Any]) -> Iterator[Binding]:
+        """Some variable of the term is free: try every distinct token value."""
+        p, weight, count, matcher, _value, _binds, arc = self.terms[i]
+        pool = self.pools[p]
+        assert matcher is not None
+        for value in list(pool):
+            have = pool[value]
+            env2 = matcher(value, env)
+            if env2 is None:
+                continue
+            n = _count_of(count, weight, env2, arc)
+            if have < n:
+                continue
+            pool[value] = have - n
+            yield from self.search(i + 1, env2)
+            pool[value] = have
+
+    def _take_bound(self, i: int, env: dict[str, Any]) -> Iterator[Binding]:
+        """Every variable of the term is bound: take its tokens if the place has them."""
+        p, weight, count, _matcher, value_of, _binds, arc = self.terms[i]
+        pool = self.pools[p]
         try:
-            n = evaluator(env)
+            value = value_of(env)
         except EvaluationError as err:
             raise EvaluationError(f"{arc}: {err}; binding {Binding(env)!r}") from None
-        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
-            raise EvaluationError(f"{arc}: a multiset count must be a whole number >= 0, "
-                                  f"got {n!r}; binding {Binding(env)!r}")
-        return n * weight
-
-    def rec(i: int, env: dict[str, Any]) -> Iterator[Binding]:
-        if i == len(terms):
-            if check_guard:
-                assert ct.guard is not None
-                try:
-                    ok = ct.guard(env)
-                except EvaluationError as err:
-                    raise EvaluationError(f"{where} guard: {err}; binding {Binding(env)!r}") \
-                        from None
-                if not isinstance(ok, bool):
-                    raise EvaluationError(f"{where}: guard gave {format_value_safe(ok)}, not "
-                                          f"true or false; binding {Binding(env)!r}")
-                if not ok:
-                    return
-            b = Binding(env)
-            if b not in seen:
-                seen.add(b)
-                yield b
+        n = _count_of(count, weight, env, arc)
+        need = [(v, k * n) for v, k in value.items()] if isinstance(value, Multiset) \
+            else [(value, n)]
+        if not all(pool.get(v, 0) >= k for v, k in _merge(need)):
             return
-        p, weight, count, matcher, evaluator, binds, arc = terms[i]
-        pool = remaining[p]
-        if matcher is not None and not binds <= env.keys():
-            # some variable is still free: try every distinct token value
-            for value in list(pool):
-                have = pool[value]
-                env2 = matcher(value, env)
-                if env2 is None:
-                    continue
-                n = count_of(count, weight, env2, arc)
-                if have < n:
-                    continue
-                pool[value] = have - n
-                yield from rec(i + 1, env2)
-                pool[value] = have
-        else:
-            try:
-                value = evaluator(env)
-            except EvaluationError as err:
-                raise EvaluationError(f"{arc}: {err}; binding {Binding(env)!r}") from None
-            n = count_of(count, weight, env, arc)
-            if isinstance(value, Multiset):
-                need = [(v, k * n) for v, k in value.items()]
-            else:
-                need = [(value, n)]
-            saved = [(v, pool.get(v, 0)) for v, _ in need]
-            if all(pool.get(v, 0) >= k for v, k in _merge(need)):
-                for v, k in need:
-                    pool[v] = pool.get(v, 0) - k
-                yield from rec(i + 1, env)
-                for v, have in saved:
-                    pool[v] = have
+        saved = [(v, pool.get(v, 0)) for v, _ in need]
+        for v, k in need:
+            pool[v] = pool.get(v, 0) - k
+        yield from self.search(i + 1, env)
+        for v, have in saved:
+            pool[v] = have
 
-    yield from rec(0, env0)
+    def _accepted(self, env: dict[str, Any]) -> bool:
+        if not self.check_guard:
+            return True
+        guard = self.ct.guard
+        assert guard is not None
+        where = f"transition {self.ct.name!r}"
+        try:
+            ok = guard(env)
+        except EvaluationError as err:
+            raise EvaluationError(f"{where} guard: {err}; binding {Binding(env)!r}") from None
+        if not isinstance(ok, bool):
+            raise EvaluationError(f"{where}: guard gave {format_value_safe(ok)}, not "
+                                  f"true or false; binding {Binding(env)!r}")
+        return ok
+
+
+def _count_of(evaluator: Evaluator, weight: int, env: dict[str, Any], arc: str) -> int:
+    try:
+        n = evaluator(env)
+    except EvaluationError as err:
+        raise EvaluationError(f"{arc}: {err}; binding {Binding(env)!r}") from None
+    if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+        raise EvaluationError(f"{arc}: a multiset count must be a whole number >= 0, "
+                              f"got {n!r}; binding {Binding(env)!r}")
+    return n * weight
 
 
 def _merge(need: list[tuple[Any, int]]) -> list[tuple[Any, int]]:
