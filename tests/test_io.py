@@ -166,8 +166,11 @@ def test_load_and_save_by_extension(tmp_path):
         assert load(path) == net
     with pytest.raises(InterchangeError, match=r"unknown file type '\.txt'"):
         load(tmp_path / "net.txt")
-    with pytest.raises(InterchangeError, match="cannot read"):
+    with pytest.raises(FileNotFoundError, match="no such PNML file: .*missing.pnml"):
         load_pnml(tmp_path / "missing.pnml")
+    (tmp_path / "dir.pnml").mkdir()
+    with pytest.raises(InterchangeError, match="cannot read"):
+        load_pnml(tmp_path / "dir.pnml")
 
 
 def test_dot_shows_tokens_triggers_and_inscriptions():
