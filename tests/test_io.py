@@ -166,7 +166,7 @@ def test_load_and_save_by_extension(tmp_path):
         assert load(path) == net
     with pytest.raises(InterchangeError, match=r"unknown file type '\.txt'"):
         load(tmp_path / "net.txt")
-    with pytest.raises(FileNotFoundError, match="no such PNML file: .*missing.pnml"):
+    with pytest.raises(FileNotFoundError, match=r"no such PNML file: .*missing\.pnml"):
         load_pnml(tmp_path / "missing.pnml")
     (tmp_path / "dir.pnml").mkdir()
     with pytest.raises(InterchangeError, match="cannot read"):
