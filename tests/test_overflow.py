@@ -166,3 +166,21 @@ def test_pnml_counts_are_ascii_digits_only(text):
 def test_dsl_numbers_are_ascii_digits_only(text):
     with pytest.raises(DSLError):
         parse_net("net n\n" + text)
+
+
+def test_analysis_of_huge_weights_is_exact_and_silent():
+    import warnings
+
+    from petrikit.analysis.report import check
+
+    net = parse_net("place s = 1\nplace q\ntransition t : s -> s + 9223372036854775807 q\n"
+                    "transition u : q -> s\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")            # no overflow in a cast, no wrapped sum
+        report = check(net, max_states=1000)
+    data = report.to_json()
+    assert data["bounded"] is False
+    assert data["complete"] is False
+    assert data["stopped"] == "token overflow"     # a state space of wrapped counts: none
+    pumps = {p.place: p.witness.pump for p in report.bounds.places if p.witness}
+    assert pumps["q"] == ["t"]                      # proved once: the second pass overflows

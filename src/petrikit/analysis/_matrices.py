@@ -23,6 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from petrikit.core.petri.net import Net
+from petrikit.errors import TokenOverflowError
 
 __all__ = ["DENSE_LIMIT", "Steps", "incidence", "is_small", "steps"]
 
@@ -79,9 +80,15 @@ class Steps:
         return enabled
 
     def fire(self, m: I64, t: int) -> I64:
+        """``m`` after ``t`` (enabled); :class:`TokenOverflowError` rather than a count
+        that wraps past 2**63 - 1 (counts and gains are >= 0: a wrapped sum is < 0)."""
         out = m.copy()
         a, b = self.change_ptr[t], self.change_ptr[t + 1]
-        out[self.change_place[a:b]] += self.change_value[a:b]
+        moved = self.change_place[a:b]
+        out[moved] += self.change_value[a:b]
+        if len(moved) and out[moved].min() < 0:
+            raise TokenOverflowError(f"a place would hold more than 2**63 - 1 tokens after "
+                                     f"transition {t}")
         return out
 
     def change(self, t: int, n_places: int) -> I64:
@@ -90,11 +97,14 @@ class Steps:
         out[self.change_place[a:b]] = self.change_value[a:b]
         return out
 
-    def gains(self) -> I64:
-        """Per transition, the tokens it adds in all (negative: it removes)."""
-        owner = np.repeat(np.arange(self.n_transitions), np.diff(self.change_ptr))
-        return np.bincount(owner, weights=self.change_value,
-                           minlength=self.n_transitions).astype(np.int64)
+    def gains(self) -> npt.NDArray[np.object_]:
+        """Per transition, the tokens it adds in all (negative: it removes), as exact
+        Python integers: a sum of int64 changes can pass what int64 or float64 hold."""
+        out = np.zeros(self.n_transitions, dtype=object)
+        ptr, values = self.change_ptr.tolist(), self.change_value.tolist()
+        for t in range(self.n_transitions):
+            out[t] = sum(values[ptr[t]:ptr[t + 1]])
+        return out
 
 
 def steps(net: Net) -> Steps:

@@ -46,6 +46,7 @@ from petrikit.analysis.coverability import OMEGA, minimal_coverability_set
 from petrikit.analysis.pumping import Witness, find_pumps
 from petrikit.analysis.structural import state_equation_bounds, structural_boundedness
 from petrikit.core.petri.net import Net
+from petrikit.errors import TokenOverflowError
 
 if TYPE_CHECKING:
     from petrikit.analysis.reachability import ReachabilityGraph
@@ -152,7 +153,10 @@ def _attained(net: Net, place: int, target: int, budget: int = 20_000) -> bool:
         _, _, key = heapq.heappop(heap)
         m = np.frombuffer(key, dtype=np.int64)
         for t in np.flatnonzero(st.enabled(m)).tolist():
-            m2 = st.fire(m, t)
+            try:
+                m2 = st.fire(m, t)
+            except TokenOverflowError:
+                continue
             if m2[place] >= target:
                 return True
             k2 = m2.tobytes()

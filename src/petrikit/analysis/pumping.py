@@ -33,6 +33,7 @@ from petrikit.analysis._matrices import is_small, steps
 from petrikit.analysis.budget import Budget
 from petrikit.core.petri.net import Net
 from petrikit.core.petri.semantics import fire_sequence
+from petrikit.errors import TokenOverflowError
 
 __all__ = ["Witness", "find_pumps", "replay_pump", "value_oblivious"]
 
@@ -65,14 +66,23 @@ def replay_pump(net: Net, prefix: list[str], pump: list[str]) -> set[int] | None
     try:
         start = fire_sequence(net, net.initial_marking, prefix)
         end = fire_sequence(net, start, pump)
-        again = fire_sequence(net, end, pump)
     except PetriError:
         return None
-    a, b, c = start.counts, end.counts, again.counts
-    if not ((b >= a).all() and (c >= b).all()):
-        return None
+    a, b = start.counts, end.counts
     grown = {int(p) for p in np.flatnonzero(b > a)}
-    if not grown or grown != {int(p) for p in np.flatnonzero(c > b)}:
+    if not grown or not (b >= a).all():
+        return None
+    try:
+        again = fire_sequence(net, end, pump)
+    except TokenOverflowError:
+        # the second pass would pass 2**63 - 1 tokens: the counts cannot hold it, but
+        # M0 -prefix-> M -pump-> M' >= M, M' > M is the proof (monotonicity), and the
+        # overflow itself shows how far the pump goes
+        return grown
+    except PetriError:
+        return None
+    c = again.counts
+    if not (c >= b).all() or grown != {int(p) for p in np.flatnonzero(c > b)}:
         return None
     return grown
 
@@ -280,7 +290,10 @@ def _depth_first(net: Net, targets: set[int], budget: Budget | None, max_nodes: 
                 via.pop()
             continue
         t, choices[-1] = int(choices[-1][0]), choices[-1][1:]
-        m = st.fire(path.rows[depth], t)
+        try:
+            m = st.fire(path.rows[depth], t)
+        except TokenOverflowError:
+            continue                   # past what a count holds: no marking to go on from
         key = m.tobytes()
         if key in seen:
             continue

@@ -22,6 +22,7 @@ from petrikit.analysis.reachability import (
 )
 from petrikit.core.petri.jsonout import jsonable, marking_json
 from petrikit.core.petri.net import Net
+from petrikit.errors import TokenOverflowError
 
 __all__ = ["PROPERTIES", "CheckReport", "check", "state_space_summary"]
 
@@ -167,9 +168,8 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
         explore = behavioural or not settled or (full and inexact)
         if explore and budget.exhausted() is None:
             cap = None if bounds.bounded is not False else UNBOUNDED_BUDGET
-            graph = reachability_graph(net, max_states=cap, edges=True, parents=True,
-                                       progress=progress, budget=budget)
-            if graph.complete:
+            graph = _explore(net, cap, progress, budget)
+            if graph is not None and graph.complete:
                 bounds = boundedness(net, graph=graph)
     else:
         # colored: a pump on the token counts (value-oblivious nets) proves unboundedness
@@ -192,9 +192,8 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
             explore = explore and ("quasi_live" in chosen or "deadlock_free" not in proved)
         if explore:
             cap = COLORED_UNBOUNDED_BUDGET if bounds.bounded is False else None
-            graph = reachability_graph(net, max_states=cap, edges=True, parents=True,
-                                       progress=progress, budget=budget)
-            if graph.complete:
+            graph = _explore(net, cap, progress, budget)
+            if graph is not None and graph.complete:
                 bounds = boundedness(net, graph=graph)
     behaviour = analyse(net, graph=graph) if graph is not None else None
     if "deadlock_free" in chosen and "deadlock_free" not in proved and (
@@ -208,8 +207,21 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
     stopped = budget.exhausted()
     if stopped is None and graph is not None and not graph.complete:
         stopped = graph.reason
+    if stopped is None and explore and graph is None:
+        stopped = "token overflow"      # see _explore: no state space to read
     return CheckReport(net, bounds, behaviour, graph, invariants,
                        time.perf_counter() - started, chosen, stopped, proved)
+
+
+def _explore(net: Net, cap: int | None, progress: Progress | None,
+             budget: Budget) -> ReachabilityGraph | None:
+    """The state space, or None when a reachable count would pass 2**63 - 1: then the
+    answers that need it stay unknown, and what else was proved is still reported."""
+    try:
+        return reachability_graph(net, max_states=cap, edges=True, parents=True,
+                                  progress=progress, budget=budget)
+    except TokenOverflowError:
+        return None
 
 
 def _no_deadlock(net: Net, budget: Budget) -> bool:

@@ -51,6 +51,7 @@ from petrikit.analysis.query.formula import (
     negate,
 )
 from petrikit.core.petri.net import Net
+from petrikit.errors import TokenOverflowError
 
 __all__ = ["QueryResult", "Solver"]
 
@@ -378,9 +379,12 @@ class Solver:
             dead = False
             while not dead and len(trace) < 4096 and pending:
                 enabled = np.flatnonzero(st.enabled(m))
-                if len(enabled):
-                    t = int(enabled[rng.integers(len(enabled))])
-                    m = st.fire(m, t)
+                t = int(enabled[rng.integers(len(enabled))]) if len(enabled) else -1
+                try:
+                    m = st.fire(m, t) if t >= 0 else m
+                except TokenOverflowError:
+                    t = -1                      # past what a count holds: the walk ends
+                if t >= 0:
                     trace.append(t)
                     rows.append(m)
                 else:
