@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from petrikit.core.petri.marking import MAX_TOKENS
 from petrikit.core.petri.net import Net
 from petrikit.errors import TokenOverflowError
 
@@ -67,6 +68,8 @@ class Steps:
     change_ptr: I64
     change_place: I64
     change_value: I64
+    # per transition: (place, most tokens it may hold before firing) where it adds
+    gain_limits: tuple[tuple[tuple[int, int], ...], ...]
 
     def inputs(self, t: int) -> tuple[I64, I64]:
         a, b = self.in_ptr[t], self.in_ptr[t + 1]
@@ -81,14 +84,14 @@ class Steps:
 
     def fire(self, m: I64, t: int) -> I64:
         """``m`` after ``t`` (enabled); :class:`TokenOverflowError` rather than a count
-        that wraps past 2**63 - 1 (counts and gains are >= 0: a wrapped sum is < 0)."""
+        that wraps past 2**63 - 1."""
+        for p, most in self.gain_limits[t]:
+            if m[p] > most:
+                raise TokenOverflowError(f"a place would hold more than 2**63 - 1 tokens "
+                                         f"after transition {t}")
         out = m.copy()
         a, b = self.change_ptr[t], self.change_ptr[t + 1]
-        moved = self.change_place[a:b]
-        out[moved] += self.change_value[a:b]
-        if len(moved) and out[moved].min() < 0:
-            raise TokenOverflowError(f"a place would hold more than 2**63 - 1 tokens after "
-                                     f"transition {t}")
+        out[self.change_place[a:b]] += self.change_value[a:b]
         return out
 
     def change(self, t: int, n_places: int) -> I64:
@@ -134,6 +137,10 @@ def _steps(net: Net) -> Steps:
         return np.searchsorted(np.array(keys, dtype=np.int64),
                                np.arange(n_t + 1)).astype(np.int64)
 
+    limits: list[list[tuple[int, int]]] = [[] for _ in range(n_t)]
+    for (t, p), v in chg:
+        if v > 0:
+            limits[t].append((p, MAX_TOKENS - v))
     return Steps(
         n_t,
         ptr([t for (t, _), _ in ins]),
@@ -142,4 +149,5 @@ def _steps(net: Net) -> Steps:
         np.array([t for (t, _), _ in ins], dtype=np.int64),
         ptr([t for (t, _), _ in chg]),
         np.array([p for (_, p), _ in chg], dtype=np.int64),
-        np.array([v for _, v in chg], dtype=np.int64))
+        np.array([v for _, v in chg], dtype=np.int64),
+        tuple(tuple(x) for x in limits))

@@ -132,8 +132,8 @@ typedef struct {
     vec states, offsets, targets, labels, parents, via, dead;
     uint8_t *fired;
     int64_t *hi, *lo;            /* per place: most and fewest tokens in a stored state */
-    unsigned __int128 best_total; /* most tokens in one stored state: a sum of int64
-                                     counts needs more than 64 bits */
+    uint64_t best_total;         /* most tokens in one stored state ... */
+    int total_wrapped;           /* ... unless a sum could pass 2^64: Python sums then */
     long long n_edges, overflow_place, expanded, max_states, progress_every;
     int status, keep_edges, keep_parents;
     PyObject *progress;
@@ -247,7 +247,7 @@ static inline int64_t overflows(const Net *n, const uint64_t *key, Py_ssize_t t)
 /* Bound statistics of a newly stored state, kept as the exploration goes, so that
    nobody has to unpack the states afterwards. */
 static inline void note_state(Run *r, const Net *n, const uint64_t *key) {
-    unsigned __int128 total = 0;
+    uint64_t total = 0;    /* exact: the fields' maxima sum below 2^64 (else not kept) */
     for (Py_ssize_t p = 0; p < n->n_places; ++p) {
         int64_t c = (int64_t)((key[n->fword[p]] >> n->fshift[p]) & (uint64_t)n->fmax[p]);
         total += (uint64_t)c;
@@ -654,6 +654,11 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
             goto release;
         }
         for (Py_ssize_t p = 0; p < net.n_places; ++p) r.lo[p] = INT64_MAX;
+        {   /* can a state's token sum pass 2^64?  Then Python sums the states exactly */
+            uint64_t most = 0;
+            for (Py_ssize_t p = 0; p < net.n_places; ++p)
+                r.total_wrapped |= __builtin_add_overflow(most, (uint64_t)net.fmax[p], &most);
+        }
         note_state(&r, &net, (const uint64_t *)r.states.data);
         r.states.len = 1;
         if (keep_parents && (vec_push_u32(&r.parents, 0xFFFFFFFFu) < 0 ||
@@ -702,14 +707,14 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
         PyObject *lo = wrap(r.lo, (Py_ssize_t)(net.n_places * 8));
         if (st && fi && de && of && ta && la && pa && vi && hi && lo)
             result = Py_BuildValue("{s:i,s:L,s:L,s:L,s:L,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,"
-                                   "s:N,s:N,s:K,s:K}",
+                                   "s:N,s:N,s:K,s:i}",
                                    "status", r.status, "states", (long long)r.states.len,
                                    "edges", r.n_edges, "expanded", r.expanded,
                                    "overflow_place", r.overflow_place, "keys", st, "fired", fi,
                                    "dead", de, "offsets", of, "targets", ta, "labels", la,
                                    "parents", pa, "via", vi, "place_max", hi, "place_min", lo,
-                                   "max_total_hi", (unsigned long long)(r.best_total >> 64),
-                                   "max_total_lo", (unsigned long long)r.best_total);
+                                   "max_total", (unsigned long long)r.best_total,
+                                   "total_wrapped", r.total_wrapped);
         else {
             Py_XDECREF(st); Py_XDECREF(fi); Py_XDECREF(de); Py_XDECREF(of);
             Py_XDECREF(ta); Py_XDECREF(la); Py_XDECREF(pa); Py_XDECREF(vi);

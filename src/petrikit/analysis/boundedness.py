@@ -36,7 +36,7 @@ from __future__ import annotations
 import heapq
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -115,16 +115,23 @@ class BoundednessReport:
         return [p.place for p in self.places if p.decided and p.bound is None]
 
 
-def _attained_places(net: Net, bound: list[int | None], budget: Budget | None,
-                     sample: int = 1 << 17) -> set[int]:
-    """The places whose bound some reachable marking attains: read off a breadth-first
-    sample of the state space first, then a best-first search per remaining place."""
+def _sample(net: Net, budget: Budget | None, states: int = 1 << 17) -> Any:
+    """A breadth-first sample of the state space (states only), to read maxima off."""
     from petrikit.analysis.reachability import reachability_graph
 
+    return reachability_graph(net, max_states=states, edges=False, parents=False,
+                              budget=budget)
+
+
+def _attained_places(net: Net, bound: list[int | None], budget: Budget | None,
+                     graph: Any = None) -> set[int]:
+    """The places whose bound some reachable marking attains: read off a breadth-first
+    sample of the state space first (``graph``, if one was taken already), then a
+    best-first search per remaining place."""
     if budget is not None and budget.exhausted():
         return set()
-    graph = reachability_graph(net, max_states=sample, edges=False, parents=False,
-                               budget=budget)
+    if graph is None:
+        graph = _sample(net, budget)
     seen = graph.place_maxima.tolist()
     hit = {p for p, b in enumerate(bound) if b is not None and seen[p] >= b}
     if graph.complete:
@@ -177,6 +184,10 @@ def _colored_lp(net: Net, started: float, note: str) -> BoundednessReport:
     return BoundednessReport(net, places, time.perf_counter() - started, methods)
 
 
+_LP_EACH = 64
+"""Places above which check first reads attained bounds off a sample, to spare LPs."""
+
+
 def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
                 max_nodes: int = 2_000_000, witness_budget: int = 60_000,
                 check_attained: bool = True, budget: Budget | None = None,
@@ -219,29 +230,31 @@ def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
             bound[p] = structural.bounds[p]
             how[p] = "structural (LP)"
     attained: set[int] | None = None
-    if structural.bounded and tight and check_attained:
-        # a structural bound that a reachable marking attains is exact: no LP can lower it
-        attained = _attained_places(net, bound, budget)
+    sample = None
+    skip: set[int] = set()
+    if structural.bounded and tight and check_attained and n > _LP_EACH:
+        # many places, an LP each: a structural bound that a state of a breadth-first
+        # sample attains is exact already (no LP can lower it), so that place needs none
+        sample = _sample(net, budget)
+        seen = sample.place_maxima.tolist()
+        skip = {p for p in range(n) if bound[p] is not None and seen[p] >= bound[p]}
     tighten = [] if structural.bounded and not tight else \
-        [p for p in range(n) if attained is None or p not in attained]
+        [p for p in range(n) if p not in skip]
     lp = state_equation_bounds(net, places=tighten, budget=budget) if tighten else []
     if any(b is not None for b in lp):
         methods.append("state equation (LP)")
-    lowered = False
     for p, b in zip(tighten, lp, strict=True):
         if b is not None and (bound[p] is None or b < bound[p]):  # type: ignore[operator]
             bound[p] = b
             how[p] = "state equation (LP)"
-            lowered = True
-    if lowered:
-        attained = None     # ask again: a lowered bound may be attained now
 
     def finite(p: int, method: str) -> PlaceBound:
         nonlocal attained
         b = bound[p]
         assert b is not None
         if attained is None:
-            attained = _attained_places(net, bound, budget) if check_attained else set()
+            attained = _attained_places(net, bound, budget, sample) if check_attained \
+                else set()
         exact = p in attained
         return PlaceBound(names[p], b, exact, method + (", attained" if exact
                                                         else ", upper bound"))

@@ -186,22 +186,24 @@ class ReachabilityGraph:
         return (col & np.uint64((1 << lay.width[place]) - 1)).astype(np.int64)
 
     def _bound_stats(self) -> None:
-        if "max_place" in self._stats:
+        if "max_place" in self._stats and "max_total" in self._stats:
             return
         n_p = len(self.net.places)
+        known = self._place_max is not None and self._place_min is not None
+        best_place = np.zeros(n_p, dtype=np.int64)
+        least = np.full(n_p, np.iinfo(np.int64).max, dtype=np.int64)
         if self._place_max is not None and self._place_min is not None:
-            best_place, least = self._place_max, self._place_min     # kept by the kernel
-            best_total = self._stats.get("max_total", 0)
-        else:
-            best_place = np.zeros(n_p, dtype=np.int64)
-            least = np.full(n_p, np.iinfo(np.int64).max, dtype=np.int64)
+            best_place, least = self._place_max, self._place_min      # kept by the kernel
+        best_total = self._stats.get("max_total")
+        if not known or best_total is None:    # read the states, a chunk at a time
             best_total = 0
             chunk = 1 << 20
             for start in range(0, self.n_states, chunk):
                 block = self.counts(start, start + chunk)
                 if len(block):
-                    best_place = np.maximum(best_place, block.max(axis=0))
-                    least = np.minimum(least, block.min(axis=0))
+                    if not known:
+                        best_place = np.maximum(best_place, block.max(axis=0))
+                        least = np.minimum(least, block.min(axis=0))
                     best_total = max(best_total, _most_tokens(block))
         self._place_max = best_place
         self._place_min = least
@@ -534,8 +536,9 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
 
     reason = _STATUS[int(out["status"])]
     place_max = _observed(out)
-    stats = {"max_place": int(place_max.max()) if len(net.places) else 0,
-             "max_total": (int(out["max_total_hi"]) << 64) | int(out["max_total_lo"])}
+    stats = {"max_place": int(place_max.max()) if len(net.places) else 0}
+    if not out["total_wrapped"]:    # else a sum passed 2**64: _bound_stats sums exactly
+        stats["max_total"] = int(out["max_total"])
     parents_arr = arr("parents", np.uint32)
     par = None
     if parents_arr is not None:

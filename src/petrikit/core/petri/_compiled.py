@@ -32,6 +32,7 @@ from petrikit.core.petri.expr import (
     TupleExpr,
     compile_expression,
 )
+from petrikit.core.petri.marking import MAX_TOKENS
 from petrikit.errors import NetStructureError
 
 if TYPE_CHECKING:
@@ -200,6 +201,10 @@ class NetTables:
     colored: tuple[int, ...]              # transitions with colored arcs or variables
     # per transition: the places whose count changes and by how much (plain arcs)
     delta: tuple[tuple[npt.NDArray[np.intp], Ints], ...]
+    # per transition: (place, most tokens it may hold before firing) for each place it
+    # adds to; a count above that would pass 2**63 - 1 (a short loop, cheaper than a
+    # vectorized test on the small arrays of one firing)
+    gain_limits: tuple[tuple[tuple[int, int], ...], ...]
     # per place: the transitions with an input arc from it
     consumers: tuple[tuple[int, ...], ...]
     # per transition: those whose enabling may change when it fires (itself included)
@@ -284,6 +289,8 @@ def tables(net: Net) -> NetTables:
         colored=tuple(ct.index for ct in cts if not ct.plain),
         delta=tuple((np.array([p for p, _ in ct.change], dtype=np.intp),
                      ints([d for _, d in ct.change])) for ct in cts),
+        gain_limits=tuple(tuple((p, MAX_TOKENS - d) for p, d in ct.change if d > 0)
+                          for ct in cts),
         consumers=tuple(tuple(sorted(c)) for c in consumers), affected=tuple(affected),
         in_ptr=ints(in_ptr), plain_place=ints(plain_place), plain_weight=ints(plain_weight),
         d_ptr=ints(d_ptr), d_place=ints(d_place), d_val=ints(d_val),

@@ -478,11 +478,13 @@ def fire(net: Net, marking: Marking, transition: TransitionRef,
                 raise NotEnabledError(
                     f"transition {ct.name!r} is not enabled: place {net.place_names[p]!r} has "
                     f"{counts[p]} token(s), the arc needs {w}")
-        idx, delta = net.derived(tables).delta[ct.index]
+        tb = net.derived(tables)
+        for p, most in tb.gain_limits[ct.index]:
+            if counts[p] > most:
+                _overflowed(net, ct, counts, *tb.delta[ct.index])
+        idx, delta = tb.delta[ct.index]
         new = counts.copy()
         new[idx] += delta
-        if new[idx].min(initial=0) < 0:  # counts and gains are >= 0: a negative sum wrapped
-            _overflowed(net, ct, counts, idx, delta)
         new.flags.writeable = False
         return Marking._trusted(marking.places, new, marking._colored)
     return _fire_colored(net, marking, ct, _choose_binding(net, marking, ct, binding, payload))

@@ -37,11 +37,14 @@ Place kinds (``start``, ``ordinary``, ``auto`` for a leading wait place,
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
-from petrikit.core.petri.colors import RealColors
+from petrikit.core.petri.colors import Multiset, RealColors
+from petrikit.core.petri.marking import Marking
 from petrikit.core.petri.net import Net, NetBuilder
+from petrikit.core.petri.runner import Firing, Runner
 from petrikit.errors import PetriError
 from petrikit.symbols import WAIT, StreamBundle, Symbol, end_event
 
@@ -215,14 +218,48 @@ def _fold(b: _Builder, tolerance: float, name: str) -> _Builder:
             rejected.add((*tuple(p.id for p in seq[0]), len(seq)))
 
 
-def _behaviour(net: Net) -> list[tuple[str, str, float]]:
-    """What the net does with ideal executors: (component, primitive, start) in order."""
-    from petrikit.plugins.executors.sim import SimExecutor
-    from petrikit.profiles.tpn.controller import TPNController
+def execution_outputs(net: Net) -> dict[str, list[tuple[str, int, dict[str, Any]]]]:
+    """Per transition, the move places it marks, as ``(place, index, annotations)``: a
+    firing dispatches one execution symbol for each (wait places dispatch nothing)."""
+    moves = {p.name for p in net.places if dict(p.annotations).get("kind") == "ordinary"
+             and dict(p.annotations).get("primitive") != WAIT}
+    out: dict[str, list[tuple[str, int, dict[str, Any]]]] = {}
+    for a in net.arcs:
+        if a.kind == "output" and a.place in moves:
+            out.setdefault(a.transition, []).append(
+                (a.place, net.place_index(a.place), dict(net.place(a.place).annotations)))
+    return out
 
-    report = TPNController(net, SimExecutor()).run()
-    return [(d.symbol.component, d.symbol.primitive, round(d.start, 9))
-            for d in report.dispatched]
+
+def symbol_duration(marking: Marking, index: int) -> float:
+    """The duration a place's token commands: its largest value (zero-valued tokens are
+    plain synchronization tokens)."""
+    tokens = marking.colored[index]
+    assert isinstance(tokens, Multiset)
+    return float(max([v for v, _ in tokens.items() if v > 0] or [0.0]))
+
+
+def _behaviour(net: Net) -> list[tuple[str, str, float]]:
+    """What the net does with ideal executors, played on the runner itself: each move
+    completes exactly its duration after it starts.  (component, primitive, start)."""
+    from petrikit.plugins import resolve_policy
+
+    runner = Runner(net, policy=resolve_policy("loop-first"), events="latch")
+    events = set(runner.events)
+    outputs = execution_outputs(net)
+    started: list[tuple[str, str, float]] = []
+
+    def dispatch(firing: Firing) -> None:
+        for place, index, info in outputs.get(firing.transition, ()):
+            started.append((str(info["component"]), str(info["primitive"]),
+                            round(firing.time, 9)))
+            if end_event(place) in events:   # a branch's last place has nothing to release
+                runner.signal(end_event(place),
+                              at=firing.time + symbol_duration(firing.marking, index))
+
+    runner.observe(dispatch)
+    runner.run(max_firings=10_000_000)
+    return started
 
 
 def _find_repetition(b: _Builder, tolerance: float, rejected: set[tuple[int, ...]]

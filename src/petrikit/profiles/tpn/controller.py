@@ -45,7 +45,8 @@ from petrikit.core.petri.net import Net
 from petrikit.core.petri.runner import Firing, Runner
 from petrikit.errors import PluginError, RunnerError
 from petrikit.plugins.interfaces import ExecutorProtocol
-from petrikit.symbols import WAIT, Completion, ExecSymbol, end_event
+from petrikit.profiles.tpn.construct import execution_outputs, symbol_duration
+from petrikit.symbols import Completion, ExecSymbol, end_event
 
 __all__ = ["Dispatch", "ExecutionReport", "TPNController"]
 
@@ -143,15 +144,8 @@ class TPNController:
         self.grace = grace
         self.compensate = compensate
         self._lag: dict[str, float] = {}     # per component: measured delay not yet made up
-        exec_places = {p.name for p in net.places
-                       if dict(p.annotations).get("kind") == "ordinary"
-                       and dict(p.annotations).get("primitive") != WAIT}
         # per transition: the move places it marks (so a firing is handled in O(outputs))
-        self._outputs_of: dict[str, list[tuple[str, int, dict[str, Any]]]] = {}
-        for a in net.arcs:
-            if a.kind == "output" and a.place in exec_places:
-                self._outputs_of.setdefault(a.transition, []).append(
-                    (a.place, net.place_index(a.place), dict(net.place(a.place).annotations)))
+        self._outputs_of = execution_outputs(net)
 
     def _receive(self, completion: Completion) -> None:
         """What executors call: a completion without a time is stamped with the
@@ -223,10 +217,7 @@ class TPNController:
     def _on_fire(self, firing: Firing) -> None:
         stamp = self.clock() if self.realtime else 0.0     # before any work of ours
         for place, index, info in self._outputs_of.get(firing.transition, ()):
-            tokens = firing.marking.colored[index]
-            assert isinstance(tokens, Multiset)
-            values = [v for v, _ in tokens.items() if v > 0] or [0.0]
-            duration = float(max(values))
+            duration = symbol_duration(firing.marking, index)
             component = str(info["component"])
             if self.compensate:
                 # the thesis's "information propagation": make up the measured delay of
