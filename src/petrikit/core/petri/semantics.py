@@ -41,7 +41,7 @@ from petrikit.core.petri.expr import (
     compile_expression,
     format_value_safe,
 )
-from petrikit.core.petri.marking import Counts, Marking, checked_count
+from petrikit.core.petri.marking import MAX_TOKENS, Counts, Marking, checked_count
 from petrikit.core.petri.net import Net
 from petrikit.errors import (
     ColorError,
@@ -551,8 +551,10 @@ def _produce(net: Net, intermediate: Marking, ct: CompiledTransition,
     counts = intermediate.counts.copy()
     colored = list(intermediate.colored)
     for p, w in ct.outputs_plain:
-        counts[p] = checked_count(int(counts[p]) + w,
-                                  f"firing {ct.name!r}: place {net.place_names[p]!r}")
+        total = int(counts[p]) + w
+        if total > MAX_TOKENS:      # the message is made only when it is needed
+            checked_count(total, f"firing {ct.name!r}: place {net.place_names[p]!r}")
+        counts[p] = total
     places = net.places
     for p, weight, evaluator, arc in ct.outputs_colored:
         try:
@@ -569,8 +571,10 @@ def _produce(net: Net, intermediate: Marking, ct: CompiledTransition,
         ms = colored[p]
         assert ms is not None
         colored[p] = ms + produced
-        counts[p] = checked_count(int(counts[p]) + produced.size,
-                                  f"firing {ct.name!r}: place {places[p].name!r}")
+        total = int(counts[p]) + produced.size
+        if total > MAX_TOKENS:
+            checked_count(total, f"firing {ct.name!r}: place {places[p].name!r}")
+        counts[p] = total
     counts.flags.writeable = False
     return Marking._trusted(intermediate.places, counts, tuple(colored))
 
