@@ -48,6 +48,7 @@ from petrikit.analysis.structural import (
     state_equation_bounds,
     structural_boundedness,
 )
+from petrikit.analysis.unfold import UnfoldError, Unfolding, unfold
 
 __all__ = [
     "DEFAULT_MAX_STATES",
@@ -60,6 +61,8 @@ __all__ = [
     "PlaceBound",
     "ReachabilityGraph",
     "StructuralResult",
+    "UnfoldError",
+    "Unfolding",
     "Witness",
     "analyse",
     "boundedness",
@@ -79,4 +82,5 @@ __all__ = [
     "structural_boundedness",
     "t_invariant_basis",
     "t_invariants",
+    "unfold",
 ]

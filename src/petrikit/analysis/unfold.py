@@ -1,0 +1,342 @@
+"""Unfolding: a colored net with finite color sets as the place/transition net it is.
+
+Place ``p`` of color set ``C`` becomes one place ``p[c]`` per member ``c`` of ``C``
+(plain places stay as they are), and each binding of a transition's variables that its
+guard allows becomes one transition ``t[x=a, y=1]``, with the arcs its inscriptions
+give under that binding.  The P/T net then runs on the C kernels: the state space, the
+token game and every P/T analysis.  :class:`Unfolding` keeps the name map both ways,
+so results read in the colored net's terms (markings as multisets, firings as
+transitions with bindings).
+
+Bindings are enumerated variable by variable, each over the members of the color set
+its input pattern reads, and the guard's conjuncts are checked as soon as their
+variables are bound, so a guard like ``x != y and y == succ(x)`` prunes while the
+bindings are made, not after the whole product.  A binding whose input values lie
+outside their places' color sets can never be enabled and makes no transition.
+
+>>> from petrikit.dsl import parse_net
+>>> net = parse_net('''
+... colorset C = enum { a, b }
+... place p : C = a ++ b
+... place q : C
+... transition t when x != b : p(x) -> q(x)
+... ''')
+>>> u = unfold(net)
+>>> u.net.place_names, u.net.transition_names
+(('p[a]', 'p[b]', 'q[a]', 'q[b]'), ('t[x=a]',))
+>>> u.colored_marking(u.net.initial_marking)
+Marking({p: {'a': 1, 'b': 1}})
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Any
+
+from petrikit.core.petri.colors import ColorSet, EnumColors, Multiset, ProductColors
+from petrikit.core.petri.expr import (
+    BinOp,
+    Const,
+    Evaluator,
+    Name,
+    Node,
+    TupleExpr,
+    compile_expression,
+    format_value,
+)
+from petrikit.core.petri.marking import Marking
+from petrikit.core.petri.net import Net, NetBuilder, Trigger
+from petrikit.core.petri.semantics import Binding
+from petrikit.errors import ColorError, EvaluationError, NetStructureError, PetriError
+
+__all__ = ["DEFAULT_MAX_TRANSITIONS", "UnfoldError", "Unfolding", "unfold"]
+
+DEFAULT_MAX_TRANSITIONS = 2_000_000
+"""Unfolded transitions beyond which :func:`unfold` stops (``max_transitions=``)."""
+
+
+class UnfoldError(PetriError):
+    """A colored net cannot be unfolded: an infinite color set, event fields, a binding
+    that produces a token outside its color set, or more transitions than allowed."""
+
+
+@dataclass(frozen=True)
+class Unfolding:
+    """A colored net, its unfolding, and the name map between them."""
+
+    colored: Net
+    net: Net
+    places: tuple[tuple[int, Any], ...]        # per unfolded place: (colored place, value)
+    transitions: tuple[tuple[int, Binding], ...]  # per unfolded transition: (colored, binding)
+
+    def places_of(self, place: str) -> list[int]:
+        """The unfolded places of a colored place, in color order."""
+        p = self.colored.place_index(place)
+        return [i for i, (q, _v) in enumerate(self.places) if q == p]
+
+    def transitions_of(self, transition: str) -> list[int]:
+        """The unfolded transitions of a colored transition (one per binding)."""
+        t = self.colored.transition_index(transition)
+        return [i for i, (u, _b) in enumerate(self.transitions) if u == t]
+
+    def colored_marking(self, marking: Marking | Any) -> Marking:
+        """A marking of the unfolding (or its counts) as a marking of the colored net."""
+        counts = marking.counts if isinstance(marking, Marking) else marking
+        plain = [0] * len(self.colored.places)
+        values: dict[int, dict[Any, int]] = {}
+        for (p, value), n in zip(self.places, list(counts), strict=True):
+            if not n:
+                continue
+            if self.colored.places[p].is_plain:
+                plain[p] += int(n)
+            else:
+                values.setdefault(p, {})[value] = int(n)
+        return self.colored.marking({
+            place.name: (values.get(i, {}) if not place.is_plain else plain[i])
+            for i, place in enumerate(self.colored.places)})
+
+    def colored_firing(self, transition: int) -> tuple[str, Binding]:
+        """An unfolded transition as the colored transition and binding it stands for."""
+        t, binding = self.transitions[transition]
+        return self.colored.transitions[t].name, binding
+
+
+def unfold(net: Net, *, max_transitions: int = DEFAULT_MAX_TRANSITIONS) -> Unfolding:
+    """The place/transition net of a colored net with finite color sets (module docs).
+
+    Raises
+    ------
+    UnfoldError
+        A colored place with an infinite color set, a transition bound by event
+        fields, a token outside its color set, or more than ``max_transitions``.
+    """
+    places = _unfold_places(net)
+    index = {key: i for i, key in enumerate(places)}
+    names = [_place_name(net, p, v) for p, v in places]
+    b = NetBuilder(f"{net.name}_unfolded")
+    for (p, value), name in zip(places, names, strict=True):
+        initial = net.initial_marking[net.places[p].name]
+        b.place(name, tokens=initial.count(value) if isinstance(initial, Multiset) else initial)
+    made: list[tuple[int, Binding]] = []
+    for ct in net.compiled:
+        t = net.transitions[ct.index]
+        for binding, inputs, outputs, delay in _bindings(net, ct.index):
+            if len(made) >= max_transitions:
+                raise UnfoldError(f"the unfolding of {net.name!r} has more than "
+                                  f"{max_transitions:,} transitions (max_transitions=)")
+            name = _transition_name(t.name, binding)
+            trigger = t.trigger if delay is None else Trigger("after", Const(delay))
+            b.transition(name, trigger=trigger, priority=t.priority,
+                         annotations=dict(t.annotations))
+            for key, w in inputs.items():
+                b.arc(names[index[key]], name, weight=w)
+            for key, w in outputs.items():
+                b.arc(name, names[index[key]], weight=w)
+            made.append((ct.index, binding))
+    try:
+        unfolded = b.build()
+    except NetStructureError as err:  # pragma: no cover - the names are made unique
+        raise UnfoldError(f"cannot build the unfolding of {net.name!r}: {err}") from None
+    return Unfolding(net, unfolded, tuple(places), tuple(made))
+
+
+# ---------------------------------------------------------------- places
+
+
+def _unfold_places(net: Net) -> list[tuple[int, Any]]:
+    out: list[tuple[int, Any]] = []
+    for i, place in enumerate(net.places):
+        if place.is_plain:
+            out.append((i, None))
+            continue
+        members = place.color.values()
+        if members is None:
+            raise UnfoldError(f"place {place.name!r} has the infinite color set "
+                              f"{place.color.describe()}: only finite color sets unfold")
+        out.extend((i, v) for v in members)
+    return out
+
+
+def _place_name(net: Net, p: int, value: Any) -> str:
+    place = net.places[p]
+    if place.is_plain:
+        return place.name
+    return f"{place.name}[{_show(value)}]"
+
+
+def _show(value: Any) -> str:
+    if isinstance(value, str) and value.isidentifier():
+        return value                       # enum members read as they are written
+    if isinstance(value, tuple):
+        return ", ".join(_show(v) for v in value)
+    return format_value(value)
+
+
+def _transition_name(name: str, binding: Binding) -> str:
+    if not binding:
+        return name
+    return f"{name}[{', '.join(f'{k}={_show(v)}' for k, v in binding.items())}]"
+
+
+# ---------------------------------------------------------------- bindings
+
+
+Arcs = dict[tuple[int, Any], int]
+
+
+def _bindings(net: Net, index: int) -> Iterator[tuple[Binding, Arcs, Arcs, float | None]]:
+    """Each binding of transition ``index`` its guard allows, with its input and output
+    arcs (unfolded place key -> weight) and, for a timed transition, its delay."""
+    ct = net.compiled[index]
+    t = net.transitions[index]
+    if ct.fields:
+        raise UnfoldError(f"transition {t.name!r} binds the event fields "
+                          f"{', '.join(ct.fields)}: their values come from outside the net")
+    domains = _domains(net, index)
+    order = [v for v in ct.variables if v in domains]
+    missing = [v for v in ct.variables if v not in domains]
+    if missing:
+        raise UnfoldError(f"transition {t.name!r}: no input pattern reads variable "
+                          f"{missing[0]!r} from a finite color set")
+    checks = _guard_steps(net, t.guard, order)
+    constants = net.derived(_net_constants)
+
+    def search(i: int, env: dict[str, Any]) -> Iterator[dict[str, Any]]:
+        for check in checks[i]:
+            try:
+                ok = check(env)
+            except EvaluationError as err:
+                raise UnfoldError(f"transition {t.name!r} guard: {err}") from None
+            if ok is not True:
+                return
+        if i == len(order):
+            yield env
+            return
+        var = order[i]
+        for value in domains[var]:
+            yield from search(i + 1, {**env, var: value})
+
+    delay_of = compile_expression(t.trigger.delay, constants) \
+        if t.trigger.kind == "after" and t.trigger.delay is not None else None
+    terms = _input_terms(net, index)
+    for env in search(0, {}):
+        arcs = _arcs(net, index, env, terms)
+        if arcs is None:
+            continue
+        delay = None
+        if delay_of is not None and ct.variables:
+            delay = float(delay_of(env))
+        yield Binding(env), arcs[0], arcs[1], delay
+
+
+def _net_constants(net: Net) -> dict[str, Any]:
+    out: dict[str, Any] = dict(net.params)
+    for cs in net.colorsets.values():
+        if isinstance(cs, EnumColors):
+            for m in cs.members:
+                out.setdefault(m, m)
+    return out
+
+
+def _domains(net: Net, index: int) -> dict[str, tuple[Any, ...]]:
+    """Each variable's values: the members of the color set its input pattern reads."""
+    ct = net.compiled[index]
+    out: dict[str, tuple[Any, ...]] = {}
+    for p, _weight, terms, _where in ct.inputs_colored:
+        color = net.places[p].color
+        for term in terms:
+            _pattern_domains(term.pattern, color, out)
+    return out
+
+
+def _pattern_domains(pattern: Node, color: ColorSet, out: dict[str, tuple[Any, ...]]) -> None:
+    if isinstance(pattern, Name):
+        values = color.values()
+        if values is not None and pattern.id not in out:
+            out[pattern.id] = values
+    elif isinstance(pattern, TupleExpr) and isinstance(color, ProductColors) \
+            and len(pattern.items) == len(color.components):
+        for item, component in zip(pattern.items, color.components, strict=True):
+            _pattern_domains(item, component, out)
+
+
+def _conjuncts(node: Node | None) -> list[Node]:
+    if node is None:
+        return []
+    if isinstance(node, BinOp) and node.op == "and":
+        return _conjuncts(node.left) + _conjuncts(node.right)
+    return [node]
+
+
+def _guard_steps(net: Net, guard: Node | None, order: list[str]) -> list[list[Evaluator]]:
+    """Per depth of the search, the guard conjuncts whose variables are all bound there."""
+    constants = net.derived(_net_constants)
+    steps: list[list[Evaluator]] = [[] for _ in range(len(order) + 1)]
+    position = {v: i + 1 for i, v in enumerate(order)}
+    for part in _conjuncts(guard):
+        needed = [position[n] for n in part.free_names() if n in position]
+        steps[max(needed, default=0)].append(compile_expression(part, constants))
+    return steps
+
+
+@dataclass(frozen=True)
+class _Terms:
+    """A transition's colored input terms, compiled once: (place, color, count, value)."""
+
+    inputs: tuple[tuple[int, ColorSet, Evaluator, Evaluator, int, str], ...]
+
+
+def _input_terms(net: Net, index: int) -> _Terms:
+    ct = net.compiled[index]
+    constants = net.derived(_net_constants)
+    return _Terms(tuple(
+        (p, net.places[p].color, term.count, compile_expression(term.pattern, constants),
+         weight, where)
+        for p, weight, terms, where in ct.inputs_colored for term in terms))
+
+
+def _arcs(net: Net, index: int, env: dict[str, Any], terms: _Terms
+          ) -> tuple[Arcs, Arcs] | None:
+    """The unfolded arcs of one binding; None when an input value is not in its color
+    set (the binding can never be enabled)."""
+    ct = net.compiled[index]
+    t = net.transitions[index].name
+    inputs: Arcs = {}
+    outputs: Arcs = {}
+    for p, w in ct.inputs_plain:
+        inputs[(p, None)] = inputs.get((p, None), 0) + w
+    for p, color, count, value_of, weight, where in terms.inputs:
+        try:
+            n = count(env) * weight
+            value = value_of(env)
+        except EvaluationError as err:
+            raise UnfoldError(f"{where}: {err}; binding {Binding(env)!r}") from None
+        for v, k in _pairs(value, n):
+            if not color.contains(v):
+                return None
+            key = (p, color.normalize(v))
+            inputs[key] = inputs.get(key, 0) + k
+    for p, w in ct.outputs_plain:
+        outputs[(p, None)] = outputs.get((p, None), 0) + w
+    for p, weight, evaluator, where in ct.outputs_colored:
+        color = net.places[p].color
+        try:
+            value = evaluator(env)
+        except EvaluationError as err:
+            raise UnfoldError(f"{where}: {err}; binding {Binding(env)!r}") from None
+        for v, k in _pairs(value, weight):
+            try:
+                v = color.check(v, f"transition {t!r} with {Binding(env)!r}")
+            except ColorError as err:
+                raise UnfoldError(str(err)) from None
+            outputs[(p, v)] = outputs.get((p, v), 0) + k
+    inputs = {k: w for k, w in inputs.items() if w}
+    outputs = {k: w for k, w in outputs.items() if w}
+    return inputs, outputs
+
+
+def _pairs(value: Any, n: int) -> list[tuple[Any, int]]:
+    if isinstance(value, Multiset):
+        return [(v, k * n) for v, k in value.items()]
+    return [(value, n)]

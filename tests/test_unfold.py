@@ -1,0 +1,143 @@
+"""Unfolding: a finite colored net and its P/T unfolding have the same behaviour."""
+
+from __future__ import annotations
+
+import pathlib
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from petrikit import NetBuilder
+from petrikit.analysis import reachability_graph, unfold
+from petrikit.analysis.reachability import _explore_objects
+from petrikit.analysis.unfold import UnfoldError
+from petrikit.core.petri.colors import BOOL, EnumColors, IntColors, ProductColors
+from petrikit.dsl import load_net, parse_net
+
+EXAMPLES = pathlib.Path(__file__).resolve().parents[1] / "examples"
+
+
+def _colored_space(net):
+    g = _explore_objects(net, max_states=20_000, edges=True, parents=False,
+                         check_in=lambda s, e: False)
+    assert g.complete
+    return g
+
+
+def assert_same_behaviour(net):
+    u = unfold(net)
+    colored = _colored_space(net)
+    flat = reachability_graph(u.net, max_states=20_000)
+    assert flat.complete
+    assert (flat.n_states, flat.n_edges) == (colored.n_states, colored.n_edges)
+    mapped = {u.colored_marking(row) for row in flat.counts().tolist()}
+    assert mapped == {colored.marking(i) for i in range(colored.n_states)}
+    return u
+
+
+def test_fig3_5_unfolds_to_the_same_state_space():
+    net = load_net(EXAMPLES / "fig3_5.pn")
+    u = assert_same_behaviour(net)
+    assert "P0[r]" in u.net.place_names
+    name, binding = u.colored_firing(0)
+    assert name == "T0"
+    assert set(binding) == {"x", "y"}
+
+
+def test_guards_prune_while_binding_and_names_map_both_ways():
+    net = parse_net("""
+colorset C = enum { a, b, c }
+place p : C = a ++ b ++ c
+place q : C
+transition t when x != y and y != c : p(x ++ y) -> q(x)
+""")
+    u = assert_same_behaviour(net)
+    # 3 x 3 bindings, minus x == y (3), minus y == c (2 more): 4 transitions
+    assert len(u.net.transitions) == 4
+    assert u.transitions_of("t") == [0, 1, 2, 3]
+    assert [u.net.place_names[i] for i in u.places_of("q")] == ["q[a]", "q[b]", "q[c]"]
+
+
+def test_infinite_colors_and_event_fields_are_refused():
+    with pytest.raises(UnfoldError, match="place 'p' has the infinite color set"):
+        unfold(parse_net("place p : int = 1\ntransition t : p(x) -> p(x + 1)"))
+    with pytest.raises(UnfoldError, match="binds the event fields"):
+        unfold(parse_net("colorset C = enum { a }\nplace p : C = a\n"
+                         "transition t on e(v) : p(x) -> p(x)"))
+
+
+def test_a_budget_stops_an_enormous_unfolding():
+    net = parse_net("colorset L = int 1..100\nplace p : L\nplace q : L\nplace r : L\n"
+                    "transition t : p(x) + q(y) + r(z) -> p(x)")
+    with pytest.raises(UnfoldError, match="more than 1,000 transitions"):
+        unfold(net, max_transitions=1000)
+
+
+C = EnumColors("C", ("a", "b", "c"))
+LEVEL = IntColors("Level", 0, 3)
+PAIR = ProductColors("Pair", (C, BOOL))
+VALUES = {"C": ["a", "b", "c"], "Level": [0, 1, 2, 3], "bool": [True, False],
+          "Pair": [("a", True), ("c", False), ("b", True)]}
+LITERAL = {"C": lambda v: v, "Level": str, "bool": lambda v: "true" if v else "false",
+           "Pair": lambda v: f"({v[0]}, {'true' if v[1] else 'false'})"}
+
+
+@st.composite
+def finite_colored_nets(draw):
+    b = NetBuilder("random")
+    for cs in (C, LEVEL, PAIR):
+        b.colorset(cs.name, cs)
+    places = []
+    for i in range(draw(st.integers(1, 4))):
+        color = draw(st.sampled_from(["C", "Level", "bool", "Pair", None]))
+        name = f"p{i}"
+        if color is None:
+            b.place(name, tokens=draw(st.integers(0, 2)))
+        else:
+            b.place(name, color=color,
+                    tokens=draw(st.lists(st.sampled_from(VALUES[color]), max_size=2)))
+        places.append((name, color))
+    for k in range(draw(st.integers(1, 3))):
+        t = f"t{k}"
+        ins = draw(st.lists(st.sampled_from(places), min_size=1, max_size=2,
+                            unique_by=lambda p: p[0]))
+        bound: list[tuple[str, str]] = []
+        arcs = []
+        for j, (place, color) in enumerate(ins):
+            if color is None:
+                arcs.append(("in", place, None))
+            elif draw(st.booleans()):
+                var = f"v{j}"
+                bound.append((var, color))
+                arcs.append(("in", place, var))
+            else:
+                arcs.append(("in", place, LITERAL[color](draw(st.sampled_from(VALUES[color])))))
+        guard = None
+        enums = [v for v, c in bound if c == "C"]
+        if enums and draw(st.booleans()):
+            guard = f"{enums[0]} != {draw(st.sampled_from(VALUES['C']))}"
+        b.transition(t, guard=guard)
+        for kind, place, inscription in arcs:
+            b.arc(place, t, inscription=inscription)
+        outs = draw(st.lists(st.sampled_from(places), max_size=2, unique_by=lambda p: p[0]))
+        for place, color in outs:
+            if color is None:
+                b.arc(t, place)
+                continue
+            same = [v for v, c in bound if c == color]
+            if same and draw(st.booleans()):
+                b.arc(t, place, inscription=draw(st.sampled_from(same)))
+            else:
+                b.arc(t, place, inscription=LITERAL[color](draw(st.sampled_from(VALUES[color]))))
+    return b.build()
+
+
+@settings(max_examples=120, deadline=None)
+@given(finite_colored_nets())
+def test_random_finite_colored_nets_unfold_to_the_same_behaviour(net):
+    try:
+        _colored_space(net)
+    except AssertionError:
+        return                      # more than 20,000 states: not this test's business
+    assert_same_behaviour(net)
