@@ -118,7 +118,7 @@ def finite_colored_nets(draw):
         if enums and draw(st.booleans()):
             guard = f"{enums[0]} != {draw(st.sampled_from(VALUES['C']))}"
         b.transition(t, guard=guard)
-        for kind, place, inscription in arcs:
+        for _kind, place, inscription in arcs:
             b.arc(place, t, inscription=inscription)
         outs = draw(st.lists(st.sampled_from(places), max_size=2, unique_by=lambda p: p[0]))
         for place, color in outs:
