@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from petrikit import NetBuilder
 from petrikit.analysis import reachability_graph, unfold
 from petrikit.analysis.reachability import _explore_objects
-from petrikit.analysis.unfold import UnfoldError
+from petrikit.analysis.unfolding import UnfoldError
 from petrikit.core.petri.colors import BOOL, EnumColors, IntColors, ProductColors
 from petrikit.dsl import load_net, parse_net
 

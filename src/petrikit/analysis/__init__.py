@@ -48,7 +48,7 @@ from petrikit.analysis.structural import (
     state_equation_bounds,
     structural_boundedness,
 )
-from petrikit.analysis.unfold import UnfoldError, Unfolding, unfold
+from petrikit.analysis.unfolding import UnfoldError, Unfolding, unfold
 
 __all__ = [
     "DEFAULT_MAX_STATES",

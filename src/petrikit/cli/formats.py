@@ -48,12 +48,26 @@ def fmt(file: str, check: bool, write: bool, defines: tuple[str, ...]) -> None:
               required=True, help="Output format.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=str), default=None,
               help="Output file (default: standard output for text formats).")
+@click.option("--unfold", is_flag=True,
+              help="Write the P/T unfolding of a colored net with finite color sets "
+                   "(place p[c] per color, one transition per binding).")
+@click.option("--max-transitions", type=click.IntRange(min=1), default=None,
+              help="With --unfold: stop with an error past this many transitions "
+                   "(default 2,000,000).")
 @_define_option
-def convert(file: str, to: str, output: str | None, defines: tuple[str, ...]) -> None:
+def convert(file: str, to: str, output: str | None, unfold: bool,
+            max_transitions: int | None, defines: tuple[str, ...]) -> None:
     """Convert a net between the DSL, PNML, DOT, and (with Graphviz) SVG or PNG."""
     from petrikit.io import save
 
     net = _load(file, defines)
+    if unfold:
+        from petrikit.analysis.unfolding import DEFAULT_MAX_TRANSITIONS
+        from petrikit.analysis.unfolding import unfold as unfold_net
+
+        net = unfold_net(net, max_transitions=max_transitions or DEFAULT_MAX_TRANSITIONS).net
+    elif max_transitions is not None:
+        raise click.UsageError("--max-transitions goes with --unfold")
     if output is None:
         if to in ("svg", "png"):
             raise click.UsageError(f"--to {to} needs -o OUT")

@@ -48,7 +48,7 @@ from petrikit.core.petri.expr import (
 from petrikit.core.petri.marking import Marking
 from petrikit.core.petri.net import Net, NetBuilder, Trigger
 from petrikit.core.petri.semantics import Binding
-from petrikit.errors import ColorError, EvaluationError, NetStructureError, PetriError
+from petrikit.errors import EvaluationError, NetStructureError, PetriError
 
 __all__ = ["DEFAULT_MAX_TRANSITIONS", "UnfoldError", "Unfolding", "unfold"]
 
@@ -326,11 +326,12 @@ def _arcs(net: Net, index: int, env: dict[str, Any], terms: _Terms
         except EvaluationError as err:
             raise UnfoldError(f"{where}: {err}; binding {Binding(env)!r}") from None
         for v, k in _pairs(value, weight):
-            try:
-                v = color.check(v, f"transition {t!r} with {Binding(env)!r}")
-            except ColorError as err:
-                raise UnfoldError(str(err)) from None
-            outputs[(p, v)] = outputs.get((p, v), 0) + k
+            if not color.contains(v):   # the message is made only when it is needed
+                raise UnfoldError(f"transition {t!r} with {Binding(env)!r}: token {v!r} is "
+                                  f"not in color set {color.describe()} of place "
+                                  f"{net.places[p].name!r}")
+            key = (p, color.normalize(v))
+            outputs[key] = outputs.get(key, 0) + k
     inputs = {k: w for k, w in inputs.items() if w}
     outputs = {k: w for k, w in outputs.items() if w}
     return inputs, outputs
