@@ -141,3 +141,18 @@ def test_random_finite_colored_nets_unfold_to_the_same_behaviour(net):
     except AssertionError:
         return                      # more than 20,000 states: not this test's business
     assert_same_behaviour(net)
+
+
+def test_succ_and_pred_step_through_an_enumeration_cyclically():
+    from petrikit import EvaluationError, fire
+
+    net = parse_net("colorset C = enum { a, b, c }\nplace p : C = a ++ c\nplace q : C\n"
+                    "transition t : p(x) -> q(succ(x) ++ pred(x))")
+    m = fire(net, net.initial_marking, "t", {"x": "c"})
+    assert m["q"].as_dict() == {"a": 1, "b": 1}
+    m = fire(net, net.initial_marking, "t", {"x": "a"})
+    assert m["q"].as_dict() == {"b": 1, "c": 1}
+    assert_same_behaviour(net)
+    wrong = parse_net("place p : int = 1\nplace q : int\ntransition t : p(x) -> q(succ(x))")
+    with pytest.raises(EvaluationError, match="succ\\(\\) needs a member of an enumeration"):
+        fire(wrong, wrong.initial_marking, "t")

@@ -34,7 +34,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
-from petrikit.core.petri.colors import ColorSet, EnumColors, Multiset, ProductColors
+from petrikit.core.petri.colors import ColorSet, Multiset, ProductColors
 from petrikit.core.petri.expr import (
     BinOp,
     Const,
@@ -231,12 +231,7 @@ def _bindings(net: Net, index: int) -> Iterator[tuple[Binding, Arcs, Arcs, float
 
 
 def _net_constants(net: Net) -> dict[str, Any]:
-    out: dict[str, Any] = dict(net.params)
-    for cs in net.colorsets.values():
-        if isinstance(cs, EnumColors):
-            for m in cs.members:
-                out.setdefault(m, m)
-    return out
+    return dict(net.constants)
 
 
 def _domains(net: Net, index: int) -> dict[str, tuple[Any, ...]]:

@@ -49,6 +49,7 @@ from petrikit.core.petri.lark_tables import cached_lalr
 from petrikit.errors import EvaluationError, ExpressionError, ExpressionSyntaxError
 
 __all__ = [
+    "ENUM_ORDER",
     "FUNCTIONS",
     "BinOp",
     "Call",
@@ -436,6 +437,10 @@ def _round(x: Any, digits: Any = None) -> Any:
     return round(x) if digits is None else round(x, digits)
 
 
+ENUM_ORDER = "#enum-order"
+"""The constants' key (no expression can name it) of member -> (successor, predecessor)
+over every enumeration of a net, which ``succ`` and ``pred`` read."""
+
 FUNCTIONS: dict[str, tuple[Callable[..., Any], int, int]] = {
     # name: (function, fewest arguments, most arguments)
     "min": (min, 1, 64),
@@ -593,14 +598,34 @@ class _Compiler:
         return False, lookup
 
     def call(self, n: Call) -> Part:
+        if n.function in ("succ", "pred"):
+            return self.step(n)
         if n.function not in FUNCTIONS:
             raise ExpressionError(f"unknown function {n.function!r}; the functions are "
-                                  f"{', '.join(sorted(FUNCTIONS))}")
+                                  f"{', '.join(sorted([*FUNCTIONS, 'pred', 'succ']))}")
         fn, lo, hi = FUNCTIONS[n.function]
         if not lo <= len(n.args) <= hi:
             raise ExpressionError(f"{n.function}() takes {lo}..{hi} arguments, "
                                   f"got {len(n.args)}")
         return self.combine([self.build(a) for a in n.args], lambda *xs: fn(*xs))
+
+    def step(self, n: Call) -> Part:
+        """``succ(x)`` / ``pred(x)``: the next / previous member of x's enumeration, in
+        declaration order and cyclic (the symmetric nets' successor and predecessor)."""
+        if len(n.args) != 1:
+            raise ExpressionError(f"{n.function}() takes 1 argument, got {len(n.args)}")
+        order: Mapping[Any, tuple[Any, Any]] = self.constants.get(ENUM_ORDER, {})
+        which = 0 if n.function == "succ" else 1
+        name = n.function
+
+        def move(x: Any) -> Any:
+            try:
+                return order[x][which]
+            except (KeyError, TypeError):
+                raise TypeError(f"{name}() needs a member of an enumeration, got "
+                                f"{format_value_safe(x)}") from None
+
+        return self.combine([self.build(n.args[0])], move)
 
     def tuple_(self, n: TupleExpr) -> Part:
         return self.combine([self.build(x) for x in n.items], lambda *xs: tuple(xs))

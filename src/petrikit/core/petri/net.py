@@ -55,6 +55,7 @@ from petrikit.core.petri.colors import (
     ProductColors,
 )
 from petrikit.core.petri.expr import (
+    ENUM_ORDER,
     Const,
     Copies,
     MSum,
@@ -230,11 +231,15 @@ class Net:
         sa(net, "_place_index", {p.name: i for i, p in enumerate(places)})
         sa(net, "_transition_index", {t.name: i for i, t in enumerate(transitions)})
         sa(net, "_cache", {})
-        constants = dict(params)
+        constants: dict[str, Any] = dict(params)
+        order: dict[str, tuple[str, str]] = {}
         for cs in colorsets.values():
             if isinstance(cs, EnumColors):
-                for member in cs.members:
+                members = cs.members
+                for k, member in enumerate(members):
                     constants.setdefault(member, member)
+                    order[member] = (members[(k + 1) % len(members)], members[k - 1])
+        constants[ENUM_ORDER] = order
         sa(net, "_constants", constants)
         arcs_of: dict[str, list[Arc]] = {t.name: [] for t in transitions}
         for a in arcs:
