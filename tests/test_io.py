@@ -137,7 +137,7 @@ def test_hostile_xml_is_refused_fast_with_a_clear_error(text):
         ("<pnml><net", "not well-formed XML"),
         ("<petri/>", "root element is <petri>"),
         ("<pnml/>", "holds no <net>"),
-        ('<pnml><net id="n" type="http://www.pnml.org/version-2009/grammar/symmetricnet"/></pnml>',
+        ('<pnml><net id="n" type="http://www.pnml.org/version-2009/grammar/highlevelnet"/></pnml>',
          "not a place/transition net"),
         (('<pnml><net id="n"><place id="p"><initialMarking><text>x</text></initialMarking>'
          "</place></net></pnml>"), "initial marking of place 'p': expected a whole number"),

@@ -17,7 +17,7 @@ from petrikit import mcc
 from petrikit.cli import main
 
 DATA = pathlib.Path(__file__).parent / "data" / "mcc"
-MODELS = sorted(p.name for p in DATA.iterdir() if "-PT-" in p.name)
+MODELS = sorted(p.name for p in DATA.iterdir() if p.is_dir())
 UNBOUNDED = {"DoubleLock-PT-p1s1", "FunctionPointer-PT-a002"}
 
 
@@ -77,10 +77,13 @@ def test_unbounded_models_answer_the_global_examinations_and_skip_the_state_spac
     assert mcc.run(folder, "StateSpace", timeout=1).lines == ["CANNOT_COMPUTE"]
 
 
-def test_a_colored_model_gets_cannot_compute_not_a_traceback():
-    outcome = mcc.run(DATA / "Philosophers-COL-000005", "ReachabilityDeadlock", timeout=5)
-    assert outcome.lines == ["CANNOT_COMPUTE"]
-    assert "symmetricnet" in outcome.note
+@pytest.mark.parametrize("family", ["SharedMemory", "TokenRing"])
+def test_a_colored_model_unfolds_to_the_state_space_of_its_pt_twin(family):
+    colored = next(DATA.glob(f"{family}-COL-*"))
+    twin = next(DATA.glob(f"{family}-PT-*"))
+    a = mcc.run(colored, "StateSpace", timeout=60).lines
+    b = mcc.run(twin, "StateSpace", timeout=60).lines
+    assert [line.split()[:3] for line in a] == [line.split()[:3] for line in b]
 
 
 def test_the_cli_follows_the_benchkit_conventions(monkeypatch, capsys):

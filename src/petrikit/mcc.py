@@ -36,11 +36,13 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from petrikit.analysis.budget import Budget
 from petrikit.analysis.query.formula import Deadlock, Fireable, Le, Linear, Or, Query
 from petrikit.analysis.query.mccxml import load_properties
 from petrikit.analysis.query.solve import QueryResult, Solver
+from petrikit.analysis.unfolding import Unfolding, unfold
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError
 from petrikit.io.pnml import load_pnml
@@ -116,8 +118,12 @@ def run(directory: str | pathlib.Path = ".", examination: str | None = None, *,
     model = folder / "model.pnml"
     if not model.is_file():
         raise MCCError(f"{folder}: no model.pnml")
+    unfolding = None
     try:
         net = load_pnml(model, ids=True)
+        if not net.is_plain:        # a -COL- model: analysed as its P/T unfolding
+            unfolding = unfold(net)
+            net = unfolding.net
     except PetriError as err:
         out = Outcome(exam, ["CANNOT_COMPUTE"], complete=False, note=str(err))
         out.seconds = time.perf_counter() - started
@@ -126,12 +132,12 @@ def run(directory: str | pathlib.Path = ".", examination: str | None = None, *,
         xml = folder / f"{exam}.xml"
         if not xml.is_file():
             raise MCCError(f"{folder}: no {exam}.xml")
-        queries = load_properties(xml, net, skip_unsupported=True)
+        queries = load_properties(xml, net, skip_unsupported=True, unfolding=unfolding)
         outcome = _properties(net, exam, queries, budget)
     elif exam == "StateSpace":
         outcome = _state_space(net, budget)
     else:
-        outcome = _global(net, exam, budget)
+        outcome = _global(net, exam, budget, _Groups.of(net, unfolding))
     outcome.seconds = time.perf_counter() - started
     if not outcome.lines:
         outcome.lines = ["CANNOT_COMPUTE"]
@@ -180,19 +186,42 @@ def _state_space(net: Net, budget: Budget) -> Outcome:
     return out
 
 
-def _global(net: Net, exam: str, budget: Budget) -> Outcome:
+@dataclass(frozen=True)
+class _Groups:
+    """The model's places and transitions as groups of the analysed net's: singletons
+    for a P/T model, a colored place's or transition's unfolded ones for a -COL- model
+    (the contest asks the global examinations of the colored net)."""
+
+    places: list[list[int]]
+    transitions: list[list[int]]
+
+    @classmethod
+    def of(cls, net: Net, unfolding: Unfolding | None) -> _Groups:
+        if unfolding is None:
+            return cls([[p] for p in range(len(net.places))],
+                       [[t] for t in range(len(net.transitions))])
+        colored = unfolding.colored
+        return cls([unfolding.places_of(p) for p in colored.place_names],
+                   [unfolding.transitions_of(t) for t in colored.transition_names])
+
+    @property
+    def singletons(self) -> bool:
+        return all(len(g) == 1 for g in self.places + self.transitions)
+
+
+def _global(net: Net, exam: str, budget: Budget, groups: _Groups) -> Outcome:
     answer: tuple[bool, tuple[str, ...]] | None
     if exam == "ReachabilityDeadlock":
         r = Solver(net, budget).solve([Query("EF", Deadlock(), name=exam)])[0]
         answer = None if r.value is None else (bool(r.value), r.techniques)
     elif exam == "OneSafe":
-        answer = _one_safe(net, budget)
+        answer = _one_safe(net, budget, groups)
     elif exam == "StableMarking":
-        answer = _stable(net, budget)
+        answer = _stable(net, budget, groups)
     elif exam == "QuasiLiveness":
-        answer = _quasi_live(net, budget)
+        answer = _quasi_live(net, budget, groups)
     else:
-        answer = _live(net, budget)
+        answer = _live(net, budget, groups)
     out = Outcome(exam)
     if answer is None:
         out.complete = False
@@ -201,47 +230,70 @@ def _global(net: Net, exam: str, budget: Budget) -> Outcome:
     return out
 
 
-def _one_safe(net: Net, budget: Budget) -> tuple[bool, tuple[str, ...]] | None:
-    from petrikit.analysis.structural import state_equation_bounds
+def _weights(net: Net, group: list[int], sign: float = 1.0) -> npt.NDArray[np.float64]:
+    weights = np.zeros(len(net.places))
+    weights[group] = sign
+    return weights
+
+
+def _one_safe(net: Net, budget: Budget, groups: _Groups
+              ) -> tuple[bool, tuple[str, ...]] | None:
+    from petrikit.analysis.structural import linear_bound, state_equation_bounds
 
     if net.counts_exact:
-        bounds = state_equation_bounds(net, budget=budget)
+        if groups.singletons:
+            bounds = state_equation_bounds(net, budget=budget)
+        else:
+            bounds = [linear_bound(net, _weights(net, g), budget) for g in groups.places]
         if all(b is not None and b <= 1 for b in bounds):
             return True, ("STATE_EQUATION",)
-    more = Or(tuple(Le(Linear(((p, -1),), 2)) for p in range(len(net.places))))
+    more = Or(tuple(Le(Linear(tuple((p, -1) for p in g), 2)) for g in groups.places if g))
     r = Solver(net, budget).solve([Query("EF", more, name="OneSafe")])[0]
     if r.value is None:
         return None
     return (not r.value), r.techniques
 
 
-def _stable(net: Net, budget: Budget) -> tuple[bool, tuple[str, ...]] | None:
+def _stable(net: Net, budget: Budget, groups: _Groups
+            ) -> tuple[bool, tuple[str, ...]] | None:
     from petrikit.analysis._matrices import steps
     from petrikit.analysis.reachability import reachability_graph
 
-    if not len(net.places):
+    if not groups.places:
         return None
-    # a place no transition changes keeps its tokens (self-loops only)
-    changed = set(steps(net).change_place.tolist())
-    if net.is_plain and len(changed) < len(net.places):
-        return True, ("TOPOLOGICAL",)
-    if net.counts_exact and len(net.places) <= 2_000:
-        from petrikit.analysis.structural import linear_bound, state_equation_bounds
+    # a place (or colored place) whose tokens no transition changes in all keeps them
+    st = steps(net)
+    n_p = len(net.places)
+    totals = [st.change(t, n_p) for t in range(len(net.transitions))] \
+        if len(net.transitions) * n_p <= 4_000_000 else None
+    if net.is_plain and totals is not None:
+        for g in groups.places:
+            if all(not int(row[g].sum()) for row in totals):
+                return True, ("TOPOLOGICAL",)
+    if net.counts_exact and len(groups.places) <= 2_000:
+        from petrikit.analysis.structural import linear_bound
 
-        upper = state_equation_bounds(net, budget=budget)
         m0 = net.initial_marking.counts
-        for p, b in enumerate(upper):
+        for g in groups.places:
             if budget.exhausted():
                 break
-            if b is None or b != m0[p]:
+            start = int(m0[g].sum())
+            if linear_bound(net, _weights(net, g), budget) != start:
                 continue
-            weights = np.zeros(len(net.places))
-            weights[p] = -1.0
-            low = linear_bound(net, weights, budget)  # max of -M(p) = -(min of M(p))
-            if low is not None and -low == m0[p]:
+            low = linear_bound(net, _weights(net, g, -1.0), budget)  # -(min of the sum)
+            if low is not None and -low == start:
                 return True, ("STATE_EQUATION",)
     graph = reachability_graph(net, edges=False, parents=False, budget=budget)
-    varies = graph.place_minima < graph.place_maxima
+    if groups.singletons:
+        varies = graph.place_minima < graph.place_maxima
+    else:
+        varies = np.zeros(len(groups.places), dtype=bool)
+        chunk = 1 << 18
+        for a in range(0, graph.n_states, chunk):
+            block = graph.counts(a, a + chunk)
+            if len(block):
+                sums = np.stack([block[:, g].sum(axis=1) for g in groups.places], axis=1)
+                varies |= sums.min(axis=0) < sums.max(axis=0)
     if bool(varies.all()):
         return False, ("EXPLICIT",)
     if graph.complete:
@@ -249,11 +301,14 @@ def _stable(net: Net, budget: Budget) -> tuple[bool, tuple[str, ...]] | None:
     return None
 
 
-def _quasi_live(net: Net, budget: Budget) -> tuple[bool, tuple[str, ...]] | None:
-    if not len(net.transitions):
+def _quasi_live(net: Net, budget: Budget, groups: _Groups
+                ) -> tuple[bool, tuple[str, ...]] | None:
+    if not groups.transitions:
         return True, ("TOPOLOGICAL",)
-    queries = [Query("EF", Fireable((t,)), name=name)
-               for t, name in enumerate(net.transition_names)]
+    if any(not g for g in groups.transitions):
+        return False, ("TOPOLOGICAL",)       # a colored transition no binding allows
+    queries = [Query("EF", Fireable(tuple(g)), name=str(k))
+               for k, g in enumerate(groups.transitions)]
     results = Solver(net, budget).solve(queries)
     if any(r.value is False for r in results):
         dead = next(r for r in results if r.value is False)
@@ -264,13 +319,13 @@ def _quasi_live(net: Net, budget: Budget) -> tuple[bool, tuple[str, ...]] | None
     return None
 
 
-def _live(net: Net, budget: Budget) -> tuple[bool, tuple[str, ...]] | None:
+def _live(net: Net, budget: Budget, groups: _Groups) -> tuple[bool, tuple[str, ...]] | None:
     from petrikit.analysis.properties import analyse
     from petrikit.analysis.reachability import reachability_graph
 
-    if not len(net.transitions):
+    if not groups.transitions:
         return True, ("TOPOLOGICAL",)
-    quasi = _quasi_live(net, budget.slice(0.3))
+    quasi = _quasi_live(net, budget.slice(0.3), groups)
     if quasi is not None and not quasi[0]:
         return False, quasi[1]
     dead = Solver(net, budget.slice(0.3)).solve([Query("EF", Deadlock())])[0]
@@ -282,7 +337,8 @@ def _live(net: Net, budget: Budget) -> tuple[bool, tuple[str, ...]] | None:
     left = budget.remaining()
     if left is not None and left < graph.n_edges * SCC_SECONDS_PER_EDGE:
         return None      # the components cannot be interrupted: do not start them late
-    report = analyse(net, graph=graph)
+    report = analyse(net, graph=graph,
+                     groups=None if groups.singletons else groups.transitions)
     if report.live is None:
         return None
     return report.live, ("EXPLICIT",)

@@ -92,8 +92,12 @@ def deadlocks(graph: ReachabilityGraph) -> list[int]:
 
 
 def analyse(net: Net, *, graph: ReachabilityGraph | None = None,
-            max_states: int = DEFAULT_MAX_STATES, progress: Any = None) -> BehaviourReport:
-    """Explore (unless ``graph`` is given) and read off the properties above."""
+            max_states: int = DEFAULT_MAX_STATES, progress: Any = None,
+            groups: list[list[int]] | None = None) -> BehaviourReport:
+    """Explore (unless ``graph`` is given) and read off the properties above.
+
+    ``groups`` asks quasi-liveness and liveness of groups of transitions instead (a
+    colored transition is its unfolded ones: it fires when one of them does)."""
     if graph is None:
         graph = reachability_graph(net, max_states=max_states, edges=True, parents=True,
                                    progress=progress)
@@ -121,6 +125,10 @@ def analyse(net: Net, *, graph: ReachabilityGraph | None = None,
     term_ids = np.flatnonzero(terminal)
     live_each = present[term_ids].all(axis=0) if n_t else np.ones(0, dtype=bool)
     live = bool(live_each.all()) if n_t else True
+    if groups is not None:
+        quasi = all(bool(graph.fired[g].any()) for g in groups)
+        live = all(bool(present[np.ix_(term_ids, np.array(g, dtype=np.intp))]
+                        .any(axis=1).all()) if g else False for g in groups)
     home = int((terminal[comp]).sum()) if len(term_ids) == 1 else 0
     initial_home = bool(len(term_ids) == 1 and terminal[comp[0]])
     return BehaviourReport(

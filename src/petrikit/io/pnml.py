@@ -109,9 +109,13 @@ def loads_pnml(data: str | bytes, *, source: str = "<pnml>", ids: bool = False) 
         if tool.get("tool") == TOOL:
             return _from_toolspecific(tool, source)
     net_type = net_elem.get("type", PTNET)
+    from petrikit.io.symmetric import SYMMETRIC_TYPES, from_symmetric
+
+    if net_type.rstrip("/").endswith(SYMMETRIC_TYPES):
+        return from_symmetric(net_elem, source)
     if not net_type.rstrip("/").endswith(("ptnet", "PTNet")):
         raise InterchangeError(f"{source}: net type {net_type!r} is not a place/transition net; "
-                               "petrikit reads colored nets only from its own PNML")
+                               "petrikit reads P/T nets, symmetric nets and its own PNML")
     return _from_pt(net_elem, source, ids)
 
 

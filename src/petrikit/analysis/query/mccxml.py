@@ -39,6 +39,7 @@ from petrikit.analysis.query.formula import (
     Or,
     Query,
 )
+from petrikit.analysis.unfolding import Unfolding
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError
 
@@ -118,9 +119,13 @@ def _tree(data: bytes, where: str) -> _El:
 
 
 class _Reader:
-    def __init__(self, net: Net, where: str) -> None:
+    def __init__(self, net: Net, where: str, unfolding: Unfolding | None = None) -> None:
         self.net = net
         self.where = where
+        # a colored model analysed through its unfolding: the file names colored places
+        # and transitions, each standing for all of its unfolded ones
+        self.unfolding = unfolding
+        self.named = unfolding.colored if unfolding is not None else net
 
     def fail(self, el: _El, message: str, kind: type[PropertyError] = PropertyError
              ) -> PropertyError:
@@ -133,17 +138,23 @@ class _Reader:
                                 f"found {len(kids)}")
         return kids
 
-    def place(self, el: _El) -> int:
+    def place(self, el: _El) -> list[int]:
+        """The places (of the analysed net) that ``<place>name</place>`` stands for."""
         name = self._name(el, "place")
-        if not self.net.has_place(name):
+        if not self.named.has_place(name):
             raise self.fail(el, f"unknown place {name!r}")
-        return self.net.place_index(name)
+        if self.unfolding is not None:
+            return self.unfolding.places_of(name)
+        return [self.net.place_index(name)]
 
-    def transition(self, el: _El) -> int:
+    def transition(self, el: _El) -> list[int]:
+        """The transitions that ``<transition>name</transition>`` stands for."""
         name = self._name(el, "transition")
-        if not self.net.has_transition(name):
+        if not self.named.has_transition(name):
             raise self.fail(el, f"unknown transition {name!r}")
-        return self.net.transition_index(name)
+        if self.unfolding is not None:
+            return self.unfolding.transitions_of(name)
+        return [self.net.transition_index(name)]
 
     def _name(self, el: _El, kind: str) -> str:
         """The name that ``<kind>name</kind>`` gives."""
@@ -161,8 +172,8 @@ class _Reader:
         if tag == "tokens-count":
             acc: dict[int, int] = {}
             for c in self.only(el):
-                p = self.place(c)
-                acc[p] = acc.get(p, 0) + 1
+                for p in self.place(c):
+                    acc[p] = acc.get(p, 0) + 1
             if not acc:
                 raise self.fail(el, "names no place")
             return Linear.of(acc)
@@ -205,9 +216,10 @@ class _Reader:
         if tag == "deadlock":
             return Deadlock()
         if tag == "is-fireable":
-            ts = tuple(sorted({self.transition(c) for c in self.only(el)}))
-            if not ts:
-                raise self.fail(el, "names no transition")
+            ts = tuple(sorted({t for c in self.only(el) for t in self.transition(c)}))
+            if not ts:     # a colored transition no binding allows never fires
+                return Const(False) if self.unfolding is not None and self.only(el) else \
+                    _raise(self.fail(el, "names no transition"))
             return Fireable(ts)
         if tag in ("integer-le", "integer-ge", "integer-lt", "integer-gt", "integer-eq"):
             a, b = (self.integer(c) for c in self.only(el, 2))
@@ -226,7 +238,7 @@ class _Reader:
     def formula(self, el: _El) -> tuple[str, Formula | None, tuple[int, ...]]:
         body = self.only(el, 1)[0]
         if body.tag == "place-bound":
-            places = tuple(sorted({self.place(c) for c in self.only(body)}))
+            places = tuple(sorted({p for c in self.only(body) for p in self.place(c)}))
             if not places:
                 raise self.fail(body, "names no place")
             return "bound", None, places
@@ -242,17 +254,25 @@ class _Reader:
                         UnsupportedProperty)
 
 
+def _raise(err: Exception) -> Formula:
+    raise err
+
+
 def parse_properties(data: str | bytes, net: Net, *, source: str = "<properties>",
-                     skip_unsupported: bool = False) -> list[Query]:
+                     skip_unsupported: bool = False,
+                     unfolding: Unfolding | None = None) -> list[Query]:
     """The queries of an MCC property file, in file order.
 
     With ``skip_unsupported`` a property whose formula petrikit does not read is
     left out (the contest's convention for a property one does not answer)
-    instead of failing the whole file; a malformed file still fails.
+    instead of failing the whole file; a malformed file still fails.  With an
+    ``unfolding`` (``net`` is its P/T net), the file's colored places and transitions
+    stand for all of their unfolded ones: a place's tokens are the sum over its colors,
+    a transition is fireable when one of its bindings is.
     """
     raw = data.encode() if isinstance(data, str) else data
     root = _tree(raw, source)
-    reader = _Reader(net, source)
+    reader = _Reader(net, source, unfolding)
     if root.tag != "property-set":
         raise reader.fail(root, "expected <property-set>")
     out: list[Query] = []
@@ -281,7 +301,8 @@ def parse_properties(data: str | bytes, net: Net, *, source: str = "<properties>
 
 
 def load_properties(path: str | pathlib.Path, net: Net, *,
-                    skip_unsupported: bool = False) -> list[Query]:
+                    skip_unsupported: bool = False,
+                    unfolding: Unfolding | None = None) -> list[Query]:
     """Read an MCC property file (see :func:`parse_properties`)."""
     p = pathlib.Path(path)
     try:
@@ -291,4 +312,5 @@ def load_properties(path: str | pathlib.Path, net: Net, *,
         data = p.read_bytes()
     except OSError as err:
         raise PropertyError(f"{p}: cannot be read ({err.strerror or err})") from None
-    return parse_properties(data, net, source=str(p), skip_unsupported=skip_unsupported)
+    return parse_properties(data, net, source=str(p), skip_unsupported=skip_unsupported,
+                            unfolding=unfolding)

@@ -74,18 +74,30 @@ def _pattern_binds(node: Node, constants: Mapping[str, Any]) -> tuple[str, ...] 
     if isinstance(node, Name):
         return () if node.id in constants else (node.id,)
     if isinstance(node, TupleExpr):
+        # an item that is an expression (``pred(i)`` in ``(pred(i), y)``) is compared
+        # with the token once its variables are bound by other terms: see _pattern_checks
         out: list[str] = []
         for item in node.items:
             sub = _pattern_binds(item, constants)
-            if sub is None:
-                if item.free_names() - set(constants):
-                    return None
-                continue
-            out.extend(sub)
+            if sub is not None:
+                out.extend(sub)
         return tuple(out)
     if isinstance(node, Const):
         return ()
     return None
+
+
+def _pattern_checks(node: Node, constants: Mapping[str, Any]) -> list[Node]:
+    """The items of a tuple pattern that are expressions (compared, not bound)."""
+    if not isinstance(node, TupleExpr):
+        return []
+    out: list[Node] = []
+    for item in node.items:
+        if isinstance(item, TupleExpr):
+            out.extend(_pattern_checks(item, constants))
+        elif _pattern_binds(item, constants) is None:
+            out.append(item)
+    return out
 
 
 def _input_terms(node: Node, constants: Mapping[str, Any]) -> list[tuple[Node, Node]]:
@@ -123,10 +135,11 @@ def compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransit
                 deferred.append((where, pattern))
                 binds = ()
             else:
-                # parts of a tuple pattern that are expressions still need their variables
                 for name in binds:
                     if name not in bound:
                         bound.append(name)
+                # parts of a tuple pattern that are expressions still need their variables
+                deferred.extend((where, item) for item in _pattern_checks(pattern, constants))
             terms.append(InputTerm(compile_expression(count_node, constants), pattern, binds))
         in_colored.append((p, a.weight, tuple(terms), where))
     for a in arcs:

@@ -30,7 +30,7 @@ from typing import Any, NoReturn
 import numpy as np
 import numpy.typing as npt
 
-from petrikit.core.petri._compiled import CompiledTransition, tables
+from petrikit.core.petri._compiled import CompiledTransition, _pattern_checks, tables
 from petrikit.core.petri.colors import Multiset
 from petrikit.core.petri.expr import (
     Const,
@@ -254,20 +254,41 @@ def _terms(net: Net, ct: CompiledTransition) -> list[_Term]:
     if found is not None:
         return found
     constants = net._constants
-    binders: list[_Term] = []
+    binders: list[tuple[_Term, set[str]]] = []
     exprs: list[_Term] = []
     for p, weight, terms, arc in ct.inputs_colored:
         for term in terms:
             # the pattern read as an expression gives the token value once all is bound
             value_of = compile_expression(term.pattern, constants)
             if term.binds or isinstance(term.pattern, TupleExpr):
-                binders.append((p, weight, term.count, _make_matcher(term.pattern, constants),
-                                value_of, frozenset(term.binds), arc))
+                needs = {n for item in _pattern_checks(term.pattern, constants)
+                         for n in item.free_names() if n not in constants}
+                binders.append(((p, weight, term.count, _make_matcher(term.pattern, constants),
+                                 value_of, frozenset(term.binds), arc), needs - set(term.binds)))
             else:
                 exprs.append((p, weight, term.count, None, value_of, frozenset(), arc))
-    found = binders + exprs
+    found = _binders_in_order(binders, set(ct.fields)) + exprs
     memo[ct.index] = found
     return found
+
+
+def _binders_in_order(binders: list[tuple[_Term, set[str]]], bound: set[str]
+                      ) -> list[_Term]:
+    """Binders whose tuple patterns compare items with expressions (``(pred(i), y)``)
+    go after the binders of those expressions' variables; otherwise as written."""
+    pending = list(binders)
+    out: list[_Term] = []
+    while pending:
+        for k, (term, needs) in enumerate(pending):
+            if needs <= bound:
+                out.append(term)
+                bound |= term[5]
+                del pending[k]
+                break
+        else:                      # a cycle, or variables only a guard names: as written
+            out.extend(term for term, _needs in pending)
+            break
+    return out
 
 
 def iter_bindings(net: Net, marking: Marking, transition: int) -> Iterator[Binding]:

@@ -1,0 +1,416 @@
+"""Symmetric nets (ISO/IEC 15909-2 PNML, the Model Checking Contest's ``-COL-`` models)
+read as petrikit colored nets.
+
+Sorts become color sets: cyclic and finite enumerations (their constants are the
+members, in order), finite integer ranges, products, and ``dot`` (a place of sort dot
+is a plain place).  Variables, guards and multiset terms map onto petrikit's safe
+expression language: ``numberof`` is ``n'v``, ``add`` is ``++``, ``all`` lists every
+member, ``tuple`` is a tuple, ``successor`` / ``predecessor`` are ``succ`` / ``pred``,
+``equality`` / ``inequality`` and the order relations on integer ranges are comparisons,
+``and`` / ``or`` / ``not`` are themselves.  Nothing is evaluated but these terms.  A
+construct petrikit does not support (``subtract``, order on enumerations, partitions,
+lists, strings) is refused with its element name and line.
+
+Names: places and transitions keep their PNML ids (the MCC's property files refer to
+ids); enumeration constants and variables become identifiers derived from their ids.
+"""
+
+from __future__ import annotations
+
+import re
+import xml.etree.ElementTree as ET
+from collections.abc import Callable
+from typing import Any
+
+from petrikit.core.petri.colors import (
+    UNIT,
+    ColorSet,
+    EnumColors,
+    IntColors,
+    Multiset,
+    ProductColors,
+)
+from petrikit.core.petri.expr import (
+    BinOp,
+    Call,
+    Compare,
+    Const,
+    Copies,
+    MSum,
+    Name,
+    Node,
+    TupleExpr,
+    UnaryOp,
+    compile_expression,
+)
+from petrikit.core.petri.net import Net, NetBuilder
+from petrikit.errors import ExpressionError, InterchangeError, NetStructureError
+
+__all__ = ["SYMMETRIC_TYPES", "from_symmetric"]
+
+SYMMETRIC_TYPES = ("symmetricnet", "hlcorestructure")
+"""Net types (the end of the type URI) read as symmetric nets."""
+
+_MAX_MEMBERS = 100_000
+
+
+def _local(tag: str) -> str:
+    return tag.rsplit("}", 1)[-1]
+
+
+def _kids(elem: ET.Element, name: str | None = None) -> list[ET.Element]:
+    return [c for c in elem if name is None or _local(c.tag) == name]
+
+
+def _kid(elem: ET.Element, name: str) -> ET.Element | None:
+    found = _kids(elem, name)
+    return found[0] if found else None
+
+
+def _structure(elem: ET.Element | None) -> ET.Element | None:
+    """The single term inside a ``<structure>`` (of a type, marking, inscription...)."""
+    if elem is None:
+        return None
+    structure = _kid(elem, "structure")
+    if structure is None:
+        return None
+    terms = _kids(structure)
+    return terms[0] if terms else None
+
+
+def _identifier(text: str, taken: set[str]) -> str:
+    base = re.sub(r"\W", "_", text) or "c"
+    if base[0].isdigit():
+        base = "c" + base
+    name, k = base, 1
+    while name in taken:
+        k += 1
+        name = f"{base}_{k}"
+    taken.add(name)
+    return name
+
+
+class _Reader:
+    def __init__(self, net_elem: ET.Element, source: str) -> None:
+        self.net_elem = net_elem
+        self.source = source
+        self.sorts: dict[str, ColorSet] = {}          # sort id -> color set
+        self.constants: dict[str, str] = {}           # feconstant id -> member name
+        self.variables: dict[str, str] = {}           # variable id -> name
+        self.variable_sorts: dict[str, ColorSet] = {}
+        self.taken: set[str] = set()
+
+    def fail(self, elem: ET.Element, message: str) -> InterchangeError:
+        return InterchangeError(f"{self.source}: <{_local(elem.tag)}>: {message}")
+
+    # ------------------------------------------------------------ declarations
+
+    def declarations(self) -> None:
+        for decl in self.net_elem.iter():
+            kind = _local(decl.tag)
+            if kind == "namedsort":
+                ident = decl.get("id") or ""
+                body = _kids(decl)
+                if not ident or len(body) != 1:
+                    raise self.fail(decl, "a named sort needs an id and one sort")
+                self.sorts[ident] = self.sort(body[0], decl.get("name") or ident)
+        for decl in self.net_elem.iter():
+            if _local(decl.tag) == "variabledecl":
+                ident = decl.get("id") or ""
+                body = _kids(decl)
+                if not ident or len(body) != 1:
+                    raise self.fail(decl, "a variable needs an id and a sort")
+                name = decl.get("name") or ident
+                self.variables[ident] = _identifier(name if name.isidentifier() else ident,
+                                                    self.taken)
+                self.variable_sorts[ident] = self.sort(body[0], ident)
+
+    def sort(self, elem: ET.Element, name: str) -> ColorSet:
+        kind = _local(elem.tag)
+        label = _identifier(name, self.taken) if kind != "usersort" else name
+        if kind in ("cyclicenumeration", "finiteenumeration"):
+            members = []
+            for c in _kids(elem, "feconstant"):
+                ident = c.get("id") or ""
+                if not ident:
+                    raise self.fail(c, "a constant has no id")
+                self.constants[ident] = _identifier(ident, self.taken)
+                members.append(self.constants[ident])
+            if not members:
+                raise self.fail(elem, "an enumeration without constants")
+            return EnumColors(label, tuple(members))
+        if kind == "finiteintrange":
+            try:
+                low, high = int(elem.get("start", "")), int(elem.get("end", ""))
+            except ValueError:
+                raise self.fail(elem, "start and end must be whole numbers") from None
+            if high < low or high - low >= _MAX_MEMBERS:
+                raise self.fail(elem, f"the range {low}..{high} is empty or has more than "
+                                      f"{_MAX_MEMBERS:,} values")
+            return IntColors(label, low, high)
+        if kind == "productsort":
+            parts = tuple(self.sort(c, c.get("declaration") or "part") for c in _kids(elem))
+            if not parts:
+                raise self.fail(elem, "an empty product")
+            size = 1
+            for part in parts:
+                values = part.values()
+                size *= len(values) if values is not None else _MAX_MEMBERS
+            if size > _MAX_MEMBERS:
+                raise self.fail(elem, f"the product has {size:,} values, more than "
+                                      f"{_MAX_MEMBERS:,}")
+            return ProductColors(label, parts)
+        if kind == "dot":
+            return UNIT
+        if kind == "usersort":
+            ref = elem.get("declaration") or ""
+            if ref not in self.sorts:
+                raise self.fail(elem, f"undeclared sort {ref!r}")
+            return self.sorts[ref]
+        raise self.fail(elem, "this sort is not supported (petrikit reads enumerations, "
+                              "finite integer ranges, products and dot)")
+
+    # ------------------------------------------------------------ terms
+
+    def term(self, elem: ET.Element) -> Node:
+        kind = _local(elem.tag)
+        build = _TERMS.get(kind)
+        if build is None:
+            raise self.fail(elem, "this term is not supported")
+        return build(self, elem)
+
+    def subterms(self, elem: ET.Element) -> list[Node]:
+        out = []
+        for sub in _kids(elem, "subterm"):
+            inner = _kids(sub)
+            if len(inner) != 1:
+                raise self.fail(sub, "a subterm holds one term")
+            out.append(self.term(inner[0]))
+        return out
+
+    def numberof(self, elem: ET.Element) -> Node:
+        parts = self.subterms(elem)
+        if len(parts) != 2:
+            raise self.fail(elem, "numberof needs a count and a term")
+        return Copies(parts[0], parts[1])
+
+    def numberconstant(self, elem: ET.Element) -> Node:
+        text = elem.get("value", "")
+        if not text.isascii() or not text.isdigit() or len(text) > 18:
+            raise self.fail(elem, f"value {text!r} is not a whole number petrikit reads")
+        return Const(int(text))
+
+    def variable(self, elem: ET.Element) -> Node:
+        ref = elem.get("refvariable") or ""
+        if ref not in self.variables:
+            raise self.fail(elem, f"undeclared variable {ref!r}")
+        return Name(self.variables[ref])
+
+    def useroperator(self, elem: ET.Element) -> Node:
+        ref = elem.get("declaration") or ""
+        if ref not in self.constants:
+            raise self.fail(elem, f"undeclared constant {ref!r}")
+        return Const(self.constants[ref])
+
+    def all_(self, elem: ET.Element) -> Node:
+        sorts = _kids(elem)
+        if len(sorts) != 1:
+            raise self.fail(elem, "all needs a sort")
+        values = self.sort(sorts[0], "all").values()
+        if values is None or len(values) > _MAX_MEMBERS:
+            raise self.fail(elem, "all of a sort without a finite, small set of values")
+        return MSum(tuple(Copies(Const(1), Const(v)) for v in values))
+
+    def add(self, elem: ET.Element) -> Node:
+        parts = self.subterms(elem)
+        if not parts:
+            raise self.fail(elem, "add of nothing")
+        return parts[0] if len(parts) == 1 else MSum(tuple(parts))
+
+    def tuple_(self, elem: ET.Element) -> Node:
+        return TupleExpr(tuple(self.subterms(elem)))
+
+    def step(self, elem: ET.Element) -> Node:
+        parts = self.subterms(elem)
+        if len(parts) != 1:
+            raise self.fail(elem, "takes one term")
+        return Call("succ" if _local(elem.tag) == "successor" else "pred", (parts[0],))
+
+    def dotconstant(self, elem: ET.Element) -> Node:
+        del elem
+        return Const(())
+
+    def finiteintrangeconstant(self, elem: ET.Element) -> Node:
+        try:
+            return Const(int(elem.get("value", "")))
+        except ValueError:
+            raise self.fail(elem, "the value is not a whole number") from None
+
+    def booleanconstant(self, elem: ET.Element) -> Node:
+        return Const(elem.get("value", "").strip().lower() == "true")
+
+    def compare(self, elem: ET.Element) -> Node:
+        parts = self.subterms(elem)
+        if len(parts) != 2:
+            raise self.fail(elem, "a comparison needs two terms")
+        op = _COMPARE[_local(elem.tag)]
+        if op not in ("==", "!="):
+            for part in parts:
+                if (isinstance(part, Name) and isinstance(self._sort_of(part.id), EnumColors)) \
+                        or (isinstance(part, Const) and isinstance(part.value, str)):
+                    raise self.fail(elem, "order on an enumeration is not supported")
+        return Compare(op, parts[0], parts[1])
+
+    def logic(self, elem: ET.Element) -> Node:
+        parts = self.subterms(elem)
+        kind = _local(elem.tag)
+        if kind == "not":
+            if len(parts) != 1:
+                raise self.fail(elem, "not takes one term")
+            return UnaryOp("not", parts[0])
+        if len(parts) < 2:
+            return parts[0] if parts else Const(kind == "and")
+        out = parts[0]
+        for p in parts[1:]:
+            out = BinOp(kind, out, p)
+        return out
+
+    def _sort_of(self, variable_name: str) -> ColorSet | None:
+        for ident, name in self.variables.items():
+            if name == variable_name:
+                return self.variable_sorts[ident]
+        return None
+
+    # ------------------------------------------------------------ the net
+
+    def read(self) -> Net:
+        self.declarations()
+        name = self._text(_kid(self.net_elem, "name")) or self.net_elem.get("id") or "net"
+        b = NetBuilder(_identifier(name, set()))
+        for cs in {id(c): c for c in self.sorts.values()}.values():
+            if cs is not UNIT:
+                try:
+                    b.colorset(cs.name, cs)
+                except NetStructureError as err:
+                    raise InterchangeError(f"{self.source}: {err}") from None
+        places: dict[str, ColorSet] = {}
+        for elem in self.net_elem.iter():
+            if _local(elem.tag) == "place":
+                self.place(b, elem, places)
+        transitions: set[str] = set()
+        for elem in self.net_elem.iter():
+            if _local(elem.tag) == "transition":
+                ident = elem.get("id") or ""
+                if not ident:
+                    raise self.fail(elem, "a transition has no id")
+                condition = _structure(_kid(elem, "condition"))
+                guard = self.term(condition) if condition is not None else None
+                try:
+                    b.transition(ident, guard=guard)
+                except NetStructureError as err:
+                    raise InterchangeError(f"{self.source}: {err}") from None
+                transitions.add(ident)
+        self.arcs(b, places, transitions)
+        try:
+            return b.build()
+        except (NetStructureError, ExpressionError) as err:
+            raise InterchangeError(f"{self.source}: {err}") from None
+
+    @staticmethod
+    def _text(elem: ET.Element | None) -> str | None:
+        if elem is None:
+            return None
+        text = _kid(elem, "text")
+        return (text.text or "").strip() if text is not None else None
+
+    def place(self, b: NetBuilder, elem: ET.Element, places: dict[str, ColorSet]) -> None:
+        ident = elem.get("id") or ""
+        if not ident:
+            raise self.fail(elem, "a place has no id")
+        sort_elem = _structure(_kid(elem, "type"))
+        color = self.sort(sort_elem, ident) if sort_elem is not None else UNIT
+        places[ident] = color
+        initial = _structure(_kid(elem, "hlinitialMarking"))
+        tokens: Any = None
+        if initial is not None:
+            value = self.constant_value(initial)
+            if color is UNIT:
+                tokens = value.size if isinstance(value, Multiset) else 1
+            else:
+                tokens = value.as_dict() if isinstance(value, Multiset) else [value]
+        try:
+            b.place(ident, color=color if color is not UNIT else "unit", tokens=tokens)
+        except NetStructureError as err:
+            raise InterchangeError(f"{self.source}: {err}") from None
+
+    def constant_value(self, elem: ET.Element) -> Any:
+        node = self.term(elem)
+        constants: dict[str, Any] = {m: m for m in self.constants.values()}
+        order: dict[str, tuple[str, str]] = {}
+        for cs in self.sorts.values():
+            if isinstance(cs, EnumColors):
+                ms = cs.members
+                for k, m in enumerate(ms):
+                    order[m] = (ms[(k + 1) % len(ms)], ms[k - 1])
+        constants["#enum-order"] = order
+        try:
+            return compile_expression(node, constants)({})
+        except ExpressionError as err:
+            raise self.fail(elem, f"cannot compute the marking: {err}") from None
+
+    def arcs(self, b: NetBuilder, places: dict[str, ColorSet], transitions: set[str]) -> None:
+        found: dict[tuple[str, str], list[Node]] = {}
+        weights: dict[tuple[str, str], int] = {}
+        for elem in self.net_elem.iter():
+            if _local(elem.tag) != "arc":
+                continue
+            src, dst = elem.get("source") or "", elem.get("target") or ""
+            if (src in places) == (dst in places) or not ({src, dst} & transitions):
+                raise self.fail(elem, f"arc {elem.get('id')!r} must join a place and a "
+                                      "transition")
+            place = src if src in places else dst
+            key = (src, dst)
+            term_elem = _structure(_kid(elem, "hlinscription"))
+            if places[place] is UNIT:
+                weights[key] = weights.get(key, 0) + (
+                    self.dot_weight(term_elem) if term_elem is not None else 1)
+            else:
+                if term_elem is None:
+                    raise self.fail(elem, f"arc {elem.get('id')!r} to a colored place has no "
+                                          "inscription")
+                found.setdefault(key, []).append(self.term(term_elem))
+        try:
+            for (src, dst), w in weights.items():
+                b.arc(src, dst, weight=w)
+            for (src, dst), terms in found.items():
+                b.arc(src, dst, inscription=terms[0] if len(terms) == 1 else MSum(tuple(terms)))
+        except NetStructureError as err:
+            raise InterchangeError(f"{self.source}: {err}") from None
+
+    def dot_weight(self, elem: ET.Element) -> int:
+        value = self.constant_value(elem)
+        if isinstance(value, Multiset):
+            return value.size
+        return 1
+
+
+_TERMS: dict[str, Callable[[_Reader, ET.Element], Node]] = {
+    "numberof": _Reader.numberof, "numberconstant": _Reader.numberconstant,
+    "variable": _Reader.variable, "useroperator": _Reader.useroperator,
+    "all": _Reader.all_, "add": _Reader.add, "tuple": _Reader.tuple_,
+    "successor": _Reader.step, "predecessor": _Reader.step,
+    "dotconstant": _Reader.dotconstant, "finiteintrangeconstant": _Reader.finiteintrangeconstant,
+    "booleanconstant": _Reader.booleanconstant,
+    "equality": _Reader.compare, "inequality": _Reader.compare,
+    "lessthan": _Reader.compare, "lessthanorequal": _Reader.compare,
+    "greaterthan": _Reader.compare, "greaterthanorequal": _Reader.compare,
+    "and": _Reader.logic, "or": _Reader.logic, "not": _Reader.logic,
+}
+
+_COMPARE = {"equality": "==", "inequality": "!=", "lessthan": "<", "lessthanorequal": "<=",
+            "greaterthan": ">", "greaterthanorequal": ">="}
+
+
+def from_symmetric(net_elem: ET.Element, source: str) -> Net:
+    """The petrikit colored net of a symmetric net's ``<net>`` element."""
+    return _Reader(net_elem, source).read()
