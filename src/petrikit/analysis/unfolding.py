@@ -34,7 +34,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
-from petrikit.core.petri.colors import ColorSet, Multiset, ProductColors
+from petrikit.core.petri.colors import UNIT, ColorSet, Multiset, ProductColors
 from petrikit.core.petri.expr import (
     BinOp,
     Const,
@@ -45,10 +45,10 @@ from petrikit.core.petri.expr import (
     compile_expression,
     format_value,
 )
-from petrikit.core.petri.marking import Marking
-from petrikit.core.petri.net import Net, NetBuilder, Trigger
+from petrikit.core.petri.marking import MAX_TOKENS, Marking
+from petrikit.core.petri.net import Arc, Net, Place, Transition, Trigger
 from petrikit.core.petri.semantics import Binding
-from petrikit.errors import EvaluationError, NetStructureError, PetriError
+from petrikit.errors import EvaluationError, ExpressionError, NetStructureError, PetriError
 
 __all__ = ["DEFAULT_MAX_TRANSITIONS", "UnfoldError", "Unfolding", "unfold"]
 
@@ -114,11 +114,18 @@ def unfold(net: Net, *, max_transitions: int = DEFAULT_MAX_TRANSITIONS) -> Unfol
     places = _unfold_places(net)
     index = {key: i for i, key in enumerate(places)}
     names = [_place_name(net, p, v) for p, v in places]
-    b = NetBuilder(f"{net.name}_unfolded")
+    new_places = []
     for (p, value), name in zip(places, names, strict=True):
         initial = net.initial_marking[net.places[p].name]
-        b.place(name, tokens=initial.count(value) if isinstance(initial, Multiset) else initial)
+        count = initial.count(value) if isinstance(initial, Multiset) else initial
+        new_places.append(Place(name, UNIT, count))
+    # built straight from its parts (the net is correct by construction: names are
+    # made unique and weights are whole numbers), which is several times faster than
+    # checking every call through a NetBuilder
+    transitions: list[Transition] = []
+    arcs: list[Arc] = []
     made: list[tuple[int, Binding]] = []
+    taken = set(names)
     for ct in net.compiled:
         t = net.transitions[ct.index]
         for binding, inputs, outputs, delay in _bindings(net, ct.index):
@@ -126,17 +133,23 @@ def unfold(net: Net, *, max_transitions: int = DEFAULT_MAX_TRANSITIONS) -> Unfol
                 raise UnfoldError(f"the unfolding of {net.name!r} has more than "
                                   f"{max_transitions:,} transitions (max_transitions=)")
             name = _transition_name(t.name, binding)
+            if name in taken:
+                raise UnfoldError(f"the unfolding of {net.name!r} would name two elements "
+                                  f"{name!r}")
+            taken.add(name)
             trigger = t.trigger if delay is None else Trigger("after", Const(delay))
-            b.transition(name, trigger=trigger, priority=t.priority,
-                         annotations=dict(t.annotations))
-            for key, w in inputs.items():
-                b.arc(names[index[key]], name, weight=w)
-            for key, w in outputs.items():
-                b.arc(name, names[index[key]], weight=w)
+            transitions.append(Transition(name, None, trigger, t.priority, t.annotations))
+            for kind, side in (("input", inputs), ("output", outputs)):
+                for key, w in side.items():
+                    if w > MAX_TOKENS:
+                        raise UnfoldError(f"transition {name!r}: weight {w} is more than "
+                                          "2**63 - 1")
+                    arcs.append(Arc(names[index[key]], name, kind, w))  # type: ignore[arg-type]
             made.append((ct.index, binding))
     try:
-        unfolded = b.build()
-    except NetStructureError as err:  # pragma: no cover - the names are made unique
+        unfolded = Net._make(f"{net.name}_unfolded", tuple(new_places), tuple(transitions),
+                             tuple(arcs), {}, {})
+    except (NetStructureError, ExpressionError) as err:  # pragma: no cover - by construction
         raise UnfoldError(f"cannot build the unfolding of {net.name!r}: {err}") from None
     return Unfolding(net, unfolded, tuple(places), tuple(made))
 

@@ -108,6 +108,10 @@ def _input_terms(node: Node, constants: Mapping[str, Any]) -> list[tuple[Node, N
     return [(Const(1), node)]
 
 
+def _shown(constants: Mapping[str, Any]) -> list[str]:
+    return [c for c in constants if not c.startswith("#")]     # not the internal tables
+
+
 def compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransition:
     t = net.transitions[index]
     constants = net._constants
@@ -123,10 +127,10 @@ def compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransit
         if a.kind != "input":
             continue
         p = pidx[a.place]
-        where = f"transition {t.name!r}, {a}"
         if a.inscription is None:
             in_plain.append((p, a.weight))
             continue
+        where = f"transition {t.name!r}, {a}"
         terms = []
         for count_node, pattern in _input_terms(a.inscription, constants):
             binds = _pattern_binds(pattern, constants)
@@ -146,10 +150,10 @@ def compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransit
         if a.kind != "output":
             continue
         p = pidx[a.place]
-        where = f"transition {t.name!r}, {a}"
         if a.inscription is None:
             out_plain.append((p, a.weight))
             continue
+        where = f"transition {t.name!r}, {a}"
         deferred.append((where, a.inscription))
         out_colored.append((p, a.weight, compile_expression(a.inscription, constants), where))
     guard = delay = None
@@ -166,7 +170,7 @@ def compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransit
     if t.trigger.delay is not None:
         deferred.append((f"transition {t.name!r} delay", t.trigger.delay))
         delay = compile_expression(t.trigger.delay, constants)
-    known = set(bound) | set(constants)
+    known = set(bound) | set(constants) if deferred else set()
     for where, node in deferred:
         missing = sorted(node.free_names() - known)
         if missing:
@@ -174,7 +178,8 @@ def compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransit
             raise NetStructureError(
                 f"{where}: variable {names} is bound by no input arc"
                 + (" or event field" if t.trigger.kind == "on" else "")
-                + (f"; known constants: {', '.join(sorted(constants))}" if constants else ""),
+                + (f"; known constants: {', '.join(sorted(_shown(constants)))}"
+                   if _shown(constants) else ""),
                 element=t.name)
     plain = not in_colored and not out_colored and not bound and (
         t.guard is None or guard_constant is not None)
