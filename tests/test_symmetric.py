@@ -1,0 +1,85 @@
+"""Symmetric-net PNML (the MCC's -COL- models) read as petrikit colored nets."""
+
+from __future__ import annotations
+
+import pathlib
+
+import pytest
+
+from petrikit.analysis import reachability_graph, unfold
+from petrikit.errors import InterchangeError
+from petrikit.io.pnml import load_pnml, loads_pnml
+
+DATA = pathlib.Path(__file__).parent / "data" / "mcc"
+HEAD = ('<pnml xmlns="http://www.pnml.org/version-2009/grammar/pnml"><net id="n" '
+        'type="http://www.pnml.org/version-2009/grammar/symmetricnet"><page id="g">')
+SORT = ('<declaration><structure><declarations><namedsort id="c" name="C">'
+        '<cyclicenumeration><feconstant id="c1" name="1"/><feconstant id="c2" name="2"/>'
+        '</cyclicenumeration></namedsort><variabledecl id="vx" name="x"><usersort '
+        'declaration="c"/></variabledecl>{extra}</declarations></structure></declaration>')
+
+
+def _net(page: str, extra: str = "") -> str:
+    return HEAD + page + "</page>" + SORT.format(extra=extra) + "</net></pnml>"
+
+
+PLACE = ('<place id="p"><type><structure><usersort declaration="c"/></structure></type>'
+         '<hlinitialMarking><structure><all><usersort declaration="c"/></all></structure>'
+         '</hlinitialMarking></place>')
+ARC = ('<arc id="a{k}" source="{s}" target="{t}"><hlinscription><structure><numberof>'
+       '<subterm><numberconstant value="1"><positive/></numberconstant></subterm>'
+       '<subterm>{term}</subterm></numberof></structure></hlinscription></arc>')
+X = '<variable refvariable="vx"/>'
+
+
+def test_a_small_symmetric_net_with_successor_reads_and_unfolds():
+    text = _net(PLACE + '<transition id="t"/>' + ARC.format(k=1, s="p", t="t", term=X)
+                + ARC.format(k=2, s="t", t="p", term=f"<successor><subterm>{X}</subterm>"
+                                                     "</successor>"))
+    net = loads_pnml(text, ids=True)
+    assert net.initial_marking["p"].as_dict() == {"c1": 1, "c2": 1}
+    u = unfold(net)
+    assert u.net.transition_names == ("t[x=c1]", "t[x=c2]")
+    assert reachability_graph(u.net).n_states == 3
+
+
+@pytest.mark.parametrize(("page", "extra", "message"), [
+    ('<place id="p"><type><structure><usersort declaration="nope"/></structure></type>'
+     "</place>", "", "undeclared sort 'nope'"),
+    (PLACE + '<transition id="t"/>' + ARC.format(k=1, s="p", t="t",
+                                                 term='<variable refvariable="vz"/>'),
+     "", "undeclared variable 'vz'"),
+    (PLACE + '<transition id="t"/>' + ARC.format(k=1, s="p", t="t", term=(
+        f"<subtract><subterm>{X}</subterm><subterm>{X}</subterm></subtract>")),
+     "", "<subtract>: this term is not supported"),
+    ("", '<namedsort id="e" name="E"><productsort/></namedsort>', "an empty product"),
+    ("", '<namedsort id="r" name="R"><finiteintrange start="1" end="1000"/></namedsort>'
+         '<namedsort id="big" name="Big"><productsort><usersort declaration="r"/>'
+         '<usersort declaration="r"/></productsort></namedsort>', "more than 100,000"),
+    ("", '<namedsort id="r" name="R"><finiteintrange start="1" end="99999999999"/>'
+         "</namedsort>", "more than 100,000 values"),
+    ("", '<namedsort id="s" name="S"><partition/></namedsort>', "not supported"),
+])
+def test_bad_symmetric_nets_are_named(page, extra, message):
+    with pytest.raises(InterchangeError, match=message):
+        loads_pnml(_net(page, extra), ids=True)
+
+
+def test_order_on_an_enumeration_is_refused_not_misread():
+    guard = (f'<transition id="t"><condition><structure><lessthan><subterm>{X}</subterm>'
+             '<subterm><useroperator declaration="c2"/></subterm></lessthan></structure>'
+             "</condition></transition>")
+    with pytest.raises(InterchangeError, match="order on an enumeration is not supported"):
+        loads_pnml(_net(PLACE + guard + ARC.format(k=1, s="p", t="t", term=X)), ids=True)
+
+
+@pytest.mark.parametrize("family", ["Philosophers-COL-000005", "SharedMemory-COL-000005",
+                                    "TokenRing-COL-005"])
+def test_the_mcc_colored_models_unfold_to_the_published_state_spaces(family):
+    expected = dict(line.split()[1:3] for line in
+                    (DATA / family / "expected.txt").read_text().splitlines()
+                    if line.startswith("STATE_SPACE"))
+    u = unfold(load_pnml(DATA / family / "model.pnml", ids=True))
+    g = reachability_graph(u.net)
+    assert (g.n_states, g.n_edges) == (int(expected["STATES"]), int(expected["TRANSITIONS"]))
+    assert g.max_tokens_per_marking == int(expected["MAX_TOKEN_PER_MARKING"])
