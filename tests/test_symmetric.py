@@ -44,8 +44,8 @@ def test_a_small_symmetric_net_with_successor_reads_and_unfolds():
 
 
 @pytest.mark.parametrize(("page", "extra", "message"), [
-    ('<place id="p"><type><structure><usersort declaration="nope"/></structure></type>'
-     "</place>", "", "undeclared sort 'nope'"),
+    (('<place id="p"><type><structure><usersort declaration="nope"/></structure></type>'
+     "</place>"), "", "undeclared sort 'nope'"),
     (PLACE + '<transition id="t"/>' + ARC.format(k=1, s="p", t="t",
                                                  term='<variable refvariable="vz"/>'),
      "", "undeclared variable 'vz'"),
@@ -53,11 +53,11 @@ def test_a_small_symmetric_net_with_successor_reads_and_unfolds():
         f"<subtract><subterm>{X}</subterm><subterm>{X}</subterm></subtract>")),
      "", "<subtract>: this term is not supported"),
     ("", '<namedsort id="e" name="E"><productsort/></namedsort>', "an empty product"),
-    ("", '<namedsort id="r" name="R"><finiteintrange start="1" end="1000"/></namedsort>'
+    ("", ('<namedsort id="r" name="R"><finiteintrange start="1" end="1000"/></namedsort>'
          '<namedsort id="big" name="Big"><productsort><usersort declaration="r"/>'
-         '<usersort declaration="r"/></productsort></namedsort>', "more than 100,000"),
-    ("", '<namedsort id="r" name="R"><finiteintrange start="1" end="99999999999"/>'
-         "</namedsort>", "more than 100,000 values"),
+         '<usersort declaration="r"/></productsort></namedsort>'), "more than 100,000"),
+    ("", ('<namedsort id="r" name="R"><finiteintrange start="1" end="99999999999"/>'
+         "</namedsort>"), "more than 100,000 values"),
     ("", '<namedsort id="s" name="S"><partition/></namedsort>', "not supported"),
 ])
 def test_bad_symmetric_nets_are_named(page, extra, message):

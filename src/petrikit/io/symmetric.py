@@ -210,7 +210,7 @@ class _Reader:
         ref = elem.get("declaration") or ""
         if ref not in self.constants:
             raise self.fail(elem, f"undeclared constant {ref!r}")
-        return Const(self.constants[ref])
+        return Name(self.constants[ref])       # an enumeration member, printed bare
 
     def all_(self, elem: ET.Element) -> Node:
         sorts = _kids(elem)
@@ -219,7 +219,15 @@ class _Reader:
         values = self.sort(sorts[0], "all").values()
         if values is None or len(values) > _MAX_MEMBERS:
             raise self.fail(elem, "all of a sort without a finite, small set of values")
-        return MSum(tuple(Copies(Const(1), Const(v)) for v in values))
+        return MSum(tuple(Copies(Const(1), self.literal(v)) for v in values))
+
+    def literal(self, value: Any) -> Node:
+        """A value as a term: enumeration members by name, tuples item by item."""
+        if isinstance(value, tuple):
+            return TupleExpr(tuple(self.literal(v) for v in value))
+        if isinstance(value, str):
+            return Name(value)
+        return Const(value)
 
     def add(self, elem: ET.Element) -> Node:
         parts = self.subterms(elem)
