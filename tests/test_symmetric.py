@@ -83,3 +83,14 @@ def test_the_mcc_colored_models_unfold_to_the_published_state_spaces(family):
     g = reachability_graph(u.net)
     assert (g.n_states, g.n_edges) == (int(expected["STATES"]), int(expected["TRANSITIONS"]))
     assert g.max_tokens_per_marking == int(expected["MAX_TOKEN_PER_MARKING"])
+
+
+@pytest.mark.parametrize("family", ["Philosophers-COL-000005", "SharedMemory-COL-000005",
+                                    "TokenRing-COL-005"])
+def test_a_colored_model_prints_as_dsl_that_reads_back_as_the_same_net(family):
+    from petrikit.dsl import parse_net, print_net
+
+    net = load_pnml(DATA / family / "model.pnml")
+    text = print_net(net)
+    assert '"' not in text.split("transition", 1)[1]       # members are written bare
+    assert parse_net(text) == net
