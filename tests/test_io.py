@@ -2,6 +2,7 @@ from __future__ import annotations
 
 import os
 import pathlib
+import re
 import stat
 import time
 
@@ -214,3 +215,43 @@ def test_pages_nested_thousands_deep_are_read_without_recursion():
             "</initialMarking></place>" + "</page>" * 5000 + "</net></pnml>")
     net = loads_pnml(text)
     assert net.initial_marking.counts.tolist() == [2]
+
+
+PM4PY = ('<?xml version="1.0"?><pnml><net id="net1" type="http://www.pnml.org/version-2009/'
+         'grammar/pnmlcoremodel"><page id="n0"><place id="p1"><name><text>source</text>'
+         '</name><initialMarking><text>1</text></initialMarking></place><place id="p2">'
+         '<name><text>sink</text></name></place><transition id="t1"><name><text>a</text>'
+         '</name></transition><arc id="a1" source="p1" target="t1"/><arc id="a2" '
+         'source="t1" target="p2"{extra}/></page></net></pnml>')
+
+
+def test_pm4py_files_are_read_and_their_inhibitor_arcs_refused_by_name():
+    net = loads_pnml(PM4PY.format(extra=""))
+    assert net.place_names == ("source", "sink")
+    assert net.initial_marking.counts.tolist() == [1, 0]
+    inhibitor = PM4PY.format(extra="").replace(
+        'source="t1" target="p2"/>', 'source="p2" target="t1"><arctype><text>inhibitor'
+        "</text></arctype></arc>")
+    with pytest.raises(InterchangeError, match="arc 'a2' is of type 'inhibitor'"):
+        loads_pnml(inhibitor)
+
+
+def test_a_marking_given_only_as_structure_is_refused_not_read_as_zero():
+    text = PM4PY.format(extra="").replace(
+        "<initialMarking><text>1</text></initialMarking>",
+        "<initialMarking><structure><numberof/></structure></initialMarking>")
+    with pytest.raises(InterchangeError, match="given as <structure> without <text>"):
+        loads_pnml(text)
+
+
+def test_an_edited_pt_part_disagreeing_with_the_toolspecific_part_is_refused():
+    from petrikit.io.pnml import dumps_pnml
+
+    net = load_net(EXAMPLES / "fig3_3.pn")
+    text = dumps_pnml(net)
+    edited = re.sub(r"(<initialMarking>\s*<text>)1(</text>)", r"\g<1>2\2", text, count=1)
+    assert edited != text
+    with pytest.raises(InterchangeError, match="holds 2 token\\(s\\) in the P/T part and 1"):
+        loads_pnml(edited)
+    assert loads_pnml(edited, prefer="toolspecific") == net
+    assert loads_pnml(text) == net

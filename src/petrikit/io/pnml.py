@@ -71,7 +71,22 @@ def _whole(text: str | None, what: str, default: int) -> int:
     return int(text)
 
 
-def loads_pnml(data: str | bytes, *, source: str = "<pnml>", ids: bool = False) -> Net:
+def _marking(elem: ET.Element | None, what: str) -> int:
+    """A P/T place's initial marking: ``<text>`` as the standard writes it; a marking
+    given only as structure (as some tools write) is refused, not read as zero."""
+    if elem is None:
+        return 0
+    text = _text_of(elem)
+    if text is None:
+        if any(_local(c.tag) not in ("graphics", "toolspecific") for c in elem):
+            raise InterchangeError(f"{what}: given as <{_local(next(iter(elem)).tag)}> "
+                                   "without <text>; petrikit reads the number in <text>")
+        return 0
+    return _whole(text, what, 0)
+
+
+def loads_pnml(data: str | bytes, *, source: str = "<pnml>", ids: bool = False,
+               prefer: str | None = None) -> Net:
     """Read a PNML document (text or bytes).
 
     Places and transitions are named by their PNML ``<name>`` where every one has
@@ -82,7 +97,10 @@ def loads_pnml(data: str | bytes, *, source: str = "<pnml>", ids: bool = False) 
     ------
     InterchangeError
         Malformed or hostile XML, no net, a colored net without petrikit's
-        tool-specific part, arcs that are not place/transition, bad numbers.
+        tool-specific part, arcs that are not place/transition, bad numbers, and a
+        file whose P/T part another tool edited so that it no longer matches
+        petrikit's ``<toolspecific>`` part (``prefer="toolspecific"`` reads the
+        latter anyway).
     """
     try:
         root = SafeET.fromstring(data, forbid_dtd=True)
@@ -107,16 +125,40 @@ def loads_pnml(data: str | bytes, *, source: str = "<pnml>", ids: bool = False) 
     net_elem = nets[0]
     for tool in _children(net_elem, "toolspecific"):
         if tool.get("tool") == TOOL:
-            return _from_toolspecific(tool, source)
+            net = _from_toolspecific(tool, source)
+            if prefer != "toolspecific":
+                _same_skeleton(net, net_elem, source)
+            return net
     net_type = net_elem.get("type", PTNET)
     from petrikit.io.symmetric import SYMMETRIC_TYPES, from_symmetric
 
     if net_type.rstrip("/").endswith(SYMMETRIC_TYPES):
         return from_symmetric(net_elem, source)
-    if not net_type.rstrip("/").endswith(("ptnet", "PTNet")):
+    if not net_type.rstrip("/").endswith(("ptnet", "PTNet", "pnmlcoremodel")):
         raise InterchangeError(f"{source}: net type {net_type!r} is not a place/transition net; "
                                "petrikit reads P/T nets, symmetric nets and its own PNML")
     return _from_pt(net_elem, source, ids)
+
+
+def _same_skeleton(net: Net, net_elem: ET.Element, source: str) -> None:
+    """Refuse a file whose P/T part says something else than petrikit's own part: another
+    tool edited it (a token added, a place removed), and silently reading the stale copy
+    would analyse a net nobody has any more.  petrikit writes the places in order, so
+    the i-th place of the P/T part is the i-th of the net."""
+    places = _collect(net_elem, source).places
+    fix = ('(remove the <toolspecific tool="petrikit"> element to read the edited net, '
+           "or read it with prefer='toolspecific')")
+    if len(places) != len(net.places):
+        raise InterchangeError(f"{source}: the P/T part has {len(places)} places and "
+                               f"petrikit's <toolspecific> part {len(net.places)}: the file "
+                               f"was edited by another tool {fix}")
+    counts = net.initial_marking.counts.tolist()
+    for (ident, label, tokens), place, have in zip(places, net.places, counts, strict=True):
+        if label not in (None, place.name) or tokens != have:
+            raise InterchangeError(
+                f"{source}: place {ident!r} ({label or place.name}) holds {tokens} token(s) "
+                f"in the P/T part and {have} in petrikit's <toolspecific> part "
+                f"({place.name}): the file was edited by another tool {fix}")
 
 
 def _from_toolspecific(tool: ET.Element, source: str) -> Net:
@@ -177,8 +219,8 @@ def _collect(net_elem: ET.Element, source: str) -> _Parts:
         if kind == "page":
             stack.append(iter(elem))
         elif kind == "place":
-            tokens = _whole(_text_of(_child(elem, "initialMarking")),
-                            f"{source}: initial marking of place {ident!r}", 0)
+            tokens = _marking(_child(elem, "initialMarking"),
+                              f"{source}: initial marking of place {ident!r}")
             parts.places.append((ident, _text_of(_child(elem, "name")), tokens))
         elif kind == "transition":
             parts.transitions.append((ident, _text_of(_child(elem, "name"))))
@@ -197,9 +239,12 @@ def _arc(elem: ET.Element, ident: str, source: str) -> tuple[str, str, str, int]
     if not src or not dst:
         raise InterchangeError(f"{source}: arc {ident!r} lacks a source or target")
     arc_type = _child(elem, "type")
-    if arc_type is not None and arc_type.get("value", "normal") != "normal":
-        raise InterchangeError(f"{source}: arc {ident!r} is of type "
-                               f"{arc_type.get('value')!r}; petrikit reads normal arcs only")
+    kind = arc_type.get("value", "normal") if arc_type is not None else \
+        (_text_of(_child(elem, "arctype")) or "normal")     # PM4Py writes <arctype>
+    if kind.strip().lower() not in ("normal", ""):
+        raise InterchangeError(f"{source}: arc {ident!r} is of type {kind.strip()!r}; "
+                               "petrikit reads normal arcs only (inhibitor and reset arcs "
+                               "are not supported yet)")
     weight = _whole(_text_of(_child(elem, "inscription")),
                     f"{source}: weight of arc {ident!r}", 1)
     return ident, src, dst, weight
@@ -245,8 +290,9 @@ def _build(parts: _Parts, name_of: dict[str, str], net_name: str, source: str) -
     return b.build()
 
 
-def load_pnml(path: str | pathlib.Path, *, ids: bool = False) -> Net:
-    """Read a PNML file (``ids``: see :func:`loads_pnml`)."""
+def load_pnml(path: str | pathlib.Path, *, ids: bool = False,
+              prefer: str | None = None) -> Net:
+    """Read a PNML file (``ids``, ``prefer``: see :func:`loads_pnml`)."""
     p = pathlib.Path(path)
     try:
         data = p.read_bytes()
@@ -254,7 +300,7 @@ def load_pnml(path: str | pathlib.Path, *, ids: bool = False) -> Net:
         raise MissingFileError(p, "PNML file") from None
     except OSError as err:
         raise InterchangeError(f"cannot read {p}: {err.strerror or err}") from None
-    return loads_pnml(data, source=str(p), ids=ids)
+    return loads_pnml(data, source=str(p), ids=ids, prefer=prefer)
 
 
 _BAD_ID = re.compile(r"[^A-Za-z0-9_.-]")
