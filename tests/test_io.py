@@ -255,3 +255,15 @@ def test_an_edited_pt_part_disagreeing_with_the_toolspecific_part_is_refused():
         loads_pnml(edited)
     assert loads_pnml(edited, prefer="toolspecific") == net
     assert loads_pnml(text) == net
+
+
+def test_a_colored_net_is_written_without_a_misleading_pt_part():
+    from petrikit.io.pnml import dumps_pnml
+
+    net = load_net(EXAMPLES / "fig3_5.pn")
+    text = dumps_pnml(net)
+    assert "<place" not in text and "<arc" not in text     # no weights that lie
+    assert loads_pnml(text) == net                           # the toolspecific part is whole
+    other_tool = text.replace('<page id="page0" />', '<page id="page0"><place id="x"/></page>')
+    with pytest.raises(InterchangeError, match="P/T part beside petrikit's colored net"):
+        loads_pnml(other_tool)

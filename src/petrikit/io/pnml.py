@@ -2,11 +2,14 @@
 
 Import reads names, initial markings and arc weights, across any number of
 (nested) pages with reference places and transitions, as the Model Checking
-Contest publishes its ``model.pnml`` files.  Export writes the P/T skeleton
-that every PNML tool reads, and puts petrikit's whole net (colors,
+Contest publishes its ``model.pnml`` files; symmetric nets go to
+:mod:`petrikit.io.symmetric`.  Export puts petrikit's whole net (colors,
 inscriptions, guards, triggers, priorities, annotations) in
-``<toolspecific tool="petrikit">`` as DSL text, so petrikit -> PNML ->
-petrikit loses nothing.
+``<toolspecific tool="petrikit">`` as DSL text, so petrikit -> PNML -> petrikit
+loses nothing.  A plain net also gets its P/T part, which every PNML tool reads; a
+colored net gets none (a skeleton of arc weights would not say what inscriptions do,
+and would mislead other readers).  A file whose P/T part another tool edited is
+refused rather than read from the stale ``<toolspecific>`` copy.
 
 XML is parsed with defusedxml and any DTD is refused, which stops entity
 expansion ("billion laughs") and external entities before they start.
@@ -148,6 +151,11 @@ def _same_skeleton(net: Net, net_elem: ET.Element, source: str) -> None:
     places = _collect(net_elem, source).places
     fix = ('(remove the <toolspecific tool="petrikit"> element to read the edited net, '
            "or read it with prefer='toolspecific')")
+    if not net.is_plain:        # petrikit writes a colored net without a P/T part
+        if places:
+            raise InterchangeError(f"{source}: the file has a P/T part beside petrikit's "
+                                   f"colored net, which petrikit does not write {fix}")
+        return
     if len(places) != len(net.places):
         raise InterchangeError(f"{source}: the P/T part has {len(places)} places and "
                                f"petrikit's <toolspecific> part {len(net.places)}: the file "
@@ -338,6 +346,17 @@ def dumps_pnml(net: Net) -> str:
     net_elem = ET.SubElement(root, f"{q}net", {"id": net_id, "type": PTNET})
     _label(net_elem, f"{q}name", net.name)
     page = ET.SubElement(net_elem, f"{q}page", {"id": _ids(["page0"], "page", taken)[0]})
+    if net.is_plain:
+        _pt_part(net, page, q, taken)
+    # else no P/T part: weights could not say what inscriptions do, and a wrong
+    # skeleton would mislead every other reader; the net is in <toolspecific> alone
+    tool = ET.SubElement(net_elem, f"{q}toolspecific", {"tool": TOOL, "version": TOOL_VERSION})
+    ET.SubElement(tool, f"{q}dsl").text = print_net(net)
+    ET.indent(root)
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def _pt_part(net: Net, page: ET.Element, q: str, taken: set[str]) -> None:
     place_ids = _ids(list(net.place_names), "p", taken)
     transition_ids = _ids(list(net.transition_names), "t", taken)
     for pid, place, count in zip(place_ids, net.places, net.initial_marking.counts.tolist(),
@@ -358,10 +377,6 @@ def dumps_pnml(net: Net) -> str:
         elem = ET.SubElement(page, f"{q}arc", {"id": aid, "source": src, "target": dst})
         if a.weight != 1:
             _label(elem, f"{q}inscription", str(a.weight))
-    tool = ET.SubElement(net_elem, f"{q}toolspecific", {"tool": TOOL, "version": TOOL_VERSION})
-    ET.SubElement(tool, f"{q}dsl").text = print_net(net)
-    ET.indent(root)
-    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
 
 def save_pnml(net: Net, path: str | pathlib.Path) -> None:
