@@ -262,7 +262,8 @@ def test_a_colored_net_is_written_without_a_misleading_pt_part():
 
     net = load_net(EXAMPLES / "fig3_5.pn")
     text = dumps_pnml(net)
-    assert "<place" not in text and "<arc" not in text     # no weights that lie
+    assert "<place" not in text
+    assert "<arc" not in text
     assert loads_pnml(text) == net                           # the toolspecific part is whole
     other_tool = text.replace('<page id="page0" />', '<page id="page0"><place id="x"/></page>')
     with pytest.raises(InterchangeError, match="P/T part beside petrikit's colored net"):
