@@ -156,3 +156,19 @@ def test_succ_and_pred_step_through_an_enumeration_cyclically():
     wrong = parse_net("place p : int = 1\nplace q : int\ntransition t : p(x) -> q(succ(x))")
     with pytest.raises(EvaluationError, match="succ\\(\\) needs a member of an enumeration"):
         fire(wrong, wrong.initial_marking, "t")
+
+
+def test_reach_explores_a_finite_colored_net_through_its_unfolding(capsys):
+    import json
+
+    from petrikit.cli import main
+
+    assert main(["reach", str(EXAMPLES / "fig3_5.pn"), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    colored = _colored_space(load_net(EXAMPLES / "fig3_5.pn"))
+    assert (data["states"], data["edges"]) == (colored.n_states, colored.n_edges)
+    assert data["engine"].startswith("unfolding (9 places, 9 transitions) + ")
+    assert data["max_tokens_in_place"] == colored.max_tokens_in_place   # colored places
+    assert main(["reach", str(EXAMPLES / "producer_consumer.pn"), "--max-states", "50",
+                 "--json"]) == 3                      # an infinite color set: Python engine
+    assert json.loads(capsys.readouterr().out)["engine"] == "python"

@@ -34,6 +34,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
+from petrikit.analysis.budget import Budget
 from petrikit.core.petri.colors import UNIT, ColorSet, Multiset, ProductColors
 from petrikit.core.petri.expr import (
     BinOp,
@@ -50,7 +51,8 @@ from petrikit.core.petri.net import Arc, Net, Place, Transition, Trigger
 from petrikit.core.petri.semantics import Binding
 from petrikit.errors import EvaluationError, ExpressionError, NetStructureError, PetriError
 
-__all__ = ["DEFAULT_MAX_TRANSITIONS", "UnfoldError", "Unfolding", "unfold"]
+__all__ = ["DEFAULT_MAX_TRANSITIONS", "UnfoldError", "Unfolding", "colored_place_maxima",
+           "finite_unfolding", "unfold"]
 
 DEFAULT_MAX_TRANSITIONS = 2_000_000
 """Unfolded transitions beyond which :func:`unfold` stops (``max_transitions=``)."""
@@ -102,14 +104,16 @@ class Unfolding:
         return self.colored.transitions[t].name, binding
 
 
-def unfold(net: Net, *, max_transitions: int = DEFAULT_MAX_TRANSITIONS) -> Unfolding:
+def unfold(net: Net, *, max_transitions: int = DEFAULT_MAX_TRANSITIONS,
+           budget: Budget | None = None) -> Unfolding:
     """The place/transition net of a colored net with finite color sets (module docs).
 
     Raises
     ------
     UnfoldError
         A colored place with an infinite color set, a transition bound by event
-        fields, a token outside its color set, or more than ``max_transitions``.
+        fields, a token outside its color set, more than ``max_transitions``, or the
+        ``budget`` (polled every 4,096 transitions) spent.
     """
     places = _unfold_places(net)
     index = {key: i for i, key in enumerate(places)}
@@ -132,6 +136,9 @@ def unfold(net: Net, *, max_transitions: int = DEFAULT_MAX_TRANSITIONS) -> Unfol
             if len(made) >= max_transitions:
                 raise UnfoldError(f"the unfolding of {net.name!r} has more than "
                                   f"{max_transitions:,} transitions (max_transitions=)")
+            if budget is not None and not len(made) & 4095 and budget.exhausted():
+                raise UnfoldError(f"the unfolding of {net.name!r} stopped after "
+                                  f"{len(made):,} transitions: {budget.exhausted()}")
             name = _transition_name(t.name, binding)
             if name in taken:
                 raise UnfoldError(f"the unfolding of {net.name!r} would name two elements "
@@ -152,6 +159,31 @@ def unfold(net: Net, *, max_transitions: int = DEFAULT_MAX_TRANSITIONS) -> Unfol
     except (NetStructureError, ExpressionError) as err:  # pragma: no cover - by construction
         raise UnfoldError(f"cannot build the unfolding of {net.name!r}: {err}") from None
     return Unfolding(net, unfolded, tuple(places), tuple(made))
+
+
+def finite_unfolding(net: Net, *, budget: Budget | None = None) -> Unfolding | None:
+    """The unfolding of a colored net when it has one (finite color sets, no event
+    fields, within the budget); None for a plain net or when the colored engine must
+    run (it then meets, at the same firing, any error the unfolding found)."""
+    if net.is_plain:
+        return None
+    try:
+        return unfold(net, budget=budget)
+    except UnfoldError:
+        return None
+
+
+def colored_place_maxima(unfolding: Unfolding, counts: Iterator[Any]) -> list[int]:
+    """Per colored place, the most tokens (summed over its colors) in the given blocks
+    of unfolded counts (rows are markings)."""
+    groups = [unfolding.places_of(p) for p in unfolding.colored.place_names]
+    best = [0] * len(groups)
+    for block in counts:
+        if len(block):
+            for k, g in enumerate(groups):
+                if g:
+                    best[k] = max(best[k], int(block[:, g].sum(axis=1).max()))
+    return best
 
 
 # ---------------------------------------------------------------- places

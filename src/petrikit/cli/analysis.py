@@ -126,16 +126,29 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
 
     if dot_file and no_edges:
         raise click.UsageError("--dot needs the edges; drop --no-edges")
+    from petrikit.analysis.unfolding import colored_place_maxima, finite_unfolding
+
     net = _load(file, defines)
     budget = _make_budget(timeout, max_memory, max_states)
     progress = _Progress(not as_json and sys.stderr.isatty())
     with _Signals(budget):
+        # a colored net with finite color sets is explored as its unfolding, on the kernel
+        unfolding = finite_unfolding(net, budget=budget)
         try:
-            graph = reachability_graph(net, edges=not no_edges, parents=False,
+            graph = reachability_graph(unfolding.net if unfolding else net,
+                                       edges=not no_edges, parents=False,
                                        progress=progress, budget=budget)
         finally:
             progress.close()
     summary = state_space_summary(graph)
+    if unfolding is not None:
+        chunk = 1 << 18
+        per_place = colored_place_maxima(unfolding, (graph.counts(a, a + chunk)
+                                                     for a in range(0, graph.n_states, chunk)))
+        summary["max_tokens_in_place"] = max(per_place, default=0)
+        summary["engine"] = f"unfolding ({len(unfolding.net.places):,} places, " \
+                            f"{len(unfolding.net.transitions):,} transitions) + " \
+                            f"{summary['engine']}"
     if dot_file:
         from petrikit.io.dot import graph_to_dot
 
@@ -148,8 +161,9 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
         most = "at most" if graph.complete else "the explored states hold up to"
         click.echo(f"{net.name}: {graph.n_states:,} states, {graph.n_edges:,} edges, {flag}, "
                    f"{graph.seconds:.3f} s ({rate:,.0f} states/s); {most} "
-                   f"{graph.max_tokens_in_place} tokens in a place, "
-                   f"{graph.max_tokens_per_marking} in a marking")
+                   f"{summary['max_tokens_in_place']} tokens in a place, "
+                   f"{graph.max_tokens_per_marking} in a marking; engine: "
+                   f"{summary['engine']}")
     if not graph.complete:
         raise Incomplete(f"the state space is incomplete ({graph.reason})")
 
