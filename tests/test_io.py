@@ -257,6 +257,21 @@ def test_an_edited_pt_part_disagreeing_with_the_toolspecific_part_is_refused():
     assert loads_pnml(text) == net
 
 
+def test_prefer_toolspecific_on_the_command_line(tmp_path, capsys):
+    import re
+
+    from petrikit.cli import main
+    from petrikit.io.pnml import dumps_pnml
+
+    path = tmp_path / "edited.pnml"
+    path.write_text(re.sub(r"(<initialMarking>\s*<text>)1(</text>)", r"\g<1>2\2",
+                           dumps_pnml(load_net(EXAMPLES / "fig3_3.pn")), count=1))
+    assert main(["reach", str(path)]) == 2
+    assert "edited by another tool" in capsys.readouterr().err
+    assert main(["--prefer", "toolspecific", "reach", str(path)]) == 0
+    assert "7 states" in capsys.readouterr().out
+
+
 def test_a_colored_net_is_written_without_a_misleading_pt_part():
     from petrikit.io.pnml import dumps_pnml
 

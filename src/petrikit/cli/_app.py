@@ -19,13 +19,17 @@ from petrikit.errors import PetriError
 @click.option("--version", is_flag=True, expose_value=False, is_eager=True,
               callback=lambda ctx, _param, value: _version(ctx) if value else None,
               help="Show the version and the engines (C kernels or Python) and exit.")
+@click.option("--prefer", type=click.Choice(["toolspecific"]), default=None,
+              help="Read a petrikit PNML file from its <toolspecific> part even when another "
+                   "tool edited the P/T part (by default such a file is refused).")
 @click.pass_context
-def cli(ctx: click.Context) -> None:
+def cli(ctx: click.Context, prefer: str | None) -> None:
     """petrikit: non-autonomous colored Petri nets.
 
     Run without a command, it plays the bundled example (petrikit example).
     Every command has its own --help with an example.
     """
+    ctx.meta["petrikit.prefer"] = prefer
     if ctx.invoked_subcommand is None:
         ctx.invoke(cli.commands["example"])
 

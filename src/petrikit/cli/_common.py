@@ -95,7 +95,9 @@ def _defines(values: tuple[str, ...]) -> dict[str, Any]:
 def _load(file: str, defines: tuple[str, ...]) -> Net:
     from petrikit.io import load
 
-    return load(file, defines=_defines(defines))
+    ctx = click.get_current_context(silent=True)
+    prefer = ctx.meta.get("petrikit.prefer") if ctx is not None else None
+    return load(file, defines=_defines(defines), prefer=prefer)
 
 
 def _define_option(f: Callable[..., Any]) -> Callable[..., Any]:

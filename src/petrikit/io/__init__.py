@@ -36,8 +36,10 @@ def demo_kind(path: str | pathlib.Path) -> str:
     return "csv"
 
 
-def load(path: str | pathlib.Path, *, defines: Mapping[str, Any] | None = None) -> Net:
-    """Read a net from a ``.pn`` or ``.pnml`` file (``defines`` apply to ``.pn``)."""
+def load(path: str | pathlib.Path, *, defines: Mapping[str, Any] | None = None,
+         prefer: str | None = None) -> Net:
+    """Read a net from a ``.pn`` or ``.pnml`` file (``defines`` apply to ``.pn``;
+    ``prefer="toolspecific"``: see :func:`petrikit.io.pnml.loads_pnml`)."""
     p = pathlib.Path(path)
     suffix = p.suffix.lower()
     if suffix == ".pnml":
@@ -45,7 +47,7 @@ def load(path: str | pathlib.Path, *, defines: Mapping[str, Any] | None = None) 
             raise InterchangeError(f"{p}: -D parameters apply to .pn files, not to PNML")
         from petrikit.io.pnml import load_pnml
 
-        return load_pnml(p)
+        return load_pnml(p, prefer=prefer)
     if suffix in (".pn", ""):
         from petrikit.dsl import load_net
 

@@ -150,7 +150,7 @@ def _same_skeleton(net: Net, net_elem: ET.Element, source: str) -> None:
     the i-th place of the P/T part is the i-th of the net."""
     places = _collect(net_elem, source).places
     fix = ('(remove the <toolspecific tool="petrikit"> element to read the edited net, '
-           "or read it with prefer='toolspecific')")
+           "or read it with --prefer toolspecific, prefer='toolspecific' in Python)")
     if not net.is_plain:        # petrikit writes a colored net without a P/T part
         if places:
             raise InterchangeError(f"{source}: the file has a P/T part beside petrikit's "
@@ -164,9 +164,9 @@ def _same_skeleton(net: Net, net_elem: ET.Element, source: str) -> None:
     for (ident, label, tokens), place, have in zip(places, net.places, counts, strict=True):
         if label not in (None, place.name) or tokens != have:
             raise InterchangeError(
-                f"{source}: place {ident!r} ({label or place.name}) holds {tokens} token(s) "
-                f"in the P/T part and {have} in petrikit's <toolspecific> part "
-                f"({place.name}): the file was edited by another tool {fix}")
+                f"{source}: place {ident!r} holds {tokens} token(s) in the P/T part and "
+                f"{have} in petrikit's <toolspecific> part (as {place.name!r}): the file was "
+                f"edited by another tool {fix}")
 
 
 def _from_toolspecific(tool: ET.Element, source: str) -> Net:
