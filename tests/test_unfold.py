@@ -172,3 +172,23 @@ def test_reach_explores_a_finite_colored_net_through_its_unfolding(capsys):
     assert main(["reach", str(EXAMPLES / "producer_consumer.pn"), "--max-states", "50",
                  "--json"]) == 3                      # an infinite color set: Python engine
     assert json.loads(capsys.readouterr().out)["engine"] == "python"
+
+
+@settings(max_examples=60, deadline=None)
+@given(finite_colored_nets(), st.integers(1, 3))
+def test_queries_answer_the_same_on_the_colored_net_and_its_unfolding(net, k):
+    from petrikit.analysis.budget import Budget
+    from petrikit.analysis.query import parse_query, query
+    from petrikit.analysis.query.solve import Solver
+
+    try:
+        _colored_space(net)
+    except AssertionError:
+        return
+    first = net.place_names[0]
+    last = net.transition_names[-1]
+    texts = [f'EF "{first}" >= {k}', f'bound("{first}")', "EF deadlock",
+             f'AG not fireable("{last}")']
+    direct = Solver(net, Budget()).solve([parse_query(t, net) for t in texts])
+    for text, d in zip(texts, direct, strict=True):
+        assert query(net, text).value == d.value, text

@@ -179,18 +179,22 @@ def query_cmd(file: str, queries: tuple[str, ...], as_json: bool, timeout: float
     """Ask questions of a net: 'EF (p >= 2 and fireable(t))', 'AG not deadlock',
     'bound(p, q)'.  Without QUERIES, the file's own query declarations are asked.
     The language is in docs/analysis.md."""
-    from petrikit.analysis.query import net_queries, parse_query, run_queries
+    from petrikit.analysis.query import parse_query, run_queries
+    from petrikit.analysis.unfolding import finite_unfolding
 
     net = _load(file, defines)
-    asked = [parse_query(text, net, where=f"query {i + 1}") for i, text in enumerate(queries)]
-    if not asked:
-        asked = net_queries(net)
-        if not asked:
-            raise click.UsageError(f"{file} declares no query; give one, e.g. "
-                                   "'EF deadlock'")
+    texts = [(f"query {i + 1}", "", text) for i, text in enumerate(queries)] or \
+        [(f"query {name}", name, text) for name, text in net.queries]
+    if not texts:
+        raise click.UsageError(f"{file} declares no query; give one, e.g. 'EF deadlock'")
     budget = _make_budget(timeout, max_memory, None)
     with _Signals(budget):
-        results = run_queries(net, asked, budget=budget)
+        # a colored net with finite color sets is answered on its unfolding (C kernel)
+        unfolding = finite_unfolding(net, budget=budget)
+        target = unfolding.net if unfolding is not None else net
+        asked = [parse_query(text, target, name=name, where=where, unfolding=unfolding)
+                 for where, name, text in texts]
+        results = run_queries(target, asked, budget=budget)
     for r in results:
         echo_json(r.to_json()) if as_json else click.echo(r.text())
     if any(r.value is False for r in results):

@@ -31,9 +31,16 @@ __all__ = ["PropertyError", "Query", "QueryError", "QueryResult", "Solver", "loa
 def query(net: Net, text: str | Query, *, budget: Budget | None = None,
           timeout: float | None = None) -> QueryResult:
     """Answer one query (text in petrikit's language, or a :class:`Query`)."""
-    q = parse_query(text, net) if isinstance(text, str) else text
     b = budget if budget is not None else Budget(timeout=timeout)
-    return Solver(net, b).solve([q])[0]
+    if isinstance(text, str):
+        from petrikit.analysis.unfolding import finite_unfolding
+
+        unfolding = finite_unfolding(net, budget=b)   # a finite colored net: on the kernel
+        if unfolding is not None:
+            q = parse_query(text, unfolding.net, unfolding=unfolding)
+            return Solver(unfolding.net, b).solve([q])[0]
+        return Solver(net, b).solve([parse_query(text, net)])[0]
+    return Solver(net, b).solve([text])[0]
 
 
 def run_queries(net: Net, queries: list[Query], *, budget: Budget | None = None

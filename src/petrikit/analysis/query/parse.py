@@ -47,6 +47,7 @@ from petrikit.analysis.query.formula import (
     Query,
     compare,
 )
+from petrikit.analysis.unfolding import Unfolding
 from petrikit.core.petri.lark_tables import cached_lalr
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError
@@ -72,10 +73,13 @@ def _unquote(tok: Token) -> str:
 
 
 class _Build(Transformer[Token, Any]):
-    def __init__(self, net: Net, where: str) -> None:
+    def __init__(self, net: Net, where: str, unfolding: Unfolding | None = None) -> None:
         super().__init__()
         self.net = net
         self.where = where
+        # a colored net answered on its unfolding: a name stands for all its unfolded ones
+        self.unfolding = unfolding
+        self.named = unfolding.colored if unfolding is not None else net
 
     def _fail(self, tok: Token, message: str) -> QueryError:
         return QueryError(f"{self.where}:{tok.line}:{tok.column}: {message}")
@@ -86,26 +90,30 @@ class _Build(Transformer[Token, Any]):
     def names(self, items: list[Token]) -> list[Token]:
         return items
 
-    def _place(self, tok: Token) -> int:
+    def _place(self, tok: Token) -> list[int]:
         name = _unquote(tok)
-        if not self.net.has_place(name):
+        if not self.named.has_place(name):
             raise self._fail(tok, f"unknown place {name!r}")
-        return self.net.place_index(name)
+        if self.unfolding is not None:
+            return self.unfolding.places_of(name)
+        return [self.net.place_index(name)]
 
-    def _transition(self, tok: Token) -> int:
+    def _transition(self, tok: Token) -> list[int]:
         name = _unquote(tok)
-        if not self.net.has_transition(name):
+        if not self.named.has_transition(name):
             raise self._fail(tok, f"unknown transition {name!r}")
-        return self.net.transition_index(name)
+        if self.unfolding is not None:
+            return self.unfolding.transitions_of(name)
+        return [self.net.transition_index(name)]
 
     def place(self, items: list[Token]) -> Linear:
-        return Linear.of({self._place(items[0]): 1})
+        return Linear.of(dict.fromkeys(self._place(items[0]), 1))
 
     def tokens(self, items: list[list[Token]]) -> Linear:
         acc: dict[int, int] = {}
         for tok in items[0]:
-            p = self._place(tok)
-            acc[p] = acc.get(p, 0) + 1
+            for p in self._place(tok):
+                acc[p] = acc.get(p, 0) + 1
         return Linear.of(acc)
 
     def number(self, items: list[Token]) -> Linear:
@@ -136,7 +144,8 @@ class _Build(Transformer[Token, Any]):
         return Deadlock()
 
     def fireable(self, items: list[list[Token]]) -> Formula:
-        return Fireable(tuple(sorted({self._transition(t) for t in items[0]})))
+        found = tuple(sorted({u for t in items[0] for u in self._transition(t)}))
+        return Fireable(found) if found else Const(False)   # no binding: never fires
 
     def negation(self, items: list[Formula]) -> Formula:
         return Not(items[0])
@@ -154,7 +163,7 @@ class _Build(Transformer[Token, Any]):
         return Query("AG", items[0])
 
     def bound(self, items: list[list[Token]]) -> Query:
-        return Query("bound", None, tuple(sorted({self._place(t) for t in items[0]})))
+        return Query("bound", None, tuple(sorted({p for t in items[0] for p in self._place(t)})))
 
 
 _READABLE = {"INT": "a number", "NAME": "a name", "STRING": "a quoted name", "LPAR": "'('",
@@ -163,12 +172,17 @@ _READABLE = {"INT": "a number", "NAME": "a name", "STRING": "a quoted name", "LP
              "NOT": "not", "AND": "and", "OR": "or"}
 
 
-def parse_query(text: str, net: Net, *, name: str = "", where: str = "query") -> Query:
-    """Parse ``text`` against ``net``; errors say ``where:line:column: ...``."""
+def parse_query(text: str, net: Net, *, name: str = "", where: str = "query",
+                unfolding: Unfolding | None = None) -> Query:
+    """Parse ``text`` against ``net``; errors say ``where:line:column: ...``.
+
+    With an ``unfolding`` (``net`` is its P/T net) the text names the colored net's
+    places and transitions: a place's tokens are summed over its colors, a transition
+    is fireable when one of its bindings is."""
     if len(text) > MAX_QUERY_CHARS:
         raise QueryError(f"{where}: the query is longer than {MAX_QUERY_CHARS:,} characters")
     try:
-        q: Query = _Build(net, where).transform(_parser().parse(text))
+        q: Query = _Build(net, where, unfolding).transform(_parser().parse(text))
     except VisitError as err:
         if isinstance(err.orig_exc, QueryError):
             raise err.orig_exc from None
