@@ -115,13 +115,13 @@ def test_deadlock_queries():
     assert query(TOKEN, "AG not deadlock").value is True
 
 
-def test_colored_nets_answer_by_exploration():
+def test_finite_colored_nets_answer_on_their_unfolding_with_bindings_in_witnesses():
     net = parse_net("colorset C = enum { r, g }\nplace p : C = r ++ g\nplace q : C\n"
                     "transition t when x == g : p(x) -> q(x)")
     assert query(net, "EF q >= 1").value is True
     assert query(net, "AG q <= 1").value is True
     r = query(net, "EF (p == 1 and not fireable(t))")       # only r is left, which t refuses
-    assert (r.value, r.witness) == (True, ["t"])
+    assert (r.value, r.witness) == (True, ["t[x=g]"])       # the transition and its binding
 
 
 def test_unknown_within_the_budget_is_said_so():
