@@ -52,7 +52,7 @@ from petrikit.core.petri.semantics import Binding
 from petrikit.errors import EvaluationError, ExpressionError, NetStructureError, PetriError
 
 __all__ = ["DEFAULT_MAX_TRANSITIONS", "UnfoldError", "Unfolding", "colored_place_maxima",
-           "finite_unfolding", "unfold"]
+           "finite_unfolding", "resolve", "unfold"]
 
 DEFAULT_MAX_TRANSITIONS = 2_000_000
 """Unfolded transitions beyond which :func:`unfold` stops (``max_transitions=``)."""
@@ -159,6 +159,21 @@ def unfold(net: Net, *, max_transitions: int = DEFAULT_MAX_TRANSITIONS,
     except (NetStructureError, ExpressionError) as err:  # pragma: no cover - by construction
         raise UnfoldError(f"cannot build the unfolding of {net.name!r}: {err}") from None
     return Unfolding(net, unfolded, tuple(places), tuple(made))
+
+
+def resolve(net: Net, unfolding: Unfolding | None, kind: str, name: str) -> list[int] | None:
+    """What a name in a query or property file stands for in the analysed ``net``: its
+    index, or, for a colored net answered on its ``unfolding``, all of its unfolded
+    places or transitions.  None when there is no such place or transition."""
+    named = unfolding.colored if unfolding is not None else net
+    if kind == "place":
+        if not named.has_place(name):
+            return None
+        return unfolding.places_of(name) if unfolding is not None else [net.place_index(name)]
+    if not named.has_transition(name):
+        return None
+    return unfolding.transitions_of(name) if unfolding is not None else \
+        [net.transition_index(name)]
 
 
 def finite_unfolding(net: Net, *, budget: Budget | None = None) -> Unfolding | None:

@@ -39,7 +39,7 @@ from petrikit.analysis.query.formula import (
     Or,
     Query,
 )
-from petrikit.analysis.unfolding import Unfolding
+from petrikit.analysis.unfolding import Unfolding, resolve
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError
 
@@ -125,7 +125,6 @@ class _Reader:
         # a colored model analysed through its unfolding: the file names colored places
         # and transitions, each standing for all of its unfolded ones
         self.unfolding = unfolding
-        self.named = unfolding.colored if unfolding is not None else net
 
     def fail(self, el: _El, message: str, kind: type[PropertyError] = PropertyError
              ) -> PropertyError:
@@ -140,21 +139,18 @@ class _Reader:
 
     def place(self, el: _El) -> list[int]:
         """The places (of the analysed net) that ``<place>name</place>`` stands for."""
-        name = self._name(el, "place")
-        if not self.named.has_place(name):
-            raise self.fail(el, f"unknown place {name!r}")
-        if self.unfolding is not None:
-            return self.unfolding.places_of(name)
-        return [self.net.place_index(name)]
+        return self._resolve(el, "place")
 
     def transition(self, el: _El) -> list[int]:
         """The transitions that ``<transition>name</transition>`` stands for."""
-        name = self._name(el, "transition")
-        if not self.named.has_transition(name):
-            raise self.fail(el, f"unknown transition {name!r}")
-        if self.unfolding is not None:
-            return self.unfolding.transitions_of(name)
-        return [self.net.transition_index(name)]
+        return self._resolve(el, "transition")
+
+    def _resolve(self, el: _El, kind: str) -> list[int]:
+        name = self._name(el, kind)
+        found = resolve(self.net, self.unfolding, kind, name)
+        if found is None:
+            raise self.fail(el, f"unknown {kind} {name!r}")
+        return found
 
     def _name(self, el: _El, kind: str) -> str:
         """The name that ``<kind>name</kind>`` gives."""

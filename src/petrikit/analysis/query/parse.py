@@ -47,7 +47,7 @@ from petrikit.analysis.query.formula import (
     Query,
     compare,
 )
-from petrikit.analysis.unfolding import Unfolding
+from petrikit.analysis.unfolding import Unfolding, resolve
 from petrikit.core.petri.lark_tables import cached_lalr
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError
@@ -79,7 +79,6 @@ class _Build(Transformer[Token, Any]):
         self.where = where
         # a colored net answered on its unfolding: a name stands for all its unfolded ones
         self.unfolding = unfolding
-        self.named = unfolding.colored if unfolding is not None else net
 
     def _fail(self, tok: Token, message: str) -> QueryError:
         return QueryError(f"{self.where}:{tok.line}:{tok.column}: {message}")
@@ -91,20 +90,17 @@ class _Build(Transformer[Token, Any]):
         return items
 
     def _place(self, tok: Token) -> list[int]:
-        name = _unquote(tok)
-        if not self.named.has_place(name):
-            raise self._fail(tok, f"unknown place {name!r}")
-        if self.unfolding is not None:
-            return self.unfolding.places_of(name)
-        return [self.net.place_index(name)]
+        return self._resolve(tok, "place")
 
     def _transition(self, tok: Token) -> list[int]:
+        return self._resolve(tok, "transition")
+
+    def _resolve(self, tok: Token, kind: str) -> list[int]:
         name = _unquote(tok)
-        if not self.named.has_transition(name):
-            raise self._fail(tok, f"unknown transition {name!r}")
-        if self.unfolding is not None:
-            return self.unfolding.transitions_of(name)
-        return [self.net.transition_index(name)]
+        found = resolve(self.net, self.unfolding, kind, name)
+        if found is None:
+            raise self._fail(tok, f"unknown {kind} {name!r}")
+        return found
 
     def place(self, items: list[Token]) -> Linear:
         return Linear.of(dict.fromkeys(self._place(items[0]), 1))
