@@ -43,7 +43,7 @@ from petrikit.core.petri.expr import (
     UnaryOp,
     compile_expression,
 )
-from petrikit.core.petri.net import Net, NetBuilder
+from petrikit.core.petri.net import Net, NetBuilder, expression_constants
 from petrikit.errors import ExpressionError, InterchangeError, NetStructureError
 
 __all__ = ["SYMMETRIC_TYPES", "from_symmetric"]
@@ -353,14 +353,7 @@ class _Reader:
 
     def constant_value(self, elem: ET.Element) -> Any:
         node = self.term(elem)
-        constants: dict[str, Any] = {m: m for m in self.constants.values()}
-        order: dict[str, tuple[str, str]] = {}
-        for cs in self.sorts.values():
-            if isinstance(cs, EnumColors):
-                ms = cs.members
-                for k, m in enumerate(ms):
-                    order[m] = (ms[(k + 1) % len(ms)], ms[k - 1])
-        constants["#enum-order"] = order
+        constants = expression_constants({}, self.sorts.values())
         try:
             return compile_expression(node, constants)({})
         except ExpressionError as err:

@@ -213,10 +213,11 @@ class _Reader:
             return Deadlock()
         if tag == "is-fireable":
             ts = tuple(sorted({t for c in self.only(el) for t in self.transition(c)}))
-            if not ts:     # a colored transition no binding allows never fires
-                return Const(False) if self.unfolding is not None and self.only(el) else \
-                    _raise(self.fail(el, "names no transition"))
-            return Fireable(ts)
+            if ts:
+                return Fireable(ts)
+            if self.unfolding is not None and self.only(el):
+                return Const(False)     # a colored transition no binding allows never fires
+            raise self.fail(el, "names no transition")
         if tag in ("integer-le", "integer-ge", "integer-lt", "integer-gt", "integer-eq"):
             a, b = (self.integer(c) for c in self.only(el, 2))
             if tag == "integer-ge":
@@ -248,10 +249,6 @@ class _Reader:
             return kind, self.state(self.only(inner, 1)[0]), ()
         raise self.fail(body, "not a reachability formula or a place bound",
                         UnsupportedProperty)
-
-
-def _raise(err: Exception) -> Formula:
-    raise err
 
 
 def parse_properties(data: str | bytes, net: Net, *, source: str = "<properties>",

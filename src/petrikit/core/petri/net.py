@@ -231,16 +231,7 @@ class Net:
         sa(net, "_place_index", {p.name: i for i, p in enumerate(places)})
         sa(net, "_transition_index", {t.name: i for i, t in enumerate(transitions)})
         sa(net, "_cache", {})
-        constants: dict[str, Any] = dict(params)
-        order: dict[str, tuple[str, str]] = {}
-        for cs in colorsets.values():
-            if isinstance(cs, EnumColors):
-                members = cs.members
-                for k, member in enumerate(members):
-                    constants.setdefault(member, member)
-                    order[member] = (members[(k + 1) % len(members)], members[k - 1])
-        constants[ENUM_ORDER] = order
-        sa(net, "_constants", constants)
+        sa(net, "_constants", expression_constants(params, colorsets.values()))
         arcs_of: dict[str, list[Arc]] = {t.name: [] for t in transitions}
         for a in arcs:
             arcs_of[a.transition].append(a)
@@ -817,6 +808,23 @@ class NetBuilder:
                              self._params, self._colorsets, tuple(self._queries.items()))
         except ExpressionError as err:
             raise NetStructureError(str(err)) from None
+
+
+def expression_constants(params: Mapping[str, Any],
+                         colorsets: Iterable[ColorSet]) -> dict[str, Any]:
+    """What an expression may name as a constant: the parameters and every enumeration
+    member (as itself), plus, under :data:`ENUM_ORDER`, each member's successor and
+    predecessor for ``succ`` and ``pred`` (cyclic, in declaration order)."""
+    constants: dict[str, Any] = dict(params)
+    order: dict[str, tuple[str, str]] = {}
+    for cs in colorsets:
+        if isinstance(cs, EnumColors):
+            members = cs.members
+            for k, member in enumerate(members):
+                constants.setdefault(member, member)
+                order[member] = (members[(k + 1) % len(members)], members[k - 1])
+    constants[ENUM_ORDER] = order
+    return constants
 
 
 def _annotations(annotations: Mapping[str, Any] | None,
