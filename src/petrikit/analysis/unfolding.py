@@ -32,6 +32,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 from petrikit.analysis.budget import Budget
@@ -74,13 +75,23 @@ class Unfolding:
 
     def places_of(self, place: str) -> list[int]:
         """The unfolded places of a colored place, in color order."""
-        p = self.colored.place_index(place)
-        return [i for i, (q, _v) in enumerate(self.places) if q == p]
+        return list(self._groups[0][self.colored.place_index(place)])
 
     def transitions_of(self, transition: str) -> list[int]:
         """The unfolded transitions of a colored transition (one per binding)."""
-        t = self.colored.transition_index(transition)
-        return [i for i, (u, _b) in enumerate(self.transitions) if u == t]
+        return list(self._groups[1][self.colored.transition_index(transition)])
+
+    @cached_property
+    def _groups(self) -> tuple[list[list[int]], list[list[int]]]:
+        """Per colored place and per colored transition, its unfolded ones (built once:
+        the MCC's examinations and every query name ask for them)."""
+        places: list[list[int]] = [[] for _ in self.colored.places]
+        for i, (p, _v) in enumerate(self.places):
+            places[p].append(i)
+        transitions: list[list[int]] = [[] for _ in self.colored.transitions]
+        for i, (t, _b) in enumerate(self.transitions):
+            transitions[t].append(i)
+        return places, transitions
 
     def colored_marking(self, marking: Marking | Any) -> Marking:
         """A marking of the unfolding (or its counts) as a marking of the colored net."""
