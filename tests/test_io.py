@@ -272,14 +272,15 @@ def test_prefer_toolspecific_on_the_command_line(tmp_path, capsys):
     assert "7 states" in capsys.readouterr().out
 
 
-def test_a_colored_net_is_written_without_a_misleading_pt_part():
+def test_a_colored_net_the_standard_cannot_express_gets_no_standard_part():
     from petrikit.io.pnml import dumps_pnml
 
-    net = load_net(EXAMPLES / "fig3_5.pn")
+    net = load_net(EXAMPLES / "producer_consumer.pn")      # unbounded integer colors
     text = dumps_pnml(net)
     assert "<place" not in text
     assert "<arc" not in text
     assert loads_pnml(text) == net                           # the toolspecific part is whole
-    other_tool = text.replace('<page id="page0" />', '<page id="page0"><place id="x"/></page>')
+    other_tool = text.replace("<toolspecific", '<page id="page0"><place id="x"/></page>'
+                              "<toolspecific")
     with pytest.raises(InterchangeError, match="P/T part beside petrikit's colored net"):
         loads_pnml(other_tool)

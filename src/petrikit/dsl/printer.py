@@ -29,6 +29,7 @@ __all__ = ["RESERVED", "format_name", "print_net"]
 RESERVED = frozenset({
     "net", "param", "colorset", "place", "transition", "for", "in", "when", "after", "on",
     "priority", "with", "enum", "if", "then", "else", "and", "or", "not", "true", "false",
+    "query",
 })
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z_0-9]*\Z")
 _INDEXED = re.compile(r"([A-Za-z_][A-Za-z_0-9]*)\[(-?\d+(?:, -?\d+)*)\]\Z")

@@ -28,8 +28,10 @@ from defusedxml import DefusedXmlException
 from petrikit.core.petri.net import Net, NetBuilder
 from petrikit.errors import DSLError, InterchangeError, MissingFileError, NetStructureError
 from petrikit.io.atomic import write_text
+from petrikit.io.symmetric import SYMMETRIC_TYPES
+from petrikit.io.symmetric_write import SYMMETRIC_NET, Inexpressible, symmetric_part
 
-__all__ = ["PNML_NS", "dumps_pnml", "load_pnml", "loads_pnml", "save_pnml"]
+__all__ = ["PNML_NS", "dumps_pnml", "load_pnml", "loads_pnml", "save_pnml", "symmetric_reason"]
 
 PNML_NS = "http://www.pnml.org/version-2009/grammar/pnml"
 PTNET = "http://www.pnml.org/version-2009/grammar/ptnet"
@@ -133,7 +135,7 @@ def loads_pnml(data: str | bytes, *, source: str = "<pnml>", ids: bool = False,
                 _same_skeleton(net, net_elem, source)
             return net
     net_type = net_elem.get("type", PTNET)
-    from petrikit.io.symmetric import SYMMETRIC_TYPES, from_symmetric
+    from petrikit.io.symmetric import from_symmetric
 
     if net_type.rstrip("/").endswith(SYMMETRIC_TYPES):
         return from_symmetric(net_elem, source)
@@ -148,10 +150,13 @@ def _same_skeleton(net: Net, net_elem: ET.Element, source: str) -> None:
     tool edited it (a token added, a place removed), and silently reading the stale copy
     would analyse a net nobody has any more.  petrikit writes the places in order, so
     the i-th place of the P/T part is the i-th of the net."""
-    places = _collect(net_elem, source).places
     fix = ('(remove the <toolspecific tool="petrikit"> element to read the edited net, '
            "or read it with --prefer toolspecific, prefer='toolspecific' in Python)")
-    if not net.is_plain:        # petrikit writes a colored net without a P/T part
+    if net_elem.get("type", PTNET).rstrip("/").endswith(SYMMETRIC_TYPES):
+        _same_symmetric(net, net_elem, source, fix)
+        return
+    places = _collect(net_elem, source).places
+    if not _is_pt(net):        # a colored net gets a symmetric part or none
         if places:
             raise InterchangeError(f"{source}: the file has a P/T part beside petrikit's "
                                    f"colored net, which petrikit does not write {fix}")
@@ -167,6 +172,31 @@ def _same_skeleton(net: Net, net_elem: ET.Element, source: str) -> None:
                 f"{source}: place {ident!r} holds {tokens} token(s) in the P/T part and "
                 f"{have} in petrikit's <toolspecific> part (as {place.name!r}): the file was "
                 f"edited by another tool {fix}")
+
+
+def _is_pt(net: Net) -> bool:
+    """Whether the P/T part says everything about the tokens (no colored place at all)."""
+    return net.is_plain and all(p.is_plain for p in net.places)
+
+
+def _same_symmetric(net: Net, net_elem: ET.Element, source: str, fix: str) -> None:
+    from petrikit.io.symmetric import from_symmetric
+
+    if _is_pt(net):
+        raise InterchangeError(f"{source}: the file has a symmetric-net part beside "
+                               f"petrikit's plain net, which petrikit does not write {fix}")
+    other = from_symmetric(net_elem, source)
+    if len(other.places) != len(net.places):    # (transitions may be split: see writer)
+        raise InterchangeError(
+            f"{source}: the symmetric-net part has {len(other.places)} places and "
+            f"petrikit's <toolspecific> part {len(net.places)}: the file was edited by "
+            f"another tool {fix}")
+    for theirs, ours in zip(other.places, net.places, strict=True):
+        if theirs.initial != ours.initial:
+            raise InterchangeError(
+                f"{source}: place {theirs.name!r} holds {theirs.initial} in the symmetric-net "
+                f"part and {ours.initial} in petrikit's <toolspecific> part (as "
+                f"{ours.name!r}): the file was edited by another tool {fix}")
 
 
 def _from_toolspecific(tool: ET.Element, source: str) -> Net:
@@ -335,7 +365,9 @@ def _label(parent: ET.Element, tag: str, text: str) -> None:
 
 
 def dumps_pnml(net: Net) -> str:
-    """The PNML document of ``net``: P/T skeleton plus petrikit's lossless part."""
+    """The PNML document of ``net``: its standard part (P/T for a plain net, symmetric for
+    a colored one the standard can express, none otherwise; see
+    :func:`symmetric_reason`) and petrikit's lossless ``<toolspecific>`` part."""
     from petrikit.dsl import print_net
 
     ET.register_namespace("", PNML_NS)
@@ -345,15 +377,50 @@ def dumps_pnml(net: Net) -> str:
     net_id = _ids([net.name], "net", taken)[0]
     net_elem = ET.SubElement(root, f"{q}net", {"id": net_id, "type": PTNET})
     _label(net_elem, f"{q}name", net.name)
-    page = ET.SubElement(net_elem, f"{q}page", {"id": _ids(["page0"], "page", taken)[0]})
-    if net.is_plain:
-        _pt_part(net, page, q, taken)
-    # else no P/T part: weights could not say what inscriptions do, and a wrong
-    # skeleton would mislead every other reader; the net is in <toolspecific> alone
+    page_id = _ids(["page0"], "page", taken)[0]
+    if _is_pt(net):
+        _pt_part(net, ET.SubElement(net_elem, f"{q}page", {"id": page_id}), q, taken)
+    else:
+        _colored_part(net, net_elem, page_id, q, taken)
     tool = ET.SubElement(net_elem, f"{q}toolspecific", {"tool": TOOL, "version": TOOL_VERSION})
     ET.SubElement(tool, f"{q}dsl").text = print_net(net)
     ET.indent(root)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def symmetric_reason(net: Net) -> str | None:
+    """Why ``net`` gets no symmetric-net part in its PNML (None: it gets one, or it is a
+    plain net and gets a P/T part)."""
+    if _is_pt(net):
+        return None
+    try:
+        _colored_part(net, ET.Element("net"), "page", "", set(), strict=True)
+    except Inexpressible as err:
+        return str(err)
+    return None
+
+
+def _colored_part(net: Net, net_elem: ET.Element, page_id: str, q: str, taken: set[str],
+                  strict: bool = False) -> None:
+    """The symmetric net, when the standard can say what the net does; else nothing: a
+    skeleton of arc weights would mislead every other reader, and the net is whole in
+    ``<toolspecific>`` anyway."""
+    names = list(net.place_names) + list(net.transition_names)
+    scratch_taken = set(taken)
+    ids = dict(zip(names, _ids(list(net.place_names), "p", scratch_taken)
+                   + _ids(list(net.transition_names), "t", scratch_taken), strict=True))
+    page = ET.Element(f"{q}page", {"id": page_id})
+    declarations = ET.Element("scratch")
+    try:
+        symmetric_part(net, page, declarations, q, ids)
+    except Inexpressible:
+        if strict:
+            raise
+        return
+    taken |= scratch_taken
+    net_elem.set("type", SYMMETRIC_NET)
+    net_elem.append(page)
+    net_elem.extend(list(declarations))
 
 
 def _pt_part(net: Net, page: ET.Element, q: str, taken: set[str]) -> None:

@@ -2,7 +2,7 @@
 read as petrikit colored nets.
 
 Sorts become color sets: cyclic and finite enumerations (their constants are the
-members, in order), finite integer ranges, products, and ``dot`` (a place of sort dot
+members, in order), finite integer ranges, ``bool``, products, and ``dot`` (a place of sort dot
 is a plain place).  Variables, guards and multiset terms map onto petrikit's safe
 expression language: ``numberof`` is ``n'v``, ``add`` is ``++``, ``all`` lists every
 member, ``tuple`` is a tuple, ``successor`` / ``predecessor`` are ``succ`` / ``pred``,
@@ -23,6 +23,7 @@ from collections.abc import Callable
 from typing import Any
 
 from petrikit.core.petri.colors import (
+    BOOL,
     UNIT,
     ColorSet,
     EnumColors,
@@ -44,6 +45,7 @@ from petrikit.core.petri.expr import (
     compile_expression,
 )
 from petrikit.core.petri.net import Net, NetBuilder, expression_constants
+from petrikit.dsl.printer import RESERVED
 from petrikit.errors import ExpressionError, InterchangeError, NetStructureError
 
 __all__ = ["SYMMETRIC_TYPES", "from_symmetric"]
@@ -79,9 +81,11 @@ def _structure(elem: ET.Element | None) -> ET.Element | None:
 
 
 def _identifier(text: str, taken: set[str]) -> str:
-    base = re.sub(r"\W", "_", text) or "c"
+    base = re.sub(r"\W", "_", text, flags=re.ASCII) or "c"
     if base[0].isdigit():
         base = "c" + base
+    if base in RESERVED:            # "if" or "place" would not read back as a name
+        base += "_"
     name, k = base, 1
     while name in taken:
         k += 1
@@ -134,7 +138,11 @@ class _Reader:
                 ident = c.get("id") or ""
                 if not ident:
                     raise self.fail(c, "a constant has no id")
-                self.constants[ident] = _identifier(ident, self.taken)
+                name = c.get("name") or ""
+                self.constants[ident] = _identifier(
+                    name if name.isidentifier() and name.isascii() and name not in self.taken
+                    else ident,
+                    self.taken)
                 members.append(self.constants[ident])
             if not members:
                 raise self.fail(elem, "an enumeration without constants")
@@ -162,13 +170,15 @@ class _Reader:
             return ProductColors(label, parts)
         if kind == "dot":
             return UNIT
+        if kind == "bool":
+            return BOOL
         if kind == "usersort":
             ref = elem.get("declaration") or ""
             if ref not in self.sorts:
                 raise self.fail(elem, f"undeclared sort {ref!r}")
             return self.sorts[ref]
         raise self.fail(elem, "this sort is not supported (petrikit reads enumerations, "
-                              "finite integer ranges, products and dot)")
+                              "finite integer ranges, bool, products and dot)")
 
     # ------------------------------------------------------------ terms
 
@@ -296,7 +306,7 @@ class _Reader:
         name = self._text(_kid(self.net_elem, "name")) or self.net_elem.get("id") or "net"
         b = NetBuilder(_identifier(name, set()))
         for cs in {id(c): c for c in self.sorts.values()}.values():
-            if cs is not UNIT:
+            if cs is not UNIT and cs is not BOOL:
                 try:
                     b.colorset(cs.name, cs)
                 except NetStructureError as err:

@@ -1,0 +1,111 @@
+"""petrikit colored nets written as symmetric nets: another tool reading the standard part
+alone (no petrikit <toolspecific>) finds the same behaviour."""
+
+from __future__ import annotations
+
+import pathlib
+import re
+import xml.etree.ElementTree as ET
+
+import pytest
+from hypothesis import given, settings
+from test_unfold import finite_colored_nets
+
+from petrikit.analysis.reachability import _explore_objects
+from petrikit.dsl import load_net, parse_net
+from petrikit.errors import InterchangeError
+from petrikit.io.pnml import PNML_NS, dumps_pnml, loads_pnml, symmetric_reason
+
+EXAMPLES = pathlib.Path(__file__).resolve().parents[1] / "examples"
+
+
+def standard_part_only(text: str) -> str:
+    out = re.sub(r"<toolspecific .*?</toolspecific>", "", text, flags=re.DOTALL)
+    assert "toolspecific" not in out
+    return out
+
+
+def behaviour(net):
+    """The reachability graph as markings by position (names may be sanitised) and the
+    number of edges; None past 5,000 states."""
+    g = _explore_objects(net, max_states=5_000, edges=True, parents=False,
+                         check_in=lambda s, e: False)
+    if not g.complete:
+        return None
+    states = set()
+    for i in range(g.n_states):
+        m = g.marking(i)
+        states.add(tuple(m.colored[k] if m.colored[k] is not None else int(m.counts[k])
+                         for k in range(len(m.places))))
+    return states, g.n_edges
+
+
+def assert_same_behaviour_from_the_standard_part(net):
+    text = dumps_pnml(net)
+    plain = net.is_plain and all(p.is_plain for p in net.places)
+    kind = "ptnet" if plain else "symmetricnet"     # the strategy draws plain nets too
+    assert f'grammar/{kind}"' in text, symmetric_reason(net)
+    assert loads_pnml(text) == net                      # petrikit's own part: lossless
+    other = loads_pnml(standard_part_only(text))        # what any other tool reads
+    expected = behaviour(net)
+    if expected is not None:
+        assert behaviour(other) == expected
+
+
+def test_fig3_5_if_becomes_one_transition_per_choice():
+    net = load_net(EXAMPLES / "fig3_5.pn")
+    assert symmetric_reason(net) is None
+    other = loads_pnml(standard_part_only(dumps_pnml(net)))
+    assert other.transition_names == ("T0_1", "T0_2")
+    assert str(other.transition("T0_1").guard) == "x == g"
+    assert behaviour(other) == behaviour(net)
+    assert len(behaviour(net)[0]) == 10         # PM4Py read 3 from the old P/T skeleton
+
+
+@settings(max_examples=100, deadline=None)
+@given(finite_colored_nets())
+def test_random_colored_nets_keep_their_behaviour_in_the_symmetric_part(net):
+    assert_same_behaviour_from_the_standard_part(net)
+
+
+def test_ranges_products_succ_and_order_on_ranges_are_written():
+    net = parse_net("""
+colorset P = enum { p1, p2, p3 }
+colorset L = int 0..2
+colorset PL = P * L
+place a : PL = (p1, 0) ++ (p2, 1) ++ 2'(p3, 2)
+place b : P
+place done = 1
+transition t when l < 2 and not (x == p2) : a((x, l)) + done -> b(succ(x)) + a((pred(x), 2))
+""")
+    assert_same_behaviour_from_the_standard_part(net)
+
+
+@pytest.mark.parametrize(("text", "reason"), [
+    ("place p : int = 1\ntransition t : p(x) -> p(x + 1)", "not a finite range"),
+    ("colorset L = int 0..3\nplace p : L = 1\ntransition t : p(x) -> p(x + 1)",
+     "x \\+ 1 has no symmetric-net term"),
+    ("colorset C = enum { a, b }\nplace p : C = a\ntransition t when x < b : p(x) -> p(x)",
+     "orders C"),
+    ("colorset C = enum { a, b }\nplace p : C = a\ntransition t on e(v) : p(x) -> p(x)",
+     "binds event fields"),
+])
+def test_what_the_standard_cannot_say_gets_no_standard_part(text, reason):
+    net = parse_net(text)
+    assert re.search(reason, symmetric_reason(net) or "")
+    written = dumps_pnml(net)
+    assert "<place" not in written
+    assert "symmetricnet" not in written
+    assert loads_pnml(written) == net
+
+
+def test_an_edited_symmetric_part_is_refused():
+    net = load_net(EXAMPLES / "fig3_5.pn")
+    root = ET.fromstring(dumps_pnml(net))
+    ns = {"p": PNML_NS}
+    add = root.find(".//p:place[@id='P0']/p:hlinitialMarking/p:structure/p:add", ns)
+    add.remove(add.find("p:subterm", ns))       # another tool takes a token out of P0
+    edited = ET.tostring(root, encoding="unicode")
+    with pytest.raises(InterchangeError, match=r"place 'P0' holds .* symmetric-net part"):
+        loads_pnml(edited)
+    assert loads_pnml(edited, prefer="toolspecific") == net
