@@ -8,6 +8,7 @@ import click
 
 from petrikit.cli._app import cli
 from petrikit.cli._common import _FILE, Finding, _define_option, _load
+from petrikit.core.petri.net import Net
 from petrikit.io.atomic import write_text
 
 
@@ -42,6 +43,10 @@ def fmt(file: str, check: bool, write: bool, defines: tuple[str, ...]) -> None:
     click.echo(text, nl=False)
 
 
+def _finite(net: Net) -> bool:
+    return all(p.color.values() is not None for p in net.places)
+
+
 @cli.command()
 @click.argument("file", type=_FILE)
 @click.option("--to", "to", type=click.Choice(["pn", "pnml", "dot", "svg", "png"]),
@@ -68,6 +73,15 @@ def convert(file: str, to: str, output: str | None, unfold: bool,
         net = unfold_net(net, max_transitions=max_transitions or DEFAULT_MAX_TRANSITIONS).net
     elif max_transitions is not None:
         raise click.UsageError("--max-transitions goes with --unfold")
+    if to == "pnml":
+        from petrikit.io.pnml import symmetric_reason
+
+        reason = symmetric_reason(net)
+        if reason is not None:
+            click.echo(f"note: the PNML has no symmetric-net part, since {reason}; other "
+                       "tools see no net, petrikit reads it whole"
+                       + (" (--unfold writes a P/T net any tool reads)"
+                          if _finite(net) else ""), err=True)
     if output is None:
         if to in ("svg", "png"):
             raise click.UsageError(f"--to {to} needs -o OUT")
