@@ -8,7 +8,8 @@ from petrikit import Net, NetBuilder
 
 
 @st.composite
-def plain_nets(draw: st.DrawFn, max_places: int = 6, max_transitions: int = 6) -> Net:
+def plain_nets(draw: st.DrawFn, max_places: int = 6, max_transitions: int = 6,
+               inhibitors: bool = False) -> Net:
     n_p = draw(st.integers(1, max_places))
     n_t = draw(st.integers(1, max_transitions))
     b = NetBuilder("random")
@@ -22,6 +23,9 @@ def plain_nets(draw: st.DrawFn, max_places: int = 6, max_transitions: int = 6) -
             b.arc(f"p{i}", f"t{j}", weight=draw(st.integers(1, 2)))
         for i in sorted(outs):
             b.arc(f"t{j}", f"p{i}", weight=draw(st.integers(1, 2)))
+        if inhibitors:
+            for i in sorted(draw(st.sets(st.integers(0, n_p - 1), max_size=2))):
+                b.inhibitor(f"p{i}", f"t{j}", weight=draw(st.integers(1, 3)))
     return b.build()
 
 

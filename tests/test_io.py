@@ -151,7 +151,9 @@ def test_hostile_xml_is_refused_fast_with_a_clear_error(text):
           'target="t"/><arc id="a" source="p" target="t"/></net></pnml>'), "id 'a' is used twice"),
         (b'<?xml version="1.0" encoding="no-such-codec"?><pnml/>', "encoding Python does not know"),
         (('<pnml><net id="n"><place id="p"/><transition id="t"/><arc id="a" source="p" '
-         'target="t"><type value="inhibitor"/></arc></net></pnml>'), "type 'inhibitor'"),
+         'target="t"><type value="reset"/></arc></net></pnml>'), "type 'reset'"),
+        (('<pnml><net id="n"><place id="p"/><transition id="t"/><arc id="a" source="t" '
+         'target="p"><type value="inhibitor"/></arc></net></pnml>'), "goes from a transition"),
     ],
 )
 def test_bad_pnml_is_named(text, message):
@@ -225,15 +227,56 @@ PM4PY = ('<?xml version="1.0"?><pnml><net id="net1" type="http://www.pnml.org/ve
          'source="t1" target="p2"{extra}/></page></net></pnml>')
 
 
-def test_pm4py_files_are_read_and_their_inhibitor_arcs_refused_by_name():
+def test_pm4py_files_are_read_with_their_inhibitor_arcs():
     net = loads_pnml(PM4PY.format(extra=""))
     assert net.place_names == ("source", "sink")
     assert net.initial_marking.counts.tolist() == [1, 0]
     inhibitor = PM4PY.format(extra="").replace(
         'source="t1" target="p2"/>', 'source="p2" target="t1"><arctype><text>inhibitor'
         "</text></arctype></arc>")
-    with pytest.raises(InterchangeError, match="arc 'a2' is of type 'inhibitor'"):
-        loads_pnml(inhibitor)
+    arcs = loads_pnml(inhibitor).arcs
+    assert [(a.place, a.kind) for a in arcs] == [("source", "input"), ("sink", "inhibitor")]
+    reset = inhibitor.replace("<text>inhibitor", "<text>reset")
+    with pytest.raises(InterchangeError, match="arc 'a2' is of type 'reset'"):
+        loads_pnml(reset)
+
+
+INTEROP = pathlib.Path(__file__).parent / "data" / "interop"
+
+
+def test_a_pm4py_fixture_reads_with_its_inhibitor_and_round_trips():
+    from petrikit.analysis import reachability_graph
+
+    net = load_pnml(INTEROP / "pm4py_inhibitor.pnml")
+    assert net.name == "order handling"
+    assert net.place_names == ("source", "busy", "sink")
+    g = reachability_graph(net)
+    # start waits until busy is empty: 2 0 0, 1 1 0, 1 0 2, 0 1 2, 0 0 4 (without the
+    # inhibitor arc 0 2 0 and its successors would be reachable too)
+    assert sorted(map(tuple, g.counts().tolist())) == [
+        (0, 0, 4), (0, 1, 2), (1, 0, 2), (1, 1, 0), (2, 0, 0)]
+    standard = re.sub(r"<toolspecific .*?</toolspecific>", "", dumps_pnml(net), flags=re.DOTALL)
+    assert loads_pnml(standard) == net          # the inhibitor arc survives without petrikit
+
+
+def test_a_snakes_black_token_net_reads_as_a_pt_net():
+    net = load_pnml(INTEROP / "snakes_pt.pnml")
+    assert net.place_names == ("p", "q")
+    assert net.initial_marking.counts.tolist() == [2, 0]
+    assert [(a.place, a.transition, a.kind, a.weight) for a in net.arcs] == [
+        ("p", "t", "input", 1), ("q", "t", "output", 2), ("q", "u", "input", 1)]
+
+
+def test_a_snakes_colored_net_is_refused_naming_what_it_holds():
+    with pytest.raises(InterchangeError, match="given as <multiset> without <text>"):
+        load_pnml(INTEROP / "snakes_colored.pnml")
+    text = (INTEROP / "snakes_colored.pnml").read_text()
+    without_marking = re.sub(r"<initialMarking>.*?</initialMarking>", "", text, flags=re.DOTALL)
+    with pytest.raises(InterchangeError, match="transition 't' has a <guard>"):
+        loads_pnml(without_marking)
+    without_guard = re.sub(r"<guard>.*?</guard>", "", without_marking, flags=re.DOTALL)
+    with pytest.raises(InterchangeError, match="weight of arc 'p:t': given as <variable>"):
+        loads_pnml(without_guard)
 
 
 def test_a_marking_given_only_as_structure_is_refused_not_read_as_zero():

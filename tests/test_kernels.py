@@ -37,8 +37,8 @@ def _game_args(net, steps=10, trace=None):
     tb = net.tables
     counts = np.array(net.initial_marking.counts, dtype=np.int64)
     return [counts, tb.in_ptr, tb.plain_place, tb.plain_weight, tb.d_ptr, tb.d_place, tb.d_val,
-            tb.a_ptr, tb.a_t, tb.pos_of, tb.trans_at, tb.group_of, tb.group_start, 0, 0,
-            steps, trace]
+            tb.a_ptr, tb.a_t, tb.pos_of, tb.trans_at, tb.group_of, tb.group_start,
+            tb.h_ptr, tb.h_place, tb.h_weight, 0, 0, steps, trace]
 
 
 # ------------------------------------------------------------ the boundary
@@ -49,13 +49,14 @@ def test_the_token_game_kernel_refuses_float_buffers_and_bad_tables():
     run = tokengame._tokengame.run
     args = _game_args(RING)
     assert run(*args)[0] == 10
-    for i in range(13):
+    for i in range(16):
         bad = list(_game_args(RING))
         bad[i] = bad[i].astype(np.float64)
         with pytest.raises(TypeError, match="int64"):
             run(*bad)
     cases = [(2, [5]), (2, [-1]), (8, [7, 7]), (9, [0, 0]), (10, [1, 1]), (11, [0, 3]),
-             (1, [0, 1, 9]), (12, [0, 5])]
+             (1, [0, 1, 9]), (12, [0, 5]), (13, [0, 0]), (13, [0, 1, 1]), (14, [0]),
+             (15, [0])]
     for index, values in cases:
         bad = list(_game_args(RING))
         bad[index] = np.array(values, dtype=np.int64)
@@ -74,17 +75,17 @@ def test_the_token_game_kernel_survives_random_corruption_of_its_tables():
 import numpy as np
 from petrikit.core.petri import tokengame
 from petrikit.dsl import parse_net
-net = parse_net("place a = 2\\nplace b\\nplace c = 1\\ntransition t : a + c -> 2 b\\n"
+net = parse_net("place a = 2\\nplace b\\nplace c = 1\\ntransition t unless 3 b : a + c -> 2 b\\n"
                 "transition u : b -> a\\ntransition v priority 1 : 2 b -> c")
 tb = net.tables
 rng = np.random.default_rng(7)
 good = [np.array(net.initial_marking.counts), tb.in_ptr, tb.plain_place, tb.plain_weight,
         tb.d_ptr, tb.d_place, tb.d_val, tb.a_ptr, tb.a_t, tb.pos_of, tb.trans_at,
-        tb.group_of, tb.group_start]
+        tb.group_of, tb.group_start, tb.h_ptr, tb.h_place, tb.h_weight]
 refused = 0
 for trial in range(3000):
     args = [a.copy() for a in good]
-    k = int(rng.integers(0, 13))
+    k = int(rng.integers(0, 16))
     if len(args[k]):
         args[k][int(rng.integers(0, len(args[k])))] = int(rng.integers(-3, 12))
     try:
@@ -125,6 +126,14 @@ def test_the_state_space_kernel_refuses_short_keys_wide_fields_and_floats():
         explore(field_max=layout.maximum.astype(np.float64))
     with pytest.raises(ValueError, match="names no place"):
         explore(in_place=np.array([0, 9], dtype=np.int64))
+    with pytest.raises(ValueError, match="h_ptr must have one entry per transition"):
+        explore(h_ptr=np.zeros(2, dtype=np.int64))
+    with pytest.raises(ValueError, match="inhibitor arc names no place"):
+        explore(h_ptr=np.array([0, 1, 1], dtype=np.int64), h_place=np.array([5]),
+                h_w=np.array([1], dtype=np.int64))
+    with pytest.raises(ValueError, match="weight below 1"):
+        explore(h_ptr=np.array([0, 1, 1], dtype=np.int64), h_place=np.array([0]),
+                h_w=np.array([0], dtype=np.int64))
 
 
 @needs_kernels
@@ -167,7 +176,7 @@ def test_the_kernel_releases_the_gil():
 
 @needs_kernels
 @settings(max_examples=150, deadline=None)
-@given(plain_nets(), st.integers(0, 2**32), st.booleans())
+@given(plain_nets(inhibitors=True), st.integers(0, 2**32), st.booleans())
 def test_the_token_game_kernel_and_fallback_agree(net, seed, random):
     def play(use_kernel):
         policy = RandomPolicy(seed) if random else PriorityPolicy()
@@ -181,7 +190,7 @@ def test_the_token_game_kernel_and_fallback_agree(net, seed, random):
 
 @needs_kernels
 @settings(max_examples=150, deadline=None)
-@given(plain_nets())
+@given(plain_nets(inhibitors=True))
 def test_the_state_space_kernel_and_fallback_agree(net):
     packed = reachability._explore_packed(net, max_states=5000, edges=True, parents=True,
                                           check_in=lambda s, e: False, bounds=None)

@@ -8,12 +8,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from petrikit import NetBuilder
+from petrikit import NetBuilder, Runner
 from petrikit.analysis import reachability_graph, unfold
 from petrikit.analysis.reachability import _explore_objects
 from petrikit.analysis.unfolding import UnfoldError
+from petrikit.core.petri import tokengame
 from petrikit.core.petri.colors import BOOL, EnumColors, IntColors, ProductColors
+from petrikit.core.petri.conflict import PriorityPolicy, RandomPolicy
 from petrikit.dsl import load_net, parse_net
+from petrikit.errors import PetriError
 
 EXAMPLES = pathlib.Path(__file__).resolve().parents[1] / "examples"
 
@@ -192,3 +195,106 @@ def test_queries_answer_the_same_on_the_colored_net_and_its_unfolding(net, k):
     direct = Solver(net, Budget()).solve([parse_query(t, net) for t in texts])
     for text, d in zip(texts, direct, strict=True):
         assert query(net, text).value == d.value, text
+
+
+@settings(max_examples=60, deadline=None)
+@given(finite_colored_nets())
+def test_check_on_the_unfolding_says_what_the_colored_engine_says(net):
+    from petrikit.analysis.properties import analyse
+    from petrikit.analysis.report import check
+
+    try:
+        colored = _colored_space(net)
+    except AssertionError:
+        return
+    report = check(net)
+    if net.is_plain:
+        return                          # the strategy draws plain nets too
+    assert report.unfolding is not None
+    expected = analyse(net, graph=colored)
+    got = report.properties()
+    maxima = colored.place_maxima.tolist()
+    assert [report.bounds.bound(p) for p in net.place_names] == maxima
+    assert got["safe"] == (max(maxima, default=0) <= 1)
+    assert got["deadlock_free"] == expected.deadlock_free
+    assert got["quasi_live"] == expected.quasi_live
+    assert got["live"] == expected.live
+    assert got["reversible"] == expected.reversible
+    assert report.behaviour.dead_transitions == expected.dead_transitions
+    assert report.behaviour.not_live == expected.not_live
+    data = report.to_json()
+    assert data["state_space"]["engine"].startswith("unfolding (")
+    assert data["state_space"]["states"] == colored.n_states
+    if expected.deadlocks:
+        from petrikit.core.petri.jsonout import marking_json
+
+        assert data["deadlock"]["count"] == len(expected.deadlocks)
+        assert data["deadlock"]["marking"] in [marking_json(colored.marking(i))
+                                               for i in expected.deadlocks]
+
+
+class _GeneralRandom(RandomPolicy):
+    """The random policy under another type: the runner's general path plays it."""
+
+
+class _GeneralPriority(PriorityPolicy):
+    """The priority policy under another type."""
+
+
+def _played(net, policy, *, watch=False):
+    runner = Runner(net, policy=policy)
+    seen = []
+    if watch:
+        runner.observe(lambda f: seen.append((f.transition, tuple(sorted(f.binding.items())))))
+    try:
+        result = runner.run(max_firings=40, trace=True)
+    except PetriError as err:
+        return type(err).__name__
+    return result.reason, result.trace.tolist(), runner.marking, seen
+
+
+@settings(max_examples=80, deadline=None)
+@given(finite_colored_nets(), st.integers(0, 2**31))
+def test_the_runner_plays_a_finite_colored_net_on_its_unfolding_with_the_same_choices(
+        net, seed):
+    assert _played(net, RandomPolicy(seed), watch=True) == \
+        _played(net, _GeneralRandom(seed), watch=True)
+    assert _played(net, PriorityPolicy()) == _played(net, _GeneralPriority())
+
+
+def test_the_colored_fast_path_is_taken_and_reports_bindings_to_observers():
+    from petrikit.core.petri.unfolded_game import unfolded_game
+
+    net = load_net(EXAMPLES / "fig3_5.pn")
+    assert tokengame.supports(net, RandomPolicy(1), colored=True)
+    game = unfolded_game(net)
+    assert game is not None
+    assert len(game.net.transitions) == 9
+    seen = []
+    runner = Runner(net, policy=RandomPolicy(1))
+    runner.observe(lambda firing: seen.append((firing.transition, dict(firing.binding))))
+    result = runner.run(max_firings=10, trace=True)
+    assert result.reason == "dead"
+    assert [name for name, _ in seen] == ["T0"] * result.fired
+    assert all(set(b) == {"x", "y"} for _, b in seen)
+    assert runner.marking == _played(net, _GeneralRandom(1))[2]
+
+
+def test_bindings_are_played_in_the_order_the_general_runner_finds_them():
+    # q's pattern compares pred(i) with its token, so the runner binds i (from p) first,
+    # while the unfolding enumerates y first: the game is put in the runner's order
+    from petrikit.core.petri.unfolded_game import unfolded_game
+
+    net = parse_net("colorset C = enum { a, b, c }\ncolorset CC = C * C\n"
+                    "place p : C = a ++ b ++ c\n"
+                    "place q : CC = (c, b) ++ (a, a)\nplace r : C\n"
+                    "transition t : q((pred(i), y)) + p(i) -> r(y)")
+    game = unfolded_game(net)
+    assert game is not None
+    assert game.net is not game.unfolding.net
+    for seed in range(20):
+        assert _played(net, RandomPolicy(seed), watch=True) == \
+            _played(net, _GeneralRandom(seed), watch=True)
+    first = _played(net, PriorityPolicy(), watch=True)
+    assert first == _played(net, _GeneralPriority(), watch=True)
+    assert first[3][0] == ("t", (("i", "a"), ("y", "b")))

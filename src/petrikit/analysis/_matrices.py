@@ -70,16 +70,28 @@ class Steps:
     change_value: I64
     # per transition: (place, most tokens it may hold before firing) where it adds
     gain_limits: tuple[tuple[tuple[int, int], ...], ...]
+    # inhibitor arcs, by transition: enabled only while the place holds fewer tokens
+    inh_ptr: I64
+    inh_place: I64
+    inh_weight: I64
+    inh_owner: I64
 
     def inputs(self, t: int) -> tuple[I64, I64]:
         a, b = self.in_ptr[t], self.in_ptr[t + 1]
         return self.in_place[a:b], self.in_weight[a:b]
 
+    def inhibitors(self, t: int) -> tuple[I64, I64]:
+        a, b = self.inh_ptr[t], self.inh_ptr[t + 1]
+        return self.inh_place[a:b], self.inh_weight[a:b]
+
     def enabled(self, m: I64) -> npt.NDArray[np.bool_]:
         """Which transitions ``m`` enables (one pass over the input arcs)."""
         short = m[self.in_place] < self.in_weight
-        enabled: npt.NDArray[np.bool_] = np.bincount(
-            self.in_owner[short], minlength=self.n_transitions) == 0
+        blocked = np.bincount(self.in_owner[short], minlength=self.n_transitions)
+        if len(self.inh_place):
+            held = m[self.inh_place] >= self.inh_weight
+            blocked += np.bincount(self.inh_owner[held], minlength=self.n_transitions)
+        enabled: npt.NDArray[np.bool_] = blocked == 0
         return enabled
 
     def fire(self, m: I64, t: int) -> I64:
@@ -150,4 +162,13 @@ def _steps(net: Net) -> Steps:
         ptr([t for (t, _), _ in chg]),
         np.array([p for (_, p), _ in chg], dtype=np.int64),
         np.array([v for _, v in chg], dtype=np.int64),
-        tuple(tuple(x) for x in limits))
+        tuple(tuple(x) for x in limits),
+        *_inhibitors(net))
+
+
+def _inhibitors(net: Net) -> tuple[I64, I64, I64, I64]:
+    rows, cols, weights = net.arc_arrays("inhibitor")
+    order = np.argsort(cols, kind="stable")
+    rows, cols, weights = rows[order], cols[order], weights[order]
+    ptr = np.searchsorted(cols, np.arange(len(net.transitions) + 1)).astype(np.int64)
+    return ptr, rows, weights, cols

@@ -126,6 +126,7 @@ typedef struct {
     const int64_t *in_ptr, *in_place, *in_w;
     const int64_t *up_ptr, *up_place, *up_val;
     const uint64_t *delta;
+    const int64_t *h_ptr, *h_place, *h_w;   /* inhibitor arcs: enabled while count < w */
 } Net;
 
 typedef struct {
@@ -232,6 +233,11 @@ static inline int enabled_in(const Net *n, const uint64_t *key, Py_ssize_t t) {
         uint64_t c = (key[n->fword[p]] >> n->fshift[p]) & (uint64_t)n->fmax[p];
         if (c < (uint64_t)n->in_w[a]) return 0;
     }
+    for (int64_t h = n->h_ptr[t]; h < n->h_ptr[t + 1]; ++h) {
+        int64_t p = n->h_place[h];
+        uint64_t c = (key[n->fword[p]] >> n->fshift[p]) & (uint64_t)n->fmax[p];
+        if (c >= (uint64_t)n->h_w[h]) return 0;
+    }
     return 1;
 }
 
@@ -265,7 +271,7 @@ static inline void note_state(Run *r, const Net *n, const uint64_t *key) {
    shifted to its position, "count >= w" is one AND and one comparison, and
    "count + d overflows" is one AND, one addition and one comparison. */
 typedef struct {
-    uint64_t *in_mask, *in_need, *up_mask, *up_add;
+    uint64_t *in_mask, *in_need, *up_mask, *up_add, *h_mask, *h_need;
 } Packed;
 
 static int pack_arcs(const Net *n, Packed *k) {
@@ -274,7 +280,18 @@ static int pack_arcs(const Net *n, Packed *k) {
     k->in_need = malloc(sizeof(uint64_t) * (size_t)(n_in + 1));
     k->up_mask = malloc(sizeof(uint64_t) * (size_t)(n_up + 1));
     k->up_add = malloc(sizeof(uint64_t) * (size_t)(n_up + 1));
-    if (!k->in_mask || !k->in_need || !k->up_mask || !k->up_add) return -1;
+    int64_t n_h = n->h_ptr[n->n_trans];
+    k->h_mask = malloc(sizeof(uint64_t) * (size_t)(n_h + 1));
+    k->h_need = malloc(sizeof(uint64_t) * (size_t)(n_h + 1));
+    if (!k->in_mask || !k->in_need || !k->up_mask || !k->up_add || !k->h_mask || !k->h_need)
+        return -1;
+    for (int64_t h = 0; h < n_h; ++h) {
+        int64_t p = n->h_place[h];
+        k->h_mask[h] = (uint64_t)n->fmax[p] << n->fshift[p];
+        /* a weight beyond the field is never reached: a need above the mask never holds */
+        k->h_need[h] = (uint64_t)n->h_w[h] > (uint64_t)n->fmax[p]
+                           ? k->h_mask[h] + 1 : (uint64_t)n->h_w[h] << n->fshift[p];
+    }
     for (int64_t a = 0; a < n_in; ++a) {
         int64_t p = n->in_place[a];
         k->in_mask[a] = (uint64_t)n->fmax[p] << n->fshift[p];
@@ -293,6 +310,7 @@ static int pack_arcs(const Net *n, Packed *k) {
 
 static void free_packed(Packed *k) {
     free(k->in_mask); free(k->in_need); free(k->up_mask); free(k->up_add);
+    free(k->h_mask); free(k->h_need);
 }
 
 /* The successors of one packed state, their hashes, and a prefetch of each one's table
@@ -307,6 +325,10 @@ static inline Py_ssize_t expand_one_word(const Net *n, const Packed *k, uint64_t
         for (; a < end; ++a)
             if ((key & k->in_mask[a]) < k->in_need[a]) break;
         if (a < end) continue;
+        int64_t h = n->h_ptr[t], h_end = n->h_ptr[t + 1];
+        for (; h < h_end; ++h)
+            if ((key & k->h_mask[h]) >= k->h_need[h]) break;
+        if (h < h_end) continue;
         for (int64_t u = n->up_ptr[t]; u < n->up_ptr[t + 1]; ++u) {
             uint64_t field = key & k->up_mask[u];
             if (k->up_add[u] > k->up_mask[u] - field) {
@@ -565,23 +587,23 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
     (void)self;
     static char *kwlist[] = {"n_words", "field_word", "field_shift", "field_max", "initial",
                              "in_ptr", "in_place", "in_w", "up_ptr", "up_place", "up_val",
-                             "delta", "max_states", "keep_edges", "keep_parents",
-                             "progress", "progress_every", NULL};
+                             "delta", "h_ptr", "h_place", "h_w", "max_states", "keep_edges",
+                             "keep_parents", "progress", "progress_every", NULL};
     int n_words, keep_edges, keep_parents;
     long long max_states, progress_every;
-    PyObject *o[11], *progress;
-    if (!PyArg_ParseTupleAndKeywords(args, kw, "iOOOOOOOOOOOLppOL", kwlist, &n_words, &o[0],
-                                     &o[1], &o[2], &o[3], &o[4], &o[5], &o[6], &o[7], &o[8],
-                                     &o[9], &o[10], &max_states, &keep_edges, &keep_parents,
-                                     &progress, &progress_every))
+    PyObject *o[14], *progress;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "iOOOOOOOOOOOOOOLppOL", kwlist, &n_words,
+                                     &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6], &o[7],
+                                     &o[8], &o[9], &o[10], &o[11], &o[12], &o[13], &max_states,
+                                     &keep_edges, &keep_parents, &progress, &progress_every))
         return NULL;
-    static const char *names[11] = {"field_word", "field_shift", "field_max", "initial",
+    static const char *names[14] = {"field_word", "field_shift", "field_max", "initial",
                                     "in_ptr", "in_place", "in_w", "up_ptr", "up_place",
-                                    "up_val", "delta"};
-    ivec v[11];
+                                    "up_val", "delta", "h_ptr", "h_place", "h_w"};
+    ivec v[14];
     int got = 0;
     PyObject *result = NULL;
-    for (; got < 11; ++got)
+    for (; got < 14; ++got)
         if (get_ivec(o[got], &v[got], names[got]) < 0) goto release;
     if (n_words < 1 || max_states < 1 || max_states > 0xFFFFFFF0LL || progress_every < 1) {
         PyErr_SetString(PyExc_ValueError, "bad n_words, max_states or progress_every");
@@ -596,8 +618,10 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
                                                    "transition plus one";
         else if (v[10].len != T * (Py_ssize_t)n_words) bad = "delta must have n_words words per "
                                                            "transition";
-        else if (v[5].len != v[6].len || v[8].len != v[9].len) bad = "arc arrays differ in "
-                                                                     "length";
+        else if (v[5].len != v[6].len || v[8].len != v[9].len || v[12].len != v[13].len)
+            bad = "arc arrays differ in length";
+        else if (v[11].len != T + 1 || v[11].data[0] != 0)
+            bad = "h_ptr must have one entry per transition plus one, from 0";
         for (Py_ssize_t p = 0; !bad && p < P; ++p)
             if (v[0].data[p] < 0 || v[0].data[p] >= n_words || v[1].data[p] < 0 ||
                 v[1].data[p] > 63 || v[2].data[p] < 0 ||
@@ -609,7 +633,8 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
         for (Py_ssize_t t = 0; !bad && t < T; ++t) {
             if (v[4].data[t] < 0 || v[4].data[t] > v[4].data[t + 1] ||
                 v[4].data[t + 1] > v[5].len || v[7].data[t] < 0 ||
-                v[7].data[t] > v[7].data[t + 1] || v[7].data[t + 1] > v[8].len)
+                v[7].data[t] > v[7].data[t + 1] || v[7].data[t + 1] > v[8].len ||
+                v[11].data[t] > v[11].data[t + 1] || v[11].data[t + 1] > v[12].len)
                 bad = "arc offsets are not increasing within their arrays";
         }
         for (Py_ssize_t a = 0; !bad && a < v[5].len; ++a)
@@ -618,6 +643,9 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
         for (Py_ssize_t a = 0; !bad && a < v[8].len; ++a)
             if (v[8].data[a] < 0 || v[8].data[a] >= P || v[9].data[a] < 0)
                 bad = "an output change names no place or is negative";
+        for (Py_ssize_t a = 0; !bad && a < v[12].len; ++a)
+            if (v[12].data[a] < 0 || v[12].data[a] >= P || v[13].data[a] < 1)
+                bad = "an inhibitor arc names no place or has a weight below 1";
         if (bad) {
             PyErr_Format(PyExc_ValueError, "explore: %s", bad);
             goto release;
@@ -626,7 +654,7 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
     {
         Net net = {n_words, v[4].len - 1, v[0].len, v[0].data, v[1].data, v[2].data, v[4].data,
                    v[5].data, v[6].data, v[7].data, v[8].data, v[9].data,
-                   (const uint64_t *)v[10].data};
+                   (const uint64_t *)v[10].data, v[11].data, v[12].data, v[13].data};
         Run r;
         memset(&r, 0, sizeof r);
         r.states.item = sizeof(uint64_t) * (size_t)n_words;

@@ -263,6 +263,14 @@ def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
     if not open_places:
         return BoundednessReport(net, [finite(p, how[p]) for p in range(n)],
                                  time.perf_counter() - started, methods)
+    if net.has_inhibitors:
+        # more tokens can disable a transition: neither a pump nor omega-acceleration
+        # proves anything, and only a complete state space decides the open places
+        methods.append(_NOT_MONOTONE)
+        return BoundednessReport(net, [finite(p, how[p]) if bound[p] is not None else
+                                       PlaceBound(names[p], None, False, "not decided",
+                                                  decided=False) for p in range(n)],
+                                 time.perf_counter() - started, methods)
     # a pumping sequence proves unboundedness at once, with its witness
     witnesses = find_pumps(net, wanted=open_places, budget=budget, max_nodes=witness_budget,
                            first=not tight)
@@ -298,6 +306,10 @@ def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
         else:
             places.append(PlaceBound(names[p], None, False, "not decided", decided=False))
     return BoundednessReport(net, places, time.perf_counter() - started, methods)
+
+
+_NOT_MONOTONE = ("pumping sequence and coverability skipped: with inhibitor arcs more "
+                 "tokens can disable a transition")
 
 
 def is_bounded(net: Net) -> bool | None:

@@ -116,6 +116,10 @@ def _check(net: Net) -> None:
     if not net.is_plain:
         raise CoverabilityError(f"coverability needs a place/transition net; {net.name!r} has "
                                 "colors or variables (use the reachability graph instead)")
+    if net.has_inhibitors:
+        raise CoverabilityError(f"{net.name!r} has inhibitor arcs: more tokens can disable a "
+                                "transition, so omega-acceleration would be unsound (use the "
+                                "reachability graph instead)")
 
 
 def _tables(net: Net) -> tuple[I64, I64]:

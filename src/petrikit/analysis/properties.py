@@ -93,11 +93,13 @@ def deadlocks(graph: ReachabilityGraph) -> list[int]:
 
 def analyse(net: Net, *, graph: ReachabilityGraph | None = None,
             max_states: int = DEFAULT_MAX_STATES, progress: Any = None,
-            groups: list[list[int]] | None = None) -> BehaviourReport:
+            groups: list[list[int]] | None = None,
+            group_names: list[str] | tuple[str, ...] | None = None) -> BehaviourReport:
     """Explore (unless ``graph`` is given) and read off the properties above.
 
     ``groups`` asks quasi-liveness and liveness of groups of transitions instead (a
-    colored transition is its unfolded ones: it fires when one of them does)."""
+    colored transition is its unfolded ones: it fires when one of them does); with
+    ``group_names`` the dead and not-live transitions are named by group too."""
     if graph is None:
         graph = reachability_graph(net, max_states=max_states, edges=True, parents=True,
                                    progress=progress)
@@ -125,16 +127,21 @@ def analyse(net: Net, *, graph: ReachabilityGraph | None = None,
     term_ids = np.flatnonzero(terminal)
     live_each = present[term_ids].all(axis=0) if n_t else np.ones(0, dtype=bool)
     live = bool(live_each.all()) if n_t else True
+    dead_names = [names[t] for t in np.flatnonzero(~graph.fired)]
+    not_live = [names[t] for t in np.flatnonzero(~live_each)] if n_t else []
     if groups is not None:
-        quasi = all(bool(graph.fired[g].any()) for g in groups)
-        live = all(bool(present[np.ix_(term_ids, np.array(g, dtype=np.intp))]
-                        .any(axis=1).all()) if g else False for g in groups)
+        fired = [bool(graph.fired[g].any()) for g in groups]
+        lives = [bool(present[np.ix_(term_ids, np.array(g, dtype=np.intp))]
+                      .any(axis=1).all()) if g else False for g in groups]
+        quasi, live = all(fired), all(lives)
+        if group_names is not None:
+            dead_names = [n for n, f in zip(group_names, fired, strict=True) if not f]
+            not_live = [n for n, ok in zip(group_names, lives, strict=True) if not ok]
     home = int((terminal[comp]).sum()) if len(term_ids) == 1 else 0
     initial_home = bool(len(term_ids) == 1 and terminal[comp[0]])
     return BehaviourReport(
         graph, dead, trace, quasi, live, n_comp == 1, home, initial_home, n_comp,
-        dead_transitions=[names[t] for t in np.flatnonzero(~graph.fired)],
-        not_live=[names[t] for t in np.flatnonzero(~live_each)] if n_t else [])
+        dead_transitions=dead_names, not_live=not_live)
 
 
 def shortest_sequence(net: Net, target: Mapping[str, int], *, covering: bool = False,

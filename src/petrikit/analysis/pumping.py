@@ -163,8 +163,8 @@ def find_pumps(net: Net, *, wanted: set[int] | None = None, budget: Budget | Non
     each prefix is then shortened to the nearest marking, in breadth-first order,
     from which its pump can start.
     """
-    if not net.is_plain and not value_oblivious(net):
-        return {}
+    if (not net.is_plain and not value_oblivious(net)) or net.has_inhibitors:
+        return {}       # with inhibitor arcs a pump that fired once may not fire again
     targets = set(range(len(net.places))) if wanted is None else set(wanted)
     found: dict[int, Witness] = {}
     for depth, share in ((128, 0.25), (1024, 0.35), (8192, 0.4)):

@@ -368,7 +368,8 @@ def _tables(net: Net, layout: _Layout) -> dict[str, npt.NDArray[np.int64]]:
     return {"in_ptr": shared.in_ptr, "in_place": shared.plain_place,
             "in_w": shared.plain_weight,
             "up_ptr": as64(up_ptr), "up_place": as64(up_place), "up_val": as64(up_val),
-            "delta": np.ascontiguousarray(delta.reshape(-1)).view(np.int64)}
+            "delta": np.ascontiguousarray(delta.reshape(-1)).view(np.int64),
+            "h_ptr": shared.h_ptr, "h_place": shared.h_place, "h_w": shared.h_weight}
 
 
 def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool = True,

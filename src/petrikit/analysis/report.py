@@ -11,7 +11,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-from petrikit.analysis.boundedness import BoundednessReport, boundedness
+from petrikit.analysis.boundedness import BoundednessReport, PlaceBound, boundedness
 from petrikit.analysis.budget import Budget, BudgetExhausted
 from petrikit.analysis.invariants import p_invariants, t_invariants
 from petrikit.analysis.properties import BehaviourReport, analyse
@@ -20,6 +20,7 @@ from petrikit.analysis.reachability import (
     ReachabilityGraph,
     reachability_graph,
 )
+from petrikit.analysis.unfolding import Unfolding, colored_place_maxima, finite_unfolding
 from petrikit.core.petri.jsonout import jsonable, marking_json
 from petrikit.core.petri.net import Net
 from petrikit.errors import TokenOverflowError
@@ -45,6 +46,7 @@ class CheckReport:
     wanted: tuple[str, ...] = PROPERTIES
     stopped: str | None = None          # why the budget stopped a method, if it did
     proved: dict[str, bool] = field(default_factory=dict)   # decided without the graph
+    unfolding: Unfolding | None = None  # the graph is of this unfolding of ``net``
 
     def properties(self) -> dict[str, bool | None]:
         b = self.behaviour
@@ -88,11 +90,14 @@ class CheckReport:
                          for p in self.bounds.places}
         out["witnesses"] = {p.place: p.witness.to_dict() for p in self.bounds.places
                             if p.witness is not None}
-        out["state_space"] = state_space_summary(self.graph) if self.graph else None
+        out["state_space"] = state_space_summary(self.graph, self.unfolding) \
+            if self.graph else None
         b = self.behaviour
         if b is not None and b.deadlocks and self.graph is not None:
-            out["deadlock"] = {"trace": b.deadlock_trace,
-                               "marking": marking_json(self.graph.marking(b.deadlocks[0])),
+            dead = self.graph.marking(b.deadlocks[0])
+            if self.unfolding is not None:
+                dead = self.unfolding.colored_marking(dead)
+            out["deadlock"] = {"trace": b.deadlock_trace, "marking": marking_json(dead),
                                "count": len(b.deadlocks)}
         else:
             out["deadlock"] = None
@@ -108,11 +113,26 @@ class CheckReport:
         return plain
 
 
-def state_space_summary(graph: ReachabilityGraph) -> dict[str, Any]:
-    return {"complete": graph.complete, "reason": graph.reason, "states": graph.n_states,
-            "edges": graph.n_edges, "max_tokens_in_place": graph.max_tokens_in_place,
-            "max_tokens_per_marking": graph.max_tokens_per_marking,
-            "seconds": round(graph.seconds, 6), "engine": graph.engine}
+def state_space_summary(graph: ReachabilityGraph,
+                        unfolding: Unfolding | None = None) -> dict[str, Any]:
+    """The JSON summary of a state space; of a colored net's ``unfolding``, it names
+    the unfolding as the engine and counts a place's tokens over all its colors."""
+    out = {"complete": graph.complete, "reason": graph.reason, "states": graph.n_states,
+           "edges": graph.n_edges, "max_tokens_in_place": graph.max_tokens_in_place,
+           "max_tokens_per_marking": graph.max_tokens_per_marking,
+           "seconds": round(graph.seconds, 6), "engine": graph.engine}
+    if unfolding is not None:
+        out["engine"] = f"unfolding ({len(unfolding.net.places):,} places, " \
+                        f"{len(unfolding.net.transitions):,} transitions) + {graph.engine}"
+        if graph.complete:
+            out["max_tokens_in_place"] = max(_colored_maxima(graph, unfolding), default=0)
+    return out
+
+
+def _colored_maxima(graph: ReachabilityGraph, unfolding: Unfolding) -> list[int]:
+    chunk = 1 << 18
+    return colored_place_maxima(unfolding, (graph.counts(a, a + chunk)
+                                            for a in range(0, graph.n_states, chunk)))
 
 
 def _invariants(net: Net, budget: Budget | None) -> dict[str, Any]:
@@ -156,6 +176,12 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
     if unknown:
         raise ValueError(f"unknown property {unknown[0]!r}; choose from {', '.join(PROPERTIES)}")
     full = wanted is None
+    if not net.is_plain:
+        # finite colors: the unfolding runs on the P/T methods and the C kernel
+        unfolding = finite_unfolding(net, budget=budget)
+        if unfolding is not None:
+            inner = check(unfolding.net, progress=progress, budget=budget, wanted=wanted)
+            return _in_colored_terms(net, unfolding, inner, time.perf_counter() - started)
     behavioural = {"deadlock_free", "quasi_live", "live", "reversible"} & set(chosen)
     graph: ReachabilityGraph | None = None
     proved: dict[str, bool] = {}
@@ -167,7 +193,10 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
         inexact = any(p.decided and p.bound is not None and not p.exact for p in bounds.places)
         explore = behavioural or not settled or (full and inexact)
         if explore and budget.exhausted() is None:
-            cap = None if bounds.bounded is not False else UNBOUNDED_BUDGET
+            # an unbounded net has no end; nor may a net with inhibitor arcs that
+            # nothing proved bounded (boundedness is undecidable for them)
+            cap = UNBOUNDED_BUDGET if bounds.bounded is False or (
+                bounds.bounded is None and net.has_inhibitors) else None
             graph = _explore(net, cap, progress, budget)
             if graph is not None and graph.complete:
                 bounds = boundedness(net, graph=graph)
@@ -213,6 +242,43 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
                        time.perf_counter() - started, chosen, stopped, proved)
 
 
+def _in_colored_terms(net: Net, unfolding: Unfolding, inner: CheckReport,
+                      seconds: float) -> CheckReport:
+    """The unfolding's report said of the colored net: a place's bound is over all its
+    colors, a transition is dead or live as the group of its bindings is."""
+    graph = inner.graph
+    groups = [unfolding.places_of(p) for p in net.place_names]
+    if graph is not None and graph.complete:
+        places = [PlaceBound(p, b, True, "state space (unfolding)") for p, b in
+                  zip(net.place_names, _colored_maxima(graph, unfolding), strict=True)]
+    else:
+        places = [_summed(p, [inner.bounds.places[k] for k in g])
+                  for p, g in zip(net.place_names, groups, strict=True)]
+    bounds = BoundednessReport(net, places, inner.bounds.seconds,
+                               [f"{m} (on the unfolding)" for m in inner.bounds.methods])
+    behaviour = None
+    if graph is not None:
+        behaviour = analyse(unfolding.net, graph=graph, group_names=net.transition_names,
+                            groups=[unfolding.transitions_of(t) for t in net.transition_names])
+    return CheckReport(net, bounds, behaviour, graph, inner.invariants, seconds,
+                       inner.wanted, inner.stopped, inner.proved, unfolding)
+
+
+def _summed(place: str, parts: list[PlaceBound]) -> PlaceBound:
+    """A colored place's bound from its colors' bounds: unbounded if one is, else at
+    most their sum (attained only if one color carries it all)."""
+    for part in parts:
+        if part.decided and part.bound is None:
+            return PlaceBound(place, None, False, f"{part.method} (color {part.place})",
+                              witness=part.witness)
+    if not all(part.decided for part in parts):
+        return PlaceBound(place, None, False, "not decided", decided=False)
+    total = sum(part.bound or 0 for part in parts)
+    exact = (len(parts) <= 1 and all(part.exact for part in parts)) or total == 0
+    methods = sorted({part.method for part in parts})
+    return PlaceBound(place, total, exact, ", ".join(methods) + " (summed over colors)")
+
+
 def _explore(net: Net, cap: int | None, progress: Progress | None,
              budget: Budget) -> ReachabilityGraph | None:
     """The state space, or None when a reachable count would pass 2**63 - 1: then the
@@ -236,8 +302,6 @@ def _no_deadlock(net: Net, budget: Budget) -> bool:
 
 
 def _with_pumps(bounds: BoundednessReport, pumps: dict[int, Any]) -> BoundednessReport:
-    from petrikit.analysis.boundedness import PlaceBound
-
     places = []
     for i, p in enumerate(bounds.places):
         if i in pumps and not (p.decided and p.bound is None):

@@ -364,7 +364,11 @@ class _Compiler:
         name = self.resolve(decl.name, loop)
         seen: dict[str, Pos] = {}
         options: dict[str, Any] = {}
+        inhibitors: list[ArcSpec] = []
         for clause in decl.clauses:
+            if clause.kind == "inhibit":          # several 'unless' clauses add up
+                inhibitors.extend(clause.value)
+                continue
             if clause.kind in seen:
                 raise self.error(f"transition {name!r} has two '{_CLAUSE[clause.kind]}' clauses",
                                  clause.pos)
@@ -393,9 +397,11 @@ class _Compiler:
             self.arc(arc, name, loop, incoming=True)
         for arc in decl.outputs:
             self.arc(arc, name, loop, incoming=False)
+        for arc in inhibitors:
+            self.arc(arc, name, loop, incoming=True, inhibitor=True)
 
     def arc(self, arc: ArcSpec, transition: str, loop: Mapping[str, Any], *,
-            incoming: bool) -> None:
+            incoming: bool, inhibitor: bool = False) -> None:
         assert self.builder is not None
         place = self.resolve(arc.place, loop)
         if place not in self.builder._places:
@@ -409,7 +415,12 @@ class _Compiler:
                              f"must be >= 1, got {weight}", arc.pos)
         inscription = None if arc.inscription is None else substitute(arc.inscription, loop)
         try:
-            if incoming:
+            if inhibitor:
+                if inscription is not None:
+                    raise self.error(f"transition {transition!r}: 'unless {place}' counts the "
+                                     "tokens of every color; it takes no inscription", arc.pos)
+                self.builder.inhibitor(place, transition, weight=weight)
+            elif incoming:
                 self.builder.arc(place, transition, weight=weight, inscription=inscription)
             else:
                 self.builder.arc(transition, place, weight=weight, inscription=inscription)
@@ -417,7 +428,8 @@ class _Compiler:
             raise self.error(str(err), arc.pos) from None
 
 
-_CLAUSE = {"guard": "when", "delay": "after", "event": "on", "priority": "priority"}
+_CLAUSE = {"guard": "when", "delay": "after", "event": "on", "priority": "priority",
+           "inhibit": "unless"}
 
 
 def compile_net(statements: tuple[Statement, ...], *, name: str = "net",

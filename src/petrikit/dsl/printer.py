@@ -29,7 +29,7 @@ __all__ = ["RESERVED", "format_name", "print_net"]
 RESERVED = frozenset({
     "net", "param", "colorset", "place", "transition", "for", "in", "when", "after", "on",
     "priority", "with", "enum", "if", "then", "else", "and", "or", "not", "true", "false",
-    "query",
+    "query", "unless",
 })
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z_0-9]*\Z")
 _INDEXED = re.compile(r"([A-Za-z_][A-Za-z_0-9]*)\[(-?\d+(?:, -?\d+)*)\]\Z")
@@ -133,6 +133,9 @@ def _transition(t: Transition, arcs: list[Arc]) -> str:
             line += f"({', '.join(t.trigger.fields)})"
     if t.priority:
         line += f" priority {t.priority}"
+    inhibitors = " + ".join(_arc(a) for a in arcs if a.kind == "inhibitor")
+    if inhibitors:
+        line += f" unless {inhibitors}"
     inputs = " + ".join(_arc(a) for a in arcs if a.kind == "input")
     outputs = " + ".join(_arc(a) for a in arcs if a.kind == "output")
     line += f" : {inputs} -> {outputs}".rstrip() if inputs else f" : -> {outputs}".rstrip()

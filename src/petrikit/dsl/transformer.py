@@ -107,7 +107,7 @@ class ArcSpec:
 
 @dataclass(frozen=True, slots=True)
 class Clause:
-    kind: str          # guard | delay | event | priority
+    kind: str          # guard | delay | event | priority | inhibit
     value: Any
     pos: Pos = field(default=Pos(), compare=False)
 
@@ -203,6 +203,9 @@ class ToDSL(ExpressionTransformer):
 
     def priority(self, kw: Token, value: Node) -> Clause:
         return Clause("priority", value, _pos(kw))
+
+    def inhibit(self, kw: Token, arcs: tuple[ArcSpec, ...]) -> Clause:
+        return Clause("inhibit", arcs, _pos(kw))
 
     def event(self, kw: Token, name: Token, fields: tuple[str, ...] | None) -> Clause:
         return Clause("event", (_s(name), fields or ()), _pos(kw))

@@ -67,8 +67,11 @@ def to_dot(net: Net) -> str:
             words.append(str(a.weight))
         if a.inscription is not None:
             words.append(_short(str(a.inscription)))
-        attrs = f" [label={_quote(' '.join(words))}]" if words else ""
-        src, dst = (place_id, transition_id) if a.kind == "input" else (transition_id, place_id)
+        attributes = ["arrowhead=odot"] if a.kind == "inhibitor" else []    # the usual circle
+        if words:
+            attributes.insert(0, f"label={_quote(' '.join(words))}")
+        attrs = f" [{', '.join(attributes)}]" if attributes else ""
+        src, dst = (transition_id, place_id) if a.kind == "output" else (place_id, transition_id)
         lines.append(f"  {src} -> {dst}{attrs};")
     lines.append("}")
     return "\n".join(lines) + "\n"

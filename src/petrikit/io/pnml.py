@@ -77,17 +77,28 @@ def _whole(text: str | None, what: str, default: int) -> int:
 
 
 def _marking(elem: ET.Element | None, what: str) -> int:
-    """A P/T place's initial marking: ``<text>`` as the standard writes it; a marking
-    given only as structure (as some tools write) is refused, not read as zero."""
+    """A P/T place's initial marking: ``<text>`` as the standard writes it (SNAKES too,
+    for black tokens); a marking given only as structure (SNAKES' ``<multiset>`` of
+    colored tokens, a high-level term) is refused, not read as zero."""
+    return _structured(elem, what, 0)
+
+
+def _structured(elem: ET.Element | None, what: str, default: int) -> int:
+    """The whole number in a label's ``<text>``, or ``default`` without the label; a label
+    holding only structure (SNAKES' ``<value>`` and ``<variable>`` inscriptions, a
+    ``<multiset>`` marking) says something about colors that no number does, and is
+    refused by its element's name."""
     if elem is None:
-        return 0
+        return default
     text = _text_of(elem)
     if text is None:
-        if any(_local(c.tag) not in ("graphics", "toolspecific") for c in elem):
-            raise InterchangeError(f"{what}: given as <{_local(next(iter(elem)).tag)}> "
-                                   "without <text>; petrikit reads the number in <text>")
-        return 0
-    return _whole(text, what, 0)
+        given = [c for c in elem if _local(c.tag) not in ("graphics", "toolspecific")]
+        if given:
+            raise InterchangeError(f"{what}: given as <{_local(given[0].tag)}> without "
+                                   "<text>; petrikit reads the number in <text> (colored "
+                                   "nets: as symmetric nets)")
+        return default
+    return _whole(text, what, default)
 
 
 def loads_pnml(data: str | bytes, *, source: str = "<pnml>", ids: bool = False,
@@ -217,7 +228,8 @@ class _Parts:
 
     places: list[tuple[str, str | None, int]] = field(default_factory=list)  # id, name, tokens
     transitions: list[tuple[str, str | None]] = field(default_factory=list)
-    arcs: list[tuple[str, str, str, int]] = field(default_factory=list)  # id, src, dst, weight
+    # id, source, target, weight, kind ("normal" or "inhibitor")
+    arcs: list[tuple[str, str, str, int, str]] = field(default_factory=list)
     refs: dict[str, str] = field(default_factory=dict)       # reference id -> what it names
     seen: set[str] = field(default_factory=set)
 
@@ -261,6 +273,12 @@ def _collect(net_elem: ET.Element, source: str) -> _Parts:
                               f"{source}: initial marking of place {ident!r}")
             parts.places.append((ident, _text_of(_child(elem, "name")), tokens))
         elif kind == "transition":
+            for label in ("guard", "condition"):       # SNAKES writes <guard>
+                if _child(elem, label) is not None:
+                    raise InterchangeError(
+                        f"{source}: transition {ident!r} has a <{label}>, which a "
+                        "place/transition net does not; petrikit reads colored nets as "
+                        "symmetric nets (ISO/IEC 15909-2)")
             parts.transitions.append((ident, _text_of(_child(elem, "name"))))
         elif kind == "arc":
             parts.arcs.append(_arc(elem, ident, source))
@@ -272,20 +290,22 @@ def _collect(net_elem: ET.Element, source: str) -> _Parts:
     return parts
 
 
-def _arc(elem: ET.Element, ident: str, source: str) -> tuple[str, str, str, int]:
+def _arc(elem: ET.Element, ident: str, source: str) -> tuple[str, str, str, int, str]:
     src, dst = elem.get("source"), elem.get("target")
     if not src or not dst:
         raise InterchangeError(f"{source}: arc {ident!r} lacks a source or target")
-    arc_type = _child(elem, "type")
-    kind = arc_type.get("value", "normal") if arc_type is not None else \
-        (_text_of(_child(elem, "arctype")) or "normal")     # PM4Py writes <arctype>
-    if kind.strip().lower() not in ("normal", ""):
-        raise InterchangeError(f"{source}: arc {ident!r} is of type {kind.strip()!r}; "
-                               "petrikit reads normal arcs only (inhibitor and reset arcs "
-                               "are not supported yet)")
-    weight = _whole(_text_of(_child(elem, "inscription")),
-                    f"{source}: weight of arc {ident!r}", 1)
-    return ident, src, dst, weight
+    arc_type = _child(elem, "type")                         # PIPE and TAPAAL: <type value>
+    kinds = {(arc_type.get("value") or "normal") if arc_type is not None else "normal",
+             _text_of(_child(elem, "arctype")) or "normal"}  # PM4Py: <arctype><text>
+    kinds = {k.strip().lower() or "normal" for k in kinds}
+    kind = next(iter(kinds - {"normal"}), "normal") if len(kinds - {"normal"}) <= 1 else ""
+    if kind not in ("normal", "inhibitor"):
+        shown = kind or " and ".join(sorted(kinds - {"normal"}))
+        raise InterchangeError(f"{source}: arc {ident!r} is of type {shown!r}; petrikit reads "
+                               "normal and inhibitor arcs (reset arcs are not supported)")
+    inscription = _child(elem, "inscription")
+    weight = _structured(inscription, f"{source}: weight of arc {ident!r}", 1)
+    return ident, src, dst, weight, kind
 
 
 def _names(parts: _Parts, ids: bool) -> dict[str, str]:
@@ -313,7 +333,8 @@ def _build(parts: _Parts, name_of: dict[str, str], net_name: str, source: str) -
     for ident, _ in parts.transitions:
         b.transition(name_of[ident])
     weights: dict[tuple[str, str], int] = {}
-    for ident, s, d, w in parts.arcs:
+    inhibitors: dict[tuple[str, str], int] = {}
+    for ident, s, d, w, kind in parts.arcs:
         src, dst = target(s), target(d)
         for end in (src, dst):
             if end not in name_of:
@@ -322,9 +343,19 @@ def _build(parts: _Parts, name_of: dict[str, str], net_name: str, source: str) -
         if (src in place_ids) == (dst in place_ids):
             kind = "places" if src in place_ids else "transitions"
             raise InterchangeError(f"{source}: arc {ident!r} joins two {kind}")
+        if kind == "inhibitor":
+            if src not in place_ids:
+                raise InterchangeError(f"{source}: inhibitor arc {ident!r} goes from a "
+                                       "transition; an inhibitor arc goes from a place")
+            if (src, dst) in inhibitors:    # two thresholds: the lower one holds back
+                w = min(w, inhibitors[src, dst])
+            inhibitors[src, dst] = w
+            continue
         weights[src, dst] = weights.get((src, dst), 0) + w   # parallel arcs add up
     for (src, dst), w in weights.items():
         b.arc(name_of[src], name_of[dst], weight=w)
+    for (src, dst), w in inhibitors.items():
+        b.inhibitor(name_of[src], name_of[dst], weight=w)
     return b.build()
 
 
@@ -439,11 +470,14 @@ def _pt_part(net: Net, page: ET.Element, q: str, taken: set[str]) -> None:
     tid_of = dict(zip(net.transition_names, transition_ids, strict=True))
     arc_ids = _ids([f"a{i}" for i in range(len(net.arcs))], "a", taken)
     for aid, a in zip(arc_ids, net.arcs, strict=True):
-        src, dst = (pid_of[a.place], tid_of[a.transition]) if a.kind == "input" else (
-            tid_of[a.transition], pid_of[a.place])
+        src, dst = (tid_of[a.transition], pid_of[a.place]) if a.kind == "output" else (
+            pid_of[a.place], tid_of[a.transition])
         elem = ET.SubElement(page, f"{q}arc", {"id": aid, "source": src, "target": dst})
         if a.weight != 1:
             _label(elem, f"{q}inscription", str(a.weight))
+        if a.kind == "inhibitor":    # both forms in use: PIPE/TAPAAL's and PM4Py's
+            ET.SubElement(elem, f"{q}type", {"value": "inhibitor"})
+            _label(elem, f"{q}arctype", "inhibitor")
 
 
 def save_pnml(net: Net, path: str | pathlib.Path) -> None:

@@ -259,8 +259,10 @@ class _Writer:
         return types
 
     def write(self, page: ET.Element, net_elem: ET.Element) -> None:
-        self.declare()
         net = self.net
+        if net.has_inhibitors:
+            raise Inexpressible("symmetric nets have no inhibitor arcs")
+        self.declare()
         for place in net.places:
             elem = self.el(page, "place", id=self.ids[place.name])
             ET.SubElement(self.el(elem, "name"), f"{self.q}text").text = place.name

@@ -153,7 +153,8 @@ def evaluate(f: Formula, net: Net, columns: Callable[[int], npt.NDArray[np.int64
     """``f`` in each of ``n`` markings; ``columns(p)`` gives place ``p``'s counts in them.
 
     ``enabled(t)`` says where transition ``t`` is enabled; by default it is read off
-    the counts (``M >= pre``), which is right for place/transition nets only.
+    the counts (``M >= pre``, and below each inhibitor arc's weight), which is right
+    for place/transition nets only.
     """
     cache: dict[int, npt.NDArray[np.int64]] = {}
 
@@ -171,6 +172,9 @@ def evaluate(f: Formula, net: Net, columns: Callable[[int], npt.NDArray[np.int64
         places, weights = st.inputs(t)
         for p, w in zip(places.tolist(), weights.tolist(), strict=True):
             ok &= col(p) >= w
+        places, weights = st.inhibitors(t)
+        for p, w in zip(places.tolist(), weights.tolist(), strict=True):
+            ok &= col(p) < w
         return ok
 
     if enabled is None:

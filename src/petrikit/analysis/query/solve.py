@@ -115,10 +115,18 @@ Clause = list[tuple[dict[int, int], int]]      # rows "coef . M <= bound"
 
 
 def _atoms_of_fireable(net: Net, t: int) -> list[tuple[dict[int, int], int]]:
-    """``t`` enabled, as constraints ``-M(p) <= -w`` for each input place."""
-    places, weights = steps(net).inputs(t)
-    return [({int(p): -1}, -int(w)) for p, w in zip(places.tolist(), weights.tolist(),
-                                                   strict=True)]
+    """``t`` enabled, as constraints ``-M(p) <= -w`` for each input place and
+    ``M(q) <= w - 1`` for each inhibitor arc (enabling stays linear with them, so the
+    state equation still decides what it decided: it over-approximates the reachable
+    markings, and inhibitor arcs only take firings away)."""
+    st = steps(net)
+    places, weights = st.inputs(t)
+    rows = [({int(p): -1}, -int(w)) for p, w in zip(places.tolist(), weights.tolist(),
+                                                    strict=True)]
+    places, weights = st.inhibitors(t)
+    rows += [({int(p): 1}, int(w) - 1) for p, w in zip(places.tolist(), weights.tolist(),
+                                                       strict=True)]
+    return rows
 
 
 def _dnf(f: Formula, net: Net) -> list[Clause] | None:

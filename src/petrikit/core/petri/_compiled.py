@@ -67,6 +67,12 @@ class CompiledTransition:
     variables: tuple[str, ...]
     fields: tuple[str, ...]
     change: tuple[tuple[int, int], ...] = ()  # (place, net change) of plain arcs, non-zero only
+    # (place, weight) of inhibitor arcs: enabled only while the place holds fewer tokens
+    inhibitors: tuple[tuple[int, int], ...] = ()
+
+    def inhibited(self, counts: Any) -> bool:
+        """Whether an inhibitor arc holds the transition back in ``counts``."""
+        return any(counts[p] >= w for p, w in self.inhibitors)
 
 
 def _pattern_binds(node: Node, constants: Mapping[str, Any]) -> tuple[str, ...] | None:
@@ -189,6 +195,7 @@ def compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransit
     for p, w in out_plain:
         net_change[p] = net_change.get(p, 0) + w
     return CompiledTransition(
+        inhibitors=tuple((pidx[a.place], a.weight) for a in arcs if a.kind == "inhibitor"),
         change=tuple(sorted((p, d) for p, d in net_change.items() if d)),
         index=index, name=t.name, plain=plain,
         inputs_plain=tuple(in_plain), inputs_colored=tuple(in_colored),
@@ -215,6 +222,13 @@ class NetTables:
     in_place: npt.NDArray[np.intp]
     in_weight: Ints
     in_owner: npt.NDArray[np.intp]
+    # the inhibitor check: one entry per inhibitor arc (the place must hold fewer)
+    inh_place: npt.NDArray[np.intp]
+    inh_weight: Ints
+    inh_owner: npt.NDArray[np.intp]
+    h_ptr: Ints                           # ... and as compressed rows, for the kernels
+    h_place: Ints
+    h_weight: Ints
     never: npt.NDArray[np.bool_]          # a guard that is constantly false
     colored: tuple[int, ...]              # transitions with colored arcs or variables
     # per transition: the places whose count changes and by how much (plain arcs)
@@ -265,6 +279,15 @@ def tables(net: Net) -> NetTables:
             in_weight.append(w)
             in_owner.append(ct.index)
             consumers[p].add(ct.index)
+        for p, _w in ct.inhibitors:     # reads the place too: tokens there disable it
+            consumers[p].add(ct.index)
+            plain_consumers[p].append(ct.index)
+    h_ptr = [0]
+    for ct in cts:
+        h_ptr.append(h_ptr[-1] + len(ct.inhibitors))
+    h_place = [p for ct in cts for p, _ in ct.inhibitors]
+    h_weight = [w for ct in cts for _, w in ct.inhibitors]
+    h_owner = [ct.index for ct in cts for _ in ct.inhibitors]
     affected = []
     for ct in cts:
         touched = {p for p, _ in ct.inputs_plain} | {p for p, _ in ct.outputs_plain}
@@ -303,6 +326,9 @@ def tables(net: Net) -> NetTables:
     return NetTables(
         in_place=np.array(in_place, dtype=np.intp), in_weight=ints(in_weight),
         in_owner=np.array(in_owner, dtype=np.intp),
+        inh_place=np.array(h_place, dtype=np.intp), inh_weight=ints(h_weight),
+        inh_owner=np.array(h_owner, dtype=np.intp), h_ptr=ints(h_ptr),
+        h_place=ints(h_place), h_weight=ints(h_weight),
         never=np.array([ct.guard_constant is False for ct in cts], dtype=bool),
         colored=tuple(ct.index for ct in cts if not ct.plain),
         delta=tuple((np.array([p for p, _ in ct.change], dtype=np.intp),

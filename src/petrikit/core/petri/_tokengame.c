@@ -75,23 +75,23 @@ static int64_t select_bit(const uint64_t *bits, int64_t start, int64_t end, uint
 }
 
 static PyObject *run(PyObject *self, PyObject *args) {
-    PyObject *o[13], *trace_obj;
+    PyObject *o[16], *trace_obj;
     int policy;
     unsigned long long state_in;
     long long max_steps;
-    if (!PyArg_ParseTuple(args, "OOOOOOOOOOOOOiKLO", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5],
-                          &o[6], &o[7], &o[8], &o[9], &o[10], &o[11], &o[12], &policy,
-                          &state_in, &max_steps, &trace_obj))
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOOOOOOOOiKLO", &o[0], &o[1], &o[2], &o[3], &o[4],
+                          &o[5], &o[6], &o[7], &o[8], &o[9], &o[10], &o[11], &o[12], &o[13],
+                          &o[14], &o[15], &policy, &state_in, &max_steps, &trace_obj))
         return NULL;
-    static const char *names[13] = {"counts", "in_ptr", "in_place", "in_w", "d_ptr", "d_place",
+    static const char *names[16] = {"counts", "in_ptr", "in_place", "in_w", "d_ptr", "d_place",
                                     "d_val", "a_ptr", "a_t", "pos_of", "trans_at", "group_of",
-                                    "group_start"};
-    vec v[13];
+                                    "group_start", "h_ptr", "h_place", "h_w"};
+    vec v[16];
     vec trace;
     int have_trace = trace_obj != Py_None;
     int got = 0;
     PyObject *result = NULL;
-    for (; got < 13; ++got)
+    for (; got < 16; ++got)
         if (get_vec(o[got], &v[got], got == 0, names[got]) < 0) goto done;
     if (have_trace && get_vec(trace_obj, &trace, 1, "trace") < 0) goto done;
     if (have_trace && trace.len < max_steps) {
@@ -105,16 +105,19 @@ static PyObject *run(PyObject *self, PyObject *args) {
         int64_t G = v[12].len - 1;
         if (max_steps < 0) bad = "max_steps is negative";
         else if (policy != 0 && policy != 1) bad = "policy must be 0 (priority) or 1 (random)";
-        else if (v[1].len != T + 1 || v[4].len != T + 1 || v[7].len != T + 1)
-            bad = "in_ptr, d_ptr and a_ptr need one entry per transition plus one";
+        else if (v[1].len != T + 1 || v[4].len != T + 1 || v[7].len != T + 1 ||
+                 v[13].len != T + 1)
+            bad = "in_ptr, d_ptr, a_ptr and h_ptr need one entry per transition plus one";
+        else if (v[14].len != v[15].len) bad = "inhibitor arrays differ in length";
         else if (v[10].len != T || v[11].len != T) bad = "trans_at and group_of need one "
                                                         "entry per transition";
         else if (v[2].len != v[3].len || v[5].len != v[6].len) bad = "arc arrays differ in "
                                                                      "length";
         else if (G < 0 || (T > 0 && G < 1)) bad = "group_start is too short";
-        for (int k = 1; !bad && k <= 7; k += 3) {         /* in_ptr, d_ptr, a_ptr */
+        for (int k = 1; !bad && k <= 13; k += 3) {        /* in_ptr, d_ptr, a_ptr, h_ptr */
+            if (k == 10) continue;
             const int64_t *ptr = v[k].data;
-            Py_ssize_t end = v[k == 1 ? 2 : k == 4 ? 5 : 8].len;
+            Py_ssize_t end = v[k + 1].len;
             if (ptr[0] != 0) bad = "an offset array must start at 0";
             for (Py_ssize_t t = 0; !bad && t < T; ++t)
                 if (ptr[t] > ptr[t + 1] || ptr[t + 1] > end)
@@ -125,6 +128,9 @@ static PyObject *run(PyObject *self, PyObject *args) {
                 bad = "an input arc names no place or has a negative weight";
         for (Py_ssize_t i = 0; !bad && i < v[5].len; ++i)
             if (v[5].data[i] < 0 || v[5].data[i] >= P) bad = "a change names no place";
+        for (Py_ssize_t i = 0; !bad && i < v[14].len; ++i)
+            if (v[14].data[i] < 0 || v[14].data[i] >= P || v[15].data[i] < 1)
+                bad = "an inhibitor arc names no place or has a weight below 1";
         for (Py_ssize_t i = 0; !bad && i < v[8].len; ++i)
             if (v[8].data[i] < 0 || v[8].data[i] >= T) bad = "an affected entry names no "
                                                              "transition";
@@ -152,7 +158,8 @@ static PyObject *run(PyObject *self, PyObject *args) {
         int64_t *counts = v[0].data, *in_ptr = v[1].data, *in_place = v[2].data,
                 *in_w = v[3].data, *d_ptr = v[4].data, *d_place = v[5].data, *d_val = v[6].data,
                 *a_ptr = v[7].data, *a_t = v[8].data, *pos_of = v[9].data,
-                *trans_at = v[10].data, *group_of = v[11].data, *group_start = v[12].data;
+                *trans_at = v[10].data, *group_of = v[11].data, *group_start = v[12].data,
+                *h_ptr = v[13].data, *h_place = v[14].data, *h_w = v[15].data;
         int64_t nt = v[9].len, ng = v[12].len - 1;
         int64_t nwords = (nt + 63) / 64 + 1;
         uint64_t *bits = calloc((size_t)nwords, sizeof(uint64_t));
@@ -172,6 +179,8 @@ static PyObject *run(PyObject *self, PyObject *args) {
             int ok = 1;
             for (int64_t a = in_ptr[t]; a < in_ptr[t + 1]; ++a)
                 if (counts[in_place[a]] < in_w[a]) { ok = 0; break; }
+            for (int64_t h = h_ptr[t]; ok && h < h_ptr[t + 1]; ++h)
+                if (counts[h_place[h]] >= h_w[h]) ok = 0;
             if (ok) {
                 int64_t pos = pos_of[t];
                 bits[pos >> 6] |= 1ULL << (pos & 63);
@@ -202,6 +211,8 @@ static PyObject *run(PyObject *self, PyObject *args) {
                 int ok = 1;
                 for (int64_t i = in_ptr[u]; i < in_ptr[u + 1]; ++i)
                     if (counts[in_place[i]] < in_w[i]) { ok = 0; break; }
+                for (int64_t h = h_ptr[u]; ok && h < h_ptr[u + 1]; ++h)
+                    if (counts[h_place[h]] >= h_w[h]) ok = 0;
                 int64_t p2 = pos_of[u];
                 uint64_t mask = 1ULL << (p2 & 63);
                 int was = (bits[p2 >> 6] & mask) != 0;

@@ -139,15 +139,21 @@ class Transition:
 
 @dataclass(frozen=True, slots=True)
 class Arc:
-    """An arc between ``place`` and ``transition``; ``kind`` says which way it points."""
+    """An arc between ``place`` and ``transition``; ``kind`` says which way it points.
+
+    An ``inhibitor`` arc moves no token: the transition is enabled only while the
+    place holds fewer than ``weight`` tokens (of any colors), the standard semantics
+    (weight 1: while the place is empty)."""
 
     place: str
     transition: str
-    kind: Literal["input", "output"]
+    kind: Literal["input", "output", "inhibitor"]
     weight: int = 1
     inscription: Node | None = None
 
     def __str__(self) -> str:
+        if self.kind == "inhibitor":
+            return f"{self.place} -o {self.transition}"
         ends = (self.place, self.transition) if self.kind == "input" else (
             self.transition, self.place)
         return f"{ends[0]} -> {ends[1]}"
@@ -391,7 +397,14 @@ class Net:
     def has_transition(self, name: str) -> bool:
         return name in self._transition_index
 
-    def arc_arrays(self, kind: Literal["input", "output"]
+    @property
+    def has_inhibitors(self) -> bool:
+        """Whether an arc inhibits a transition: then adding tokens can disable one, and
+        the analyses that rely on the contrary (coverability, pumping witnesses, the
+        state equation's deadlock test) do not run."""
+        return any(a.kind == "inhibitor" for a in self._arcs)
+
+    def arc_arrays(self, kind: Literal["input", "output", "inhibitor"]
                    ) -> tuple[IntMatrix, IntMatrix, IntMatrix]:
         """Place index, transition index and weight of every arc of one kind, in arc
         order (parallel arcs stay separate: whoever builds a matrix adds them up)."""
@@ -752,10 +765,18 @@ class NetBuilder:
         raise NetStructureError(f"arc {source} -> {target}: {unknown!r} is neither a place nor "
                                 "a transition (declare it first)")
 
-    def _add_arc(self, kind: Literal["input", "output"], place: str, transition: str,
-                 weight: int, inscription: str | Node | None) -> None:
-        label = f"arc {place} -> {transition}" if kind == "input" else \
-            f"arc {transition} -> {place}"
+    def inhibitor(self, place: str, transition: str, *, weight: int = 1) -> None:
+        """Add an inhibitor arc: ``transition`` is enabled only while ``place`` holds
+        fewer than ``weight`` tokens (DSL: ``transition t unless place``)."""
+        if place not in self._places and place in self._transitions:
+            raise NetStructureError(f"inhibitor arc {place} -o {transition}: an inhibitor arc "
+                                    "goes from a place to a transition")
+        self._add_arc("inhibitor", place, transition, weight, None)
+
+    def _add_arc(self, kind: Literal["input", "output", "inhibitor"], place: str,
+                 transition: str, weight: int, inscription: str | Node | None) -> None:
+        label = {"input": f"arc {place} -> {transition}", "output": f"arc {transition} -> {place}",
+                 "inhibitor": f"inhibitor arc {place} -o {transition}"}[kind]
         if place not in self._places or transition not in self._transitions:
             raise NetStructureError(f"{label}: unknown place or transition")
         if isinstance(weight, bool) or not isinstance(weight, int | np.integer) or weight < 1:
@@ -764,9 +785,15 @@ class NetBuilder:
             raise NetStructureError(f"{label}: weight {weight} is more than 2**63 - 1, the most "
                                     "tokens a place can hold")
         key = (kind, place, transition)
+        if key in self._arcs and kind == "inhibitor":
+            raise NetStructureError(f"duplicate {label}: one inhibitor arc per place and "
+                                    "transition (its weight is the threshold)")
         if key in self._arcs:
             raise NetStructureError(f"duplicate {label}: give the one arc a larger weight "
                                     "or a multiset inscription")
+        if kind == "inhibitor":
+            self._arcs[key] = Arc(place, transition, kind, int(weight))
+            return
         node = _as_node(inscription, f"{label} inscription")
         plain = self._places[place].is_plain
         if plain and node is not None:
@@ -802,12 +829,15 @@ class NetBuilder:
             # canonical arc order: by transition, inputs first, otherwise as added
             order = {name: i for i, name in enumerate(self._transitions)}
             arcs = sorted(self._arcs.values(),
-                          key=lambda a: (order[a.transition], a.kind != "input"))
+                          key=lambda a: (order[a.transition], _ARC_ORDER[a.kind]))
             return Net._make(self._name, tuple(self._places.values()),
                              tuple(self._transitions.values()), tuple(arcs),
                              self._params, self._colorsets, tuple(self._queries.items()))
         except ExpressionError as err:
             raise NetStructureError(str(err)) from None
+
+
+_ARC_ORDER = {"input": 0, "inhibitor": 1, "output": 2}
 
 
 def expression_constants(params: Mapping[str, Any],

@@ -74,6 +74,7 @@ from petrikit.core.petri.semantics import (
 )
 from petrikit.core.petri.sync import Event, EventMode, EventQueue
 from petrikit.core.petri.timed import ClockTable, check_delay, time_tolerance
+from petrikit.core.petri.unfolded_game import UnfoldedGame, unfolded_game
 from petrikit.errors import (
     EvaluationError,
     PetriError,
@@ -338,6 +339,12 @@ class Runner:
             raise RunnerError(f"max_firings must be a whole number >= 0, got {max_firings!r}")
         if tokengame.supports(self._net, self._policy):
             return self._run_batched(until, max_firings, trace)
+        if tokengame.supports(self._net, self._policy, colored=True):
+            # a finite colored net: the same game on its unfolding, same choices
+            game = unfolded_game(self._net)
+            counts = game.counts(self._marking) if game is not None else None
+            if game is not None and counts is not None:
+                return self._run_batched(until, max_firings, trace, game, counts)
         record: list[int] | None = [] if trace else None
         fired, reason = self._run(until=until, max_firings=max_firings, collect=None,
                                   record=record)
@@ -545,8 +552,9 @@ class Runner:
                             raise EvaluationError(f"{where}: {err}; binding {b!r}") from None
                         self._clocks.start((t, b), now, check_delay(value, f"{where} ({b!r})"))
 
-    def _run_batched(self, until: float | None, max_firings: int | None,
-                     trace: bool) -> RunResult:
+    def _run_batched(self, until: float | None, max_firings: int | None, trace: bool,
+                     game: UnfoldedGame | None = None,
+                     start: npt.NDArray[np.int64] | None = None) -> RunResult:
         if until is not None and until < self._time - time_tolerance(self._time):
             raise RunnerError(f"cannot go back in time: the runner is at t={self._time}, "
                               f"asked for t={until}")
@@ -559,26 +567,33 @@ class Runner:
         chunk = min(steps, _TRACE_CHUNK) if trace or watched else 0
         buffer = np.empty(chunk, dtype=np.int64) if chunk else None
         kept: list[npt.NDArray[np.int64]] = []
-        counts = np.array(self._marking.counts, dtype=np.int64)
+        counts = np.array(self._marking.counts if start is None else start, dtype=np.int64)
+        played = self._net if game is None else game.net
         m = self._marking
         fired = 0
         while True:
-            outcome = tokengame.play(self._net, counts, policy,
+            outcome = tokengame.play(played, counts, policy,
                                      min(steps - fired, chunk) if chunk else steps, buffer)
             if buffer is not None:
                 done = buffer[:outcome.fired]
+                if game is not None:            # the colored transitions, for the caller
+                    done = np.array(game.colored, dtype=np.int64)[done]
                 if trace:
                     kept.append(done.copy())
-                for t in done.tolist() if watched else ():
-                    m = fire(self._net, m, t)
-                    firing = Firing(self._time, self._net.transitions[t].name, EMPTY_BINDING, m)
+                for k, t in enumerate(done.tolist() if watched else ()):
+                    binding = EMPTY_BINDING if game is None else \
+                        game.binding[int(buffer[k])]
+                    m = fire(self._net, m, t, binding or None)
+                    firing = Firing(self._time, self._net.transitions[t].name, binding, m)
                     for observer in self._observers:
                         observer(firing)
             fired += outcome.fired
             if not chunk or outcome.status != tokengame.BUDGET or fired >= steps:
                 break
         counts.flags.writeable = False
-        self._marking = Marking._trusted(self._marking.places, counts, None)
+        # (a plain game leaves colored places alone: only colored arcs reach them)
+        self._marking = Marking._trusted(self._marking.places, counts, self._marking._colored) \
+            if game is None else game.marking(counts)
         self._enabled.clear()
         self._since.clear()
         self._refresh(range(len(self._net.transitions)))

@@ -162,6 +162,9 @@ def enabled(net: Net, marking: Marking) -> npt.NDArray[np.bool_]:
     tb = net.derived(tables)
     ok = marking.counts[tb.in_place] >= tb.in_weight
     bad = np.bincount(tb.in_owner[~ok], minlength=len(net.transitions))
+    if len(tb.inh_place):
+        held = marking.counts[tb.inh_place] >= tb.inh_weight
+        bad += np.bincount(tb.inh_owner[held], minlength=len(net.transitions))
     result: npt.NDArray[np.bool_] = (bad == 0) & ~tb.never
     for t in tb.colored:
         if result[t]:
@@ -188,7 +191,7 @@ def is_enabled(net: Net, marking: Marking, transition: TransitionRef,
 
 
 def _plain_enabled(ct: CompiledTransition, counts: npt.NDArray[np.int64]) -> bool:
-    if ct.guard_constant is False:
+    if ct.guard_constant is False or ct.inhibited(counts):
         return False
     return all(counts[p] >= w for p, w in ct.inputs_plain)
 
@@ -310,6 +313,8 @@ def _iter_bindings(net: Net, marking: Marking, ct: CompiledTransition,
     if ct.guard_constant is False:
         return
     counts = marking.counts
+    if ct.inhibited(counts):
+        return
     for p, w in ct.inputs_plain:
         if counts[p] < w:
             return
@@ -499,6 +504,11 @@ def fire(net: Net, marking: Marking, transition: TransitionRef,
                 raise NotEnabledError(
                     f"transition {ct.name!r} is not enabled: place {net.place_names[p]!r} has "
                     f"{counts[p]} token(s), the arc needs {w}")
+        for p, w in ct.inhibitors:
+            if counts[p] >= w:
+                raise NotEnabledError(
+                    f"transition {ct.name!r} is not enabled: place {net.place_names[p]!r} has "
+                    f"{counts[p]} token(s), its inhibitor arc allows fewer than {w}")
         tb = net.derived(tables)
         for p, most in tb.gain_limits[ct.index]:
             if counts[p] > most:

@@ -41,11 +41,16 @@ class Outcome:
     status: int   # BUDGET (max_steps reached), DEAD (nothing enabled), OVERFLOW
 
 
-def supports(net: Net, policy: object) -> bool:
-    """Whether a run of ``net`` under ``policy`` can take the batched path."""
-    return (type(policy) in (PriorityPolicy, RandomPolicy) and net.is_autonomous
-            and all(ct.plain and ct.guard_constant is not False for ct in net._compiled)
-            and len(net.transitions) > 0)
+def supports(net: Net, policy: object, *, colored: bool = False) -> bool:
+    """Whether a run of ``net`` under ``policy`` can take the batched path: on the net
+    itself when it is plain, or (``colored=True``) on its unfolding when it is not
+    (see :mod:`petrikit.core.petri.unfolded_game`, which says whether it unfolds)."""
+    if type(policy) not in (PriorityPolicy, RandomPolicy) or not net.is_autonomous \
+            or not len(net.transitions):
+        return False
+    if colored:
+        return not net.is_plain
+    return all(ct.plain and ct.guard_constant is not False for ct in net._compiled)
 
 
 def play(net: Net, counts: I64, policy: PriorityPolicy | RandomPolicy, max_steps: int,
@@ -58,7 +63,7 @@ def play(net: Net, counts: I64, policy: PriorityPolicy | RandomPolicy, max_steps
         fired, state, status = _tokengame.run(
             counts, tb.in_ptr, tb.plain_place, tb.plain_weight, tb.d_ptr, tb.d_place, tb.d_val,
             tb.a_ptr, tb.a_t, tb.pos_of, tb.trans_at, tb.group_of, tb.group_start,
-            1 if is_random else 0, state, max_steps, trace)
+            tb.h_ptr, tb.h_place, tb.h_weight, 1 if is_random else 0, state, max_steps, trace)
     else:
         if use_kernel:
             kernels.warn_missing("token game")
@@ -77,11 +82,13 @@ def _play_python(tb: NetTables, counts: I64, policy: PriorityPolicy | RandomPoli
     a_ptr, a_t = tb.a_ptr.tolist(), tb.a_t.tolist()
     pos_of, trans_at = tb.pos_of.tolist(), tb.trans_at.tolist()
     group_of, starts = tb.group_of.tolist(), tb.group_start.tolist()
+    h_ptr, h_place, h_w = tb.h_ptr.tolist(), tb.h_place.tolist(), tb.h_weight.tolist()
     nt = len(pos_of)
     limit = (1 << 63) - 1
 
     def ok(t: int) -> bool:
-        return all(c[in_place[a]] >= in_w[a] for a in range(in_ptr[t], in_ptr[t + 1]))
+        return all(c[in_place[a]] >= in_w[a] for a in range(in_ptr[t], in_ptr[t + 1])) and \
+            all(c[h_place[h]] < h_w[h] for h in range(h_ptr[t], h_ptr[t + 1]))
 
     on = [False] * nt           # by position
     gcount = [0] * (len(starts) - 1)
