@@ -53,3 +53,38 @@ def ring(n: int = 1000) -> Net:
         b.arc(f"t{i}", f"p{(i + 1) % n}")
         b.arc(f"t{i}", f"p{(i + 4) % n}")
     return b.build()
+
+
+def colored_philosophers(n: int) -> str:
+    """``examples/philosophers.pn`` as a colored net over ``P = enum {p1 .. pN}`` (DSL
+    text): one place per role holding the philosophers in it, one transition per move,
+    the right fork ``succ(x)``.  Its unfolding is the hand-written P/T net, place for
+    place and transition for transition."""
+    members = ", ".join(f"p{i}" for i in range(1, n + 1))
+    everyone = " ++ ".join(f"p{i}" for i in range(1, n + 1))
+    return f"""net colored_philosophers
+colorset P = enum {{ {members} }}
+place think : P = {everyone}
+place fork : P = {everyone}
+place has_left : P
+place has_right : P
+place eat : P
+transition left_first : think(x) + fork(x) -> has_left(x)
+transition right_first : think(x) + fork(succ(x)) -> has_right(x)
+transition then_right : has_left(x) + fork(succ(x)) -> eat(x)
+transition then_left : has_right(x) + fork(x) -> eat(x)
+transition put_down : eat(x) -> think(x) + fork(x ++ succ(x))
+"""
+
+
+def colored_grid(n: int) -> str:
+    """Two places over ``int 1..n`` and a transition taking one token of each into the
+    pair place, for ``x != y``: n * (n - 1) bindings, the unfolding-rate case."""
+    return f"""net grid
+colorset L = int 1..{n}
+colorset LL = L * L
+place p : L = 1
+place q : L = 2
+place r : LL
+transition t when x != y : p(x) + q(y) -> r((x, y))
+"""

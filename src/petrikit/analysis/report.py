@@ -11,6 +11,8 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from petrikit.analysis.boundedness import BoundednessReport, PlaceBound, boundedness
 from petrikit.analysis.budget import Budget, BudgetExhausted
 from petrikit.analysis.invariants import p_invariants, t_invariants
@@ -20,12 +22,12 @@ from petrikit.analysis.reachability import (
     ReachabilityGraph,
     reachability_graph,
 )
-from petrikit.analysis.unfolding import Unfolding, colored_place_maxima, finite_unfolding
+from petrikit.analysis.unfolding import Unfolding, finite_unfolding
 from petrikit.core.petri.jsonout import jsonable, marking_json
 from petrikit.core.petri.net import Net
 from petrikit.errors import TokenOverflowError
 
-__all__ = ["PROPERTIES", "CheckReport", "check", "state_space_summary"]
+__all__ = ["PROPERTIES", "CheckReport", "check", "colored_maxima", "state_space_summary"]
 
 PROPERTIES = ("bounded", "safe", "deadlock_free", "quasi_live", "live", "reversible")
 
@@ -124,15 +126,31 @@ def state_space_summary(graph: ReachabilityGraph,
     if unfolding is not None:
         out["engine"] = f"unfolding ({len(unfolding.net.places):,} places, " \
                         f"{len(unfolding.net.transitions):,} transitions) + {graph.engine}"
-        if graph.complete:
-            out["max_tokens_in_place"] = max(_colored_maxima(graph, unfolding), default=0)
+        out["max_tokens_in_place"] = max(colored_maxima(graph, unfolding), default=0)
     return out
 
 
-def _colored_maxima(graph: ReachabilityGraph, unfolding: Unfolding) -> list[int]:
-    chunk = 1 << 18
-    return colored_place_maxima(unfolding, (graph.counts(a, a + chunk)
-                                            for a in range(0, graph.n_states, chunk)))
+def colored_maxima(graph: ReachabilityGraph, unfolding: Unfolding) -> list[int]:
+    """Per colored place, the most tokens over all its colors in the explored states of
+    its ``unfolding``: a plain place's maximum is the kernel's own; a colored place's
+    columns are summed one chunk of states at a time (never all the counts at once)."""
+    place_max = graph.place_maxima.tolist()
+    out = []
+    chunk = 1 << 16
+    for name in unfolding.colored.place_names:
+        group = unfolding.places_of(name)
+        if len(group) <= 1 or sum(1 for q in group if place_max[q]) <= 1:
+            out.append(max((place_max[q] for q in group), default=0))
+            continue
+        best = 0
+        for a in range(0, graph.n_states, chunk):
+            total = np.zeros(max(0, min(graph.n_states, a + chunk) - a), dtype=np.int64)
+            for q in group:
+                if place_max[q]:
+                    total += graph.column(q, a, a + chunk)
+            best = max(best, int(total.max()) if len(total) else 0)
+        out.append(best)
+    return out
 
 
 def _invariants(net: Net, budget: Budget | None) -> dict[str, Any]:
@@ -250,7 +268,7 @@ def _in_colored_terms(net: Net, unfolding: Unfolding, inner: CheckReport,
     groups = [unfolding.places_of(p) for p in net.place_names]
     if graph is not None and graph.complete:
         places = [PlaceBound(p, b, True, "state space (unfolding)") for p, b in
-                  zip(net.place_names, _colored_maxima(graph, unfolding), strict=True)]
+                  zip(net.place_names, colored_maxima(graph, unfolding), strict=True)]
     else:
         places = [_summed(p, [inner.bounds.places[k] for k in g])
                   for p, g in zip(net.place_names, groups, strict=True)]

@@ -8,11 +8,10 @@ from petrikit.core.petri.unfolding import (
     DEFAULT_MAX_TRANSITIONS,
     UnfoldError,
     Unfolding,
-    colored_place_maxima,
     finite_unfolding,
     resolve,
     unfold,
 )
 
-__all__ = ["DEFAULT_MAX_TRANSITIONS", "UnfoldError", "Unfolding", "colored_place_maxima",
-           "finite_unfolding", "resolve", "unfold"]
+__all__ = ["DEFAULT_MAX_TRANSITIONS", "UnfoldError", "Unfolding", "finite_unfolding",
+           "resolve", "unfold"]

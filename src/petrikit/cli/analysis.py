@@ -126,7 +126,7 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
 
     if dot_file and no_edges:
         raise click.UsageError("--dot needs the edges; drop --no-edges")
-    from petrikit.analysis.unfolding import colored_place_maxima, finite_unfolding
+    from petrikit.analysis.unfolding import finite_unfolding
 
     net = _load(file, defines)
     budget = _make_budget(timeout, max_memory, max_states)
@@ -140,15 +140,7 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
                                        progress=progress, budget=budget)
         finally:
             progress.close()
-    summary = state_space_summary(graph)
-    if unfolding is not None:
-        chunk = 1 << 18
-        per_place = colored_place_maxima(unfolding, (graph.counts(a, a + chunk)
-                                                     for a in range(0, graph.n_states, chunk)))
-        summary["max_tokens_in_place"] = max(per_place, default=0)
-        summary["engine"] = f"unfolding ({len(unfolding.net.places):,} places, " \
-                            f"{len(unfolding.net.transitions):,} transitions) + " \
-                            f"{summary['engine']}"
+    summary = state_space_summary(graph, unfolding)
     if dot_file:
         from petrikit.io.dot import graph_to_dot
 

@@ -120,6 +120,9 @@ def _shown(constants: Mapping[str, Any]) -> list[str]:
 
 def compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransition:
     t = net.transitions[index]
+    if t.guard is None and t.trigger.kind == "immediate" and \
+            all(a.inscription is None for a in arcs):
+        return _compile_plain(net, index, arcs)
     constants = net._constants
     pidx = net._place_index
     in_plain: list[tuple[int, int]] = []
@@ -202,6 +205,29 @@ def compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransit
         outputs_plain=tuple(out_plain), outputs_colored=tuple(out_colored),
         guard=guard, guard_constant=guard_constant, delay=delay,
         variables=tuple(bound), fields=t.trigger.fields)
+
+
+def _compile_plain(net: Net, index: int, arcs: list[Arc]) -> CompiledTransition:
+    """An immediate transition with weights only (what unfoldings are made of): nothing to
+    bind or compile, so the general path's checks would only cost time."""
+    pidx = net._place_index
+    ins: list[tuple[int, int]] = []
+    outs: list[tuple[int, int]] = []
+    inhibitors: list[tuple[int, int]] = []
+    change: dict[int, int] = {}
+    for a in arcs:
+        p = pidx[a.place]
+        if a.kind == "input":
+            ins.append((p, a.weight))
+            change[p] = change.get(p, 0) - a.weight
+        elif a.kind == "output":
+            outs.append((p, a.weight))
+            change[p] = change.get(p, 0) + a.weight
+        else:
+            inhibitors.append((p, a.weight))
+    return CompiledTransition(
+        index, net.transitions[index].name, True, tuple(ins), (), tuple(outs), (), None, None,
+        None, (), (), tuple(sorted((p, d) for p, d in change.items() if d)), tuple(inhibitors))
 
 
 # ---------------------------------------------------------------- derived tables

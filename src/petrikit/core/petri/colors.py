@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Iterator, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from petrikit.errors import ColorError
@@ -189,18 +189,25 @@ class EnumColors(ColorSet):
 
     name: str
     members: tuple[str, ...] = ()
+    # the members as a set and in canonical order, made once (a tuple is searched member
+    # by member, and an enumeration may have tens of thousands)
+    _set: frozenset[str] = field(init=False, repr=False, compare=False, default=frozenset())
+    _sorted: tuple[str, ...] = field(init=False, repr=False, compare=False, default=())
 
     def __post_init__(self) -> None:
         if not self.members:
             raise ColorError(f"enum color set {self.name!r} has no members")
-        if len(set(self.members)) != len(self.members):
+        members = frozenset(self.members)
+        if len(members) != len(self.members):
             raise ColorError(f"enum color set {self.name!r} repeats a member")
+        object.__setattr__(self, "_set", members)
+        object.__setattr__(self, "_sorted", tuple(sorted(self.members, key=sort_key)))
 
     def contains(self, value: Any) -> bool:
-        return isinstance(value, str) and value in self.members
+        return isinstance(value, str) and value in self._set
 
     def values(self) -> tuple[Any, ...]:
-        return tuple(sorted(self.members, key=sort_key))
+        return self._sorted
 
     def describe(self) -> str:
         return f"{self.name} {{{', '.join(self.members)}}}"

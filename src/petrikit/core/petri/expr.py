@@ -720,10 +720,15 @@ def _negate(x: Any) -> Any:
 
 
 def _multiset_sum(*xs: Any) -> Multiset:
-    out = Multiset()
+    # one multiset at the end: adding them one by one sorts n times (a place given all
+    # 20,000 members of an enumeration would take minutes)
+    merged: list[tuple[Any, int]] = []
     for x in xs:
-        out = out + _as_multiset(x)
-    return out
+        if isinstance(x, Multiset):
+            merged.extend(x.items())
+        else:
+            merged.append((x, 1))
+    return Multiset(merged)
 
 
 def _guarded(evaluator: Evaluator, text: str) -> Evaluator:

@@ -30,7 +30,8 @@ Marking({p: {'a': 1, 'b': 1}})
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+import operator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any, Protocol
@@ -51,8 +52,8 @@ from petrikit.core.petri.net import Arc, Net, Place, Transition, Trigger
 from petrikit.core.petri.semantics import Binding
 from petrikit.errors import EvaluationError, ExpressionError, NetStructureError, PetriError
 
-__all__ = ["DEFAULT_MAX_TRANSITIONS", "UnfoldError", "Unfolding", "colored_place_maxima",
-           "finite_unfolding", "resolve", "unfold"]
+__all__ = ["DEFAULT_MAX_TRANSITIONS", "UnfoldError", "Unfolding", "finite_unfolding",
+           "resolve", "unfold"]
 
 class Budget(Protocol):
     """What the unfolding asks of a budget (``petrikit.analysis.Budget`` is one)."""
@@ -134,10 +135,12 @@ def unfold(net: Net, *, max_transitions: int = DEFAULT_MAX_TRANSITIONS,
     places = _unfold_places(net)
     index = {key: i for i, key in enumerate(places)}
     names = [_place_name(net, p, v) for p, v in places]
+    m0 = net.initial_marking
+    tokens = [ms.as_dict() if ms is not None else None for ms in m0.colored]
     new_places = []
     for (p, value), name in zip(places, names, strict=True):
-        initial = net.initial_marking[net.places[p].name]
-        count = initial.count(value) if isinstance(initial, Multiset) else initial
+        of_p = tokens[p]
+        count = int(m0.counts[p]) if of_p is None else of_p.get(value, 0)
         new_places.append(Place(name, UNIT, count))
     # built straight from its parts (the net is correct by construction: names are
     # made unique and weights are whole numbers), which is several times faster than
@@ -146,30 +149,36 @@ def unfold(net: Net, *, max_transitions: int = DEFAULT_MAX_TRANSITIONS,
     arcs: list[Arc] = []
     made: list[tuple[int, Binding]] = []
     taken = set(names)
+    locate = _Locate(net, index)
+    add_transition, add_arc = transitions.append, arcs.append
     for ct in net.compiled:
         t = net.transitions[ct.index]
+        labels: dict[tuple[str, Any], str] = {}     # per transition: one domain a variable
         inhibitors = _unfolded_inhibitors(net, ct.inhibitors, index, names)
-        for binding, inputs, outputs, delay in _bindings(net, ct.index):
+        for binding, inputs, outputs, delay in _bindings(net, ct.index, index, locate):
             if len(made) >= max_transitions:
                 raise UnfoldError(f"the unfolding of {net.name!r} has more than "
                                   f"{max_transitions:,} transitions (max_transitions=)")
             if budget is not None and not len(made) & 4095 and budget.exhausted():
                 raise UnfoldError(f"the unfolding of {net.name!r} stopped after "
                                   f"{len(made):,} transitions: {budget.exhausted()}")
-            name = _transition_name(t.name, binding)
+            name = _transition_name(t.name, binding, labels)
             if name in taken:
                 raise UnfoldError(f"the unfolding of {net.name!r} would name two elements "
                                   f"{name!r}")
             taken.add(name)
             trigger = t.trigger if delay is None else Trigger("after", Const(delay))
-            transitions.append(Transition(name, None, trigger, t.priority, t.annotations))
-            for kind, side in (("input", inputs), ("output", outputs)):
-                for key, w in side.items():
-                    if w > MAX_TOKENS:
-                        raise UnfoldError(f"transition {name!r}: weight {w} is more than "
-                                          "2**63 - 1")
-                    arcs.append(Arc(names[index[key]], name, kind, w))  # type: ignore[arg-type]
-            arcs.extend(Arc(place, name, "inhibitor", w) for place, w in inhibitors)
+            add_transition(Transition(name, None, trigger, t.priority, t.annotations))
+            for k, w in inputs.items():
+                if w > MAX_TOKENS:
+                    _too_heavy(name, w)
+                add_arc(Arc(names[k], name, "input", w))
+            for k, w in outputs.items():
+                if w > MAX_TOKENS:
+                    _too_heavy(name, w)
+                add_arc(Arc(names[k], name, "output", w))
+            for place, w in inhibitors:
+                add_arc(Arc(place, name, "inhibitor", w))
             made.append((ct.index, binding))
     try:
         unfolded = Net._make(f"{net.name}_unfolded", tuple(new_places), tuple(transitions),
@@ -177,6 +186,10 @@ def unfold(net: Net, *, max_transitions: int = DEFAULT_MAX_TRANSITIONS,
     except (NetStructureError, ExpressionError) as err:  # pragma: no cover - by construction
         raise UnfoldError(f"cannot build the unfolding of {net.name!r}: {err}") from None
     return Unfolding(net, unfolded, tuple(places), tuple(made))
+
+
+def _too_heavy(name: str, weight: int) -> None:
+    raise UnfoldError(f"transition {name!r}: weight {weight} is more than 2**63 - 1")
 
 
 def _unfolded_inhibitors(net: Net, inhibitors: tuple[tuple[int, int], ...],
@@ -222,19 +235,6 @@ def finite_unfolding(net: Net, *, budget: Budget | None = None) -> Unfolding | N
         return None
 
 
-def colored_place_maxima(unfolding: Unfolding, counts: Iterator[Any]) -> list[int]:
-    """Per colored place, the most tokens (summed over its colors) in the given blocks
-    of unfolded counts (rows are markings)."""
-    groups = [unfolding.places_of(p) for p in unfolding.colored.place_names]
-    best = [0] * len(groups)
-    for block in counts:
-        if len(block):
-            for k, g in enumerate(groups):
-                if g:
-                    best[k] = max(best[k], int(block[:, g].sum(axis=1).max()))
-    return best
-
-
 # ---------------------------------------------------------------- places
 
 
@@ -267,21 +267,32 @@ def _show(value: Any) -> str:
     return format_value(value)
 
 
-def _transition_name(name: str, binding: Binding) -> str:
+def _transition_name(name: str, binding: Binding,
+                     labels: dict[tuple[str, Any], str] | None = None) -> str:
+    """``t[x=a, y=1]``; ``labels`` keeps each ``x=a`` once made (names are most of what
+    an unfolding of many bindings spends outside the binding search).  One ``labels``
+    per transition: there each variable has one color set, so ``True`` and ``1`` (one
+    dict key) never meet."""
     if not binding:
         return name
-    return f"{name}[{', '.join(f'{k}={_show(v)}' for k, v in binding.items())}]"
+    if labels is None:
+        labels = {}
+    parts = []
+    for item in binding._items:             # (the Mapping view looks keys up one by one)
+        label = labels.get(item)
+        if label is None:
+            label = labels[item] = f"{item[0]}={_show(item[1])}"
+        parts.append(label)
+    return f"{name}[{', '.join(parts)}]"
 
 
 # ---------------------------------------------------------------- bindings
 
 
-Arcs = dict[tuple[int, Any], int]
-
-
-def _bindings(net: Net, index: int) -> Iterator[tuple[Binding, Arcs, Arcs, float | None]]:
+def _bindings(net: Net, index: int, places: dict[tuple[int, Any], int], locate: _Locate
+              ) -> Iterator[tuple[Binding, dict[int, int], dict[int, int], float | None]]:
     """Each binding of transition ``index`` its guard allows, with its input and output
-    arcs (unfolded place key -> weight) and, for a timed transition, its delay."""
+    arcs (unfolded place -> weight) and, for a timed transition, its delay."""
     ct = net.compiled[index]
     t = net.transitions[index]
     if ct.fields:
@@ -313,9 +324,9 @@ def _bindings(net: Net, index: int) -> Iterator[tuple[Binding, Arcs, Arcs, float
 
     delay_of = compile_expression(t.trigger.delay, constants) \
         if t.trigger.kind == "after" and t.trigger.delay is not None else None
-    terms = _input_terms(net, index)
+    terms = _input_terms(net, index, places)
     for env in search(0, {}):
-        arcs = _arcs(net, index, env, terms)
+        arcs = _arcs(net, index, env, terms, locate)
         if arcs is None:
             continue
         delay = None
@@ -370,59 +381,150 @@ def _guard_steps(net: Net, guard: Node | None, order: list[str]) -> list[list[Ev
 
 
 @dataclass(frozen=True)
+class _Side:
+    """One colored arc term of a transition, ready for every binding: the place, how many
+    (a whole number, or an evaluator when it depends on the binding), and the value."""
+
+    place: int
+    count: int | Evaluator
+    value: Evaluator
+    where: str
+
+
+@dataclass(frozen=True)
 class _Terms:
-    """A transition's colored input terms, compiled once: (place, color, count, value)."""
+    """A transition's colored terms and plain arcs, compiled once."""
 
-    inputs: tuple[tuple[int, ColorSet, Evaluator, Evaluator, int, str], ...]
+    inputs: tuple[_Side, ...]
+    outputs: tuple[_Side, ...]
+    plain_in: tuple[tuple[int, int], ...]       # (unfolded place, weight)
+    plain_out: tuple[tuple[int, int], ...]
 
 
-def _input_terms(net: Net, index: int) -> _Terms:
+def _getter(node: Node, constants: dict[str, Any]) -> Evaluator:
+    """An evaluator, as a plain item lookup when the node is a variable or a tuple of
+    variables (most inscriptions are): several times cheaper than the general one."""
+    if isinstance(node, Name) and node.id not in constants:
+        return operator.itemgetter(node.id)
+    if isinstance(node, TupleExpr) and len(node.items) > 1:
+        names = [i.id for i in node.items if isinstance(i, Name) and i.id not in constants]
+        if len(names) == len(node.items):
+            return operator.itemgetter(*names)
+    return compile_expression(node, constants)
+
+
+def _input_terms(net: Net, index: int, places: dict[tuple[int, Any], int]) -> _Terms:
+    from petrikit.core.petri._compiled import _input_terms as split
+
     ct = net.compiled[index]
+    t = net.transitions[index]
     constants = net.derived(_net_constants)
-    return _Terms(tuple(
-        (p, net.places[p].color, term.count, compile_expression(term.pattern, constants),
-         weight, where)
-        for p, weight, terms, where in ct.inputs_colored for term in terms))
+    inputs, outputs = [], []
+    for a in net.derived(_arcs_by_transition)[index]:
+        if a.inscription is None or a.kind == "inhibitor":
+            continue
+        p = net.place_index(a.place)
+        where = f"transition {t.name!r}, {a}"
+        if a.kind == "output":
+            outputs.append(_Side(p, a.weight, _getter(a.inscription, constants), where))
+            continue
+        for count, pattern in split(a.inscription, constants):
+            n: int | Evaluator = count.value * a.weight if isinstance(count, Const) and \
+                type(count.value) is int else compile_expression(count, constants)
+            if not isinstance(n, int):
+                weight = a.weight
+                n = (lambda env, c=n, w=weight: c(env) * w)
+            inputs.append(_Side(p, n, _getter(pattern, constants), where))
+    return _Terms(tuple(inputs), tuple(outputs),
+                  tuple((places[p, None], w) for p, w in ct.inputs_plain),
+                  tuple((places[p, None], w) for p, w in ct.outputs_plain))
 
 
-def _arcs(net: Net, index: int, env: dict[str, Any], terms: _Terms
-          ) -> tuple[Arcs, Arcs] | None:
-    """The unfolded arcs of one binding; None when an input value is not in its color
-    set (the binding can never be enabled)."""
-    ct = net.compiled[index]
-    t = net.transitions[index].name
-    inputs: Arcs = {}
-    outputs: Arcs = {}
-    for p, w in ct.inputs_plain:
-        inputs[(p, None)] = inputs.get((p, None), 0) + w
-    for p, color, count, value_of, weight, where in terms.inputs:
+def _arcs_by_transition(net: Net) -> list[list[Arc]]:
+    out: list[list[Arc]] = [[] for _ in net.transitions]
+    for a in net.arcs:
+        out[net.transition_index(a.transition)].append(a)
+    return out
+
+
+class _Locate:
+    """Where a token value of a colored place is in the unfolding.  A dict lookup, checked
+    against the value's exact types (``True == 1`` and ``1.0 == 1`` as dict keys), with
+    the color set's own test for anything else."""
+
+    def __init__(self, net: Net, places: dict[tuple[int, Any], int]) -> None:
+        self.net = net
+        self.places = places
+        self.lut: dict[int, dict[Any, int]] = {}
+        self.spec: dict[int, Callable[[Any], bool]] = {}
+        for (p, value), k in places.items():
+            if value is not None or not net.places[p].is_plain:
+                self.lut.setdefault(p, {})[value] = k
+        for p in self.lut:
+            self.spec[p] = _type_spec(net.places[p].color)
+
+    def find(self, p: int, v: Any) -> int | None:
+        k = self.lut[p].get(v)
+        if k is not None and self.spec[p](v):
+            return k
+        color = self.net.places[p].color
+        if not color.contains(v):
+            return None
+        return self.places[p, color.normalize(v)]
+
+
+def _type_spec(color: ColorSet) -> Callable[[Any], bool]:
+    """A test that a value has exactly the types of the color set's values."""
+    values = color.values()
+    sample = values[0] if values else None
+    if isinstance(sample, tuple):
+        types = tuple(type(x) for x in sample)
+        if any(t is tuple for t in types):
+            return lambda v: False              # nested products: the color set decides
+        if len(types) == 2:
+            t0, t1 = types
+            return lambda v: type(v) is tuple and len(v) == 2 and type(v[0]) is t0 \
+                and type(v[1]) is t1
+        return lambda v: type(v) is tuple and len(v) == len(types) and all(
+            type(x) is t for x, t in zip(v, types, strict=True))
+    kind = type(sample)
+    return lambda v: type(v) is kind
+
+
+def _arcs(net: Net, index: int, env: dict[str, Any], terms: _Terms, locate: _Locate
+          ) -> tuple[dict[int, int], dict[int, int]] | None:
+    """The unfolded arcs of one binding (unfolded place -> weight); None when an input
+    value is not in its color set (the binding can never be enabled)."""
+    inputs: dict[int, int] = dict(terms.plain_in)
+    outputs: dict[int, int] = dict(terms.plain_out)
+    find = locate.find
+    for side in terms.inputs:
         try:
-            n = count(env) * weight
-            value = value_of(env)
+            n = side.count if type(side.count) is int else side.count(env)  # type: ignore[operator]
+            value = side.value(env)
         except EvaluationError as err:
-            raise UnfoldError(f"{where}: {err}; binding {Binding(env)!r}") from None
-        for v, k in _pairs(value, n):
-            if not color.contains(v):
+            raise UnfoldError(f"{side.where}: {err}; binding {Binding(env)!r}") from None
+        for v, c in _pairs(value, n):
+            k = find(side.place, v)
+            if k is None:
                 return None
-            key = (p, color.normalize(v))
-            inputs[key] = inputs.get(key, 0) + k
-    for p, w in ct.outputs_plain:
-        outputs[(p, None)] = outputs.get((p, None), 0) + w
-    for p, weight, evaluator, where in ct.outputs_colored:
-        color = net.places[p].color
+            inputs[k] = inputs.get(k, 0) + c
+    for side in terms.outputs:
         try:
-            value = evaluator(env)
+            value = side.value(env)
         except EvaluationError as err:
-            raise UnfoldError(f"{where}: {err}; binding {Binding(env)!r}") from None
-        for v, k in _pairs(value, weight):
-            if not color.contains(v):   # the message is made only when it is needed
-                raise UnfoldError(f"transition {t!r} with {Binding(env)!r}: token {v!r} is "
-                                  f"not in color set {color.describe()} of place "
-                                  f"{net.places[p].name!r}")
-            key = (p, color.normalize(v))
-            outputs[key] = outputs.get(key, 0) + k
-    inputs = {k: w for k, w in inputs.items() if w}
-    outputs = {k: w for k, w in outputs.items() if w}
+            raise UnfoldError(f"{side.where}: {err}; binding {Binding(env)!r}") from None
+        for v, c in _pairs(value, side.count):  # type: ignore[arg-type]
+            k = find(side.place, v)
+            if k is None:                   # the message is made only when it is needed
+                place = net.places[side.place]
+                raise UnfoldError(f"transition {net.transitions[index].name!r} with "
+                                  f"{Binding(env)!r}: token {v!r} is not in color set "
+                                  f"{place.color.describe()} of place {place.name!r}")
+            outputs[k] = outputs.get(k, 0) + c
+    if len(inputs) > 1 or len(outputs) > 1 or 0 in inputs.values() or 0 in outputs.values():
+        inputs = {k: w for k, w in inputs.items() if w}
+        outputs = {k: w for k, w in outputs.items() if w}
     return inputs, outputs
 
 
