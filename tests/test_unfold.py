@@ -298,3 +298,19 @@ def test_bindings_are_played_in_the_order_the_general_runner_finds_them():
     first = _played(net, PriorityPolicy(), watch=True)
     assert first == _played(net, _GeneralPriority(), watch=True)
     assert first[3][0] == ("t", (("i", "a"), ("y", "b")))
+
+
+def test_past_the_unfolding_limit_check_runs_the_colored_engine(monkeypatch):
+    from petrikit.analysis.report import check
+    from petrikit.core.petri import unfolding
+
+    net = load_net(EXAMPLES / "fig3_5.pn")
+    unfolded = check(net).to_json()
+    monkeypatch.setattr(unfolding, "DEFAULT_MAX_TRANSITIONS", 3)     # fig3_5 has 9
+    colored = check(net).to_json()
+    assert unfolded["state_space"]["engine"].startswith("unfolding (")
+    assert colored["state_space"]["engine"] == "python"
+    for key in ("bounded", "safe", "deadlock_free", "quasi_live", "live", "reversible",
+                "place_bounds"):
+        assert colored[key] == unfolded[key], key
+    assert colored["deadlock"]["count"] == unfolded["deadlock"]["count"]

@@ -58,7 +58,7 @@ def _finite(net: Net) -> bool:
                    "(place p[c] per color, one transition per binding).")
 @click.option("--max-transitions", type=click.IntRange(min=1), default=None,
               help="With --unfold: stop with an error past this many transitions "
-                   "(default 2,000,000).")
+                   "(default 500,000: about 1.2 GB and 10 s).")
 @_define_option
 def convert(file: str, to: str, output: str | None, unfold: bool,
             max_transitions: int | None, defines: tuple[str, ...]) -> None:

@@ -30,6 +30,7 @@ Marking({p: {'a': 1, 'b': 1}})
 
 from __future__ import annotations
 
+import gc
 import operator
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -61,8 +62,10 @@ class Budget(Protocol):
     def exhausted(self) -> str | None: ...
 
 
-DEFAULT_MAX_TRANSITIONS = 2_000_000
-"""Unfolded transitions beyond which :func:`unfold` stops (``max_transitions=``)."""
+DEFAULT_MAX_TRANSITIONS = 500_000
+"""Unfolded transitions beyond which :func:`unfold` stops (``max_transitions=``): an
+unfolded transition with its place and arcs takes about 2.3 kB and 18 us to build, so
+this is about 1.2 GB and 10 s at most."""
 
 
 class UnfoldError(PetriError):
@@ -132,6 +135,18 @@ def unfold(net: Net, *, max_transitions: int = DEFAULT_MAX_TRANSITIONS,
         fields, a token outside its color set, more than ``max_transitions``, or the
         ``budget`` (polled every 4,096 transitions) spent.
     """
+    # hundreds of thousands of small acyclic objects: the cycle collector would scan the
+    # growing heap again and again for nothing (a third of the time)
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        return _unfold(net, max_transitions, budget)
+    finally:
+        if collecting:
+            gc.enable()
+
+
+def _unfold(net: Net, max_transitions: int, budget: Budget | None) -> Unfolding:
     places = _unfold_places(net)
     index = {key: i for i, key in enumerate(places)}
     names = [_place_name(net, p, v) for p, v in places]
@@ -230,7 +245,7 @@ def finite_unfolding(net: Net, *, budget: Budget | None = None) -> Unfolding | N
     if net.is_plain:
         return None
     try:
-        return unfold(net, budget=budget)
+        return unfold(net, max_transitions=DEFAULT_MAX_TRANSITIONS, budget=budget)
     except UnfoldError:
         return None
 
