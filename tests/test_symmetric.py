@@ -50,8 +50,10 @@ def test_a_small_symmetric_net_with_successor_reads_and_unfolds():
                                                  term='<variable refvariable="vz"/>'),
      "", "undeclared variable 'vz'"),
     (PLACE + '<transition id="t"/>' + ARC.format(k=1, s="p", t="t", term=(
-        f"<subtract><subterm>{X}</subterm><subterm>{X}</subterm></subtract>")),
-     "", "<subtract>: this term is not supported"),
+        f"<listappend><subterm>{X}</subterm><subterm>{X}</subterm></listappend>")),
+     "", "<listappend>: this term is not supported"),
+    (PLACE + '<transition id="t"/>' + ARC.format(k=1, s="p", t="t", term=(
+        f"<subtract><subterm>{X}</subterm></subtract>")), "", "subtract needs two terms"),
     ("", '<namedsort id="e" name="E"><productsort/></namedsort>', "an empty product"),
     ("", ('<namedsort id="r" name="R"><finiteintrange start="1" end="1000"/></namedsort>'
          '<namedsort id="big" name="Big"><productsort><usersort declaration="r"/>'
@@ -65,12 +67,43 @@ def test_bad_symmetric_nets_are_named(page, extra, message):
         loads_pnml(_net(page, extra), ids=True)
 
 
-def test_order_on_an_enumeration_is_refused_not_misread():
-    guard = (f'<transition id="t"><condition><structure><lessthan><subterm>{X}</subterm>'
-             '<subterm><useroperator declaration="c2"/></subterm></lessthan></structure>'
+ZA = ('<namedsort id="e" name="E"><finiteenumeration><feconstant id="zz" name="zz"/>'
+      '<feconstant id="aa" name="aa"/></finiteenumeration></namedsort>'
+      '<variabledecl id="ve" name="e"><usersort declaration="e"/></variabledecl>')
+EPLACE = ('<place id="q"><type><structure><usersort declaration="e"/></structure></type>'
+          '<hlinitialMarking><structure><all><usersort declaration="e"/></all></structure>'
+          '</hlinitialMarking></place>')
+E = '<variable refvariable="ve"/>'
+
+
+def test_order_on_an_enumeration_is_its_declared_order_not_its_names():
+    # zz is declared before aa: zz < aa in the standard, though "zz" > "aa" as text
+    guard = (f'<transition id="t"><condition><structure><lessthan><subterm>{E}</subterm>'
+             '<subterm><useroperator declaration="aa"/></subterm></lessthan></structure>'
              "</condition></transition>")
-    with pytest.raises(InterchangeError, match="order on an enumeration is not supported"):
-        loads_pnml(_net(PLACE + guard + ARC.format(k=1, s="p", t="t", term=X)), ids=True)
+    net = loads_pnml(_net(EPLACE + guard + ARC.format(k=1, s="q", t="t", term=E), ZA),
+                     ids=True)
+    assert str(net.transition("t").guard) == "ord(e) < ord(aa)"
+    assert unfold(net).net.transition_names == ("t[e=zz]",)
+
+
+def test_subtract_takes_tokens_away():
+    # all - 1'c1: the place starts with c2 only, and an arc may subtract too
+    marking = ('<place id="p"><type><structure><usersort declaration="c"/></structure></type>'
+               '<hlinitialMarking><structure><subtract><subterm><all><usersort '
+               'declaration="c"/></all></subterm><subterm><numberof><subterm><numberconstant '
+               'value="1"/></subterm><subterm><useroperator declaration="c1"/></subterm>'
+               '</numberof></subterm></subtract></structure></hlinitialMarking></place>')
+    out = (f"<subtract><subterm><all><usersort declaration=\"c\"/></all></subterm>"
+           f"<subterm>{X}</subterm></subtract>")
+    arcs = (ARC.format(k=1, s="p", t="t", term=X) +
+            f'<arc id="a2" source="t" target="p"><hlinscription><structure>{out}'
+            "</structure></hlinscription></arc>")
+    net = loads_pnml(_net(marking + '<transition id="t"/>' + arcs), ids=True)
+    assert net.initial_marking["p"].as_dict() == {"c2": 1}
+    g = reachability_graph(unfold(net).net)
+    # t takes x = c2 and puts back everything but c2: the place then holds c1
+    assert sorted(map(tuple, g.counts().tolist())) == [(0, 1), (1, 0)]
 
 
 @pytest.mark.parametrize("family", ["Philosophers-COL-000005", "SharedMemory-COL-000005",

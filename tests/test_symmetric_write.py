@@ -86,7 +86,7 @@ transition t when l < 2 and not (x == p2) : a((x, l)) + done -> b(succ(x)) + a((
     ("colorset L = int 0..3\nplace p : L = 1\ntransition t : p(x) -> p(x + 1)",
      "x \\+ 1 has no symmetric-net term"),
     ("colorset C = enum { a, b }\nplace p : C = a\ntransition t when x < b : p(x) -> p(x)",
-     "orders C"),
+     "orders C by name"),
     ("colorset C = enum { a, b }\nplace p : C = a\ntransition t on e(v) : p(x) -> p(x)",
      "binds event fields"),
 ])
@@ -109,3 +109,15 @@ def test_an_edited_symmetric_part_is_refused():
     with pytest.raises(InterchangeError, match=r"place 'P0' holds .* symmetric-net part"):
         loads_pnml(edited)
     assert loads_pnml(edited, prefer="toolspecific") == net
+
+
+def test_order_by_position_and_differences_are_written():
+    net = parse_net("""
+colorset C = enum { c, b, a }
+place p : C = a ++ b ++ c
+place q : C
+transition t when ord(x) < ord(y) : p(x ++ y) -> q(diff(x ++ y, y)) + p(y)
+""")
+    assert_same_behaviour_from_the_standard_part(net)
+    assert "orders C by name" in symmetric_reason(parse_net(
+        "colorset C = enum { c, b }\nplace p : C = c\ntransition t when x < b : p(x) -> p(x)"))

@@ -6,10 +6,11 @@ members, in order), finite integer ranges, ``bool``, products, and ``dot`` (a pl
 is a plain place).  Variables, guards and multiset terms map onto petrikit's safe
 expression language: ``numberof`` is ``n'v``, ``add`` is ``++``, ``all`` lists every
 member, ``tuple`` is a tuple, ``successor`` / ``predecessor`` are ``succ`` / ``pred``,
-``equality`` / ``inequality`` and the order relations on integer ranges are comparisons,
+``equality`` / ``inequality`` and the order relations are comparisons (of ``ord(x)``,
+the declared position, for enumeration members), ``subtract`` is ``diff``,
 ``and`` / ``or`` / ``not`` are themselves.  Nothing is evaluated but these terms.  A
-construct petrikit does not support (``subtract``, order on enumerations, partitions,
-lists, strings) is refused with its element name and line.
+construct petrikit does not support (partitions, lists, strings, unbounded integers)
+is refused with its element name.
 
 Names: places and transitions keep their PNML ids (the MCC's property files refer to
 ids); enumeration constants and variables become identifiers derived from their ids.
@@ -272,12 +273,26 @@ class _Reader:
         if len(parts) != 2:
             raise self.fail(elem, "a comparison needs two terms")
         op = _COMPARE[_local(elem.tag)]
-        if op not in ("==", "!="):
-            for part in parts:
-                if (isinstance(part, Name) and isinstance(self._sort_of(part.id), EnumColors)) \
-                        or (isinstance(part, Const) and isinstance(part.value, str)):
-                    raise self.fail(elem, "order on an enumeration is not supported")
+        if op not in ("==", "!=") and any(self._enumerated(part) for part in parts):
+            # enumerations are ordered as declared; petrikit's < on members compares
+            # their names, ord() their positions
+            return Compare(op, Call("ord", (parts[0],)), Call("ord", (parts[1],)))
         return Compare(op, parts[0], parts[1])
+
+    def subtract(self, elem: ET.Element) -> Node:
+        parts = self.subterms(elem)
+        if len(parts) < 2:
+            raise self.fail(elem, "subtract needs two terms")
+        out = parts[0]
+        for part in parts[1:]:
+            out = Call("diff", (out, part))
+        return out
+
+    def _enumerated(self, node: Node) -> bool:
+        if isinstance(node, Name):
+            return isinstance(self._sort_of(node.id), EnumColors) or \
+                node.id in self.constants.values()
+        return isinstance(node, Call) and node.function in ("succ", "pred")
 
     def logic(self, elem: ET.Element) -> Node:
         parts = self.subterms(elem)
@@ -416,6 +431,7 @@ _TERMS: dict[str, Callable[[_Reader, ET.Element], Node]] = {
     "lessthan": _Reader.compare, "lessthanorequal": _Reader.compare,
     "greaterthan": _Reader.compare, "greaterthanorequal": _Reader.compare,
     "and": _Reader.logic, "or": _Reader.logic, "not": _Reader.logic,
+    "subtract": _Reader.subtract,
 }
 
 _COMPARE = {"equality": "==", "inequality": "!=", "lessthan": "<", "lessthanorequal": "<=",

@@ -5,7 +5,8 @@ What the standard can say, petrikit writes: enumerations (as cyclic ones, since
 ``succ`` / ``pred`` wrap around), finite integer ranges, ``bool``, products and
 plain places (sort ``dot``); variables bound by input arcs; multiset terms built from
 ``n'v``, ``++``, tuples, enumeration members, range and boolean constants, ``succ`` /
-``pred``; guards of ``== !=``, order on integer ranges, ``and or not``.  An
+``pred``, ``diff`` (as ``subtract``); guards of ``== !=``, order on integer ranges
+and, through ``ord``, on enumerations, ``and or not``.  An
 inscription that chooses with ``if c then a else b`` makes one transition per choice
 (``t_1`` with ``c`` added to its guard, ``t_2`` with ``not c``), which has the same
 reachability graph.  Net parameters
@@ -203,6 +204,14 @@ class _Writer:
     def multiset(self, parent: ET.Element, node: Node, cs: ColorSet, times: int,
                  types: dict[str, ColorSet]) -> None:
         """``times`` copies of the multiset ``node`` of colors of ``cs``."""
+        if isinstance(node, Call) and node.function == "diff" and len(node.args) == 2:
+            if times != 1:
+                raise Inexpressible(f"{times} copies of {node}: the standard scales no "
+                                    "difference")
+            subtract = self.el(parent, "subtract")
+            for side in node.args:
+                self.multiset(self.el(subtract, "subterm"), side, cs, 1, types)
+            return
         parts = _summands(node)
         holder = self.el(parent, "add") if len(parts) > 1 else parent
         for count, value in parts:
@@ -232,14 +241,20 @@ class _Writer:
         elif isinstance(node, Const) and isinstance(node.value, bool):
             self.literal(parent, node.value, BOOL)
         elif isinstance(node, Compare) and node.op in _RELATION:
-            cs = _sort_of(node.left, types) or _sort_of(node.right, types)
+            left, right = node.left, node.right
+            by_position = all(isinstance(x, Call) and x.function == "ord" and len(x.args) == 1
+                              for x in (left, right))
+            if by_position:         # ord(x) < ord(y): the standard's order on members
+                left, right = left.args[0], right.args[0]    # type: ignore[attr-defined]
+            cs = _sort_of(left, types) or _sort_of(right, types)
             if cs is None:
                 raise Inexpressible(f"the guard {node} compares no variable")
-            if node.op not in ("==", "!=") and not isinstance(cs, IntColors):
-                raise Inexpressible(f"the guard {node} orders {cs.name}, which petrikit and "
-                                    "the standard order differently")
+            if node.op not in ("==", "!=") and not isinstance(cs, IntColors) and not (
+                    by_position and isinstance(cs, EnumColors)):
+                raise Inexpressible(f"the guard {node} orders {cs.name} by name, which the "
+                                    "standard orders by position (write ord(x) < ord(y))")
             relation = self.el(parent, _RELATION[node.op])
-            for side in (node.left, node.right):
+            for side in (left, right):
                 self.term(self.el(relation, "subterm"), side, cs, types)
         else:
             raise Inexpressible(f"the guard {node} has no symmetric-net counterpart")

@@ -8,8 +8,9 @@ ones this module implements.
 The language: numbers, ``"strings"``, ``true``/``false``, names (a variable, a
 net parameter or an enum constant), ``+ - * / // %``, comparisons
 ``== != < <= > >=``, ``and or not``, ``if c then a else b``, tuples ``(a, b)``,
-the functions ``min max abs round floor ceil``, and multiset terms for arcs:
-``n'v`` is ``n`` copies of ``v`` and ``a ++ b`` is a multiset sum.
+the functions ``min max abs round floor ceil``, ``succ pred ord`` on enumeration
+members, and multiset terms for arcs: ``n'v`` is ``n`` copies of ``v``, ``a ++ b`` is
+a multiset sum and ``diff(a, b)`` a difference.
 
 Examples
 --------
@@ -438,8 +439,19 @@ def _round(x: Any, digits: Any = None) -> Any:
 
 
 ENUM_ORDER = "#enum-order"
-"""The constants' key (no expression can name it) of member -> (successor, predecessor)
-over every enumeration of a net, which ``succ`` and ``pred`` read."""
+"""The constants' key (no expression can name it) of member -> (successor, predecessor,
+position) over every enumeration of a net, which ``succ``, ``pred`` and ``ord`` read."""
+
+_STEPS = {"succ": 0, "pred": 1, "ord": 2}
+
+
+def _difference(a: Any, b: Any) -> Multiset:
+    """``diff(a, b)``: the tokens of ``a`` less those of ``b`` (the symmetric nets'
+    ``subtract``), which must all be in ``a``."""
+    left, right = _as_multiset(a), _as_multiset(b)
+    if not right <= left:
+        raise TypeError(f"diff() takes away {right}, which is not all in {left}")
+    return left - right
 
 FUNCTIONS: dict[str, tuple[Callable[..., Any], int, int]] = {
     # name: (function, fewest arguments, most arguments)
@@ -449,6 +461,7 @@ FUNCTIONS: dict[str, tuple[Callable[..., Any], int, int]] = {
     "round": (_round, 1, 2),
     "floor": (math.floor, 1, 1),
     "ceil": (math.ceil, 1, 1),
+    "diff": (_difference, 2, 2),
 }
 
 
@@ -598,11 +611,11 @@ class _Compiler:
         return False, lookup
 
     def call(self, n: Call) -> Part:
-        if n.function in ("succ", "pred"):
+        if n.function in _STEPS:
             return self.step(n)
         if n.function not in FUNCTIONS:
             raise ExpressionError(f"unknown function {n.function!r}; the functions are "
-                                  f"{', '.join(sorted([*FUNCTIONS, 'pred', 'succ']))}")
+                                  f"{', '.join(sorted([*FUNCTIONS, *_STEPS]))}")
         fn, lo, hi = FUNCTIONS[n.function]
         if not lo <= len(n.args) <= hi:
             raise ExpressionError(f"{n.function}() takes {lo}..{hi} arguments, "
@@ -611,11 +624,13 @@ class _Compiler:
 
     def step(self, n: Call) -> Part:
         """``succ(x)`` / ``pred(x)``: the next / previous member of x's enumeration, in
-        declaration order and cyclic (the symmetric nets' successor and predecessor)."""
+        declaration order and cyclic (the symmetric nets' successor and predecessor);
+        ``ord(x)``: its position there, from 0 (the symmetric nets order enumerations
+        so: ``x < y`` is ``ord(x) < ord(y)``)."""
         if len(n.args) != 1:
             raise ExpressionError(f"{n.function}() takes 1 argument, got {len(n.args)}")
-        order: Mapping[Any, tuple[Any, Any]] = self.constants.get(ENUM_ORDER, {})
-        which = 0 if n.function == "succ" else 1
+        order: Mapping[Any, tuple[Any, Any, int]] = self.constants.get(ENUM_ORDER, {})
+        which = _STEPS[n.function]
         name = n.function
 
         def move(x: Any) -> Any:

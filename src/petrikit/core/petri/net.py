@@ -843,16 +843,17 @@ _ARC_ORDER = {"input": 0, "inhibitor": 1, "output": 2}
 def expression_constants(params: Mapping[str, Any],
                          colorsets: Iterable[ColorSet]) -> dict[str, Any]:
     """What an expression may name as a constant: the parameters and every enumeration
-    member (as itself), plus, under :data:`ENUM_ORDER`, each member's successor and
-    predecessor for ``succ`` and ``pred`` (cyclic, in declaration order)."""
+    member (as itself), plus, under :data:`ENUM_ORDER`, each member's successor,
+    predecessor and position for ``succ``, ``pred`` and ``ord`` (cyclic, in declaration
+    order)."""
     constants: dict[str, Any] = dict(params)
-    order: dict[str, tuple[str, str]] = {}
+    order: dict[str, tuple[str, str, int]] = {}
     for cs in colorsets:
         if isinstance(cs, EnumColors):
             members = cs.members
             for k, member in enumerate(members):
                 constants.setdefault(member, member)
-                order[member] = (members[(k + 1) % len(members)], members[k - 1])
+                order[member] = (members[(k + 1) % len(members)], members[k - 1], k)
     constants[ENUM_ORDER] = order
     return constants
 
