@@ -90,3 +90,14 @@ def test_mcc_kanban5(benchmark, exam):
                                      exam, "--timeout", "60"], rounds=1)
     assert code == 0
     assert "CANNOT_COMPUTE" not in out
+
+
+@pytest.mark.benchmark(group="whole process: a symmetric net, analysed on its unfolding")
+def test_check_philosophers_colored(benchmark):
+    """``petrikit check`` of the MCC's Philosophers-COL-000005 (target: under 2 s)."""
+    code, out = _measure(benchmark, ["check", str(MCC / "Philosophers-COL-000005" /
+                                                  "model.pnml"), "--json"])
+    assert code == 0
+    data = json.loads(out)
+    assert data["state_space"]["states"] == 243
+    assert data["state_space"]["engine"].startswith("unfolding (25 places, 25 transitions)")
