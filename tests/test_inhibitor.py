@@ -144,3 +144,14 @@ def test_a_colored_net_with_inhibitor_arcs_unfolds_to_the_same_behaviour():
     with pytest.raises(Exception, match="sum over its colors"):
         unfold(parse_net("colorset C = enum { a, b }\nplace p : C = a\nplace q = 1\n"
                          "transition t unless 2 p : q -> q"))
+
+
+def test_a_timed_transition_loses_its_clock_when_its_inhibitor_place_fills():
+    net = parse_net("place p = 1\nplace q\nplace r\ntransition t after 1 unless q : p -> r\n"
+                    "transition block on stop : -> q")
+    free = Runner(net)
+    assert [(f.time, f.transition) for f in free.advance_to(3)] == [(1.0, "t")]
+    blocked = Runner(net)
+    blocked.signal("stop", at=0.5)
+    assert [(f.time, f.transition) for f in blocked.advance_to(3)] == [(0.5, "block")]
+    assert blocked.marking.counts.tolist() == [1, 1, 0]
