@@ -162,7 +162,8 @@ def _print_check(report: Any, data: dict[str, Any]) -> None:
         out.print(f"state space: {space['states']:,} states, {space['edges']:,} edges, "
                       f"{flag}, {space['seconds']:.2f} s; {most} "
                       f"{space['max_tokens_in_place']} tokens in a place, "
-                      f"{space['max_tokens_per_marking']} in a marking")
+                      f"{space['max_tokens_per_marking']} in a marking; engine: "
+                      f"{escape(space['engine'])}")
     table = Table("place", "bound", "how it is known")
     for p in report.bounds.places:
         bound = "unbounded" if p.decided and p.bound is None else (
