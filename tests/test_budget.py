@@ -141,8 +141,9 @@ def test_the_kernel_refuses_tables_that_do_not_fit_together():
 
     good = {"n_words": 1, "field_word": arr(0), "field_shift": arr(0), "field_max": arr(7),
             "initial": arr(1), "in_ptr": arr(0, 1), "in_place": arr(0), "in_w": arr(1),
-            "up_ptr": arr(0, 0), "up_place": arr(), "up_val": arr(), "delta": arr(-1),
-            "h_ptr": arr(0, 0), "h_place": arr(), "h_w": arr(),
+            "up_ptr": arr(0, 0), "up_place": arr(), "up_val": arr(), "d_ptr": arr(0, 1),
+            "d_word": arr(0), "d_add": arr(-1), "h_ptr": arr(0, 0), "h_place": arr(),
+            "h_w": arr(),
             "max_states": 10, "keep_edges": False, "keep_parents": False,
             "progress": None, "progress_every": 100}
     assert _statespace.explore(**good)["states"] == 2
@@ -150,7 +151,9 @@ def test_the_kernel_refuses_tables_that_do_not_fit_together():
                                 ("initial", arr(), "initial must have"),
                                 ("in_ptr", arr(0, 9), "not increasing"),
                                 ("field_shift", arr(70), "outside the key"),
-                                ("delta", arr(), "delta must have")]:
+                                ("d_ptr", arr(0), "d_ptr must have one entry"),
+                                ("d_word", arr(3), "outside the key"),
+                                ("d_add", arr(), "d_word and d_add one per entry")]:
         with pytest.raises(ValueError, match=message):
             _statespace.explore(**{**good, key: value})
 

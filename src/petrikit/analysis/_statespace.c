@@ -3,7 +3,9 @@
  *
  * A marking is packed into W 64-bit words: each place owns a bit field
  * (fields never straddle words, and a one-word key leaves its top bit free).
- * Firing t adds a precomputed word delta to the packed key, which is exact
+ * Firing t adds a precomputed word delta to the packed key (kept sparse: only the
+ * words t changes, so that a net of 100,000 places and transitions does not need a
+ * 10^10-word table), which is exact
  * because enabling rules out borrows and the positive changes are checked
  * against their field's maximum first.  When a count would not fit, the kernel
  * stops with status OVERFLOW and names the place; the caller widens that field
@@ -125,7 +127,9 @@ typedef struct {
     const int64_t *fword, *fshift, *fmax;
     const int64_t *in_ptr, *in_place, *in_w;
     const int64_t *up_ptr, *up_place, *up_val;
-    const uint64_t *delta;
+    const int64_t *d_ptr, *d_word;          /* per transition: the words it changes ... */
+    const uint64_t *d_add;                  /* ... and what it adds to each (mod 2^64) */
+    uint64_t *delta1;                       /* one-word keys: the whole delta of each t */
     const int64_t *h_ptr, *h_place, *h_w;   /* inhibitor arcs: enabled while count < w */
 } Net;
 
@@ -336,7 +340,7 @@ static inline Py_ssize_t expand_one_word(const Net *n, const Packed *k, uint64_t
                 return -1;
             }
         }
-        succ[m] = key + n->delta[t];
+        succ[m] = key + n->delta1[t];
         hv[m] = mix(succ[m]);
         tr[m] = t;
         __builtin_prefetch(table + (hv[m] & mask) * S);
@@ -510,7 +514,9 @@ static void run_general(const Net *n, Run *r) {
             int64_t p = overflows(n, key, t);
             if (p >= 0) { r->overflow_place = p; r->status = OVERFLOW; goto done; }
             uint64_t *out = succ + (size_t)m * (size_t)W;
-            for (int w = 0; w < W; ++w) out[w] = key[w] + n->delta[t * W + w];
+            memcpy(out, key, KB);
+            for (int64_t d = n->d_ptr[t]; d < n->d_ptr[t + 1]; ++d)
+                out[n->d_word[d]] += n->d_add[d];
             hv[m] = hash_key(out, W);
             tr[m] = t;
             __builtin_prefetch(table + (hv[m] & mask) * S);
@@ -587,23 +593,27 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
     (void)self;
     static char *kwlist[] = {"n_words", "field_word", "field_shift", "field_max", "initial",
                              "in_ptr", "in_place", "in_w", "up_ptr", "up_place", "up_val",
-                             "delta", "h_ptr", "h_place", "h_w", "max_states", "keep_edges",
-                             "keep_parents", "progress", "progress_every", NULL};
+                             "d_ptr", "h_ptr", "h_place", "h_w", "d_word", "d_add",
+                             "max_states", "keep_edges", "keep_parents", "progress",
+                             "progress_every", NULL};
     int n_words, keep_edges, keep_parents;
     long long max_states, progress_every;
-    PyObject *o[14], *progress;
-    if (!PyArg_ParseTupleAndKeywords(args, kw, "iOOOOOOOOOOOOOOLppOL", kwlist, &n_words,
+    PyObject *o[16], *progress;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "iOOOOOOOOOOOOOOOOLppOL", kwlist, &n_words,
                                      &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6], &o[7],
-                                     &o[8], &o[9], &o[10], &o[11], &o[12], &o[13], &max_states,
-                                     &keep_edges, &keep_parents, &progress, &progress_every))
+                                     &o[8], &o[9], &o[10], &o[11], &o[12], &o[13], &o[14],
+                                     &o[15], &max_states, &keep_edges, &keep_parents,
+                                     &progress, &progress_every))
         return NULL;
-    static const char *names[14] = {"field_word", "field_shift", "field_max", "initial",
+    static const char *names[16] = {"field_word", "field_shift", "field_max", "initial",
                                     "in_ptr", "in_place", "in_w", "up_ptr", "up_place",
-                                    "up_val", "delta", "h_ptr", "h_place", "h_w"};
-    ivec v[14];
+                                    "up_val", "d_ptr", "h_ptr", "h_place", "h_w", "d_word",
+                                    "d_add"};
+    ivec v[16];
     int got = 0;
     PyObject *result = NULL;
-    for (; got < 14; ++got)
+    uint64_t *delta1 = NULL;    /* freed at release */
+    for (; got < 16; ++got)
         if (get_ivec(o[got], &v[got], names[got]) < 0) goto release;
     if (n_words < 1 || max_states < 1 || max_states > 0xFFFFFFF0LL || progress_every < 1) {
         PyErr_SetString(PyExc_ValueError, "bad n_words, max_states or progress_every");
@@ -616,8 +626,9 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
         else if (v[3].len != n_words) bad = "initial must have n_words words";
         else if (T < 0 || v[7].len != T + 1) bad = "in_ptr and up_ptr must have one entry per "
                                                    "transition plus one";
-        else if (v[10].len != T * (Py_ssize_t)n_words) bad = "delta must have n_words words per "
-                                                           "transition";
+        else if (v[10].len != T + 1 || v[10].data[0] != 0 || v[14].len != v[15].len)
+            bad = "d_ptr must have one entry per transition plus one, from 0, and d_word "
+                  "and d_add one per entry";
         else if (v[5].len != v[6].len || v[8].len != v[9].len || v[12].len != v[13].len)
             bad = "arc arrays differ in length";
         else if (v[11].len != T + 1 || v[11].data[0] != 0)
@@ -634,9 +645,13 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
             if (v[4].data[t] < 0 || v[4].data[t] > v[4].data[t + 1] ||
                 v[4].data[t + 1] > v[5].len || v[7].data[t] < 0 ||
                 v[7].data[t] > v[7].data[t + 1] || v[7].data[t + 1] > v[8].len ||
-                v[11].data[t] > v[11].data[t + 1] || v[11].data[t + 1] > v[12].len)
+                v[11].data[t] > v[11].data[t + 1] || v[11].data[t + 1] > v[12].len ||
+                v[10].data[t] > v[10].data[t + 1] || v[10].data[t + 1] > v[14].len)
                 bad = "arc offsets are not increasing within their arrays";
         }
+        for (Py_ssize_t d = 0; !bad && d < v[14].len; ++d)
+            if (v[14].data[d] < 0 || v[14].data[d] >= n_words)
+                bad = "a change names a word outside the key";
         for (Py_ssize_t a = 0; !bad && a < v[5].len; ++a)
             if (v[5].data[a] < 0 || v[5].data[a] >= P || v[6].data[a] < 0)
                 bad = "an input arc names no place or has a negative weight";
@@ -653,8 +668,20 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
     }
     {
         Net net = {n_words, v[4].len - 1, v[0].len, v[0].data, v[1].data, v[2].data, v[4].data,
-                   v[5].data, v[6].data, v[7].data, v[8].data, v[9].data,
-                   (const uint64_t *)v[10].data, v[11].data, v[12].data, v[13].data};
+                   v[5].data, v[6].data, v[7].data, v[8].data, v[9].data, v[10].data,
+                   v[14].data, (const uint64_t *)v[15].data, NULL, v[11].data, v[12].data,
+                   v[13].data};
+        if (n_words == 1) {     /* one-word keys: each transition's delta is one word */
+            delta1 = calloc((size_t)(net.n_trans > 0 ? net.n_trans : 1), sizeof(uint64_t));
+            if (!delta1) {
+                PyErr_NoMemory();
+                goto release;
+            }
+            for (Py_ssize_t t = 0; t < net.n_trans; ++t)
+                for (int64_t d = net.d_ptr[t]; d < net.d_ptr[t + 1]; ++d)
+                    delta1[t] += net.d_add[d];
+            net.delta1 = delta1;
+        }
         Run r;
         memset(&r, 0, sizeof r);
         r.states.item = sizeof(uint64_t) * (size_t)n_words;
@@ -750,6 +777,7 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
         }
     }
 release:
+    free(delta1);
     for (int i = 0; i < got; ++i) PyBuffer_Release(&v[i].view);
     return result;
 }

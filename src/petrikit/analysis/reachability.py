@@ -346,21 +346,28 @@ def _check_bounds(net: Net, bounds: list[int | None]) -> None:
 def _tables(net: Net, layout: _Layout) -> dict[str, npt.NDArray[np.int64]]:
     """The kernel's tables for one packed layout: the net's plain inputs (from the shared
     tables), the gains per transition (for the overflow test) and each transition's
-    change as one addition per key word (a negative change wraps to subtraction)."""
+    change as one addition per key word it changes (a negative change wraps to
+    subtraction), kept sparse: a net of many places has many words, of which a
+    transition changes a few."""
     shared = net.tables
     up_ptr, up_place, up_val = [0], [], []
-    delta = np.zeros((len(net.transitions), layout.n_words), dtype=np.uint64)
+    d_ptr, d_word, d_add = [0], [], []
     mask = (1 << 64) - 1
+    word, shift = layout.word.tolist(), layout.shift.tolist()
     for ct in net.compiled:
-        words = [0] * layout.n_words
+        words: dict[int, int] = {}
         for p, d in ct.change:
             if d > 0:
                 up_place.append(p)
                 up_val.append(d)
-            words[int(layout.word[p])] = (words[int(layout.word[p])]
-                                          + (d << int(layout.shift[p]))) & mask
+            w = word[p]
+            words[w] = (words.get(w, 0) + (d << shift[p])) & mask
         up_ptr.append(len(up_place))
-        delta[ct.index] = words
+        for w in sorted(words):
+            if words[w]:
+                d_word.append(w)
+                d_add.append(words[w])
+        d_ptr.append(len(d_word))
 
     def as64(xs: list[int]) -> npt.NDArray[np.int64]:
         return np.array(xs, dtype=np.int64)
@@ -368,7 +375,8 @@ def _tables(net: Net, layout: _Layout) -> dict[str, npt.NDArray[np.int64]]:
     return {"in_ptr": shared.in_ptr, "in_place": shared.plain_place,
             "in_w": shared.plain_weight,
             "up_ptr": as64(up_ptr), "up_place": as64(up_place), "up_val": as64(up_val),
-            "delta": np.ascontiguousarray(delta.reshape(-1)).view(np.int64),
+            "d_ptr": as64(d_ptr), "d_word": as64(d_word),
+            "d_add": np.array(d_add, dtype=np.uint64).view(np.int64),
             "h_ptr": shared.h_ptr, "h_place": shared.h_place, "h_w": shared.h_weight}
 
 

@@ -16,7 +16,8 @@ widths chosen per exploration and is built from these in ``analysis.reachability
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -240,7 +241,11 @@ class NetTables:
     """Tables derived from a net's compiled transitions (see the module docs).
 
     Arrays ending in ``_ptr`` are compressed rows: the entries of transition ``t`` are
-    ``[ptr[t], ptr[t + 1])`` of the arrays that follow them.
+    ``[ptr[t], ptr[t + 1])`` of the arrays that follow them.  What only the runner and
+    the token game read (who reads a place, whose enabling a firing changes) is made
+    on first use: it grows with transitions times the readers of their places, which
+    an unfolding of 100,000 transitions makes tens of millions, and the state-space
+    kernel needs none of it.
     """
 
     # the enabled check: one entry per input arc, plain or colored (a colored arc
@@ -257,74 +262,110 @@ class NetTables:
     h_weight: Ints
     never: npt.NDArray[np.bool_]          # a guard that is constantly false
     colored: tuple[int, ...]              # transitions with colored arcs or variables
-    # per transition: the places whose count changes and by how much (plain arcs)
-    delta: tuple[tuple[npt.NDArray[np.intp], Ints], ...]
     # per transition: (place, most tokens it may hold before firing) for each place it
     # adds to; a count above that would pass 2**63 - 1 (a short loop, cheaper than a
     # vectorized test on the small arrays of one firing)
     gain_limits: tuple[tuple[tuple[int, int], ...], ...]
-    # per place: the transitions with an input arc from it
-    consumers: tuple[tuple[int, ...], ...]
-    # per transition: those whose enabling may change when it fires (itself included)
-    affected: tuple[tuple[int, ...], ...]
-    # the token game's compressed rows: plain inputs, net changes, and the transitions
-    # that read a place whose count changes
+    # compressed rows: plain inputs and net changes (plain arcs)
     in_ptr: Ints
     plain_place: Ints
     plain_weight: Ints
     d_ptr: Ints
     d_place: Ints
     d_val: Ints
-    a_ptr: Ints
-    a_t: Ints
     # priority groups: positions sorted by priority (highest first), then definition order
     trans_at: Ints
     pos_of: Ints
     group_of: Ints
     group_start: Ints
+    _compiled: tuple[CompiledTransition, ...] = field(repr=False, compare=False, default=())
+    _n_places: int = field(repr=False, compare=False, default=0)
+
+    @cached_property
+    def delta(self) -> tuple[tuple[npt.NDArray[np.intp], Ints], ...]:
+        """Per transition: the places whose count changes and by how much."""
+        ptr = self.d_ptr.tolist()
+        places = self.d_place.astype(np.intp)
+        return tuple((places[ptr[t]:ptr[t + 1]], self.d_val[ptr[t]:ptr[t + 1]])
+                     for t in range(len(ptr) - 1))
+
+    @cached_property
+    def _readers(self) -> tuple[list[set[int]], list[list[int]]]:
+        """Per place: the transitions whose enabling reads it (input or inhibitor
+        arcs), and those of them that read it as a count (plain inputs, inhibitors)."""
+        readers: list[set[int]] = [set() for _ in range(self._n_places)]
+        counted: list[list[int]] = [[] for _ in range(self._n_places)]
+        for ct in self._compiled:
+            for p, _w in (*ct.inputs_plain, *ct.inhibitors):
+                readers[p].add(ct.index)
+                counted[p].append(ct.index)
+            for p, *_rest in ct.inputs_colored:
+                readers[p].add(ct.index)
+        return readers, counted
+
+    @cached_property
+    def consumers(self) -> tuple[tuple[int, ...], ...]:
+        """Per place: the transitions with an input (or inhibitor) arc from it."""
+        return tuple(tuple(sorted(c)) for c in self._readers[0])
+
+    @cached_property
+    def affected(self) -> tuple[tuple[int, ...], ...]:
+        """Per transition: those whose enabling may change when it fires (itself too)."""
+        readers = self._readers[0]
+        out = []
+        for ct in self._compiled:
+            touched = {p for p, _ in ct.inputs_plain} | {p for p, _ in ct.outputs_plain}
+            touched |= {p for p, *_ in ct.inputs_colored} | {p for p, *_ in ct.outputs_colored}
+            out.append(tuple(sorted({u for p in touched for u in readers[p]} | {ct.index})))
+        return tuple(out)
+
+    @cached_property
+    def _reread(self) -> tuple[Ints, Ints]:
+        counted = self._readers[1]
+        a_ptr, a_t = [0], []
+        for ct in self._compiled:
+            a_t.extend(sorted({u for p, _ in ct.change for u in counted[p]}))
+            a_ptr.append(len(a_t))
+        return np.array(a_ptr, dtype=np.int64), np.array(a_t, dtype=np.int64)
+
+    @property
+    def a_ptr(self) -> Ints:
+        """The token game's rows of the transitions that read a place whose count a
+        transition changes (with :attr:`a_t`)."""
+        return self._reread[0]
+
+    @property
+    def a_t(self) -> Ints:
+        return self._reread[1]
 
 
 def tables(net: Net) -> NetTables:
     """The derived tables of ``net``; use ``net.derived(tables)`` to build them once."""
     cts = net._compiled
-    nt, n_p = len(cts), len(net.places)
+    nt = len(cts)
     in_place: list[int] = []
     in_weight: list[int] = []
     in_owner: list[int] = []
-    consumers: list[set[int]] = [set() for _ in range(n_p)]
-    plain_consumers: list[list[int]] = [[] for _ in range(n_p)]
     for ct in cts:
         for p, w in ct.inputs_plain:
             in_place.append(p)
             in_weight.append(w)
             in_owner.append(ct.index)
-            consumers[p].add(ct.index)
-            plain_consumers[p].append(ct.index)
         for p, w, _terms, _where in ct.inputs_colored:
             in_place.append(p)
             in_weight.append(w)
             in_owner.append(ct.index)
-            consumers[p].add(ct.index)
-        for p, _w in ct.inhibitors:     # reads the place too: tokens there disable it
-            consumers[p].add(ct.index)
-            plain_consumers[p].append(ct.index)
     h_ptr = [0]
     for ct in cts:
         h_ptr.append(h_ptr[-1] + len(ct.inhibitors))
     h_place = [p for ct in cts for p, _ in ct.inhibitors]
     h_weight = [w for ct in cts for _, w in ct.inhibitors]
     h_owner = [ct.index for ct in cts for _ in ct.inhibitors]
-    affected = []
-    for ct in cts:
-        touched = {p for p, _ in ct.inputs_plain} | {p for p, _ in ct.outputs_plain}
-        touched |= {p for p, *_ in ct.inputs_colored} | {p for p, *_ in ct.outputs_colored}
-        affected.append(tuple(sorted({u for p in touched for u in consumers[p]} | {ct.index})))
-    in_ptr, d_ptr, a_ptr = [0], [0], [0]
+    in_ptr, d_ptr = [0], [0]
     plain_place: list[int] = []
     plain_weight: list[int] = []
     d_place: list[int] = []
     d_val: list[int] = []
-    a_t: list[int] = []
     for ct in cts:
         plain_place.extend(p for p, _ in ct.inputs_plain)
         plain_weight.extend(w for _, w in ct.inputs_plain)
@@ -332,8 +373,6 @@ def tables(net: Net) -> NetTables:
         d_place.extend(p for p, _ in ct.change)
         d_val.extend(d for _, d in ct.change)
         d_ptr.append(len(d_place))
-        a_t.extend(sorted({u for p, _ in ct.change for u in plain_consumers[p]}))
-        a_ptr.append(len(a_t))
     prios = [t.priority for t in net.transitions]
     order = sorted(range(nt), key=lambda i: (-prios[i], i))
     pos_of = np.empty(nt, dtype=np.int64)
@@ -357,12 +396,10 @@ def tables(net: Net) -> NetTables:
         h_place=ints(h_place), h_weight=ints(h_weight),
         never=np.array([ct.guard_constant is False for ct in cts], dtype=bool),
         colored=tuple(ct.index for ct in cts if not ct.plain),
-        delta=tuple((np.array([p for p, _ in ct.change], dtype=np.intp),
-                     ints([d for _, d in ct.change])) for ct in cts),
         gain_limits=tuple(tuple((p, MAX_TOKENS - d) for p, d in ct.change if d > 0)
                           for ct in cts),
-        consumers=tuple(tuple(sorted(c)) for c in consumers), affected=tuple(affected),
         in_ptr=ints(in_ptr), plain_place=ints(plain_place), plain_weight=ints(plain_weight),
         d_ptr=ints(d_ptr), d_place=ints(d_place), d_val=ints(d_val),
-        a_ptr=ints(a_ptr), a_t=ints(a_t), trans_at=ints(order), pos_of=pos_of,
-        group_of=group_of, group_start=ints(starts if nt else [0, 0]))
+        trans_at=ints(order), pos_of=pos_of,
+        group_of=group_of, group_start=ints(starts if nt else [0, 0]),
+        _compiled=cts, _n_places=len(net.places))
