@@ -127,3 +127,13 @@ def test_a_colored_model_prints_as_dsl_that_reads_back_as_the_same_net(family):
     text = print_net(net)
     assert '"' not in text.split("transition", 1)[1]       # members are written bare
     assert parse_net(text) == net
+
+
+def test_a_scalar_product_scales_a_multiset():
+    # 2 * (all): each member twice
+    marking = ('<place id="p"><type><structure><usersort declaration="c"/></structure></type>'
+               '<hlinitialMarking><structure><scalarproduct><subterm><numberconstant '
+               'value="2"/></subterm><subterm><all><usersort declaration="c"/></all>'
+               '</subterm></scalarproduct></structure></hlinitialMarking></place>')
+    net = loads_pnml(_net(marking), ids=True)
+    assert net.initial_marking["p"].as_dict() == {"c1": 2, "c2": 2}

@@ -121,3 +121,34 @@ transition t when ord(x) < ord(y) : p(x ++ y) -> q(diff(x ++ y, y)) + p(y)
     assert_same_behaviour_from_the_standard_part(net)
     assert "orders C by name" in symmetric_reason(parse_net(
         "colorset C = enum { c, b }\nplace p : C = c\ntransition t when x < b : p(x) -> p(x)"))
+
+
+@pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.pn")), ids=lambda p: p.stem)
+def test_every_example_gets_a_standard_part_that_says_what_it_does_or_none(path):
+    net = load_net(path)
+    if net.is_plain and all(p.is_plain for p in net.places):
+        return                                      # P/T examples: see test_io
+    reason = symmetric_reason(net)
+    if reason is None:
+        assert_same_behaviour_from_the_standard_part(net)
+    else:
+        text = dumps_pnml(net)
+        assert "<place" not in text
+        assert loads_pnml(text) == net
+
+
+MCC = pathlib.Path(__file__).parent / "data" / "mcc"
+
+
+@pytest.mark.parametrize("family", ["Philosophers-COL-000005", "SharedMemory-COL-000005",
+                                    "TokenRing-COL-005"])
+def test_the_mcc_colored_models_survive_petrikit_s_symmetric_writer(family):
+    from petrikit.analysis import reachability_graph, unfold
+    from petrikit.io.pnml import load_pnml
+
+    net = load_pnml(MCC / family / "model.pnml", ids=True)
+    again = loads_pnml(standard_part_only(dumps_pnml(net)), ids=True)
+    assert again.place_names == net.place_names
+    a = reachability_graph(unfold(net).net)
+    b = reachability_graph(unfold(again).net)
+    assert (a.n_states, a.n_edges) == (b.n_states, b.n_edges)

@@ -7,7 +7,7 @@ is a plain place).  Variables, guards and multiset terms map onto petrikit's saf
 expression language: ``numberof`` is ``n'v``, ``add`` is ``++``, ``all`` lists every
 member, ``tuple`` is a tuple, ``successor`` / ``predecessor`` are ``succ`` / ``pred``,
 ``equality`` / ``inequality`` and the order relations are comparisons (of ``ord(x)``,
-the declared position, for enumeration members), ``subtract`` is ``diff``,
+the declared position, for enumeration members), ``subtract`` is ``diff``, ``scalarproduct`` is ``n'm``,
 ``and`` / ``or`` / ``not`` are themselves.  Nothing is evaluated but these terms.  A
 construct petrikit does not support (partitions, lists, strings, unbounded integers)
 is refused with its element name.
@@ -279,6 +279,12 @@ class _Reader:
             return Compare(op, Call("ord", (parts[0],)), Call("ord", (parts[1],)))
         return Compare(op, parts[0], parts[1])
 
+    def scalarproduct(self, elem: ET.Element) -> Node:
+        parts = self.subterms(elem)
+        if len(parts) != 2:
+            raise self.fail(elem, "scalarproduct needs a count and a multiset")
+        return Copies(parts[0], parts[1])
+
     def subtract(self, elem: ET.Element) -> Node:
         parts = self.subterms(elem)
         if len(parts) < 2:
@@ -431,7 +437,7 @@ _TERMS: dict[str, Callable[[_Reader, ET.Element], Node]] = {
     "lessthan": _Reader.compare, "lessthanorequal": _Reader.compare,
     "greaterthan": _Reader.compare, "greaterthanorequal": _Reader.compare,
     "and": _Reader.logic, "or": _Reader.logic, "not": _Reader.logic,
-    "subtract": _Reader.subtract,
+    "subtract": _Reader.subtract, "scalarproduct": _Reader.scalarproduct,
 }
 
 _COMPARE = {"equality": "==", "inequality": "!=", "lessthan": "<", "lessthanorequal": "<=",
