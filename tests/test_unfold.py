@@ -314,3 +314,15 @@ def test_past_the_unfolding_limit_check_runs_the_colored_engine(monkeypatch):
                 "place_bounds"):
         assert colored[key] == unfolded[key], key
     assert colored["deadlock"]["count"] == unfolded["deadlock"]["count"]
+
+
+def test_a_short_run_of_a_net_with_large_colors_is_not_unfolded_first():
+    from petrikit.core.petri.unfolded_game import bindings_bound, unfolded_game
+
+    net = parse_net("colorset L = int 0..199999\nplace p : L = 0\n"
+                    "transition t when x < 199999 : p(x) -> p(x + 1)")
+    assert bindings_bound(net) == 200_000
+    assert unfolded_game(net, 10) is None           # 200,000 bindings for 10 firings
+    runner = Runner(net, policy=RandomPolicy(1))
+    runner.run(max_firings=10)
+    assert runner.marking["p"].as_dict() == {10: 1}

@@ -341,7 +341,7 @@ class Runner:
             return self._run_batched(until, max_firings, trace)
         if tokengame.supports(self._net, self._policy, colored=True):
             # a finite colored net: the same game on its unfolding, same choices
-            game = unfolded_game(self._net)
+            game = unfolded_game(self._net, max_firings)
             counts = game.counts(self._marking) if game is not None else None
             if game is not None and counts is not None:
                 return self._run_batched(until, max_firings, trace, game, counts)

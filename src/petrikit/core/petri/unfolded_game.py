@@ -26,7 +26,7 @@ from petrikit.core.petri.net import Arc, Net
 from petrikit.core.petri.semantics import Binding, _terms
 from petrikit.core.petri.unfolding import UnfoldError, Unfolding, unfold
 
-__all__ = ["MAX_GAME_TRANSITIONS", "UnfoldedGame", "unfolded_game"]
+__all__ = ["MAX_GAME_TRANSITIONS", "UnfoldedGame", "bindings_bound", "unfolded_game"]
 
 MAX_GAME_TRANSITIONS = 500_000
 """Past this many bindings the runner plays the colored net itself: unfolding it would
@@ -65,12 +65,31 @@ class UnfoldedGame:
         return {key: i for i, key in enumerate(self.unfolding.places)}
 
 
-def unfolded_game(net: Net) -> UnfoldedGame | None:
+def unfolded_game(net: Net, firings: int | None = None) -> UnfoldedGame | None:
     """The unfolded game of ``net`` (built once), or None when the colored net must be
-    played as it is: an infinite color set, too many bindings, or an unfolding error
-    (which the general runner then meets at the same firing)."""
+    played as it is: an infinite color set, too many bindings, an unfolding error (which
+    the general runner then meets at the same firing), or, for a run of ``firings``,
+    more bindings to unfold than firings to make (a short run of a net with large color
+    sets is cheaper as it is)."""
+    if firings is not None and net.derived(bindings_bound) > max(10_000, 10 * firings):
+        return None
     game: UnfoldedGame | None = net.derived(_build)
     return game
+
+
+def bindings_bound(net: Net) -> int:
+    """At most how many bindings the unfolding has: per transition, the product of its
+    variables' domain sizes (guards only prune)."""
+    from petrikit.core.petri.unfolding import _domains
+
+    total = 0
+    for ct in net.compiled:
+        size = 1
+        for values in _domains(net, ct.index).values():
+            size *= len(values)
+        total += size
+    return total
+
 
 
 def _build(net: Net) -> UnfoldedGame | None:
