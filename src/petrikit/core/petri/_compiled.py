@@ -18,7 +18,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -51,11 +51,12 @@ class InputTerm:
     binds: tuple[str, ...]        # variables this term can bind
 
 
-@dataclass(frozen=True, slots=True)
-class CompiledTransition:
-    """What the semantics needs of one transition, computed once at build time."""
+class CompiledTransition(NamedTuple):
+    """What the semantics needs of one transition, computed once at build time (a named
+    tuple: immutable, and several times cheaper to make than a frozen dataclass, which
+    matters for unfoldings of hundreds of thousands of transitions)."""
 
-    index: int
+    index: int  # type: ignore[assignment]  # (shadows tuple.index, which nobody calls)
     name: str
     plain: bool                              # no colored arc, no variables
     inputs_plain: tuple[tuple[int, int], ...]    # (place, weight) for plain input places

@@ -223,7 +223,8 @@ class Net:
     def _make(cls, name: str, places: tuple[Place, ...], transitions: tuple[Transition, ...],
               arcs: tuple[Arc, ...], params: dict[str, Any],
               colorsets: dict[str, ColorSet],
-              queries: tuple[tuple[str, str], ...] = ()) -> Net:
+              queries: tuple[tuple[str, str], ...] = (),
+              compiled: tuple[CompiledTransition, ...] | None = None) -> Net:
         net = object.__new__(cls)
         sa = object.__setattr__
         sa(net, "_name", name)
@@ -238,17 +239,19 @@ class Net:
         sa(net, "_transition_index", {t.name: i for i, t in enumerate(transitions)})
         sa(net, "_cache", {})
         sa(net, "_constants", expression_constants(params, colorsets.values()))
-        arcs_of: dict[str, list[Arc]] = {t.name: [] for t in transitions}
-        for a in arcs:
-            arcs_of[a.transition].append(a)
-        compiled = []
-        for i, t in enumerate(transitions):
-            try:
-                compiled.append(compile_transition(net, i, arcs_of[t.name]))
-            except ExpressionError as err:
-                raise NetStructureError(f"transition {t.name!r}: {err}", element=t.name) \
-                    from None
-        sa(net, "_compiled", tuple(compiled))
+        if compiled is None:        # (the unfolding gives its plain transitions made)
+            arcs_of: dict[str, list[Arc]] = {t.name: [] for t in transitions}
+            for a in arcs:
+                arcs_of[a.transition].append(a)
+            made = []
+            for i, t in enumerate(transitions):
+                try:
+                    made.append(compile_transition(net, i, arcs_of[t.name]))
+                except ExpressionError as err:
+                    raise NetStructureError(f"transition {t.name!r}: {err}",
+                                            element=t.name) from None
+            compiled = tuple(made)
+        sa(net, "_compiled", compiled)
         sa(net, "_initial", _initial_marking(net))
         return net
 

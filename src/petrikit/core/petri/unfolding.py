@@ -37,6 +37,7 @@ from dataclasses import dataclass
 from functools import cached_property
 from typing import Any, Protocol
 
+from petrikit.core.petri._compiled import CompiledTransition
 from petrikit.core.petri.colors import UNIT, ColorSet, Multiset, ProductColors
 from petrikit.core.petri.expr import (
     BinOp,
@@ -166,10 +167,16 @@ def _unfold(net: Net, max_transitions: int, budget: Budget | None) -> Unfolding:
     taken = set(names)
     locate = _Locate(net, index)
     add_transition, add_arc = transitions.append, arcs.append
+    # an immediate net unfolds into plain immediate transitions, whose compiled form is
+    # known here: no need to compile them again from their arcs
+    immediate = all(t.trigger.kind == "immediate" for t in net.transitions)
+    compiled: list[CompiledTransition] = []
+    place_at = {name: k for k, name in enumerate(names)}
     for ct in net.compiled:
         t = net.transitions[ct.index]
         labels: dict[tuple[str, Any], str] = {}     # per transition: one domain a variable
         inhibitors = _unfolded_inhibitors(net, ct.inhibitors, index, names)
+        held = tuple((place_at[place], w) for place, w in inhibitors)
         for binding, inputs, outputs, delay in _bindings(net, ct.index, index, locate):
             if len(made) >= max_transitions:
                 raise UnfoldError(f"the unfolding of {net.name!r} has more than "
@@ -194,10 +201,19 @@ def _unfold(net: Net, max_transitions: int, budget: Budget | None) -> Unfolding:
                 add_arc(Arc(names[k], name, "output", w))
             for place, w in inhibitors:
                 add_arc(Arc(place, name, "inhibitor", w))
+            if immediate:
+                change = {k: -w for k, w in inputs.items()}
+                for k, w in outputs.items():
+                    change[k] = change.get(k, 0) + w
+                compiled.append(CompiledTransition(
+                    len(made), name, True, tuple(inputs.items()), (), tuple(outputs.items()),
+                    (), None, None, None, (), (),
+                    tuple(sorted((k, d) for k, d in change.items() if d)), held))
             made.append((ct.index, binding))
     try:
         unfolded = Net._make(f"{net.name}_unfolded", tuple(new_places), tuple(transitions),
-                             tuple(arcs), {}, {})
+                             tuple(arcs), {}, {},
+                             compiled=tuple(compiled) if immediate else None)
     except (NetStructureError, ExpressionError) as err:  # pragma: no cover - by construction
         raise UnfoldError(f"cannot build the unfolding of {net.name!r}: {err}") from None
     return Unfolding(net, unfolded, tuple(places), tuple(made))
