@@ -201,3 +201,11 @@ def _normal(node):
 @given(expressions)
 def test_printing_then_parsing_gives_the_same_tree(tree):
     assert parse_expression(str(tree)) == _normal(tree)
+
+
+def test_a_constant_if_condition_that_is_not_a_truth_value_is_an_expression_error():
+    from petrikit.core.petri.expr import compile_expression, parse_expression
+    from petrikit.errors import ExpressionError
+
+    with pytest.raises(ExpressionError, match="the if condition must be true or false"):
+        compile_expression(parse_expression("if g then 1 else 2"), {"g": "g"})

@@ -326,3 +326,46 @@ def test_a_short_run_of_a_net_with_large_colors_is_not_unfolded_first():
     runner = Runner(net, policy=RandomPolicy(1))
     runner.run(max_firings=10)
     assert runner.marking["p"].as_dict() == {10: 1}
+
+
+@settings(max_examples=150, deadline=None)
+@given(finite_colored_nets())
+def test_the_vectorized_binding_search_finds_what_the_general_one_finds(net):
+    from petrikit.core.petri import unfolding
+
+    def made(u):
+        return (u.net.transition_names, u.transitions,
+                sorted((a.place, a.transition, a.kind, a.weight) for a in u.net.arcs))
+
+    try:
+        fast = made(unfold(net))
+    except UnfoldError as err:
+        fast = str(err)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(unfolding, "vector_bindings", lambda *args: None)
+        try:
+            general = made(unfold(net))
+        except UnfoldError as err:
+            general = str(err)
+    assert fast == general
+
+
+def test_the_vectorized_search_takes_the_common_transitions():
+    from petrikit.core.petri import unfold_vector, unfolding
+
+    net = parse_net("colorset C = enum { a, b, c }\ncolorset CC = C * C\n"
+                    "place p : C = a ++ b\nplace q : C = c\nplace r : CC\n"
+                    "transition t when x != y and x != c : p(x) + q(y) -> r((x, y)) + p(succ(x))")
+    calls = []
+    real = unfold_vector.vector_bindings
+
+    def spy(*args):
+        calls.append(real(*args))
+        return calls[-1]
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(unfolding, "vector_bindings", spy)
+        u = unfold(net)
+    assert calls
+    assert calls[0] is not None
+    assert len(u.net.transitions) == 4       # x in {a, b}, y in {a, b, c} \ {x}

@@ -670,7 +670,7 @@ class _Compiler:
     def cond(self, n: Cond) -> Part:
         test, then, orelse = self.build(n.test), self.build(n.then), self.build(n.orelse)
         if test[0]:
-            chosen = _truth(self.run_const(lambda: test[1]), "the if condition")
+            chosen = self.run_const(lambda: _truth(test[1], "the if condition"))
             return then if chosen else orelse
         tf, a, b = test[1], _as_closure(then), _as_closure(orelse)
 

@@ -52,6 +52,7 @@ from petrikit.core.petri.expr import (
 from petrikit.core.petri.marking import MAX_TOKENS, Marking
 from petrikit.core.petri.net import Arc, Net, Place, Transition, Trigger
 from petrikit.core.petri.semantics import Binding
+from petrikit.core.petri.unfold_vector import vector_bindings
 from petrikit.errors import EvaluationError, ExpressionError, NetStructureError, PetriError
 
 __all__ = ["DEFAULT_MAX_TRANSITIONS", "UnfoldError", "Unfolding", "finite_unfolding",
@@ -356,6 +357,13 @@ def _bindings(net: Net, index: int, places: dict[tuple[int, Any], int], locate: 
     delay_of = compile_expression(t.trigger.delay, constants) \
         if t.trigger.kind == "after" and t.trigger.delay is not None else None
     terms = _input_terms(net, index, places)
+    if delay_of is None:        # most transitions: the whole search at once, in numpy
+        found = vector_bindings(net, index, order, domains, locate.find,
+                                dict(terms.plain_in), dict(terms.plain_out))
+        if found is not None:
+            for binding, inputs, outputs in found:
+                yield binding, inputs, outputs, None
+            return
     for env in search(0, {}):
         arcs = _arcs(net, index, env, terms, locate)
         if arcs is None:
