@@ -29,7 +29,7 @@ from petrikit.core.petri.expr import (
     Node,
     TupleExpr,
 )
-from petrikit.core.petri.net import Net
+from petrikit.core.petri.net import Arc, Net
 from petrikit.core.petri.semantics import Binding
 
 __all__ = ["vector_bindings"]
@@ -48,21 +48,21 @@ class _NotHere(Exception):
     """The transition needs the general search."""
 
 
-def vector_bindings(net: Net, index: int, order: list[str],
+def vector_bindings(net: Net, index: int, arcs: list[Arc], order: list[str],
                     domains: dict[str, tuple[Any, ...]],
                     find: Callable[[int, Any], int | None],
                     plain_in: dict[int, int], plain_out: dict[int, int]
                     ) -> list[tuple[Binding, dict[int, int], dict[int, int]]] | None:
-    """The bindings of transition ``index`` with their unfolded arcs, in the general
-    search's order, or None when it must run instead."""
+    """The bindings of transition ``index`` (whose ``arcs`` these are) with their
+    unfolded arcs, in the general search's order, or None when it must run instead."""
     try:
-        return _Vector(net, index, order, domains, find).run(plain_in, plain_out)
+        return _Vector(net, index, arcs, order, domains, find).run(plain_in, plain_out)
     except _NotHere:
         return None
 
 
 class _Vector:
-    def __init__(self, net: Net, index: int, order: list[str],
+    def __init__(self, net: Net, index: int, arcs: list[Arc], order: list[str],
                  domains: dict[str, tuple[Any, ...]],
                  find: Callable[[int, Any], int | None]) -> None:
         t = net.transitions[index]
@@ -71,7 +71,7 @@ class _Vector:
         self.net, self.t, self.order, self.domains, self.find = net, t, order, domains, find
         self.column = {v: k for k, v in enumerate(order)}
         self.constants = net.constants
-        self.arcs = [a for a in net.arcs if a.transition == t.name]
+        self.arcs = arcs
 
     # -------------------------------------------------------------- the rows
 

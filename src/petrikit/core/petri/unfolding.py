@@ -358,7 +358,8 @@ def _bindings(net: Net, index: int, places: dict[tuple[int, Any], int], locate: 
         if t.trigger.kind == "after" and t.trigger.delay is not None else None
     terms = _input_terms(net, index, places)
     if delay_of is None:        # most transitions: the whole search at once, in numpy
-        found = vector_bindings(net, index, order, domains, locate.find,
+        found = vector_bindings(net, index, net.derived(_arcs_by_transition)[index], order,
+                                domains, locate.find,
                                 dict(terms.plain_in), dict(terms.plain_out))
         if found is not None:
             for binding, inputs, outputs in found:
