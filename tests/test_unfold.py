@@ -369,3 +369,28 @@ def test_the_vectorized_search_takes_the_common_transitions():
     assert calls
     assert calls[0] is not None
     assert len(u.net.transitions) == 4       # x in {a, b}, y in {a, b, c} \ {x}
+
+
+@pytest.mark.parametrize("text", [
+    # multiset outputs and inputs, one enumeration of one member (x and succ(x) meet)
+    ("colorset P = enum { p1 }\nplace f : P = p1\nplace e : P = p1\n"
+    "transition t : e(x) -> f(x ++ succ(x))\ntransition u : f(x ++ y) -> e(x)"),
+    ("colorset P = enum { p1, p2, p3 }\nplace f : P = p1 ++ p2 ++ p3\nplace e : P\n"
+    "transition t : f(x ++ succ(x)) -> e(x)\ntransition u : e(x) -> f(x ++ succ(x))"),
+    ("colorset L = int 0..4\nplace a : L = 0 ++ 3\nplace b : L\n"
+    "transition t when x < y and y <= 3 : a(x ++ y) -> b(x ++ 2'y)"),
+])
+def test_vectorized_and_general_searches_agree_on_multisets(text):
+    from petrikit.core.petri import unfolding
+
+    net = parse_net(text)
+    fast = unfold(net)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(unfolding, "vector_bindings", lambda *args: None)
+        general = unfold(net)
+    assert fast.net.transition_names == general.net.transition_names
+    assert fast.transitions == general.transitions
+    assert sorted(map(str, fast.net.arcs)) == sorted(map(str, general.net.arcs))
+    assert sorted((a.place, a.transition, a.kind, a.weight) for a in fast.net.arcs) == \
+        sorted((a.place, a.transition, a.kind, a.weight) for a in general.net.arcs)
+    assert_same_behaviour(net)

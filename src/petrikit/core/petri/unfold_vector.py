@@ -161,18 +161,16 @@ class _Vector:
         from petrikit.core.petri._compiled import _input_terms as split
 
         out: list[tuple[Rows, int]] = []
-        seen: set[int] = set()
         for a in self.arcs:
             if a.kind != kind or a.inscription is None:
                 continue
             p = self.net.place_index(a.place)
-            terms = split(a.inscription, self.constants) if kind == "input" else \
-                [(Const(1), a.inscription)]
-            for count, pattern in terms:
+            # a multiset inscription (x ++ succ(x), 2'x) is its single-token terms; two
+            # of them on one unfolded place add up in emit()
+            for count, pattern in split(a.inscription, self.constants):
                 if not (isinstance(count, Const) and type(count.value) is int
-                        and count.value > 0) or p in seen:
-                    raise _NotHere      # (two terms on one place would need adding up)
-                seen.add(p)
+                        and count.value > 0):
+                    raise _NotHere
                 out.append((self.places(p, pattern, rows), count.value * a.weight))
         return out
 
