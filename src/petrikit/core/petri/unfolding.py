@@ -292,10 +292,13 @@ def _place_name(net: Net, p: int, value: Any) -> str:
 
 
 def _show(value: Any) -> str:
-    if isinstance(value, str) and value.isidentifier():
+    kind = type(value)
+    if kind is int:
+        return str(value)                  # (format_value's own first case, made short)
+    if kind is str and value.isidentifier():
         return value                       # enum members read as they are written
-    if isinstance(value, tuple):
-        return ", ".join(_show(v) for v in value)
+    if kind is tuple:
+        return ", ".join(map(_show, value))
     return format_value(value)
 
 
