@@ -296,7 +296,7 @@ def _show(value: Any) -> str:
     if kind is int:
         return str(value)                  # (format_value's own first case, made short)
     if kind is str and value.isidentifier():
-        return value                       # enum members read as they are written
+        return str(value)                  # enum members read as they are written
     if kind is tuple:
         return ", ".join(map(_show, value))
     return format_value(value)
