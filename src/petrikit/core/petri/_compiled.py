@@ -15,7 +15,7 @@ widths chosen per exploration and is built from these in ``analysis.reachability
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING, Any, NamedTuple
@@ -39,7 +39,8 @@ from petrikit.errors import NetStructureError
 if TYPE_CHECKING:
     from petrikit.core.petri.net import Arc, Net
 
-__all__ = ["CompiledTransition", "InputTerm", "NetTables", "compile_transition", "tables"]
+__all__ = ["CompiledTransition", "InputTerm", "NetTables", "compile_transition",
+           "plain_transition", "tables"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -194,14 +195,9 @@ def compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransit
                 element=t.name)
     plain = not in_colored and not out_colored and not bound and (
         t.guard is None or guard_constant is not None)
-    net_change: dict[int, int] = {}
-    for p, w in in_plain:
-        net_change[p] = net_change.get(p, 0) - w
-    for p, w in out_plain:
-        net_change[p] = net_change.get(p, 0) + w
     return CompiledTransition(
         inhibitors=tuple((pidx[a.place], a.weight) for a in arcs if a.kind == "inhibitor"),
-        change=tuple(sorted((p, d) for p, d in net_change.items() if d)),
+        change=_net_change(in_plain, out_plain),
         index=index, name=t.name, plain=plain,
         inputs_plain=tuple(in_plain), inputs_colored=tuple(in_colored),
         outputs_plain=tuple(out_plain), outputs_colored=tuple(out_colored),
@@ -213,23 +209,31 @@ def _compile_plain(net: Net, index: int, arcs: list[Arc]) -> CompiledTransition:
     """An immediate transition with weights only (what unfoldings are made of): nothing to
     bind or compile, so the general path's checks would only cost time."""
     pidx = net._place_index
-    ins: list[tuple[int, int]] = []
-    outs: list[tuple[int, int]] = []
-    inhibitors: list[tuple[int, int]] = []
-    change: dict[int, int] = {}
+    sides: dict[str, list[tuple[int, int]]] = {"input": [], "output": [], "inhibitor": []}
     for a in arcs:
-        p = pidx[a.place]
-        if a.kind == "input":
-            ins.append((p, a.weight))
-            change[p] = change.get(p, 0) - a.weight
-        elif a.kind == "output":
-            outs.append((p, a.weight))
-            change[p] = change.get(p, 0) + a.weight
-        else:
-            inhibitors.append((p, a.weight))
-    return CompiledTransition(
-        index, net.transitions[index].name, True, tuple(ins), (), tuple(outs), (), None, None,
-        None, (), (), tuple(sorted((p, d) for p, d in change.items() if d)), tuple(inhibitors))
+        sides[a.kind].append((pidx[a.place], a.weight))
+    return plain_transition(index, net.transitions[index].name, sides["input"],
+                            sides["output"], sides["inhibitor"])
+
+
+def plain_transition(index: int, name: str, inputs: Iterable[tuple[int, int]],
+                     outputs: Iterable[tuple[int, int]],
+                     inhibitors: Iterable[tuple[int, int]] = ()) -> CompiledTransition:
+    """The compiled form of an immediate transition with (place, weight) arcs only."""
+    ins, outs = tuple(inputs), tuple(outputs)
+    return CompiledTransition(index, name, True, ins, (), outs, (), None, None, None, (), (),
+                              _net_change(ins, outs), tuple(inhibitors))
+
+
+def _net_change(inputs: Iterable[tuple[int, int]], outputs: Iterable[tuple[int, int]]
+                ) -> tuple[tuple[int, int], ...]:
+    """(place, net change) of plain arcs, by place, the zero changes left out."""
+    change: dict[int, int] = {}
+    for p, w in inputs:
+        change[p] = change.get(p, 0) - w
+    for p, w in outputs:
+        change[p] = change.get(p, 0) + w
+    return tuple(sorted((p, d) for p, d in change.items() if d))
 
 
 # ---------------------------------------------------------------- derived tables

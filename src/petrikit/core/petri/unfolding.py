@@ -37,7 +37,7 @@ from dataclasses import dataclass
 from functools import cached_property
 from typing import Any, Protocol
 
-from petrikit.core.petri._compiled import CompiledTransition
+from petrikit.core.petri._compiled import CompiledTransition, plain_transition
 from petrikit.core.petri.colors import UNIT, ColorSet, Multiset, ProductColors
 from petrikit.core.petri.expr import (
     BinOp,
@@ -203,13 +203,8 @@ def _unfold(net: Net, max_transitions: int, budget: Budget | None) -> Unfolding:
             for place, w in inhibitors:
                 add_arc(Arc(place, name, "inhibitor", w))
             if immediate:
-                change = {k: -w for k, w in inputs.items()}
-                for k, w in outputs.items():
-                    change[k] = change.get(k, 0) + w
-                compiled.append(CompiledTransition(
-                    len(made), name, True, tuple(inputs.items()), (), tuple(outputs.items()),
-                    (), None, None, None, (), (),
-                    tuple(sorted((k, d) for k, d in change.items() if d)), held))
+                compiled.append(plain_transition(len(made), name, inputs.items(),
+                                                 outputs.items(), held))
             made.append((ct.index, binding))
     try:
         unfolded = Net._make(f"{net.name}_unfolded", tuple(new_places), tuple(transitions),
