@@ -21,6 +21,7 @@ then gives the net no standard part at all rather than a wrong one.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any
 
@@ -261,7 +262,7 @@ class _Writer:
 
     # ------------------------------------------------------------ the net
 
-    def types_of(self, t: Transition, arcs: list[Arc]) -> dict[str, ColorSet]:
+    def types_of(self, t: Transition, arcs: Sequence[Arc]) -> dict[str, ColorSet]:
         """The sort of each variable, from the input arcs that bind it."""
         if t.trigger.fields:
             raise Inexpressible(f"transition {t.name!r} binds event fields")
@@ -287,13 +288,10 @@ class _Writer:
             if tokens:
                 self.marking(self.el(self.el(elem, "hlinitialMarking"), "structure"), tokens,
                              place.color)
-        arcs_of: dict[str, list[Arc]] = {t.name: [] for t in net.transitions}
-        for a in net.arcs:
-            arcs_of[a.transition].append(a)
         arc_elems: list[tuple[Arc, dict[str, ColorSet], str]] = []
-        for t in net.transitions:
-            types = self.types_of(t, arcs_of[t.name])
-            variants = _variants(arcs_of[t.name])
+        for i, t in enumerate(net.transitions):
+            types = self.types_of(t, net.arcs_of(i))
+            variants = _variants(net.arcs_of(i))
             for k, (conditions, arcs) in enumerate(variants):
                 tid = self.ids[t.name] if len(variants) == 1 else \
                     self.fresh(f"{self.ids[t.name]}_{k + 1}")
@@ -324,7 +322,7 @@ class _Writer:
 _MAX_VARIANTS = 64
 
 
-def _variants(arcs: list[Arc]) -> list[tuple[list[Node], list[Arc]]]:
+def _variants(arcs: Sequence[Arc]) -> list[tuple[list[Node], list[Arc]]]:
     """A transition whose inscriptions choose with ``if`` as one transition per choice:
     the choice's conditions (to add to the guard) and its arcs without ``if``.  Every
     binding satisfies exactly one choice's conditions, so the behaviour is the same."""

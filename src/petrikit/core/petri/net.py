@@ -240,13 +240,10 @@ class Net:
         sa(net, "_cache", {})
         sa(net, "_constants", expression_constants(params, colorsets.values()))
         if compiled is None:        # (the unfolding gives its plain transitions made)
-            arcs_of: dict[str, list[Arc]] = {t.name: [] for t in transitions}
-            for a in arcs:
-                arcs_of[a.transition].append(a)
             made = []
             for i, t in enumerate(transitions):
                 try:
-                    made.append(compile_transition(net, i, arcs_of[t.name]))
+                    made.append(compile_transition(net, i, list(net.arcs_of(i))))
                 except ExpressionError as err:
                     raise NetStructureError(f"transition {t.name!r}: {err}",
                                             element=t.name) from None
@@ -399,6 +396,10 @@ class Net:
 
     def has_transition(self, name: str) -> bool:
         return name in self._transition_index
+
+    def arcs_of(self, transition: int) -> tuple[Arc, ...]:
+        """The arcs of transition number ``transition``, in arc order."""
+        return self.derived(_arcs_by_transition)[transition]
 
     @property
     def has_inhibitors(self) -> bool:
@@ -841,6 +842,14 @@ class NetBuilder:
 
 
 _ARC_ORDER = {"input": 0, "inhibitor": 1, "output": 2}
+
+
+def _arcs_by_transition(net: Net) -> tuple[tuple[Arc, ...], ...]:
+    grouped: list[list[Arc]] = [[] for _ in net._transitions]
+    index = net._transition_index
+    for a in net._arcs:
+        grouped[index[a.transition]].append(a)
+    return tuple(tuple(g) for g in grouped)
 
 
 def expression_constants(params: Mapping[str, Any],

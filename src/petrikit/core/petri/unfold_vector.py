@@ -13,7 +13,7 @@ place is a table lookup.  Anything else is left to the general search
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -48,7 +48,7 @@ class _NotHere(Exception):
     """The transition needs the general search."""
 
 
-def vector_bindings(net: Net, index: int, arcs: list[Arc], order: list[str],
+def vector_bindings(net: Net, index: int, arcs: Sequence[Arc], order: list[str],
                     domains: dict[str, tuple[Any, ...]],
                     find: Callable[[int, Any], int | None],
                     plain_in: dict[int, int], plain_out: dict[int, int]
@@ -62,7 +62,7 @@ def vector_bindings(net: Net, index: int, arcs: list[Arc], order: list[str],
 
 
 class _Vector:
-    def __init__(self, net: Net, index: int, arcs: list[Arc], order: list[str],
+    def __init__(self, net: Net, index: int, arcs: Sequence[Arc], order: list[str],
                  domains: dict[str, tuple[Any, ...]],
                  find: Callable[[int, Any], int | None]) -> None:
         t = net.transitions[index]

@@ -22,7 +22,7 @@ import numpy.typing as npt
 
 from petrikit.core.petri.colors import sort_key
 from petrikit.core.petri.marking import Marking
-from petrikit.core.petri.net import Arc, Net
+from petrikit.core.petri.net import Net
 from petrikit.core.petri.semantics import Binding, _terms
 from petrikit.core.petri.unfolding import UnfoldError, Unfolding, unfold
 
@@ -120,9 +120,6 @@ def _search_key(net: Net, t: int, binding: Binding) -> tuple[Any, ...]:
 
 
 def _reordered(net: Net, order: list[int]) -> Net:
-    arcs_of: dict[str, list[Arc]] = {t.name: [] for t in net.transitions}
-    for a in net.arcs:
-        arcs_of[a.transition].append(a)
     transitions = tuple(net.transitions[i] for i in order)
-    arcs = tuple(a for t in transitions for a in arcs_of[t.name])
+    arcs = tuple(a for i in order for a in net.arcs_of(i))
     return Net._make(net.name, net.places, transitions, arcs, {}, {})

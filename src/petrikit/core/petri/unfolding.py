@@ -356,7 +356,7 @@ def _bindings(net: Net, index: int, places: dict[tuple[int, Any], int], locate: 
         if t.trigger.kind == "after" and t.trigger.delay is not None else None
     terms = _input_terms(net, index, places)
     if delay_of is None:        # most transitions: the whole search at once, in numpy
-        found = vector_bindings(net, index, net.derived(_arcs_by_transition)[index], order,
+        found = vector_bindings(net, index, net.arcs_of(index), order,
                                 domains, locate.find,
                                 dict(terms.plain_in), dict(terms.plain_out))
         if found is not None:
@@ -458,7 +458,7 @@ def _input_terms(net: Net, index: int, places: dict[tuple[int, Any], int]) -> _T
     t = net.transitions[index]
     constants = net.derived(_net_constants)
     inputs, outputs = [], []
-    for a in net.derived(_arcs_by_transition)[index]:
+    for a in net.arcs_of(index):
         if a.inscription is None or a.kind == "inhibitor":
             continue
         p = net.place_index(a.place)
@@ -476,13 +476,6 @@ def _input_terms(net: Net, index: int, places: dict[tuple[int, Any], int]) -> _T
     return _Terms(tuple(inputs), tuple(outputs),
                   tuple((places[p, None], w) for p, w in ct.inputs_plain),
                   tuple((places[p, None], w) for p, w in ct.outputs_plain))
-
-
-def _arcs_by_transition(net: Net) -> list[list[Arc]]:
-    out: list[list[Arc]] = [[] for _ in net.transitions]
-    for a in net.arcs:
-        out[net.transition_index(a.transition)].append(a)
-    return out
 
 
 class _Locate:
