@@ -92,7 +92,10 @@ class CheckReport:
                          for p in self.bounds.places}
         out["witnesses"] = {p.place: p.witness.to_dict() for p in self.bounds.places
                             if p.witness is not None}
-        out["state_space"] = state_space_summary(self.graph, self.unfolding) \
+        # a complete graph of an unfolding has made the colored bounds already
+        known = [p.bound or 0 for p in self.bounds.places] \
+            if self.unfolding is not None and self.graph and self.graph.complete else None
+        out["state_space"] = state_space_summary(self.graph, self.unfolding, known) \
             if self.graph else None
         b = self.behaviour
         if b is not None and b.deadlocks and self.graph is not None:
@@ -115,10 +118,11 @@ class CheckReport:
         return plain
 
 
-def state_space_summary(graph: ReachabilityGraph,
-                        unfolding: Unfolding | None = None) -> dict[str, Any]:
+def state_space_summary(graph: ReachabilityGraph, unfolding: Unfolding | None = None,
+                        maxima: list[int] | None = None) -> dict[str, Any]:
     """The JSON summary of a state space; of a colored net's ``unfolding``, it names
-    the unfolding as the engine and counts a place's tokens over all its colors."""
+    the unfolding as the engine and counts a place's tokens over all its colors (from
+    ``maxima``, per colored place, when the caller has them: see :func:`colored_maxima`)."""
     out = {"complete": graph.complete, "reason": graph.reason, "states": graph.n_states,
            "edges": graph.n_edges, "max_tokens_in_place": graph.max_tokens_in_place,
            "max_tokens_per_marking": graph.max_tokens_per_marking,
@@ -126,7 +130,9 @@ def state_space_summary(graph: ReachabilityGraph,
     if unfolding is not None:
         out["engine"] = f"unfolding ({len(unfolding.net.places):,} places, " \
                         f"{len(unfolding.net.transitions):,} transitions) + {graph.engine}"
-        out["max_tokens_in_place"] = max(colored_maxima(graph, unfolding), default=0)
+        if maxima is None:
+            maxima = colored_maxima(graph, unfolding)
+        out["max_tokens_in_place"] = max(maxima, default=0)
     return out
 
 
