@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 from hypothesis import given, settings
 from strategies import plain_nets
+from test_unfold import assert_same_behaviour
 
 from petrikit import NetBuilder, Runner
 from petrikit.analysis import minimal_coverability_set, reachability_graph, unfold
@@ -134,13 +135,7 @@ def test_a_colored_net_with_inhibitor_arcs_unfolds_to_the_same_behaviour():
     net = parse_net("colorset C = enum { a, b }\nplace p : C = a ++ b\nplace q : C\n"
                     "place r = 1\ntransition t unless q : p(x) -> q(x)\n"
                     "transition u unless r : q(x) -> p(x)\ntransition v : r ->")
-    u = unfold(net)
-    flat = reachability_graph(u.net)
-    colored = _explore_objects(net, max_states=1000, edges=True, parents=False,
-                               check_in=lambda s, e: False)
-    assert (flat.n_states, flat.n_edges) == (colored.n_states, colored.n_edges)
-    assert {u.colored_marking(row) for row in flat.counts().tolist()} == \
-        {colored.marking(i) for i in range(colored.n_states)}
+    assert_same_behaviour(net)
     with pytest.raises(Exception, match="sum over its colors"):
         unfold(parse_net("colorset C = enum { a, b }\nplace p : C = a\nplace q = 1\n"
                          "transition t unless 2 p : q -> q"))
