@@ -167,8 +167,5 @@ def _steps(net: Net) -> Steps:
 
 
 def _inhibitors(net: Net) -> tuple[I64, I64, I64, I64]:
-    rows, cols, weights = net.arc_arrays("inhibitor")
-    order = np.argsort(cols, kind="stable")
-    rows, cols, weights = rows[order], cols[order], weights[order]
-    ptr = np.searchsorted(cols, np.arange(len(net.transitions) + 1)).astype(np.int64)
-    return ptr, rows, weights, cols
+    tb = net.tables                 # the engine's own rows of inhibitor arcs
+    return tb.h_ptr, tb.h_place, tb.h_weight, tb.inh_owner.astype(np.int64, copy=False)
