@@ -200,9 +200,7 @@ class _Groups:
         if unfolding is None:
             return cls([[p] for p in range(len(net.places))],
                        [[t] for t in range(len(net.transitions))])
-        colored = unfolding.colored
-        return cls([unfolding.places_of(p) for p in colored.place_names],
-                   [unfolding.transitions_of(t) for t in colored.transition_names])
+        return cls(unfolding.place_groups, unfolding.transition_groups)
 
     @property
     def singletons(self) -> bool:

@@ -143,8 +143,7 @@ def colored_maxima(graph: ReachabilityGraph, unfolding: Unfolding) -> list[int]:
     place_max = graph.place_maxima.tolist()
     out = []
     chunk = 1 << 16
-    for name in unfolding.colored.place_names:
-        group = unfolding.places_of(name)
+    for group in unfolding.place_groups:
         if len(group) <= 1 or sum(1 for q in group if place_max[q]) <= 1:
             out.append(max((place_max[q] for q in group), default=0))
             continue
@@ -271,7 +270,7 @@ def _in_colored_terms(net: Net, unfolding: Unfolding, inner: CheckReport,
     """The unfolding's report said of the colored net: a place's bound is over all its
     colors, a transition is dead or live as the group of its bindings is."""
     graph = inner.graph
-    groups = [unfolding.places_of(p) for p in net.place_names]
+    groups = unfolding.place_groups
     if graph is not None and graph.complete:
         places = [PlaceBound(p, b, True, "state space (unfolding)") for p, b in
                   zip(net.place_names, colored_maxima(graph, unfolding), strict=True)]
@@ -283,7 +282,7 @@ def _in_colored_terms(net: Net, unfolding: Unfolding, inner: CheckReport,
     behaviour = None
     if graph is not None:
         behaviour = analyse(unfolding.net, graph=graph, group_names=net.transition_names,
-                            groups=[unfolding.transitions_of(t) for t in net.transition_names])
+                            groups=unfolding.transition_groups)
     return CheckReport(net, bounds, behaviour, graph, inner.invariants, seconds,
                        inner.wanted, inner.stopped, inner.proved, unfolding)
 

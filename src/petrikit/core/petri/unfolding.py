@@ -92,6 +92,16 @@ class Unfolding:
         """The unfolded transitions of a colored transition (one per binding)."""
         return list(self._groups[1][self.colored.transition_index(transition)])
 
+    @property
+    def place_groups(self) -> list[list[int]]:
+        """Per colored place, in definition order, its unfolded places (do not change)."""
+        return self._groups[0]
+
+    @property
+    def transition_groups(self) -> list[list[int]]:
+        """Per colored transition, in definition order, its unfolded ones (do not change)."""
+        return self._groups[1]
+
     @cached_property
     def _groups(self) -> tuple[list[list[int]], list[list[int]]]:
         """Per colored place and per colored transition, its unfolded ones (built once:
