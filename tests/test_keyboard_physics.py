@@ -311,6 +311,15 @@ def test_demo_keyboard_runs_on_the_physics_world_by_default(tmp_path, capsys):
     assert set(runs) == {"tpn", "tpn-compensated", "replay-high", "replay-low"}
     assert all(r["events"] == 28 and r["in_order"] for r in runs.values())
     assert set(runs["tpn"]["delays"]) == {"arm", "finger1", "finger2", "finger3"}
+    # Table 5.1 pools the fingers as the hand; the pooled mean lies among the fingers'
+    pooled = runs["tpn"]["pooled_delays"]
+    assert set(pooled) == {"arm", "hand"}
+    fingers = [runs["tpn"]["delays"][f]["mean"] for f in ("finger1", "finger2", "finger3")]
+    assert min(fingers) <= pooled["hand"]["mean"] <= max(fingers)
+    table = data["table_5_1"]
+    assert table["columns"] == ["TPN x2", "TPN-C x2", "R-HS x2", "R-LS x2"]
+    assert table["rows"]["mean |IETE|"][0] == round(runs["tpn"]["iete_abs_mean"], 1)
+    assert table["thesis"]["mean |IETE|"] == [39.5, None, 25.3, 48.7]
     for name in ("demonstration.csv", "demonstration.mid", "tpn-x2.mid", "report.json",
                  "iete.png", "keyboard.pn", "scene.png"):
         assert (tmp_path / name).exists(), name

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import pathlib
+from typing import Any
 
 import click
 
@@ -166,6 +167,7 @@ def demo() -> None:
 @click.option("--keyboard-offset", "offset", type=float, default=0.0, show_default=True,
               help="Shift the keyboard sideways by this many keys (physics world): the "
                    "learned net, played blindly, then plays wrong notes.")
+
 @click.option("--json", "as_json", is_flag=True, help="Print report.json instead of a table.")
 def demo_keyboard(speeds: str, out_dir: str, seed: int, world: str, offset: float,
                   as_json: bool) -> None:
@@ -215,6 +217,7 @@ def demo_keyboard(speeds: str, out_dir: str, seed: int, world: str, offset: floa
                       f"{r['iete_std']:.1f}", f"{r['iete_abs_mean']:.1f}")
     out = console()
     out.print(table)
+    out.print(_table_5_1(report["table_5_1"]))
     for r in report["runs"]:
         if r.get("delays"):
             shown = ", ".join(f"{c} {1000 * d['mean']:.1f} ± {1000 * d['std']:.1f}"
@@ -230,3 +233,18 @@ def demo_keyboard(speeds: str, out_dir: str, seed: int, world: str, offset: floa
                   f"transitions; written to {out_dir}/ with MIDI files, report.json, "
                   "ete.png, iete.png")
 
+
+def _table_5_1(laid_out: dict[str, Any]) -> Any:
+    """The report's ``table_5_1``, one row per run: ours, and the thesis's in brackets."""
+    from rich.table import Table
+
+    names = list(laid_out["rows"])
+    table = Table("run", *names, title="As the thesis's Table 5.1 (ms): ours (thesis's)")
+    for c, column in enumerate(laid_out["columns"]):
+        cells = []
+        for name in names:
+            ours, theirs = laid_out["rows"][name][c], laid_out["thesis"][name][c]
+            cell = "-" if ours is None else f"{ours:.1f}"
+            cells.append(cell if theirs is None else f"{cell} ({theirs:g})")
+        table.add_row(column, *cells)
+    return table

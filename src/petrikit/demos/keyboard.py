@@ -27,6 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from petrikit.core.petri.net import Net
+from petrikit.demos.keyboard_table import HAND, table_5_1
 from petrikit.errors import RunnerError
 from petrikit.io.atomic import write_text
 from petrikit.io.demo import Demonstration
@@ -149,6 +150,7 @@ class KeyboardRun:
     ete: list[float] = field(default_factory=list)
     iete: list[float] = field(default_factory=list)
     delays: dict[str, dict[str, float]] = field(default_factory=dict)
+    pooled_delays: dict[str, dict[str, float]] = field(default_factory=dict)  # arm, hand
 
     def row(self) -> dict[str, Any]:
         e, i = summary(self.ete), summary(self.iete)
@@ -157,6 +159,8 @@ class KeyboardRun:
                 "ete_mean": 1000 * e["mean"], "ete_std": 1000 * e["std"],
                 "iete_mean": 1000 * i["mean"], "iete_std": 1000 * i["std"],
                 "iete_abs_mean": 1000 * float(np.mean(np.abs(self.iete))) if self.iete
+                else 0.0,
+                "iete_abs_std": 1000 * float(np.std(np.abs(self.iete))) if self.iete
                 else 0.0}
 
 
@@ -179,7 +183,8 @@ def _play_tpn(net: Net, demo: Demonstration, speed: float, *, seed: int,
     tracks = _reproduced_tracks(demo, sim.log, report.time)
     onsets, notes = keyboard_notes(tracks["__time__"], tracks)
     method = "tpn-compensated" if compensate else "tpn"
-    return KeyboardRun(method, speed, onsets, notes, delays=delays(report.dispatched))
+    return KeyboardRun(method, speed, onsets, notes, delays=delays(report.dispatched),
+                       pooled_delays=delays(report.dispatched, HAND))
 
 
 SPEEDS = (0.1, 10.0)
@@ -220,7 +225,9 @@ def run_demo(*, speeds: Sequence[float] = (1, 2, 3), seed: int = 5,
         "demonstration_onsets": demo_onsets, "net": {"places": len(net.places),
                                                      "transitions": len(net.transitions)},
         "runs": [r.row() | {"notes_played": r.notes, "onsets": r.onsets, "ete": r.ete,
-                            "iete": r.iete, "delays": r.delays} for r in runs]}
+                            "iete": r.iete, "delays": r.delays,
+                            "pooled_delays": r.pooled_delays} for r in runs]}
+    report["table_5_1"] = table_5_1(report["runs"])
     if out is not None:
         say("writing MIDI files, the net, report.json and plots")
         _write(pathlib.Path(out), net, demo_onsets, demo_notes, runs, report)

@@ -109,6 +109,7 @@ def _run(speeds: Sequence[float], seed: int, keyboard_offset: float,
          out: str | pathlib.Path | None,
          progress: Callable[[str], object] | None) -> dict[str, Any]:
     from petrikit.demos.keyboard import NOTE, KeyboardRun, _measure, _plots
+    from petrikit.demos.keyboard_table import HAND, table_5_1
     from petrikit.profiles.tpn.learn import learn
     from petrikit.profiles.tpn.metrics import delays
     from petrikit.worlds.keyboard_replay import replay_on_world
@@ -124,9 +125,12 @@ def _run(speeds: Sequence[float], seed: int, keyboard_offset: float,
     runs: list[tuple[KeyboardRun, list[KeyEvent]]] = []
 
     def measured(method: str, speed: float, events: list[KeyEvent],
-                 delay: dict[str, dict[str, float]] | None = None) -> None:
+                 report: ExecutionReport | None = None) -> None:
         run = KeyboardRun(method, speed, [e.time for e in events],
-                          [e.note for e in events if e.kind == "on"], delays=delay or {})
+                          [e.note for e in events if e.kind == "on"])
+        if report is not None:
+            run.delays = delays(report.dispatched)
+            run.pooled_delays = delays(report.dispatched, HAND)
         runs.append((_measure(run, demo_times), events))
 
     for speed in speeds:
@@ -135,7 +139,7 @@ def _run(speeds: Sequence[float], seed: int, keyboard_offset: float,
             played = play_physics(net, rec.demonstration, speed=speed, compensate=compensate,
                                   keyboard_offset=keyboard_offset)
             measured("tpn-compensated" if compensate else "tpn", speed, played.events,
-                     delays(played.report.dispatched))
+                     played.report)
         for method, stiffness in (("replay-high", 4000.0), ("replay-low", 1000.0)):
             measured(method, speed, replay_on_world(rec.demonstration, speed=speed,
                                                     stiffness=stiffness,
@@ -147,9 +151,10 @@ def _run(speeds: Sequence[float], seed: int, keyboard_offset: float,
         "net": {"places": len(net.places), "transitions": len(net.transitions)},
         "runs": [run.row() | {"events": len(events), "notes_played": run.notes,
                               "event_times": run.onsets, "ete": run.ete, "iete": run.iete,
-                              "delays": run.delays,
+                              "delays": run.delays, "pooled_delays": run.pooled_delays,
                               "wrong_notes": _wrong(demo_notes, run.notes)}
                  for run, events in runs]}
+    report["table_5_1"] = table_5_1(report["runs"])
     if out is not None:
         from petrikit.dsl import print_net
         from petrikit.io.atomic import write_text

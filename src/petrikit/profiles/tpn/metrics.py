@@ -13,7 +13,7 @@ event times and ``t'`` the demonstration's.
 from __future__ import annotations
 
 import pathlib
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -54,15 +54,21 @@ def summary(values: npt.ArrayLike) -> dict[str, float]:
     return {"mean": float(v.mean()), "std": float(v.std())}
 
 
-def delays(dispatches: Sequence[object]) -> dict[str, dict[str, float]]:
-    """Per component: mean and std of actual minus commanded duration (seconds)."""
+def delays(dispatches: Sequence[object], groups: Mapping[str, str] | None = None
+           ) -> dict[str, dict[str, float]]:
+    """Per component: mean and std of actual minus commanded duration (seconds).
+
+    ``groups`` pools components under one name, as the thesis's Table 5.1 pools the
+    fingers as "hand" (``{"finger1": "hand", ...}``); components not named keep theirs.
+    """
     per: dict[str, list[float]] = {}
     for d in dispatches:
         end, start = getattr(d, "end", None), getattr(d, "start", 0.0)
         if end is None or getattr(d, "status", "done") != "done":
             continue
         symbol = d.symbol  # type: ignore[attr-defined]
-        per.setdefault(symbol.component, []).append(end - start - symbol.duration)
+        name = (groups or {}).get(symbol.component, symbol.component)
+        per.setdefault(name, []).append(end - start - symbol.duration)
     return {c: summary(v) for c, v in per.items()}
 
 
