@@ -9,7 +9,7 @@ from typing import Any
 import click
 
 from petrikit.cli._app import cli
-from petrikit.cli._common import _FILE, Finding, _define_option, _key_values, _load
+from petrikit.cli._common import _FILE, Finding, _define_option, _key_values, _load, _policy
 from petrikit.cli._render import console, echo_json
 from petrikit.io.atomic import write_text
 
@@ -94,11 +94,16 @@ def learn(demo: str, output: str | None, segmenter: str, options: tuple[str, ...
               help="Follow the wall clock and report the dispatch jitter (mean, p99, max).")
 @click.option("--compensate", is_flag=True,
               help="Make up measured execution delays on the following symbols.")
+@click.option("--policy", "policy_name", default="loop-first", show_default=True,
+              metavar="NAME", help="How conflicts are resolved: loop-first, first (the most "
+              "supported branch of a merged net), weighted (at random by support, with "
+              "--seed), or any policy in 'petrikit plugins'.")
+@click.option("--seed", type=int, default=None, help="The seed of a seeded policy.")
 @click.option("--json", "as_json", is_flag=True, help="One JSON object per execution symbol.")
 @_define_option
 def play(file: str, executor_name: str, executor_options: tuple[str, ...], speed: float,
-         tick: float | None, realtime: bool, compensate: bool, as_json: bool,
-         defines: tuple[str, ...]) -> None:
+         tick: float | None, realtime: bool, compensate: bool, policy_name: str,
+         seed: int | None, as_json: bool, defines: tuple[str, ...]) -> None:
     """Play a task Petri net through an executor until the task is over."""
     from petrikit.plugins import registry
     from petrikit.profiles.tpn.controller import TPNController
@@ -116,7 +121,8 @@ def play(file: str, executor_name: str, executor_options: tuple[str, ...], speed
     try:
         controller = TPNController(net, executor, seed=1.0 / speed,
                                    mode="tick" if tick else "exact", tick=tick,
-                                   realtime=realtime, compensate=compensate)
+                                   realtime=realtime, compensate=compensate,
+                                   policy=_policy(policy_name, (), seed))
         report = controller.run()
     finally:
         executor.close()

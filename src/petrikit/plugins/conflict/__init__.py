@@ -10,6 +10,8 @@ fifo       the candidate enabled longest (``enabled_since``), then priority,
            then definition order
 weighted   random, proportional to each transition's ``weight`` annotation
            (default 1) among the highest-priority candidates; ``seed``
+first      the most supported branch (``support`` annotation, which a net
+           merged from several demonstrations carries), then as loop-first
 ========== ================================================================
 """
 
@@ -26,7 +28,8 @@ from petrikit.core.petri.net import Net
 from petrikit.plugins.hookspecs import hookimpl
 from petrikit.plugins.specs import ConflictPolicySpec, NoOptions, PluginOptions
 
-__all__ = ["FifoPolicy", "LoopFirstPolicy", "SeedOptions", "WeightedPolicy"]
+__all__ = ["FifoPolicy", "LoopFirstPolicy", "MostSupportedPolicy", "SeedOptions",
+           "WeightedPolicy"]
 
 
 class SeedOptions(PluginOptions):
@@ -52,6 +55,24 @@ class LoopFirstPolicy:
             return (self.RANK.get(role, 1), -c.priority, i)
 
         return min(range(len(candidates)), key=rank)
+
+
+class MostSupportedPolicy(LoopFirstPolicy):
+    """The candidate with the largest ``support`` annotation (a branch of a merged task
+    net: the fraction of demonstrations that took it); without one, as loop-first."""
+
+    name = "first"
+
+    def choose(self, net: Net, marking: Marking, candidates: Sequence[Candidate],
+               time: float) -> int:
+        def support(i: int) -> float:
+            value = net.transitions[candidates[i].transition].annotation("support", None)
+            return float(value) if isinstance(value, int | float) else -1.0
+
+        best = max(support(i) for i in range(len(candidates)))
+        if best < 0:
+            return super().choose(net, marking, candidates, time)
+        return next(i for i in range(len(candidates)) if support(i) == best)
 
 
 class FifoPolicy:
@@ -115,4 +136,7 @@ def petrikit_conflict_policies() -> Iterable[ConflictPolicySpec]:
                            "the candidate enabled longest first"),
         ConflictPolicySpec("weighted", _seeded(WeightedPolicy), SeedOptions,
                            "random in proportion to 'weight' annotations, seeded"),
+        ConflictPolicySpec("first", lambda options: MostSupportedPolicy(), NoOptions,
+                           "the most supported branch ('support' annotations), then "
+                           "loop-first"),
     ]

@@ -67,6 +67,7 @@ class _Place:
     tokens: int = 0
     deleted: bool = False
     loop: int | None = None        # the loop (its head's id) whose body holds this place
+    extra: dict[str, Any] = field(default_factory=dict)   # more annotations (merging)
 
     @property
     def is_wait(self) -> bool:
@@ -86,6 +87,7 @@ class _Transition:
     loop: str | None = None
     priority: int = 0
     deleted: bool = False
+    extra: dict[str, Any] = field(default_factory=dict)   # more annotations (merging)
 
 
 class _Builder:
@@ -359,6 +361,12 @@ def build_tpn(streams: dict[str, list[Symbol]] | StreamBundle, *, name: str = "t
         When there is no symbol at all (nothing moved), or a stream starts or
         ends with a wait.
     """
+    return _to_net(_construct(streams, tolerance, fold, name), name)
+
+
+def _construct(streams: dict[str, list[Symbol]] | StreamBundle, tolerance: float, fold: bool,
+               name: str) -> _Builder:
+    """Algorithms 4.1-4.3 up to the net: what :func:`build_tpn` builds, still editable."""
     bundle = streams if isinstance(streams, StreamBundle) else StreamBundle(streams)
     for comp, stream in bundle.streams.items():
         if stream and (stream[0].is_wait or stream[-1].is_wait):
@@ -369,7 +377,7 @@ def build_tpn(streams: dict[str, list[Symbol]] | StreamBundle, *, name: str = "t
     _enforce_concurrency(b)
     if fold:
         b = _fold(b, tolerance, name)
-    return _to_net(b, name)
+    return b
 
 
 def _to_net(b: _Builder, name: str) -> Net:
@@ -386,7 +394,7 @@ def _to_net(b: _Builder, name: str) -> Net:
             continue
         if p.kind == "count":
             names[p.id] = f"C{p.id}"
-            nb.place(names[p.id], tokens=p.tokens, annotations={"kind": "count"})
+            nb.place(names[p.id], tokens=p.tokens, annotations={"kind": "count", **p.extra})
             continue
         assert p.symbol is not None
         names[p.id] = f"P{k}"
@@ -394,7 +402,8 @@ def _to_net(b: _Builder, name: str) -> Net:
         s = p.symbol
         nb.place(names[p.id], color="Dur", annotations={
             "kind": p.kind, "component": s.component, "primitive": s.primitive,
-            "goal": tuple(s.goal), "duration": s.duration, "start": s.start, "end": s.end})
+            "goal": tuple(s.goal), "duration": s.duration, "start": s.start, "end": s.end,
+            **p.extra})
     by_id = {p.id: p for p in b.places}
     j = 0
     for t in b.transitions:
@@ -412,7 +421,7 @@ def _to_net(b: _Builder, name: str) -> Net:
             options["after"] = f"d * {_ratio(delay, source.duration)}"
         elif source.kind == "ordinary":
             options["on"] = end_event(names[source.id])
-        annotations = {"loop": t.loop} if t.loop else {}
+        annotations = ({"loop": t.loop} if t.loop else {}) | t.extra
         nb.transition(tname, annotations=annotations, priority=t.priority,
                       **options)  # type: ignore[arg-type]
         for pid, taken in t.inputs.items():
