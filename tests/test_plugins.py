@@ -108,7 +108,7 @@ def test_every_hookspec_has_a_test_and_a_docs_entry():
 
 def test_builtins_come_through_the_same_hooks():
     reg = registry_with()
-    assert reg.names("conflict-policy") == ["fifo", "loop-first", "priority", "random",
+    assert reg.names("conflict-policy") == ["fifo", "first", "loop-first", "priority", "random",
                                             "weighted"]
     assert {e.origin.distribution for e in reg.entries("conflict-policy")} == {"petrikit"}
 

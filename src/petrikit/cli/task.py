@@ -15,7 +15,8 @@ from petrikit.io.atomic import write_text
 
 
 @cli.command()
-@click.argument("demo", type=click.Path(path_type=str))   # a ROS 2 bag is a directory
+@click.argument("demos", nargs=-1, required=True,
+                type=click.Path(path_type=str))   # a ROS 2 bag is a directory
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=str), default=None,
               help="Write the learned net here (DSL); default: print it.")
 @click.option("--segmenter", default="velocity", show_default=True, metavar="NAME",
@@ -25,41 +26,53 @@ from petrikit.io.atomic import write_text
 @click.option("--tolerance", type=float, default=0.05, show_default=True,
               help="How close goals and durations must be for symbols to count as equal "
                    "when folding loops.")
+@click.option("--goal-tolerance", "goal_tolerances", multiple=True, metavar="[COMPONENT=]X",
+              help="Several demonstrations: goals closer than X are one symbol, for every "
+                   "component or one (repeatable; default: a tenth of each component's "
+                   "range of goals).")
+@click.option("--min-support", type=click.FloatRange(0, 1), default=0.25, show_default=True,
+              help="Several demonstrations: drop branches taken by fewer than this "
+                   "fraction of them.")
 @click.option("--component", "bag_components", multiple=True,
               metavar="NAME=TOPIC:FIELD,...",
               help="For a ROS bag: a component, its topic and message fields (repeatable).")
 @click.option("--rate", type=float, default=None, help="For a ROS bag: the common clock's "
               "samples per second (default: the fastest topic's rate).")
 @click.option("--json", "as_json", is_flag=True,
-              help="A JSON summary (places, symbols per component, the output file, and "
-                   "the net's text when there is no -o) instead of the net's text.")
-def learn(demo: str, output: str | None, segmenter: str, options: tuple[str, ...],
-          tolerance: float, bag_components: tuple[str, ...], rate: float | None,
+              help="A JSON summary (places, symbols per component, the output file, the "
+                   "merge report, and the net's text when there is no -o) instead of the "
+                   "net's text.")
+def learn(demos: tuple[str, ...], output: str | None, segmenter: str,
+          options: tuple[str, ...], tolerance: float, goal_tolerances: tuple[str, ...],
+          min_support: float, bag_components: tuple[str, ...], rate: float | None,
           as_json: bool) -> None:
-    """Learn a task Petri net from a demonstration: a CSV file (time, <component>.<dim>,
-    ...), a MIDI performance (.mid, one component per key) or a ROS bag (with
-    --component NAME=TOPIC:FIELDS)."""
+    """Learn a task Petri net from one or more demonstrations of the same task: CSV files
+    (time, <component>.<dim>, ...), MIDI performances (.mid, one component per key) or
+    ROS bags (with --component NAME=TOPIC:FIELDS).  Several demonstrations are merged
+    into one net: aligned symbols become one place with mean parameters, the rest
+    become branches with their support (docs/merging.md)."""
     from petrikit.dsl import print_net
     from petrikit.io import demo_kind
-    from petrikit.io.demo import load_csv
-    from petrikit.profiles.tpn.learn import learn as learn_net
 
-    name = pathlib.Path(demo).stem.replace("-", "_") or "task"
-    kind = demo_kind(demo)
-    if kind == "bag" or bag_components:
-        from petrikit.io.bag import load_bag, parse_component_spec
-
-        specs = [parse_component_spec(c) for c in bag_components]
-        recording = load_bag(demo, {n: (t, f) for n, t, f in specs}, rate=rate)
-        net = learn_net(recording, segmenter=segmenter, options=_key_values(options),
-                        name=name, tolerance=tolerance)
-    elif kind == "midi":
-        from petrikit.profiles.tpn.learn import learn_midi
-
-        net = learn_midi(demo, options=_key_values(options), name=name, tolerance=tolerance)
+    name = pathlib.Path(demos[0]).stem.replace("-", "_") or "task"
+    kinds = {demo_kind(d) if not bag_components else "bag" for d in demos}
+    if len(kinds) > 1:
+        raise click.BadParameter("the demonstrations are of different kinds ("
+                                 + ", ".join(sorted(kinds)) + "): give files of one kind",
+                                 param_hint="DEMOS")
+    seg_options = _key_values(options)
+    report: dict[str, Any] | None = None
+    if len(demos) == 1:
+        net = _learn_one(demos[0], kinds.pop(), segmenter, seg_options, name, tolerance,
+                         bag_components, rate)
     else:
-        net = learn_net(load_csv(demo), segmenter=segmenter, options=_key_values(options),
-                        name=name, tolerance=tolerance)
+        merged = _learn_several(demos, kinds.pop(), segmenter, seg_options, name, tolerance,
+                                _goal_tolerance(goal_tolerances), min_support,
+                                bag_components, rate)
+        net, report = merged.net, merged.report
+        if not as_json:
+            for line in merged.lines():
+                click.echo(line, err=True)
     text = print_net(net)
     if output is not None:
         write_text(output, text)
@@ -71,12 +84,79 @@ def learn(demo: str, output: str | None, segmenter: str, options: tuple[str, ...
     if as_json:
         echo_json({"net": net.name, "places": len(net.places),
                    "transitions": len(net.transitions), "symbols": symbols,
-                   "output": output, "text": None if output else text})
+                   "output": output, "merge": report, "text": None if output else text})
     elif output is None:
         click.echo(text, nl=False)
     else:
         click.echo(f"{output}: {len(net.places)} places ({sum(symbols.values())} symbols), "
                    f"{len(net.transitions)} transitions", err=True)
+
+
+def _goal_tolerance(given: tuple[str, ...]) -> float | dict[str, float] | None:
+    """``--goal-tolerance 0.01`` for all, ``--goal-tolerance arm=0.01`` for one."""
+    if not given:
+        return None
+    every: float | None = None
+    per: dict[str, float] = {}
+    for item in given:
+        component, eq, raw = item.rpartition("=")
+        try:
+            value = float(raw)
+        except ValueError:
+            raise click.BadParameter(f"{item!r}: give a number, or COMPONENT=NUMBER",
+                                     param_hint="--goal-tolerance") from None
+        if not (math.isfinite(value) and value > 0):
+            raise click.BadParameter(f"{item!r}: the tolerance must be a positive number",
+                                     param_hint="--goal-tolerance")
+        if eq:
+            per[component] = value
+        else:
+            every = value
+    if every is None:
+        return per
+    return {"*": every, **per} if per else every
+
+
+def _load_demo(path: str, kind: str, bag_components: tuple[str, ...],
+               rate: float | None) -> Any:
+    from petrikit.io.demo import load_csv
+
+    if kind == "bag":
+        from petrikit.io.bag import load_bag, parse_component_spec
+
+        specs = [parse_component_spec(c) for c in bag_components]
+        return load_bag(path, {n: (t, f) for n, t, f in specs}, rate=rate)
+    return load_csv(path)
+
+
+def _learn_one(path: str, kind: str, segmenter: str, options: dict[str, Any], name: str,
+               tolerance: float, bag_components: tuple[str, ...], rate: float | None) -> Any:
+    from petrikit.profiles.tpn.learn import learn as learn_net
+    from petrikit.profiles.tpn.learn import learn_midi
+
+    if kind == "midi":
+        return learn_midi(path, options=options, name=name, tolerance=tolerance)
+    return learn_net(_load_demo(path, kind, bag_components, rate), segmenter=segmenter,
+                     options=options, name=name, tolerance=tolerance)
+
+
+def _learn_several(paths: tuple[str, ...], kind: str, segmenter: str,
+                   options: dict[str, Any], name: str, tolerance: float,
+                   goal_tolerance: float | dict[str, float] | None, min_support: float,
+                   bag_components: tuple[str, ...], rate: float | None) -> Any:
+    from petrikit.profiles.tpn.merge import learn_many, merge_streams
+
+    if kind == "midi":
+        from petrikit.plugins import registry
+
+        seg = registry().create("segmenter", "midi-notes", options)
+        return merge_streams([seg.streams(p) for p in paths], name=name, tolerance=tolerance,
+                             goal_tolerance=goal_tolerance, min_support=min_support,
+                             sources=list(paths))
+    return learn_many([_load_demo(p, kind, bag_components, rate) for p in paths],
+                      segmenter=segmenter, options=options, name=name, tolerance=tolerance,
+                      goal_tolerance=goal_tolerance, min_support=min_support,
+                      sources=list(paths))
 
 
 @cli.command()

@@ -91,10 +91,29 @@ class Merged:
                        f"{loop['count']}")
         for b in r["branches"]:
             verdict = "kept" if b["kept"] else f"dropped ({b['reason']})"
-            out.append(f"  branch of {b['component']} after {b['after']}: "
+            where = f"after {b['after']}" if b["after"] else "at the start"
+            out.append(f"  branch of {b['component']} {where}: "
                        f"{b['path'] or 'skip'}, support {b['support']:.2f} "
                        f"({', '.join(b['sources'])}): {verdict}")
         return out
+
+
+# ---------------------------------------------------------------- averages
+# exactly rounded sums (math.fsum): the same values in any order give the same mean, so
+# the merged net does not depend on the order of the demonstrations
+
+
+def _mean(values: Sequence[float]) -> float:
+    return math.fsum(values) / len(values)
+
+
+def _mean_goal(goals: Sequence[Sequence[float]]) -> tuple[float, ...]:
+    return tuple(_mean([g[k] for g in goals]) for k in range(len(goals[0])))
+
+
+def _std(values: Sequence[float]) -> float:
+    m = _mean(values)
+    return math.sqrt(math.fsum((v - m) ** 2 for v in values) / len(values))
 
 
 # ---------------------------------------------------------------- checks
@@ -134,9 +153,13 @@ def _goal_tolerances(runs: Sequence[Mapping[str, Sequence[Symbol]]],
                      given: float | Mapping[str, float] | None) -> dict[str, float]:
     """The user's, or DEFAULT_GOAL_TOLERANCE of the component's range of goals."""
     out: dict[str, float] = {}
+    unknown = sorted(set(given) - set(runs[0]) - {"*"}) if isinstance(given, Mapping) else []
+    if unknown:
+        raise MergeError(f"a goal tolerance is given for {', '.join(unknown)}, which no "
+                         f"demonstration moves (components: {', '.join(runs[0])})")
     for c in runs[0]:
-        if isinstance(given, Mapping) and c in given:
-            out[c] = float(given[c])
+        if isinstance(given, Mapping) and (c in given or "*" in given):
+            out[c] = float(given[c] if c in given else given["*"])
         elif isinstance(given, int | float):
             out[c] = float(given)
         else:
@@ -189,7 +212,7 @@ def _shifts(aligned: Mapping[str, Aligned], count: int, origins: Sequence[float]
             main = alternatives[0]
             begin = [a.core[d][r - 1].end if r > 0 else origins[d] for d in range(count)]
             end = [a.core[d][r].start for d in range(count)]
-            typical = float(np.mean([end[d] - begin[d] for d in main.demos]))
+            typical = _mean([end[d] - begin[d] for d in main.demos])
             for alt in alternatives[1:]:
                 for d in alt.demos:
                     shifts[d].append((end[d], (end[d] - begin[d]) - typical))
@@ -223,19 +246,19 @@ class _LoopProfile:
 def _loop_profile(group: Sequence[tuple[int, Unit]]) -> _LoopProfile:
     units = [u for _, u in group]
     length = len(units[0].moves) // units[0].passes
-    passes = math.floor(float(np.mean([u.passes for u in units])) + 0.5)
+    passes = math.floor(_mean([u.passes for u in units]) + 0.5)
     moves = []
     for k in range(passes):
         having = [(d, u) for d, u in group if u.passes > k]
-        begin = float(np.mean([u.moves[k * length].start - u.start for _, u in having]))
+        begin = _mean([u.moves[k * length].start - u.start for _, u in having])
         for j in range(length):
             sources = [(d, u.moves[k * length + j]) for d, u in having]
             firsts = [u.moves[k * length].start for _, u in having]
-            lo = begin + float(np.mean([s.start - f for (_, s), f in
-                                        zip(sources, firsts, strict=True)]))
-            hi = begin + float(np.mean([s.end - f for (_, s), f in
-                                        zip(sources, firsts, strict=True)]))
-            goal = tuple(float(v) for v in np.mean([s.goal for _, s in sources], axis=0))
+            lo = begin + _mean([s.start - f for (_, s), f in
+                                        zip(sources, firsts, strict=True)])
+            hi = begin + _mean([s.end - f for (_, s), f in
+                                        zip(sources, firsts, strict=True)])
+            goal = _mean_goal([s.goal for _, s in sources])
             moves.append((lo, max(lo, hi), goal, sources[0][1].primitive, sources))
     return _LoopProfile(passes, moves)
 
@@ -254,9 +277,9 @@ class _Item:
 def _mean_move(component: str, sources: list[tuple[int, Symbol]],
                shifts: list[list[tuple[float, float]]]) -> _Item:
     first = sources[0][1]
-    goal = tuple(float(v) for v in np.mean([s.goal for _, s in sources], axis=0))
-    start = float(np.mean([_tau(shifts[d], s.start) for d, s in sources]))
-    end = float(np.mean([_tau(shifts[d], s.end) for d, s in sources]))
+    goal = _mean_goal([s.goal for _, s in sources])
+    start = _mean([_tau(shifts[d], s.start) for d, s in sources])
+    end = _mean([_tau(shifts[d], s.end) for d, s in sources])
     return _Item(Symbol(component, first.primitive, goal, start, max(end, start)), sources)
 
 
@@ -267,7 +290,7 @@ def _group_moves(component: str, group: list[tuple[int, Unit]],
         return [_mean_move(component, [(d, u.moves[k]) for d, u in group], shifts)
                 for k in range(len(units[0].moves))]
     profile = _loop_profile(group)
-    begin = float(np.mean([_tau(shifts[d], u.start) for d, u in group]))
+    begin = _mean([_tau(shifts[d], u.start) for d, u in group])
     return [_Item(Symbol(component, primitive, goal, begin + lo, begin + hi), list(sources))
             for lo, hi, goal, primitive, sources in profile.moves]
 
@@ -297,7 +320,7 @@ def _with_waits(component: str, items: list[_Item],
                 after.append((d, w))
         if direct > len(after):
             continue
-        goal = (tuple(float(v) for v in np.mean([w.goal for _, w in after], axis=0))
+        goal = (_mean_goal([w.goal for _, w in after])
                 if after else a.symbol.goal)
         out.append(_Item(Symbol(component, WAIT, goal, a.symbol.end, b.symbol.start), after))
     return out
@@ -332,16 +355,15 @@ class _NeedsUnfolded(Exception):
 
 
 def _spread(values: Sequence[float]) -> dict[str, float]:
-    v = np.asarray(values, dtype=float)
-    return {"duration_std": float(v.std()), "duration_min": float(v.min()),
-            "duration_max": float(v.max())}
+    return {"duration_std": _std(values), "duration_min": min(values),
+            "duration_max": max(values)}
 
 
 def _annotate(place: _Place, item: _Item, count: int) -> None:
     durations = [s.duration for _, s in item.sources]
     place.extra.update(_spread(durations))
-    goals = np.asarray([s.goal for _, s in item.sources], dtype=float)
-    place.extra["goal_std"] = tuple(float(g) for g in goals.std(axis=0))
+    goals = [s.goal for _, s in item.sources]
+    place.extra["goal_std"] = tuple(_std([g[k] for g in goals]) for k in range(len(goals[0])))
     demos = len({d for d, _ in item.sources})
     place.extra["demonstrations"] = demos
     place.extra["support"] = round(demos / count, 6)
@@ -428,9 +450,9 @@ def _branch_chain(aligned: Aligned, r: int, alt: Alternative, before: _Item,
                    if j < len(moves)]
         begins = [s.start - origin[alt.demos.index(d)] for d, s in sources]
         ends = [s.end - origin[alt.demos.index(d)] for d, s in sources]
-        goal = tuple(float(v) for v in np.mean([s.goal for _, s in sources], axis=0))
-        start = before.symbol.end + float(np.mean(begins))
-        end = before.symbol.end + float(np.mean(ends))
+        goal = _mean_goal([s.goal for _, s in sources])
+        start = before.symbol.end + _mean(begins)
+        end = before.symbol.end + _mean(ends)
         items.append(_Item(Symbol(c, sources[0][1].primitive, goal, start, max(start, end)),
                            sources))
     out: list[_Item] = []
@@ -442,8 +464,8 @@ def _branch_chain(aligned: Aligned, r: int, alt: Alternative, before: _Item,
         out.append(item)
         previous = item
     if wait_at_end and r < len(aligned.core[0]):
-        rest = float(np.mean([aligned.core[d][r].start - o
-                              for d, o in zip(alt.demos, origin, strict=True)]))
+        rest = _mean([aligned.core[d][r].start - o
+                              for d, o in zip(alt.demos, origin, strict=True)])
         end = before.symbol.end + rest
         if end > previous.symbol.end + EPS:
             out.append(_Item(Symbol(c, WAIT, previous.symbol.goal, previous.symbol.end, end)))
@@ -462,7 +484,7 @@ def merge_streams(runs: Sequence[Mapping[str, Sequence[Symbol]]], *, name: str =
     """One task net from the symbol streams of several demonstrations (module docs).
 
     ``goal_tolerance``: how close two goals must be to be the same symbol, one number or
-    one per component (default: :data:`DEFAULT_GOAL_TOLERANCE` of the component's range of goals); ``tolerance``
+    one per component (``"*"``: the others) (default: :data:`DEFAULT_GOAL_TOLERANCE` of the component's range of goals); ``tolerance``
     is :func:`~petrikit.profiles.tpn.construct.build_tpn`'s, for folding loops;
     ``sources`` names the demonstrations in messages and the report.
 
@@ -519,7 +541,7 @@ def merge_streams(runs: Sequence[Mapping[str, Sequence[Symbol]]], *, name: str =
             if units_k[0].passes > 1:
                 passes = [u.passes for u in units_k]
                 report["loops"].append({"component": c, "passes": passes,
-                                        "count": math.floor(float(np.mean(passes)) + 0.5)})
+                                        "count": math.floor(_mean(passes) + 0.5)})
     try:
         b = _assemble(streams, flat, plan, aligned, kept, tolerance, fold, name, count,
                       report)
@@ -556,15 +578,15 @@ def _assemble(streams: dict[str, list[Symbol]], flat: dict[str, list[_Item]],
                     "main": " ".join(_describe(a, lab) for lab in region[0].labels),
                     "sources": [report["sources"][d] for d in alt.demos]}
                 report["branches"].append(entry)
-                if alt not in kept[c][r]:
-                    entry.update(kept=False, reason=f"support under {report['min_support']}",
-                                 after=None)
-                    continue
                 if r == 0:
                     entry.update(kept=False, after=None,
                                  reason="an alternative start of a stream is not supported")
                     continue
                 before = cores[r - 1][-1]
+                entry["after"] = _place_name(b, grafter, before)
+                if alt not in kept[c][r]:
+                    entry.update(kept=False, reason=f"support under {report['min_support']}")
+                    continue
                 after_items = _between(flat[c], before, cores[r][0] if r < n else None)
                 rejoin = None
                 if r < n:
@@ -579,8 +601,7 @@ def _assemble(streams: dict[str, list[Symbol]], flat: dict[str, list[_Item]],
                 origin_out.extra.update(support=round(main_support, 6),
                                         weight=round(main_support, 6))
                 grafter.graft(chain, before, after_items, rejoin, alt, name_b, support)
-                entry.update(kept=True, reason=None, after=_place_name(b, grafter, before),
-                             branch=name_b)
+                entry.update(kept=True, reason=None, branch=name_b)
     return b
 
 
@@ -592,7 +613,7 @@ def _between(items: list[_Item], before: _Item, stop: _Item | None) -> list[_Ite
 
 def _place_name(b: _Builder, grafter: _Grafter, item: _Item) -> str:
     """The place's name in the built net (the order :func:`_to_net` names them)."""
-    target = grafter.place_of(item)
+    target = grafter.at.get((item.symbol.component, round(item.symbol.start, 9)))
     k = 0
     for p in b.places:
         if p.deleted or p.kind in ("start", "count"):
@@ -600,7 +621,7 @@ def _place_name(b: _Builder, grafter: _Grafter, item: _Item) -> str:
         if p is target:
             return f"P{k}"
         k += 1
-    return "?"  # pragma: no cover
+    return "a folded loop"
 
 
 def learn_many(demos: Sequence[Demonstration], *, segmenter: str = "velocity",
