@@ -277,3 +277,19 @@ def test_midi_performances_merge_too(tmp_path, capsys):
     assert main(["learn", *files, "--option", 'groups={"hand": [60, 62, 64]}', "-o",
                  str(tmp_path / "m.pn")]) == 0
     assert "3 demonstrations merged" in capsys.readouterr().err
+
+
+def test_the_shipped_takes_merge_into_one_net_with_the_ornament_as_a_branch(tmp_path, capsys):
+    import pathlib
+
+    from petrikit.cli import main
+
+    takes = sorted(str(p) for p in (pathlib.Path(__file__).parent.parent / "examples"
+                                    / "ornament").glob("take*.csv"))
+    assert len(takes) == 5
+    assert main(["learn", *takes, "-o", str(tmp_path / "merged.pn")]) == 0
+    err = capsys.readouterr().err
+    assert "support 0.40" in err
+    assert main(["play", str(tmp_path / "merged.pn"), "--policy", "weighted", "--seed",
+                 "1"]) == 0
+    assert "7 of 7 execution symbols" in capsys.readouterr().out
