@@ -4,7 +4,8 @@ The layers, bottom up.  ``errors`` holds the exception tree and imports nothing.
 ``core`` is the formal engine (nets, markings, firing, the runner) and imports only
 ``errors``.  ``symbols`` is the vocabulary segmenters, executors and the TPN profile
 share (symbols, execution symbols, completions), so that plugins and profiles need not
-import each other for it.  ``dsl`` reads and prints the text language on top of core.
+import each other for it; ``primitives`` (movement primitives: a move's learned shape)
+likewise.  ``dsl`` reads and prints the text language on top of core.
 ``schema`` holds the models of what users hand in at the edges (events, JSON).  ``io``
 is interchange (PNML, DOT, demonstration files, MIDI, atomic writes); the DSL is one of
 the formats it loads, so it may use ``dsl``.  ``analysis`` works on a ``Net`` alone: it
@@ -35,18 +36,19 @@ ALLOWED: dict[str, set[str]] = {
     "errors": set(),
     "core": BASE,
     "symbols": BASE,
+    "primitives": BASE,
     "dsl": BASE | {"core"},
     "schema": BASE | {"core"},
     "io": BASE | {"core", "dsl", "schema"},
     "analysis": BASE | {"core"},
-    "plugins": BASE | {"core", "io", "schema", "symbols"},
-    "profiles": BASE | {"core", "io", "schema", "symbols", "plugins"},
-    "worlds": BASE | {"core", "io", "schema", "symbols", "plugins"},
+    "plugins": BASE | {"core", "io", "schema", "symbols", "primitives"},
+    "profiles": BASE | {"core", "io", "schema", "symbols", "primitives", "plugins"},
+    "worlds": BASE | {"core", "io", "schema", "symbols", "primitives", "plugins"},
     "view": BASE | {"core", "dsl", "io", "analysis", "symbols"},
-    "demos": BASE | {"core", "dsl", "io", "schema", "symbols", "plugins", "profiles",
-                     "worlds"},
+    "demos": BASE | {"core", "dsl", "io", "schema", "symbols", "primitives", "plugins",
+                     "profiles", "worlds"},
     "mcc": BASE | {"core", "io", "analysis"},
-    "cli": BASE | {"core", "dsl", "io", "schema", "symbols", "analysis", "plugins",
+    "cli": BASE | {"core", "dsl", "io", "schema", "symbols", "primitives", "analysis", "plugins",
                    "profiles", "worlds", "view", "demos", "mcc"},
     "__init__": BASE | {"core"},
     "__main__": {"cli"},

@@ -21,8 +21,10 @@ the same meaning it is mixed in, so ``except ValueError`` keeps working::
      +-- InterchangeError(PetriError, ValueError)    PNML and other files
      +-- MissingFileError(PetriError, FileNotFoundError)   a file to read is not there
      +-- PluginError(PetriError)
-          +-- DuplicatePluginError(PluginError)
-          +-- UnknownPluginError(PluginError, LookupError)
+     |    +-- DuplicatePluginError(PluginError)
+     |    +-- UnknownPluginError(PluginError, LookupError)
+     +-- PrimitiveError(PetriError, ValueError)    a movement primitive that cannot be made
+     +-- WorldError(PetriError)                    a simulated world gone wrong
 
 The core never prints and never exits; the command line turns these into
 one-line messages and exit codes.
@@ -47,6 +49,7 @@ __all__ = [
     "NotEnabledError",
     "PetriError",
     "PluginError",
+    "PrimitiveError",
     "RunnerError",
     "TokenOverflowError",
     "UnboundedError",
@@ -197,6 +200,11 @@ class DuplicatePluginError(PluginError):
 
 class UnknownPluginError(PluginError, LookupError):
     """No plugin has the requested name."""
+
+
+class PrimitiveError(PetriError, ValueError):
+    """A movement primitive (DMP) cannot be learned or run: too few samples, a stored
+    shape that is malformed, a duration that is not positive."""
 
 
 class WorldError(PetriError):

@@ -12,14 +12,17 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from petrikit.core.petri.net import Net
 from petrikit.io.demo import Demonstration
 from petrikit.profiles.tpn.construct import build_tpn
 from petrikit.symbols import Symbol
 
-__all__ = ["learn", "learn_midi", "segment"]
+if TYPE_CHECKING:
+    from petrikit.primitives import Shape
+
+__all__ = ["learn", "learn_midi", "segment", "segment_shape"]
 
 
 def segment(demo: Demonstration, *, segmenter: str = "velocity",
@@ -33,11 +36,36 @@ def segment(demo: Demonstration, *, segmenter: str = "velocity",
 
 def learn(demo: Demonstration, *, segmenter: str = "velocity",
           options: Mapping[str, Any] | None = None, name: str = "task",
-          tolerance: float = 0.05) -> Net:
-    """The task Petri net of a demonstration (components that never move are left out)."""
+          tolerance: float = 0.05, dmp: bool = False) -> Net:
+    """The task Petri net of a demonstration (components that never move are left out).
+
+    With ``dmp`` every move place also stores the DMP of its demonstrated segment
+    (:mod:`petrikit.primitives`), which executors can run instead of a straight move."""
+    from petrikit.profiles.tpn.construct import _construct, _to_net
+
     streams = {c: s for c, s in segment(demo, segmenter=segmenter, options=options).items()
                if s}
-    return build_tpn(streams, name=name, tolerance=tolerance)
+    if not dmp:
+        return build_tpn(streams, name=name, tolerance=tolerance)
+    b = _construct(streams, tolerance, True, name)
+    for p in b.places:
+        if not p.deleted and p.kind == "ordinary" and p.symbol and not p.symbol.is_wait:
+            shape = segment_shape(demo, p.symbol)
+            if shape is not None:
+                p.extra.update(shape.annotations())
+    return _to_net(b, name)
+
+
+def segment_shape(demo: Demonstration, symbol: Symbol) -> Shape | None:
+    """The DMP of a move's stretch of the demonstration; ``None`` when it is too short
+    (under :data:`~petrikit.primitives.MIN_SAMPLES` samples)."""
+    from petrikit.primitives import MIN_SAMPLES, fit
+
+    t = demo.times
+    inside = (t >= symbol.start - 1e-9) & (t <= symbol.end + 1e-9)
+    if int(inside.sum()) < MIN_SAMPLES:
+        return None
+    return fit(t[inside], demo.components[symbol.component][inside])
 
 
 def learn_midi(path: str, *, options: Mapping[str, Any] | None = None, name: str = "task",

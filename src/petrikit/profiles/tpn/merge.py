@@ -34,9 +34,9 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Hashable, Mapping, Sequence
+from collections.abc import Callable, Hashable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -45,6 +45,9 @@ from petrikit.io.demo import Demonstration
 from petrikit.profiles.tpn.align import Aligned, Alternative, MergeError, Unit, align
 from petrikit.profiles.tpn.construct import _Builder, _construct, _Place, _to_net
 from petrikit.symbols import WAIT, Symbol
+
+if TYPE_CHECKING:
+    from petrikit.primitives import Shape
 
 __all__ = [
     "DEFAULT_MIN_SUPPORT",
@@ -68,6 +71,8 @@ MIN_ALIGNED = 0.5
 demonstrations are taken to show different tasks."""
 
 EPS = 1e-9
+
+ShapeOf = Callable[[int, Symbol], "Shape | None"]
 
 
 @dataclass
@@ -370,8 +375,9 @@ def _annotate(place: _Place, item: _Item, count: int) -> None:
 
 
 class _Grafter:
-    def __init__(self, b: _Builder) -> None:
+    def __init__(self, b: _Builder, shaped: Callable[[_Place, _Item], None]) -> None:
         self.b = b
+        self.shaped = shaped
         self.at = {(p.symbol.component, round(p.symbol.start, 9)): p for p in b.places
                    if not p.deleted and p.symbol is not None and p.kind != "auto"}
 
@@ -415,6 +421,7 @@ class _Grafter:
             p = b.place("ordinary", item.symbol, item.symbol.component)
             p.extra.update({"branch": name, "support": support,
                             "demonstrations": len(alt.demos)})
+            self.shaped(p, item)
             places.append(p)
         first = b.transition()
         first.inputs[origin.id] = 1
@@ -480,13 +487,16 @@ def merge_streams(runs: Sequence[Mapping[str, Sequence[Symbol]]], *, name: str =
                   goal_tolerance: float | Mapping[str, float] | None = None,
                   min_support: float = DEFAULT_MIN_SUPPORT, fold: bool = True,
                   sources: Sequence[str] | None = None,
-                  origins: Sequence[float] | None = None) -> Merged:
+                  origins: Sequence[float] | None = None,
+                  shape_of: ShapeOf | None = None) -> Merged:
     """One task net from the symbol streams of several demonstrations (module docs).
 
     ``goal_tolerance``: how close two goals must be to be the same symbol, one number or
     one per component (``"*"``: the others) (default: :data:`DEFAULT_GOAL_TOLERANCE` of the component's range of goals); ``tolerance``
     is :func:`~petrikit.profiles.tpn.construct.build_tpn`'s, for folding loops;
-    ``sources`` names the demonstrations in messages and the report.
+    ``sources`` names the demonstrations in messages and the report; ``shape_of(d,
+    symbol)``, when given, is the DMP of demonstration ``d``'s segment of a move, and
+    each move place stores the mean of its segments' (:func:`learn_many` with ``dmp``).
 
     Raises
     ------
@@ -544,12 +554,12 @@ def merge_streams(runs: Sequence[Mapping[str, Sequence[Symbol]]], *, name: str =
                                         "count": math.floor(_mean(passes) + 0.5)})
     try:
         b = _assemble(streams, flat, plan, aligned, kept, tolerance, fold, name, count,
-                      report)
+                      report, shape_of)
     except _NeedsUnfolded:
         report["folded"] = False
         report["branches"] = []
         b = _assemble(streams, flat, plan, aligned, kept, tolerance, False, name, count,
-                      report)
+                      report, shape_of)
     return Merged(_to_net(b, name), report)
 
 
@@ -557,14 +567,26 @@ def _assemble(streams: dict[str, list[Symbol]], flat: dict[str, list[_Item]],
               plan: Mapping[str, tuple[list[list[_Item]], list[list[_Item]]]],
               aligned: Mapping[str, Aligned], kept: Mapping[str, list[list[Alternative]]],
               tolerance: float, fold: bool, name: str, count: int,
-              report: dict[str, Any]) -> _Builder:
+              report: dict[str, Any], shape_of: ShapeOf | None) -> _Builder:
     b = _construct(streams, tolerance, fold, name)
-    grafter = _Grafter(b)
+
+    def shaped(place: _Place, item: _Item) -> None:
+        """The mean DMP of the demonstrated segments behind a move."""
+        if shape_of is None or item.symbol.is_wait:
+            return
+        from petrikit.primitives import average
+
+        shapes = [x for x in (shape_of(d, s) for d, s in item.sources) if x is not None]
+        if shapes and len({x.dims for x in shapes}) == 1:
+            place.extra.update(average(shapes).annotations())
+
+    grafter = _Grafter(b, shaped)
     for c, items in flat.items():
         for item in items:
             p = grafter.at.get((c, round(item.symbol.start, 9)))
             if p is not None and item.sources:
                 _annotate(p, item, count)
+                shaped(p, item)
     for c, a in aligned.items():
         cores = plan[c][1]
         n = len(a.core[0])
@@ -629,10 +651,11 @@ def learn_many(demos: Sequence[Demonstration], *, segmenter: str = "velocity",
                tolerance: float = 0.05,
                goal_tolerance: float | Mapping[str, float] | None = None,
                min_support: float = DEFAULT_MIN_SUPPORT,
-               sources: Sequence[str] | None = None) -> Merged:
+               sources: Sequence[str] | None = None, dmp: bool = False) -> Merged:
     """Segment each demonstration, then :func:`merge_streams`.  The demonstrations must
     record the same components with the same dimensions on the same clock (sample rates
-    within 1 %).
+    within 1 %).  With ``dmp`` each move place stores the mean DMP of the demonstrated
+    segments aligned into it.
 
     >>> import numpy as np
     >>> from petrikit.io.demo import Demonstration
@@ -676,6 +699,12 @@ def learn_many(demos: Sequence[Demonstration], *, segmenter: str = "velocity",
             runs.append(segment(demo, segmenter=segmenter, options=options))
         except PluginError as err:
             raise MergeError(f"{source}: {err}") from None
+    from petrikit.profiles.tpn.learn import segment_shape
+
+    def shape_of(d: int, symbol: Symbol) -> Shape | None:
+        return segment_shape(demos[d], symbol)
+
     return merge_streams(runs, name=name, tolerance=tolerance, goal_tolerance=goal_tolerance,
                          min_support=min_support, sources=names,
-                         origins=[float(d.times[0]) for d in demos])
+                         origins=[float(d.times[0]) for d in demos],
+                         shape_of=shape_of if dmp else None)
