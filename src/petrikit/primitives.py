@@ -4,9 +4,12 @@ another goal.
 
 The DMPs are `movement-primitives`' (DFKI's ``movement_primitives.dmp.DMP``: the
 forcing term of each dimension a weighted sum of ``WEIGHTS`` Gaussian basis functions of
-the phase, ``alpha_y = 25``, ``beta_y = 6.25``).  Its forcing term is not scaled by the
-distance to the goal, so a new goal keeps the demonstrated bends in place and moves the
-end: the shape a teacher would draw to a goal a little further on.
+the phase, ``alpha_y = 25``, ``beta_y = 6.25``, with its ``smooth_scaling``, which
+interpolates between the demonstrated and the new goal's scaling).  Its forcing term is
+not scaled by the distance to the goal, so a new goal keeps the demonstrated bends and
+moves the end: the shape a teacher would draw to a goal a little further on.  A DMP has
+not quite converged when its duration is up; :func:`rollout` blends the rest in with a
+minimum-jerk weight, so that a move ends at its goal.
 
 A :class:`Shape` lives in the place's annotations, so it goes wherever the net goes
 (``fmt``, ``convert``, PNML): ``dmp_weights`` (dimension after dimension) and
@@ -85,7 +88,8 @@ class Shape:
 def _dmp(dims: int, duration: float, dt: float) -> Any:
     from movement_primitives.dmp import DMP
 
-    return DMP(n_dims=dims, execution_time=duration, dt=dt, n_weights_per_dim=WEIGHTS)
+    return DMP(n_dims=dims, execution_time=duration, dt=dt, n_weights_per_dim=WEIGHTS,
+               smooth_scaling=True)
 
 
 def fit(times: npt.ArrayLike, samples: npt.ArrayLike) -> Shape:
@@ -129,7 +133,13 @@ def rollout(shape: Shape, *, start: npt.ArrayLike, goal: npt.ArrayLike, duration
     dmp.set_weights(np.asarray(shape.weights, dtype=float).ravel())
     dmp.configure(start_y=np.asarray(start, dtype=float), goal_y=np.asarray(goal, dtype=float))
     t, y = dmp.open_loop()
-    return np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    # a DMP is still converging when its duration is up (the attractor's tail): blend the
+    # rest in with a minimum-jerk weight, so that the move ends at its goal, at rest
+    s = (t - t[0]) / (t[-1] - t[0]) if t[-1] > t[0] else np.ones_like(t)
+    blend = s ** 3 * (10.0 - 15.0 * s + 6.0 * s ** 2)
+    y = y + blend[:, None] * (np.asarray(goal, dtype=float) - y[-1])
+    return t, y
 
 
 def straight(start: npt.ArrayLike, goal: npt.ArrayLike, samples: int) -> Vector:

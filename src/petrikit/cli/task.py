@@ -33,6 +33,9 @@ from petrikit.io.atomic import write_text
 @click.option("--min-support", type=click.FloatRange(0, 1), default=0.25, show_default=True,
               help="Several demonstrations: drop branches taken by fewer than this "
                    "fraction of them.")
+@click.option("--dmp", is_flag=True,
+              help="Also learn each move's shape as a Dynamic Movement Primitive (stored "
+                   "in the place's annotations; sim and keyboard-physics run it).")
 @click.option("--component", "bag_components", multiple=True,
               metavar="NAME=TOPIC:FIELD,...",
               help="For a ROS bag: a component, its topic and message fields (repeatable).")
@@ -44,8 +47,8 @@ from petrikit.io.atomic import write_text
                    "net's text.")
 def learn(demos: tuple[str, ...], output: str | None, segmenter: str,
           options: tuple[str, ...], tolerance: float, goal_tolerances: tuple[str, ...],
-          min_support: float, bag_components: tuple[str, ...], rate: float | None,
-          as_json: bool) -> None:
+          min_support: float, dmp: bool, bag_components: tuple[str, ...],
+          rate: float | None, as_json: bool) -> None:
     """Learn a task Petri net from one or more demonstrations of the same task: CSV files
     (time, <component>.<dim>, ...), MIDI performances (.mid, one component per key) or
     ROS bags (with --component NAME=TOPIC:FIELDS).  Several demonstrations are merged
@@ -61,14 +64,18 @@ def learn(demos: tuple[str, ...], output: str | None, segmenter: str,
                                  + ", ".join(sorted(kinds)) + "): give files of one kind",
                                  param_hint="DEMOS")
     seg_options = _key_values(options)
+    kind = kinds.pop()
+    if dmp and kind == "midi":
+        raise click.BadParameter("a MIDI performance has no trajectories to learn shapes "
+                                 "from", param_hint="--dmp")
     report: dict[str, Any] | None = None
     if len(demos) == 1:
-        net = _learn_one(demos[0], kinds.pop(), segmenter, seg_options, name, tolerance,
-                         bag_components, rate)
+        net = _learn_one(demos[0], kind, segmenter, seg_options, name, tolerance,
+                         bag_components, rate, dmp)
     else:
-        merged = _learn_several(demos, kinds.pop(), segmenter, seg_options, name, tolerance,
+        merged = _learn_several(demos, kind, segmenter, seg_options, name, tolerance,
                                 _goal_tolerance(goal_tolerances), min_support,
-                                bag_components, rate)
+                                bag_components, rate, dmp)
         net, report = merged.net, merged.report
         if not as_json:
             for line in merged.lines():
@@ -130,20 +137,21 @@ def _load_demo(path: str, kind: str, bag_components: tuple[str, ...],
 
 
 def _learn_one(path: str, kind: str, segmenter: str, options: dict[str, Any], name: str,
-               tolerance: float, bag_components: tuple[str, ...], rate: float | None) -> Any:
+               tolerance: float, bag_components: tuple[str, ...], rate: float | None,
+               dmp: bool) -> Any:
     from petrikit.profiles.tpn.learn import learn as learn_net
     from petrikit.profiles.tpn.learn import learn_midi
 
     if kind == "midi":
         return learn_midi(path, options=options, name=name, tolerance=tolerance)
     return learn_net(_load_demo(path, kind, bag_components, rate), segmenter=segmenter,
-                     options=options, name=name, tolerance=tolerance)
+                     options=options, name=name, tolerance=tolerance, dmp=dmp)
 
 
 def _learn_several(paths: tuple[str, ...], kind: str, segmenter: str,
                    options: dict[str, Any], name: str, tolerance: float,
                    goal_tolerance: float | dict[str, float] | None, min_support: float,
-                   bag_components: tuple[str, ...], rate: float | None) -> Any:
+                   bag_components: tuple[str, ...], rate: float | None, dmp: bool) -> Any:
     from petrikit.profiles.tpn.merge import learn_many, merge_streams
 
     if kind == "midi":
@@ -156,7 +164,7 @@ def _learn_several(paths: tuple[str, ...], kind: str, segmenter: str,
     return learn_many([_load_demo(p, kind, bag_components, rate) for p in paths],
                       segmenter=segmenter, options=options, name=name, tolerance=tolerance,
                       goal_tolerance=goal_tolerance, min_support=min_support,
-                      sources=list(paths))
+                      sources=list(paths), dmp=dmp)
 
 
 @cli.command()

@@ -70,6 +70,28 @@ class Trapezoid:
         return self.goal - 0.5 * a * left * left, a * left
 
 
+
+class SampledMove:
+    """A move given as samples (a DMP's rollout): position and velocity interpolated,
+    the last sample held after the end."""
+
+    def __init__(self, times: np.ndarray, positions: np.ndarray) -> None:
+        self.times = np.asarray(times, dtype=float) - float(times[0])
+        self.positions = np.asarray(positions, dtype=float)
+        self.velocities = (np.gradient(self.positions, self.times) if len(self.times) > 1
+                           else np.zeros_like(self.positions))
+        self.velocities[-1] = 0.0
+        self.goal = float(self.positions[-1])
+
+    def at(self, t: float) -> tuple[float, float]:
+        if t >= self.times[-1]:
+            return self.goal, 0.0
+        if t <= 0:
+            return float(self.positions[0]), 0.0
+        return (float(np.interp(t, self.times, self.positions)),
+                float(np.interp(t, self.times, self.velocities)))
+
+
 @dataclass
 class JointPID:
     """PID per component with set-point velocity feed-forward and gravity compensation;

@@ -3,6 +3,8 @@
 Each symbol of a component (``arm`` with goal ``(x, z)``, ``finger1``..``finger3`` with
 goal ``(q,)``) becomes a trapezoidal move from where the component's set-point is to
 the goal over the symbol's duration (the thesis's trajectory generator, section 4.8),
+or, when it carries a learned DMP (``extra["shape"]``) and ``primitives`` is ``"dmp"``,
+that shape toward the goal over the duration,
 tracked by the joint controllers at 1 kHz. The symbol completes when the component has
 settled at its goal within a tolerance, no sooner than its duration. So an execution
 delay is what the dynamics make it: a finger held up by a key's spring, or an arm
@@ -19,6 +21,7 @@ third-party package would register its executors.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field
@@ -28,7 +31,7 @@ from petrikit.plugins.hookspecs import hookimpl
 from petrikit.plugins.interfaces import Executor
 from petrikit.plugins.specs import ExecutorSpec, PluginOptions
 from petrikit.symbols import ExecSymbol
-from petrikit.worlds.keyboard_control import JointPID, Trapezoid
+from petrikit.worlds.keyboard_control import JointPID, SampledMove, Trapezoid
 from petrikit.worlds.keyboard_physics import JOINTS, KeyboardWorld
 from petrikit.worlds.keyboard_scene import KeyboardScene
 
@@ -42,6 +45,9 @@ class RobotOptions(PluginOptions):
     arm_speed: float = Field(0.02, gt=0, description="... and slower than this (m/s)")
     finger_tolerance: float = Field(0.03, gt=0, description="finger settled within (rad)")
     finger_speed: float = Field(0.5, gt=0, description="... and slower than this (rad/s)")
+    primitives: Literal["dmp", "straight"] = Field(
+        "dmp", description="run a symbol that carries a learned DMP as that shape (else "
+        "trapezoidal), or every symbol as a trapezoidal move")
 
 
 class KeyboardRobot(Executor):
@@ -57,7 +63,7 @@ class KeyboardRobot(Executor):
         self.clock: Callable[[], float] = lambda: self.world.time
         now = self.world.positions()
         # per joint: (start time, move); the set-point is the last move's
-        self.moves: list[tuple[float, Trapezoid]] = [(0.0, Trapezoid(q, q, 0.0))
+        self.moves: list[tuple[float, Any]] = [(0.0, Trapezoid(q, q, 0.0))
                                                      for q in now.tolist()]
         self.pending: dict[int, tuple[ExecSymbol, tuple[int, ...], float]] = {}
         self.log: list[tuple[ExecSymbol, float, float]] = []     # symbol, start, end
@@ -85,10 +91,18 @@ class KeyboardRobot(Executor):
             return
         now = self.clock()
         duration = max(0.0, float(symbol.duration))
-        for j, g in zip(joints, goal, strict=True):
-            start, move = self.moves[j]
-            here = move.at(now - start)[0]
-            self.moves[j] = (now, Trapezoid(here, g, duration))
+        here = [self.moves[j][1].at(now - self.moves[j][0])[0] for j in joints]
+        shape = symbol.extra.get("shape") if self.options.primitives == "dmp" else None
+        if shape is not None and shape.dims == len(joints) and duration > 0:
+            from petrikit.primitives import rollout
+
+            t, y = rollout(shape, start=here, goal=goal, duration=duration,
+                           dt=self.world.scene.timestep)
+            for k, j in enumerate(joints):
+                self.moves[j] = (now, SampledMove(t, y[:, k]))
+        else:
+            for j, x, g in zip(joints, here, goal, strict=True):
+                self.moves[j] = (now, Trapezoid(x, g, duration))
         self.pending[symbol.id] = (symbol, joints, now + duration)
         self._logged[symbol.id] = len(self.log)
         self.log.append((symbol, now, float("nan")))

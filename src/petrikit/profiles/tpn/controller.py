@@ -14,6 +14,10 @@ symbols by the accumulated delay, by at most half of each: the thesis's
 future-work "information propagation", reported beside the plain TPN by
 the keyboard demo.
 
+A move place that stores a learned shape (``dmp_weights``, :mod:`petrikit.primitives`)
+hands it to the executor in the symbol's ``extra["shape"]``; executors that know DMPs
+(``sim``, ``keyboard-physics``) run the move as that shape, the others ignore it.
+
 Faults: a failed symbol, or one not reported within
 ``duration * timeout_factor + timeout_margin`` seconds, stops that
 component: nothing more is dispatched to it, and the run ends when nothing
@@ -146,6 +150,19 @@ class TPNController:
         self._lag: dict[str, float] = {}     # per component: measured delay not yet made up
         # per transition: the move places it marks (so a firing is handled in O(outputs))
         self._outputs_of = execution_outputs(net)
+        # the learned shapes (DMPs) of move places, handed to executors with each symbol
+        self._shapes: dict[str, Any] = {}
+        from petrikit.errors import PrimitiveError
+        from petrikit.primitives import Shape
+
+        for outputs in self._outputs_of.values():
+            for place, _, info in outputs:
+                try:
+                    shape = Shape.from_annotations(info)
+                except PrimitiveError as err:
+                    raise RunnerError(f"place {place!r}: {err}") from None
+                if shape is not None:
+                    self._shapes[place] = shape
 
     def _receive(self, completion: Completion) -> None:
         """What executors call: a completion without a time is stamped with the
@@ -226,8 +243,10 @@ class TPNController:
                 adjust = max(-0.5 * duration, min(0.5 * duration, lag))
                 duration -= adjust
                 self._lag[component] = lag - adjust
+            shape = self._shapes.get(place)
             symbol = ExecSymbol(self._next_id, component, str(info["primitive"]),
-                                info.get("goal", ()), duration)
+                                info.get("goal", ()), duration,
+                                extra={"shape": shape} if shape is not None else {})
             self._next_id += 1
             if symbol.component in self.failed:
                 self.skipped.append(place)
