@@ -28,20 +28,12 @@ from petrikit.core.petri.colors import (
     UnitColors,
 )
 from petrikit.core.petri.expr import (
-    BinOp,
-    Call,
-    Compare,
-    Cond,
     Const,
-    Copies,
-    MSum,
-    Name,
     Node,
-    TupleExpr,
-    UnaryOp,
     compile_expression,
     format_value,
     format_value_safe,
+    substitute,
 )
 from petrikit.core.petri.net import Net, NetBuilder
 from petrikit.dsl.transformer import (
@@ -64,34 +56,6 @@ __all__ = ["MAX_INSTANCES", "compile_net"]
 MAX_INSTANCES = 1_000_000
 _BASES: dict[str, ColorSet] = {"unit": UNIT, "bool": BOOL, "int": INT, "real": REAL,
                                "string": STRING}
-
-
-def substitute(node: Node, values: Mapping[str, Any]) -> Node:
-    """Replace the names in ``values`` (loop variables) by constants."""
-    if not values:
-        return node
-    if isinstance(node, Name):
-        return Const(values[node.id]) if node.id in values else node
-    if isinstance(node, Const):
-        return node
-    if isinstance(node, UnaryOp):
-        return UnaryOp(node.op, substitute(node.operand, values))
-    if isinstance(node, BinOp):
-        return BinOp(node.op, substitute(node.left, values), substitute(node.right, values))
-    if isinstance(node, Compare):
-        return Compare(node.op, substitute(node.left, values), substitute(node.right, values))
-    if isinstance(node, Cond):
-        return Cond(substitute(node.test, values), substitute(node.then, values),
-                    substitute(node.orelse, values))
-    if isinstance(node, Call):
-        return Call(node.function, tuple(substitute(a, values) for a in node.args))
-    if isinstance(node, TupleExpr):
-        return TupleExpr(tuple(substitute(i, values) for i in node.items))
-    if isinstance(node, Copies):
-        return Copies(substitute(node.count, values), substitute(node.value, values))
-    if isinstance(node, MSum):
-        return MSum(tuple(substitute(t, values) for t in node.terms))
-    raise TypeError(f"not an expression node: {node!r}")
 
 
 def index_name(base: str, values: tuple[Any, ...]) -> str:

@@ -68,6 +68,7 @@ __all__ = [
     "compile_expression",
     "format_value",
     "parse_expression",
+    "substitute",
 ]
 
 Env = Mapping[str, Any]
@@ -189,6 +190,34 @@ class MSum(Node):
 # so ``parse(str(e)) == e`` holds for every AST the parser produces.
 _LEVEL = {"cond": 0, "msum": 1, "or": 2, "and": 3, "not": 4, "cmp": 5, "add": 6, "mul": 7,
           "neg": 8, "copies": 9, "atom": 10}
+
+
+def substitute(node: Node, values: Mapping[str, Any]) -> Node:
+    """Replace the names in ``values`` (loop variables, known values) by constants."""
+    if not values:
+        return node
+    if isinstance(node, Name):
+        return Const(values[node.id]) if node.id in values else node
+    if isinstance(node, Const):
+        return node
+    if isinstance(node, UnaryOp):
+        return UnaryOp(node.op, substitute(node.operand, values))
+    if isinstance(node, BinOp):
+        return BinOp(node.op, substitute(node.left, values), substitute(node.right, values))
+    if isinstance(node, Compare):
+        return Compare(node.op, substitute(node.left, values), substitute(node.right, values))
+    if isinstance(node, Cond):
+        return Cond(substitute(node.test, values), substitute(node.then, values),
+                    substitute(node.orelse, values))
+    if isinstance(node, Call):
+        return Call(node.function, tuple(substitute(a, values) for a in node.args))
+    if isinstance(node, TupleExpr):
+        return TupleExpr(tuple(substitute(i, values) for i in node.items))
+    if isinstance(node, Copies):
+        return Copies(substitute(node.count, values), substitute(node.value, values))
+    if isinstance(node, MSum):
+        return MSum(tuple(substitute(t, values) for t in node.terms))
+    raise TypeError(f"not an expression node: {node!r}")
 
 
 def format_value(value: Any) -> str:

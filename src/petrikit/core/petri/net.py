@@ -98,6 +98,12 @@ class Place:
     def is_plain(self) -> bool:
         return self.color.is_unit
 
+    def annotation(self, key: str, default: Any = None) -> Any:
+        for k, v in self.annotations:
+            if k == key:
+                return v
+        return default
+
 
 @dataclass(frozen=True, slots=True)
 class Trigger:

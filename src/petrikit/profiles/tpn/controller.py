@@ -47,7 +47,7 @@ import numpy as np
 from petrikit.core.petri.colors import Multiset
 from petrikit.core.petri.net import Net
 from petrikit.core.petri.runner import Firing, Runner
-from petrikit.errors import PluginError, RunnerError
+from petrikit.errors import PetriError, PluginError, RunnerError
 from petrikit.plugins.interfaces import ExecutorProtocol
 from petrikit.profiles.tpn.construct import execution_outputs, symbol_duration
 from petrikit.symbols import Completion, ExecSymbol, end_event
@@ -154,7 +154,13 @@ class TPNController:
         self._shapes: dict[str, Any] = {}
         from petrikit.errors import PrimitiveError
         from petrikit.primitives import Shape
+        from petrikit.profiles.tpn.observe import ObserveError, goal_evaluators
 
+        try:
+            # goals that are expressions of observed values (profiles.tpn.observe)
+            self._goal_of = goal_evaluators(net)
+        except ObserveError as err:
+            raise RunnerError(str(err)) from None
         for outputs in self._outputs_of.values():
             for place, _, info in outputs:
                 try:
@@ -224,6 +230,11 @@ class TPNController:
         out, self._new = self._new, []
         return out
 
+    def signal(self, event: str, *, at: float | None = None, **payload: Any) -> None:
+        """An external event for the net, e.g. an observation (``keyboard_offset``
+        with ``dx=0.03``) or the event that ends a loop; see ``Runner.signal``."""
+        self.runner.signal(event, at=at, **payload)
+
     def signal_exec_end(self, ids: list[int] | int, *, at: float | None = None) -> None:
         """Tell the net that these execution symbols have completed (``SignalExecEnd``)."""
         for i in [ids] if isinstance(ids, int) else ids:
@@ -244,8 +255,15 @@ class TPNController:
                 duration -= adjust
                 self._lag[component] = lag - adjust
             shape = self._shapes.get(place)
+            goal = info.get("goal", ())
+            if place in self._goal_of:
+                try:
+                    goal = self._goal_of[place](dict(firing.binding))
+                except PetriError as err:
+                    raise RunnerError(f"place {place!r}: its goal {info['goal_expr']} "
+                                      f"cannot be computed: {err}") from None
             symbol = ExecSymbol(self._next_id, component, str(info["primitive"]),
-                                info.get("goal", ()), duration,
+                                goal, duration,
                                 extra={"shape": shape} if shape is not None else {})
             self._next_id += 1
             if symbol.component in self.failed:
@@ -349,6 +367,11 @@ class TPNController:
             self._t0 = time.perf_counter() - r.time
         for _ in range(max_steps):
             self._drain()
+            if not self.realtime:
+                # settle this instant first: what fires now may dispatch symbols whose
+                # completions come before the next due time (an event far ahead, say)
+                r.advance_to(r.time)
+                self._drain()
             running = [d.deadline for d in self.dispatched if d.status == "running"]
             nxt = r.next_due()
             deadline = min(running) if running else None

@@ -1,0 +1,335 @@
+"""Goals that follow the world, and loops that end on an event (the thesis's future work:
+"the movements are performed blindly").
+
+With the engine's own means: a learned net that waits at its start for an observation
+event with a payload, keeps the observed values as colored tokens, and makes the goals
+of its moves expressions of them.
+
+An observation rule reads ``EVENT(FIELD, ...): COMPONENT.DIM = EXPRESSION``, e.g.
+``keyboard_offset(dx): arm.x = x + dx``: the ``x`` goal of every ``arm`` move is its
+demonstrated value (named by the dimension, or ``goal``) plus the observed ``dx``.
+:func:`observe` then
+
+- puts, before the start transition, one transition per observed event, synchronized
+  on it (``on keyboard_offset(dx)``), which keeps each field in a place of its own
+  (``seen_keyboard_offset_dx``, color ``Seen``: any real);
+- stores on each move place whose goal depends on an observation the goal as an
+  expression, the demonstrated values filled in (``goal_expr = "(0.0709 + dx,
+  8.1e-05)"``), and gives every transition that starts such a move a read arc on the
+  places it needs (``seen_keyboard_offset_dx(dx)`` in and out), so that the firing
+  binds ``dx``; the TPN controller evaluates the goal with that binding.
+
+A loop exit rule ``[COMPONENT=]EVENT`` makes the loops of a component (or all) repeat
+until the event, instead of a fixed count: ``EVENT`` moves a token from
+``armed_EVENT`` to ``stopped_EVENT``; the looping transition, which no longer takes a
+count token, is inhibited by ``stopped_EVENT``, and the exit needs it (and puts it
+back, for the other loops).  The pass under way is finished first: both stay
+synchronized on the completion of the loop's last symbol.
+
+>>> import numpy as np
+>>> from petrikit.io.demo import Demonstration
+>>> from petrikit.profiles.tpn.learn import learn
+>>> t = np.linspace(0.0, 3.0, 301)
+>>> x = np.interp(t, [0, 0.5, 1.0, 2.0, 2.5, 3.0], [0, 0, 1, 1, 0, 0])[:, None]
+>>> demo = Demonstration(t, {"arm": x}, {"arm": ["x"]})
+>>> net = observe(learn(demo), [parse_observation("shift(dx): arm.x = x + dx")],
+...               dimensions=demo.dimensions)
+>>> net.transition("observe_shift").trigger.event, net.place("P0").annotation("goal_expr")
+('shift', '(1.0 + dx,)')
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from petrikit.core.petri.colors import UNIT, RealColors
+from petrikit.core.petri.expr import (
+    Const,
+    Name,
+    Node,
+    TupleExpr,
+    compile_expression,
+    parse_expression,
+    substitute,
+)
+from petrikit.core.petri.net import Net, NetBuilder, Trigger
+from petrikit.errors import ExpressionError, PetriError
+
+__all__ = ["LoopExit", "Observation", "ObserveError", "goal_evaluators", "observe",
+           "parse_loop_exit", "parse_observation"]
+
+SEEN = RealColors("Seen", None, None)
+RESERVED = {"d", "goal"}
+_RULE = re.compile(r"^\s*([A-Za-z_]\w*)\s*\(\s*([A-Za-z_]\w*(?:\s*,\s*[A-Za-z_]\w*)*)\s*\)"
+                   r"\s*:\s*([A-Za-z_]\w*)\.([A-Za-z_]\w*)\s*=\s*(.+?)\s*$")
+_NAME = re.compile(r"^[A-Za-z_]\w*$")
+
+
+class ObserveError(PetriError, ValueError):
+    """An observation or loop-exit rule that is malformed or does not fit the net."""
+
+
+@dataclass(frozen=True)
+class Observation:
+    """``EVENT(FIELDS): COMPONENT.DIM = EXPRESSION`` (see the module docs)."""
+
+    event: str
+    fields: tuple[str, ...]
+    component: str
+    dim: str
+    expression: Node
+    text: str
+
+
+@dataclass(frozen=True)
+class LoopExit:
+    """Loops of ``component`` (``None``: every loop) end on ``event``."""
+
+    event: str
+    component: str | None = None
+
+
+def parse_observation(text: str) -> Observation:
+    """Read ``EVENT(FIELD, ...): COMPONENT.DIM = EXPRESSION`` (a DSL expression)."""
+    m = _RULE.match(text)
+    if m is None:
+        raise ObserveError(f"{text!r}: write an observation as EVENT(FIELD, ...): "
+                           "COMPONENT.DIM = EXPRESSION, e.g. 'keyboard_offset(dx): arm.x = "
+                           "x + dx'")
+    event, fields_text, component, dim, expr_text = m.groups()
+    fields = tuple(f.strip() for f in fields_text.split(","))
+    if len(set(fields)) != len(fields):
+        raise ObserveError(f"{text!r}: a field is named twice")
+    bad = sorted(set(fields) & (RESERVED | {dim}))
+    if bad:
+        raise ObserveError(f"{text!r}: a field may not be called {bad[0]!r} (the name of "
+                           "the duration, the demonstrated goal or the dimension)")
+    try:
+        expression = parse_expression(expr_text)
+    except ExpressionError as err:
+        raise ObserveError(f"{text!r}: {err}") from None
+    unknown = sorted(expression.free_names() - set(fields) - {dim, "goal"})
+    if unknown:
+        raise ObserveError(f"{text!r}: {unknown[0]!r} is neither a field of {event} "
+                           f"({', '.join(fields)}) nor the demonstrated {dim}")
+    return Observation(event, fields, component, dim, expression, text.strip())
+
+
+def parse_loop_exit(text: str) -> LoopExit:
+    """Read ``EVENT`` or ``COMPONENT=EVENT``."""
+    component, eq, event = text.strip().rpartition("=")
+    for name in ([component] if eq else []) + [event]:
+        if not _NAME.match(name.strip()):
+            raise ObserveError(f"{text!r}: write a loop exit as EVENT or COMPONENT=EVENT")
+    return LoopExit(event.strip(), component.strip() if eq else None)
+
+
+def _copy(net: Net) -> tuple[NetBuilder, dict[str, Any]]:
+    """A builder holding ``net``'s declarations, and its parts to edit before adding."""
+    nb = NetBuilder(net.name, params=net.params)
+    for name, cs in net.colorsets.items():
+        nb.colorset(name, cs)
+    parts = {
+        "places": [(p.name, p.color, p.initial, dict(p.annotations)) for p in net.places],
+        "transitions": [(t.name, t.guard, t.trigger, t.priority, dict(t.annotations))
+                        for t in net.transitions],
+        "arcs": [(a.kind, a.place, a.transition, a.weight, a.inscription) for a in net.arcs]}
+    return nb, parts
+
+
+def _build(nb: NetBuilder, parts: dict[str, Any]) -> Net:
+    for name, color, initial, info in parts["places"]:
+        nb.place(name, color=color, tokens=initial, annotations=info)
+    for name, guard, trigger, priority, info in parts["transitions"]:
+        nb.transition(name, guard=guard, trigger=trigger, priority=priority,
+                      annotations=info)
+    for kind, place, transition, weight, inscription in parts["arcs"]:
+        if kind == "input":
+            nb.arc(place, transition, weight=weight, inscription=inscription)
+        elif kind == "output":
+            nb.arc(transition, place, weight=weight, inscription=inscription)
+        else:
+            nb.inhibitor(place, transition, weight=weight)
+    return nb.build()
+
+
+def _components(net: Net) -> list[str]:
+    return list(dict.fromkeys(str(p.annotation("component")) for p in net.places
+                              if p.annotation("kind") == "ordinary"))
+
+
+def observe(net: Net, observations: Sequence[Observation] = (), *,
+            dimensions: Mapping[str, Sequence[str]] | None = None,
+            loop_exits: Sequence[LoopExit] = ()) -> Net:
+    """``net`` with its goals following the observations and its loops ending on events
+    (module docs).  ``dimensions`` names each component's goal dimensions (a
+    demonstration's ``dimensions``); without it they are ``x0``, ``x1``, ...
+
+    Raises
+    ------
+    ObserveError
+        A rule names a component the net does not move, a dimension it does not have,
+        an event the net already uses, or a loop exit for a component without a loop.
+    """
+    if "start" not in net.place_names:
+        raise ObserveError(f"net {net.name!r} has no start place: not a task Petri net")
+    components = _components(net)
+    used_events = {str(t.trigger.event) for t in net.transitions if t.trigger.kind == "on"}
+    nb, parts = _copy(net)
+    if observations:
+        _observe(net, nb, parts, observations, components, dimensions or {}, used_events)
+    for rule in loop_exits:
+        _loop_exit(net, parts, rule, components, used_events)
+    return _build(nb, parts)
+
+
+def _dims_of(net: Net, component: str, dimensions: Mapping[str, Sequence[str]]) -> list[str]:
+    if component in dimensions:
+        return list(dimensions[component])
+    width = next(len(p.annotation("goal") or ()) for p in net.places
+                 if p.annotation("component") == component)
+    return [f"x{k}" for k in range(width)]
+
+
+def _observe(net: Net, nb: NetBuilder, parts: dict[str, Any],
+             observations: Sequence[Observation], components: list[str],
+             dimensions: Mapping[str, Sequence[str]], used_events: set[str]) -> None:
+    events: dict[str, list[str]] = {}
+    rules: dict[tuple[str, int], Observation] = {}
+    for rule in observations:
+        if rule.component not in components:
+            raise ObserveError(f"{rule.text!r}: the net moves no component {rule.component!r} "
+                               f"(it moves {', '.join(components)})")
+        dims = _dims_of(net, rule.component, dimensions)
+        if rule.dim not in dims:
+            raise ObserveError(f"{rule.text!r}: component {rule.component!r} has dimensions "
+                               f"{', '.join(dims)}, not {rule.dim!r}")
+        if rule.event in used_events:
+            raise ObserveError(f"{rule.text!r}: the net already uses the event {rule.event!r}")
+        key = (rule.component, dims.index(rule.dim))
+        if key in rules:
+            raise ObserveError(f"{rule.text!r}: {rule.component}.{rule.dim} is already "
+                               f"given by {rules[key].text!r}")
+        rules[key] = rule
+        fields = events.setdefault(rule.event, [])
+        fields += [f for f in rule.fields if f not in fields]
+    nb.colorset("Seen", SEEN)
+    seen = {(e, f): f"seen_{e}_{f}" for e, fs in events.items() for f in fs}
+    for (e, f), place in seen.items():
+        parts["places"].append((place, SEEN, (), {"kind": "observation", "event": e,
+                                                  "field": f}))
+    # the chain of observations before the start transition
+    start_outputs = {a[2] for a in parts["arcs"] if a[0] == "input" and a[1] == "start"}
+    previous = "start"
+    for e, fs in events.items():
+        waiting = f"observed_{e}"
+        parts["places"].append((waiting, net.place("start").color, (),
+                                {"kind": "observed"}))
+        name = f"observe_{e}"
+        parts["transitions"].append((name, None, Trigger("on", event=e, fields=tuple(fs)), 0,
+                                     {"observe": e}))
+        parts["arcs"].append(("input", previous, name, 1, parse_expression("d")))
+        parts["arcs"].append(("output", waiting, name, 1, parse_expression("d")))
+        for f in fs:
+            parts["arcs"].append(("output", seen[(e, f)], name, 1, Name(f)))
+        previous = waiting
+    parts["arcs"] = [(kind, previous if kind == "input" and place == "start"
+                      and t in start_outputs else place, t, w, ins)
+                     for kind, place, t, w, ins in parts["arcs"]]
+    # goals as expressions, and read arcs where a move starts
+    reads: dict[str, set[str]] = {}
+    for i, (name, color, initial, info) in enumerate(parts["places"]):
+        if info.get("kind") != "ordinary" or info.get("primitive") == "wait":
+            continue
+        component = str(info.get("component"))
+        goal = tuple(float(g) for g in info.get("goal") or ())
+        items: list[Node] = []
+        needed: set[tuple[str, str]] = set()
+        for k, value in enumerate(goal):
+            given = rules.get((component, k))
+            if given is None:
+                items.append(Const(value))
+                continue
+            items.append(substitute(given.expression, {given.dim: value, "goal": value}))
+            needed |= {(given.event, f) for f in given.expression.free_names()
+                       if f in given.fields}
+        if not needed:
+            continue
+        parts["places"][i] = (name, color, initial,
+                              {**info, "goal_expr": str(TupleExpr(tuple(items)))})
+        for kind, place, t, _, _ in parts["arcs"]:
+            if kind == "output" and place == name:
+                reads.setdefault(t, set()).update(seen[n] for n in needed)
+    for t, places in reads.items():
+        for place in sorted(places):
+            variable = next(f for (_, f), p in seen.items() if p == place)
+            parts["arcs"].append(("input", place, t, 1, Name(variable)))
+            parts["arcs"].append(("output", place, t, 1, Name(variable)))
+
+
+def _loop_exit(net: Net, parts: dict[str, Any], rule: LoopExit, components: list[str],
+               used_events: set[str]) -> None:
+    if rule.component is not None and rule.component not in components:
+        raise ObserveError(f"loop exit {rule.event!r}: the net moves no component "
+                           f"{rule.component!r} (it moves {', '.join(components)})")
+    if rule.event in used_events:
+        raise ObserveError(f"loop exit {rule.event!r}: the net already uses that event")
+    by_place = {name: info for name, _, _, info in parts["places"]}
+    inputs: dict[str, list[tuple[str, int]]] = {}
+    for k, (kind, place, t, _, _) in enumerate(parts["arcs"]):
+        if kind == "input":
+            inputs.setdefault(t, []).append((place, k))
+
+    def source(t: str) -> str | None:
+        main = [p for p, _ in inputs.get(t, ()) if by_place[p].get("kind") == "ordinary"]
+        return main[0] if main else None
+
+    roles = {name: info.get("loop") for name, _, _, _, info in parts["transitions"]}
+    backs = [t for t, role in roles.items() if role == "back" and (
+        rule.component is None
+        or by_place[source(t) or "start"].get("component") == rule.component)]
+    if not backs:
+        where = f"component {rule.component!r}" if rule.component else "the net"
+        raise ObserveError(f"loop exit {rule.event!r}: {where} has no loop to end")
+    armed, stopped = f"armed_{rule.event}", f"stopped_{rule.event}"
+    if armed not in by_place:
+        parts["places"].append((armed, UNIT, 1, {"kind": "loop-exit", "event": rule.event}))
+        parts["places"].append((stopped, UNIT, 0, {"kind": "loop-exit", "event": rule.event}))
+        name = f"end_loops_{rule.event}"
+        parts["transitions"].append((name, None, Trigger("on", event=rule.event), 0,
+                                     {"loop_exit": rule.event}))
+        parts["arcs"].append(("input", armed, name, 1, None))
+        parts["arcs"].append(("output", stopped, name, 1, None))
+    drop: set[int] = set()
+    for t in backs:
+        tail = source(t)
+        for place, k in inputs[t]:
+            if by_place[place].get("kind") == "count":
+                drop.add(k)
+        parts["arcs"].append(("inhibitor", stopped, t, 1, None))
+        for e in [x for x, role in roles.items() if role == "exit" and source(x) == tail]:
+            parts["arcs"].append(("input", stopped, e, 1, None))
+            parts["arcs"].append(("output", stopped, e, 1, None))
+    parts["arcs"] = [a for k, a in enumerate(parts["arcs"]) if k not in drop]
+    counts = {a[1] for a in parts["arcs"]}
+    parts["places"] = [p for p in parts["places"]
+                       if p[3].get("kind") != "count" or p[0] in counts]
+
+
+def goal_evaluators(net: Net) -> dict[str, Any]:
+    """Per move place with a ``goal_expr``: a function from a firing's binding to the
+    goal tuple (the TPN controller's).  A malformed expression is an ObserveError."""
+    out: dict[str, Any] = {}
+    for p in net.places:
+        text = p.annotation("goal_expr")
+        if text is None:
+            continue
+        try:
+            evaluate = compile_expression(parse_expression(str(text)))
+        except ExpressionError as err:
+            raise ObserveError(f"place {p.name!r}: goal_expr {text!r}: {err}") from None
+        out[p.name] = evaluate
+    return out
