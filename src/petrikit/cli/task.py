@@ -33,6 +33,15 @@ from petrikit.io.atomic import write_text
 @click.option("--min-support", type=click.FloatRange(0, 1), default=0.25, show_default=True,
               help="Several demonstrations: drop branches taken by fewer than this "
                    "fraction of them.")
+@click.option("--observe", "observe", multiple=True,
+              metavar="'EVENT(FIELD): COMPONENT.DIM = EXPR'",
+              help="Make goals follow an observation: the net waits for EVENT at its "
+                   "start and computes COMPONENT's DIM goals from EXPR (the demonstrated "
+                   "value is DIM), e.g. 'keyboard_offset(dx): arm.x = x + dx' "
+                   "(repeatable).")
+@click.option("--loop-exit", "loop_exits", multiple=True, metavar="[COMPONENT=]EVENT",
+              help="Repeat the loops (of COMPONENT) until EVENT instead of the "
+                   "demonstrated number of times (repeatable).")
 @click.option("--dmp", is_flag=True,
               help="Also learn each move's shape as a Dynamic Movement Primitive (stored "
                    "in the place's annotations; sim and keyboard-physics run it).")
@@ -47,8 +56,9 @@ from petrikit.io.atomic import write_text
                    "net's text.")
 def learn(demos: tuple[str, ...], output: str | None, segmenter: str,
           options: tuple[str, ...], tolerance: float, goal_tolerances: tuple[str, ...],
-          min_support: float, dmp: bool, bag_components: tuple[str, ...],
-          rate: float | None, as_json: bool) -> None:
+          min_support: float, observe: tuple[str, ...], loop_exits: tuple[str, ...],
+          dmp: bool, bag_components: tuple[str, ...], rate: float | None,
+          as_json: bool) -> None:
     """Learn a task Petri net from one or more demonstrations of the same task: CSV files
     (time, <component>.<dim>, ...), MIDI performances (.mid, one component per key) or
     ROS bags (with --component NAME=TOPIC:FIELDS).  Several demonstrations are merged
@@ -80,6 +90,12 @@ def learn(demos: tuple[str, ...], output: str | None, segmenter: str,
         if not as_json:
             for line in merged.lines():
                 click.echo(line, err=True)
+    if observe or loop_exits:
+        from petrikit.profiles.tpn.learn import with_observations
+
+        dims = None if kind == "midi" else _load_demo(demos[0], kind, bag_components,
+                                                       rate).dimensions
+        net = with_observations(net, observe, loop_exits, dims)
     text = print_net(net)
     if output is not None:
         write_text(output, text)
@@ -187,11 +203,18 @@ def _learn_several(paths: tuple[str, ...], kind: str, segmenter: str,
               "supported branch of a merged net), weighted (at random by support, with "
               "--seed), or any policy in 'petrikit plugins'.")
 @click.option("--seed", type=int, default=None, help="The seed of a seeded policy.")
+@click.option("--event", "events", multiple=True, metavar="'NAME [FIELD=VALUE ...] [@TIME]'",
+              help="An external event, e.g. an observation: 'keyboard_offset dx=0.0235' "
+                   "(at the start, or at @TIME seconds; repeatable).")
+@click.option("--events", "events_file", type=_FILE, default=None,
+              help="External events, one JSON object per line: "
+                   '{"time": 0.0, "event": "keyboard_offset", "payload": {"dx": 0.0235}}.')
 @click.option("--json", "as_json", is_flag=True, help="One JSON object per execution symbol.")
 @_define_option
 def play(file: str, executor_name: str, executor_options: tuple[str, ...], speed: float,
          tick: float | None, realtime: bool, compensate: bool, policy_name: str,
-         seed: int | None, as_json: bool, defines: tuple[str, ...]) -> None:
+         seed: int | None, events: tuple[str, ...], events_file: str | None, as_json: bool,
+         defines: tuple[str, ...]) -> None:
     """Play a task Petri net through an executor until the task is over."""
     from petrikit.plugins import registry
     from petrikit.profiles.tpn.controller import TPNController
@@ -211,9 +234,15 @@ def play(file: str, executor_name: str, executor_options: tuple[str, ...], speed
                                    mode="tick" if tick else "exact", tick=tick,
                                    realtime=realtime, compensate=compensate,
                                    policy=_policy(policy_name, (), seed))
+        _signal_events(controller, events, events_file)
         report = controller.run()
     finally:
         executor.close()
+    waiting = _waiting_observations(controller)
+    if waiting:
+        raise Finding("the task did not start: the net waits for the observation "
+                      f"event(s) {', '.join(w.split()[0] for w in waiting)}; give them "
+                      "with --event, e.g. " + " ".join(f"--event '{w}'" for w in waiting))
     jitter = controller.jitter_stats()
     if as_json:
         for d in report.dispatched:
@@ -342,3 +371,54 @@ def _table_5_1(laid_out: dict[str, Any]) -> Any:
             cells.append(cell if theirs is None else f"{cell} ({theirs:g})")
         table.add_row(column, *cells)
     return table
+
+
+def _signal_events(controller: Any, events: tuple[str, ...], events_file: str | None) -> None:
+    """``--event`` and ``--events`` into the controller; errors name the event."""
+    from petrikit.errors import RunnerError
+
+    for text in events:
+        words = text.split()
+        if not words:
+            raise click.BadParameter("an empty event", param_hint="--event")
+        name, at, fields = words[0], None, []
+        for word in words[1:]:
+            if word.startswith("@"):
+                try:
+                    at = float(word[1:])
+                except ValueError:
+                    raise click.BadParameter(f"{text!r}: {word!r} is not a time",
+                                             param_hint="--event") from None
+            else:
+                fields.append(word)
+        for word in fields:
+            if "=" not in word:
+                raise click.BadParameter(f"{text!r}: {word!r} is not FIELD=VALUE",
+                                         param_hint="--event")
+        payload = _key_values(tuple(fields), "--event")
+        try:
+            controller.signal(name, at=at, **payload)
+        except RunnerError as err:
+            raise click.BadParameter(f"{text!r}: {err}", param_hint="--event") from None
+    if events_file is not None:
+        from petrikit.schema.events import read_events
+
+        for number, record in enumerate(read_events(events_file), start=1):
+            try:
+                controller.signal(record.event, at=record.time, **record.payload)
+            except RunnerError as err:
+                raise RunnerError(f"{events_file}: event {number}: {err}") from None
+
+
+def _waiting_observations(controller: Any) -> list[str]:
+    """Observation events (profiles.tpn.observe) the net still waits for at the end."""
+    net, marking = controller.net, controller.runner.marking
+    out = []
+    for t in net.transitions:
+        event = t.annotation("observe")
+        if event is None:
+            continue
+        inputs = [a.place for a in net.arcs if a.transition == t.name and a.kind == "input"]
+        if all(marking[p] for p in inputs):
+            out.append(" ".join([str(event), *(f"{f}=VALUE" for f in t.trigger.fields)]))
+    return out

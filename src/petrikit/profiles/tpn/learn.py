@@ -11,7 +11,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 from petrikit.core.petri.net import Net
@@ -21,8 +21,9 @@ from petrikit.symbols import Symbol
 
 if TYPE_CHECKING:
     from petrikit.primitives import Shape
+    from petrikit.profiles.tpn.observe import LoopExit, Observation
 
-__all__ = ["learn", "learn_midi", "segment", "segment_shape"]
+__all__ = ["learn", "learn_midi", "segment", "segment_shape", "with_observations"]
 
 
 def segment(demo: Demonstration, *, segmenter: str = "velocity",
@@ -36,24 +37,45 @@ def segment(demo: Demonstration, *, segmenter: str = "velocity",
 
 def learn(demo: Demonstration, *, segmenter: str = "velocity",
           options: Mapping[str, Any] | None = None, name: str = "task",
-          tolerance: float = 0.05, dmp: bool = False) -> Net:
+          tolerance: float = 0.05, dmp: bool = False,
+          observe: Sequence[Observation | str] = (),
+          loop_exits: Sequence[LoopExit | str] = ()) -> Net:
     """The task Petri net of a demonstration (components that never move are left out).
 
     With ``dmp`` every move place also stores the DMP of its demonstrated segment
-    (:mod:`petrikit.primitives`), which executors can run instead of a straight move."""
+    (:mod:`petrikit.primitives`), which executors can run instead of a straight move.
+    ``observe`` makes goals follow observation events (``"keyboard_offset(dx): arm.x =
+    x + dx"``), ``loop_exits`` ends loops on an event (``"done"``, ``"arm=done"``):
+    see :mod:`petrikit.profiles.tpn.observe`."""
     from petrikit.profiles.tpn.construct import _construct, _to_net
 
     streams = {c: s for c, s in segment(demo, segmenter=segmenter, options=options).items()
                if s}
     if not dmp:
-        return build_tpn(streams, name=name, tolerance=tolerance)
-    b = _construct(streams, tolerance, True, name)
-    for p in b.places:
-        if not p.deleted and p.kind == "ordinary" and p.symbol and not p.symbol.is_wait:
-            shape = segment_shape(demo, p.symbol)
-            if shape is not None:
-                p.extra.update(shape.annotations())
-    return _to_net(b, name)
+        net = build_tpn(streams, name=name, tolerance=tolerance)
+    else:
+        b = _construct(streams, tolerance, True, name)
+        for p in b.places:
+            if not p.deleted and p.kind == "ordinary" and p.symbol and not p.symbol.is_wait:
+                shape = segment_shape(demo, p.symbol)
+                if shape is not None:
+                    p.extra.update(shape.annotations())
+        net = _to_net(b, name)
+    return with_observations(net, observe, loop_exits, demo.dimensions)
+
+
+def with_observations(net: Net, observe: Sequence[Observation | str],
+                      loop_exits: Sequence[LoopExit | str],
+                      dimensions: Mapping[str, Sequence[str]] | None = None) -> Net:
+    """``net`` with observation and loop-exit rules applied (rules may be given as text)."""
+    if not observe and not loop_exits:
+        return net
+    from petrikit.profiles.tpn.observe import observe as apply
+    from petrikit.profiles.tpn.observe import parse_loop_exit, parse_observation
+
+    rules = [parse_observation(r) if isinstance(r, str) else r for r in observe]
+    exits = [parse_loop_exit(r) if isinstance(r, str) else r for r in loop_exits]
+    return apply(net, rules, dimensions=dimensions, loop_exits=exits)
 
 
 def segment_shape(demo: Demonstration, symbol: Symbol) -> Shape | None:

@@ -651,11 +651,13 @@ def learn_many(demos: Sequence[Demonstration], *, segmenter: str = "velocity",
                tolerance: float = 0.05,
                goal_tolerance: float | Mapping[str, float] | None = None,
                min_support: float = DEFAULT_MIN_SUPPORT,
-               sources: Sequence[str] | None = None, dmp: bool = False) -> Merged:
+               sources: Sequence[str] | None = None, dmp: bool = False,
+               observe: Sequence[Any] = (), loop_exits: Sequence[Any] = ()) -> Merged:
     """Segment each demonstration, then :func:`merge_streams`.  The demonstrations must
     record the same components with the same dimensions on the same clock (sample rates
     within 1 %).  With ``dmp`` each move place stores the mean DMP of the demonstrated
-    segments aligned into it.
+    segments aligned into it; ``observe`` and ``loop_exits`` are :func:`~petrikit.
+    profiles.tpn.learn.learn`'s.
 
     >>> import numpy as np
     >>> from petrikit.io.demo import Demonstration
@@ -704,7 +706,11 @@ def learn_many(demos: Sequence[Demonstration], *, segmenter: str = "velocity",
     def shape_of(d: int, symbol: Symbol) -> Shape | None:
         return segment_shape(demos[d], symbol)
 
-    return merge_streams(runs, name=name, tolerance=tolerance, goal_tolerance=goal_tolerance,
-                         min_support=min_support, sources=names,
-                         origins=[float(d.times[0]) for d in demos],
-                         shape_of=shape_of if dmp else None)
+    merged = merge_streams(runs, name=name, tolerance=tolerance,
+                           goal_tolerance=goal_tolerance, min_support=min_support,
+                           sources=names, origins=[float(d.times[0]) for d in demos],
+                           shape_of=shape_of if dmp else None)
+    from petrikit.profiles.tpn.learn import with_observations
+
+    merged.net = with_observations(merged.net, observe, loop_exits, demos[0].dimensions)
+    return merged
