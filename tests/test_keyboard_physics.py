@@ -331,10 +331,15 @@ def test_a_shifted_keyboard_played_blindly_gives_wrong_notes(capsys):
     from petrikit.cli import main
     from petrikit.demos.keyboard_physics import run_physics_demo
 
-    report = run_physics_demo(speeds=(2,), keyboard_offset=-1)
-    tpn = next(r for r in report["runs"] if r["method"] == "tpn")
+    report = run_physics_demo(speeds=(2,), keyboard_offset=-1, observe=True)
+    runs = {r["method"]: r for r in report["runs"]}
+    tpn = runs["tpn"]
     assert not tpn["in_order"]
     assert tpn["wrong_notes"][0] == {"note": 1, "expected": 64, "played": 65}   # E -> F
+    # the net that observes the offset at its start plays every note right
+    assert runs["tpn-observed"]["in_order"]
+    assert runs["tpn-observed"]["wrong_notes"] == []
+    assert runs["tpn-observed"]["events"] == 28
     assert main(["demo", "keyboard", "--world", "kinematic", "--keyboard-offset", "1"]) == 2
     assert "physics world" in capsys.readouterr().err
 

@@ -291,9 +291,13 @@ def demo() -> None:
               help="Shift the keyboard sideways by this many keys (physics world): the "
                    "learned net, played blindly, then plays wrong notes.")
 
+@click.option("--observe", is_flag=True,
+              help="Also play a net that observes the keyboard's offset at its start "
+                   "(keyboard_offset(dx): arm.x = x + dx) and so plays the right notes "
+                   "(physics world).")
 @click.option("--json", "as_json", is_flag=True, help="Print report.json instead of a table.")
 def demo_keyboard(speeds: str, out_dir: str, seed: int, world: str, offset: float,
-                  as_json: bool) -> None:
+                  observe: bool, as_json: bool) -> None:
     """The thesis's keyboard experiment: demonstrate, learn, reproduce at several speeds."""
     from petrikit.demos.keyboard import run_demo
 
@@ -308,6 +312,9 @@ def demo_keyboard(speeds: str, out_dir: str, seed: int, world: str, offset: floa
         raise click.BadParameter(f"speeds are numbers from {SPEEDS[0]:g} to {SPEEDS[1]:g}, "
                                  "e.g. 1,2,3", param_hint="--speeds")
 
+    if observe and world != "physics":
+        raise click.BadParameter("observing the keyboard needs the physics world "
+                                 "(--world physics)", param_hint="--observe")
     if offset and world != "physics":
         raise click.BadParameter("the keyboard moves only in the physics world "
                                  "(--world physics)", param_hint="--keyboard-offset")
@@ -323,7 +330,8 @@ def demo_keyboard(speeds: str, out_dir: str, seed: int, world: str, offset: floa
             from petrikit.demos.keyboard_physics import run_physics_demo
 
             report = run_physics_demo(speeds=chosen, seed=seed, out=out_dir,
-                                      keyboard_offset=offset, progress=say)
+                                      keyboard_offset=offset, observe=observe,
+                                      progress=say)
         else:
             report = run_demo(speeds=chosen, seed=seed, out=out_dir, progress=say)
     if as_json:
@@ -347,10 +355,15 @@ def demo_keyboard(speeds: str, out_dir: str, seed: int, world: str, offset: floa
                               for c, d in r["delays"].items())
             out.print(f"execution delay (ms), {r['method']} x{r['speed']:g}: {shown}")
         wrong = r.get("wrong_notes")
+        how = ("observing the offset" if r["method"] == "tpn-observed"
+               else "played blindly")
         if wrong:
-            out.print(f"{r['method']} x{r['speed']:g} played blindly on the shifted keyboard: "
+            out.print(f"{r['method']} x{r['speed']:g} {how} on the shifted keyboard: "
                       f"{len(wrong)} wrong notes, first: note {wrong[0]['note']} "
                       f"{wrong[0]['played']} instead of {wrong[0]['expected']}")
+        elif report.get("keyboard_offset"):
+            out.print(f"{r['method']} x{r['speed']:g} {how} on the shifted keyboard: "
+                      "every note right")
     net = report["net"]
     out.print(f"learned task net: {net['places']} places, {net['transitions']} "
                   f"transitions; written to {out_dir}/ with MIDI files, report.json, "

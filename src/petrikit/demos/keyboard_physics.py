@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import json
 import pathlib
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -44,15 +44,19 @@ def start_pose(demo: Demonstration) -> list[float]:
 
 def play_physics(net: Net, demo: Demonstration, *, speed: float = 1.0,
                  compensate: bool = False, keyboard_offset: float = 0.0,
-                 settle: float = 0.5) -> PhysicsRun:
+                 settle: float = 0.5,
+                 events: Mapping[str, Mapping[str, Any]] | None = None) -> PhysicsRun:
     """Play ``net`` at ``speed`` on a new simulated robot posed as the demonstration
     starts; the world runs ``settle`` seconds past the last completion, so that the
-    last key comes back up."""
+    last key comes back up.  ``events`` (name -> payload) are signalled at the start:
+    the observations a net learned with ``observe`` waits for."""
     robot = KeyboardRobot(RobotOptions.model_validate({"keyboard_offset": keyboard_offset}))
     robot.place(start_pose(demo))
     tick = 1.0 / CONTROL_RATE
     controller = TPNController(net, robot, seed=1.0 / speed, mode="tick", tick=tick,
                                compensate=compensate)
+    for name, payload in (events or {}).items():
+        controller.signal(name, at=0.0, **payload)
     limit = float(demo.times[-1]) / speed * 3 + 5.0       # a run that hangs still ends
     while robot.world.time < limit:
         controller.advance()
@@ -65,15 +69,23 @@ def play_physics(net: Net, demo: Demonstration, *, speed: float = 1.0,
     return PhysicsRun(list(robot.world.events), controller.report(), robot)
 
 
+OBSERVE = "keyboard_offset(dx): arm.x = x + dx"
+"""The observation rule of the demo's ``observe``: the arm's sideways goals follow the
+keyboard's measured offset (metres)."""
+
+
 def run_physics_demo(*, speeds: Sequence[float] = (1, 2, 3), seed: int = 5,
-                     keyboard_offset: float = 0.0, out: str | pathlib.Path | None = None,
+                     keyboard_offset: float = 0.0, observe: bool = False,
+                     out: str | pathlib.Path | None = None,
                      progress: Callable[[str], object] | None = None) -> dict[str, Any]:
     """The experiment of chapter 5 on the physics world: the teacher's recording, the
     learned net at each speed (plain and compensated) on the ``keyboard-physics``
     executor, and the impedance replay at high and low stiffness.  ETE and IETE are
     over every note-on and note-off; execution delays are the executor's measured ones.
     With ``keyboard_offset`` the keyboard is shifted under a robot that plays blindly,
-    and the report lists the wrong notes."""
+    and the report lists the wrong notes.  With ``observe`` a second net, learned with
+    :data:`OBSERVE`, is told the offset (``keyboard_offset`` with ``dx`` in metres) at
+    its start and plays as ``tpn-observed``."""
     from petrikit.demos.keyboard import SPEEDS
 
     low, high = SPEEDS
@@ -82,7 +94,7 @@ def run_physics_demo(*, speeds: Sequence[float] = (1, 2, 3), seed: int = 5,
             raise RunnerError(f"speed {speed!r} is outside {low:g} to {high:g} (times the "
                               "demonstration's pace)")
     try:
-        return _run(speeds, seed, keyboard_offset, out, progress)
+        return _run(speeds, seed, keyboard_offset, observe, out, progress)
     except WorldError as err:
         if out is None or not (err.events or err.samples):
             raise
@@ -105,7 +117,7 @@ def _keep_partial(folder: pathlib.Path, err: WorldError) -> pathlib.Path:
     return folder / "partial.mid"
 
 
-def _run(speeds: Sequence[float], seed: int, keyboard_offset: float,
+def _run(speeds: Sequence[float], seed: int, keyboard_offset: float, observe: bool,
          out: str | pathlib.Path | None,
          progress: Callable[[str], object] | None) -> dict[str, Any]:
     from petrikit.demos.keyboard import NOTE, KeyboardRun, _measure, _plots
@@ -122,6 +134,11 @@ def _run(speeds: Sequence[float], seed: int, keyboard_offset: float,
     demo_notes = [e.note for e in rec.events if e.kind == "on"]
     say("segmenting and learning the task Petri net")
     net = learn(rec.demonstration, name="keyboard", options={"min_wait": 0.05})
+    seeing = (learn(rec.demonstration, name="keyboard", options={"min_wait": 0.05},
+                    observe=[OBSERVE]) if observe else None)
+    from petrikit.worlds.keyboard_scene import KeyboardScene
+
+    offset_m = keyboard_offset * KeyboardScene().pitch
     runs: list[tuple[KeyboardRun, list[KeyEvent]]] = []
 
     def measured(method: str, speed: float, events: list[KeyEvent],
@@ -140,12 +157,17 @@ def _run(speeds: Sequence[float], seed: int, keyboard_offset: float,
                                   keyboard_offset=keyboard_offset)
             measured("tpn-compensated" if compensate else "tpn", speed, played.events,
                      played.report)
+        if seeing is not None:
+            played = play_physics(seeing, rec.demonstration, speed=speed,
+                                  keyboard_offset=keyboard_offset,
+                                  events={"keyboard_offset": {"dx": offset_m}})
+            measured("tpn-observed", speed, played.events, played.report)
         for method, stiffness in (("replay-high", 4000.0), ("replay-low", 1000.0)):
             measured(method, speed, replay_on_world(rec.demonstration, speed=speed,
                                                     stiffness=stiffness,
                                                     keyboard_offset=keyboard_offset))
     report: dict[str, Any] = {
-        "world": "physics", "keyboard_offset": keyboard_offset,
+        "world": "physics", "keyboard_offset": keyboard_offset, "observe": observe,
         "melody": [NOTE[n] for n in MELODY],
         "demonstration_notes": demo_notes, "demonstration_events": demo_times,
         "net": {"places": len(net.places), "transitions": len(net.transitions)},

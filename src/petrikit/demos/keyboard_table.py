@@ -25,9 +25,10 @@ __all__ = ["HAND", "METHODS", "THESIS", "table_5_1"]
 HAND = {"finger1": "hand", "finger2": "hand", "finger3": "hand"}
 """Components pooled as the thesis's "hand"."""
 
-METHODS = {"tpn": "TPN", "tpn-compensated": "TPN-C", "replay-high": "R-HS",
-           "replay-low": "R-LS"}
-"""The demo's methods and their names in the table (TPN-C is petrikit's, not the thesis's)."""
+METHODS = {"tpn": "TPN", "tpn-compensated": "TPN-C", "tpn-observed": "TPN-O",
+           "replay-high": "R-HS", "replay-low": "R-LS"}
+"""The demo's methods and their names in the table (TPN-C, with delay compensation, and
+TPN-O, observing the keyboard's offset, are petrikit's, not the thesis's)."""
 
 # Table 5.1 of the thesis, ms, by (method, speed): mean and std |IETE|, arm and hand ED
 THESIS: dict[tuple[str, float], tuple[float | None, ...]] = {
