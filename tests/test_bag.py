@@ -61,6 +61,18 @@ def test_learn_from_a_bag_on_the_command_line(tmp_path, capsys):
     assert main(["play", str(task)]) == 0
 
 
+def test_several_bags_merge_into_one_net(tmp_path, capsys):
+    bags = []
+    for k in range(3):
+        bags.append(str(tmp_path / f"take{k}"))
+        write_bag(bags[-1], seconds=3.0 + 0.1 * k)
+    assert main(["learn", *bags, "--component", "arm=/arm/position:x,y",
+                 "--component", "finger=/hand/joints:position[0]", "-o",
+                 str(tmp_path / "task.pn")]) == 0
+    assert "3 demonstrations merged" in capsys.readouterr().err
+    assert main(["play", str(tmp_path / "task.pn")]) == 0
+
+
 @pytest.mark.parametrize(("components", "message"), [
     ({"arm": ("/nope", ["x"])}, "no topic '/nope'"),
     ({"arm": ("/arm/position", ["w"])}, "has no field 'w'"),

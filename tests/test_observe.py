@@ -132,3 +132,22 @@ def test_petrikit_learn_observe_and_play_event(tmp_path, capsys):
     assert "is not a time" in capsys.readouterr().err
     assert main(["learn", str(csv), "--observe", "target(dx): arm.q = q + dx"]) == 2
     assert "has dimensions x0, x1" in capsys.readouterr().err
+
+
+def test_a_branch_of_a_merged_net_can_be_chosen_by_an_event():
+    from test_merge import ornament_demos
+
+    from petrikit.profiles.tpn.merge import learn_many
+
+    merged = learn_many(ornament_demos(), branch_events=["arm:2.1=ornament"])
+    (branch,) = merged.report["branches"]
+    assert branch["branch"] == "arm:2.1"
+    net = merged.net
+    assert [round(g[0], 1) for g in goals(played(net))] == [1.0, 2.0, 0.0]
+    assert [round(g[0], 1) for g in goals(played(net, ("ornament", 0.0, {})))] == [
+        1.0, 2.0, 2.5, 2.0, 0.0]
+    # too late: the branch point has passed
+    assert [round(g[0], 1) for g in goals(played(net, ("ornament", 2.5, {})))] == [
+        1.0, 2.0, 0.0]
+    with pytest.raises(ObserveError, match=r"no such branch \(its branches: arm:2.1\)"):
+        learn_many(ornament_demos(), branch_events=["arm:9.9=ornament"])

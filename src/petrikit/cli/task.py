@@ -42,6 +42,10 @@ from petrikit.io.atomic import write_text
 @click.option("--loop-exit", "loop_exits", multiple=True, metavar="[COMPONENT=]EVENT",
               help="Repeat the loops (of COMPONENT) until EVENT instead of the "
                    "demonstrated number of times (repeatable).")
+@click.option("--branch-event", "branch_events", multiple=True, metavar="BRANCH=EVENT",
+              help="Several demonstrations: take the branch BRANCH (its name in the merge "
+                   "report, e.g. arm:2.1) when EVENT has occurred, else the main path "
+                   "(repeatable).")
 @click.option("--dmp", is_flag=True,
               help="Also learn each move's shape as a Dynamic Movement Primitive (stored "
                    "in the place's annotations; sim and keyboard-physics run it).")
@@ -57,7 +61,7 @@ from petrikit.io.atomic import write_text
 def learn(demos: tuple[str, ...], output: str | None, segmenter: str,
           options: tuple[str, ...], tolerance: float, goal_tolerances: tuple[str, ...],
           min_support: float, observe: tuple[str, ...], loop_exits: tuple[str, ...],
-          dmp: bool, bag_components: tuple[str, ...], rate: float | None,
+          branch_events: tuple[str, ...], dmp: bool, bag_components: tuple[str, ...], rate: float | None,
           as_json: bool) -> None:
     """Learn a task Petri net from one or more demonstrations of the same task: CSV files
     (time, <component>.<dim>, ...), MIDI performances (.mid, one component per key) or
@@ -90,12 +94,12 @@ def learn(demos: tuple[str, ...], output: str | None, segmenter: str,
         if not as_json:
             for line in merged.lines():
                 click.echo(line, err=True)
-    if observe or loop_exits:
+    if observe or loop_exits or branch_events:
         from petrikit.profiles.tpn.learn import with_observations
 
         dims = None if kind == "midi" else _load_demo(demos[0], kind, bag_components,
                                                        rate).dimensions
-        net = with_observations(net, observe, loop_exits, dims)
+        net = with_observations(net, observe, loop_exits, dims, branch_events)
     text = print_net(net)
     if output is not None:
         write_text(output, text)

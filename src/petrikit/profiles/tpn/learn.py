@@ -21,7 +21,7 @@ from petrikit.symbols import Symbol
 
 if TYPE_CHECKING:
     from petrikit.primitives import Shape
-    from petrikit.profiles.tpn.observe import LoopExit, Observation
+    from petrikit.profiles.tpn.observe import BranchChoice, LoopExit, Observation
 
 __all__ = ["learn", "learn_midi", "segment", "segment_shape", "with_observations"]
 
@@ -66,16 +66,23 @@ def learn(demo: Demonstration, *, segmenter: str = "velocity",
 
 def with_observations(net: Net, observe: Sequence[Observation | str],
                       loop_exits: Sequence[LoopExit | str],
-                      dimensions: Mapping[str, Sequence[str]] | None = None) -> Net:
-    """``net`` with observation and loop-exit rules applied (rules may be given as text)."""
-    if not observe and not loop_exits:
+                      dimensions: Mapping[str, Sequence[str]] | None = None,
+                      branch_events: Sequence[BranchChoice | str] = ()) -> Net:
+    """``net`` with observation, loop-exit and branch-choice rules applied (rules may be
+    given as text; see :mod:`petrikit.profiles.tpn.observe`)."""
+    if not observe and not loop_exits and not branch_events:
         return net
     from petrikit.profiles.tpn.observe import observe as apply
-    from petrikit.profiles.tpn.observe import parse_loop_exit, parse_observation
+    from petrikit.profiles.tpn.observe import (
+        parse_branch_choice,
+        parse_loop_exit,
+        parse_observation,
+    )
 
     rules = [parse_observation(r) if isinstance(r, str) else r for r in observe]
     exits = [parse_loop_exit(r) if isinstance(r, str) else r for r in loop_exits]
-    return apply(net, rules, dimensions=dimensions, loop_exits=exits)
+    choices = [parse_branch_choice(r) if isinstance(r, str) else r for r in branch_events]
+    return apply(net, rules, dimensions=dimensions, loop_exits=exits, branch_events=choices)
 
 
 def segment_shape(demo: Demonstration, symbol: Symbol) -> Shape | None:

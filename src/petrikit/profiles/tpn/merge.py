@@ -97,7 +97,8 @@ class Merged:
         for b in r["branches"]:
             verdict = "kept" if b["kept"] else f"dropped ({b['reason']})"
             where = f"after {b['after']}" if b["after"] else "at the start"
-            out.append(f"  branch of {b['component']} {where}: "
+            named = f" {b['branch']}" if b.get("branch") else ""
+            out.append(f"  branch{named} of {b['component']} {where}: "
                        f"{b['path'] or 'skip'}, support {b['support']:.2f} "
                        f"({', '.join(b['sources'])}): {verdict}")
         return out
@@ -652,12 +653,14 @@ def learn_many(demos: Sequence[Demonstration], *, segmenter: str = "velocity",
                goal_tolerance: float | Mapping[str, float] | None = None,
                min_support: float = DEFAULT_MIN_SUPPORT,
                sources: Sequence[str] | None = None, dmp: bool = False,
-               observe: Sequence[Any] = (), loop_exits: Sequence[Any] = ()) -> Merged:
+               observe: Sequence[Any] = (), loop_exits: Sequence[Any] = (),
+               branch_events: Sequence[Any] = ()) -> Merged:
     """Segment each demonstration, then :func:`merge_streams`.  The demonstrations must
     record the same components with the same dimensions on the same clock (sample rates
     within 1 %).  With ``dmp`` each move place stores the mean DMP of the demonstrated
     segments aligned into it; ``observe`` and ``loop_exits`` are :func:`~petrikit.
-    profiles.tpn.learn.learn`'s.
+    profiles.tpn.learn.learn`'s; ``branch_events`` (``"arm:2.1=ornament"``) takes a
+    branch when an event has occurred (:mod:`petrikit.profiles.tpn.observe`).
 
     >>> import numpy as np
     >>> from petrikit.io.demo import Demonstration
@@ -712,5 +715,6 @@ def learn_many(demos: Sequence[Demonstration], *, segmenter: str = "velocity",
                            shape_of=shape_of if dmp else None)
     from petrikit.profiles.tpn.learn import with_observations
 
-    merged.net = with_observations(merged.net, observe, loop_exits, demos[0].dimensions)
+    merged.net = with_observations(merged.net, observe, loop_exits, demos[0].dimensions,
+                                   branch_events)
     return merged

@@ -19,11 +19,17 @@ demonstrated value (named by the dimension, or ``goal``) plus the observed ``dx`
   places it needs (``seen_keyboard_offset_dx(dx)`` in and out), so that the firing
   binds ``dx``; the TPN controller evaluates the goal with that binding.
 
+A branch choice ``BRANCH=EVENT`` (a branch of a merged net, by the name the merge
+report gives it, e.g. ``arm:2.1``) takes that branch when ``EVENT`` has occurred
+before the branch point, and the main path otherwise: the event (transition
+``branch_choice_EVENT``) moves a token from ``armed_EVENT`` to ``chosen_EVENT``, which
+the branch's first transition needs (and puts back) and which inhibits the main one.
+
 A loop exit rule ``[COMPONENT=]EVENT`` makes the loops of a component (or all) repeat
-until the event, instead of a fixed count: ``EVENT`` moves a token from
-``armed_EVENT`` to ``stopped_EVENT``; the looping transition, which no longer takes a
-count token, is inhibited by ``stopped_EVENT``, and the exit needs it (and puts it
-back, for the other loops).  The pass under way is finished first: both stay
+until the event, instead of a fixed count: ``EVENT`` (transition ``loop_exit_EVENT``)
+moves a token from ``armed_EVENT`` to ``stopped_EVENT``; the looping transition, which
+no longer takes a count token, is inhibited by ``stopped_EVENT``, and the exit needs it
+(and puts it back, for the other loops).  The pass under way is finished first: both stay
 synchronized on the completion of the loop's last symbol.
 
 >>> import numpy as np
@@ -58,8 +64,8 @@ from petrikit.core.petri.expr import (
 from petrikit.core.petri.net import Net, NetBuilder, Trigger
 from petrikit.errors import ExpressionError, PetriError
 
-__all__ = ["LoopExit", "Observation", "ObserveError", "goal_evaluators", "observe",
-           "parse_loop_exit", "parse_observation"]
+__all__ = ["BranchChoice", "LoopExit", "Observation", "ObserveError", "goal_evaluators",
+           "observe", "parse_branch_choice", "parse_loop_exit", "parse_observation"]
 
 SEEN = RealColors("Seen", None, None)
 RESERVED = {"d", "goal"}
@@ -90,6 +96,23 @@ class LoopExit:
 
     event: str
     component: str | None = None
+
+
+@dataclass(frozen=True)
+class BranchChoice:
+    """The branch named ``branch`` is taken when ``event`` has occurred."""
+
+    branch: str
+    event: str
+
+
+def parse_branch_choice(text: str) -> BranchChoice:
+    """Read ``BRANCH=EVENT``."""
+    branch, eq, event = text.strip().rpartition("=")
+    if not eq or not branch.strip() or not _NAME.match(event.strip()):
+        raise ObserveError(f"{text!r}: write a branch choice as BRANCH=EVENT, e.g. "
+                           "'arm:2.1=ornament' (branch names are in the merge report)")
+    return BranchChoice(branch.strip(), event.strip())
 
 
 def parse_observation(text: str) -> Observation:
@@ -163,7 +186,8 @@ def _components(net: Net) -> list[str]:
 
 def observe(net: Net, observations: Sequence[Observation] = (), *,
             dimensions: Mapping[str, Sequence[str]] | None = None,
-            loop_exits: Sequence[LoopExit] = ()) -> Net:
+            loop_exits: Sequence[LoopExit] = (),
+            branch_events: Sequence[BranchChoice] = ()) -> Net:
     """``net`` with its goals following the observations and its loops ending on events
     (module docs).  ``dimensions`` names each component's goal dimensions (a
     demonstration's ``dimensions``); without it they are ``x0``, ``x1``, ...
@@ -183,6 +207,8 @@ def observe(net: Net, observations: Sequence[Observation] = (), *,
         _observe(net, nb, parts, observations, components, dimensions or {}, used_events)
     for rule in loop_exits:
         _loop_exit(net, parts, rule, components, used_events)
+    for choice in branch_events:
+        _branch_event(parts, choice, used_events)
     return _build(nb, parts)
 
 
@@ -295,14 +321,7 @@ def _loop_exit(net: Net, parts: dict[str, Any], rule: LoopExit, components: list
         where = f"component {rule.component!r}" if rule.component else "the net"
         raise ObserveError(f"loop exit {rule.event!r}: {where} has no loop to end")
     armed, stopped = f"armed_{rule.event}", f"stopped_{rule.event}"
-    if armed not in by_place:
-        parts["places"].append((armed, UNIT, 1, {"kind": "loop-exit", "event": rule.event}))
-        parts["places"].append((stopped, UNIT, 0, {"kind": "loop-exit", "event": rule.event}))
-        name = f"end_loops_{rule.event}"
-        parts["transitions"].append((name, None, Trigger("on", event=rule.event), 0,
-                                     {"loop_exit": rule.event}))
-        parts["arcs"].append(("input", armed, name, 1, None))
-        parts["arcs"].append(("output", stopped, name, 1, None))
+    _flag(parts, rule.event, armed, stopped, "loop-exit")
     drop: set[int] = set()
     for t in backs:
         tail = source(t)
@@ -317,6 +336,45 @@ def _loop_exit(net: Net, parts: dict[str, Any], rule: LoopExit, components: list
     counts = {a[1] for a in parts["arcs"]}
     parts["places"] = [p for p in parts["places"]
                        if p[3].get("kind") != "count" or p[0] in counts]
+
+
+def _flag(parts: dict[str, Any], event: str, armed: str, flagged: str, kind: str) -> None:
+    """``armed`` (one token) to ``flagged`` when ``event`` occurs (once)."""
+    if armed in {p[0] for p in parts["places"]}:
+        return
+    parts["places"].append((armed, UNIT, 1, {"kind": kind, "event": event}))
+    parts["places"].append((flagged, UNIT, 0, {"kind": kind, "event": event}))
+    key = kind.replace("-", "_")
+    parts["transitions"].append((f"{key}_{event}", None, Trigger("on", event=event), 0,
+                                 {key: event}))
+    name = f"{key}_{event}"
+    parts["arcs"].append(("input", armed, name, 1, None))
+    parts["arcs"].append(("output", flagged, name, 1, None))
+
+
+def _branch_event(parts: dict[str, Any], choice: BranchChoice, used_events: set[str]) -> None:
+    firsts = [t for t, _, _, _, info in parts["transitions"]
+              if info.get("branch") == choice.branch]
+    if not firsts:
+        known = sorted({str(info["branch"]) for *_, info in parts["transitions"]
+                        if "branch" in info})
+        raise ObserveError(f"branch choice {choice.branch!r}: the net has no such branch "
+                           f"(its branches: {', '.join(known) or 'none'})")
+    if choice.event in used_events:
+        raise ObserveError(f"branch choice {choice.branch!r}: the net already uses the "
+                           f"event {choice.event!r}")
+    (first,) = firsts
+    origin = {p for kind, p, t, _, _ in parts["arcs"] if kind == "input" and t == first}
+    rivals = [t for t, _, trigger, _, info in parts["transitions"]
+              if t != first and "branch" not in info and "support" in info
+              and {p for kind, p, x, _, _ in parts["arcs"]
+                   if kind == "input" and x == t} == origin]
+    armed, chosen = f"armed_{choice.event}", f"chosen_{choice.event}"
+    _flag(parts, choice.event, armed, chosen, "branch-choice")
+    parts["arcs"].append(("input", chosen, first, 1, None))
+    parts["arcs"].append(("output", chosen, first, 1, None))
+    for t in rivals:
+        parts["arcs"].append(("inhibitor", chosen, t, 1, None))
 
 
 def goal_evaluators(net: Net) -> dict[str, Any]:
