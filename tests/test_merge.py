@@ -142,6 +142,13 @@ def test_several_noisy_demonstrations_give_durations_closer_to_the_truth():
     assert merged < min(single) * 1.5
 
 
+@settings(max_examples=12, deadline=None)
+@given(order=st.permutations(range(5)))
+def test_any_order_of_the_demonstrations_gives_the_same_net(order):
+    reference = print_net(learn_many(ornament_demos()).net)
+    assert print_net(learn_many(ornament_demos(order)).net) == reference
+
+
 def test_merging_is_independent_of_the_order_of_the_demonstrations():
     forward = learn_many(ornament_demos())
     backward = learn_many(ornament_demos(order=range(4, -1, -1)))
