@@ -14,7 +14,7 @@ Examples
 --------
 >>> reg = Registry(get_plugin_manager(entry_points=False))
 >>> sorted(reg.names("conflict-policy"))
-['fifo', 'loop-first', 'priority', 'random', 'weighted']
+['fifo', 'first', 'loop-first', 'priority', 'random', 'weighted']
 >>> reg.create("conflict-policy", "random", {"seed": 3})
 RandomPolicy(seed=3)
 """
