@@ -140,3 +140,16 @@ def _policy(name: str | None, options: tuple[str, ...], seed: int | None) -> Any
     if name is None and options:
         raise click.UsageError("--policy-option goes with --policy")
     return resolve_policy(name, _key_values(options, "--policy-option"), seed=seed)
+
+
+def _signal_events_file(target: Any, path: str) -> None:
+    """Every event of an events file (``petrikit.schema.events``) into ``target`` (a
+    runner or a TPN controller); an error names the file and the event's number."""
+    from petrikit.errors import RunnerError
+    from petrikit.schema.events import read_events
+
+    for number, record in enumerate(read_events(path), start=1):
+        try:
+            target.signal(record.event, at=record.time, **record.payload)
+        except RunnerError as err:
+            raise RunnerError(f"{path}: event {number}: {err}") from None

@@ -8,7 +8,14 @@ from typing import TYPE_CHECKING
 import click
 
 from petrikit.cli._app import cli
-from petrikit.cli._common import _FILE, _define_option, _key_values, _load, _policy
+from petrikit.cli._common import (
+    _FILE,
+    _define_option,
+    _key_values,
+    _load,
+    _policy,
+    _signal_events_file,
+)
 from petrikit.cli._render import _marking_text, _trace, dropped_json, echo_json, firing_json
 from petrikit.core.petri.jsonout import marking_json
 
@@ -80,7 +87,6 @@ def run(file: str, until: float | None, events_file: str | None, seed: int | Non
         as_json: bool, defines: tuple[str, ...]) -> None:
     """Run a net (.pn or .pnml) with the runner and show every firing."""
     from petrikit.core.petri.runner import Runner
-    from petrikit.errors import RunnerError
 
     net = _load(file, defines)
     policy = _policy(policy_name, policy_options, seed)
@@ -97,13 +103,7 @@ def run(file: str, until: float | None, events_file: str | None, seed: int | Non
                      events="latch" if latch else "drop") if tick
               else Runner(net, policy=policy, events="latch" if latch else "drop"))
     if events_file is not None:
-        from petrikit.schema.events import read_events
-
-        for number, record in enumerate(read_events(events_file), start=1):
-            try:
-                runner.signal(record.event, at=record.time, **record.payload)
-            except RunnerError as err:
-                raise RunnerError(f"{events_file}: event {number}: {err}") from None
+        _signal_events_file(runner, events_file)
     bridge = None
     if executor is not None:
         from petrikit.plugins.bridge import CommandBridge

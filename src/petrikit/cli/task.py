@@ -9,7 +9,15 @@ from typing import Any
 import click
 
 from petrikit.cli._app import cli
-from petrikit.cli._common import _FILE, Finding, _define_option, _key_values, _load, _policy
+from petrikit.cli._common import (
+    _FILE,
+    Finding,
+    _define_option,
+    _key_values,
+    _load,
+    _policy,
+    _signal_events_file,
+)
 from petrikit.cli._render import console, echo_json
 from petrikit.io.atomic import write_text
 
@@ -418,13 +426,7 @@ def _signal_events(controller: Any, events: tuple[str, ...], events_file: str | 
         except RunnerError as err:
             raise click.BadParameter(f"{text!r}: {err}", param_hint="--event") from None
     if events_file is not None:
-        from petrikit.schema.events import read_events
-
-        for number, record in enumerate(read_events(events_file), start=1):
-            try:
-                controller.signal(record.event, at=record.time, **record.payload)
-            except RunnerError as err:
-                raise RunnerError(f"{events_file}: event {number}: {err}") from None
+        _signal_events_file(controller, events_file)
 
 
 def _waiting_observations(controller: Any) -> list[str]:
