@@ -300,3 +300,17 @@ def test_the_shipped_takes_merge_into_one_net_with_the_ornament_as_a_branch(tmp_
     assert main(["play", str(tmp_path / "merged.pn"), "--policy", "weighted", "--seed",
                  "1"]) == 0
     assert "7 of 7 execution symbols" in capsys.readouterr().out
+
+
+def test_a_branch_at_a_loop_makes_the_merge_keep_the_loop_unfolded():
+    body = [("wait", 0.3), ("move", 2.0, 0.3), ("wait", 0.3), ("move", 1.0, 0.3)]
+    plain = [("move", 1.0, 0.4), *body * 3, ("wait", 0.3), ("move", 0.0, 0.4)]
+    fancy = [*plain[:-2], ("wait", 0.2), ("move", 3.0, 0.3), *plain[-2:]]
+    demos = [perform({"arm": fancy if i in TAKEN else plain}, seed=i, jitter=0.0)
+             for i in range(5)]
+    merged = learn_many(demos)
+    assert merged.report["folded"] is False
+    assert "loops not folded" in merged.lines()[0]
+    assert merged.report["loops"] == [{"component": "arm", "passes": [3] * 5, "count": 3}]
+    assert [round(g) for g in goals(played(merged.net))] == [1, 2, 1, 2, 1, 2, 1, 0]
+    assert [round(g) for g in goals(played(merged.net, BranchFirst()))][-2:] == [3, 0]

@@ -559,8 +559,13 @@ def merge_streams(runs: Sequence[Mapping[str, Sequence[Symbol]]], *, name: str =
     except _NeedsUnfolded:
         report["folded"] = False
         report["branches"] = []
-        b = _assemble(streams, flat, plan, aligned, kept, tolerance, False, name, count,
-                      report, shape_of)
+        try:
+            b = _assemble(streams, flat, plan, aligned, kept, tolerance, False, name, count,
+                          report, shape_of)
+        except _NeedsUnfolded:     # pragma: no cover - every symbol has its own place
+            raise MergeError("a branch could not be attached to the main path (two "
+                             "symbols of one component start at the same time); a "
+                             "larger --min-support drops it") from None
     return Merged(_to_net(b, name), report)
 
 
