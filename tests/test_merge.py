@@ -119,6 +119,14 @@ def test_loops_of_three_and_four_passes_merge_into_their_mean_count():
     assert loop["passes"] == [3, 4, 4, 4, 3]
     assert loop["count"] == 4
     assert goals(played(merged.net)).count(2.0) == 4
+    # folded (without timing jitter the passes are alike), the count place keeps the spread
+    demos = [perform({"arm": loop_script(p)}, seed=i, jitter=0.0)
+             for i, p in enumerate((3, 4, 4, 4, 3))]
+    folded = learn_many(demos).net
+    (count,) = [p for p in folded.places if p.annotation("passes_mean") is not None]
+    assert (count.annotation("passes_mean"), count.annotation("passes_min"),
+            count.annotation("passes_max")) == (3.6, 3, 4)
+    assert goals(played(folded)).count(2.0) == 4
     # and three passes where three is the mean
     demos = [perform({"arm": loop_script(p)}, seed=i) for i, p in enumerate((3, 4, 3))]
     assert goals(played(learn_many(demos).net)).count(2.0) == 3

@@ -593,6 +593,7 @@ def _assemble(streams: dict[str, list[Symbol]], flat: dict[str, list[_Item]],
             if p is not None and item.sources:
                 _annotate(p, item, count)
                 shaped(p, item)
+    _annotate_counts(b, grafter, aligned, plan)
     for c, a in aligned.items():
         cores = plan[c][1]
         n = len(a.core[0])
@@ -631,6 +632,31 @@ def _assemble(streams: dict[str, list[Symbol]], flat: dict[str, list[_Item]],
                 grafter.graft(chain, before, after_items, rejoin, alt, name_b, support)
                 entry.update(kept=True, reason=None, branch=name_b)
     return b
+
+
+def _annotate_counts(b: _Builder, grafter: _Grafter, aligned: Mapping[str, Aligned],
+                     plan: Mapping[str, tuple[list[list[_Item]], list[list[_Item]]]]) -> None:
+    """A folded loop's count place gets the spread of the demonstrations' passes
+    (``passes_mean``, ``passes_min``, ``passes_max``)."""
+    spans: list[tuple[str, float, float, list[int]]] = []
+    for c, a in aligned.items():
+        for k, items in enumerate(plan[c][1]):
+            passes = [a.core[d][k].passes for d in range(len(a.core))]
+            if max(passes) > 1:
+                spans.append((c, items[0].symbol.start, items[-1].symbol.end, passes))
+    by_id = {p.id: p for p in b.places}
+    for t in b.transitions:
+        if t.deleted or t.loop != "back":
+            continue
+        heads = [by_id[q].symbol for q in t.outputs if by_id[q].symbol is not None]
+        found = [passes for c, lo, hi, passes in spans for h in heads
+                 if h is not None and h.component == c and lo - EPS <= h.start <= hi + EPS]
+        if not found:
+            continue
+        for q in t.inputs:
+            if by_id[q].kind == "count":
+                by_id[q].extra.update(passes_mean=_mean(found[0]), passes_min=min(found[0]),
+                                      passes_max=max(found[0]))
 
 
 def _between(items: list[_Item], before: _Item, stop: _Item | None) -> list[_Item]:
