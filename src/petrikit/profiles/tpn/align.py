@@ -3,9 +3,11 @@
 Three steps, per component, on the *moves* of each demonstration (a wait is the time
 between two moves, so it is not aligned on its own):
 
-1. **Symbol identity.** Moves of one primitive are clustered by goal (complete
-   linkage, so every two goals in a cluster are within ``tolerance``); a move's label
-   is ``(primitive, cluster)``.  Clusters are numbered by first appearance.
+1. **Symbol identity.** Moves of one primitive are clustered by goal (single linkage:
+   a goal within ``tolerance`` of a goal of a cluster belongs to it, so the scatter of
+   repeated presses of one key stays one symbol however many demonstrations there are,
+   while two keys further apart than the tolerance stay two); a move's label is
+   ``(primitive, cluster)``.  Clusters are numbered by first appearance.
 2. **Loops.** Immediate repetitions of a run of two or more labels are compressed
    into one loop unit ``("loop", body)`` with its number of passes, so that 3 and 4
    passes of the same body line up as one loop rather than as an extra, optional
@@ -107,7 +109,7 @@ def label_moves(runs: Sequence[Mapping[str, Sequence[Symbol]]], component: str,
         if len(points) == 1:
             raw = np.ones(1, dtype=int)
         else:
-            raw = fcluster(linkage(points, method="complete"), t=tolerance,
+            raw = fcluster(linkage(points, method="single"), t=tolerance,
                            criterion="distance")
         number: dict[int, int] = {}
         for r in raw:                    # by first appearance: demonstration, then time
