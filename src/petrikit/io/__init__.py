@@ -13,7 +13,7 @@ from petrikit.core.petri.net import Net
 from petrikit.errors import InterchangeError
 from petrikit.io.atomic import write_text
 
-__all__ = ["DEMO_KINDS", "FORMATS", "demo_kind", "load", "save"]
+__all__ = ["DEMO_KINDS", "FORMATS", "demo_kind", "load", "save", "to_networkx"]
 
 FORMATS = ("pn", "pnml", "dot", "svg", "png")
 
@@ -77,3 +77,11 @@ def save(net: Net, path: str | pathlib.Path, *, to: str | None = None) -> None:
         render(net, p, fmt=fmt)
     else:
         raise InterchangeError(f"cannot write {fmt!r}; choose one of {', '.join(FORMATS)}")
+
+
+def to_networkx(obj: Any) -> Any:
+    """A net as a bipartite networkx ``DiGraph``, a reachability graph as a
+    ``MultiDiGraph`` with transition labels and markings (:mod:`petrikit.io.networkx`)."""
+    from petrikit.io.networkx import to_networkx as convert
+
+    return convert(obj)
