@@ -55,10 +55,25 @@ ALLOWED: dict[str, set[str]] = {
 }
 
 
+def _display_hooks(tree: ast.AST) -> set[int]:
+    """The nodes inside ``_repr_*`` methods: Jupyter looks the display hooks up on the
+    object's class, so a net or a report shows itself by importing ``petrikit.view``
+    there, and only there, when a notebook asks (the one upward import allowed)."""
+    out: set[int] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.FunctionDef) and node.name.startswith("_repr_"):
+            out.update(id(n) for n in ast.walk(node))
+    return out
+
+
 def _imports(path: pathlib.Path) -> set[str]:
     tree = ast.parse(path.read_text())
+    hooks = _display_hooks(tree)
     out: set[str] = set()
     for node in ast.walk(tree):
+        if id(node) in hooks and isinstance(node, ast.ImportFrom) and (
+                node.module or "").startswith("petrikit.view"):
+            continue
         if isinstance(node, ast.ImportFrom) and node.module:
             out.add(node.module)
             if node.module == "petrikit":       # from petrikit import mcc

@@ -80,6 +80,12 @@ class BoundednessReport:
     seconds: float
     methods: list[str] = field(default_factory=list)
 
+    def _repr_html_(self) -> str:
+        """A table of the bounds with their witnesses, in a notebook (petrikit.view.svg)."""
+        from petrikit.view.svg import report_html
+
+        return report_html(self)
+
     @property
     def bounded(self) -> bool | None:
         if any(p.decided and p.bound is None for p in self.places):

@@ -79,6 +79,12 @@ class BehaviourReport:
     dead_transitions: list[str] = field(default_factory=list)
     not_live: list[str] = field(default_factory=list)
 
+    def _repr_html_(self) -> str:
+        """A table with the shortest deadlock trace, in a notebook (petrikit.view.svg)."""
+        from petrikit.view.svg import report_html
+
+        return report_html(self)
+
     @property
     def deadlock_free(self) -> bool | None:
         if self.deadlocks:

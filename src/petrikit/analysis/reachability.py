@@ -308,6 +308,13 @@ class ReachabilityGraph:
             out.append((name, self._parent_binding[state]))
         return out
 
+    def _repr_svg_(self) -> str:
+        """The state space as a picture in a notebook, a summary when large
+        (petrikit.view.svg)."""
+        from petrikit.view.svg import graph_svg
+
+        return graph_svg(self)
+
     def __repr__(self) -> str:
         flag = "complete" if self.complete else f"incomplete ({self.reason})"
         return (f"<ReachabilityGraph of {self.net.name!r}: {self.n_states:,} states, "

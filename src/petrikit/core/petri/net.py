@@ -593,6 +593,12 @@ class Net:
         return (Net, (self._name, self._places, self._transitions, self._arcs, self._params,
                       self._colorsets))
 
+    def _repr_svg_(self) -> str:
+        """The net as a picture in a notebook (petrikit.view.svg)."""
+        from petrikit.view.svg import net_svg
+
+        return net_svg(self)
+
     def __repr__(self) -> str:
         return (f"<Net {self._name!r}: {len(self._places)} places, "
                 f"{len(self._transitions)} transitions, {len(self._arcs)} arcs>")

@@ -82,6 +82,13 @@ class ExecutionReport:
     time: float
     finished: bool                          # every branch ran to its end
 
+    def _repr_svg_(self) -> str:
+        """The run as a timeline in a notebook: a row per component, a bar per symbol
+        (petrikit.view.svg)."""
+        from petrikit.view.svg import run_svg
+
+        return run_svg(self)
+
     @property
     def ok(self) -> bool:
         return self.finished and not self.failed_components
