@@ -1,19 +1,19 @@
 """The ``petrikit`` command: one module per command group.
 
-``_app`` holds the group and :func:`main`; ``run``, ``task``, ``formats``, ``analysis``
-and ``plugins`` add their commands to it; ``_render`` shows results and ``_common``
+``_app`` holds the group and :func:`main`; ``run``, ``task``, ``formats``, ``analysis``,
+``plugins`` and ``view`` add their commands to it; ``_render`` shows results and ``_common``
 holds what the commands share.
 """
 
 import click
 
-from petrikit.cli import analysis, formats, plugins, run, task
+from petrikit.cli import analysis, formats, plugins, run, task, view
 from petrikit.cli._app import cli, main
 from petrikit.cli._common import EXIT_CODES
 
 __all__ = ["EXAMPLES", "cli", "main"]
 
-del analysis, formats, plugins, run, task
+del analysis, formats, plugins, run, task, view
 
 EXAMPLES: dict[str, list[str]] = {
     # each runs from a checkout (the test suite runs every one of them)
@@ -29,9 +29,17 @@ EXAMPLES: dict[str, list[str]] = {
     "example": ["petrikit example --json"],
     "run": ["petrikit run examples/controller.pn --events examples/controller.events.jsonl"],
     "learn": ["petrikit learn examples/reach_and_tap.csv -o task.pn",
-              "petrikit learn take.mid --option groups='{\"hand\": [60, 62]}' --json"],
+              "petrikit learn take.mid --option groups='{\"hand\": [60, 62]}' --json",
+              ("petrikit learn examples/ornament/take1.csv examples/ornament/take2.csv "
+              "examples/ornament/take3.csv --dmp -o merged.pn"),
+              ("petrikit learn examples/reach_and_tap.csv --observe 'target(dx): arm.x = x + dx'"
+              " -o seeing.pn")],
     "play": ["petrikit play task.pn --speed 2",
-             "petrikit play task.pn --executor can --option components=arm,finger"],
+             "petrikit play task.pn --executor can --option components=arm,finger",
+             "petrikit play merged.pn --policy weighted --seed 1",
+             "petrikit play seeing.pn --event 'target dx=0.1'"],
+    "view": ["petrikit view examples/fig3_3.pn -o fig3_3.html --no-open",
+             "petrikit view examples/philosophers.pn --max-states 1000 --no-open"],
     "demo keyboard": ["petrikit demo keyboard --speeds 1,2 --out keyboard-demo"],
 }
 
