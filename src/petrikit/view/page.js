@@ -127,6 +127,12 @@
       scrubbing === null && enabled.has(i)));
     $("clock").textContent = Number(clock.toFixed(6)).toString();
     const unexplored = state >= MODEL.expanded;
+    if (scrubbing !== null) {
+      $("status").textContent = "the run at t = " + scrubbing.toFixed(3) +
+        " s (Reset returns to the token game)";
+      $("undo").disabled = true;
+      return;
+    }
     $("status").textContent = "state " + state + " of " + MODEL.states.length +
       (MODEL.complete ? "" : " (the state space was cut at " + MODEL.states.length +
         " states)") + "; enabled: " + (enabled.size ? [...enabled].map((i) =>

@@ -51,9 +51,19 @@ class ViewError(PetriError, ValueError):
     """A trace or a run that does not fit the net, or a file that is not one."""
 
 
+def _value(v: Any) -> str:
+    """A token as the page shows it: reals to 6 significant digits (the title of the
+    place, and the model, keep the engine's value rounded so, not a different one)."""
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, tuple):
+        return "(" + ", ".join(_value(x) for x in v) + ")"
+    return format_value(v)
+
+
 def _text(value: Any) -> str:
     if isinstance(value, Multiset):
-        return " ++ ".join((f"{n}'{format_value(v)}" if n > 1 else format_value(v))
+        return " ++ ".join((f"{n}'{_value(v)}" if n > 1 else _value(v))
                            for v, n in value.items())
     return str(value)
 
