@@ -69,7 +69,10 @@ def _text(value: Any) -> str:
 
 
 def _marking(marking: Marking) -> dict[str, str]:
-    return {name: _text(marking[name]) for name in marking.places if marking[name]}
+    colored = marking.colored
+    return {name: _text(colored[i] if colored[i] is not None else int(n))
+            for i, (name, n) in enumerate(zip(marking.places, marking.counts, strict=True))
+            if n}
 
 
 def _delay(net: Net, transition: int, binding: Mapping[str, Any] | None) -> float | None:

@@ -46,6 +46,22 @@ def checked_count(count: int, where: str) -> int:
     return count
 
 
+_INDEXES: dict[int, tuple[tuple[str, ...], dict[str, int]]] = {}
+
+
+def _place_index(places: tuple[str, ...]) -> dict[str, int]:
+    """Place name -> position, made once per places tuple (the markings of one net share
+    it), so that ``marking[name]`` does not scan the places."""
+    hit = _INDEXES.get(id(places))
+    if hit is not None and hit[0] is places:
+        return hit[1]
+    if len(_INDEXES) >= 256:
+        _INDEXES.clear()
+    index = {name: i for i, name in enumerate(places)}
+    _INDEXES[id(places)] = (places, index)
+    return index
+
+
 def _digits(n: int) -> str:
     """A huge count shown without converting all of it (str() refuses 4,300+ digits)."""
     bits = n.bit_length()
@@ -126,10 +142,10 @@ class Marking:
         return self._colored is None or all(ms is None for ms in self._colored)
 
     def _index(self, place: str) -> int:
-        try:
-            return self._places.index(place)
-        except ValueError:
-            raise MarkingError(f"no place named {place!r} in this marking") from None
+        i = _place_index(self._places).get(place)
+        if i is None:
+            raise MarkingError(f"no place named {place!r} in this marking")
+        return i
 
     def __getitem__(self, place: str) -> int | Multiset:
         """The tokens of ``place``: a count for a plain place, a multiset otherwise."""
