@@ -69,9 +69,9 @@ def shown(page) -> dict[str, str]:
 
 
 def engine_text(marking) -> dict[str, str]:
-    from petrikit.view.page import _marking
+    from petrikit.view.page import marking_text
 
-    return _marking(marking)
+    return marking_text(marking)
 
 
 def test_firing_t0_of_figure_3_3_shows_the_next_marking(open_page, tmp_path):
@@ -193,3 +193,41 @@ def test_bad_traces_and_runs_are_named(tmp_path):
         read_trace(junk)
     assert main(["view", str(EXAMPLES / "fig3_3.pn"), "--run", str(junk), "--no-open",
                  "-o", str(tmp_path / "x.html")]) == 2
+
+
+def test_play_view_serves_the_page_on_localhost_and_streams_the_run(browser, tmp_path):
+    import subprocess
+    import sys
+
+    from petrikit.io.demo import save_csv
+    from petrikit.worlds.scripted import perform
+
+    save_csv(perform({"arm": [("move", 1.0, 0.3), ("wait", 0.2), ("move", 0.0, 0.3)]},
+                     seed=1), tmp_path / "d.csv")
+    task = tmp_path / "task.pn"
+    assert main(["learn", str(tmp_path / "d.csv"), "-o", str(task)]) == 0
+    proc = subprocess.Popen([sys.executable, "-m", "petrikit", "play", str(task), "--view",
+                             "--view-linger", "20"], stderr=subprocess.PIPE, text=True)
+    try:
+        url = ""
+        for line in proc.stderr:                           # the command prints the address
+            if "live view at" in line:
+                url = line.split("live view at ")[1].strip()
+                break
+        assert url.startswith("http://127.0.0.1:")
+        page = browser.new_page()
+        errors: list[str] = []
+        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.goto(url)
+        page.wait_for_function("document.body.dataset.live === 'over'", timeout=30_000)
+        assert "(the task is over)" in page.text_content("#run-time")
+        assert page.locator("#timeline rect.bar").count() == 2
+        ARTIFACTS.mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(ARTIFACTS / "test_play_view_live.png"))
+        assert errors == []
+        page.close()
+    finally:
+        proc.kill()
+        proc.wait()
+        proc.stderr.close()

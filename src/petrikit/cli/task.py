@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import pathlib
 from typing import Any
@@ -221,18 +222,30 @@ def _learn_several(paths: tuple[str, ...], kind: str, segmenter: str,
 @click.option("--events", "events_file", type=_FILE, default=None,
               help="External events, one JSON object per line: "
                    '{"time": 0.0, "event": "keyboard_offset", "payload": {"dx": 0.0235}}.')
+@click.option("--view", "live", is_flag=True,
+              help="Serve petrikit view's page on 127.0.0.1 and stream the controller's "
+                   "state to it while the task plays (in real time).")
+@click.option("--view-port", type=click.IntRange(0, 65535), default=0, show_default=True,
+              help="The live view's port (0: a free one).")
+@click.option("--view-linger", type=click.FloatRange(min=0), default=30.0, show_default=True,
+              help="Keep the live view up this many seconds after the task (Ctrl-C ends it "
+                   "sooner).")
 @click.option("--json", "as_json", is_flag=True, help="One JSON object per execution symbol.")
 @_define_option
 def play(file: str, executor_name: str, executor_options: tuple[str, ...], speed: float,
          tick: float | None, realtime: bool, compensate: bool, policy_name: str,
-         seed: int | None, events: tuple[str, ...], events_file: str | None, as_json: bool,
-         defines: tuple[str, ...]) -> None:
+         seed: int | None, events: tuple[str, ...], events_file: str | None, live: bool,
+         view_port: int, view_linger: float, as_json: bool, defines: tuple[str, ...]) -> None:
     """Play a task Petri net through an executor until the task is over."""
     from petrikit.plugins import registry
     from petrikit.profiles.tpn.controller import TPNController
 
     net = _load(file, defines)
     values = _key_values(executor_options)
+    if live and not realtime:
+        click.echo("petrikit: the live view follows the task in real time (--realtime)",
+                   err=True)
+        realtime = True
     if realtime and executor_name == "sim":
         values.setdefault("realtime", True)
     executor = registry().create("executor", executor_name, values)
@@ -247,7 +260,12 @@ def play(file: str, executor_name: str, executor_options: tuple[str, ...], speed
                                    realtime=realtime, compensate=compensate,
                                    policy=_policy(policy_name, (), seed))
         _signal_events(controller, events, events_file)
-        report = controller.run()
+        server = _live_view(net, controller, view_port) if live else None
+        try:
+            report = controller.run()
+        finally:
+            if server is not None:
+                _end_live_view(server, controller, view_linger)
     finally:
         executor.close()
     waiting = _waiting_observations(controller)
@@ -441,3 +459,39 @@ def _waiting_observations(controller: Any) -> list[str]:
         if all(marking[p] for p in inputs):
             out.append(" ".join([str(event), *(f"{f}=VALUE" for f in t.trigger.fields)]))
     return out
+
+
+def _live_view(net: Any, controller: Any, port: int) -> Any:
+    """Serve the page and publish a frame at every firing (petrikit.view.live)."""
+    from petrikit.view.live import LiveView
+    from petrikit.view.page import marking_text, page_html, page_model
+
+    model = page_model(net, max_states=2000)
+    model["live"] = True
+    try:
+        server = LiveView(page_html(model), port=port)
+    except OSError as err:
+        raise click.BadParameter(f"cannot serve on 127.0.0.1:{port}: {err.strerror or err}",
+                                 param_hint="--view-port") from None
+
+    def frame(firing: Any) -> None:
+        server.publish({"time": firing.time, "marking": marking_text(firing.marking),
+                        "symbols": [d.to_dict() for d in controller.dispatched]})
+
+    controller.runner.observe(frame)
+    click.echo(f"petrikit: live view at {server.url}", err=True)
+    return server
+
+
+def _end_live_view(server: Any, controller: Any, linger: float) -> None:
+    import time
+
+    from petrikit.view.page import marking_text
+
+    server.publish({"time": controller.report().time,
+                    "marking": marking_text(controller.runner.marking),
+                    "symbols": [d.to_dict() for d in controller.dispatched], "end": True})
+    server.finish()
+    with contextlib.suppress(KeyboardInterrupt):
+        time.sleep(linger)
+    server.close()

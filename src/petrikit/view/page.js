@@ -73,7 +73,8 @@
     if (a.label) {
       const label = el("text", { x: (x1 + x2) / 2, y: (y1 + y2) / 2 - 3, class: "label" },
         arcLayer);
-      label.textContent = a.label;
+      label.textContent = a.label.length > 12 ? a.label.slice(0, 11) + "\u2026" : a.label;
+      el("title", {}, label).textContent = a.label;
     }
   }
   const placeTokens = [], placeGroups = [], transitionGroups = [];
@@ -128,8 +129,8 @@
     $("clock").textContent = Number(clock.toFixed(6)).toString();
     const unexplored = state >= MODEL.expanded;
     if (scrubbing !== null) {
-      $("status").textContent = "the run at t = " + scrubbing.toFixed(3) +
-        " s (Reset returns to the token game)";
+      $("status").textContent = "the run at t = " + scrubbing.toFixed(3) + " s" +
+        (MODEL.live ? "" : " (Reset returns to the token game)");
       $("undo").disabled = true;
       return;
     }
@@ -205,42 +206,74 @@
   }
 
   // ------------------------------------------------------------ a TPN run
-  if (MODEL.run) {
-    const run = MODEL.run;
-    $("run").hidden = false;
+  let cursor = null, sx = (t) => t;
+  function drawTimeline(run) {
     const line = $("timeline");
+    while (line.firstChild) line.removeChild(line.firstChild);
     const w = 900, rows = run.components.length, h = 20 + 22 * rows;
     line.setAttribute("viewBox", "0 0 " + (w + 120) + " " + h);
-    const end = run.end || 1, sx = (t) => 110 + t * w / end;
+    const end = run.end || 1;
+    sx = (t) => 110 + t * w / end;
     run.components.forEach((c, k) => {
       const label = el("text", { x: 2, y: 16 + 22 * k, class: "name" }, line);
       label.textContent = c;
     });
     for (const s of run.symbols) {
       const k = run.components.indexOf(s.component);
-      const stop = s.end === null ? end : s.end;
+      const stop = s.end === null || s.end === undefined ? end : s.end;
       const bar = el("rect", { x: sx(s.start), y: 4 + 22 * k, width: Math.max(1.5,
         sx(stop) - sx(s.start)), height: 16, class: "bar",
-        fill: s.status === "done" ? "#8bc" : "#e88" }, line);
+        fill: s.status === "done" ? "#8bc" : (s.status === "running" ? "#ccc" : "#e88") },
+        line);
       const title = el("title", {}, bar);
       title.textContent = s.primitive + " " + s.place + ": " + s.start.toFixed(3) + "-" +
         Number(stop).toFixed(3) + " s";
-      if (s.end !== null) el("line", { x1: sx(stop), x2: sx(stop), y1: 2 + 22 * k,
-        y2: 22 + 22 * k, stroke: "black" }, line);
+      if (s.end !== null && s.end !== undefined) el("line", { x1: sx(stop), x2: sx(stop),
+        y1: 2 + 22 * k, y2: 22 + 22 * k, stroke: "black" }, line);
     }
-    const cursor = el("line", { x1: sx(0), x2: sx(0), y1: 0, y2: h, class: "cursor" }, line);
+    cursor = el("line", { x1: sx(0), x2: sx(0), y1: 0, y2: h, class: "cursor" }, line);
+  }
+  function moveCursor(t) {
+    if (cursor) { cursor.setAttribute("x1", sx(t)); cursor.setAttribute("x2", sx(t)); }
+  }
+  if (MODEL.run) {
+    const run = MODEL.run;
+    $("run").hidden = false;
+    drawTimeline(run);
     const scrub = $("scrub");
-    scrub.max = end;
+    scrub.max = run.end || 1;
     scrub.addEventListener("input", () => {
       const t = Number(scrub.value);
       let frame = run.frames[0];
       for (const f of run.frames) { if (f[0] <= t + 1e-9) frame = f; else break; }
       scrubbing = t;
-      cursor.setAttribute("x1", sx(t)); cursor.setAttribute("x2", sx(t));
+      moveCursor(t);
       $("run-time").textContent = "t = " + t.toFixed(3) + " s";
       show(frame[1]);
       render();
     });
+  }
+
+  // ------------------------------------------------------------ live (play --view)
+  if (MODEL.live) {
+    $("run").hidden = false;
+    $("scrub").hidden = true;
+    const source = new EventSource("events");
+    source.onmessage = (message) => {
+      const frame = JSON.parse(message.data);
+      const components = [...new Set(frame.symbols.map((s) => s.component))];
+      const end = Math.max(frame.time, ...frame.symbols.map((s) => s.end || s.start), 0.001);
+      drawTimeline({ components, symbols: frame.symbols.map((s) => Object.assign({}, s,
+        { end: s.status === "running" ? null : s.end })), end });
+      moveCursor(frame.time);
+      scrubbing = frame.time;
+      show(frame.marking);
+      render();
+      $("run-time").textContent = "t = " + frame.time.toFixed(3) + " s" +
+        (frame.end ? " (the task is over)" : " (live)");
+      document.body.dataset.live = frame.end ? "over" : "running";
+    };
+    source.addEventListener("end", () => source.close());
   }
 
   if (!MODEL.complete) {

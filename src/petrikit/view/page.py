@@ -34,7 +34,8 @@ from petrikit.core.petri.marking import Marking
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError
 
-__all__ = ["MAX_PLACES", "MAX_STATES", "ViewError", "page_html", "page_model", "read_trace",
+__all__ = ["MAX_PLACES", "MAX_STATES", "ViewError", "marking_text", "page_html", "page_model",
+           "read_trace",
            "write_page"]
 
 MAX_PLACES = 1000
@@ -68,7 +69,8 @@ def _text(value: Any) -> str:
     return str(value)
 
 
-def _marking(marking: Marking) -> dict[str, str]:
+def marking_text(marking: Marking) -> dict[str, str]:
+    """A marking as the page shows it: the marked places, each as text."""
     colored = marking.colored
     return {name: _text(colored[i] if colored[i] is not None else int(n))
             for i, (name, n) in enumerate(zip(marking.places, marking.counts, strict=True))
@@ -106,11 +108,11 @@ def page_model(net: Net, *, max_states: int = MAX_STATES, trace: Sequence[str] |
         "summary": len(net.places) > MAX_PLACES, "trace": None, "run": None,
     }
     if model["summary"]:
-        model.update(states=[_marking(net.initial_marking)], edges=[[]], complete=False,
+        model.update(states=[marking_text(net.initial_marking)], edges=[[]], complete=False,
                      reason=f"over {MAX_PLACES} places: a summary only", expanded=0)
         return model
     graph = reachability_graph(net, max_states=max_states)
-    states = [_marking(graph.marking(i)) for i in range(graph.n_states)]
+    states = [marking_text(graph.marking(i)) for i in range(graph.n_states)]
     edges: list[list[list[Any]]] = []
     bindings = graph.edge_bindings
     assert graph.offsets is not None
@@ -131,7 +133,7 @@ def page_model(net: Net, *, max_states: int = MAX_STATES, trace: Sequence[str] |
         model["trace"] = {"name": trace_name, "steps": list(trace),
                           "path": _path(net, edges, list(trace))}
     if run is not None:
-        model["run"] = {**run, "frames": [[t, _marking(m)] for t, m in run["frames"]]}
+        model["run"] = {**run, "frames": [[t, marking_text(m)] for t, m in run["frames"]]}
     return model
 
 
