@@ -316,10 +316,13 @@ def _loop_exit(net: Net, parts: dict[str, Any], rule: LoopExit, components: list
     roles = {name: info.get("loop") for name, _, _, _, info in parts["transitions"]}
     backs = [t for t, role in roles.items() if role == "back" and (
         rule.component is None
-        or by_place[source(t) or "start"].get("component") == rule.component)]
+        or by_place.get(source(t) or "", {}).get("component") == rule.component)]
     if not backs:
         where = f"component {rule.component!r}" if rule.component else "the net"
         raise ObserveError(f"loop exit {rule.event!r}: {where} has no loop to end")
+    if f"chosen_{rule.event}" in by_place:
+        raise ObserveError(f"loop exit {rule.event!r}: the event already chooses a branch; "
+                           "one occurrence cannot do both, use two events")
     armed, stopped = f"armed_{rule.event}", f"stopped_{rule.event}"
     _flag(parts, rule.event, armed, stopped, "loop-exit")
     drop: set[int] = set()
@@ -363,6 +366,9 @@ def _branch_event(parts: dict[str, Any], choice: BranchChoice, used_events: set[
     if choice.event in used_events:
         raise ObserveError(f"branch choice {choice.branch!r}: the net already uses the "
                            f"event {choice.event!r}")
+    if f"stopped_{choice.event}" in {p[0] for p in parts["places"]}:
+        raise ObserveError(f"branch choice {choice.branch!r}: {choice.event!r} already ends "
+                           "loops; one occurrence cannot do both, use two events")
     (first,) = firsts
     origin = {p for kind, p, t, _, _ in parts["arcs"] if kind == "input" and t == first}
     rivals = [t for t, _, trigger, _, info in parts["transitions"]
