@@ -59,6 +59,28 @@
     markerWidth: 7, markerHeight: 7, orient: "auto-start-reverse" }, defs);
   el("path", { d: "M0,0 L10,5 L0,10 z", fill: "#666" }, marker);
 
+  // zoom with the wheel, pan by dragging
+  let view = [minX, minY, width, height], drag = null;
+  const setView = () => net.setAttribute("viewBox", view.join(" "));
+  net.addEventListener("wheel", (e) => {
+    e.preventDefault();
+    const box = net.getBoundingClientRect(), f = e.deltaY > 0 ? 1.15 : 1 / 1.15;
+    const px = view[0] + (e.clientX - box.left) / box.width * view[2];
+    const py = view[1] + (e.clientY - box.top) / box.height * view[3];
+    view = [px - (px - view[0]) * f, py - (py - view[1]) * f, view[2] * f, view[3] * f];
+    setView();
+  }, { passive: false });
+  net.addEventListener("mousedown", (e) => { drag = [e.clientX, e.clientY]; });
+  window.addEventListener("mouseup", () => { drag = null; });
+  window.addEventListener("mousemove", (e) => {
+    if (!drag) return;
+    const box = net.getBoundingClientRect();
+    view[0] -= (e.clientX - drag[0]) / box.width * view[2];
+    view[1] -= (e.clientY - drag[1]) / box.height * view[3];
+    drag = [e.clientX, e.clientY];
+    setView();
+  });
+
   const byId = new Map(nodes.map((n) => [n.id, n]));
   const arcLayer = el("g", {}, net), nodeLayer = el("g", {}, net);
   for (const a of MODEL.arcs) {
@@ -117,7 +139,14 @@
       placeGroups[i].setAttribute("data-tokens", text);
       vector.push(p.plain ? Number(text || 0) : (text ? "{" + text + "}" : "{}"));
     });
-    $("marking").textContent = "[" + vector.join(", ") + "]";
+    if (places.length <= 60) {
+      $("marking").textContent = "[" + vector.join(", ") + "]";
+    } else {
+      const marked = places.filter((p) => marking[p.name]).map((p) => p.name +
+        (p.plain && marking[p.name] === "1" ? "" : ": " + marking[p.name]));
+      $("marking").textContent = marked.length + " marked places: " +
+        marked.slice(0, 30).join(", ") + (marked.length > 30 ? ", \u2026" : "");
+    }
   }
 
   function render() {
@@ -136,9 +165,14 @@
     }
     $("status").textContent = "state " + state + " of " + MODEL.states.length +
       (MODEL.complete ? "" : " (the state space was cut at " + MODEL.states.length +
-        " states)") + "; enabled: " + (enabled.size ? [...enabled].map((i) =>
-        transitions[i].name).join(", ") : (unexplored ? "not explored" : "none (dead)"));
+        " states)") + "; enabled: " + (enabled.size ? listed([...enabled].map((i) =>
+        transitions[i].name)) : (unexplored ? "not explored" : "none (dead)"));
     $("undo").disabled = history.length === 0;
+  }
+
+  function listed(names) {
+    return names.length <= 20 ? names.join(", ") :
+      names.slice(0, 20).join(", ") + ", \u2026 (" + names.length + " in all)";
   }
 
   function fire(edge) {
