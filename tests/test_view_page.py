@@ -231,3 +231,13 @@ def test_play_view_serves_the_page_on_localhost_and_streams_the_run(browser, tmp
         proc.kill()
         proc.wait()
         proc.stderr.close()
+
+
+def test_hostile_token_text_is_shown_not_run(open_page, tmp_path):
+    net = parse_net('place a : string = "</script><img src=x onerror=alert(1)>"\n'
+                    "place b : string\ntransition t : a(x) -> b(x)")
+    page = open_page(write_page(net, tmp_path / "hostile.html"))
+    assert page.locator("img").count() == 0
+    assert "</script><img" in shown(page)["a"]
+    page.click('g.transition[data-name="t"]')
+    assert "onerror" in shown(page)["b"]
