@@ -15,7 +15,12 @@ from petrikit.io.demo import Demonstration, save_csv
 from petrikit.plugins.executors.sim import SimExecutor
 from petrikit.profiles.tpn.controller import TPNController
 from petrikit.profiles.tpn.learn import learn
-from petrikit.profiles.tpn.merge import MergeError, learn_many, merge_streams
+from petrikit.profiles.tpn.merge import (
+    DEFAULT_GOAL_TOLERANCE,
+    MergeError,
+    learn_many,
+    merge_streams,
+)
 from petrikit.symbols import Symbol
 from petrikit.worlds.scripted import perform
 
@@ -322,3 +327,50 @@ def test_a_branch_at_a_loop_makes_the_merge_keep_the_loop_unfolded():
     assert merged.report["loops"] == [{"component": "arm", "passes": [3] * 5, "count": 3}]
     assert [round(g) for g in goals(played(merged.net))] == [1, 2, 1, 2, 1, 2, 1, 0]
     assert [round(g) for g in goals(played(merged.net, BranchFirst()))][-2:] == [3, 0]
+
+
+def _compress_reference(labels):
+    """compress_loops' rule, tried at every length (cubic, for the test only)."""
+    out, i, n = [], 0, len(labels)
+    while i < n:
+        best = None
+        for length in range(2, (n - i) // 2 + 1):
+            body = labels[i:i + length]
+            if any(length % q == 0 and body == body[:q] * (length // q)
+                   for q in range(1, length)):
+                continue
+            passes = 1
+            while labels[i + passes * length:i + (passes + 1) * length] == body:
+                passes += 1
+            if passes > 1 and (best is None or (passes * length, -length) > best):
+                best = (passes * length, -length)
+        if best is None:
+            out.append((labels[i], 1))
+            i += 1
+        else:
+            out.append((("loop", tuple(labels[i:i - best[1]])), best[0] // -best[1]))
+            i += best[0]
+    return out
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.integers(0, 3), max_size=40), st.lists(st.integers(0, 3), max_size=40))
+def test_loop_compression_and_alignment_lengths_match_their_plain_definitions(a, b):
+    from petrikit.profiles.tpn.align import _lcs_pairs, compress_loops, lcs_length
+
+    assert lcs_length(a, b) == len(_lcs_pairs(a, b))
+    units = compress_loops([(x, Symbol("c", "move", float(x), k, k + 1.0))
+                            for k, x in enumerate(a)])
+    assert [(u.label, u.passes) for u in units] == _compress_reference(a)
+
+
+def test_many_evenly_spread_targets_stay_distinct_symbols_by_default():
+    targets = [float(k) for k in range(12)]
+    script = {"arm": [step for g in targets + targets[::-1]
+                      for step in (("move", g, 0.3), ("wait", 0.2))][:-1]}
+    demos = [perform(script, seed=s) for s in range(3)]
+    merged = learn_many(demos)
+    info = merged.report["components"]["arm"]
+    assert info["symbols"] == 12
+    # a tenth of the range (1.1) would have chained them all into one
+    assert info["goal_tolerance"] < 1.0 < DEFAULT_GOAL_TOLERANCE * 11

@@ -42,7 +42,8 @@ import numpy as np
 from petrikit.errors import PetriError
 from petrikit.symbols import Symbol
 
-__all__ = ["Aligned", "Alternative", "MergeError", "Unit", "align", "label_moves"]
+__all__ = ["Aligned", "Alternative", "MergeError", "Unit", "align", "compress_loops",
+           "label_moves", "lcs_length"]
 
 
 class MergeError(PetriError):
@@ -129,31 +130,61 @@ def label_moves(runs: Sequence[Mapping[str, Sequence[Symbol]]], component: str,
 
 def compress_loops(labelled: Sequence[tuple[Hashable, Symbol]]) -> list[Unit]:
     """Moves as units, immediate repetitions of a run of labels as one loop unit (at each
-    position the body covering most moves, the shorter on a tie)."""
+    position the body covering most moves, the shorter on a tie).
+
+    Only the lengths at which the position's label comes again are tried (a body of
+    length ``L`` repeats only if ``labels[i + L] == labels[i]``), so a stream without
+    repetitions costs linear time, not cubic."""
+    import bisect
+
     labels = [lab for lab, _ in labelled]
+    at: dict[Hashable, list[int]] = {}
+    for k, lab in enumerate(labels):
+        at.setdefault(lab, []).append(k)
     units: list[Unit] = []
     i, n = 0, len(labels)
     while i < n:
         best: tuple[int, int] | None = None          # (covered, -length)
-        for length in range(2, (n - i) // 2 + 1):    # one move again is not a loop
-            body = labels[i:i + length]
-            if any(length % p == 0 and body == body[:p] * (length // p)
-                   for p in range(1, length)):
+        again = at[labels[i]]
+        for j in again[bisect.bisect_right(again, i + 1):]:
+            length = j - i                           # >= 2: one move again is not a loop
+            if length > (n - i) // 2:
+                break
+            body = labels[i:j]
+            if labels[j:j + length] != body:
+                continue
+            if any(length % q == 0 and body == body[:q] * (length // q)
+                   for q in range(1, length)):
                 continue                  # itself a repetition: its shortest body counts
-            passes = 1
+            passes = 2
             while labels[i + passes * length:i + (passes + 1) * length] == body:
                 passes += 1
-            if passes > 1 and (best is None or (passes * length, -length) > best):
+            if best is None or (passes * length, -length) > best:
                 best = (passes * length, -length)
         if best is None:
             units.append(Unit(labels[i], (labelled[i][1],)))
             i += 1
             continue
         covered, length = best[0], -best[1]
-        units.append(Unit(("loop", tuple(labels[i:i + length])), tuple(s for _, s in labelled[i:i + covered]),
-                          covered // length))
+        units.append(Unit(("loop", tuple(labels[i:i + length])),
+                          tuple(s for _, s in labelled[i:i + covered]), covered // length))
         i += covered
     return units
+
+
+def lcs_length(a: Sequence[Hashable], b: Sequence[Hashable]) -> int:
+    """The length of a longest common subsequence, bit-parallel (Hyyrö's formulation of
+    Allison and Dix): one pass over ``b`` with ``len(a)``-bit integers, so aligning
+    demonstrations of thousands of symbols costs milliseconds per pair."""
+    masks: dict[Hashable, int] = {}
+    for k, x in enumerate(a):
+        masks[x] = masks.get(x, 0) | (1 << k)
+    full = (1 << len(a)) - 1
+    v = full
+    for y in b:
+        u = v & masks.get(y, 0)
+        v = ((v + u) | (v - u)) & full
+    return len(a) - v.bit_count()
 
 
 def _lcs_pairs(a: Sequence[Hashable], b: Sequence[Hashable]) -> list[tuple[int, int]]:
@@ -185,10 +216,13 @@ def _align_component(component: str, units: list[list[Unit]],
     distance = np.zeros((count, count))
     pairs: dict[tuple[int, int], list[tuple[int, int]]] = {}
     for a, b in itertools.combinations(range(count), 2):
-        pairs[(a, b)] = _lcs_pairs(labels[a], labels[b])
         distance[a, b] = distance[b, a] = (len(labels[a]) + len(labels[b])
-                                           - 2 * len(pairs[(a, b)]))
+                                           - 2 * lcs_length(labels[a], labels[b]))
     centre = int(np.argmin(distance.sum(axis=1)))        # the first on a tie
+    for d in range(count):            # the matches themselves only against the centre
+        if d != centre:
+            key = (min(centre, d), max(centre, d))
+            pairs[key] = _lcs_pairs(labels[key[0]], labels[key[1]])
     # per demonstration: centre position -> its position
     matched: list[dict[int, int]] = []
     for d in range(count):

@@ -159,7 +159,10 @@ def _check_runs(runs: Sequence[Mapping[str, Sequence[Symbol]]], sources: Sequenc
 
 def _goal_tolerances(runs: Sequence[Mapping[str, Sequence[Symbol]]],
                      given: float | Mapping[str, float] | None) -> dict[str, float]:
-    """The user's, or DEFAULT_GOAL_TOLERANCE of the component's range of goals."""
+    """The user's; or a tenth of the component's range of goals
+    (:data:`DEFAULT_GOAL_TOLERANCE`), or less where the goals show a clear gap between
+    their scatter and the distances between distinct goals (:func:`_natural_gap`): ten
+    evenly spread targets would otherwise chain into one symbol."""
     out: dict[str, float] = {}
     unknown = sorted(set(given) - set(runs[0]) - {"*"}) if isinstance(given, Mapping) else []
     if unknown:
@@ -173,13 +176,36 @@ def _goal_tolerances(runs: Sequence[Mapping[str, Sequence[Symbol]]],
         else:
             goals = [s.goal for run in runs for s in run[c] if not s.is_wait]
             widths = {len(g) for g in goals}
-            spread = (float(np.ptp(np.asarray(goals, dtype=float), axis=0).max())
-                      if goals and len(widths) == 1 else 0.0)
-            out[c] = max(DEFAULT_GOAL_TOLERANCE * spread, EPS)
+            points = np.asarray(goals, dtype=float) if goals and len(widths) == 1 else None
+            spread = float(np.ptp(points, axis=0).max()) if points is not None else 0.0
+            tolerance = DEFAULT_GOAL_TOLERANCE * spread
+            gap = _natural_gap(points) if points is not None else None
+            out[c] = max(min(tolerance, gap) if gap is not None else tolerance, EPS)
         if not (math.isfinite(out[c]) and out[c] > 0):
             raise MergeError(f"the goal tolerance of {c!r} must be a positive number, "
                              f"got {out[c]!r}")
     return out
+
+
+def _natural_gap(points: np.ndarray) -> float | None:
+    """Where the goals' scatter ends and the distances between distinct goals begin:
+    the single-linkage merge heights sorted, the largest jump (at least fourfold)
+    between two of them, and the geometric mean of the two; with goals repeated
+    exactly (no scatter), half the smallest distance.  ``None`` without either."""
+    from scipy.cluster.hierarchy import linkage
+
+    if len(points) < 3:
+        return None
+    every = np.sort(linkage(points, method="single")[:, 2])
+    heights = every[every > 0]
+    if len(heights) >= 2:
+        ratios = heights[1:] / heights[:-1]
+        k = int(np.argmax(ratios))
+        if ratios[k] >= 4.0:
+            return float(np.sqrt(heights[k] * heights[k + 1]))
+    if len(heights) and len(heights) < len(every):
+        return float(heights[0]) / 2       # goals repeated exactly: the scatter is zero
+    return None
 
 
 def _describe(aligned: Aligned, label: Hashable) -> str:
