@@ -110,6 +110,7 @@ def test_branches_under_the_minimum_support_are_dropped_and_reported():
     assert "support under 0.5" in branch["reason"]
     assert not any(t.annotation("branch", None) for t in merged.net.transitions)
     assert any("dropped" in line for line in merged.lines())
+    assert "support under 0.5" in merged._repr_html_()
 
 
 def loop_script(passes):

@@ -102,6 +102,12 @@ class Merged:
     net: Net
     report: dict[str, Any]
 
+    def _repr_html_(self) -> str:
+        """The merge report, in a notebook."""
+        import html
+
+        return "<pre>" + html.escape("\n".join(self.lines())) + "</pre>"
+
     def lines(self) -> list[str]:
         """The report as text, for the command line."""
         r = self.report
