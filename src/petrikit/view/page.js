@@ -34,15 +34,25 @@
 
   // ------------------------------------------------------------ layout (d3-force)
   const started = performance.now();
-  const nodes = places.map((p) => ({ id: "p:" + p.name, kind: "place", name: p.name }))
+  // start from the layers petrikit computed (distance from the marked places), so the
+  // net reads left to right; the forces then untangle it
+  const STEP = 70;
+  const perLayer = new Map();
+  const seat = (layer) => { const k = perLayer.get(layer) || 0; perLayer.set(layer, k + 1);
+    return k; };
+  const nodes = places.map((p) => ({ id: "p:" + p.name, kind: "place", name: p.name,
+    layer: p.layer || 0 }))
     .concat(transitions.map((t, i) => ({ id: "t:" + t.name, kind: "transition",
-      name: t.name, tindex: i })));
+      name: t.name, tindex: i, layer: t.layer || 0 })));
+  for (const n of nodes) { n.x = n.layer * STEP; n.y = seat(n.layer) * 60; }
+  for (const n of nodes) n.y -= (perLayer.get(n.layer) - 1) * 30;
   const links = MODEL.arcs.map((a) => ({ source: "p:" + a.place, target: "t:" + a.transition }));
   const simulation = d3.forceSimulation(nodes)
     .force("link", d3.forceLink(links).id((d) => d.id).distance(55).strength(0.8))
     .force("charge", d3.forceManyBody().strength(-160).distanceMax(400))
     .force("collide", d3.forceCollide(26))
-    .force("x", d3.forceX(0).strength(0.03)).force("y", d3.forceY(0).strength(0.03))
+    .force("x", d3.forceX((d) => d.layer * STEP).strength(0.25))
+    .force("y", d3.forceY(0).strength(0.02))
     .stop();
   const ticks = nodes.length > 600 ? 200 : 300;
   for (let k = 0; k < ticks; k++) simulation.tick();
@@ -85,10 +95,16 @@
   const arcLayer = el("g", {}, net), nodeLayer = el("g", {}, net);
   for (const a of MODEL.arcs) {
     const p = byId.get("p:" + a.place), t = byId.get("t:" + a.transition);
-    const [from, to, r1, r2] = a.kind === "output" ? [t, p, 8, 18] : [p, t, 18, 8];
+    const [from, to] = a.kind === "output" ? [t, p] : [p, t];
     const dx = to.x - from.x, dy = to.y - from.y, len = Math.hypot(dx, dy) || 1;
-    const x1 = from.x + dx / len * r1, y1 = from.y + dy / len * r1;
-    const x2 = to.x - dx / len * r2, y2 = to.y - dy / len * r2;
+    const ux = dx / len, uy = dy / len;
+    // how far from a node's centre its border is, along the arc: a circle of 18, or
+    // the transition's 12 x 28 box (an arrow hidden under the box would not show)
+    const border = (n) => n.kind === "place" ? 19 : Math.min(
+      ux ? 7 / Math.abs(ux) : Infinity, uy ? 15 / Math.abs(uy) : Infinity);
+    const r1 = border(from), r2 = border(to);
+    const x1 = from.x + ux * r1, y1 = from.y + uy * r1;
+    const x2 = to.x - ux * r2, y2 = to.y - uy * r2;
     const line = el("line", { x1, y1, x2, y2, class: "arc " + a.kind }, arcLayer);
     if (a.kind !== "inhibitor") line.setAttribute("marker-end", "url(#arrow)");
     else el("circle", { cx: x2, cy: y2, r: 4, fill: "white", stroke: "#666" }, arcLayer);
