@@ -156,6 +156,8 @@ def test_scrubbing_a_tpn_run_shows_the_marking_at_that_instant(open_page, tmp_pa
         at = [m for time, m in frames if time <= t + 1e-9][-1]
         assert shown(page) == engine_text(at)
         assert page.text_content("#run-time") == f"t = {t:.3f} s"
+    # a task net's place says what it stands for
+    assert "arm move (" in page.locator('g.place[data-name="P0"] title').text_content()
     bars = page.locator("#timeline rect.bar")
     assert bars.count() == len(read_run(run)) - 1          # one per symbol (not the end)
 

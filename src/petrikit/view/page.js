@@ -151,7 +151,8 @@
       const text = marking[p.name] || "";
       const [tokens, title] = placeTokens[i];
       tokens.textContent = text.length > 8 ? text.slice(0, 7) + "\u2026" : text;
-      title.textContent = p.name + ": " + (text || "empty");
+      title.textContent = p.name + (p.info ? " \u2014 " + p.info : "") + ": " +
+        (text || "empty");
       placeGroups[i].setAttribute("data-tokens", text);
       vector.push(p.plain ? Number(text || 0) : (text ? "{" + text + "}" : "{}"));
     });

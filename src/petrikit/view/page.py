@@ -77,6 +77,18 @@ def marking_text(marking: Marking) -> dict[str, str]:
             if n}
 
 
+def _info(annotations: Sequence[tuple[str, Any]]) -> str:
+    """What a place of a task net stands for (component, primitive, goal, duration), for
+    its tooltip; empty for other places."""
+    info = dict(annotations)
+    if "component" not in info:
+        return ""
+    goal = ", ".join(_value(float(g)) for g in info.get("goal") or ())
+    duration = info.get("duration")
+    return (f"{info['component']} {info.get('primitive', '')} ({goal})"
+            + (f" in {_value(float(duration))} s" if isinstance(duration, int | float) else ""))
+
+
 def _delay(net: Net, transition: int, binding: Mapping[str, Any] | None) -> float | None:
     t = net.transitions[transition]
     if t.trigger.kind != "after" or t.trigger.delay is None:
@@ -97,8 +109,8 @@ def page_model(net: Net, *, max_states: int = MAX_STATES, trace: Sequence[str] |
 
     model: dict[str, Any] = {
         "name": net.name,
-        "places": [{"name": p.name, "color": p.color.name, "plain": p.color.is_unit}
-                   for p in net.places],
+        "places": [{"name": p.name, "color": p.color.name, "plain": p.color.is_unit,
+                    "info": _info(p.annotations)} for p in net.places],
         "transitions": [{"name": t.name, "kind": t.trigger.kind, "event": t.trigger.event,
                          "delay": None if t.trigger.delay is None else str(t.trigger.delay)}
                         for t in net.transitions],
