@@ -243,3 +243,12 @@ def test_hostile_token_text_is_shown_not_run(open_page, tmp_path):
     assert "</script><img" in shown(page)["a"]
     page.click('g.transition[data-name="t"]')
     assert "onerror" in shown(page)["b"]
+
+
+def test_a_net_without_a_state_space_is_shown_without_a_token_game(open_page, tmp_path):
+    net = parse_net("place a = 1\nplace seen : real\nplace b\n"
+                    "transition look on where(dx) : a -> b + seen(dx)")
+    page = open_page(write_page(net, tmp_path / "observed.html"))
+    assert "No token game for this net" in page.text_content("#note")
+    assert "binds the event fields dx" in page.text_content("#note")
+    assert shown(page) == {"a": "1"}

@@ -327,7 +327,9 @@
     source.addEventListener("end", () => source.close());
   }
 
-  if (!MODEL.complete) {
+  if (MODEL.game === false) {
+    $("note").textContent = "No token game for this net: " + MODEL.reason + ".";
+  } else if (!MODEL.complete) {
     $("note").textContent = "The token game covers the " + MODEL.states.length +
       " states petrikit explored (" + MODEL.reason + "); beyond them nothing is enabled.";
   }

@@ -105,8 +105,6 @@ def page_model(net: Net, *, max_states: int = MAX_STATES, trace: Sequence[str] |
                ) -> dict[str, Any]:
     """What the page shows, as JSON-ready data (see the module docs).  ``run`` is a TPN
     run replayed by :func:`petrikit.profiles.tpn.replay.replay_run`."""
-    from petrikit.analysis import reachability_graph
-
     model: dict[str, Any] = {
         "name": net.name,
         "places": [{"name": p.name, "color": p.color.name, "plain": p.color.is_unit,
@@ -119,16 +117,35 @@ def page_model(net: Net, *, max_states: int = MAX_STATES, trace: Sequence[str] |
                   else (str(a.weight) if a.weight != 1 else "")} for a in net.arcs],
         "summary": len(net.places) > MAX_PLACES, "trace": None, "run": None,
     }
-    if not model["summary"]:
-        depth = _layers(net)
-        for item in model["places"] + model["transitions"]:
-            item["layer"] = depth[item["name"]]
     if model["summary"]:
         model.update(states=[marking_text(net.initial_marking)], edges=[[]], complete=False,
                      reason=f"over {MAX_PLACES} places: a summary only", expanded=0)
         return model
+    depth = _layers(net)
+    for item in model["places"] + model["transitions"]:
+        item["layer"] = depth[item["name"]]
+    from petrikit.analysis import AnalysisError
+
+    try:
+        model.update(_state_space(net, max_states), game=True)
+    except AnalysisError as err:
+        # e.g. a transition binds an event's payload (an observation): no state space,
+        # so the page shows the net without a token game, and says why
+        model.update(states=[marking_text(net.initial_marking)], edges=[[]], complete=False,
+                     reason=str(err), expanded=0, game=False)
+    if trace is not None:
+        model["trace"] = {"name": trace_name, "steps": list(trace),
+                          "path": _path(net, model["edges"], list(trace))}
+    if run is not None:
+        model["run"] = {**run, "frames": [[t, marking_text(m)] for t, m in run["frames"]]}
+    return model
+
+
+def _state_space(net: Net, max_states: int) -> dict[str, Any]:
+    """The engine's state space as the page needs it: markings and firings."""
+    from petrikit.analysis import reachability_graph
+
     graph = reachability_graph(net, max_states=max_states)
-    states = [marking_text(graph.marking(i)) for i in range(graph.n_states)]
     edges: list[list[list[Any]]] = []
     bindings = graph.edge_bindings
     assert graph.offsets is not None
@@ -143,14 +160,9 @@ def page_model(net: Net, *, max_states: int = MAX_STATES, trace: Sequence[str] |
             text = ", ".join(f"{k}={format_value(v)}" for k, v in (binding or {}).items())
             row.append([t, text, int(graph.targets[e]), _delay(net, t, binding)])
         edges.append(row)
-    model.update(states=states, edges=edges, complete=bool(graph.complete),
-                 reason=str(graph.reason), expanded=int(graph.expanded))
-    if trace is not None:
-        model["trace"] = {"name": trace_name, "steps": list(trace),
-                          "path": _path(net, edges, list(trace))}
-    if run is not None:
-        model["run"] = {**run, "frames": [[t, marking_text(m)] for t, m in run["frames"]]}
-    return model
+    return {"states": [marking_text(graph.marking(i)) for i in range(graph.n_states)],
+            "edges": edges, "complete": bool(graph.complete), "reason": str(graph.reason),
+            "expanded": int(graph.expanded)}
 
 
 def _layers(net: Net) -> dict[str, int]:
