@@ -70,8 +70,8 @@ from petrikit.io.atomic import write_text
 def learn(demos: tuple[str, ...], output: str | None, segmenter: str,
           options: tuple[str, ...], tolerance: float, goal_tolerances: tuple[str, ...],
           min_support: float, observe: tuple[str, ...], loop_exits: tuple[str, ...],
-          branch_events: tuple[str, ...], dmp: bool, bag_components: tuple[str, ...], rate: float | None,
-          as_json: bool) -> None:
+          branch_events: tuple[str, ...], dmp: bool, bag_components: tuple[str, ...],
+          rate: float | None, as_json: bool) -> None:
     """Learn a task Petri net from one or more demonstrations of the same task: CSV files
     (time, <component>.<dim>, ...), MIDI performances (.mid, one component per key) or
     ROS bags (with --component NAME=TOPIC:FIELDS).  Several demonstrations are merged
@@ -92,23 +92,18 @@ def learn(demos: tuple[str, ...], output: str | None, segmenter: str,
         raise click.BadParameter("a MIDI performance has no trajectories to learn shapes "
                                  "from", param_hint="--dmp")
     report: dict[str, Any] | None = None
+    rules = {"observe": observe, "loop_exits": loop_exits, "branch_events": branch_events}
     if len(demos) == 1:
         net = _learn_one(demos[0], kind, segmenter, seg_options, name, tolerance,
-                         bag_components, rate, dmp)
+                         bag_components, rate, dmp, rules)
     else:
         merged = _learn_several(demos, kind, segmenter, seg_options, name, tolerance,
                                 _goal_tolerance(goal_tolerances), min_support,
-                                bag_components, rate, dmp)
+                                bag_components, rate, dmp, rules)
         net, report = merged.net, merged.report
         if not as_json:
             for line in merged.lines():
                 click.echo(line, err=True)
-    if observe or loop_exits or branch_events:
-        from petrikit.profiles.tpn.learn import with_observations
-
-        dims = None if kind == "midi" else _load_demo(demos[0], kind, bag_components,
-                                                       rate).dimensions
-        net = with_observations(net, observe, loop_exits, dims, branch_events)
     text = print_net(net)
     if output is not None:
         write_text(output, text)
@@ -167,33 +162,42 @@ def _load_demo(path: str, kind: str, bag_components: tuple[str, ...],
 
 def _learn_one(path: str, kind: str, segmenter: str, options: dict[str, Any], name: str,
                tolerance: float, bag_components: tuple[str, ...], rate: float | None,
-               dmp: bool) -> Any:
+               dmp: bool, rules: dict[str, tuple[str, ...]]) -> Any:
+    """One demonstration's net, with the observation, loop-exit and branch rules."""
     from petrikit.profiles.tpn.learn import learn as learn_net
-    from petrikit.profiles.tpn.learn import learn_midi
+    from petrikit.profiles.tpn.learn import learn_midi, with_observations
 
-    if kind == "midi":
-        return learn_midi(path, options=options, name=name, tolerance=tolerance)
+    if kind == "midi":       # a MIDI performance has no named dimensions: x0, x1, ...
+        net = learn_midi(path, options=options, name=name, tolerance=tolerance)
+        return with_observations(net, rules["observe"], rules["loop_exits"], None,
+                                 rules["branch_events"])
     return learn_net(_load_demo(path, kind, bag_components, rate), segmenter=segmenter,
-                     options=options, name=name, tolerance=tolerance, dmp=dmp)
+                     options=options, name=name, tolerance=tolerance, dmp=dmp, **rules)
 
 
 def _learn_several(paths: tuple[str, ...], kind: str, segmenter: str,
                    options: dict[str, Any], name: str, tolerance: float,
                    goal_tolerance: float | dict[str, float] | None, min_support: float,
-                   bag_components: tuple[str, ...], rate: float | None, dmp: bool) -> Any:
+                   bag_components: tuple[str, ...], rate: float | None, dmp: bool,
+                   rules: dict[str, tuple[str, ...]]) -> Any:
+    """The merged net of several demonstrations, with the rules applied."""
     from petrikit.profiles.tpn.merge import learn_many, merge_streams
 
     if kind == "midi":
         from petrikit.plugins import registry
+        from petrikit.profiles.tpn.learn import with_observations
 
         seg = registry().create("segmenter", "midi-notes", options)
-        return merge_streams([seg.streams(p) for p in paths], name=name, tolerance=tolerance,
-                             goal_tolerance=goal_tolerance, min_support=min_support,
-                             sources=list(paths))
+        merged = merge_streams([seg.streams(p) for p in paths], name=name,
+                               tolerance=tolerance, goal_tolerance=goal_tolerance,
+                               min_support=min_support, sources=list(paths))
+        merged.net = with_observations(merged.net, rules["observe"], rules["loop_exits"],
+                                       None, rules["branch_events"])
+        return merged
     return learn_many([_load_demo(p, kind, bag_components, rate) for p in paths],
                       segmenter=segmenter, options=options, name=name, tolerance=tolerance,
                       goal_tolerance=goal_tolerance, min_support=min_support,
-                      sources=list(paths), dmp=dmp)
+                      sources=list(paths), dmp=dmp, **rules)
 
 
 @cli.command()

@@ -39,14 +39,16 @@ def learn(demo: Demonstration, *, segmenter: str = "velocity",
           options: Mapping[str, Any] | None = None, name: str = "task",
           tolerance: float = 0.05, dmp: bool = False,
           observe: Sequence[Observation | str] = (),
-          loop_exits: Sequence[LoopExit | str] = ()) -> Net:
+          loop_exits: Sequence[LoopExit | str] = (),
+          branch_events: Sequence[BranchChoice | str] = ()) -> Net:
     """The task Petri net of a demonstration (components that never move are left out).
 
     With ``dmp`` every move place also stores the DMP of its demonstrated segment
     (:mod:`petrikit.primitives`), which executors can run instead of a straight move.
     ``observe`` makes goals follow observation events (``"keyboard_offset(dx): arm.x =
-    x + dx"``), ``loop_exits`` ends loops on an event (``"done"``, ``"arm=done"``):
-    see :mod:`petrikit.profiles.tpn.observe`."""
+    x + dx"``), ``loop_exits`` ends loops on an event (``"done"``, ``"arm=done"``),
+    ``branch_events`` chooses a branch by an event (a net of one demonstration has none,
+    so any is refused by name): see :mod:`petrikit.profiles.tpn.observe`."""
     from petrikit.profiles.tpn.construct import _construct, _to_net
 
     streams = {c: s for c, s in segment(demo, segmenter=segmenter, options=options).items()
@@ -61,7 +63,7 @@ def learn(demo: Demonstration, *, segmenter: str = "velocity",
                 if shape is not None:
                     p.extra.update(shape.annotations())
         net = _to_net(b, name)
-    return with_observations(net, observe, loop_exits, demo.dimensions)
+    return with_observations(net, observe, loop_exits, demo.dimensions, branch_events)
 
 
 def with_observations(net: Net, observe: Sequence[Observation | str],
