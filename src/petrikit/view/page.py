@@ -121,7 +121,9 @@ def page_model(net: Net, *, max_states: int = MAX_STATES, trace: Sequence[str] |
         model.update(states=[marking_text(net.initial_marking)], edges=[[]], complete=False,
                      reason=f"over {MAX_PLACES} places: a summary only", expanded=0)
         return model
-    depth = _layers(net)
+    from petrikit.view.svg import net_layers
+
+    depth = net_layers(net)
     for item in model["places"] + model["transitions"]:
         item["layer"] = depth[item["name"]]
     from petrikit.analysis import AnalysisError
@@ -163,33 +165,6 @@ def _state_space(net: Net, max_states: int) -> dict[str, Any]:
     return {"states": [marking_text(graph.marking(i)) for i in range(graph.n_states)],
             "edges": edges, "complete": bool(graph.complete), "reason": str(graph.reason),
             "expanded": int(graph.expanded)}
-
-
-def _layers(net: Net) -> dict[str, int]:
-    """Each node's breadth-first distance from the marked places along the arcs (the
-    rest after them): the page lays the net out left to right in these layers."""
-    succ: dict[str, list[str]] = {}
-    for a in net.arcs:
-        if a.kind == "output":
-            succ.setdefault(a.transition, []).append(a.place)
-        elif a.kind == "input":
-            succ.setdefault(a.place, []).append(a.transition)
-    start = [p.name for p in net.places if net.initial_marking[p.name]] or [
-        p.name for p in net.places[:1]]
-    depth = dict.fromkeys(start, 0)
-    frontier = list(start)
-    while frontier:
-        nxt = []
-        for node in frontier:
-            for other in succ.get(node, ()):
-                if other not in depth:
-                    depth[other] = depth[node] + 1
-                    nxt.append(other)
-        frontier = nxt
-    last = max(depth.values(), default=0) + 1
-    for name in [*net.place_names, *net.transition_names]:
-        depth.setdefault(name, last)
-    return depth
 
 
 def _path(net: Net, edges: list[list[list[Any]]], trace: list[str]) -> list[int]:

@@ -34,7 +34,8 @@ from typing import Any
 from petrikit.core.petri.colors import Multiset
 from petrikit.core.petri.net import Net
 
-__all__ = ["MAX_NODES", "MAX_STATES", "graph_svg", "net_svg", "report_html", "run_svg"]
+__all__ = ["MAX_NODES", "MAX_STATES", "graph_svg", "net_layers", "net_svg", "report_html",
+           "run_svg"]
 
 MAX_NODES = 400
 """Nets with more places and transitions than this are shown as a summary."""
@@ -88,6 +89,17 @@ def _layers(nodes: Sequence[str], edges: Sequence[tuple[str, str]],
     for n in nodes:
         out.setdefault(n, last)
     return out
+
+
+def net_layers(net: Net) -> dict[str, int]:
+    """Each place's and transition's breadth-first distance from the marked places along
+    the arcs (inhibitor arcs aside; the unreached after the rest): the layers both the
+    built-in picture and the page of ``petrikit view`` lay a net out in, left to right."""
+    places = [p.name for p in net.places]
+    edges = [((a.transition, a.place) if a.kind == "output" else (a.place, a.transition))
+             for a in net.arcs if a.kind != "inhibitor"]
+    marked = [p for p in places if net.initial_marking[p]]
+    return _layers(places + list(net.transition_names), edges, marked or places[:1])
 
 
 def _positions(nodes: Sequence[str], layers: Mapping[str, int], gap_x: float,
@@ -160,11 +172,7 @@ def net_svg(net: Net, *, engine: str = "auto") -> str:
 def _builtin_net(net: Net) -> str:
     places = [p.name for p in net.places]
     transitions = [t.name for t in net.transitions]
-    edges = [((a.transition, a.place) if a.kind == "output" else (a.place, a.transition))
-             for a in net.arcs if a.kind != "inhibitor"]
-    marked = [p for p in places if net.initial_marking[p]]
-    layers = _layers(places + transitions, edges, marked or places[:1])
-    pos = _positions(places + transitions, layers, 110.0, 60.0)
+    pos = _positions(places + transitions, net_layers(net), 110.0, 60.0)
     width = max((x for x, _ in pos.values()), default=0) + 80
     height = max((y for _, y in pos.values()), default=0) + 60
     parts = [(f'<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0f}" '
