@@ -13,7 +13,7 @@ from petrikit.profiles.tpn.construct import _Builder, _Place
 from petrikit.symbols import WAIT, Symbol
 
 __all__ = ["Grafter", "NeedsUnfolded", "annotate", "annotate_counts", "between",
-           "branch_chain", "place_name"]
+           "branch_chain"]
 
 
 class NeedsUnfolded(Exception):
@@ -42,11 +42,29 @@ class Grafter:
         self.at = {(p.symbol.component, round(p.symbol.start, 9)): p for p in b.places
                    if not p.deleted and p.symbol is not None and p.kind != "auto"}
 
+    def find(self, item: Item) -> _Place | None:
+        """The place built for a symbol of the main performance (by component and start:
+        within a component no two symbols start together), if it was not folded away."""
+        return self.at.get((item.symbol.component, round(item.symbol.start, 9)))
+
     def place_of(self, item: Item) -> _Place:
-        p = self.at.get((item.symbol.component, round(item.symbol.start, 9)))
+        """As :meth:`find`, for a branch to attach to: not inside a folded loop."""
+        p = self.find(item)
         if p is None or p.loop is not None:
             raise NeedsUnfolded
         return p
+
+    def name_of(self, item: Item) -> str:
+        """The place's name in the built net (the order :func:`_to_net` names them)."""
+        target = self.find(item)
+        k = 0
+        for p in self.b.places:
+            if p.deleted or p.kind in ("start", "count"):
+                continue
+            if p is target:
+                return f"P{k}"
+            k += 1
+        return "a folded loop"
 
     def main_outputs(self, p: _Place) -> list[Any]:
         outs = [t for t in self.b.output_transitions(p) if "branch" not in t.extra]
@@ -140,7 +158,7 @@ def branch_chain(aligned: Aligned, r: int, alt: Alternative, before: Item,
     return out
 
 
-def annotate_counts(b: _Builder, grafter: Grafter, aligned: Mapping[str, Aligned],
+def annotate_counts(b: _Builder, aligned: Mapping[str, Aligned],
                      plan: Mapping[str, tuple[list[list[Item]], list[list[Item]]]]) -> None:
     """A folded loop's count place gets the spread of the demonstrations' passes
     (``passes_mean``, ``passes_min``, ``passes_max``)."""
@@ -169,16 +187,3 @@ def between(items: list[Item], before: Item, stop: Item | None) -> list[Item]:
     i = items.index(before)
     j = items.index(stop) if stop is not None else len(items)
     return items[i + 1:j]
-
-
-def place_name(b: _Builder, grafter: Grafter, item: Item) -> str:
-    """The place's name in the built net (the order :func:`_to_net` names them)."""
-    target = grafter.at.get((item.symbol.component, round(item.symbol.start, 9)))
-    k = 0
-    for p in b.places:
-        if p.deleted or p.kind in ("start", "count"):
-            continue
-        if p is target:
-            return f"P{k}"
-        k += 1
-    return "a folded loop"

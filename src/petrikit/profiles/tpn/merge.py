@@ -63,7 +63,6 @@ from petrikit.profiles.tpn.graft import (
     annotate_counts,
     between,
     branch_chain,
-    place_name,
 )
 from petrikit.symbols import Symbol
 
@@ -342,13 +341,13 @@ def _assemble(streams: dict[str, list[Symbol]], flat: dict[str, list[Item]],
             place.extra.update(average(shapes).annotations())
 
     grafter = Grafter(b, shaped)
-    for c, items in flat.items():
+    for items in flat.values():
         for item in items:
-            p = grafter.at.get((c, round(item.symbol.start, 9)))
+            p = grafter.find(item)
             if p is not None and item.sources:
                 annotate(p, item, count)
                 shaped(p, item)
-    annotate_counts(b, grafter, aligned, plan)
+    annotate_counts(b, aligned, plan)
     for c, a in aligned.items():
         cores = plan[c][1]
         n = len(a.core[0])
@@ -367,7 +366,7 @@ def _assemble(streams: dict[str, list[Symbol]], flat: dict[str, list[Item]],
                                  reason="an alternative start of a stream is not supported")
                     continue
                 before = cores[r - 1][-1]
-                entry["after"] = place_name(b, grafter, before)
+                entry["after"] = grafter.name_of(before)
                 if alt not in kept[c][r]:
                     entry.update(kept=False, reason=f"support under {report['min_support']}")
                     continue
