@@ -115,14 +115,11 @@ def label_moves(runs: Sequence[Mapping[str, Sequence[Symbol]]], component: str,
         number: dict[int, int] = {}
         for r in raw:                    # by first appearance: demonstration, then time
             number.setdefault(int(r), len(number))
-        found: dict[int, list[tuple[int, int]]] = {}
-        for (d, k), r in zip(where, raw, strict=True):
-            found.setdefault(number[int(r)], []).append((d, k))
-        for cluster, members in found.items():
-            means[(primitive, cluster)] = points[[where.index(m) for m in members]].mean(axis=0)
-        by_key = {dk: (primitive, number[int(r)]) for dk, r in zip(where, raw, strict=True)}
-        for d, k in where:
-            labelled[d].append((by_key[(d, k)], moves[d][k]))
+        ids = np.array([number[int(r)] for r in raw])
+        for cluster in range(len(number)):
+            means[(primitive, cluster)] = points[ids == cluster].mean(axis=0)
+        for (d, k), cluster in zip(where, ids.tolist(), strict=True):
+            labelled[d].append(((primitive, cluster), moves[d][k]))
     for d in range(len(runs)):
         labelled[d].sort(key=lambda item: item[1].start)
     return labelled, means
