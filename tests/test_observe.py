@@ -95,6 +95,8 @@ def test_bad_rules_are_refused_by_name():
         learn(demo, observe=[SHIFT, "other(dy): arm.x0 = x0 + dy"])
     with pytest.raises(ObserveError, match="already uses the event 'end_P0'"):
         learn(demo, observe=["end_P0(dx): arm.x0 = x0 + dx"])
+    with pytest.raises(ObserveError, match="the field 'dx' also comes from target"):
+        learn(demo, observe=[SHIFT, "other(dx): arm.x1 = x1 + dx"])
     with pytest.raises(ObserveError, match="has no loop to end"):
         learn(demo, loop_exits=["done"])
     with pytest.raises(ObserveError, match="write a loop exit as"):

@@ -240,6 +240,12 @@ def _observe(net: Net, nb: NetBuilder, parts: dict[str, Any],
             raise ObserveError(f"{rule.text!r}: {rule.component}.{rule.dim} is already "
                                f"given by {rules[key].text!r}")
         rules[key] = rule
+        for other, fs in events.items():
+            clash = sorted(set(fs) & set(rule.fields)) if other != rule.event else []
+            if clash:
+                raise ObserveError(f"{rule.text!r}: the field {clash[0]!r} also comes from "
+                                   f"{other}; a transition reading both would bind one "
+                                   "variable twice, so name them apart")
         fields = events.setdefault(rule.event, [])
         fields += [f for f in rule.fields if f not in fields]
     nb.colorset("Seen", SEEN)
@@ -266,7 +272,11 @@ def _observe(net: Net, nb: NetBuilder, parts: dict[str, Any],
                       and t in start_outputs else place, t, w, ins)
                      for kind, place, t, w, ins in parts["arcs"]]
     # goals as expressions, and read arcs where a move starts
-    reads: dict[str, set[str]] = {}
+    starters: dict[str, list[str]] = {}
+    for kind, place, t, _, _ in parts["arcs"]:
+        if kind == "output":
+            starters.setdefault(place, []).append(t)
+    reads: dict[str, set[tuple[str, str]]] = {}
     for i, (name, color, initial, info) in enumerate(parts["places"]):
         if info.get("kind") != "ordinary" or info.get("primitive") == "wait":
             continue
@@ -286,14 +296,12 @@ def _observe(net: Net, nb: NetBuilder, parts: dict[str, Any],
             continue
         parts["places"][i] = (name, color, initial,
                               {**info, "goal_expr": str(TupleExpr(tuple(items)))})
-        for kind, place, t, _, _ in parts["arcs"]:
-            if kind == "output" and place == name:
-                reads.setdefault(t, set()).update(seen[n] for n in needed)
-    for t, places in reads.items():
-        for place in sorted(places):
-            variable = next(f for (_, f), p in seen.items() if p == place)
-            parts["arcs"].append(("input", place, t, 1, Name(variable)))
-            parts["arcs"].append(("output", place, t, 1, Name(variable)))
+        for t in starters.get(name, ()):
+            reads.setdefault(t, set()).update(needed)
+    for t, keys in reads.items():
+        for event, field in sorted(keys):
+            parts["arcs"].append(("input", seen[(event, field)], t, 1, Name(field)))
+            parts["arcs"].append(("output", seen[(event, field)], t, 1, Name(field)))
 
 
 def _loop_exit(net: Net, parts: dict[str, Any], rule: LoopExit, components: list[str],
