@@ -28,11 +28,11 @@ import pathlib
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from petrikit.core.petri.colors import Multiset
 from petrikit.core.petri.expr import compile_expression, format_value
 from petrikit.core.petri.marking import Marking
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError
+from petrikit.view.svg import net_layers, tokens_text
 
 __all__ = ["MAX_PLACES", "MAX_STATES", "ViewError", "marking_text", "page_html", "page_model",
            "read_trace",
@@ -52,27 +52,10 @@ class ViewError(PetriError, ValueError):
     """A trace or a run that does not fit the net, or a file that is not one."""
 
 
-def _value(v: Any) -> str:
-    """A token as the page shows it: reals to 6 significant digits (the title of the
-    place, and the model, keep the engine's value rounded so, not a different one)."""
-    if isinstance(v, float):
-        return f"{v:.6g}"
-    if isinstance(v, tuple):
-        return "(" + ", ".join(_value(x) for x in v) + ")"
-    return format_value(v)
-
-
-def _text(value: Any) -> str:
-    if isinstance(value, Multiset):
-        return " ++ ".join((f"{n}'{_value(v)}" if n > 1 else _value(v))
-                           for v, n in value.items())
-    return str(value)
-
-
 def marking_text(marking: Marking) -> dict[str, str]:
     """A marking as the page shows it: the marked places, each as text."""
     colored = marking.colored
-    return {name: _text(colored[i] if colored[i] is not None else int(n))
+    return {name: tokens_text(colored[i] if colored[i] is not None else int(n))
             for i, (name, n) in enumerate(zip(marking.places, marking.counts, strict=True))
             if n}
 
@@ -83,10 +66,10 @@ def _info(annotations: Sequence[tuple[str, Any]]) -> str:
     info = dict(annotations)
     if "component" not in info:
         return ""
-    goal = ", ".join(_value(float(g)) for g in info.get("goal") or ())
+    goal = ", ".join(f"{float(g):.6g}" for g in info.get("goal") or ())
     duration = info.get("duration")
     return (f"{info['component']} {info.get('primitive', '')} ({goal})"
-            + (f" in {_value(float(duration))} s" if isinstance(duration, int | float) else ""))
+            + (f" in {float(duration):.6g} s" if isinstance(duration, int | float) else ""))
 
 
 def _delay(net: Net, transition: int, binding: Mapping[str, Any] | None) -> float | None:
@@ -121,8 +104,6 @@ def page_model(net: Net, *, max_states: int = MAX_STATES, trace: Sequence[str] |
         model.update(states=[marking_text(net.initial_marking)], edges=[[]], complete=False,
                      reason=f"over {MAX_PLACES} places: a summary only", expanded=0)
         return model
-    from petrikit.view.svg import net_layers
-
     depth = net_layers(net)
     for item in model["places"] + model["transitions"]:
         item["layer"] = depth[item["name"]]

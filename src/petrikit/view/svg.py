@@ -32,10 +32,11 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from petrikit.core.petri.colors import Multiset
+from petrikit.core.petri.expr import format_value
 from petrikit.core.petri.net import Net
 
 __all__ = ["MAX_NODES", "MAX_STATES", "graph_svg", "net_layers", "net_svg", "report_html",
-           "run_svg"]
+           "run_svg", "tokens_text"]
 
 MAX_NODES = 400
 """Nets with more places and transitions than this are shown as a summary."""
@@ -50,11 +51,24 @@ def _e(text: Any) -> str:
     return html.escape(str(text), quote=True)
 
 
-def _tokens(value: Any) -> str:
+def _value(v: Any) -> str:
+    """A token value as the pictures and the page show it: reals to 6 significant
+    digits, everything else as the DSL writes it."""
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, tuple):
+        return "(" + ", ".join(_value(x) for x in v) + ")"
+    return format_value(v)
+
+
+def tokens_text(value: Any, *, most: int | None = None) -> str:
+    """A place's tokens: a count, or the multiset (its first ``most`` values, then
+    ``...``); empty for no tokens."""
     if isinstance(value, Multiset):
         items = list(value.items())
-        shown = " ++ ".join((f"{n}'{v}" if n > 1 else f"{v}") for v, n in items[:3])
-        return shown + (" ..." if len(items) > 3 else "")
+        shown = " ++ ".join((f"{n}'{_value(v)}" if n > 1 else _value(v))
+                            for v, n in items[:most])
+        return shown + (" ..." if most is not None and len(items) > most else "")
     return "" if not value else str(value)
 
 
@@ -199,7 +213,7 @@ def _builtin_net(net: Net) -> str:
                          f'fill="#225">{_e(label)}</text>')
     for p in net.places:
         x, y = pos[p.name]
-        tokens = _tokens(net.initial_marking[p.name])
+        tokens = tokens_text(net.initial_marking[p.name], most=3)
         parts.append(f'<g class="place"><circle cx="{x:.1f}" cy="{y:.1f}" r="16" '
                      f'fill="white" stroke="black"/><text x="{x:.1f}" y="{y + 4:.1f}" '
                      f'text-anchor="middle">{_e(tokens)}</text><text x="{x:.1f}" '
