@@ -468,7 +468,7 @@ def _waiting_observations(controller: Any) -> list[str]:
 def _live_view(net: Any, controller: Any, port: int) -> Any:
     """Serve the page and publish a frame at every firing (petrikit.view.live)."""
     from petrikit.view.live import LiveView
-    from petrikit.view.page import marking_text, page_html, page_model
+    from petrikit.view.page import page_html, page_model
 
     model = page_model(net, max_states=2000)
     model["live"] = True
@@ -478,11 +478,8 @@ def _live_view(net: Any, controller: Any, port: int) -> Any:
         raise click.BadParameter(f"cannot serve on 127.0.0.1:{port}: {err.strerror or err}",
                                  param_hint="--view-port") from None
 
-    def frame(firing: Any) -> None:
-        server.publish({"time": firing.time, "marking": marking_text(firing.marking),
-                        "symbols": [d.to_dict() for d in controller.dispatched]})
-
-    controller.runner.observe(frame)
+    controller.runner.observe(lambda f: server.publish_state(f.time, f.marking,
+                                                             controller.dispatched))
     click.echo(f"petrikit: live view at {server.url}", err=True)
     return server
 
@@ -490,11 +487,8 @@ def _live_view(net: Any, controller: Any, port: int) -> Any:
 def _end_live_view(server: Any, controller: Any, linger: float) -> None:
     import time
 
-    from petrikit.view.page import marking_text
-
-    server.publish({"time": controller.report().time,
-                    "marking": marking_text(controller.runner.marking),
-                    "symbols": [d.to_dict() for d in controller.dispatched], "end": True})
+    server.publish_state(controller.report().time, controller.runner.marking,
+                         controller.dispatched, end=True)
     server.finish()
     with contextlib.suppress(KeyboardInterrupt):
         time.sleep(linger)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 import threading
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
 
@@ -68,6 +68,19 @@ class LiveView:
         with self._changed:
             self._frames.append(json.dumps(frame, separators=(",", ":")))
             self._changed.notify_all()
+
+    def publish_state(self, time: float, marking: Any, dispatched: Sequence[Any], *,
+                      end: bool = False) -> None:
+        """A frame of the controller's state, as the page reads it: its time, the marking
+        (as the page shows markings), every execution symbol so far, and ``end`` once
+        the task is over."""
+        from petrikit.view.page import marking_text
+
+        frame: dict[str, Any] = {"time": time, "marking": marking_text(marking),
+                                 "symbols": [d.to_dict() for d in dispatched]}
+        if end:
+            frame["end"] = True
+        self.publish(frame)
 
     def finish(self) -> None:
         with self._changed:
