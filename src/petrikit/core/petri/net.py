@@ -87,8 +87,21 @@ BUILTIN_COLORS: dict[str, ColorSet] = {
 }
 
 
+class _Annotated:
+    """Places and transitions: ``annotation(key)`` reads their ``annotations`` pairs."""
+
+    __slots__ = ()
+    annotations: tuple[tuple[str, Any], ...]
+
+    def annotation(self, key: str, default: Any = None) -> Any:
+        for k, v in self.annotations:
+            if k == key:
+                return v
+        return default
+
+
 @dataclass(frozen=True, slots=True)
-class Place:
+class Place(_Annotated):
     name: str
     color: ColorSet = UNIT
     initial: int | Multiset = 0
@@ -97,12 +110,6 @@ class Place:
     @property
     def is_plain(self) -> bool:
         return self.color.is_unit
-
-    def annotation(self, key: str, default: Any = None) -> Any:
-        for k, v in self.annotations:
-            if k == key:
-                return v
-        return default
 
 
 @dataclass(frozen=True, slots=True)
@@ -131,18 +138,12 @@ IMMEDIATE = Trigger()
 
 
 @dataclass(frozen=True, slots=True)
-class Transition:
+class Transition(_Annotated):
     name: str
     guard: Node | None = None
     trigger: Trigger = IMMEDIATE
     priority: int = 0
     annotations: tuple[tuple[str, Any], ...] = ()
-
-    def annotation(self, key: str, default: Any = None) -> Any:
-        for k, v in self.annotations:
-            if k == key:
-                return v
-        return default
 
 
 @dataclass(frozen=True, slots=True)
