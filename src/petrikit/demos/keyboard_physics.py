@@ -122,7 +122,7 @@ def _run(speeds: Sequence[float], seed: int, keyboard_offset: float, observe: bo
          progress: Callable[[str], object] | None) -> dict[str, Any]:
     from petrikit.demos.keyboard import NOTE, KeyboardRun, _measure, _plots
     from petrikit.demos.keyboard_table import HAND, table_5_1
-    from petrikit.profiles.tpn.learn import learn
+    from petrikit.profiles.tpn.learn import learn, with_observations
     from petrikit.profiles.tpn.metrics import delays
     from petrikit.worlds.keyboard_replay import replay_on_world
     from petrikit.worlds.keyboard_teacher import MELODY, record_demonstration
@@ -134,8 +134,9 @@ def _run(speeds: Sequence[float], seed: int, keyboard_offset: float, observe: bo
     demo_notes = [e.note for e in rec.events if e.kind == "on"]
     say("segmenting and learning the task Petri net")
     net = learn(rec.demonstration, name="keyboard", options={"min_wait": 0.05})
-    seeing = (learn(rec.demonstration, name="keyboard", options={"min_wait": 0.05},
-                    observe=[OBSERVE]) if observe else None)
+    # the same net, its arm goals following the observed offset (not learned again)
+    seeing = (with_observations(net, [OBSERVE], (), rec.demonstration.dimensions)
+              if observe else None)
     from petrikit.worlds.keyboard_scene import KeyboardScene
 
     offset_m = keyboard_offset * KeyboardScene().pitch

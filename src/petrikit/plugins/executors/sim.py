@@ -107,13 +107,13 @@ class SimExecutor(Executor):
         rows: list[npt.NDArray[np.float64]] = []
         for symbol, begin, end in mine:
             goal = np.asarray(symbol.goal, dtype=float)
-            steps = max(2, round((end - begin) * rate) + 1)
             shape = symbol.extra.get("shape") if self.options.primitives == "dmp" else None
             if shape is not None and end > begin and shape.dims == len(goal):
                 t, y = rollout(shape, start=here, goal=goal, duration=end - begin,
                                dt=1.0 / rate)
                 t = begin + t
             else:
+                steps = max(2, round((end - begin) * rate) + 1)
                 t = np.linspace(begin, end, steps)
                 y = here + np.linspace(0.0, 1.0, steps)[:, None] * (goal - here)
             times.append(t)
