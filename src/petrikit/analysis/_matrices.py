@@ -26,10 +26,34 @@ from petrikit.core.petri.marking import MAX_TOKENS
 from petrikit.core.petri.net import Net
 from petrikit.errors import TokenOverflowError
 
-__all__ = ["DENSE_LIMIT", "Steps", "incidence", "is_small", "steps"]
+__all__ = ["DENSE_LIMIT", "LP_LIMIT", "Steps", "incidence", "is_small", "lp_trusted", "steps"]
 
 I64 = npt.NDArray[np.int64]
 DENSE_LIMIT = 4_000_000       # places x transitions below which dense matrices are used
+
+
+LP_LIMIT = 1 << 31
+"""Weights, counts and constants up to this size keep the LP solvers' float arithmetic
+(tolerances near 1e-7, 53-bit mantissas) far from changing an answer."""
+
+
+def lp_trusted(net: Net) -> bool:
+    """May the state-equation LPs and ILPs decide anything on ``net``?
+
+    Only when token counts are exact and every weight and initial count is below
+    ``LP_LIMIT``: with counts near 2**62 a float LP rounds a reachable deadlock or
+    bound away, and an answer from it would be wrong, not merely loose.
+    """
+    return net.counts_exact and net.derived(_small_numbers)
+
+
+def _small_numbers(net: Net) -> bool:
+    for kind in ("input", "output"):
+        weights = net.arc_arrays(kind)[2]
+        if weights.size and int(np.abs(weights).max()) >= LP_LIMIT:
+            return False
+    counts = net.initial_marking.counts
+    return not counts.size or int(np.abs(counts).max()) < LP_LIMIT
 
 
 def is_small(net: Net) -> bool:

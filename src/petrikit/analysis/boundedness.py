@@ -40,13 +40,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from petrikit.analysis._matrices import steps
+from petrikit.analysis._matrices import lp_trusted, steps
 from petrikit.analysis.budget import Budget
-from petrikit.analysis.coverability import OMEGA, minimal_coverability_set
+from petrikit.analysis.coverability import minimal_coverability_set
 from petrikit.analysis.pumping import Witness, find_pumps
 from petrikit.analysis.structural import state_equation_bounds, structural_boundedness
 from petrikit.core.petri.net import Net
-from petrikit.errors import TokenOverflowError
+from petrikit.errors import PetriError, TokenOverflowError
 
 if TYPE_CHECKING:
     from petrikit.analysis.reachability import ReachabilityGraph
@@ -254,6 +254,15 @@ def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
             bound[p] = b
             how[p] = "state equation (LP)"
 
+    if not lp_trusted(net) and any(b is None for b in bound):
+        # counts too large for float LPs: exact P-invariants still bound places
+        for p, b in _invariant_bounds(net, budget).items():
+            if bound[p] is None or b < bound[p]:  # type: ignore[operator]
+                bound[p] = b
+                how[p] = "P-invariant (exact)"
+        if "P-invariant (exact)" in how:
+            methods.append("P-invariants (exact integers)")
+
     def finite(p: int, method: str) -> PlaceBound:
         nonlocal attained
         b = bound[p]
@@ -289,6 +298,8 @@ def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
     if undecided and (budget is None or budget.exhausted() is None) and \
             (tight or not witnesses):
         nodes = max_nodes if not witnesses else min(max_nodes, 50_000)
+        if budget is not None and budget.max_states is not None:
+            nodes = min(nodes, budget.max_states)   # a node is a state it stores
         if witnesses:   # it only names more places: a share of the time, 10 s at most
             cover_budget: Budget | None = (budget or Budget()).slice(0.5, at_most=10.0)
         else:
@@ -298,20 +309,44 @@ def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
     places: list[PlaceBound] = []
     top = None
     if cover is not None and cover.complete:
-        top = cover.markings.max(axis=0) if len(cover.markings) else np.zeros(n, np.int64)
+        top = cover.bounds()
     for p in range(n):
         if p in witnesses:
             places.append(PlaceBound(names[p], None, False, "pumping sequence",
                                      witness=witnesses[p]))
-        elif top is not None and top[p] >= OMEGA:
+        elif top is not None and top[p] is None:
             places.append(PlaceBound(names[p], None, False, "coverability (omega)"))
         elif top is not None:
-            places.append(PlaceBound(names[p], int(top[p]), True, "coverability"))
+            places.append(PlaceBound(names[p], top[p], True, "coverability"))
         elif bound[p] is not None:
             places.append(finite(p, how[p]))
         else:
             places.append(PlaceBound(names[p], None, False, "not decided", decided=False))
     return BoundednessReport(net, places, time.perf_counter() - started, methods)
+
+
+def _invariant_bounds(net: Net, budget: Budget | None) -> dict[int, int]:
+    """``M(p) <= y.M0 // y_p`` for every minimal P-invariant ``y`` with ``y_p > 0``,
+    in Python integers (for nets whose counts no float LP can be trusted with)."""
+    from petrikit.analysis._matrices import is_small
+    from petrikit.analysis.invariants import p_invariants
+
+    if not is_small(net) or (budget is not None and budget.exhausted()):
+        return {}
+    share = (budget or Budget()).slice(0.2, at_most=5.0)
+    try:
+        invariants = p_invariants(net, budget=share)
+    except (ArithmeticError, PetriError):
+        return {}
+    m0 = [int(x) for x in net.initial_marking.counts.tolist()]
+    out: dict[int, int] = {}
+    for y in invariants:
+        total = sum(a * b for a, b in zip(y, m0, strict=True))
+        for p, weight in enumerate(y):
+            if weight > 0:
+                b = total // weight
+                out[p] = min(out.get(p, b), b)
+    return out
 
 
 _NOT_MONOTONE = ("pumping sequence and coverability skipped: with inhibitor arcs more "
@@ -331,6 +366,19 @@ def is_safe(net: Net) -> bool | None:
     return boundedness(net).safe
 
 
-def place_bounds(net: Net) -> dict[str, int | None]:
-    """Place name -> bound (None when unbounded or not decided)."""
-    return {p.place: p.bound for p in boundedness(net).places}
+def place_bounds(net: Net, *, budget: Budget | None = None) -> dict[str, int | None]:
+    """Place name -> its exact bound, the most tokens some reachable marking puts there
+    (None when unbounded or not decided).
+
+    A bound that only an LP gives is an upper bound and may not be reached; then the
+    state space is explored (within ``budget``) to find the exact one.  For upper
+    bounds and how each was proved, see :func:`boundedness`.
+    """
+    report = boundedness(net, budget=budget)
+    if report.bounded and not all(p.exact for p in report.places):
+        from petrikit.analysis.reachability import reachability_graph
+
+        graph = reachability_graph(net, edges=False, parents=False, budget=budget)
+        if graph.complete:
+            report = boundedness(net, graph=graph)
+    return {p.place: p.bound if p.exact else None for p in report.places}

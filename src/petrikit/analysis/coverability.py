@@ -27,8 +27,10 @@ Examples
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -41,30 +43,53 @@ __all__ = ["OMEGA", "CoverabilitySet", "KarpMillerTree", "karp_miller",
            "minimal_coverability_set"]
 
 OMEGA = np.int64(1 << 62)
+"""Stands for omega in ``markings`` where the counts are int64; ``omega`` is the mask
+that says which entries are omega (a finite count may be as large as OMEGA)."""
 I64 = npt.NDArray[np.int64]
+Array = npt.NDArray[Any]
+
+_FAST_LIMIT = 1 << 40
+"""Weights and initial counts below this run on int64 with OMEGA for omega: a finite
+count then stays below 2**61 or the run restarts exactly (Python integers, omega as
+infinity), so no count is ever read as omega and no sum wraps."""
+_FAST_CEILING = 1 << 61
 
 
 class CoverabilityError(PetriError):
     """The coverability construction needs a place/transition net."""
 
 
+class _TooLarge(Exception):
+    """A finite count reached the int64 run's ceiling: redo the run exactly."""
+
+
 @dataclass
 class CoverabilitySet:
-    """Omega-markings, one row each (``OMEGA`` where unbounded)."""
+    """Omega-markings, one row each; ``omega`` marks the entries that are omega.
+
+    ``markings`` is int64 (omega entries hold ``OMEGA``) unless a count passed
+    2**61, when it holds Python integers (omega entries hold ``OMEGA`` too).
+    """
 
     net: Net
-    markings: I64
+    markings: Array
     method: str
     seconds: float
     complete: bool = True
     nodes: int = 0
+    omega: npt.NDArray[np.bool_] | None = None
+
+    def __post_init__(self) -> None:
+        if self.omega is None:
+            self.omega = np.asarray(self.markings >= OMEGA, dtype=bool) \
+                if self.markings.dtype != object else np.zeros(self.markings.shape, bool)
 
     @property
     def omega_places(self) -> tuple[str, ...]:
+        assert self.omega is not None
         if not len(self.markings):
             return ()
-        hit = np.asarray(np.asarray(self.markings >= OMEGA).any(axis=0))
-        mask = [bool(x) for x in hit.tolist()]
+        mask = [bool(x) for x in self.omega.any(axis=0).tolist()]
         return tuple(n for n, m in zip(self.net.place_names, mask, strict=True) if m)
 
     @property
@@ -73,16 +98,23 @@ class CoverabilitySet:
 
     def bounds(self) -> list[int | None]:
         """Per place: its bound (the largest finite value), or None when unbounded."""
+        assert self.omega is not None
         if not len(self.markings):
             return [0] * len(self.net.places)
-        top = self.markings.max(axis=0)
-        return [None if v >= OMEGA else int(v) for v in top.tolist()]
+        out: list[int | None] = []
+        for p in range(len(self.net.places)):
+            if self.omega[:, p].any():
+                out.append(None)
+            else:
+                out.append(max(int(v) for v in self.markings[:, p].tolist()))
+        return out
 
     def markings_text(self) -> list[str]:
+        assert self.omega is not None
         out = []
-        for row in self.markings.tolist():
-            parts = [f"{n}={'ω' if v >= OMEGA else v}"
-                     for n, v in zip(self.net.place_names, row, strict=True) if v]
+        for row, om in zip(self.markings.tolist(), self.omega.tolist(), strict=True):
+            parts = [f"{n}={'ω' if o else v}"
+                     for n, v, o in zip(self.net.place_names, row, om, strict=True) if v]
             out.append(" ".join(parts) or "(empty)")
         return out
 
@@ -92,16 +124,23 @@ class KarpMillerTree:
     """Nodes (omega-markings), their parents and the transition leading to each."""
 
     net: Net
-    markings: I64
+    markings: Array
     parents: list[int]
     via: list[int]
     complete: bool
     seconds: float
     accelerated: list[tuple[int, int]] = field(default_factory=list)  # (ancestor, node) pairs
+    omega: npt.NDArray[np.bool_] | None = None
+
+    def __post_init__(self) -> None:
+        if self.omega is None:
+            self.omega = np.asarray(self.markings >= OMEGA, dtype=bool)
 
     def coverability_set(self) -> CoverabilitySet:
-        return CoverabilitySet(self.net, _maximal(self.markings), "karp-miller", self.seconds,
-                               self.complete, len(self.parents))
+        assert self.omega is not None
+        rows, omega = _maximal(self.markings, self.omega)
+        return CoverabilitySet(self.net, rows, "karp-miller", self.seconds,
+                               self.complete, len(self.parents), omega)
 
     def path_to(self, node: int) -> list[str]:
         names = self.net.transition_names
@@ -122,63 +161,112 @@ def _check(net: Net) -> None:
                                 "reachability graph instead)")
 
 
-def _tables(net: Net) -> tuple[I64, I64]:
-    return net.pre.T.copy(), net.incidence.T.copy()
+class _Domain:
+    """The arithmetic of one run: int64 with ``OMEGA`` (fast), or Python integers with
+    ``math.inf`` for omega (exact, for nets whose counts come near 2**62)."""
+
+    def __init__(self, net: Net, exact: bool) -> None:
+        self.exact = exact
+        pre, inc = net.pre.T.copy(), net.incidence.T.copy()
+        m0 = net.initial_marking.counts.astype(np.int64)
+        if exact:
+            self.omega: Any = math.inf
+            self.pre = pre.astype(object)
+            self.inc = inc.astype(object)
+            self.m0 = m0.astype(object)
+        else:
+            self.omega = OMEGA
+            self.pre, self.inc, self.m0 = pre, inc, m0
+
+    @staticmethod
+    def fast_enough(net: Net) -> bool:
+        values = [net.initial_marking.counts, net.pre, net.post]
+        return all(not v.size or int(np.abs(v).max()) < _FAST_LIMIT for v in values)
+
+    def successors(self, m: Array) -> tuple[npt.NDArray[np.intp], Array]:
+        enabled = np.flatnonzero((m >= self.pre).all(axis=1))
+        succ = m + self.inc[enabled]
+        is_omega = m >= self.omega
+        succ[:, is_omega] = self.omega
+        if not self.exact and len(succ) and \
+                (succ[:, ~is_omega] >= _FAST_CEILING).any():
+            raise _TooLarge
+        return enabled, succ
+
+    def key(self, m: Array) -> Any:
+        return tuple(m.tolist()) if self.exact else m.tobytes()
+
+    def result(self, rows: Array) -> tuple[Array, npt.NDArray[np.bool_]]:
+        """Rows as reported: omega entries hold OMEGA, with the mask beside them."""
+        if not self.exact:
+            return rows, np.asarray(rows >= OMEGA, dtype=bool)
+        omega = np.zeros(rows.shape, dtype=bool)
+        out = rows.copy()
+        for i, row in enumerate(rows.tolist()):
+            for j, v in enumerate(row):
+                if v == math.inf:
+                    omega[i, j] = True
+                    out[i, j] = int(OMEGA)
+        return out, omega
 
 
-def _successors(m: I64, pre: I64, inc: I64) -> tuple[npt.NDArray[np.intp], I64]:
-    enabled = np.flatnonzero((m >= pre).all(axis=1))
-    succ = m + inc[enabled]
-    succ[:, m >= OMEGA] = OMEGA
-    return enabled, succ
-
-
-def _accelerate(new: I64, ancestors: I64) -> I64:
-    """Put OMEGA where ``new`` strictly exceeds an ancestor it covers."""
+def _accelerate(new: Array, ancestors: Array, omega: Any = OMEGA) -> Array:
+    """Put omega where ``new`` strictly exceeds an ancestor it covers."""
     if not len(ancestors):
         return new
     covered = (ancestors <= new).all(axis=1) & (ancestors < new).any(axis=1)
     if covered.any():
         grow = (ancestors[covered] < new).any(axis=0)
         new = new.copy()
-        new[grow] = OMEGA
+        new[grow] = omega
     return new
 
 
-def _maximal(markings: I64) -> I64:
-    """The maximal elements of a set of omega-markings."""
+def _maximal(markings: Array, omega: npt.NDArray[np.bool_]) -> tuple[Array, Any]:
+    """The maximal elements of a set of omega-markings (and their omega masks)."""
     if not len(markings):
-        return markings
-    unique = np.unique(markings, axis=0)
-    keep = []
-    for i, m in enumerate(unique):
-        dominated = (unique >= m).all(axis=1) & (unique > m).any(axis=1)
-        if not dominated.any():
-            keep.append(i)
-    return unique[keep]
+        return markings, omega
+    # compare with omega as infinity, exactly, whatever the dtype
+    rows = [tuple(math.inf if o else v for v, o in zip(r, om, strict=True))
+            for r, om in zip(markings.tolist(), omega.tolist(), strict=True)]
+    order = sorted(set(rows), key=lambda r: [(-1, 0) if v == math.inf else (0, v) for v in r])
+    keep = [m for m in order
+            if not any(o != m and all(a >= b for a, b in zip(o, m, strict=True))
+                       for o in order)]
+    index = {r: i for i, r in enumerate(rows)}
+    picked = [index[r] for r in keep]
+    return markings[picked], omega[picked]
 
 
 def karp_miller(net: Net, *, max_nodes: int = 1_000_000) -> KarpMillerTree:
     """The Karp-Miller coverability tree (nodes whose marking repeats are not expanded)."""
     _check(net)
     started = time.perf_counter()
-    pre, inc = _tables(net)
-    m0 = net.initial_marking.counts.astype(np.int64)
-    labels: list[I64] = [m0]
+    if _Domain.fast_enough(net):
+        try:
+            return _karp_miller(net, _Domain(net, False), max_nodes, started)
+        except _TooLarge:
+            pass
+    return _karp_miller(net, _Domain(net, True), max_nodes, started)
+
+
+def _karp_miller(net: Net, dom: _Domain, max_nodes: int, started: float) -> KarpMillerTree:
+    m0 = dom.m0
+    labels: list[Array] = [m0]
     parents, via = [-1], [-1]
     ancestors_of: list[list[int]] = [[]]
-    seen: set[bytes] = {m0.tobytes()}
+    seen: set[Any] = {dom.key(m0)}
     accelerated: list[tuple[int, int]] = []
     stack = [0]
     complete = True
     while stack:
         n = stack.pop()
-        enabled, succ = _successors(labels[n], pre, inc)
+        enabled, succ = dom.successors(labels[n])
         chain = ancestors_of[n] + [n]
-        anc = np.array([labels[a] for a in chain])
+        anc = np.array([labels[a] for a in chain], dtype=m0.dtype)
         for t, m in zip(enabled.tolist(), succ, strict=True):
             before = m
-            m = _accelerate(m, anc)
+            m = _accelerate(m, anc, dom.omega)
             if len(labels) >= max_nodes:
                 complete = False
                 stack = []
@@ -191,20 +279,23 @@ def karp_miller(net: Net, *, max_nodes: int = 1_000_000) -> KarpMillerTree:
             if not np.array_equal(before, m):
                 covered = np.flatnonzero((anc <= before).all(axis=1) & (anc < before).any(axis=1))
                 accelerated.extend((chain[int(i)], k) for i in covered)
-            key = m.tobytes()
+            key = dom.key(m)
             if key not in seen:
                 seen.add(key)
                 stack.append(k)
-    return KarpMillerTree(net, np.array(labels), parents, via, complete,
-                          time.perf_counter() - started, accelerated)
+    rows, omega = dom.result(np.array(labels, dtype=m0.dtype))
+    return KarpMillerTree(net, rows, parents, via, complete,
+                          time.perf_counter() - started, accelerated, omega)
 
 
 def _conservative(net: Net) -> bool:
     """Is there y >= 1 with y^T W = 0 (every transition keeps a positive weighted sum)?"""
     from scipy.optimize import linprog
 
-    from petrikit.analysis._matrices import incidence
+    from petrikit.analysis._matrices import incidence, lp_trusted
 
+    if not lp_trusted(net):
+        return False        # "not conservative" only costs the faster path
     w = incidence(net)
     n_p, n_t = w.shape
     if n_t == 0:
@@ -225,17 +316,26 @@ def minimal_coverability_set(net: Net, *, max_nodes: int = 2_000_000,
     from petrikit.analysis._matrices import is_small
 
     if not is_small(net):   # the construction compares dense markings: not for nets this size
-        return CoverabilitySet(net, np.zeros((0, len(net.places)), dtype=np.int64),
-                               "minimal coverability set (not tried: net too large)",
-                               time.perf_counter() - started, False, 0)
+        empty = np.zeros((0, len(net.places)), dtype=np.int64)
+        return CoverabilitySet(net, empty, "minimal coverability set (not tried: net too "
+                               "large)", time.perf_counter() - started, False, 0,
+                               np.zeros(empty.shape, bool))
     if _conservative(net):
         from petrikit.analysis.reachability import reachability_graph
 
         graph = reachability_graph(net, max_states=max_nodes, edges=False, parents=False,
                                    budget=budget)
-        return CoverabilitySet(net, graph.counts(), "reachability set (conservative net)",
-                               time.perf_counter() - started, graph.complete, graph.n_states)
-    return _mp(net, max_nodes=max_nodes, started=started, budget=budget)
+        counts = graph.counts()
+        return CoverabilitySet(net, counts, "reachability set (conservative net)",
+                               time.perf_counter() - started, graph.complete, graph.n_states,
+                               np.zeros(counts.shape, bool))
+    if _Domain.fast_enough(net):
+        try:
+            return _mp(net, _Domain(net, False), max_nodes=max_nodes, started=started,
+                       budget=budget)
+        except _TooLarge:
+            pass
+    return _mp(net, _Domain(net, True), max_nodes=max_nodes, started=started, budget=budget)
 
 
 class _Antichain:
@@ -246,8 +346,8 @@ class _Antichain:
     matrix; deactivating a node clears its mask bit, nothing is rebuilt.
     """
 
-    def __init__(self, n_places: int) -> None:
-        self.rows = np.zeros((1024, n_places), dtype=np.int64)
+    def __init__(self, n_places: int, dtype: Any = np.int64) -> None:
+        self.rows = np.zeros((1024, n_places), dtype=dtype)
         self.node = np.zeros(1024, dtype=np.int64)      # tree node of each row
         self.alive = np.zeros(1024, dtype=bool)
         self.row_of: dict[int, int] = {}
@@ -284,18 +384,17 @@ class _Antichain:
         if i is not None:
             self.alive[i] = False
 
-    def markings(self) -> I64:
+    def markings(self) -> Array:
         return self.rows[: self.used][self.alive[: self.used]].copy()
 
 
-def _mp(net: Net, *, max_nodes: int, started: float,
+def _mp(net: Net, dom: _Domain, *, max_nodes: int, started: float,
         budget: Budget | None = None) -> CoverabilitySet:
-    pre, inc = _tables(net)
-    m0 = net.initial_marking.counts.astype(np.int64)
-    labels: list[I64] = [m0]
+    m0 = dom.m0
+    labels: list[Array] = [m0]
     parent: list[int] = [-1]
     children: list[list[int]] = [[]]
-    active = _Antichain(len(net.places))
+    active = _Antichain(len(net.places), m0.dtype)
     active.add(0, m0)
     queue = [0]
     complete = True
@@ -308,7 +407,7 @@ def _mp(net: Net, *, max_nodes: int, started: float,
         n = queue.pop()
         if not active.is_active(n):
             continue
-        _, succ = _successors(labels[n], pre, inc)
+        _, succ = dom.successors(labels[n])
         for m in succ:
             if not active.is_active(n):
                 break
@@ -319,7 +418,8 @@ def _mp(net: Net, *, max_nodes: int, started: float,
             while a >= 0:
                 chain.append(a)
                 a = parent[a]
-            m = _accelerate(m, np.array([labels[a] for a in chain]))
+            m = _accelerate(m, np.array([labels[a] for a in chain], dtype=m0.dtype),
+                            dom.omega)
             if active.covers(m):
                 continue
             if len(labels) >= max_nodes:
@@ -340,5 +440,8 @@ def _mp(net: Net, *, max_nodes: int, started: float,
                     stack.extend(children[x])
             active.add(k, m)
             queue.append(k)
-    return CoverabilitySet(net, active.markings(), "minimal coverability set (MP algorithm)",
-                           time.perf_counter() - started, complete, len(labels))
+    rows, omega = dom.result(active.markings())
+    method = "minimal coverability set (MP algorithm" + (", exact integers)" if dom.exact
+                                                         else ")")
+    return CoverabilitySet(net, rows, method, time.perf_counter() - started, complete,
+                           len(labels), omega)

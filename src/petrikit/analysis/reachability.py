@@ -348,7 +348,8 @@ def _initial_widths(net: Net, bounds: list[int | None] | None) -> list[int]:
             widths.append(max(1, max(bound, count).bit_length()))
         else:
             widths.append(max(2, (2 * count + 1).bit_length()))
-    return widths
+    # a field holds at most 63 bits (2**63 - 1 tokens, the most a count may be)
+    return [min(63, w) for w in widths]
 
 
 def _check_bounds(net: Net, bounds: list[int | None]) -> None:

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from petrikit.analysis.boundedness import BoundednessReport, PlaceBound, boundedness
+from petrikit.analysis.boundedness import BoundednessReport, PlaceBound, Witness, boundedness
 from petrikit.analysis.budget import Budget, BudgetExhausted
 from petrikit.analysis.invariants import p_invariants, t_invariants
 from petrikit.analysis.properties import BehaviourReport, analyse
@@ -83,7 +83,10 @@ class CheckReport:
                                "transitions": len(net.transitions),
                                "complete": self.complete, "stopped": self.stopped}
         out.update(self.properties())
-        out["place_bounds"] = {p.place: (p.bound if p.bound is not None else
+        # only a bound a reachable marking attains is "the" bound; an LP's upper bound
+        # is in "bounds", marked exact: false
+        out["place_bounds"] = {p.place: ((p.bound if p.exact else None)
+                                         if p.bound is not None else
                                          ("inf" if p.decided else None))
                                for p in self.bounds.places}
         out["bounds"] = {p.place: {"bound": p.bound if p.bound is not None else
@@ -285,7 +288,7 @@ def _in_colored_terms(net: Net, unfolding: Unfolding, inner: CheckReport,
         places = [PlaceBound(p, b, True, "state space (unfolding)") for p, b in
                   zip(net.place_names, colored_maxima(graph, unfolding), strict=True)]
     else:
-        places = [_summed(p, [inner.bounds.places[k] for k in g])
+        places = [_summed(p, [inner.bounds.places[k] for k in g], unfolding)
                   for p, g in zip(net.place_names, groups, strict=True)]
     bounds = BoundednessReport(net, places, inner.bounds.seconds,
                                [f"{m} (on the unfolding)" for m in inner.bounds.methods])
@@ -297,19 +300,37 @@ def _in_colored_terms(net: Net, unfolding: Unfolding, inner: CheckReport,
                        inner.wanted, inner.stopped, inner.proved, unfolding)
 
 
-def _summed(place: str, parts: list[PlaceBound]) -> PlaceBound:
+def _summed(place: str, parts: list[PlaceBound], unfolding: Unfolding) -> PlaceBound:
     """A colored place's bound from its colors' bounds: unbounded if one is, else at
     most their sum (attained only if one color carries it all)."""
     for part in parts:
         if part.decided and part.bound is None:
+            witness = None if part.witness is None else \
+                _colored_witness(part.witness, place, unfolding)
             return PlaceBound(place, None, False, f"{part.method} (color {part.place})",
-                              witness=part.witness)
+                              witness=witness)
     if not all(part.decided for part in parts):
         return PlaceBound(place, None, False, "not decided", decided=False)
     total = sum(part.bound or 0 for part in parts)
     exact = (len(parts) <= 1 and all(part.exact for part in parts)) or total == 0
     methods = sorted({part.method for part in parts})
     return PlaceBound(place, total, exact, ", ".join(methods) + " (summed over colors)")
+
+
+def _colored_witness(w: Witness, place: str, unfolding: Unfolding) -> Witness:
+    """An unfolding's pump in the colored net's terms: its markings summed per colored
+    place, so that "each round adds" counts the colored place's tokens."""
+    owner = {unfolding.net.place_names[k]: unfolding.colored.place_names[c]
+             for k, (c, _) in enumerate(unfolding.places)}
+
+    def summed(marking: dict[str, int]) -> dict[str, int]:
+        out: dict[str, int] = {}
+        for name, count in marking.items():
+            key = owner.get(name, name)
+            out[key] = out.get(key, 0) + count
+        return out
+
+    return Witness(place, w.prefix, w.pump, summed(w.before), summed(w.after))
 
 
 def _explore(net: Net, cap: int | None, progress: Progress | None,
@@ -325,7 +346,9 @@ def _explore(net: Net, cap: int | None, progress: Progress | None,
 
 def _no_deadlock(net: Net, budget: Budget) -> bool:
     """Does the state equation rule out every deadlock?"""
-    if budget.exhausted() is not None or not net.counts_exact:
+    from petrikit.analysis._matrices import lp_trusted
+
+    if budget.exhausted() is not None or not lp_trusted(net):
         return False
     from petrikit.analysis.query import Solver
     from petrikit.analysis.query.formula import Deadlock, Query

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from petrikit.analysis._matrices import incidence, steps
+from petrikit.analysis._matrices import LP_LIMIT, incidence, lp_trusted, steps
 from petrikit.analysis.budget import Budget
 from petrikit.core.petri.net import Net
 
@@ -64,7 +64,7 @@ def lp_options(budget: Budget | None) -> dict[str, float]:
 
 def structural_boundedness(net: Net, budget: Budget | None = None) -> StructuralResult:
     """Look for ``y >= 1`` with ``y^T W <= 0`` (minimizing ``y^T M0`` for tight bounds)."""
-    if not net.counts_exact:
+    if not lp_trusted(net):
         return StructuralResult(False)
     n_p, n_t = len(net.places), len(net.transitions)
     if n_p == 0:
@@ -83,6 +83,8 @@ def structural_boundedness(net: Net, budget: Budget | None = None) -> Structural
         return StructuralResult(False)
     y = np.asarray(res.x)
     total = float(y @ m0)
+    if total >= LP_LIMIT:
+        return StructuralResult(False)      # too large to read off floats: claim nothing
     bounds = tuple(_floor(total / y[p]) for p in range(n_p))
     return StructuralResult(True, y, bounds)
 
@@ -96,7 +98,7 @@ def state_equation_bounds(net: Net, *, places: list[int] | None = None,
     kept per net, so ``check`` and the examinations never solve the same LP twice.
     """
     chosen = list(range(len(net.places))) if places is None else list(places)
-    if not net.counts_exact:
+    if not lp_trusted(net):
         return [None] * len(chosen)
     known = net.derived(_place_bounds)
     memo = net.derived(_total_bound)
@@ -144,6 +146,8 @@ def linear_bound(net: Net, weights: Any, budget: Budget | None = None) -> int | 
     ``weights`` must be non-negative for the bound to mean "tokens"; any weights
     give a sound upper bound of the weighted sum over the reachable markings.
     """
+    if not lp_trusted(net):
+        return None
     m0 = net.initial_marking.counts.astype(float)
     c = np.asarray(weights, dtype=float)
     base = float(c @ m0)
@@ -153,6 +157,8 @@ def linear_bound(net: Net, weights: Any, budget: Budget | None = None) -> int | 
     w = incidence(net)
     res = _linprog()(-(w.T @ c), A_ub=-w, b_ub=m0, bounds=[(0, None)] * n_t, method="highs",
                      options=lp_options(budget))
-    if res.status == 0:
+    if res.status == 0 and abs(base - res.fun) < LP_LIMIT:
         return _floor(base - res.fun)
-    return None          # unbounded (status 3) or numerical trouble: claim nothing
+    # unbounded (status 3), numerical trouble, or an optimum too large for the
+    # solver's floats to be read as a whole number: claim nothing
+    return None

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from petrikit.analysis._matrices import incidence, steps
+from petrikit.analysis._matrices import LP_LIMIT, incidence, lp_trusted, steps
 from petrikit.analysis.budget import Budget
 from petrikit.analysis.query.formula import (
     And,
@@ -210,7 +210,7 @@ class Solver:
         # a bound the state equation cannot cap may be infinite: look for a pump before
         # spending the budget on a state space that may have no end
         uncapped = [r for r in results if r.value is None and r.kind == "bound" and
-                    (not self.net.counts_exact or self._bound_upper(r.query.places) is None)]
+                    (not lp_trusted(self.net) or self._bound_upper(r.query.places) is None)]
         if uncapped and not self.budget.exhausted():
             self._unbounded(uncapped)
         open_ = [r for r in results if r.value is None]
@@ -255,7 +255,7 @@ class Solver:
     def _cheap(self, r: QueryResult) -> None:
         q = r.query
         if q.kind == "bound":
-            if self.net.counts_exact:
+            if lp_trusted(self.net):
                 upper = self._bound_upper(q.places)
                 at_m0 = int(self.net.initial_marking.counts[list(q.places)].sum())
                 if upper is not None and at_m0 >= upper:
@@ -268,7 +268,7 @@ class Solver:
         # a colored transition may be disabled by its guard whatever the counts, so
         # enabling is linear (M >= pre) only in place/transition nets
         linear = self.net.is_plain or not _uses_enabling(target) or self._oblivious()
-        if self.net.counts_exact and linear and self._state_equation_refutes(target):
+        if lp_trusted(self.net) and linear and self._state_equation_refutes(target):
             self._decide(r, target, None, ("STATE_EQUATION",))
 
     def _oblivious(self) -> bool:
@@ -362,7 +362,7 @@ class Solver:
                 if graph.complete and finished:
                     r.value, r.techniques = best[id(r)], ("EXPLICIT",)
                     continue
-                upper = self._bound_upper(r.query.places) if self.net.counts_exact else None
+                upper = self._bound_upper(r.query.places) if lp_trusted(self.net) else None
                 if upper is not None and best[id(r)] >= upper:
                     r.value, r.techniques = upper, ("STATE_EQUATION", "EXPLICIT")
             elif graph.complete and finished:
@@ -531,6 +531,9 @@ def _feasible(net: Net, clause: Clause, budget: Budget) -> bool:
         m0 = net.initial_marking.counts
         return all(sum(k * int(m0[p]) for p, k in coef.items()) <= bound
                    for coef, bound in clause)
+    if any(abs(bound) >= LP_LIMIT or any(abs(k) >= LP_LIMIT for k in coef.values())
+           for coef, bound in clause):
+        return True                     # constants too large for the solver's floats
     a, b = _system(net, clause)
     from petrikit.analysis.structural import lp_options
 
@@ -651,7 +654,7 @@ def _milp_refutes(net: Net, f: Formula, budget: Budget, max_binaries: int = 20_0
     from petrikit.analysis.structural import state_equation_bounds
 
     n_t, n_p = len(net.transitions), len(net.places)
-    if n_t == 0:
+    if n_t == 0 or not lp_trusted(net):
         return False
     ub = state_equation_bounds(net, budget=budget)
     w = incidence(net)
@@ -688,6 +691,8 @@ def _milp_refutes(net: Net, f: Formula, budget: Budget, max_binaries: int = 20_0
                 coefs[act] = 1.0
             rows.append((np.zeros(n_t), coefs, 0.0 if act is not None else -1.0))
             return True
+        if abs(node[2]) >= LP_LIMIT or any(abs(k) >= LP_LIMIT for k in node[1].values()):
+            return False            # constants too large for the solver's floats
         coef, bound = node[1], float(node[2])
         c = np.zeros(n_p)
         for p, k in coef.items():
@@ -746,10 +751,12 @@ def _integer_bound(net: Net, weights: Any, budget: Budget) -> int | None:
     res = milp(-(w.T @ weights), constraints=[LinearConstraint(-w, -np.inf, m0 + 0.5)],
                integrality=np.ones(n_t), bounds=Bounds(0, np.inf),
                options={"time_limit": limit})
-    if res.status != 0 or res.fun is None:
+    if res.status != 0 or res.fun is None or not lp_trusted(net):
         return None
     dual = getattr(res, "mip_dual_bound", None)
     best = -float(dual) if dual is not None and np.isfinite(dual) else -float(res.fun)
     value = float(weights @ m0) + best
+    if abs(value) >= LP_LIMIT:
+        return None
     return math.floor(value + 1e-6 * max(1.0, abs(value)))
 

@@ -269,6 +269,7 @@ class TPNController:
                 except PetriError as err:
                     raise RunnerError(f"place {place!r}: its goal {info['goal_expr']} "
                                       f"cannot be computed: {err}") from None
+                goal = _finite_goal(goal, place, info["goal_expr"], firing.binding)
             symbol = ExecSymbol(self._next_id, component, str(info["primitive"]),
                                 goal, duration,
                                 extra={"shape": shape} if shape is not None else {})
@@ -421,4 +422,19 @@ def _initial(net: Net) -> dict[str, Any]:
     for p in net.places:
         value = net.initial_marking[p.name]
         out[p.name] = value if not isinstance(value, Multiset) else value.as_dict()
+    return out
+
+
+def _finite_goal(goal: Any, place: str, expr: Any, binding: Any) -> tuple[float, ...]:
+    """A computed goal as finite floats: a robot is never sent to infinity or NaN."""
+
+    values = goal if isinstance(goal, tuple) else (goal,)
+    try:
+        out = tuple(float(v) for v in values)
+    except (TypeError, ValueError, OverflowError):
+        raise RunnerError(f"place {place!r}: its goal {expr} gave {goal!r} for "
+                          f"{dict(binding)}, not numbers") from None
+    if not all(math.isfinite(v) for v in out):
+        raise RunnerError(f"place {place!r}: its goal {expr} gave {out} for "
+                          f"{dict(binding)}: a goal must be finite") from None
     return out

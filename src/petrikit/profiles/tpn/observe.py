@@ -138,6 +138,9 @@ def parse_observation(text: str) -> Observation:
     if unknown:
         raise ObserveError(f"{text!r}: {unknown[0]!r} is neither a field of {event} "
                            f"({', '.join(fields)}) nor the demonstrated {dim}")
+    if not expression.free_names() & set(fields):
+        raise ObserveError(f"{text!r}: the expression uses none of the fields of {event} "
+                           f"({', '.join(fields)}), so the observation would change nothing")
     return Observation(event, fields, component, dim, expression, text.strip())
 
 
