@@ -123,10 +123,17 @@ class BoundednessReport:
 
 def _sample(net: Net, budget: Budget | None, states: int = 1 << 17) -> Any:
     """A breadth-first sample of the state space (states only), to read maxima off."""
+    from types import SimpleNamespace
+
     from petrikit.analysis.reachability import reachability_graph
 
-    return reachability_graph(net, max_states=states, edges=False, parents=False,
-                              budget=budget)
+    try:
+        return reachability_graph(net, max_states=states, edges=False, parents=False,
+                                  budget=budget)
+    except TokenOverflowError:
+        # some marking would pass 2**63 - 1: only M0 is known to be reached
+        return SimpleNamespace(place_maxima=net.initial_marking.counts.copy(),
+                               complete=False)
 
 
 def _attained_places(net: Net, bound: list[int | None], budget: Budget | None,
