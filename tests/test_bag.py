@@ -92,3 +92,27 @@ def test_component_specs():
         parse_component_spec("arm:/a")
     with pytest.raises(InterchangeError, match="no such bag"):
         load_bag("/nonexistent.bag", COMPONENTS)
+
+
+@pytest.mark.parametrize("path", ["__init__.__globals__", "__class__", "x.__class__",
+                                  "__dict__", "_private", "x.real"])
+def test_field_paths_reach_only_the_messages_own_fields(tmp_path, path):
+    bag = tmp_path / "demo_bag"
+    write_bag(bag)
+    with pytest.raises(InterchangeError) as err:
+        load_bag(bag, {"arm": ("/arm/position", [path])})
+    message = str(err.value)
+    assert "has no field" in message or "is not a number" in message
+    assert "__builtins__" not in message and "module" not in message
+    assert len(message) < 300
+
+
+@pytest.mark.parametrize("rate", ["0", "nan", "inf", "-5", "1e12"])
+def test_a_rate_that_is_not_a_usable_sampling_rate_is_refused(tmp_path, capsys, rate):
+    bag = tmp_path / "demo_bag"
+    write_bag(bag)
+    assert main(["learn", str(bag), "--component", "arm=/arm/position:x,y",
+                 "--rate", rate]) == 2
+    err = capsys.readouterr().err
+    assert "rate" in err
+    assert "Traceback" not in err

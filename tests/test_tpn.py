@@ -436,3 +436,49 @@ def test_repeated_notes_fold_into_one_loop_and_replay_the_same(tmp_path, notes):
     report = TPNController(net, SimExecutor()).run()
     starts = [d.start for d in report.dispatched if d.symbol.primitive == "press"]
     assert starts == pytest.approx([0.5 * i for i in range(notes)])
+
+
+# ------------------------------------------------------------ folding within its time
+
+
+def test_folding_stops_on_its_time_limit_and_keeps_a_correct_net():
+    from petrikit.profiles.tpn.construct import FoldingStopped, fold_time_limit
+
+    folded = build_tpn(fig4_6())
+    with fold_time_limit(0.0), pytest.warns(FoldingStopped, match="loop folding stopped"):
+        unfolded = build_tpn(fig4_6())
+    assert len(_by_symbol(unfolded, "x", "a")) == 2      # the repetition stays as it was
+    assert len(_by_symbol(folded, "x", "a")) == 1
+    starts = [(d.symbol.component, d.symbol.primitive, round(d.start, 6))
+              for d in TPNController(unfolded, SimExecutor()).run().dispatched]
+    again = [(d.symbol.component, d.symbol.primitive, round(d.start, 6))
+             for d in TPNController(folded, SimExecutor()).run().dispatched]
+    assert starts == again
+
+
+def test_a_fold_the_runner_cannot_play_is_refused_not_raised(monkeypatch):
+    import petrikit.profiles.tpn.construct as construct
+    from petrikit.errors import ZenoError
+
+    real = construct._behaviour
+    calls = []
+
+    def behaviour(net):
+        calls.append(net)
+        if len(calls) > 1:          # every trial fold "loops without time passing"
+            raise ZenoError("more than 100000 firings at t=80.0 and still going")
+        return real(net)
+
+    monkeypatch.setattr(construct, "_behaviour", behaviour)
+    net = build_tpn(fig4_6())
+    assert len(calls) > 1
+    assert len(_by_symbol(net, "x", "a")) == 2           # nothing folded, nothing raised
+
+
+def test_learn_names_its_folding_time_on_the_command_line(tmp_path, capsys):
+    out = tmp_path / "t.pn"
+    assert main(["learn", str(EXAMPLES / "reach_and_tap.csv"), "--fold-timeout", "0",
+                 "-o", str(out)]) == 0
+    assert out.exists()
+    assert main(["learn", str(EXAMPLES / "reach_and_tap.csv"), "--tolerance", "nan"]) == 2
+    assert "tolerance" in capsys.readouterr().err

@@ -63,6 +63,10 @@ from petrikit.io.atomic import write_text
               help="For a ROS bag: a component, its topic and message fields (repeatable).")
 @click.option("--rate", type=float, default=None, help="For a ROS bag: the common clock's "
               "samples per second (default: the fastest topic's rate).")
+@click.option("--fold-timeout", type=click.FloatRange(min=0), default=60.0,  # FOLD_SECONDS
+              show_default=True, metavar="SECONDS",
+              help="Stop folding loops after this long and keep the folds made so far "
+                   "(each fold is checked by playing the net; 0: fold nothing).")
 @click.option("--json", "as_json", is_flag=True,
               help="A JSON summary (places, symbols per component, the output file, the "
                    "merge report, and the net's text when there is no -o) instead of the "
@@ -71,7 +75,7 @@ def learn(demos: tuple[str, ...], output: str | None, segmenter: str,
           options: tuple[str, ...], tolerance: float, goal_tolerances: tuple[str, ...],
           min_support: float, observe: tuple[str, ...], loop_exits: tuple[str, ...],
           branch_events: tuple[str, ...], dmp: bool, bag_components: tuple[str, ...],
-          rate: float | None, as_json: bool) -> None:
+          rate: float | None, fold_timeout: float, as_json: bool) -> None:
     """Learn a task Petri net from one or more demonstrations of the same task: CSV files
     (time, <component>.<dim>, ...), MIDI performances (.mid, one component per key) or
     ROS bags (with --component NAME=TOPIC:FIELDS).  Several demonstrations are merged
@@ -91,16 +95,34 @@ def learn(demos: tuple[str, ...], output: str | None, segmenter: str,
     if dmp and kind == "midi":
         raise click.BadParameter("a MIDI performance has no trajectories to learn shapes "
                                  "from", param_hint="--dmp")
+    import warnings
+
+    from petrikit.profiles.tpn.construct import FoldingStopped, fold_time_limit
+
+    if rate is not None and not (math.isfinite(rate) and rate > 0):
+        raise click.BadParameter(f"{rate!r}: give a sampling rate above 0 (samples per "
+                                 "second)", param_hint="--rate")
+    if not (math.isfinite(tolerance) and tolerance >= 0):
+        raise click.BadParameter(f"{tolerance!r}: give a tolerance of 0 or more",
+                                 param_hint="--tolerance")
     report: dict[str, Any] | None = None
     rules = {"observe": observe, "loop_exits": loop_exits, "branch_events": branch_events}
-    if len(demos) == 1:
-        net = _learn_one(demos[0], kind, segmenter, seg_options, name, tolerance,
-                         bag_components, rate, dmp, rules)
-    else:
-        merged = _learn_several(demos, kind, segmenter, seg_options, name, tolerance,
-                                _goal_tolerance(goal_tolerances), min_support,
-                                bag_components, rate, dmp, rules)
-        net, report = merged.net, merged.report
+    with warnings.catch_warnings(record=True) as caught, fold_time_limit(fold_timeout):
+        warnings.simplefilter("always", FoldingStopped)
+        if len(demos) == 1:
+            net = _learn_one(demos[0], kind, segmenter, seg_options, name, tolerance,
+                             bag_components, rate, dmp, rules)
+        else:
+            merged = _learn_several(demos, kind, segmenter, seg_options, name, tolerance,
+                                    _goal_tolerance(goal_tolerances), min_support,
+                                    bag_components, rate, dmp, rules)
+            net, report = merged.net, merged.report
+    for w in caught:
+        if issubclass(w.category, FoldingStopped):
+            click.echo(f"petrikit: note: {w.message}", err=True)
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    if len(demos) > 1:
         if not as_json:
             for line in merged.lines():
                 click.echo(line, err=True)

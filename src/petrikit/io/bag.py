@@ -10,6 +10,8 @@ interpolation over the time all topics cover, at ``rate`` samples per second
 
 from __future__ import annotations
 
+import math
+
 import pathlib
 import re
 from collections.abc import Mapping, Sequence
@@ -35,6 +37,16 @@ def parse_component_spec(text: str) -> tuple[str, str, list[str]]:
     return name.strip(), topic.strip(), [f.strip() for f in fields.split(",") if f.strip()]
 
 
+def _declared_fields(msg: Any) -> frozenset[str]:
+    """The field names a message's type declares (rosbags' types are dataclasses)."""
+    import dataclasses
+
+    if dataclasses.is_dataclass(msg) and not isinstance(msg, type):
+        return frozenset(f.name for f in dataclasses.fields(msg))
+    slots = getattr(type(msg), "__slots__", ())
+    return frozenset(n for n in slots if not n.startswith("_"))
+
+
 def _field(msg: Any, path: str, where: str) -> float:
     value = msg
     for part in path.split("."):
@@ -42,19 +54,28 @@ def _field(msg: Any, path: str, where: str) -> float:
         if m is None:
             raise InterchangeError(f"{where}: {path!r} is not a field path (like pose.x or "
                                    "position[0])")
+        name = m.group(1)
+        if name not in _declared_fields(value):
+            # only the message type's own fields: a path like __init__.__globals__ must
+            # not walk into Python's objects (and an error must not print them)
+            raise InterchangeError(f"{where}: the message has no field {path!r}")
         try:
-            value = getattr(value, m.group(1))
+            value = getattr(value, name)
             for index in re.findall(r"\[(\d+)\]", m.group(2)):
                 value = value[int(index)]
         except (AttributeError, IndexError, TypeError):
             raise InterchangeError(f"{where}: the message has no field {path!r}") from None
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise InterchangeError(f"{where}: field {path!r} is not a number ({value!r})") from None
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise InterchangeError(f"{where}: field {path!r} is not a number (a "
+                               f"{type(value).__name__})")
+    number = float(value)
     if not np.isfinite(number):
         raise InterchangeError(f"{where}: field {path!r} is {number}")
     return number
+
+
+MAX_SAMPLES = 20_000_000
+"""The most samples the common clock may have: at 1 kHz, five and a half hours."""
 
 
 def load_bag(path: str | pathlib.Path,
@@ -105,6 +126,16 @@ def load_bag(path: str | pathlib.Path,
                                "clock")
     if rate is None:
         rate = max((len(t) - 1) / (t[-1] - t[0]) for t, _ in series.values())
+    elif not (isinstance(rate, int | float) and math.isfinite(rate) and rate > 0):
+        raise InterchangeError(f"rate={rate!r}: give a sampling rate above 0 (samples per "
+                               "second)")
+    samples = (end - start) * rate + 1
+    widest = max(len(f) for _t, f in components.values())
+    if samples > MAX_SAMPLES:
+        raise InterchangeError(
+            f"{p}: {rate:g} samples per second over {end - start:g} s makes "
+            f"{samples:,.0f} samples per dimension ({samples * widest * 8 / 2**30:,.1f} GiB "
+            f"for a component of {widest}); the most is {MAX_SAMPLES:,}: give a lower --rate")
     grid = np.arange(start, end + 0.5 / rate, 1.0 / rate)
     grid = grid[grid <= end]
     out = {}

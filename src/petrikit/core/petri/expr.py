@@ -425,6 +425,19 @@ def parse_expression(text: str) -> Node:
     """
     if not isinstance(text, str):
         raise ExpressionSyntaxError(f"an expression must be text, got {type(text).__name__}")
+    if len(text) <= 200:
+        # the trees are immutable: a net builder's many "d", "0.0" and "d * r" arcs share
+        # one parse (a learned net has thousands, and learning builds nets repeatedly)
+        return _parse_short(text)
+    return _parse(text)
+
+
+@functools.lru_cache(maxsize=4096)
+def _parse_short(text: str) -> Node:
+    return _parse(text)
+
+
+def _parse(text: str) -> Node:
     try:
         tree = _parser().parse(text)
     except UnexpectedCharacters as err:

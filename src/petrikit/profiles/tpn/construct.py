@@ -36,6 +36,10 @@ Place kinds (``start``, ``ordinary``, ``auto`` for a leading wait place,
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+import dataclasses
+
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -48,7 +52,8 @@ from petrikit.core.petri.runner import Firing, Runner
 from petrikit.errors import PetriError
 from petrikit.symbols import WAIT, StreamBundle, Symbol, end_event
 
-__all__ = ["TPNError", "build_tpn", "end_event"]
+__all__ = ["FOLD_SECONDS", "FoldingStopped", "TPNError", "build_tpn", "end_event",
+           "fold_time_limit"]
 
 DUR = RealColors("Dur", 0.0, None)
 MIN_DURATION = 1e-6
@@ -105,6 +110,16 @@ class _Builder:
         t = _Transition(len(self.transitions))
         self.transitions.append(t)
         return t
+
+    def copy(self) -> _Builder:
+        """A copy a fold may change: places and transitions anew, symbols shared (they
+        are immutable), annotations copied one level (their values are not changed)."""
+        out = _Builder()
+        out.places = [dataclasses.replace(p, extra=dict(p.extra)) for p in self.places]
+        out.transitions = [dataclasses.replace(t, inputs=dict(t.inputs),
+                                               outputs=dict(t.outputs), extra=dict(t.extra))
+                           for t in self.transitions]
+        return out
 
     def live_places(self) -> list[_Place]:
         """Symbol places (ordinary and auto) in temporal order."""
@@ -194,6 +209,30 @@ def _equal(a: _Place, b: _Place, tolerance: float) -> bool:
     return abs(sa.duration - sb.duration) <= tolerance * max(1.0, sa.duration, sb.duration)
 
 
+FOLD_SECONDS = 60.0
+"""How long loop folding may take by default: each fold is checked by playing the net,
+so a long demonstration with many components can make it slow.  When the time is up
+the folds made so far are kept (the net is correct, only less compressed)."""
+
+_fold_seconds: contextvars.ContextVar[float | None] = contextvars.ContextVar(
+    "fold_seconds", default=FOLD_SECONDS)
+
+
+@contextlib.contextmanager
+def fold_time_limit(seconds: float | None) -> Iterator[None]:
+    """Within this block, loop folding stops after ``seconds`` (None: never), for every
+    way of learning (one demonstration, several, MIDI)."""
+    token = _fold_seconds.set(seconds)
+    try:
+        yield
+    finally:
+        _fold_seconds.reset(token)
+
+
+class FoldingStopped(UserWarning):
+    """Loop folding ran out of its time: some repetitions stay unfolded."""
+
+
 def _fold(b: _Builder, tolerance: float, name: str) -> _Builder:
     """Algorithm 4.3, repeated until no repetition is left (per branch, longest first;
     loops are not nested in loops).
@@ -203,19 +242,36 @@ def _fold(b: _Builder, tolerance: float, name: str) -> _Builder:
     the fold.  A fold that would change the behaviour (a loop whose passes
     synchronize differently with the other branches) is undone and skipped.
     """
-    import copy
+    import time
+    import warnings
 
+    seconds = _fold_seconds.get()
+    deadline = None if seconds is None else time.monotonic() + seconds
     reference = _behaviour(_to_net(b, name))
     rejected: set[tuple[int, ...]] = set()
+    folds = 0
     while True:
         found = _find_repetition(b, tolerance, rejected)
         if found is None:
             return b
+        if deadline is not None and time.monotonic() > deadline:
+            warnings.warn(FoldingStopped(
+                f"loop folding stopped after {seconds:g} s with {folds} loop(s) folded; "
+                "the net plays the demonstration as it is, but some repetitions stay "
+                "unfolded (give more time with --fold-timeout)"), stacklevel=2)
+            return b
         seq, count = found
-        trial = copy.deepcopy(b)
+        trial = b.copy()
         _merge(trial, [[trial.places[p.id] for p in inst] for inst in seq], count)
-        if _behaviour(_to_net(trial, name)) == reference:
+        try:
+            same = _behaviour(_to_net(trial, name)) == reference
+        except PetriError:
+            # the fold made a loop the runner cannot play (say, one that takes no time
+            # and never ends): it changes the behaviour, so it is not taken
+            same = False
+        if same:
             b = trial
+            folds += 1
         else:
             rejected.add((*tuple(p.id for p in seq[0]), len(seq)))
 
