@@ -29,6 +29,7 @@ FORMULA ReachabilityDeadlock TRUE TECHNIQUES EXPLICIT
 
 from __future__ import annotations
 
+import math
 import os
 import pathlib
 import time
@@ -91,6 +92,9 @@ def working_seconds(timeout: float | None = None) -> float | None:
         except ValueError:
             raise MCCError("BK_TIME_CONFINEMENT must be a number of seconds, got "
                            f"{os.environ['BK_TIME_CONFINEMENT']!r}") from None
+    if timeout is not None and not (math.isfinite(timeout) and timeout > 0):
+        raise MCCError(f"the time confinement must be a positive number of seconds, got "
+                       f"{timeout!r}")
     return None if timeout is None else max(timeout * 0.9, 0.1)
 
 

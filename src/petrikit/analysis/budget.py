@@ -56,7 +56,11 @@ def parse_size(text: str | int) -> int:
         raise ValueError(f"not a memory size: {text!r} (write e.g. 512M or 2G)") from None
     if unit not in _UNITS or not 0 < value < float("inf"):
         raise ValueError(f"not a memory size: {text!r} (write e.g. 512M or 2G)")
-    return int(value * _UNITS[unit])
+    size = int(value * _UNITS[unit])
+    if size < 1:
+        raise ValueError(f"not a memory size: {text!r} is less than one byte (write e.g. "
+                         "512M or 2G)")
+    return size
 
 
 def rss_bytes() -> int:

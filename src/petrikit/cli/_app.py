@@ -46,6 +46,11 @@ def _version(ctx: click.Context) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI, turning errors into messages and exit codes."""
+    import sys
+
+    # formulas and terms nest up to 2,000 deep (the documented limit of the readers);
+    # the analyses walk them by recursion
+    sys.setrecursionlimit(max(sys.getrecursionlimit(), 12_000))
     try:
         cli.main(args=argv, prog_name="petrikit", standalone_mode=False)
     except click.exceptions.Abort:

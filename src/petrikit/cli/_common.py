@@ -25,11 +25,27 @@ EXIT_CODES = """Exit codes: 0 done, 1 a --require or query failed, 2 bad input,
 3 incomplete (budget, --max-states, SIGINT or SIGTERM; the report is still printed)."""
 
 
+class Finite(click.FloatRange):
+    """A float range that also refuses nan and infinities (which every comparison lets
+    through: nan is neither below nor above a bound)."""
+
+    name = "finite float range"
+
+    def convert(self, value: Any, param: click.Parameter | None,
+                ctx: click.Context | None) -> Any:
+        import math
+
+        out = super().convert(value, param, ctx)
+        if not math.isfinite(out):
+            self.fail(f"{value!r} is not a finite number.", param, ctx)
+        return out
+
+
 def _budget_options(f: Callable[..., Any]) -> Callable[..., Any]:
     f = click.option("--max-memory", default=None, metavar="SIZE",
                      help="Stop analysing when the process holds this much memory, e.g. 4G "
                           "(default: 80% of the machine's memory).")(f)
-    return click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=None,
+    return click.option("--timeout", type=Finite(min=0, min_open=True), default=None,
                         metavar="SECONDS", help="Stop analysing after this long; what was "
                                                 "decided is still reported.")(f)
 

@@ -10,6 +10,7 @@ import click
 
 from petrikit.cli._app import cli
 from petrikit.cli._common import (
+    Finite,
     _FILE,
     EXIT_CODES,
     Finding,
@@ -203,7 +204,7 @@ def query_cmd(file: str, queries: tuple[str, ...], as_json: bool, timeout: float
               help="StateSpace, UpperBounds, ReachabilityCardinality, ReachabilityFireability, "
                    "ReachabilityDeadlock, OneSafe, StableMarking, QuasiLiveness, Liveness "
                    "(default: $BK_EXAMINATION, else all of them).")
-@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=None,
+@click.option("--timeout", type=Finite(min=0, min_open=True), default=None,
               metavar="SECONDS", help="Time for each examination (default: "
                                       "$BK_TIME_CONFINEMENT, else none).")
 @click.option("--max-memory", default=None, metavar="SIZE",

@@ -9,6 +9,7 @@ import click
 
 from petrikit.cli._app import cli
 from petrikit.cli._common import (
+    Finite,
     _FILE,
     _define_option,
     _key_values,
@@ -27,7 +28,7 @@ if TYPE_CHECKING:
 @click.option("--json", "as_json", is_flag=True, help="One JSON object per line instead of a table.")
 @click.option("--until", type=float, default=30.0, show_default=True,
               help="Run the example up to this time (seconds).")
-@click.option("--tick", type=float, default=None,
+@click.option("--tick", type=Finite(min=0, min_open=True), default=None,
               help="Run at a fixed rate with this step (seconds) instead of event-driven.")
 def example(as_json: bool, until: float, tick: float | None) -> None:
     """Run the bundled mixing-plant net (thesis Figure 3.4) against its sensor events."""
@@ -74,7 +75,7 @@ def example(as_json: bool, until: float, tick: float | None) -> None:
               help="An option of the executor (repeatable), checked by its options model.")
 @click.option("--max-firings", type=click.IntRange(min=0), default=100_000, show_default=True,
               help="Stop after this many firings.")
-@click.option("--tick", type=float, default=None,
+@click.option("--tick", type=Finite(min=0, min_open=True), default=None,
               help="Fixed-rate mode with this step in seconds (default: exact event-driven).")
 @click.option("--latch", is_flag=True,
               help="Keep events no transition takes until one does (default: drop them).")

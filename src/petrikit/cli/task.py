@@ -11,6 +11,7 @@ import click
 
 from petrikit.cli._app import cli
 from petrikit.cli._common import (
+    Finite,
     _FILE,
     Finding,
     _define_option,
@@ -39,7 +40,7 @@ from petrikit.io.atomic import write_text
               help="Several demonstrations: goals closer than X are one symbol, for every "
                    "component or one (repeatable; default: a tenth of each component's "
                    "range of goals).")
-@click.option("--min-support", type=click.FloatRange(0, 1), default=0.25, show_default=True,
+@click.option("--min-support", type=Finite(0, 1), default=0.25, show_default=True,
               help="Several demonstrations: drop branches taken by fewer than this "
                    "fraction of them.")
 @click.option("--observe", "observe", multiple=True,
@@ -63,7 +64,7 @@ from petrikit.io.atomic import write_text
               help="For a ROS bag: a component, its topic and message fields (repeatable).")
 @click.option("--rate", type=float, default=None, help="For a ROS bag: the common clock's "
               "samples per second (default: the fastest topic's rate).")
-@click.option("--fold-timeout", type=click.FloatRange(min=0), default=60.0,  # FOLD_SECONDS
+@click.option("--fold-timeout", type=Finite(min=0), default=60.0,  # FOLD_SECONDS
               show_default=True, metavar="SECONDS",
               help="Stop folding loops after this long and keep the folds made so far "
                    "(each fold is checked by playing the net; 0: fold nothing).")
@@ -229,9 +230,9 @@ def _learn_several(paths: tuple[str, ...], kind: str, segmenter: str,
                    "sim, midi, can, replay or an installed one.")
 @click.option("--option", "executor_options", multiple=True, metavar="KEY=VALUE",
               help="An option of the executor (repeatable).")
-@click.option("--speed", type=click.FloatRange(min=0, min_open=True), default=1.0,
+@click.option("--speed", type=Finite(min=0, min_open=True), default=1.0,
               show_default=True, help="2 plays twice as fast (time seed 0.5).")
-@click.option("--tick", type=float, default=None,
+@click.option("--tick", type=Finite(min=0, min_open=True), default=None,
               help="Fixed-rate controller with this step (s), e.g. 0.00333 for 300 Hz.")
 @click.option("--realtime", is_flag=True,
               help="Follow the wall clock and report the dispatch jitter (mean, p99, max).")
@@ -253,7 +254,7 @@ def _learn_several(paths: tuple[str, ...], kind: str, segmenter: str,
                    "state to it while the task plays (in real time).")
 @click.option("--view-port", type=click.IntRange(0, 65535), default=0, show_default=True,
               help="The live view's port (0: a free one).")
-@click.option("--view-linger", type=click.FloatRange(min=0), default=30.0, show_default=True,
+@click.option("--view-linger", type=Finite(min=0), default=30.0, show_default=True,
               help="Keep the live view up this many seconds after the task (Ctrl-C ends it "
                    "sooner).")
 @click.option("--json", "as_json", is_flag=True, help="One JSON object per execution symbol.")

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -51,11 +51,21 @@ class Linear:
         return Linear.of(acc, self.constant - other.constant)
 
     def value(self, columns: Callable[[int], npt.NDArray[np.int64]], n: int
-              ) -> npt.NDArray[np.int64]:
-        out = np.full(n, self.constant, dtype=np.int64)
-        for p, c in self.terms:
-            out += c * columns(p)
-        return out
+              ) -> npt.NDArray[Any]:
+        """The expression in every state, exactly: int64 when no sum can pass 2**63 - 1,
+        Python integers otherwise (counts near 2**63 and constants past it are legal)."""
+        cols = [(c, columns(p)) for p, c in self.terms]
+        reach = abs(self.constant) + sum(abs(c) * (int(col.max()) if len(col) else 0)
+                                         for c, col in cols)
+        if reach < 2**63 and all(abs(c) < 2**63 for c, _ in cols):
+            out = np.full(n, self.constant, dtype=np.int64)
+            for c, col in cols:
+                out += c * col
+            return out
+        exact = np.full(n, self.constant, dtype=object)
+        for c, col in cols:
+            exact += c * col.astype(object)
+        return exact
 
 
 class Formula:

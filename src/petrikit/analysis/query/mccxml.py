@@ -23,8 +23,12 @@ examinations runner skips such a property instead of answering it.
 
 from __future__ import annotations
 
+import contextlib
 import pathlib
+import re
+import sys
 import xml.parsers.expat
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 from petrikit.analysis.query.formula import (
@@ -48,6 +52,7 @@ __all__ = ["MAX_BYTES", "PropertyError", "UnsupportedProperty", "load_properties
 
 MAX_BYTES = 64 << 20        # the contest's largest property files are a few MB
 MAX_DEPTH = 2_000
+_ID = re.compile(r"[^\s\x00-\x1f\x7f-\x9f]+")
 
 
 class PropertyError(PetriError, ValueError):
@@ -64,6 +69,9 @@ class _El:
     line: int
     column: int
     children: list[_El] = field(default_factory=list)
+    # expat hands text over in pieces (one per line, say): joined once, at the end tag,
+    # since adding them up one by one is quadratic in a long text
+    parts: list[str] = field(default_factory=list, repr=False)
     text: str = ""
 
 
@@ -95,11 +103,14 @@ def _tree(data: bytes, where: str) -> _El:
 
     def end(tag: str) -> None:
         del tag
-        stack.pop()
+        el = stack.pop()
+        if el.parts:
+            el.text = "".join(el.parts)
+            el.parts = []
 
     def chars(text: str) -> None:
         if stack:
-            stack[-1].text += text
+            stack[-1].parts.append(text)
 
     parser.StartElementHandler = start
     parser.EndElementHandler = end
@@ -113,6 +124,11 @@ def _tree(data: bytes, where: str) -> _El:
     except xml.parsers.expat.ExpatError as err:
         raise PropertyError(f"{where}:{err.lineno}:{err.offset + 1}: not well-formed XML "
                             f"({xml.parsers.expat.errors.messages[err.code]})") from None
+    except (LookupError, ValueError, UnicodeError) as err:
+        # expat hands an encoding it does not know (UTF-7, a made-up name) to Python's
+        # codecs, which refuse it with these
+        raise PropertyError(f"{where}: the XML declares an encoding that cannot be read "
+                            f"({err}); property files are UTF-8") from None
     if not root:
         raise PropertyError(f"{where}: no XML element")
     return root[0]
@@ -200,13 +216,20 @@ class _Reader:
 
     def state(self, el: _El) -> Formula:
         tag = el.tag
+        # double negations and nested conjunctions (disjunctions) are flattened as they
+        # are read, so that a deep file makes a shallow formula for the analyses
         if tag == "negation":
-            return Not(self.state(self.only(el, 1)[0]))
+            inner = self.state(self.only(el, 1)[0])
+            return inner.item if isinstance(inner, Not) else Not(inner)
         if tag in ("conjunction", "disjunction"):
-            items = tuple(self.state(c) for c in self.only(el))
+            kind = And if tag == "conjunction" else Or
+            items: list[Formula] = []
+            for c in self.only(el):
+                f = self.state(c)
+                items.extend(f.items if isinstance(f, kind) else (f,))
             if not items:
                 raise self.fail(el, "has no operand")
-            return And(items) if tag == "conjunction" else Or(items)
+            return kind(tuple(items))
         if tag in ("true", "false"):
             return Const(tag == "true")
         if tag == "deadlock":
@@ -264,6 +287,30 @@ def parse_properties(data: str | bytes, net: Net, *, source: str = "<properties>
     a transition is fireable when one of its bindings is.
     """
     raw = data.encode() if isinstance(data, str) else data
+    with _deep_enough():
+        try:
+            return _parse(raw, net, source, skip_unsupported, unfolding)
+        except RecursionError:
+            raise PropertyError(f"{source}: a formula nests too deep to read") from None
+
+
+@contextlib.contextmanager
+def _deep_enough() -> Iterator[None]:
+    """Formulas nested up to MAX_DEPTH elements are read by recursion: room for it."""
+    before = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(before, 4 * MAX_DEPTH + 1_000))
+    try:
+        yield
+    finally:
+        sys.setrecursionlimit(before)
+
+
+def _shown(text: str) -> str:
+    return repr(text if len(text) <= 60 else text[:60] + "...")
+
+
+def _parse(raw: bytes, net: Net, source: str, skip_unsupported: bool,
+           unfolding: Unfolding | None) -> list[Query]:
     root = _tree(raw, source)
     reader = _Reader(net, source, unfolding)
     if root.tag != "property-set":
@@ -280,6 +327,10 @@ def parse_properties(data: str | bytes, net: Net, *, source: str = "<properties>
         ident = ids[0].text.strip()
         if not ident:
             raise reader.fail(ids[0], "empty id")
+        if not _ID.fullmatch(ident):
+            # an id is printed in a result line: a newline in it would forge another
+            raise reader.fail(ids[0], f"the id {_shown(ident)} has a space or a control "
+                                      "character; ids are printed on result lines")
         if ident in seen:
             raise reader.fail(ids[0], f"duplicate property id {ident!r}")
         seen.add(ident)

@@ -353,9 +353,15 @@ class Runner:
 
     # ------------------------------------------------------------ internals
 
+    def at_tick(self, t: float) -> float:
+        """The first tick at or after ``t`` (``t`` itself in exact mode)."""
+        return self._to_tick(t, up=True) if self._mode == "tick" else t
+
     def _to_tick(self, t: float, *, up: bool) -> float:
         k = t / self._tick
-        tol = 1e-9 * max(1.0, abs(k))
+        # the firing rule's tolerance, in ticks: a time within it of a tick is that tick
+        # (in ticks alone, a tick of 1e12 s would take 0.5 s for tick 0 and never move)
+        tol = time_tolerance(t) / self._tick
         n = math.ceil(k - tol) if up else math.floor(k + tol)
         return n * self._tick
 

@@ -404,6 +404,10 @@ class TPNController:
             if r.mode == "tick" and self.realtime:
                 r.advance()             # paced by the wall clock, one tick at a time
             else:
+                if r.mode == "tick":
+                    # a deadline between ticks is seen at the tick after it (advance_to
+                    # rounds down: to a time before the next tick it would not move)
+                    target = r.at_tick(target)
                 r.advance_to(max(target, r.time))   # idle ticks are skipped, not stepped
             if deadline is not None and r.time + 1e-12 >= deadline:
                 self._expire()

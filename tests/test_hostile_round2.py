@@ -1,0 +1,191 @@
+"""The second round of hostile input (issue 22): numbers past int64 in questions, property
+files that are deep, long, oddly encoded or forge result lines, budgets that are not
+numbers, a clock tick larger than the task.  Each family gets a one-line error and exit 2
+(or an answer), never a traceback or a hang."""
+
+from __future__ import annotations
+
+import pathlib
+import shutil
+
+import pytest
+
+from petrikit.cli import main
+
+DATA = pathlib.Path(__file__).parent / "data" / "mcc"
+EXAMPLES = pathlib.Path(__file__).resolve().parents[1] / "examples"
+ROBOT = DATA / "RobotManipulation-PT-00002"
+BIG = "99999999999999999999"
+
+
+def _no_traceback(err: str) -> None:
+    assert "Traceback" not in err
+    assert "Error:" not in err.replace("Error: Invalid value", "")
+
+
+# ------------------------------------------------------------ numbers past int64
+
+
+@pytest.mark.parametrize(("query", "answer"), [
+    (f"EF P0 >= {BIG}", "FALSE"),
+    (f"AG P0 <= {BIG}", "TRUE"),
+    (f"EF {BIG} * P0 >= 1", "TRUE"),
+    (f"EF P0 - {BIG} * P3 >= 1", "TRUE"),
+    (f"AG P0 + P3 + {BIG}0000 > 1", "TRUE"),
+    (f"EF {BIG}{BIG} * P3 <= {BIG}", "TRUE"),
+])
+def test_queries_with_numbers_past_int64_are_answered_exactly(capsys, query, answer):
+    rc = main(["query", str(EXAMPLES / "fig3_3.pn"), query])
+    out, err = capsys.readouterr()
+    _no_traceback(err)
+    assert f": {answer} " in out
+    assert rc == (0 if answer == "TRUE" else 1)
+
+
+def test_query_declarations_with_numbers_past_int64(tmp_path, capsys):
+    net = tmp_path / "q.pn"
+    net.write_text(f'place p = 1\ntransition t : p -> p\nquery big = "EF p >= {BIG}"\n'
+                   f'query f = "EF {BIG} * p >= 1"\n')
+    assert main(["query", str(net)]) == 1
+    out, err = capsys.readouterr()
+    _no_traceback(err)
+    assert "big: FALSE" in out and "f: TRUE" in out
+
+
+def test_counts_near_2_63_are_summed_exactly_in_queries(tmp_path, capsys):
+    net = tmp_path / "n.pn"
+    net.write_text("place a = 9223372036854775807\nplace b = 9223372036854775807\n"
+                   "transition t : a -> a\n")
+    # a + b is 2**64 - 2 in every marking: int64 arithmetic would wrap it to -2
+    assert main(["query", str(net), "AG a + b >= 18446744073709551614",
+                 "EF a + b <= 0"]) == 1
+    out, _ = capsys.readouterr()
+    assert "AG a + b >= 18446744073709551614: TRUE" in out
+    assert "EF a + b <= 0: FALSE" in out
+
+
+# ------------------------------------------------------------ hostile property files
+
+
+def _model(tmp_path: pathlib.Path, name: str, body: str) -> pathlib.Path:
+    shutil.copy(ROBOT / "model.pnml", tmp_path / "model.pnml")
+    (tmp_path / name).write_text(body)
+    return tmp_path
+
+
+def _prop(ident: str, formula: str) -> str:
+    return (f"<property-set><property><id>{ident}</id><formula>{formula}</formula>"
+            "</property></property-set>")
+
+
+def _le(a: str, b: str) -> str:
+    return f"<exists-path><finally><integer-le>{a}{b}</integer-le></finally></exists-path>"
+
+
+TOKENS = "<tokens-count><place>move</place></tokens-count>"
+
+
+@pytest.mark.parametrize("constant", [
+    f"<integer-constant>{BIG}</integer-constant>",
+    f"<integer-product><integer-constant>{BIG}</integer-constant>"
+    f"<integer-constant>{BIG}</integer-constant>{TOKENS}</integer-product>",
+    f"<integer-product>{''.join(f'<integer-constant>{BIG}</integer-constant>' for _ in range(40))}"
+    "</integer-product>",
+])
+def test_mcc_constants_and_products_past_int64(tmp_path, capsys, constant):
+    folder = _model(tmp_path, "ReachabilityCardinality.xml",
+                    _prop("R-00", _le(constant, TOKENS)))
+    assert main(["mcc", str(folder), "--examination", "ReachabilityCardinality",
+                 "--timeout", "20"]) in (0, 3)
+    out, err = capsys.readouterr()
+    _no_traceback(err)
+    assert out.startswith("FORMULA R-00 ")
+
+
+@pytest.mark.parametrize("depth", [990, 1_990])
+def test_deep_property_files_are_read_up_to_the_documented_limit(tmp_path, capsys, depth):
+    inner = "<true/>"
+    for _ in range(depth // 2):
+        inner = f"<negation><negation>{inner}</negation></negation>"
+    folder = _model(tmp_path, "ReachabilityCardinality.xml",
+                    _prop("D-00", f"<exists-path><finally>{inner}</finally></exists-path>"))
+    assert main(["mcc", str(folder), "--examination", "ReachabilityCardinality",
+                 "--timeout", "20"]) == 0
+    out, err = capsys.readouterr()
+    _no_traceback(err)
+    assert "FORMULA D-00 TRUE" in out
+
+
+def test_deeper_than_the_limit_is_refused_by_name(tmp_path, capsys):
+    inner = "<true/>"
+    for _ in range(1_100):
+        inner = f"<negation><negation>{inner}</negation></negation>"
+    folder = _model(tmp_path, "ReachabilityCardinality.xml",
+                    _prop("D-00", f"<exists-path><finally>{inner}</finally></exists-path>"))
+    assert main(["mcc", str(folder), "--examination", "ReachabilityCardinality"]) == 2
+    err = capsys.readouterr().err
+    _no_traceback(err)
+    assert "nested more than 2000 deep" in err
+
+
+@pytest.mark.parametrize("encoding", ["UTF-7", "x-made-up", "EBCDIC-US"])
+def test_an_unreadable_xml_encoding_is_named(tmp_path, capsys, encoding):
+    folder = _model(tmp_path, "UpperBounds.xml", "")
+    (folder / "UpperBounds.xml").write_bytes(
+        f'<?xml version="1.0" encoding="{encoding}"?>'.encode()
+        + _prop("U-00", "<place-bound><place>move</place></place-bound>").encode())
+    assert main(["mcc", str(folder), "--examination", "UpperBounds"]) == 2
+    err = capsys.readouterr().err
+    _no_traceback(err)
+    assert "UpperBounds.xml" in err
+
+
+@pytest.mark.parametrize("ident", ["x\nFORMULA Forged-01 TRUE TECHNIQUES X", "a b",
+                                   "tab\there", "nel\x85x", "nl\u2028x", "cr&#13;x"])
+def test_an_id_that_could_forge_a_result_line_is_refused(tmp_path, capsys, ident):
+    folder = _model(tmp_path, "UpperBounds.xml",
+                    _prop(ident, "<place-bound><place>move</place></place-bound>"))
+    assert main(["mcc", str(folder), "--examination", "UpperBounds"]) == 2
+    out, err = capsys.readouterr()
+    _no_traceback(err)
+    assert "Forged" not in out
+    assert "space or a control character" in err
+
+
+def test_a_long_text_in_a_property_file_is_read_in_linear_time(tmp_path, capsys):
+    # a megabyte of newlines inside <id>: joined once, not added up piece by piece
+    folder = _model(tmp_path, "UpperBounds.xml",
+                    _prop("\n" * 1_000_000 + "U-00",
+                          "<place-bound><place>move</place></place-bound>"))
+    assert main(["mcc", str(folder), "--examination", "UpperBounds",
+                 "--timeout", "20"]) == 0
+    assert capsys.readouterr().out.startswith("FORMULA U-00 ")
+
+
+# ------------------------------------------------------------ budgets and clocks
+
+
+@pytest.mark.parametrize("args", [
+    ["check", "--timeout", "nan"], ["check", "--timeout", "inf"],
+    ["check", "--max-memory", "0.5"], ["reach", "--timeout", "nan"],
+    ["query", "--timeout", "nan"],
+])
+def test_budgets_that_are_not_sizes_are_refused(capsys, args):
+    assert main([args[0], str(EXAMPLES / "fig3_3.pn"), *args[1:]]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    assert args[1] in err or "memory size" in err
+
+
+def test_a_time_confinement_that_is_not_a_number_is_refused(monkeypatch, capsys):
+    monkeypatch.setenv("BK_TIME_CONFINEMENT", "nan")
+    assert main(["mcc", str(ROBOT), "--examination", "OneSafe"]) == 2
+    assert "time confinement" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("tick", ["1e12", "1e300"])
+def test_a_tick_longer_than_the_task_still_ends(tmp_path, capsys, tick):
+    task = tmp_path / "task.pn"
+    assert main(["learn", str(EXAMPLES / "reach_and_tap.csv"), "-o", str(task)]) == 0
+    assert main(["play", str(task), "--tick", tick]) == 0
+    assert "execution symbols completed" in capsys.readouterr().out
