@@ -189,3 +189,61 @@ def test_a_tick_longer_than_the_task_still_ends(tmp_path, capsys, tick):
     assert main(["learn", str(EXAMPLES / "reach_and_tap.csv"), "-o", str(task)]) == 0
     assert main(["play", str(task), "--tick", tick]) == 0
     assert "execution symbols completed" in capsys.readouterr().out
+
+
+# ------------------------------------------------------------ writing only regular files
+
+
+def _net(tmp_path):
+    src = tmp_path / "src.pn"
+    src.write_text("place  p=1\ntransition t : p -> p\n")
+    return src
+
+
+def test_output_through_a_symlink_writes_its_target_and_keeps_the_link(tmp_path, capsys):
+    import os
+
+    src = _net(tmp_path)
+    real = tmp_path / "real.pn"
+    real.write_text("old\n")
+    link = tmp_path / "link.pn"
+    os.symlink(real, link)
+    assert main(["convert", str(src), "--to", "pn", "-o", str(link)]) == 0
+    assert link.is_symlink()
+    assert "place p = 1" in real.read_text()
+    # fmt --write through a link formats the file the link names
+    messy = tmp_path / "messy.pn"
+    messy.write_text("place  q=2\n")
+    alias = tmp_path / "alias.pn"
+    os.symlink(messy, alias)
+    assert main(["fmt", "--write", str(alias)]) == 0
+    assert alias.is_symlink() and "place q = 2" in messy.read_text()
+
+
+@pytest.mark.parametrize("kind", ["fifo", "hardlink", "directory", "device"])
+def test_anything_but_a_regular_file_is_refused_by_name(tmp_path, capsys, kind):
+    import os
+    import stat
+
+    src = _net(tmp_path)
+    target = tmp_path / "out"
+    if kind == "fifo":
+        os.mkfifo(target)
+    elif kind == "hardlink":
+        target.write_text("mine\n")
+        os.link(target, tmp_path / "other")
+    elif kind == "directory":
+        target.mkdir()
+    else:
+        if os.geteuid() != 0:
+            pytest.skip("making a device node needs root")
+        os.mknod(target, 0o600 | stat.S_IFCHR, os.makedev(1, 3))   # like /dev/null
+    before = os.lstat(target)
+    assert main(["convert", str(src), "--to", "pn", "-o", str(target)]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    assert str(target) in err
+    after = os.lstat(target)
+    assert (after.st_mode, after.st_ino) == (before.st_mode, before.st_ino)
+    if kind == "hardlink":
+        assert target.read_text() == "mine\n" and after.st_nlink == 2
