@@ -5,14 +5,19 @@ The server is the standard library's ``http.server`` (``ThreadingHTTPServer``), 
 ships with Python and is enough for one page and one stream; the stream is
 Server-Sent Events (``GET /events``, ``text/event-stream``), which browsers read with
 ``EventSource`` and which needs no protocol library.  It binds to 127.0.0.1 only:
-nothing off the machine can reach it.  Each frame is JSON: the controller's time, the
+nothing off the machine can reach it.  On the machine, every request must name the
+server as ``127.0.0.1:PORT`` or ``localhost:PORT`` in its Host header (a web page that
+rebinds its own DNS name to 127.0.0.1 cannot) and carry the random token of the URL
+that ``play --view`` prints and opens.  Each frame is JSON: the controller's time, the
 marking (as the page shows markings) and the execution symbols dispatched so far.
 """
 
 from __future__ import annotations
 
 import json
+import secrets
 import threading
+import urllib.parse
 from collections.abc import Mapping, Sequence
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
@@ -37,32 +42,49 @@ class LiveView:
                 return                          # quiet: the command prints its own lines
 
             def do_GET(self) -> None:          # the name http.server calls
-                if self.path in ("/", "/index.html"):
+                path, _, query = self.path.partition("?")
+                if path == "/favicon.ico":              # asked by the browser, no token
+                    self.send_response(204)             # none: not an error in the page
+                    self.end_headers()
+                elif not view._allowed(self.headers.get("Host", ""), query):
+                    # a page elsewhere that rebinds its DNS name to 127.0.0.1 sends its
+                    # own Host, and cannot know the token of the URL petrikit printed
+                    self.send_error(403, "petrikit's live view answers its own URL only")
+                elif path in ("/", "/index.html"):
                     self.send_response(200)
                     self.send_header("Content-Type", "text/html; charset=utf-8")
                     self.send_header("Content-Length", str(len(view._page)))
                     self.end_headers()
                     self.wfile.write(view._page)
-                elif self.path == "/events":
+                elif path == "/events":
                     self.send_response(200)
                     self.send_header("Content-Type", "text/event-stream")
                     self.send_header("Cache-Control", "no-cache")
                     self.end_headers()
                     view._stream(self)
-                elif self.path == "/favicon.ico":
-                    self.send_response(204)             # none: not an error in the page
-                    self.end_headers()
                 else:
                     self.send_error(404, "petrikit's live view has / and /events")
 
+        self.token = secrets.token_urlsafe(18)
         self._server = ThreadingHTTPServer((HOST, port), Handler)
         self._server.daemon_threads = True
         self._thread = threading.Thread(target=self._server.serve_forever, daemon=True)
         self._thread.start()
 
     @property
+    def port(self) -> int:
+        return int(self._server.server_address[1])
+
+    @property
     def url(self) -> str:
-        return f"http://{HOST}:{self._server.server_address[1]}/"
+        """The page's address, with the token every request must carry."""
+        return f"http://{HOST}:{self.port}/?token={self.token}"
+
+    def _allowed(self, host: str, query: str) -> bool:
+        if host.lower() not in (f"{HOST}:{self.port}", f"localhost:{self.port}"):
+            return False
+        given = urllib.parse.parse_qs(query).get("token", [""])[0]
+        return secrets.compare_digest(given.encode(), self.token.encode())
 
     def publish(self, frame: Mapping[str, Any]) -> None:
         with self._changed:

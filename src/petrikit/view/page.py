@@ -202,11 +202,20 @@ def read_trace(path: str | pathlib.Path) -> tuple[list[str], str]:
                     "a JSON list of transition names")
 
 
+def embedded_json(value: Any) -> str:
+    """JSON to put inside a ``<script>`` element: ``<``, ``>`` and ``&`` as ``\\u`` escapes
+    (same value for JSON), so no text in a net -- ``</script>``, ``<!--<script`` -- can
+    end the script or put the HTML parser into its escaped states, which blank the page."""
+    text = json.dumps(value, separators=(",", ":"))
+    return (text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
+            .replace("\u2028", "\\u2028").replace("\u2029", "\\u2029"))
+
+
 def page_html(model: Mapping[str, Any]) -> str:
     """The page: the model as JSON, the vendored scripts and the page's own inlined."""
     scripts = "\n".join((HERE / "vendor" / f"{name}.min.js").read_text(encoding="utf-8")
                         for name in VENDOR)
-    data = json.dumps(model, separators=(",", ":")).replace("</", "<\\/")
+    data = embedded_json(model)
     template = (HERE / "page.html").read_text(encoding="utf-8")
     return (template.replace("/*VENDOR*/", scripts)
             .replace("/*STYLE*/", (HERE / "page.css").read_text(encoding="utf-8"))
