@@ -247,3 +247,41 @@ def test_anything_but_a_regular_file_is_refused_by_name(tmp_path, capsys, kind):
     assert (after.st_mode, after.st_ino) == (before.st_mode, before.st_ino)
     if kind == "hardlink":
         assert target.read_text() == "mine\n" and after.st_nlink == 2
+
+
+# ------------------------------------------------------------ event payloads
+
+
+@pytest.mark.parametrize(("value", "message"), [
+    ("[1,2]", "is a list"), ('{"a":1}', "is a dict"),
+])
+def test_an_event_field_that_cannot_be_a_token_is_refused(tmp_path, capsys, value, message):
+    from petrikit.io.demo import save_csv
+    from petrikit.worlds.scripted import perform
+
+    save_csv(perform({"arm": [("move", (1.0, 0.5), 0.5), ("wait", 0.4),
+                              ("move", (0.0, 0.0), 0.5)]}, seed=1, jitter=0.0),
+             tmp_path / "d.csv")
+    task = tmp_path / "t.pn"
+    assert main(["learn", str(tmp_path / "d.csv"), "--observe", "obs(dx): arm.x0 = x0 + dx",
+                 "-o", str(task)]) == 0
+    capsys.readouterr()
+    assert main(["play", str(task), "--event", f"obs dx={value}"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and message in err
+
+
+def test_runner_signal_refuses_unfit_payloads():
+    from petrikit import NetBuilder, Runner
+    from petrikit.errors import RunnerError
+
+    b = NetBuilder("e")
+    b.place("p", tokens=1)
+    b.transition("t", on="go")
+    b.arc("p", "t")
+    runner = Runner(b.build())
+    for value, message in [([1], "list"), (float("nan"), "nan"), (1 << 5000, "bits"),
+                           ({1}, "set"), (("a", [1]), "list")]:
+        with pytest.raises(RunnerError, match=message):
+            runner.signal("go", x=value)
+    runner.signal("go", x=(1, "a", 2.5, True))

@@ -141,3 +141,11 @@ def test_petrikit_learn_dmp(tmp_path, capsys):
     assert main(["play", str(tmp_path / "bow.pn")]) == 0
     assert main(["learn", str(tmp_path / "a.mid"), "--dmp"]) == 2
     assert "no trajectories" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("wrong", ['"text", ', "(1.0, 2.0), ", "true, "])
+def test_a_shape_holding_text_or_tuples_is_refused_naming_the_place(wrong):
+    text = print_net(learn(perform(BOW, seed=3), dmp=True))
+    broken = text.replace("dmp_weights = (", f"dmp_weights = ({wrong}", 1)
+    with pytest.raises(RunnerError, match=r"place 'P0'.*numbers only"):
+        TPNController(parse_net(broken), SimExecutor())

@@ -74,7 +74,11 @@ class Shape:
             return None
         if not isinstance(weights, tuple | list) or not isinstance(start, tuple | list):
             raise PrimitiveError("a DMP needs both dmp_weights and dmp_start, as tuples")
-        flat = [float(w) for w in weights]
+        try:
+            flat = [_number(w) for w in weights]
+            start = [_number(s) for s in start]
+        except (TypeError, ValueError, OverflowError):
+            raise PrimitiveError("dmp_weights and dmp_start must hold numbers only") from None
         dims = len(start)
         if dims == 0 or len(flat) != dims * WEIGHTS:
             raise PrimitiveError(f"dmp_weights has {len(flat)} numbers; a DMP of {dims} "
@@ -83,6 +87,12 @@ class Shape:
             raise PrimitiveError("a DMP weight or start is not a finite number")
         rows = tuple(tuple(flat[k * WEIGHTS:(k + 1) * WEIGHTS]) for k in range(dims))
         return cls(rows, tuple(float(s) for s in start))
+
+
+def _number(value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise TypeError(value)
+    return float(value)
 
 
 def _dmp(dims: int, duration: float, dt: float) -> Any:

@@ -288,6 +288,11 @@ class Runner:
                 raise RunnerError(f"event {event!r}: transition "
                                   f"{self._net.transitions[t].name!r} needs payload field(s) "
                                   f"{', '.join(missing)}")
+        for name, value in payload.items():
+            problem = _payload_problem(value)
+            if problem:
+                raise RunnerError(f"event {event!r}: field {name!r} {problem}; a field is a "
+                                  "number, a text, a boolean or a tuple of them")
         when = self._time if at is None else at
         if isinstance(when, bool) or not isinstance(when, int | float) \
                 or not math.isfinite(when):
@@ -633,3 +638,26 @@ def _strip_fields(fields: tuple[str, ...], binding: Binding) -> Binding:
         return binding
     return Binding((k, v) for k, v in binding.items() if k not in fields)
 
+
+
+def _payload_problem(value: Any, depth: int = 0) -> str | None:
+    """What makes ``value`` unfit to be a token (None when it is fit)."""
+    from petrikit.core.petri.expr import MAX_INT_BITS, MAX_TEXT
+
+    if isinstance(value, bool) or value is None:
+        return None
+    if isinstance(value, int):
+        return None if value.bit_length() <= MAX_INT_BITS else \
+            f"is an integer of more than {MAX_INT_BITS} bits"
+    if isinstance(value, float):
+        return None if math.isfinite(value) else f"is {value!r}"
+    if isinstance(value, str):
+        return None if len(value) <= MAX_TEXT else f"is a text of more than {MAX_TEXT:,} " \
+            "characters"
+    if isinstance(value, tuple) and depth < 8:
+        for item in value:
+            problem = _payload_problem(item, depth + 1)
+            if problem:
+                return problem
+        return None
+    return f"is a {type(value).__name__}"
