@@ -285,3 +285,36 @@ def test_runner_signal_refuses_unfit_payloads():
         with pytest.raises(RunnerError, match=message):
             runner.signal("go", x=value)
     runner.signal("go", x=(1, "a", 2.5, True))
+
+
+# ------------------------------------------------------------ MIDI headers
+
+
+def _midi(division: int = 480, track_claims: int | None = None,
+          header_claims: int = 6) -> bytes:
+    import struct
+
+    events = b"\x00\x90\x3c\x40\x83\x60\x80\x3c\x00\x00\xff\x2f\x00"
+    track = b"MTrk" + struct.pack(">I", len(events) if track_claims is None
+                                  else track_claims) + events
+    return b"MThd" + struct.pack(">IHHH", header_claims, 0, 1, division) + track
+
+
+@pytest.mark.parametrize(("data", "message"), [
+    (_midi(division=0), "division is 0"),
+    (_midi(track_claims=0xE8D4A510), "claims 3,906,250,000 bytes"),
+    (_midi(header_claims=0xE8D4A510), "claims 3,906,250,000 bytes"),
+])
+def test_midi_headers_that_lie_are_refused_before_reading(tmp_path, capsys, data, message):
+    path = tmp_path / "take.mid"
+    path.write_bytes(data)
+    assert main(["learn", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and message in err
+
+
+def test_an_honest_midi_file_of_the_same_shape_is_learned(tmp_path, capsys):
+    path = tmp_path / "take.mid"
+    path.write_bytes(_midi())
+    assert main(["learn", str(path)]) == 0
+    assert "transition" in capsys.readouterr().out
