@@ -103,7 +103,8 @@ def test_field_paths_reach_only_the_messages_own_fields(tmp_path, path):
         load_bag(bag, {"arm": ("/arm/position", [path])})
     message = str(err.value)
     assert "has no field" in message or "is not a number" in message
-    assert "__builtins__" not in message and "module" not in message
+    assert "__builtins__" not in message
+    assert "module" not in message
     assert len(message) < 300
 
 

@@ -16,8 +16,8 @@ from hypothesis import strategies as st
 
 from petrikit import NetBuilder
 from petrikit.analysis import boundedness, minimal_coverability_set
-from petrikit.analysis.report import check
 from petrikit.analysis.budget import Budget
+from petrikit.analysis.report import check
 from petrikit.core.petri.marking import MAX_TOKENS
 from petrikit.errors import PetriError
 

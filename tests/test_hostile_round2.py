@@ -49,7 +49,8 @@ def test_query_declarations_with_numbers_past_int64(tmp_path, capsys):
     assert main(["query", str(net)]) == 1
     out, err = capsys.readouterr()
     _no_traceback(err)
-    assert "big: FALSE" in out and "f: TRUE" in out
+    assert "big: FALSE" in out
+    assert "f: TRUE" in out
 
 
 def test_counts_near_2_63_are_summed_exactly_in_queries(tmp_path, capsys):
@@ -87,10 +88,10 @@ TOKENS = "<tokens-count><place>move</place></tokens-count>"
 
 @pytest.mark.parametrize("constant", [
     f"<integer-constant>{BIG}</integer-constant>",
-    f"<integer-product><integer-constant>{BIG}</integer-constant>"
-    f"<integer-constant>{BIG}</integer-constant>{TOKENS}</integer-product>",
-    f"<integer-product>{''.join(f'<integer-constant>{BIG}</integer-constant>' for _ in range(40))}"
-    "</integer-product>",
+    (f"<integer-product><integer-constant>{BIG}</integer-constant>"
+    f"<integer-constant>{BIG}</integer-constant>{TOKENS}</integer-product>"),
+    (f"<integer-product>{''.join(f'<integer-constant>{BIG}</integer-constant>' for _ in range(40))}"
+    "</integer-product>"),
 ])
 def test_mcc_constants_and_products_past_int64(tmp_path, capsys, constant):
     folder = _model(tmp_path, "ReachabilityCardinality.xml",
@@ -217,7 +218,8 @@ def test_output_through_a_symlink_writes_its_target_and_keeps_the_link(tmp_path,
     alias = tmp_path / "alias.pn"
     os.symlink(messy, alias)
     assert main(["fmt", "--write", str(alias)]) == 0
-    assert alias.is_symlink() and "place q = 2" in messy.read_text()
+    assert alias.is_symlink()
+    assert "place q = 2" in messy.read_text()
 
 
 @pytest.mark.parametrize("kind", ["fifo", "hardlink", "directory", "device"])
@@ -246,7 +248,8 @@ def test_anything_but_a_regular_file_is_refused_by_name(tmp_path, capsys, kind):
     after = os.lstat(target)
     assert (after.st_mode, after.st_ino) == (before.st_mode, before.st_ino)
     if kind == "hardlink":
-        assert target.read_text() == "mine\n" and after.st_nlink == 2
+        assert target.read_text() == "mine\n"
+        assert after.st_nlink == 2
 
 
 # ------------------------------------------------------------ event payloads
@@ -268,7 +271,8 @@ def test_an_event_field_that_cannot_be_a_token_is_refused(tmp_path, capsys, valu
     capsys.readouterr()
     assert main(["play", str(task), "--event", f"obs dx={value}"]) == 2
     err = capsys.readouterr().err
-    assert "Traceback" not in err and message in err
+    assert "Traceback" not in err
+    assert message in err
 
 
 def test_runner_signal_refuses_unfit_payloads():
@@ -310,7 +314,8 @@ def test_midi_headers_that_lie_are_refused_before_reading(tmp_path, capsys, data
     path.write_bytes(data)
     assert main(["learn", str(path)]) == 2
     err = capsys.readouterr().err
-    assert "Traceback" not in err and message in err
+    assert "Traceback" not in err
+    assert message in err
 
 
 def test_an_honest_midi_file_of_the_same_shape_is_learned(tmp_path, capsys):
@@ -318,3 +323,21 @@ def test_an_honest_midi_file_of_the_same_shape_is_learned(tmp_path, capsys):
     path.write_bytes(_midi())
     assert main(["learn", str(path)]) == 0
     assert "transition" in capsys.readouterr().out
+
+
+# ------------------------------------------------------------ traces and runs to view
+
+
+@pytest.mark.parametrize(("data", "message"), [
+    (b"\xff\xfe[1,2", "not UTF-8"),
+    (b"[" * 5000 + b"]" * 5000, "nested more than 100"),
+    (b'{"a":' * 5000 + b"1" + b"}" * 5000, "nested more than 100"),
+])
+@pytest.mark.parametrize("option", ["--trace", "--run"])
+def test_a_trace_or_run_that_is_not_json_is_named(tmp_path, capsys, data, message, option):
+    path = tmp_path / "in.json"
+    path.write_bytes(data)
+    assert main(["view", str(EXAMPLES / "fig3_3.pn"), option, str(path),
+                 "-o", str(tmp_path / "v.html")]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and message in err

@@ -457,8 +457,8 @@ def test_folding_stops_on_its_time_limit_and_keeps_a_correct_net():
 
 
 def test_a_fold_the_runner_cannot_play_is_refused_not_raised(monkeypatch):
-    import petrikit.profiles.tpn.construct as construct
     from petrikit.errors import ZenoError
+    from petrikit.profiles.tpn import construct
 
     real = construct._behaviour
     calls = []

@@ -55,7 +55,8 @@ def test_the_live_view_answers_only_its_own_url():
     view = LiveView("<html>page</html>")
     try:
         query = urllib.parse.urlsplit(view.url).query
-        assert query.startswith("token=") and len(query) > 20
+        assert query.startswith("token=")
+        assert len(query) > 20
         assert _get(view, f"/?{query}") == 200
         assert _get(view, "/") == 403                                   # no token
         assert _get(view, "/?token=guess") == 403

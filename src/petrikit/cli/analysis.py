@@ -10,10 +10,10 @@ import click
 
 from petrikit.cli._app import cli
 from petrikit.cli._common import (
-    Finite,
     _FILE,
     EXIT_CODES,
     Finding,
+    Finite,
     Incomplete,
     _budget_options,
     _define_option,

@@ -9,8 +9,8 @@ import click
 
 from petrikit.cli._app import cli
 from petrikit.cli._common import (
-    Finite,
     _FILE,
+    Finite,
     _define_option,
     _key_values,
     _load,

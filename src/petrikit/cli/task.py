@@ -11,9 +11,9 @@ import click
 
 from petrikit.cli._app import cli
 from petrikit.cli._common import (
-    Finite,
     _FILE,
     Finding,
+    Finite,
     _define_option,
     _key_values,
     _load,
@@ -123,10 +123,9 @@ def learn(demos: tuple[str, ...], output: str | None, segmenter: str,
             click.echo(f"petrikit: note: {w.message}", err=True)
         else:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-    if len(demos) > 1:
-        if not as_json:
-            for line in merged.lines():
-                click.echo(line, err=True)
+    if len(demos) > 1 and not as_json:
+        for line in merged.lines():
+            click.echo(line, err=True)
     text = print_net(net)
     if output is not None:
         write_text(output, text)

@@ -11,7 +11,6 @@ interpolation over the time all topics cover, at ``rate`` samples per second
 from __future__ import annotations
 
 import math
-
 import pathlib
 import re
 from collections.abc import Mapping, Sequence

@@ -169,24 +169,29 @@ def _path(net: Net, edges: list[list[list[Any]]], trace: list[str]) -> list[int]
 def read_trace(path: str | pathlib.Path) -> tuple[list[str], str]:
     """A firing sequence from ``petrikit check --json`` (the deadlock trace), ``petrikit
     query --json`` (the first witness), a JSON list of names, or ``{"trace": [...]}``."""
+    from petrikit.schema.jsonin import JSONInputError, loads_json
+
     p = pathlib.Path(path)
     try:
         text = p.read_text(encoding="utf-8")
     except OSError as err:
         raise ViewError(f"cannot read the trace {p}: {err.strerror or err}") from None
+    except UnicodeDecodeError as err:
+        raise ViewError(f"{p} is not UTF-8 text (byte {err.start}); a trace is JSON") \
+            from None
     records = []
     for line in text.splitlines() if "\n" in text.strip() else [text]:
         if line.strip():
             try:
-                records.append(json.loads(line))
-            except json.JSONDecodeError:
+                records.append(loads_json(line))
+            except JSONInputError:
                 records = []
                 break
     if not records:
         try:
-            records = [json.loads(text)]
-        except json.JSONDecodeError as err:
-            raise ViewError(f"{p} is not JSON: {err}") from None
+            records = [loads_json(text)]
+        except JSONInputError as err:
+            raise ViewError(f"{p} is not JSON petrikit reads: {err}") from None
     for r in records:
         if isinstance(r, list) and all(isinstance(x, str) for x in r):
             return r, "trace"
