@@ -340,4 +340,111 @@ def test_a_trace_or_run_that_is_not_json_is_named(tmp_path, capsys, data, messag
     assert main(["view", str(EXAMPLES / "fig3_3.pn"), option, str(path),
                  "-o", str(tmp_path / "v.html")]) == 2
     err = capsys.readouterr().err
-    assert "Traceback" not in err and message in err
+    assert "Traceback" not in err
+    assert message in err
+
+
+# ------------------------------------------------------------ colors: lazy and bounded
+
+GUARDED = """colorset Big = int 0..99999
+place a : Big = 1
+place b : Big = 2
+place c : Big
+transition t when x + y < 0 : a(x) + b(y) -> c(x)
+"""
+
+
+def test_a_guard_that_rejects_every_binding_stops_on_the_budget(tmp_path, capsys):
+    from petrikit.analysis.budget import Budget
+    from petrikit.core.petri.unfolding import UnfoldError, unfold
+    from petrikit.dsl import parse_net
+
+    net = parse_net(GUARDED)
+    with pytest.raises(UnfoldError, match="stopped after trying .* bindings: timeout"):
+        unfold(net, budget=Budget(timeout=0.5))
+    path = tmp_path / "g.pn"
+    path.write_text(GUARDED)
+    # the unfolding gets a third of the time, then the colored engine answers
+    assert main(["query", str(path), "EF c >= 1", "--timeout", "3"]) == 1
+    assert "EF c >= 1: FALSE" in capsys.readouterr().out
+
+
+def test_the_binding_search_is_bounded_without_a_budget(monkeypatch):
+    import petrikit.core.petri.unfolding as unfolding
+    from petrikit.dsl import parse_net
+
+    monkeypatch.setattr(unfolding, "MIN_TRIES", 50_000)
+    with pytest.raises(unfolding.UnfoldError, match="the guards reject nearly all"):
+        unfolding.unfold(parse_net(GUARDED))
+
+
+@pytest.mark.parametrize("text", [
+    "colorset Big = int 1..1000000000\nplace p : Big = 5\ntransition t : p(x) -> p(x)\n",
+    "colorset C = enum { a, b, c }\ncolorset P = " + " * ".join(["C"] * 20)
+    + "\nplace p : P\ntransition t : p(x) -> p(x)\n",
+])
+def test_large_color_sets_are_never_listed(text):
+    from petrikit.analysis.report import check
+    from petrikit.core.petri.unfolding import finite_unfolding
+    from petrikit.dsl import parse_net
+
+    net = parse_net(text)
+    assert finite_unfolding(net) is None          # refused before listing a color
+    report = check(net)
+    assert report.bounds.bounded is True
+
+
+def test_a_large_range_is_counted_not_listed():
+    from petrikit.core.petri.colors import MAX_LISTED, IntColors, ProductColors
+    from petrikit.errors import ColorError
+
+    big = IntColors("Big", 1, 10**9)
+    assert big.cardinality() == 10**9
+    assert big.contains(123_456_789)
+    with pytest.raises(ColorError, match="never listed"):
+        big.values()
+    small = IntColors("S", 0, 2)
+    assert ProductColors("P", (small,) * 20).cardinality() == 3**20 > MAX_LISTED
+
+
+def test_a_symmetric_marking_too_large_to_explore_is_refused(tmp_path):
+    from petrikit.errors import InterchangeError
+    from petrikit.io.pnml import loads_pnml
+
+    head = ('<pnml xmlns="http://www.pnml.org/version-2009/grammar/pnml"><net id="n" '
+            'type="http://www.pnml.org/version-2009/grammar/symmetricnet"><page id="g">')
+    decl = ('<declaration><structure><declarations><namedsort id="c" name="C">'
+            '<finiteintrange start="1" end="99999"/></namedsort></declarations></structure>'
+            '</declaration>')
+    places = "".join(
+        f'<place id="p{i}"><type><structure><usersort declaration="c"/></structure></type>'
+        '<hlinitialMarking><structure><all><usersort declaration="c"/></all></structure>'
+        '</hlinitialMarking></place>' for i in range(30))
+    with pytest.raises(InterchangeError, match="more than 2,000,000 .place, color. pairs"):
+        loads_pnml(head + places + "</page>" + decl + "</net></pnml>", ids=True)
+
+
+def test_terms_nested_900_deep_are_read(tmp_path):
+    from petrikit.io.pnml import loads_pnml
+
+    head = ('<pnml xmlns="http://www.pnml.org/version-2009/grammar/pnml"><net id="n" '
+            'type="http://www.pnml.org/version-2009/grammar/symmetricnet"><page id="g">')
+    decl = ('<declaration><structure><declarations><namedsort id="c" name="C">'
+            '<cyclicenumeration><feconstant id="c1" name="1"/><feconstant id="c2" '
+            'name="2"/></cyclicenumeration></namedsort><variabledecl id="vx" name="x">'
+            '<usersort declaration="c"/></variabledecl></declarations></structure>'
+            '</declaration>')
+    arc = ('<arc id="a{k}" source="{s}" target="{t}"><hlinscription><structure><numberof>'
+           '<subterm><numberconstant value="1"><positive/></numberconstant></subterm>'
+           '<subterm>{term}</subterm></numberof></structure></hlinscription></arc>')
+    x = '<variable refvariable="vx"/>'
+    term = x
+    for _ in range(900):
+        term = f"<successor><subterm>{term}</subterm></successor>"
+    place = ('<place id="p"><type><structure><usersort declaration="c"/></structure></type>'
+             '<hlinitialMarking><structure><all><usersort declaration="c"/></all>'
+             '</structure></hlinitialMarking></place>')
+    text = (head + place + '<transition id="t"/>' + arc.format(k=1, s="p", t="t", term=x)
+            + arc.format(k=2, s="t", t="p", term=term) + "</page>" + decl + "</net></pnml>")
+    net = loads_pnml(text, ids=True)
+    assert net.transition_names == ("t",)

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import defusedxml.ElementTree as SafeET
 from defusedxml import DefusedXmlException
 
+from petrikit.core.depth import recursion_room
 from petrikit.core.petri.net import Net, NetBuilder
 from petrikit.errors import DSLError, InterchangeError, MissingFileError, NetStructureError
 from petrikit.io.atomic import write_text
@@ -118,6 +119,16 @@ def loads_pnml(data: str | bytes, *, source: str = "<pnml>", ids: bool = False,
         petrikit's ``<toolspecific>`` part (``prefer="toolspecific"`` reads the
         latter anyway).
     """
+    with recursion_room(12_000):
+        try:
+            return _loads_pnml(data, source=source, ids=ids, prefer=prefer)
+        except RecursionError:
+            raise InterchangeError(f"{source}: a term or page is nested too deeply to "
+                                   "read") from None
+
+
+def _loads_pnml(data: str | bytes, *, source: str, ids: bool,
+                prefer: str | None) -> Net:
     try:
         root = SafeET.fromstring(data, forbid_dtd=True)
     except DefusedXmlException as err:

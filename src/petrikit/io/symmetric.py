@@ -55,6 +55,9 @@ SYMMETRIC_TYPES = ("symmetricnet", "hlcorestructure")
 """Net types (the end of the type URI) read as symmetric nets."""
 
 _MAX_MEMBERS = 100_000
+MAX_MARKED_COLORS = 2_000_000
+"""The most (place, color) pairs an initial marking may mark: a colored state larger than
+this is beyond what the colored engine explores and what the unfolding lists."""
 
 
 def _local(tag: str) -> str:
@@ -104,6 +107,8 @@ class _Reader:
         self.variables: dict[str, str] = {}           # variable id -> name
         self.variable_sorts: dict[str, ColorSet] = {}
         self.taken: set[str] = set()
+        self.entries = 0                              # (place, color) pairs marked so far
+        self.computed: dict[Node, Any] = {}           # initial markings, by term
 
     def fail(self, elem: ET.Element, message: str) -> InterchangeError:
         return InterchangeError(f"{self.source}: <{_local(elem.tag)}>: {message}")
@@ -378,6 +383,11 @@ class _Reader:
                 tokens = value.size if isinstance(value, Multiset) else 1
             else:
                 tokens = value.as_dict() if isinstance(value, Multiset) else [value]
+                self.entries += len(tokens)
+                if self.entries > MAX_MARKED_COLORS:
+                    raise self.fail(initial, f"the initial marking gives more than "
+                                             f"{MAX_MARKED_COLORS:,} (place, color) pairs; "
+                                             "petrikit does not read nets this large")
         try:
             b.place(ident, color=color if color is not UNIT else "unit", tokens=tokens)
         except NetStructureError as err:
@@ -385,9 +395,13 @@ class _Reader:
 
     def constant_value(self, elem: ET.Element) -> Any:
         node = self.term(elem)
+        if node in self.computed:           # the same marking on many places: once
+            return self.computed[node]
         constants = expression_constants({}, self.sorts.values())
         try:
-            return compile_expression(node, constants)({})
+            value = compile_expression(node, constants)({})
+            self.computed[node] = value
+            return value
         except ExpressionError as err:
             raise self.fail(elem, f"cannot compute the marking: {err}") from None
 

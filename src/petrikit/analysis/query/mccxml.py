@@ -23,12 +23,9 @@ examinations runner skips such a property instead of answering it.
 
 from __future__ import annotations
 
-import contextlib
 import pathlib
 import re
-import sys
 import xml.parsers.expat
-from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 from petrikit.analysis.query.formula import (
@@ -44,6 +41,7 @@ from petrikit.analysis.query.formula import (
     Query,
 )
 from petrikit.analysis.unfolding import Unfolding, resolve
+from petrikit.core.depth import recursion_room
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError
 
@@ -287,22 +285,12 @@ def parse_properties(data: str | bytes, net: Net, *, source: str = "<properties>
     a transition is fireable when one of its bindings is.
     """
     raw = data.encode() if isinstance(data, str) else data
-    with _deep_enough():
+    # formulas nested up to MAX_DEPTH elements are read by recursion: room for it
+    with recursion_room(4 * MAX_DEPTH + 1_000):
         try:
             return _parse(raw, net, source, skip_unsupported, unfolding)
         except RecursionError:
             raise PropertyError(f"{source}: a formula nests too deep to read") from None
-
-
-@contextlib.contextmanager
-def _deep_enough() -> Iterator[None]:
-    """Formulas nested up to MAX_DEPTH elements are read by recursion: room for it."""
-    before = sys.getrecursionlimit()
-    sys.setrecursionlimit(max(before, 4 * MAX_DEPTH + 1_000))
-    try:
-        yield
-    finally:
-        sys.setrecursionlimit(before)
 
 
 def _shown(text: str) -> str:

@@ -84,8 +84,17 @@ class ColorSet:
         return self.normalize(value)
 
     def values(self) -> tuple[Any, ...] | None:
-        """All members in canonical order, or ``None`` when the set is infinite."""
+        """All members in canonical order, or ``None`` when the set is infinite.
+
+        Raises :class:`ColorError` for a finite set too large to list (more than
+        ``MAX_LISTED`` members): ask :meth:`cardinality` first.
+        """
         return None
+
+    def cardinality(self) -> int | None:
+        """How many members the set has (None: infinite), without listing them."""
+        members = self.values()
+        return None if members is None else len(members)
 
     def describe(self) -> str:
         return self.name
@@ -137,9 +146,16 @@ class IntColors(ColorSet):
         return (self.low is None or value >= self.low) and (self.high is None or value <= self.high)
 
     def values(self) -> tuple[Any, ...] | None:
+        size = self.cardinality()
+        if size is None:
+            return None
+        _listable(self, size)
+        return tuple(range(self.low, self.high + 1))  # type: ignore[arg-type, operator]
+
+    def cardinality(self) -> int | None:
         if self.low is None or self.high is None:
             return None
-        return tuple(range(self.low, self.high + 1))
+        return max(0, self.high - self.low + 1)
 
     def describe(self) -> str:
         if self.low is None and self.high is None:
@@ -230,10 +246,21 @@ class ProductColors(ColorSet):
     def normalize(self, value: Any) -> Any:
         return tuple(c.normalize(v) for c, v in zip(self.components, value, strict=True))
 
+    def cardinality(self) -> int | None:
+        total = 1
+        for c in self.components:
+            size = c.cardinality()
+            if size is None:
+                return None
+            total *= size
+        return total
+
     def values(self) -> tuple[Any, ...] | None:
-        parts = [c.values() for c in self.components]
-        if any(p is None for p in parts):
+        size = self.cardinality()
+        if size is None:
             return None
+        _listable(self, size)
+        parts = [c.values() for c in self.components]
         out: list[tuple[Any, ...]] = [()]
         for p in parts:
             assert p is not None
@@ -372,3 +399,14 @@ def _show(value: Any) -> str:
     if isinstance(value, tuple):
         return "(" + ", ".join(_show(v) for v in value) + ")"
     return repr(value)
+
+
+MAX_LISTED = 5_000_000
+"""The most members a color set lists (an int range or a product larger than this is
+only ever tested for membership and counted)."""
+
+
+def _listable(color: ColorSet, size: int) -> None:
+    if size > MAX_LISTED:
+        raise ColorError(f"color set {color.describe()} has {size:,} members; more than "
+                         f"{MAX_LISTED:,} are never listed")

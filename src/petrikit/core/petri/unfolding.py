@@ -164,6 +164,16 @@ class Unfolding:
                 self.binding(transition))
 
 
+MAX_PLACES = 2_000_000
+"""Unfolded places beyond which :func:`unfold` stops before listing any: a place per
+color of every colored place."""
+
+MAX_TRIES_PER_TRANSITION = 20
+MIN_TRIES = 10_000_000
+"""The binding search tries at most this many bindings per allowed transition (and at
+least MIN_TRIES in all) before it gives up."""
+
+
 def unfold(net: Net, *, max_transitions: int = DEFAULT_MAX_TRANSITIONS,
            budget: Budget | None = None) -> Unfolding:
     """The place/transition net of a colored net with finite color sets (module docs).
@@ -194,7 +204,7 @@ def _unfold(net: Net, max_transitions: int, budget: Budget | None) -> Unfolding:
     locate = _Locate(net, index)
     for ct in net.compiled:
         inhibitors = _unfolded_inhibitors(net, ct.inhibitors, index)
-        for found in _bindings(net, ct.index, index, locate):
+        for found in _bindings(net, ct.index, index, locate, made):
             if isinstance(found, VectorBlock):
                 made.block(ct.index, found, inhibitors)
             else:
@@ -224,6 +234,7 @@ class _Made:
     def __init__(self, net: Net, most: int, budget: Budget | None) -> None:
         self.net, self.most, self.budget = net, most, budget
         self.count = 0
+        self.steps = 0
         self.names: list[str] = []
         self.kind_of: list[Any] = []                   # int arrays and ints
         self.kinds: list[Transition] = []
@@ -236,6 +247,23 @@ class _Made:
         self.found: list[tuple[int, VectorBlock | list[Binding]]] = []
         self.origins: list[tuple[int, int]] = []       # (colored transition, how many)
         self.labels: dict[int, dict[tuple[str, Any], str]] = {}
+
+    def tried(self) -> None:
+        """One more step of the binding search: a guard that rejects almost every
+        binding makes no transitions, so the budget is polled here too, and the search
+        is bounded whatever the budget (a few seconds of work per million steps)."""
+        self.steps += 1
+        if self.steps & 16383:
+            return
+        if self.steps > max(self.most * MAX_TRIES_PER_TRANSITION, MIN_TRIES):
+            raise UnfoldError(f"the unfolding of {self.net.name!r} tried {self.steps:,} "
+                              "bindings; the guards reject nearly all of them (the colored "
+                              "engine explores from the marking instead)")
+        if self.budget is not None:
+            spent = self.budget.exhausted()
+            if spent:
+                raise UnfoldError(f"the unfolding of {self.net.name!r} stopped after trying "
+                                  f"{self.steps:,} bindings: {spent}")
 
     def _grow(self, n: int) -> int:
         first = self.count
@@ -365,8 +393,12 @@ def finite_unfolding(net: Net, *, budget: Budget | None = None) -> Unfolding | N
     run (it then meets, at the same firing, any error the unfolding found)."""
     if net.is_plain:
         return None
+    # a third of the time: when the unfolding cannot be made, the colored engine still
+    # needs time to explore from the marking
+    share = budget.slice(1 / 3) if budget is not None and hasattr(budget, "slice") and \
+        budget.remaining() is not None else budget
     try:
-        return unfold(net, max_transitions=DEFAULT_MAX_TRANSITIONS, budget=budget)
+        return unfold(net, max_transitions=DEFAULT_MAX_TRANSITIONS, budget=share)
     except UnfoldError:
         return None
 
@@ -380,6 +412,17 @@ def _unfold_places(net: Net) -> tuple[list[tuple[int, Any]], list[str], list[int
     names: list[str] = []
     counts: list[int] = []
     m0 = net.initial_marking
+    total = 0
+    for place in net.places:
+        size = 1 if place.is_plain else place.color.cardinality()
+        if size is None:
+            raise UnfoldError(f"place {place.name!r} has the infinite color set "
+                              f"{place.color.describe()}: only finite color sets unfold")
+        total += size
+        if total > MAX_PLACES:
+            raise UnfoldError(f"the unfolding of {net.name!r} would have more than "
+                              f"{MAX_PLACES:,} places (place {place.name!r} has "
+                              f"{size:,} colors)")
     for i, place in enumerate(net.places):
         if place.is_plain:
             keys.append((i, None))
@@ -431,8 +474,8 @@ def _transition_name(name: str, binding: Binding,
 # ---------------------------------------------------------------- bindings
 
 
-def _bindings(net: Net, index: int, places: dict[tuple[int, Any], int], locate: _Locate
-              ) -> Iterator[VectorBlock |
+def _bindings(net: Net, index: int, places: dict[tuple[int, Any], int], locate: _Locate,
+              made: _Made | None = None) -> Iterator[VectorBlock |
                             tuple[Binding, dict[int, int], dict[int, int], float | None]]:
     """Each binding of transition ``index`` its guard allows, with its input and output
     arcs (unfolded place -> weight) and, for a timed transition, its delay; or all of
@@ -452,6 +495,8 @@ def _bindings(net: Net, index: int, places: dict[tuple[int, Any], int], locate: 
     constants = net.derived(_net_constants)
 
     def search(i: int, env: dict[str, Any]) -> Iterator[dict[str, Any]]:
+        if made is not None:
+            made.tried()
         for check in checks[i]:
             try:
                 ok = check(env)
@@ -507,6 +552,10 @@ def _domains(net: Net, index: int) -> dict[str, tuple[Any, ...]]:
     out: dict[str, tuple[Any, ...]] = {}
     for p, _weight, terms, _where in ct.inputs_colored:
         color = net.places[p].color
+        size = color.cardinality()
+        if size is not None and size > MAX_PLACES:
+            raise UnfoldError(f"transition {net.transitions[index].name!r} reads "
+                              f"{color.describe()}, of {size:,} colors: too many to unfold")
         for term in terms:
             _pattern_domains(term.pattern, color, out)
     return out

@@ -39,8 +39,8 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import dataclasses
-from dataclasses import dataclass, field
 from collections.abc import Iterator
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
