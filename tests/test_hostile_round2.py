@@ -360,7 +360,7 @@ def test_a_guard_that_rejects_every_binding_stops_on_the_budget(tmp_path, capsys
     from petrikit.dsl import parse_net
 
     net = parse_net(GUARDED)
-    with pytest.raises(UnfoldError, match="stopped after trying .* bindings: timeout"):
+    with pytest.raises(UnfoldError, match=r"stopped after trying .* bindings: timeout"):
         unfold(net, budget=Budget(timeout=0.5))
     path = tmp_path / "g.pn"
     path.write_text(GUARDED)
@@ -370,7 +370,7 @@ def test_a_guard_that_rejects_every_binding_stops_on_the_budget(tmp_path, capsys
 
 
 def test_the_binding_search_is_bounded_without_a_budget(monkeypatch):
-    import petrikit.core.petri.unfolding as unfolding
+    from petrikit.core.petri import unfolding
     from petrikit.dsl import parse_net
 
     monkeypatch.setattr(unfolding, "MIN_TRIES", 50_000)
@@ -420,7 +420,7 @@ def test_a_symmetric_marking_too_large_to_explore_is_refused(tmp_path):
         f'<place id="p{i}"><type><structure><usersort declaration="c"/></structure></type>'
         '<hlinitialMarking><structure><all><usersort declaration="c"/></all></structure>'
         '</hlinitialMarking></place>' for i in range(30))
-    with pytest.raises(InterchangeError, match="more than 2,000,000 .place, color. pairs"):
+    with pytest.raises(InterchangeError, match=r"more than 2,000,000 .place, color. pairs"):
         loads_pnml(head + places + "</page>" + decl + "</net></pnml>", ids=True)
 
 
