@@ -448,3 +448,25 @@ def test_terms_nested_900_deep_are_read(tmp_path):
             + arc.format(k=2, s="t", t="p", term=term) + "</page>" + decl + "</net></pnml>")
     net = loads_pnml(text, ids=True)
     assert net.transition_names == ("t",)
+
+
+# ------------------------------------------------------------ reach on an infinite space
+
+
+def test_reach_says_an_unbounded_net_is_infinite_and_stops(capsys):
+    import json
+
+    assert main(["reach", str(EXAMPLES / "producer_consumer.pn")]) == 3
+    out, err = capsys.readouterr()
+    assert "is unbounded, so its state space is infinite" in err
+    assert "consumed" in err
+    assert main(["reach", str(EXAMPLES / "producer_consumer.pn"), "--json",
+                 "--max-states", "500"]) == 3
+    data = json.loads(capsys.readouterr().out)
+    assert data["states"] == 500
+    assert data["unbounded"]["place"] == "consumed"
+
+
+def test_reach_of_a_bounded_net_looks_for_no_pump(capsys):
+    assert main(["reach", str(EXAMPLES / "fig3_3.pn")]) == 0
+    assert "unbounded" not in capsys.readouterr().err

@@ -133,6 +133,18 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
     budget = _make_budget(timeout, max_memory, max_states)
     progress = _Progress(not as_json and sys.stderr.isatty())
     with _Signals(budget):
+        # an infinite state space has no end to explore to: a pump (cheap to look for)
+        # proves it, and then only the first states are explored
+        pump = _a_pump(net, budget)
+        if pump is not None and budget.max_states is None:
+            from petrikit.analysis.report import COLORED_UNBOUNDED_BUDGET, UNBOUNDED_BUDGET
+
+            budget.max_states = UNBOUNDED_BUDGET if net.is_plain else \
+                COLORED_UNBOUNDED_BUDGET
+        if pump is not None and not as_json:
+            click.echo(f"petrikit: {net.name} is unbounded, so its state space is "
+                       f"infinite: {_pump_text(pump)}; exploring the first "
+                       f"{budget.max_states:,} states only", err=True)
         # a colored net with finite color sets is explored as its unfolding, on the kernel
         unfolding = finite_unfolding(net, budget=budget)
         try:
@@ -142,6 +154,8 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
         finally:
             progress.close()
     summary = state_space_summary(graph, unfolding)
+    if pump is not None:
+        summary["unbounded"] = pump.to_dict()
     if dot_file:
         from petrikit.io.dot import graph_to_dot
 
@@ -157,8 +171,29 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
                    f"{summary['max_tokens_in_place']} tokens in a place, "
                    f"{graph.max_tokens_per_marking} in a marking; engine: "
                    f"{summary['engine']}")
+    if pump is not None:
+        raise Incomplete(f"the state space is infinite (place {pump.place} is unbounded); "
+                         f"{graph.n_states:,} states explored")
     if not graph.complete:
         raise Incomplete(f"the state space is incomplete ({graph.reason})")
+
+
+def _a_pump(net: Net, budget: Any) -> Any:
+    """A replayed pumping sequence, if a short search finds one (a few seconds at most)."""
+    from petrikit.analysis.pumping import find_pumps
+    from petrikit.analysis.structural import structural_boundedness
+
+    if net.has_inhibitors or (net.is_plain and structural_boundedness(net, budget).bounded):
+        return None
+    found = find_pumps(net, budget=budget.slice(0.1, at_most=5.0), max_nodes=20_000,
+                       first=True)
+    return next(iter(found.values()), None)
+
+
+def _pump_text(w: Any) -> str:
+    gain = w.after.get(w.place, 0) - w.before.get(w.place, 0)
+    return (f"fire [{' '.join(w.prefix) or 'nothing'}] from M0, then each round of "
+            f"[{' '.join(w.pump)}] adds {gain} token(s) to {w.place}")
 
 
 @cli.command("query", epilog=EXIT_CODES)
