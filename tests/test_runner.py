@@ -444,3 +444,24 @@ def test_a_policy_that_raises_ends_the_run_with_an_error_naming_it():
     with pytest.raises(RunnerError, match=r"conflict policy _Broken failed at t=0 choosing "
                                           r"among left, right: ValueError: policy broke"):
         runner.run()
+
+
+def test_latched_events_are_taken_oldest_first_per_name():
+    from petrikit import NetBuilder, Runner
+
+    b = NetBuilder("latch")
+    b.place("p", tokens=2)
+    b.place("q", tokens=1)
+    b.place("out", color="int")
+    b.transition("t", on="go", fields=("x",))
+    b.transition("u", on="stop")
+    b.arc("p", "t")
+    b.arc("t", "out", inscription="x")
+    b.arc("q", "u")
+    runner = Runner(b.build(), events="latch")
+    for k in range(5):
+        runner.signal("go", at=0.0, x=k)
+    runner.signal("stop", at=0.0)
+    runner.advance_to(1.0)
+    assert runner.marking["out"].as_dict() == {0: 1, 1: 1}      # the two oldest
+    assert [e.payload["x"] for e in runner.pending_events if e.name == "go"] == [2, 3, 4]

@@ -461,9 +461,7 @@ class Runner:
         now = self._time
         tol = time_tolerance(now)
         out: list[Candidate] = []
-        oldest: dict[str, Event] = {}
-        for event in self._events.current():
-            oldest.setdefault(event.name, event)
+        oldest = self._events.oldest()
         for t in sorted(self._enabled):
             tr = net.transitions[t]
             kind = tr.trigger.kind
@@ -502,7 +500,7 @@ class Runner:
         self._marking = _produce(net, intermediate, ct, cand.binding)
         event = None
         if cand.event is not None:
-            event = next(e for e in self._events.current() if e.name == cand.event)
+            event = self._events.oldest()[cand.event]
             self._events.consume(event)
         key = (cand.transition, _strip_fields(ct.fields, cand.binding))
         self._clocks.discard(key)

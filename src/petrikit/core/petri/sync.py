@@ -19,6 +19,7 @@ runner's ``events`` mode:
 
 from __future__ import annotations
 
+import collections
 import heapq
 import itertools
 import math
@@ -49,7 +50,9 @@ class EventQueue:
             raise RunnerError(f"events mode must be 'drop' or 'latch', got {mode!r}")
         self.mode: EventMode = mode
         self._future: list[tuple[float, int, Event]] = []
-        self._current: list[Event] = []
+        # current occurrences by name, oldest first: the runner asks for the oldest of a
+        # name at every step, and many latched occurrences must not make that a scan
+        self._current: dict[str, collections.deque[Event]] = {}
         self._seq = itertools.count()
 
     def push(self, name: str, time: float, payload: Mapping[str, Any]) -> Event:
@@ -64,19 +67,33 @@ class EventQueue:
     def release(self, until: float) -> None:
         """Move occurrences due by ``until`` into the current set."""
         while self._future and self._future[0][0] <= until:
-            self._current.append(heapq.heappop(self._future)[2])
+            event = heapq.heappop(self._future)[2]
+            self._current.setdefault(event.name, collections.deque()).append(event)
 
     def current(self) -> Iterator[Event]:
-        return iter(self._current)
+        """The current occurrences in the order they arrived."""
+        return iter(sorted((e for q in self._current.values() for e in q),
+                           key=lambda e: e.seq))
+
+    def oldest(self) -> dict[str, Event]:
+        """The oldest current occurrence of each event name."""
+        return {name: q[0] for name, q in self._current.items()}
 
     def consume(self, event: Event) -> None:
-        self._current.remove(event)
+        q = self._current[event.name]
+        if q[0] is event:
+            q.popleft()
+        else:
+            q.remove(event)
+        if not q:
+            del self._current[event.name]
 
     def end_instant(self) -> list[Event]:
         """Close the instant; return the occurrences dropped (drop mode only)."""
         if self.mode == "latch":
             return []
-        dropped, self._current = self._current, []
+        dropped = list(self.current())
+        self._current = {}
         return dropped
 
     def next_time(self) -> float | None:
@@ -85,4 +102,4 @@ class EventQueue:
     @property
     def pending(self) -> tuple[Event, ...]:
         """Occurrences not yet taken: current (latched) ones, then future ones."""
-        return (*self._current, *(e for _, _, e in sorted(self._future)))
+        return (*self.current(), *(e for _, _, e in sorted(self._future)))
