@@ -470,3 +470,36 @@ def test_reach_says_an_unbounded_net_is_infinite_and_stops(capsys):
 def test_reach_of_a_bounded_net_looks_for_no_pump(capsys):
     assert main(["reach", str(EXAMPLES / "fig3_3.pn")]) == 0
     assert "unbounded" not in capsys.readouterr().err
+
+
+# ------------------------------------------------------------ input sizes
+
+
+def test_a_huge_name_is_refused_before_parsing(tmp_path, capsys):
+    path = tmp_path / "n.pn"
+    path.write_text("place " + "a" * 200_000 + "\n")
+    assert main(["fmt", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "a word of more than 10,000 characters" in err
+    assert ":1:7:" in err
+
+
+def test_many_plain_places_are_counted_before_parsing(tmp_path, capsys, monkeypatch):
+    from petrikit.dsl import compile as dsl_compile
+
+    monkeypatch.setattr(dsl_compile, "MAX_INSTANCES", 1_000)
+    path = tmp_path / "n.pn"
+    path.write_text("".join(f"place p{i}\n" for i in range(20_000)))
+    assert main(["fmt", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "more than 1,000 places and transitions" in err
+    assert "loops" not in err                       # the file has none
+    assert ":1001:" in err
+
+
+def test_a_device_is_read_no_further_than_the_limit(capsys, monkeypatch):
+    import petrikit.dsl as dsl
+
+    monkeypatch.setattr(dsl, "MAX_SOURCE", 1_000)
+    assert main(["fmt", "/dev/zero"]) == 2
+    assert "larger than 1,000 bytes" in capsys.readouterr().err

@@ -19,6 +19,7 @@ from __future__ import annotations
 import functools
 import os
 import pathlib
+import re
 from collections.abc import Mapping
 from typing import Any
 
@@ -103,6 +104,36 @@ def _literal(terminal: str) -> str | None:
     return pattern.value if pattern.type == "str" else None
 
 
+MAX_NAME = 10_000
+"""The longest name read (a name, a text or a number literal of more is refused before
+the parser copies it around)."""
+
+_LONG_WORD = re.compile(r"[^\s()\[\]{},:;=+\-*/<>]{%d,}" % (MAX_NAME + 1))
+_DECLARATION = re.compile(r"^[ \t]*(?:place|transition)\b", re.MULTILINE)
+_LOOP = re.compile(r"^[ \t]*for\b", re.MULTILINE)
+
+
+def _prescan(text: str, filename: str | None) -> None:
+    """Refuse, in one linear pass before parsing, what parsing would spend minutes or
+    gigabytes on: a word of more than MAX_NAME characters, and a net without loops that
+    declares more than MAX_INSTANCES places and transitions."""
+    from petrikit.dsl.compile import MAX_INSTANCES
+
+    long = _LONG_WORD.search(text)
+    if long is not None:
+        line = text.count("\n", 0, long.start()) + 1
+        raise DSLSyntaxError(f"a word of more than {MAX_NAME:,} characters; names, texts "
+                             "and numbers are shorter", filename=filename, line=line,
+                             column=long.start() - text.rfind("\n", 0, long.start()))
+    if len(text) > 8 * MAX_INSTANCES and _LOOP.search(text) is None:
+        for k, m in enumerate(_DECLARATION.finditer(text)):
+            if k >= MAX_INSTANCES:
+                line = text.count("\n", 0, m.start()) + 1
+                raise DSLSyntaxError(f"more than {MAX_INSTANCES:,} places and transitions "
+                                     "(the most one net may have)", filename=filename,
+                                     line=line, column=1)
+
+
 def parse_statements(text: str, *, filename: str | None = None) -> tuple[Statement, ...]:
     """Parse DSL text into its statements (loops not yet expanded).
 
@@ -117,6 +148,7 @@ def parse_statements(text: str, *, filename: str | None = None) -> tuple[Stateme
     if len(text) > MAX_SOURCE:
         raise DSLSyntaxError(f"the source is {len(text):,} characters; at most {MAX_SOURCE:,} "
                              "are read", filename=filename)
+    _prescan(text, filename)
     fast = _fast_parser()
     if fast is not None:
         try:
@@ -159,7 +191,11 @@ def load_net(path: str | pathlib.Path, *, defines: Mapping[str, Any] | None = No
     """Read a ``.pn`` file."""
     p = pathlib.Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        with open(p, "rb") as f:        # at most what is read: /dev/zero has no end
+            data = f.read(MAX_SOURCE + 1)
+        if len(data) > MAX_SOURCE:
+            raise DSLError(f"{p} is larger than {MAX_SOURCE:,} bytes; not read")
+        text = data.decode("utf-8")
     except FileNotFoundError:
         raise MissingFileError(p, "net file") from None
     except (OSError, UnicodeDecodeError) as err:

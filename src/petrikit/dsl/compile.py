@@ -186,7 +186,9 @@ class _Compiler:
             if total > MAX_INSTANCES:
                 if loop:        # inside a loop: let the outermost one be named
                     return total
-                raise self.error(f"the loops expand to more than {MAX_INSTANCES:,} places and "
+                what = "the loops expand to" if any(isinstance(x, ForBlock)
+                                                    for x in statements) else "the net has"
+                raise self.error(f"{what} more than {MAX_INSTANCES:,} places and "
                                  "transitions (the most one net may have)", s.pos)
         return total
 

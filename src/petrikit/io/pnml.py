@@ -375,13 +375,19 @@ def load_pnml(path: str | pathlib.Path, *, ids: bool = False,
     """Read a PNML file (``ids``, ``prefer``: see :func:`loads_pnml`)."""
     p = pathlib.Path(path)
     try:
-        data = p.read_bytes()
+        with open(p, "rb") as f:        # at most what is read: a device has no end
+            data = f.read(MAX_BYTES + 1)
+        if len(data) > MAX_BYTES:
+            raise InterchangeError(f"{p} is larger than {MAX_BYTES >> 20} MB; not read")
     except FileNotFoundError:
         raise MissingFileError(p, "PNML file") from None
     except OSError as err:
         raise InterchangeError(f"cannot read {p}: {err.strerror or err}") from None
     return loads_pnml(data, source=str(p), ids=ids, prefer=prefer)
 
+
+MAX_BYTES = 1 << 30
+"""The largest PNML file read: the contest's largest models are a few hundred MB."""
 
 _BAD_ID = re.compile(r"[^A-Za-z0-9_.-]")
 

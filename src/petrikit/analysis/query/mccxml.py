@@ -338,10 +338,10 @@ def load_properties(path: str | pathlib.Path, net: Net, *,
     """Read an MCC property file (see :func:`parse_properties`)."""
     p = pathlib.Path(path)
     try:
-        size = p.stat().st_size
-        if size > MAX_BYTES:
+        with open(p, "rb") as f:        # at most what is read: a device has no end
+            data = f.read(MAX_BYTES + 1)
+        if len(data) > MAX_BYTES:
             raise PropertyError(f"{p}: larger than {MAX_BYTES >> 20} MB; not read")
-        data = p.read_bytes()
     except OSError as err:
         raise PropertyError(f"{p}: cannot be read ({err.strerror or err})") from None
     return parse_properties(data, net, source=str(p), skip_unsupported=skip_unsupported,
