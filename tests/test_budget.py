@@ -168,7 +168,11 @@ def test_check_with_a_timeout_prints_the_report_and_exits_3(tmp_path, capsys):
     assert data["complete"] is False
     assert data["bounded"] is False                    # decided before the time was up
     assert main(["reach", str(path), "--json", "--timeout", "0.5"]) == 3
-    assert json.loads(capsys.readouterr().out)["reason"] == "timeout"
+    summary = json.loads(capsys.readouterr().out)
+    # unbounded: reach proves it with a pump and explores the first million states only,
+    # if the time lasts that long
+    assert summary["unbounded"] is not None
+    assert summary["reason"] in ("timeout", "max_states")
     assert main(["check", str(path), "--max-memory", "lots"]) == 2
     assert "not a memory size" in capsys.readouterr().err
 
@@ -250,3 +254,23 @@ def test_the_kernel_checks_in_within_one_wide_state():
     assert 1 <= g.n_states < 20_001
     assert g.expanded == 0
     assert g.n_edges == 0
+
+
+def test_the_memory_ceiling_holds_for_the_whole_process(tmp_path):
+    """The kernel stops before the growth that would pass --max-memory (its hash table
+    doubles while the old one is held), and says memory, not 'interrupted'."""
+    kanban = pathlib.Path(__file__).resolve().parents[1] / "examples" / "kanban.pn"
+    cap = 200 << 20
+    # the child reports its own peak (RUSAGE_CHILDREN would mix in every other child)
+    script = ("import resource, sys\nfrom petrikit.cli import main\n"
+              f"rc = main(['reach', {str(kanban)!r}, '-D', 'N=9', '--max-memory', '{cap}', "
+              "'--json'])\nprint(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "
+              "file=sys.stderr)\nsys.exit(rc)\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=300, check=False)
+    peak = int(done.stderr.split()[-1]) * 1024
+    assert done.returncode == 3, done.stderr
+    summary = json.loads(done.stdout)
+    assert summary["reason"] == "memory"
+    assert summary["states"] > 100_000
+    assert peak <= cap * 1.03, f"peak {peak / 2**20:.0f} MiB over a {cap / 2**20:.0f} MiB cap"

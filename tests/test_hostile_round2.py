@@ -457,7 +457,7 @@ def test_reach_says_an_unbounded_net_is_infinite_and_stops(capsys):
     import json
 
     assert main(["reach", str(EXAMPLES / "producer_consumer.pn")]) == 3
-    out, err = capsys.readouterr()
+    err = capsys.readouterr().err
     assert "is unbounded, so its state space is infinite" in err
     assert "consumed" in err
     assert main(["reach", str(EXAMPLES / "producer_consumer.pn"), "--json",
@@ -498,7 +498,7 @@ def test_many_plain_places_are_counted_before_parsing(tmp_path, capsys, monkeypa
 
 
 def test_a_device_is_read_no_further_than_the_limit(capsys, monkeypatch):
-    import petrikit.dsl as dsl
+    from petrikit import dsl
 
     monkeypatch.setattr(dsl, "MAX_SOURCE", 1_000)
     assert main(["fmt", "/dev/zero"]) == 2

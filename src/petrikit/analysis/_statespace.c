@@ -140,12 +140,51 @@ typedef struct {
     uint64_t best_total;         /* most tokens in one stored state ... */
     int total_wrapped;           /* ... unless a sum could pass 2^64: Python sums then */
     long long n_edges, overflow_place, expanded, max_states, progress_every;
+    long long max_bytes;         /* what the run may hold at its peak; 0: no ceiling */
     int status, keep_edges, keep_parents;
     PyObject *progress;
 } Run;
 
 enum { COMPLETE = 0, LIMIT = 1, OVERFLOW = 2, INTERRUPTED = 3, NOMEMORY = 4, PYERROR = 5,
-       BUDGET = 6 };
+       BUDGET = 6, MEMORY = 7 };
+
+/* A vector's growth, in bytes, if it must hold n items (vec_reserve's rule). */
+static size_t vec_growth(const vec *v, size_t n) {
+    if (n <= v->cap) return 0;
+    size_t cap = v->cap ? v->cap : 1024;
+    while (cap < n) cap += cap / 2 + 1;
+    return (cap - v->cap) * v->item;
+}
+
+static size_t vec_bytes(const vec *v) { return v->cap * v->item; }
+
+/* Would the run pass its memory ceiling by storing one more state (and growing what
+   that needs: the state array, the parents, the hash table, which is doubled while
+   the old one is still held)?  Checked where the state limit is: a run that stops
+   here is a run cut short by max_states, with reason "memory". */
+static int over_memory(const Run *r, size_t table_bytes, int table_doubles) {
+    if (r->max_bytes <= 0) return 0;
+    size_t held = vec_bytes(&r->states) + vec_bytes(&r->offsets) + vec_bytes(&r->targets) +
+                  vec_bytes(&r->labels) + vec_bytes(&r->parents) + vec_bytes(&r->via) +
+                  vec_bytes(&r->dead) + table_bytes;
+    size_t more = vec_growth(&r->states, r->states.len + 1) +
+                  (r->keep_parents ? vec_growth(&r->parents, r->parents.len + 1) +
+                                     vec_growth(&r->via, r->via.len + 1) : 0) +
+                  (table_doubles ? 2 * table_bytes : 0);
+    return held + more > (size_t)r->max_bytes;
+}
+
+/* Would reserving room for m more edges pass the ceiling? */
+static int edges_over_memory(const Run *r, size_t table_bytes, size_t m) {
+    if (r->max_bytes <= 0 || !r->keep_edges) return 0;
+    size_t held = vec_bytes(&r->states) + vec_bytes(&r->offsets) + vec_bytes(&r->targets) +
+                  vec_bytes(&r->labels) + vec_bytes(&r->parents) + vec_bytes(&r->via) +
+                  vec_bytes(&r->dead) + table_bytes;
+    size_t more = vec_growth(&r->targets, r->targets.len + m) +
+                  vec_growth(&r->labels, r->labels.len + m) +
+                  vec_growth(&r->offsets, r->offsets.len + 2);
+    return held + more > (size_t)r->max_bytes;
+}
 
 static inline uint64_t mix(uint64_t h) {
     h ^= h >> 33;
@@ -412,6 +451,7 @@ static void run_one_word(const Net *n, Run *r) {
         if (m < 0) { r->overflow_place = ov; r->status = OVERFLOW; goto done; }
         uint64_t *succ_c = succ + cb * T1, *hv_c = hv + cb * T1;
         Py_ssize_t *tr_c = tr + cb * T1;
+        if (edges_over_memory(r, size * S, (size_t)m)) { r->status = MEMORY; break; }
         if (m == 0 && vec_push_u32(&r->dead, (uint32_t)s) < 0) { r->status = NOMEMORY; break; }
         if (r->keep_edges && (vec_reserve(&r->targets, r->targets.len + (size_t)m) < 0 ||
                               vec_reserve(&r->labels, r->labels.len + (size_t)m) < 0)) {
@@ -435,6 +475,10 @@ static void run_one_word(const Net *n, Run *r) {
             }
             if (!hit) {
                 if ((long long)r->states.len >= r->max_states) { r->status = LIMIT; goto done; }
+                if (over_memory(r, size * S, (r->states.len + 1) * 10 > size * 7)) {
+                    r->status = MEMORY;
+                    goto done;
+                }
                 size_t idx = r->states.len;
                 if (vec_reserve(&r->states, idx + 1) < 0) { r->status = NOMEMORY; goto done; }
                 AT(r->states, uint64_t, idx) = succ_c[i];
@@ -570,6 +614,10 @@ static void run_general(const Net *n, Run *r) {
             }
             if (!hit) {
                 if ((long long)r->states.len >= r->max_states) { r->status = LIMIT; goto done; }
+                if (over_memory(r, size * S, (r->states.len + 1) * 10 > size * 7)) {
+                    r->status = MEMORY;
+                    goto done;
+                }
                 size_t idx = r->states.len;
                 if (vec_reserve(&r->states, idx + 1) < 0) { r->status = NOMEMORY; goto done; }
                 memcpy(r->states.data + idx * item, cand, item);
@@ -598,6 +646,11 @@ static void run_general(const Net *n, Run *r) {
                 /* the state array may have moved: key must be re-read */
                 key = (const uint64_t *)(r->states.data + s * item);
             }
+            if (edges_over_memory(r, size * S, 1)) {
+                unexpand(r, s);
+                r->status = MEMORY;
+                goto done;
+            }
             if (note_edge(r, found, tr[i]) < 0) { r->status = NOMEMORY; goto done; }
         }
     }
@@ -625,15 +678,15 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
                              "in_ptr", "in_place", "in_w", "up_ptr", "up_place", "up_val",
                              "d_ptr", "h_ptr", "h_place", "h_w", "d_word", "d_add",
                              "max_states", "keep_edges", "keep_parents", "progress",
-                             "progress_every", NULL};
+                             "progress_every", "max_bytes", NULL};
     int n_words, keep_edges, keep_parents;
-    long long max_states, progress_every;
+    long long max_states, progress_every, max_bytes = 0;
     PyObject *o[16], *progress;
-    if (!PyArg_ParseTupleAndKeywords(args, kw, "iOOOOOOOOOOOOOOOOLppOL", kwlist, &n_words,
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "iOOOOOOOOOOOOOOOOLppOL|L", kwlist, &n_words,
                                      &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6], &o[7],
                                      &o[8], &o[9], &o[10], &o[11], &o[12], &o[13], &o[14],
                                      &o[15], &max_states, &keep_edges, &keep_parents,
-                                     &progress, &progress_every))
+                                     &progress, &progress_every, &max_bytes))
         return NULL;
     static const char *names[16] = {"field_word", "field_shift", "field_max", "initial",
                                     "in_ptr", "in_place", "in_w", "up_ptr", "up_place",
@@ -720,6 +773,7 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
             sizeof(uint32_t);
         r.overflow_place = -1;
         r.max_states = max_states;
+        r.max_bytes = max_bytes;
         r.progress_every = progress_every;
         r.keep_edges = keep_edges;
         r.keep_parents = keep_parents;
@@ -833,7 +887,8 @@ PyMODINIT_FUNC PyInit__statespace(void) {
         PyModule_AddIntConstant(m, "INTERRUPTED", INTERRUPTED) < 0 ||
         PyModule_AddIntConstant(m, "NOMEMORY", NOMEMORY) < 0 ||
         PyModule_AddIntConstant(m, "PYERROR", PYERROR) < 0 ||
-        PyModule_AddIntConstant(m, "BUDGET", BUDGET) < 0) {
+        PyModule_AddIntConstant(m, "BUDGET", BUDGET) < 0 ||
+        PyModule_AddIntConstant(m, "MEMORY", MEMORY) < 0) {
         Py_DECREF(m);
         return NULL;
     }

@@ -202,8 +202,11 @@ def _shortened(net: Net, found: dict[int, Witness], budget: Budget | None,
         return found
     from petrikit.analysis.reachability import reachability_graph
 
-    graph = reachability_graph(net, max_states=sample, edges=False, parents=True,
-                               budget=budget)
+    try:
+        graph = reachability_graph(net, max_states=sample, edges=False, parents=True,
+                                   budget=budget)
+    except TokenOverflowError:
+        return found            # the sample would pass 2**63 - 1: keep the prefixes found
     out = dict(found)
     shorter: dict[tuple[str, ...], tuple[list[str], set[int]] | None] = {}
     for p, w in long.items():

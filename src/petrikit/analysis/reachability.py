@@ -57,7 +57,8 @@ if _statespace is not None:   # the kernel's status codes, by name (defined in C
     _STATUS: dict[int, Reason] = {_statespace.COMPLETE: "complete",
                                   _statespace.LIMIT: "max_states",
                                   _statespace.INTERRUPTED: "interrupted",
-                                  _statespace.BUDGET: "budget"}
+                                  _statespace.BUDGET: "budget",
+                                  _statespace.MEMORY: "memory"}
 _CHECK_EVERY = 1 << 13          # states between two check-ins of the kernel
 
 
@@ -441,19 +442,38 @@ def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool =
     check_in = _check_in(progress, budget)
     if net.is_plain and _statespace is not None:
         graph = _explore_packed(net, max_states=min(max_states, 0xFFFFFFF0), edges=edges,
-                                parents=parents, check_in=check_in, bounds=bounds)
+                                parents=parents, check_in=check_in, bounds=bounds,
+                                memory_left=_memory_left(budget))
     else:
         if net.is_plain:
             kernels.warn_missing("state space")
         graph = _explore_objects(net, max_states=max_states, edges=edges, parents=parents,
                                  check_in=check_in)
     if graph.reason == "budget" and budget is not None:
-        graph.reason = _budget_reason(budget)
+        # the reason the check-in stopped on (memory may be below the ceiling again
+        # once the kernel's buffers are handed over)
+        graph.reason = getattr(check_in, "reason", None) or _budget_reason(budget)
     return graph
 
 
+def _memory_left(budget: Budget | None) -> Callable[[], int]:
+    """Bytes the kernel may hold at its peak, asked at each run: the ceiling less what
+    the process holds now, less a margin for making the graph of what it returns."""
+    from petrikit.analysis.budget import rss_bytes
+
+    def left() -> int:
+        if budget is None or budget.max_memory is None:
+            return 0
+        cap = int(budget.max_memory)
+        return max(1, int(cap * 0.97) - rss_bytes() - (8 << 20))
+
+    return left
+
+
 def _run_kernel(net: Net, widths: list[int], *, max_states: int, edges: bool, parents: bool,
-                check_in: Callable[[int, int], bool]) -> tuple[_Layout, dict[str, Any]]:
+                check_in: Callable[[int, int], bool],
+                memory_left: Callable[[], int] | None = None
+                ) -> tuple[_Layout, dict[str, Any]]:
     layout = _Layout.pack(widths)
     tables = _tables(net, layout)
     initial = layout.encode(net.initial_marking.counts.tolist()).view(np.int64)
@@ -461,7 +481,8 @@ def _run_kernel(net: Net, widths: list[int], *, max_states: int, edges: bool, pa
         n_words=layout.n_words, field_word=layout.word, field_shift=layout.shift,
         field_max=layout.maximum, initial=initial, max_states=max_states,
         keep_edges=edges, keep_parents=parents,
-        progress=check_in, progress_every=_check_every(net), **tables)
+        progress=check_in, progress_every=_check_every(net),
+        max_bytes=memory_left() if memory_left is not None else 0, **tables)
     if out["status"] == _statespace.NOMEMORY:  # pragma: no cover - it raises MemoryError
         raise MemoryError("state space exploration ran out of memory")
     return layout, out
@@ -510,11 +531,13 @@ def _pilot_widths(net: Net, check_in: Callable[[int, int], bool]) -> list[int]:
 
 
 def _widening(net: Net, widths: list[int], *, max_states: int, edges: bool, parents: bool,
-              check_in: Callable[[int, int], bool]) -> tuple[_Layout, dict[str, Any]]:
+              check_in: Callable[[int, int], bool],
+              memory_left: Callable[[], int] | None = None
+              ) -> tuple[_Layout, dict[str, Any]]:
     """Run the kernel, widening fields and starting again until no count overflows."""
     while True:
         layout, out = _run_kernel(net, widths, max_states=max_states, edges=edges,
-                                  parents=parents, check_in=check_in)
+                                  parents=parents, check_in=check_in, memory_left=memory_left)
         if out["status"] != _statespace.OVERFLOW:
             return layout, out
         widths = _widened(net, widths, layout, out)
@@ -535,7 +558,10 @@ def _check_in(progress: Progress | None, budget: Budget | None) -> Callable[[int
     def check_in(states: int, edges: int) -> bool:
         if progress is not None:
             progress(states, edges)
-        return budget is not None and budget.exhausted() is not None
+        why = budget.exhausted() if budget is not None else None
+        if why is not None:
+            check_in.reason = _budget_reason(budget)  # type: ignore[attr-defined]
+        return why is not None
 
     return check_in
 
@@ -545,14 +571,15 @@ _PILOT_STATES = 1 << 15
 
 def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
                     check_in: Callable[[int, int], bool],
-                    bounds: list[int | None] | None) -> ReachabilityGraph:
+                    bounds: list[int | None] | None,
+                    memory_left: Callable[[], int] | None = None) -> ReachabilityGraph:
     started = time.perf_counter()
     if bounds is None and len(net.places):
         widths = _pilot_widths(net, check_in)
     else:
         widths = _initial_widths(net, bounds)
     layout, out = _widening(net, widths, max_states=max_states, edges=edges, parents=parents,
-                            check_in=check_in)
+                            check_in=check_in, memory_left=memory_left)
     n = int(out["states"])
     keys = np.frombuffer(out["keys"], dtype=np.uint64).reshape(n, layout.n_words)
 

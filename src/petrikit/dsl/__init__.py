@@ -108,7 +108,7 @@ MAX_NAME = 10_000
 """The longest name read (a name, a text or a number literal of more is refused before
 the parser copies it around)."""
 
-_LONG_WORD = re.compile(r"[^\s()\[\]{},:;=+\-*/<>]{%d,}" % (MAX_NAME + 1))
+_LONG_WORD = re.compile(r"[^\s()\[\]{},:;=+\-*/<>]{" + str(MAX_NAME + 1) + ",}")
 _DECLARATION = re.compile(r"^[ \t]*(?:place|transition)\b", re.MULTILINE)
 _LOOP = re.compile(r"^[ \t]*for\b", re.MULTILINE)
 
