@@ -256,16 +256,19 @@ def test_the_kernel_checks_in_within_one_wide_state():
     assert g.n_edges == 0
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/status")
 def test_the_memory_ceiling_holds_for_the_whole_process(tmp_path):
     """The kernel stops before the growth that would pass --max-memory (its hash table
     doubles while the old one is held), and says memory, not 'interrupted'."""
     kanban = pathlib.Path(__file__).resolve().parents[1] / "examples" / "kanban.pn"
     cap = 200 << 20
-    # the child reports its own peak (RUSAGE_CHILDREN would mix in every other child)
-    script = ("import resource, sys\nfrom petrikit.cli import main\n"
+    # the child reports its own peak: VmHWM is of its address space, made anew at exec
+    # (ru_maxrss would carry over the forking test process's size)
+    script = ("import re, sys\nfrom petrikit.cli import main\n"
               f"rc = main(['reach', {str(kanban)!r}, '-D', 'N=9', '--max-memory', '{cap}', "
-              "'--json'])\nprint(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "
-              "file=sys.stderr)\nsys.exit(rc)\n")
+              "'--json'])\nhwm = re.search(r'VmHWM:\\s*(\\d+)', "
+              "open('/proc/self/status').read()).group(1)\n"
+              "print(hwm, file=sys.stderr)\nsys.exit(rc)\n")
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                           timeout=300, check=False)
     peak = int(done.stderr.split()[-1]) * 1024
@@ -273,4 +276,4 @@ def test_the_memory_ceiling_holds_for_the_whole_process(tmp_path):
     summary = json.loads(done.stdout)
     assert summary["reason"] == "memory"
     assert summary["states"] > 100_000
-    assert peak <= cap * 1.03, f"peak {peak / 2**20:.0f} MiB over a {cap / 2**20:.0f} MiB cap"
+    assert peak <= cap * 1.03, (f"peak {peak / 2**20:.0f} MiB over a {cap / 2**20:.0f} MiB cap", summary)
