@@ -12,7 +12,8 @@ the formats it loads, so it may use ``dsl``.  ``analysis`` works on a ``Net`` al
 imports core, never io, so that every analysis runs on nets that never touched a file.
 ``plugins`` (segmenters, executors, policies) sit on core, io, schema and symbols;
 ``profiles`` (the TPN) sit on plugins, never the other way round.  ``worlds`` and
-``view`` sit beside them.  At the top are the applications: ``demos``, ``mcc`` (the
+``view`` sit beside them (the view reads traces users hand in through ``schema``'s
+hardened JSON reader).  At the top are the applications: ``demos``, ``mcc`` (the
 contest's directory conventions over analysis and io), ``cli`` (everything), and the
 package root, which exports the core API only.
 
@@ -44,7 +45,7 @@ ALLOWED: dict[str, set[str]] = {
     "plugins": BASE | {"core", "io", "schema", "symbols", "primitives"},
     "profiles": BASE | {"core", "io", "schema", "symbols", "primitives", "plugins"},
     "worlds": BASE | {"core", "io", "schema", "symbols", "primitives", "plugins"},
-    "view": BASE | {"core", "dsl", "io", "analysis", "symbols"},
+    "view": BASE | {"core", "dsl", "io", "schema", "analysis", "symbols"},
     "demos": BASE | {"core", "dsl", "io", "schema", "symbols", "primitives", "plugins",
                      "profiles", "worlds"},
     "mcc": BASE | {"core", "io", "analysis"},
