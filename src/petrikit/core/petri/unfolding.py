@@ -253,7 +253,7 @@ class _Made:
         binding makes no transitions, so the budget is polled here too, and the search
         is bounded whatever the budget (a few seconds of work per million steps)."""
         self.steps += 1
-        if self.steps & 16383:
+        if self.steps & 2047:
             return
         if self.steps > max(self.most * MAX_TRIES_PER_TRANSITION, MIN_TRIES):
             raise UnfoldError(f"the unfolding of {self.net.name!r} tried {self.steps:,} "
