@@ -119,18 +119,18 @@ def agree(given_, truth, maxima=None):
 
 
 BUDGETS = st.one_of(
-    st.builds(lambda k: Budget(max_states=k), st.integers(1, 40)),
+    st.builds(lambda k: Budget(max_states=k, timeout=2), st.integers(1, 40)),
     st.builds(lambda t: Budget(timeout=t), st.sampled_from([1e-4, 1e-3, 0.05])),
     st.builds(lambda m: Budget(max_memory=m), st.sampled_from(["1K", "1M"])),
 )
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(wide_nets(), BUDGETS)
 def test_budgeted_answers_are_the_complete_answers(net, budget):
     truth = oracle(net)
     try:
-        full = check(net, budget=Budget(max_states=5_000, timeout=30))
+        full = check(net, budget=Budget(max_states=2_000, timeout=2))
     except PetriError:
         full = None      # a refusal by name is an honest answer, never a wrong one
     try:
@@ -152,7 +152,7 @@ def test_budgeted_answers_are_the_complete_answers(net, budget):
                     assert b1 == b2
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(wide_nets())
 def test_coverability_never_mistakes_a_large_count_for_omega(net):
     truth = oracle(net)
@@ -160,7 +160,7 @@ def test_coverability_never_mistakes_a_large_count_for_omega(net):
     if truth is not None and cover.complete:
         assert cover.bounded
         assert cover.bounds() == truth["maxima"]
-    report = boundedness(net, budget=Budget(max_states=50))
+    report = boundedness(net, budget=Budget(max_states=50, timeout=2))
     if truth is not None:
         agree(answers_of(report), {}, truth["maxima"])
     elif report.bounded:

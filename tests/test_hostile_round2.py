@@ -375,7 +375,7 @@ def test_the_binding_search_is_bounded_without_a_budget(monkeypatch):
 
     monkeypatch.setattr(unfolding, "MIN_TRIES", 50_000)
     with pytest.raises(unfolding.UnfoldError, match="the guards reject nearly all"):
-        unfolding.unfold(parse_net(GUARDED))
+        unfolding.unfold(parse_net(GUARDED), max_transitions=1_000)
 
 
 @pytest.mark.parametrize("text", [
@@ -407,9 +407,12 @@ def test_a_large_range_is_counted_not_listed():
     assert ProductColors("P", (small,) * 20).cardinality() == 3**20 > MAX_LISTED
 
 
-def test_a_symmetric_marking_too_large_to_explore_is_refused(tmp_path):
+def test_a_symmetric_marking_too_large_to_explore_is_refused(tmp_path, monkeypatch):
     from petrikit.errors import InterchangeError
+    from petrikit.io import symmetric
     from petrikit.io.pnml import loads_pnml
+
+    monkeypatch.setattr(symmetric, "MAX_MARKED_COLORS", 200_000)
 
     head = ('<pnml xmlns="http://www.pnml.org/version-2009/grammar/pnml"><net id="n" '
             'type="http://www.pnml.org/version-2009/grammar/symmetricnet"><page id="g">')
@@ -419,8 +422,8 @@ def test_a_symmetric_marking_too_large_to_explore_is_refused(tmp_path):
     places = "".join(
         f'<place id="p{i}"><type><structure><usersort declaration="c"/></structure></type>'
         '<hlinitialMarking><structure><all><usersort declaration="c"/></all></structure>'
-        '</hlinitialMarking></place>' for i in range(30))
-    with pytest.raises(InterchangeError, match=r"more than 2,000,000 .place, color. pairs"):
+        '</hlinitialMarking></place>' for i in range(3))
+    with pytest.raises(InterchangeError, match=r"more than 200,000 .place, color. pairs"):
         loads_pnml(head + places + "</page>" + decl + "</net></pnml>", ids=True)
 
 
