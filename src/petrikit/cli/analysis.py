@@ -179,13 +179,14 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
 
 
 def _a_pump(net: Net, budget: Any) -> Any:
-    """A replayed pumping sequence, if a short search finds one (a few seconds at most)."""
+    """A replayed pumping sequence, if a short search finds one.  A few thousand
+    markings, depth first, and no LP: a bounded net (most nets) pays milliseconds and
+    no scipy import, and the pumps of unbounded nets are short."""
     from petrikit.analysis.pumping import find_pumps
-    from petrikit.analysis.structural import structural_boundedness
 
-    if net.has_inhibitors or (net.is_plain and structural_boundedness(net, budget).bounded):
+    if net.has_inhibitors:
         return None
-    found = find_pumps(net, budget=budget.slice(0.1, at_most=5.0), max_nodes=20_000,
+    found = find_pumps(net, budget=budget.slice(0.1, at_most=5.0), max_nodes=3_000,
                        first=True)
     return next(iter(found.values()), None)
 
