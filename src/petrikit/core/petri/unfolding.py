@@ -168,7 +168,7 @@ MAX_PLACES = 2_000_000
 """Unfolded places beyond which :func:`unfold` stops before listing any: a place per
 color of every colored place."""
 
-MAX_TRIES_PER_TRANSITION = 20
+MAX_TRIES_PER_TRANSITION = 100
 MIN_TRIES = 10_000_000
 """The binding search tries at most this many bindings per allowed transition (and at
 least MIN_TRIES in all) before it gives up."""
