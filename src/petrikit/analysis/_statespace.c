@@ -158,15 +158,20 @@ static size_t vec_growth(const vec *v, size_t n) {
 
 static size_t vec_bytes(const vec *v) { return v->cap * v->item; }
 
+/* What the run holds now: its growable arrays and the hash table. */
+static size_t held_bytes(const Run *r, size_t table_bytes) {
+    return vec_bytes(&r->states) + vec_bytes(&r->offsets) + vec_bytes(&r->targets) +
+           vec_bytes(&r->labels) + vec_bytes(&r->parents) + vec_bytes(&r->via) +
+           vec_bytes(&r->dead) + table_bytes;
+}
+
 /* Would the run pass its memory ceiling by storing one more state (and growing what
    that needs: the state array, the parents, the hash table, which is doubled while
    the old one is still held)?  Checked where the state limit is: a run that stops
    here is a run cut short by max_states, with reason "memory". */
 static int over_memory(const Run *r, size_t table_bytes, int table_doubles) {
     if (r->max_bytes <= 0) return 0;
-    size_t held = vec_bytes(&r->states) + vec_bytes(&r->offsets) + vec_bytes(&r->targets) +
-                  vec_bytes(&r->labels) + vec_bytes(&r->parents) + vec_bytes(&r->via) +
-                  vec_bytes(&r->dead) + table_bytes;
+    size_t held = held_bytes(r, table_bytes);
     size_t more = vec_growth(&r->states, r->states.len + 1) +
                   (r->keep_parents ? vec_growth(&r->parents, r->parents.len + 1) +
                                      vec_growth(&r->via, r->via.len + 1) : 0) +
@@ -177,9 +182,7 @@ static int over_memory(const Run *r, size_t table_bytes, int table_doubles) {
 /* Would reserving room for m more edges pass the ceiling? */
 static int edges_over_memory(const Run *r, size_t table_bytes, size_t m) {
     if (r->max_bytes <= 0 || !r->keep_edges) return 0;
-    size_t held = vec_bytes(&r->states) + vec_bytes(&r->offsets) + vec_bytes(&r->targets) +
-                  vec_bytes(&r->labels) + vec_bytes(&r->parents) + vec_bytes(&r->via) +
-                  vec_bytes(&r->dead) + table_bytes;
+    size_t held = held_bytes(r, table_bytes);
     size_t more = vec_growth(&r->targets, r->targets.len + m) +
                   vec_growth(&r->labels, r->labels.len + m) +
                   vec_growth(&r->offsets, r->offsets.len + 2);
