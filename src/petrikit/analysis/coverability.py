@@ -29,8 +29,9 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -47,6 +48,7 @@ OMEGA = np.int64(1 << 62)
 that says which entries are omega (a finite count may be as large as OMEGA)."""
 I64 = npt.NDArray[np.int64]
 Array = npt.NDArray[Any]
+T = TypeVar("T")
 
 _FAST_LIMIT = 1 << 40
 """Weights and initial counts below this run on int64 with OMEGA for omega: a finite
@@ -89,7 +91,7 @@ class CoverabilitySet:
         assert self.omega is not None
         if not len(self.markings):
             return ()
-        mask = [bool(x) for x in self.omega.any(axis=0).tolist()]
+        mask = [bool(x) for x in np.asarray(self.omega.any(axis=0)).tolist()]
         return tuple(n for n, m in zip(self.net.place_names, mask, strict=True) if m)
 
     @property
@@ -210,6 +212,17 @@ class _Domain:
         return out, omega
 
 
+def _fast_then_exact(net: Net, run: Callable[[_Domain], T]) -> T:
+    """``run`` on int64 when the net's numbers allow, again on Python integers when a
+    count reaches the int64 run's ceiling (or the numbers are too large to start with)."""
+    if _Domain.fast_enough(net):
+        try:
+            return run(_Domain(net, False))
+        except _TooLarge:
+            pass
+    return run(_Domain(net, True))
+
+
 def _accelerate(new: Array, ancestors: Array, omega: Any = OMEGA) -> Array:
     """Put omega where ``new`` strictly exceeds an ancestor it covers."""
     if not len(ancestors):
@@ -242,12 +255,7 @@ def karp_miller(net: Net, *, max_nodes: int = 1_000_000) -> KarpMillerTree:
     """The Karp-Miller coverability tree (nodes whose marking repeats are not expanded)."""
     _check(net)
     started = time.perf_counter()
-    if _Domain.fast_enough(net):
-        try:
-            return _karp_miller(net, _Domain(net, False), max_nodes, started)
-        except _TooLarge:
-            pass
-    return _karp_miller(net, _Domain(net, True), max_nodes, started)
+    return _fast_then_exact(net, lambda dom: _karp_miller(net, dom, max_nodes, started))
 
 
 def _karp_miller(net: Net, dom: _Domain, max_nodes: int, started: float) -> KarpMillerTree:
@@ -329,13 +337,8 @@ def minimal_coverability_set(net: Net, *, max_nodes: int = 2_000_000,
         return CoverabilitySet(net, counts, "reachability set (conservative net)",
                                time.perf_counter() - started, graph.complete, graph.n_states,
                                np.zeros(counts.shape, bool))
-    if _Domain.fast_enough(net):
-        try:
-            return _mp(net, _Domain(net, False), max_nodes=max_nodes, started=started,
-                       budget=budget)
-        except _TooLarge:
-            pass
-    return _mp(net, _Domain(net, True), max_nodes=max_nodes, started=started, budget=budget)
+    return _fast_then_exact(net, lambda dom: _mp(net, dom, max_nodes=max_nodes,
+                                                 started=started, budget=budget))
 
 
 class _Antichain:
