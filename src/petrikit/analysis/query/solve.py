@@ -522,6 +522,11 @@ def _system(net: Net, clause: Clause) -> tuple[Any, Any]:
     return sp.vstack(rows, format="csr"), np.concatenate(rhs)
 
 
+def _too_large_for_lp(coef: dict[int, int], bound: int) -> bool:
+    """Does an atom ``sum(coef * M) <= bound`` hold a number the LPs' floats misread?"""
+    return abs(bound) >= LP_LIMIT or any(abs(k) >= LP_LIMIT for k in coef.values())
+
+
 def _feasible(net: Net, clause: Clause, budget: Budget) -> bool:
     """Might some reachable marking satisfy ``clause``?  False only when proved not."""
     from scipy.optimize import LinearConstraint, linprog, milp
@@ -531,8 +536,7 @@ def _feasible(net: Net, clause: Clause, budget: Budget) -> bool:
         m0 = net.initial_marking.counts
         return all(sum(k * int(m0[p]) for p, k in coef.items()) <= bound
                    for coef, bound in clause)
-    if any(abs(bound) >= LP_LIMIT or any(abs(k) >= LP_LIMIT for k in coef.values())
-           for coef, bound in clause):
+    if any(_too_large_for_lp(coef, bound) for coef, bound in clause):
         return True                     # constants too large for the solver's floats
     a, b = _system(net, clause)
     from petrikit.analysis.structural import lp_options
@@ -691,7 +695,7 @@ def _milp_refutes(net: Net, f: Formula, budget: Budget, max_binaries: int = 20_0
                 coefs[act] = 1.0
             rows.append((np.zeros(n_t), coefs, 0.0 if act is not None else -1.0))
             return True
-        if abs(node[2]) >= LP_LIMIT or any(abs(k) >= LP_LIMIT for k in node[1].values()):
+        if _too_large_for_lp(node[1], node[2]):
             return False            # constants too large for the solver's floats
         coef, bound = node[1], float(node[2])
         c = np.zeros(n_p)
@@ -742,7 +746,7 @@ def _integer_bound(net: Net, weights: Any, budget: Budget) -> int | None:
     from scipy.optimize import Bounds, LinearConstraint, milp
 
     n_t = len(net.transitions)
-    if n_t == 0:
+    if n_t == 0 or not lp_trusted(net):
         return None
     w = incidence(net)
     m0 = net.initial_marking.counts.astype(float)
@@ -751,7 +755,7 @@ def _integer_bound(net: Net, weights: Any, budget: Budget) -> int | None:
     res = milp(-(w.T @ weights), constraints=[LinearConstraint(-w, -np.inf, m0 + 0.5)],
                integrality=np.ones(n_t), bounds=Bounds(0, np.inf),
                options={"time_limit": limit})
-    if res.status != 0 or res.fun is None or not lp_trusted(net):
+    if res.status != 0 or res.fun is None:
         return None
     dual = getattr(res, "mip_dual_bound", None)
     best = -float(dual) if dual is not None and np.isfinite(dual) else -float(res.fun)
