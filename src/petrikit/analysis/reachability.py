@@ -546,8 +546,9 @@ def _widening(net: Net, widths: list[int], *, max_states: int, edges: bool, pare
             return layout, out
 
 
-def _budget_reason(budget: Budget) -> Reason:
-    why = budget.exhausted() or "budget"
+def _budget_reason(budget: Budget, why: str | None = None) -> Reason:
+    """The graph's reason for ``why`` (by default, why ``budget`` is spent now)."""
+    why = why or budget.exhausted() or "budget"
     if why in ("timeout", "memory"):
         return why  # type: ignore[return-value]
     return "interrupted"
@@ -560,7 +561,7 @@ def _check_in(progress: Progress | None, budget: Budget | None) -> Callable[[int
             progress(states, edges)
         why = budget.exhausted() if budget is not None else None
         if why is not None:
-            check_in.reason = _budget_reason(budget)  # type: ignore[attr-defined]
+            check_in.reason = _budget_reason(budget, why)  # type: ignore[attr-defined, arg-type]
         return why is not None
 
     return check_in
