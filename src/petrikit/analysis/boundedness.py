@@ -40,7 +40,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from petrikit.analysis._matrices import lp_trusted, steps
+from petrikit.analysis._matrices import is_small, lp_trusted, steps
 from petrikit.analysis.budget import Budget
 from petrikit.analysis.coverability import minimal_coverability_set
 from petrikit.analysis.pumping import Witness, find_pumps
@@ -335,7 +335,6 @@ def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
 def _invariant_bounds(net: Net, budget: Budget | None) -> dict[int, int]:
     """``M(p) <= y.M0 // y_p`` for every minimal P-invariant ``y`` with ``y_p > 0``,
     in Python integers (for nets whose counts no float LP can be trusted with)."""
-    from petrikit.analysis._matrices import is_small
     from petrikit.analysis.invariants import p_invariants
 
     if not is_small(net) or (budget is not None and budget.exhausted()):

@@ -430,9 +430,7 @@ def _unfold_places(net: Net) -> tuple[list[tuple[int, Any]], list[str], list[int
             counts.append(int(m0.counts[i]))
             continue
         members = place.color.values()
-        if members is None:
-            raise UnfoldError(f"place {place.name!r} has the infinite color set "
-                              f"{place.color.describe()}: only finite color sets unfold")
+        assert members is not None          # the first pass refused infinite sets
         keys.extend((i, v) for v in members)
         names.extend([f"{place.name}[{_show(v)}]" for v in members])
         held = m0.colored[i]
