@@ -48,9 +48,11 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI, turning errors into messages and exit codes."""
     import sys
 
+    from petrikit.core.limits import DEEP_FRAMES
+
     # formulas and terms nest up to 2,000 deep (the documented limit of the readers);
     # the analyses walk them by recursion
-    sys.setrecursionlimit(max(sys.getrecursionlimit(), 12_000))
+    sys.setrecursionlimit(max(sys.getrecursionlimit(), DEEP_FRAMES))
     try:
         cli.main(args=argv, prog_name="petrikit", standalone_mode=False)
     except click.exceptions.Abort:

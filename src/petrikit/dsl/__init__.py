@@ -26,6 +26,7 @@ from typing import Any
 from lark import Lark
 from lark.exceptions import UnexpectedInput
 
+from petrikit.core.limits import read_capped
 from petrikit.core.petri.expr import compile_expression, parse_expression
 from petrikit.core.petri.lark_tables import cached_lalr
 from petrikit.core.petri.net import Net
@@ -191,9 +192,8 @@ def load_net(path: str | pathlib.Path, *, defines: Mapping[str, Any] | None = No
     """Read a ``.pn`` file."""
     p = pathlib.Path(path)
     try:
-        with open(p, "rb") as f:        # at most what is read: /dev/zero has no end
-            data = f.read(MAX_SOURCE + 1)
-        if len(data) > MAX_SOURCE:
+        data = read_capped(p, MAX_SOURCE)
+        if data is None:
             raise DSLError(f"{p} is larger than {MAX_SOURCE:,} bytes; not read")
         text = data.decode("utf-8")
     except FileNotFoundError:

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import defusedxml.ElementTree as SafeET
 from defusedxml import DefusedXmlException
 
-from petrikit.core.depth import recursion_room
+from petrikit.core.limits import read_capped, recursion_room
 from petrikit.core.petri.net import Net, NetBuilder
 from petrikit.errors import DSLError, InterchangeError, MissingFileError, NetStructureError
 from petrikit.io.atomic import write_text
@@ -119,7 +119,7 @@ def loads_pnml(data: str | bytes, *, source: str = "<pnml>", ids: bool = False,
         petrikit's ``<toolspecific>`` part (``prefer="toolspecific"`` reads the
         latter anyway).
     """
-    with recursion_room(12_000):
+    with recursion_room():
         try:
             return _loads_pnml(data, source=source, ids=ids, prefer=prefer)
         except RecursionError:
@@ -375,9 +375,8 @@ def load_pnml(path: str | pathlib.Path, *, ids: bool = False,
     """Read a PNML file (``ids``, ``prefer``: see :func:`loads_pnml`)."""
     p = pathlib.Path(path)
     try:
-        with open(p, "rb") as f:        # at most what is read: a device has no end
-            data = f.read(MAX_BYTES + 1)
-        if len(data) > MAX_BYTES:
+        data = read_capped(p, MAX_BYTES)
+        if data is None:
             raise InterchangeError(f"{p} is larger than {MAX_BYTES >> 20} MB; not read")
     except FileNotFoundError:
         raise MissingFileError(p, "PNML file") from None

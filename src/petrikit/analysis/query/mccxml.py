@@ -41,7 +41,7 @@ from petrikit.analysis.query.formula import (
     Query,
 )
 from petrikit.analysis.unfolding import Unfolding, resolve
-from petrikit.core.depth import recursion_room
+from petrikit.core.limits import read_capped, recursion_room
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError
 
@@ -286,7 +286,7 @@ def parse_properties(data: str | bytes, net: Net, *, source: str = "<properties>
     """
     raw = data.encode() if isinstance(data, str) else data
     # formulas nested up to MAX_DEPTH elements are read by recursion: room for it
-    with recursion_room(4 * MAX_DEPTH + 1_000):
+    with recursion_room():
         try:
             return _parse(raw, net, source, skip_unsupported, unfolding)
         except RecursionError:
@@ -338,9 +338,8 @@ def load_properties(path: str | pathlib.Path, net: Net, *,
     """Read an MCC property file (see :func:`parse_properties`)."""
     p = pathlib.Path(path)
     try:
-        with open(p, "rb") as f:        # at most what is read: a device has no end
-            data = f.read(MAX_BYTES + 1)
-        if len(data) > MAX_BYTES:
+        data = read_capped(p, MAX_BYTES)
+        if data is None:
             raise PropertyError(f"{p}: larger than {MAX_BYTES >> 20} MB; not read")
     except OSError as err:
         raise PropertyError(f"{p}: cannot be read ({err.strerror or err})") from None
