@@ -309,7 +309,7 @@
   if (MODEL.live) {
     $("run").hidden = false;
     $("scrub").hidden = true;
-    const source = new EventSource("events" + window.location.search)  // with the token;
+    const source = new EventSource("events" + window.location.search);  // with the token
     source.onmessage = (message) => {
       const frame = JSON.parse(message.data);
       const components = [...new Set(frame.symbols.map((s) => s.component))];

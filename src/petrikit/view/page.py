@@ -212,8 +212,8 @@ def embedded_json(value: Any) -> str:
     (same value for JSON), so no text in a net -- ``</script>``, ``<!--<script`` -- can
     end the script or put the HTML parser into its escaped states, which blank the page."""
     text = json.dumps(value, separators=(",", ":"))
-    return (text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
-            .replace("\u2028", "\\u2028").replace("\u2029", "\\u2029"))
+    # json.dumps escapes every non-ASCII character already (U+2028 and U+2029 too)
+    return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
 
 
 def page_html(model: Mapping[str, Any]) -> str:

@@ -500,7 +500,7 @@ class Runner:
         self._marking = _produce(net, intermediate, ct, cand.binding)
         event = None
         if cand.event is not None:
-            event = self._events.oldest()[cand.event]
+            event = self._events.oldest_of(cand.event)
             self._events.consume(event)
         key = (cand.transition, _strip_fields(ct.fields, cand.binding))
         self._clocks.discard(key)

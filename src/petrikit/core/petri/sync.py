@@ -79,6 +79,10 @@ class EventQueue:
         """The oldest current occurrence of each event name."""
         return {name: q[0] for name, q in self._current.items()}
 
+    def oldest_of(self, name: str) -> Event:
+        """The oldest current occurrence of ``name`` (KeyError when there is none)."""
+        return self._current[name][0]
+
     def consume(self, event: Event) -> None:
         q = self._current[event.name]
         if q[0] is event:

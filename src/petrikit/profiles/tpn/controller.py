@@ -431,7 +431,6 @@ def _initial(net: Net) -> dict[str, Any]:
 
 def _finite_goal(goal: Any, place: str, expr: Any, binding: Any) -> tuple[float, ...]:
     """A computed goal as finite floats: a robot is never sent to infinity or NaN."""
-
     values = goal if isinstance(goal, tuple) else (goal,)
     try:
         out = tuple(float(v) for v in values)
@@ -440,5 +439,5 @@ def _finite_goal(goal: Any, place: str, expr: Any, binding: Any) -> tuple[float,
                           f"{dict(binding)}, not numbers") from None
     if not all(math.isfinite(v) for v in out):
         raise RunnerError(f"place {place!r}: its goal {expr} gave {out} for "
-                          f"{dict(binding)}: a goal must be finite") from None
+                          f"{dict(binding)}: a goal must be finite")
     return out
