@@ -88,3 +88,24 @@ place q : L = 2
 place r : LL
 transition t when x != y : p(x) + q(y) -> r((x, y))
 """
+
+
+def token_walk(places: int = 2421, transitions: int = 4200, reachable: int = 2201,
+               seed: int = 0) -> Net:
+    """One token walking a random strongly connected graph: ``places`` places of which
+    ``reachable`` can be marked, ``transitions`` moves; ``reachable`` states.  The shape
+    of issue 24's held-out case (thousands of places and transitions, a tiny space)."""
+    import random
+
+    rng = random.Random(seed)
+    b = NetBuilder(f"walk_{places}_{transitions}")
+    for i in range(places):
+        b.place(f"p{i}", tokens=1 if i == 0 else 0)
+    moves = [(i, (i + 1) % reachable) for i in range(reachable)]      # a cycle through all
+    while len(moves) < transitions:
+        moves.append((rng.randrange(places), rng.randrange(reachable)))
+    for k, (a, c) in enumerate(moves):
+        b.transition(f"t{k}")
+        b.arc(f"p{a}", f"t{k}")
+        b.arc(f"t{k}", f"p{c}")
+    return b.build()

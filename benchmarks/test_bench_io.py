@@ -55,3 +55,40 @@ def test_load_petrikit_pnml_1000_by_1000(benchmark):
     text = dumps_pnml(ring(1000))
     net = benchmark(loads_pnml, text)
     assert len(net.transitions) == 1000
+
+
+def _mcc_style_pnml(places: int, transitions: int, seed: int = 1) -> str:
+    """A contest-style P/T file (names, markings, inscriptions, graphics): two input and
+    two output arcs per transition."""
+    import random
+
+    rng = random.Random(seed)
+    out = ['<?xml version="1.0" encoding="UTF-8"?>',
+           '<pnml xmlns="http://www.pnml.org/version-2009/grammar/pnml">',
+           '<net id="big" type="http://www.pnml.org/version-2009/grammar/ptnet">',
+           '<page id="page0"><name><text>DEFAULT_PAGE</text></name>']
+    for i in range(places):
+        mark = "<initialMarking><text>1</text></initialMarking>" if i % 10 == 0 else ""
+        out.append(f'<place id="p{i}"><name><text>p{i}</text></name>'
+                   f'<graphics><position x="{i}" y="0"/></graphics>{mark}</place>')
+    out += [f'<transition id="t{j}"><name><text>t{j}</text></name></transition>'
+            for j in range(transitions)]
+    k = 0
+    for j in range(transitions):
+        for source, target in [(f"p{rng.randrange(places)}", f"t{j}") for _ in range(2)] + \
+                [(f"t{j}", f"p{rng.randrange(places)}") for _ in range(2)]:
+            out.append(f'<arc id="a{k}" source="{source}" target="{target}"><inscription>'
+                       '<text>1</text></inscription></arc>')
+            k += 1
+    return "\n".join(out + ["</page>", "</net>", "</pnml>"])
+
+
+@pytest.mark.benchmark(group="PNML load")
+def test_load_contest_style_pnml_27370_transitions(benchmark):
+    # issue 24's held-out case had 754 places and 27,370 transitions (8.3 s to load then)
+    data = _mcc_style_pnml(754, 27_370).encode()
+    net = benchmark.pedantic(loads_pnml, args=(data,), kwargs={"ids": True}, rounds=3,
+                             iterations=1)
+    assert len(net.transitions) == 27_370
+    benchmark.extra_info["transitions_per_second"] = round(
+        27_370 / benchmark.stats.stats.mean)

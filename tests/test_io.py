@@ -327,3 +327,63 @@ def test_a_colored_net_the_standard_cannot_express_gets_no_standard_part():
                               "<toolspecific")
     with pytest.raises(InterchangeError, match="P/T part beside petrikit's colored net"):
         loads_pnml(other_tool)
+
+
+def _full_reader(data: bytes, ids: bool, monkeypatch: pytest.MonkeyPatch):
+    from petrikit.io import pnml_fast
+
+    with monkeypatch.context() as m:
+        m.setattr(pnml_fast, "read_plain", lambda *_: None)
+        return loads_pnml(data, ids=ids)
+
+
+@pytest.mark.parametrize("ids", [True, False])
+def test_the_streaming_reader_gives_the_full_readers_net(ids, monkeypatch):
+    # every P/T model of the contest's development set: the one-pass reader is taken,
+    # and it reads the same places, transitions, weights, marking and names
+    from petrikit.io.pnml_fast import read_plain
+
+    models = sorted((pathlib.Path(__file__).parent / "data" / "mcc").glob("*-PT-*/model.pnml"))
+    assert len(models) >= 10
+    for path in models:
+        data = path.read_bytes()
+        fast = read_plain(data, ids)
+        assert fast is not None, path
+        slow = _full_reader(data, ids, monkeypatch)
+        assert fast.name == slow.name
+        assert fast.place_names == slow.place_names
+        assert fast.transition_names == slow.transition_names
+        assert (fast.initial_marking.counts == slow.initial_marking.counts).all()
+        assert (fast.incidence == slow.incidence).all()
+        assert sorted(map(str, fast.arcs)) == sorted(map(str, slow.arcs))
+
+
+@pytest.mark.parametrize("extra", [
+    '<referencePlace id="r" ref="p"/>',                                 # a reference node
+    '<arc id="i" source="p" target="t"><type value="inhibitor"/></arc>',  # an arc type
+    '<place id="x"><initialMarking><text>1_0</text></initialMarking></place>',
+    '<transition id="g"><guard><text>x</text></guard></transition>',
+    '<toolspecific tool="petrikit"><dsl>place p</dsl></toolspecific>',
+    '<place id="p"/>',                                                  # an id twice
+    '<arc id="a2" source="p" target="p"/>',                              # two places
+])
+def test_anything_outside_the_plain_subset_goes_to_the_full_reader(extra):
+    from petrikit.io.pnml_fast import read_plain
+
+    def doc(more: str) -> str:
+        return ('<pnml><net id="n" type="http://www.pnml.org/version-2009/grammar/ptnet">'
+                '<page id="pg"><place id="p"/><transition id="t"/><arc id="a" source="p" '
+                f'target="t"/>{more}</page></net></pnml>')
+
+    assert read_plain(doc(extra), True) is None
+    assert read_plain(doc(""), True) is not None
+
+
+def test_a_dtd_is_refused_by_the_streaming_reader_too():
+    from petrikit.io.pnml_fast import read_plain
+
+    doc = ('<?xml version="1.0"?><!DOCTYPE pnml [<!ENTITY a "aaaa">]><pnml><net id="n" '
+           'type="http://www.pnml.org/version-2009/grammar/ptnet"><place id="&a;"/></net></pnml>')
+    assert read_plain(doc, True) is None
+    with pytest.raises(InterchangeError, match="refused: the XML declares a DTD"):
+        loads_pnml(doc)

@@ -129,6 +129,11 @@ def loads_pnml(data: str | bytes, *, source: str = "<pnml>", ids: bool = False,
 
 def _loads_pnml(data: str | bytes, *, source: str, ids: bool,
                 prefer: str | None) -> Net:
+    from petrikit.io.pnml_fast import read_plain
+
+    plain = read_plain(data, ids)       # the common case in one pass, else None
+    if plain is not None:
+        return plain
     try:
         root = SafeET.fromstring(data, forbid_dtd=True)
     except DefusedXmlException as err:

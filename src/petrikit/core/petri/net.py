@@ -361,7 +361,7 @@ class Net:
         """No colored place and no variable anywhere: a place/transition net."""
         if self._parts is not None:
             return True
-        return all(c.plain for c in self._compiled)
+        return self.derived(_all_plain)     # asked per query: kept, not recounted
 
     @property
     def is_autonomous(self) -> bool:
@@ -968,3 +968,6 @@ def _initial_marking(net: Net) -> Marking:
             colored.append(None)
     return Marking(net.place_names, counts, tuple(colored))
 
+
+def _all_plain(net: Net) -> bool:
+    return all(c.plain for c in net._compiled)

@@ -1,0 +1,225 @@
+"""The common case of PNML, read in one streaming pass: a plain P/T net.
+
+The Model Checking Contest's models are place/transition nets of up to hundreds of
+thousands of arcs, written with nothing but pages, places, transitions, arcs, names,
+initial markings, inscriptions and graphics.  Building an element tree of such a file
+and then a :class:`~petrikit.core.petri.net.NetBuilder` object per arc costs about
+100 us per transition; reading expat's events into arrays and making the net from
+compressed rows (:class:`~petrikit.core.petri.plain_parts.PlainParts`) costs a tenth
+of that.
+
+:func:`read_plain` is an accelerator, never a second reader: it accepts only that
+subset, and for anything else (another element, a reference node, an arc type, a
+malformed number, a DTD, a name the net would refuse, XML that is not well formed) it
+returns None and :mod:`petrikit.io.pnml` reads the file its own way, with its own
+checks and error messages.  So the two can never disagree on a file the fast path
+accepts without both giving the same net (``tests/test_io.py`` checks this).
+
+A DTD is refused at its declaration, before any entity can be declared or expanded:
+the same hardening as defusedxml's ``forbid_dtd``.
+"""
+
+from __future__ import annotations
+
+import pyexpat
+
+import numpy as np
+
+from petrikit.core.petri.net import Net, Place, Transition
+from petrikit.core.petri.plain_parts import PlainParts, merge_rows
+
+__all__ = ["read_plain"]
+
+_NETS = ("ptnet", "PTNet", "pnmlcoremodel")
+_SKIPPED = ("graphics", "toolspecific")        # with everything inside them
+_LABELS = {"name", "initialMarking", "inscription"}
+
+
+class _NotPlain(Exception):
+    """The document leaves the fast path's subset: read it the careful way."""
+
+
+class _Reader:
+    def __init__(self) -> None:
+        self.path: list[str] = []
+        self.skip = 0                   # depth inside <graphics> or <toolspecific>
+        self.nets = 0
+        self.net_name: str | None = None
+        self.net_id: str | None = None
+        self.places: list[str] = []
+        self.place_label: list[str | None] = []
+        self.tokens: list[str | None] = []
+        self.transitions: list[str] = []
+        self.transition_label: list[str | None] = []
+        self.arcs: list[tuple[str, str, str | None]] = []
+        self.seen: set[str] = set()
+        self.owner: str | None = None   # the place, transition or arc being read
+        self.label: str | None = None   # the label being read (name, initialMarking, ...)
+        self.text: list[str] | None = None
+        self.value: str | None = None   # the current label's <text>
+
+    def start(self, name: str, attrs: dict[str, str]) -> None:
+        if self.skip:
+            self.skip += 1
+            return
+        parent = self.path[-1] if self.path else None
+        if name in _SKIPPED:
+            if name == "toolspecific" and attrs.get("tool") == "petrikit":
+                raise _NotPlain                 # petrikit's own part: the full reader
+            self.skip = 1
+            return
+        if parent is None:
+            if name != "pnml":
+                raise _NotPlain
+        elif parent == "pnml":
+            if name != "net":
+                raise _NotPlain
+            self.nets += 1
+            kind = attrs.get("type", "").rstrip("/")
+            if self.nets > 1 or not kind.endswith(_NETS):
+                raise _NotPlain
+            self.net_id = attrs.get("id")
+        elif parent in ("net", "page") and name in ("page", "place", "transition", "arc"):
+            ident = attrs.get("id")
+            if not ident or ident in self.seen:
+                raise _NotPlain
+            self.seen.add(ident)
+            if name == "place":
+                self.places.append(ident)
+                self.place_label.append(None)
+                self.tokens.append(None)
+            elif name == "transition":
+                self.transitions.append(ident)
+                self.transition_label.append(None)
+            elif name == "arc":
+                src, dst = attrs.get("source"), attrs.get("target")
+                if not src or not dst:
+                    raise _NotPlain
+                self.arcs.append((src, dst, None))
+            if name != "page":
+                self.owner = name
+        elif name in _LABELS and (parent in ("place", "transition", "arc")
+                                  or (parent in ("net", "page") and name == "name")):
+            allowed = {"place": ("name", "initialMarking"), "transition": ("name",),
+                       "arc": ("inscription",)}.get(parent, ("name",))
+            if name not in allowed:
+                raise _NotPlain
+            self.label = name
+            self.value = None
+        elif name == "text" and parent in _LABELS and self.label is not None:
+            self.text = []
+        else:
+            raise _NotPlain
+        self.path.append(name)
+
+    def end(self, tag: str) -> None:
+        if self.skip:
+            self.skip -= 1
+            return
+        name = self.path.pop()
+        if name == "text" and self.text is not None:
+            if self.value is not None:
+                raise _NotPlain                 # two <text> in one label
+            self.value = "".join(self.text).strip()
+            self.text = None
+        elif name in _LABELS and self.label is not None:
+            owner = self.path[-1]
+            value = self.value
+            if value is None and name != "name":
+                raise _NotPlain                 # a label without <text>: structure
+            if owner == "place":
+                if name == "name":
+                    self.place_label[-1] = value
+                else:
+                    self.tokens[-1] = value
+            elif owner == "transition":
+                self.transition_label[-1] = value
+            elif owner == "arc":
+                s, d, _ = self.arcs[-1]
+                self.arcs[-1] = (s, d, value)
+            elif self.path[-1] == "net":
+                self.net_name = value
+            self.label = self.value = None
+
+    def chars(self, data: str) -> None:
+        if self.text is not None:
+            self.text.append(data)
+
+
+def _refuse(*_: object) -> None:
+    raise _NotPlain
+
+
+def _whole(text: str | None, default: int) -> int:
+    if text is None or text == "":
+        return default
+    if not text.isascii() or not text.isdigit() or len(text.lstrip("0")) > 18:
+        raise _NotPlain                         # the full reader words the error
+    return int(text)
+
+
+def read_plain(data: str | bytes, ids: bool) -> Net | None:
+    """The net of a plain P/T document, or None when the document is anything else."""
+    reader = _Reader()
+    # no namespace processing: PNML's elements come unprefixed in its default namespace,
+    # and a prefixed name ("pnml:place") is simply not in the subset
+    parser = pyexpat.ParserCreate()
+    parser.StartDoctypeDeclHandler = _refuse
+    parser.EntityDeclHandler = _refuse
+    parser.StartElementHandler = reader.start
+    parser.EndElementHandler = reader.end
+    parser.CharacterDataHandler = reader.chars
+    parser.buffer_text = True
+    try:
+        parser.Parse(data, True)
+        return _net(reader, ids)
+    except (_NotPlain, pyexpat.ExpatError, ValueError, LookupError, RecursionError):
+        return None
+
+
+def _net(r: _Reader, ids: bool) -> Net | None:
+    if r.nets != 1:
+        return None
+    labels = r.place_label + r.transition_label
+    use_labels = not ids and all(labels) and len(set(labels)) == len(labels)
+    place_names = r.place_label if use_labels else r.places
+    transition_names = r.transition_label if use_labels else r.transitions
+    names = [*place_names, *transition_names]
+    if len(set(names)) != len(names) or any(
+            not n or n != n.strip() or "\n" in n for n in names):
+        return None
+    place_of = {ident: k for k, ident in enumerate(r.places)}
+    transition_of = {ident: k for k, ident in enumerate(r.transitions)}
+    n_t = len(r.transitions)
+    rows: dict[str, tuple[list[int], list[int], list[int]]] = {
+        "input": ([], [], []), "output": ([], [], [])}
+    for src, dst, inscription in r.arcs:
+        weight = _whole(inscription, 1)
+        if weight < 1:
+            return None
+        if src in place_of and dst in transition_of:
+            owner, place, kind = transition_of[dst], place_of[src], "input"
+        elif src in transition_of and dst in place_of:
+            owner, place, kind = transition_of[src], place_of[dst], "output"
+        else:
+            return None                 # a reference, a page, two places: the full reader
+        t_list, p_list, w_list = rows[kind]
+        t_list.append(owner)
+        p_list.append(place)
+        w_list.append(weight)
+    arrays = []
+    for kind in ("input", "output"):
+        t_list, p_list, w_list = rows[kind]
+        if w_list and max(w_list) * len(w_list) >= 1 << 63:
+            return None                 # parallel arcs might add up past 2**63 - 1
+        weights = np.array(w_list, dtype=np.int64)
+        ptr, place, summed = merge_rows(n_t, np.array(t_list, dtype=np.int64),
+                                        np.array(p_list, dtype=np.int64), weights)
+        arrays += [ptr, place, summed]
+    empty = np.zeros(0, dtype=np.int64)
+    parts = PlainParts(tuple(transition_names), np.zeros(n_t, dtype=np.int64),
+                       (Transition("t"),), *arrays, np.zeros(n_t + 1, dtype=np.int64),
+                       empty, empty)
+    places = tuple(Place(name, initial=_whole(tokens, 0))
+                   for name, tokens in zip(place_names, r.tokens, strict=True))
+    return Net._from_parts(r.net_name or r.net_id or "pnml", places, parts)
