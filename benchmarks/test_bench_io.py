@@ -80,7 +80,7 @@ def _mcc_style_pnml(places: int, transitions: int, seed: int = 1) -> str:
             out.append(f'<arc id="a{k}" source="{source}" target="{target}"><inscription>'
                        '<text>1</text></inscription></arc>')
             k += 1
-    return "\n".join(out + ["</page>", "</net>", "</pnml>"])
+    return "\n".join([*out, "</page>", "</net>", "</pnml>"])
 
 
 @pytest.mark.benchmark(group="PNML load")
