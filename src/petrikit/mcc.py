@@ -100,12 +100,15 @@ def working_seconds(timeout: float | None = None) -> float | None:
 
 
 def run(directory: str | pathlib.Path = ".", examination: str | None = None, *,
-        timeout: float | None = None, budget: Budget | None = None) -> Outcome:
+        timeout: float | None = None, budget: Budget | None = None,
+        jobs: int | None = None) -> Outcome:
     """Answer one examination on the model in ``directory``.
 
     ``examination`` and ``timeout`` default to ``BK_EXAMINATION`` and
     ``BK_TIME_CONFINEMENT``; the work stops a little before the time is up
-    (90 %), so that the answers are printed in time.
+    (90 %), so that the answers are printed in time.  ``jobs`` is the number of
+    worker processes (default: every core; ignored when ``budget`` is given, whose
+    own ``jobs`` counts).
     """
     started = time.perf_counter()
     exam = examination or os.environ.get("BK_EXAMINATION")
@@ -115,7 +118,7 @@ def run(directory: str | pathlib.Path = ".", examination: str | None = None, *,
         raise MCCError(f"unknown examination {exam!r}; petrikit answers "
                        f"{', '.join(EXAMINATIONS)}")
     if budget is None:
-        budget = Budget(timeout=working_seconds(timeout))
+        budget = Budget(timeout=working_seconds(timeout), jobs=jobs)
     folder = pathlib.Path(directory)
     model = folder / "model.pnml"
     if not model.is_file():
@@ -210,20 +213,36 @@ class _Groups:
         return all(len(g) == 1 for g in self.places + self.transitions)
 
 
+Answer = tuple[bool, tuple[str, ...]]
+
+
 def _global(net: Net, exam: str, budget: Budget, groups: _Groups) -> Outcome:
-    answer: tuple[bool, tuple[str, ...]] | None
+    """One examination about the whole net.  The exploration and the structural
+    methods of its decider race in two workers (:mod:`petrikit.analysis.portfolio`)
+    when the budget allows more than one job, and run in turn when it does not."""
+    from petrikit.analysis.portfolio import Technique, jobs_of, race
+
+    answer: Answer | None
+    out = Outcome(exam)
     if exam == "ReachabilityDeadlock":
         r = Solver(net, budget).solve([Query("EF", Deadlock(), name=exam)])[0]
         answer = None if r.value is None else (bool(r.value), r.techniques)
-    elif exam == "OneSafe":
-        answer = _one_safe(net, budget, groups)
-    elif exam == "StableMarking":
-        answer = _stable(net, budget, groups)
-    elif exam == "QuasiLiveness":
-        answer = _quasi_live(net, budget, groups)
     else:
-        answer = _live(net, budget, groups)
-    out = Outcome(exam)
+        decide = {"OneSafe": _one_safe, "StableMarking": _stable,
+                  "QuasiLiveness": _quasi_live, "Liveness": _live}[exam]
+        if jobs_of(budget) == 1:
+            answer = decide(net, budget, groups, explore=True, structural=True)
+        else:
+            def part(explore: bool) -> Technique:
+                def run(b: Budget, emit: Any) -> None:
+                    found = decide(net, b, groups, explore=explore, structural=not explore)
+                    if found is not None:
+                        emit(exam, found)
+                return Technique("explicit" if explore else "structural", run)
+
+            outcome = race([part(True), part(False)], [exam], budget)
+            answer = outcome.answers.get(exam)
+            out.note = "; ".join(outcome.notes)
     if answer is None:
         out.complete = False
     else:
@@ -263,18 +282,23 @@ def _group_extremes(graph: Any, groups: _Groups) -> tuple[Any, Any]:
     return low, high
 
 
-def _one_safe(net: Net, budget: Budget, groups: _Groups
-              ) -> tuple[bool, tuple[str, ...]] | None:
+# Each decider below takes ``explore`` (may it explore the state space?) and
+# ``structural`` (may it solve LPs and look for pumps?): both for one job, one of them
+# for each of the two racing workers.
+
+
+def _one_safe(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
+              structural: bool = True) -> Answer | None:
     from petrikit.analysis.structural import linear_bound, state_equation_bounds
 
     m0 = net.initial_marking.counts
     if any(int(m0[g].sum()) > 1 for g in groups.places):
         return False, ("INITIAL_MARKING",)
-    quick = _quick_graph(net, budget) if groups.places else None
+    quick = _quick_graph(net, budget) if groups.places and explore else None
     if quick is not None:
         _, high = _group_extremes(quick, groups)
         return bool((high <= 1).all()), ("EXPLICIT",)
-    if net.counts_exact:
+    if net.counts_exact and structural:
         if groups.singletons:
             bounds = state_equation_bounds(net, budget=budget)
         else:
@@ -282,20 +306,21 @@ def _one_safe(net: Net, budget: Budget, groups: _Groups
         if all(b is not None and b <= 1 for b in bounds):
             return True, ("STATE_EQUATION",)
     more = Or(tuple(Le(Linear(tuple((p, -1) for p in g), 2)) for g in groups.places if g))
-    r = Solver(net, budget).solve([Query("EF", more, name="OneSafe")])[0]
+    r = Solver(net, budget, structural=structural).solve([Query("EF", more, name="OneSafe")],
+                                                         explore=explore)[0]
     if r.value is None:
         return None
     return (not r.value), r.techniques
 
 
-def _stable(net: Net, budget: Budget, groups: _Groups
-            ) -> tuple[bool, tuple[str, ...]] | None:
+def _stable(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
+            structural: bool = True) -> Answer | None:
     from petrikit.analysis._matrices import steps
     from petrikit.analysis.reachability import reachability_graph
 
     if not groups.places:
         return None
-    quick = _quick_graph(net, budget)
+    quick = _quick_graph(net, budget) if explore else None
     if quick is not None:
         low, high = _group_extremes(quick, groups)
         return bool((low == high).any()), ("EXPLICIT",)
@@ -303,12 +328,12 @@ def _stable(net: Net, budget: Budget, groups: _Groups
     st = steps(net)
     n_p = len(net.places)
     totals = [st.change(t, n_p) for t in range(len(net.transitions))] \
-        if len(net.transitions) * n_p <= 4_000_000 else None
+        if len(net.transitions) * n_p <= 4_000_000 and structural else None
     if net.is_plain and totals is not None:
         for g in groups.places:
             if all(not int(row[g].sum()) for row in totals):
                 return True, ("TOPOLOGICAL",)
-    if net.counts_exact and len(groups.places) <= 2_000:
+    if net.counts_exact and len(groups.places) <= 2_000 and structural:
         from petrikit.analysis.structural import linear_bound
 
         m0 = net.initial_marking.counts
@@ -321,6 +346,8 @@ def _stable(net: Net, budget: Budget, groups: _Groups
             low = linear_bound(net, _weights(net, g, -1.0), budget)  # -(min of the sum)
             if low is not None and -low == start:
                 return True, ("STATE_EQUATION",)
+    if not explore:
+        return None
     graph = reachability_graph(net, edges=False, parents=False, budget=budget)
     low, high = _group_extremes(graph, groups)
     varies = low < high
@@ -331,15 +358,23 @@ def _stable(net: Net, budget: Budget, groups: _Groups
     return None
 
 
-def _quasi_live(net: Net, budget: Budget, groups: _Groups
-                ) -> tuple[bool, tuple[str, ...]] | None:
+def _quasi_live(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
+                structural: bool = True) -> Answer | None:
     if not groups.transitions:
         return True, ("TOPOLOGICAL",)
     if any(not g for g in groups.transitions):
         return False, ("TOPOLOGICAL",)       # a colored transition no binding allows
     queries = [Query("EF", Fireable(tuple(g)), name=str(k))
                for k, g in enumerate(groups.transitions)]
-    results = Solver(net, budget).solve(queries)
+    # one transition shown dead settles the examination: the rest are not asked
+    enough = budget.slice(1.0)
+
+    def heard(_: int, answer: tuple[Any, ...]) -> None:
+        if answer[0] is False:
+            enough.cancel("a dead transition was found")
+
+    results = Solver(net, enough, structural=structural, listener=heard).solve(
+        queries, explore=explore)
     if any(r.value is False for r in results):
         dead = next(r for r in results if r.value is False)
         return False, dead.techniques
@@ -349,18 +384,23 @@ def _quasi_live(net: Net, budget: Budget, groups: _Groups
     return None
 
 
-def _live(net: Net, budget: Budget, groups: _Groups) -> tuple[bool, tuple[str, ...]] | None:
+def _live(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
+          structural: bool = True) -> Answer | None:
     from petrikit.analysis.properties import analyse
     from petrikit.analysis.reachability import reachability_graph
 
     if not groups.transitions:
         return True, ("TOPOLOGICAL",)
-    quasi = _quasi_live(net, budget.slice(0.3), groups)
+    quasi = _quasi_live(net, budget.slice(0.3), groups, explore=explore,
+                        structural=structural)
     if quasi is not None and not quasi[0]:
         return False, quasi[1]
-    dead = Solver(net, budget.slice(0.3)).solve([Query("EF", Deadlock())])[0]
+    dead = Solver(net, budget.slice(0.3), structural=structural).solve(
+        [Query("EF", Deadlock())], explore=explore)[0]
     if dead.value is True:
         return False, dead.techniques
+    if not explore:
+        return None
     graph = reachability_graph(net, edges=True, parents=False, budget=budget)
     if not graph.complete:
         return None

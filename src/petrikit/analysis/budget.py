@@ -78,8 +78,9 @@ class Budget:
 
     ``timeout`` is in seconds from the budget's creation, ``max_memory`` the
     resident size of the whole process in bytes (or a size such as ``"4G"``),
-    ``max_states`` the most states one exploration may store.  ``None`` means
-    no limit of that kind.
+    ``max_states`` the most states one exploration may store, ``jobs`` the most
+    worker processes the portfolio runs at once (None: every core; 1: one technique
+    after another, in this process).  ``None`` means no limit of that kind.
     """
 
     timeout: float | None = None
@@ -87,6 +88,7 @@ class Budget:
     max_states: int | None = None
     started: float = field(default_factory=time.monotonic)
     cancelled: str | None = None
+    jobs: int | None = None
 
     def __post_init__(self) -> None:
         if self.timeout is not None and not self.timeout > 0:
@@ -96,6 +98,9 @@ class Budget:
         if self.max_states is not None and (isinstance(self.max_states, bool)
                                             or self.max_states < 1):
             raise ValueError(f"max_states must be a whole number >= 1, got {self.max_states!r}")
+        if self.jobs is not None and (isinstance(self.jobs, bool) or not isinstance(
+                self.jobs, int) or self.jobs < 1):
+            raise ValueError(f"jobs must be a whole number >= 1, got {self.jobs!r}")
 
     @property
     def deadline(self) -> float | None:
@@ -139,7 +144,8 @@ class Budget:
         share = None if left is None else max(left * fraction, 1e-3)
         if at_most is not None:
             share = at_most if share is None else min(share, at_most)
-        child = _Slice(timeout=share, max_memory=self.max_memory, max_states=self.max_states)
+        child = _Slice(timeout=share, max_memory=self.max_memory, max_states=self.max_states,
+                       jobs=self.jobs)
         child.parent = self
         return child
 

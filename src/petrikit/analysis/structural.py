@@ -28,6 +28,7 @@ True
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -89,13 +90,20 @@ def structural_boundedness(net: Net, budget: Budget | None = None) -> Structural
     return StructuralResult(True, y, bounds)
 
 
+PLACE_LP_SECONDS = 5.0
+"""The most time the per-place LPs of :func:`state_equation_bounds` take together."""
+
+
 def state_equation_bounds(net: Net, *, places: list[int] | None = None,
                           budget: Budget | None = None) -> list[int | None]:
     """Upper bound of each place's tokens over the state equation (``None``: no bound).
 
-    One LP bounds the total token count first (which bounds every place); one LP
-    per place then tightens each bound, as long as ``budget`` lasts.  Bounds are
-    kept per net, so ``check`` and the examinations never solve the same LP twice.
+    One LP per place, as long as ``budget`` lasts and for at most
+    :data:`PLACE_LP_SECONDS` in all (on a net of tens of thousands of transitions one
+    LP takes a tenth of a second, and hundreds of them would hold up everything
+    else); the places not reached get the bound of the total token count, one more
+    LP.  Bounds are kept per net, so ``check`` and the examinations never solve the
+    same LP twice.
     """
     chosen = list(range(len(net.places))) if places is None else list(places)
     if not lp_trusted(net):
@@ -103,8 +111,11 @@ def state_equation_bounds(net: Net, *, places: list[int] | None = None,
     known = net.derived(_place_bounds)
     memo = net.derived(_total_bound)
     missing = [p for p in chosen if p not in known]
+    started = time.monotonic()
     for p in missing:
         if budget is not None and budget.exhausted():
+            break
+        if time.monotonic() - started > PLACE_LP_SECONDS:
             break
         found = linear_bound(net, _unit(len(net.places), p), budget)
         if found is not None or budget is None or budget.exhausted() is None:

@@ -41,7 +41,17 @@ class Finite(click.FloatRange):
         return out
 
 
+JOBS_HELP = ("Worker processes that race on each question (default: every core; 1: one "
+             "technique after another, in this process).")
+
+
+def _jobs_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    return click.option("--jobs", type=click.IntRange(min=1), default=None, metavar="N",
+                        help=JOBS_HELP)(f)
+
+
 def _budget_options(f: Callable[..., Any]) -> Callable[..., Any]:
+    f = _jobs_option(f)
     f = click.option("--max-memory", default=None, metavar="SIZE",
                      help="Stop analysing when the process holds this much memory, e.g. 4G "
                           "(default: 80% of the machine's memory).")(f)
@@ -51,7 +61,7 @@ def _budget_options(f: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def _make_budget(timeout: float | None, max_memory: str | None,
-                 max_states: int | None) -> Any:
+                 max_states: int | None, jobs: int | None = None) -> Any:
     from petrikit.analysis.budget import Budget, parse_size
 
     if max_memory is None:
@@ -61,7 +71,7 @@ def _make_budget(timeout: float | None, max_memory: str | None,
             memory = parse_size(max_memory)
         except ValueError as err:
             raise click.BadParameter(str(err), param_hint="--max-memory") from None
-    return Budget(timeout=timeout, max_memory=memory, max_states=max_states)
+    return Budget(timeout=timeout, max_memory=memory, max_states=max_states, jobs=jobs)
 
 
 def _default_memory() -> int | None:

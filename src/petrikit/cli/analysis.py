@@ -17,6 +17,7 @@ from petrikit.cli._common import (
     Incomplete,
     _budget_options,
     _define_option,
+    _jobs_option,
     _load,
     _make_budget,
     _Signals,
@@ -54,14 +55,15 @@ def _requirements(text: str | None) -> list[str]:
                    "(also quasi-live, reversible); only these are analysed.")
 @_define_option
 def check(file: str, as_json: bool, max_states: int | None, timeout: float | None,
-          max_memory: str | None, require: str | None, defines: tuple[str, ...]) -> None:
+          max_memory: str | None, jobs: int | None, require: str | None,
+          defines: tuple[str, ...]) -> None:
     """Analyse a net: boundedness with witnesses, deadlocks, liveness, invariants,
     and the queries written in the file."""
     from petrikit.analysis.report import check as run_check
 
     wanted = _requirements(require)
     net = _load(file, defines)
-    budget = _make_budget(timeout, max_memory, max_states)
+    budget = _make_budget(timeout, max_memory, max_states, jobs)
     progress = _Progress(not as_json and sys.stderr.isatty())
     with _Signals(budget):
         try:
@@ -119,8 +121,8 @@ def _file_queries(net: Net, budget: Any) -> list[Any] | None:
               help="Write the reachability graph as DOT to this file.")
 @_define_option
 def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
-          timeout: float | None, max_memory: str | None, dot_file: str | None,
-          defines: tuple[str, ...]) -> None:
+          timeout: float | None, max_memory: str | None, jobs: int | None,
+          dot_file: str | None, defines: tuple[str, ...]) -> None:
     """Explore the reachability graph and report its size."""
     from petrikit.analysis.reachability import reachability_graph
     from petrikit.analysis.report import state_space_summary
@@ -130,7 +132,7 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
     from petrikit.analysis.unfolding import finite_unfolding
 
     net = _load(file, defines)
-    budget = _make_budget(timeout, max_memory, max_states)
+    budget = _make_budget(timeout, max_memory, max_states, jobs)
     progress = _Progress(not as_json and sys.stderr.isatty())
     with _Signals(budget):
         # an infinite state space has no end to explore to: a pump (cheap to look for)
@@ -204,7 +206,7 @@ def _pump_text(w: Any) -> str:
 @_budget_options
 @_define_option
 def query_cmd(file: str, queries: tuple[str, ...], as_json: bool, timeout: float | None,
-              max_memory: str | None, defines: tuple[str, ...]) -> None:
+              max_memory: str | None, jobs: int | None, defines: tuple[str, ...]) -> None:
     """Ask questions of a net: 'EF (p >= 2 and fireable(t))', 'AG not deadlock',
     'bound(p, q)', CTL such as 'AG EF home' or 'A[p U q]', LTL such as
     'A G (pressed -> F released)'.  Without QUERIES, the file's own query
@@ -218,7 +220,7 @@ def query_cmd(file: str, queries: tuple[str, ...], as_json: bool, timeout: float
         [(f"query {name}", name, text) for name, text in net.queries]
     if not texts:
         raise click.UsageError(f"{file} declares no query; give one, e.g. 'EF deadlock'")
-    budget = _make_budget(timeout, max_memory, None)
+    budget = _make_budget(timeout, max_memory, None, jobs)
     with _Signals(budget):
         # a colored net with finite color sets is answered on its unfolding (C kernel)
         unfolding = finite_unfolding(net, budget=budget)
@@ -249,8 +251,9 @@ def query_cmd(file: str, queries: tuple[str, ...], as_json: bool, timeout: float
               help="Stop when the process holds this much memory (default: 80% of RAM).")
 @click.option("--json", "as_json", is_flag=True,
               help="One JSON object per examination instead of the contest's lines.")
+@_jobs_option
 def mcc_cmd(directory: str, examination: str | None, timeout: float | None,
-            max_memory: str | None, as_json: bool) -> None:
+            max_memory: str | None, as_json: bool, jobs: int | None) -> None:
     """Run Model Checking Contest examinations on DIRECTORY (model.pnml and the property
     files), printing the contest's FORMULA / STATE_SPACE / CANNOT_COMPUTE lines."""
     from petrikit import mcc
@@ -261,7 +264,7 @@ def mcc_cmd(directory: str, examination: str | None, timeout: float | None,
     seconds = mcc.working_seconds(timeout)
     incomplete = False
     for exam in exams:
-        budget = _make_budget(seconds, max_memory, None)
+        budget = _make_budget(seconds, max_memory, None, jobs)
         with _Signals(budget):
             outcome = mcc.run(directory, exam, budget=budget)
         if as_json:

@@ -32,6 +32,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -63,6 +64,7 @@ SAMPLE_STATES = 1 << 16    # the breadth-first sample explored before the whole 
 QUICK_SECONDS = 1.0        # the most the quick look before the LPs may take
 MAX_TRAP_CUTS = 20         # trap constraints added to one integer state equation
 INF = math.inf
+SMALL_NET = 20_000         # places x transitions: the LPs are solved before any race
 
 
 @dataclass
@@ -211,41 +213,65 @@ class Solver:
     budget: Budget = field(default_factory=Budget)
     seed: int = 0
     walk_steps: int = 200_000
+    structural: bool = True          # False: no LP and no pump search (the explorer's part)
+    listener: Callable[[int, tuple[Any, ...]], None] | None = None   # see _publish
     _graph: Any = None
     _sample: Any = None
+    _every: list[QueryResult] = field(default_factory=list)
+    _published: set[int] = field(default_factory=set)
 
     # -------------------------------------------------------- public
 
     def solve(self, queries: list[Query], *, explore: bool = True) -> list[QueryResult]:
-        """Answer ``queries`` (cheap methods for all first, then the shared ones)."""
+        """Answer ``queries`` (cheap methods for all first, then the shared ones).
+
+        With more than one job in the budget (``Budget.jobs``, every core by default)
+        the exploration and the structural methods race in two worker processes
+        (:mod:`petrikit.analysis.portfolio`); with one job they run in turn, here.
+        """
+        if explore and self.structural and self.listener is None and queries \
+                and not self.budget.exhausted() and not self._trivial(queries):
+            from petrikit.analysis.portfolio import jobs_of
+
+            if jobs_of(self.budget) > 1:
+                raced = self._prelude_then_race(queries)
+                if raced is not None:
+                    return raced
         started = time.perf_counter()
         every: list[QueryResult] = [QueryResult(q, None) for q in queries]
+        self._every = every
         temporal = [r for r in every if r.kind in ("CTL", "LTL")]
-        if temporal and not self.budget.exhausted():
+        if temporal and explore and not self.budget.exhausted():
             from petrikit.analysis.query.temporal import solve_temporal
 
             solve_temporal(self, temporal)
+            self._publish()
         results = [r for r in every if r.kind not in ("CTL", "LTL")]
         for r in results:
             if self.budget.exhausted():
                 break
             self._cheap(r, lp=False)
+        self._publish()
         if explore and any(r.value is None for r in results):
             # a small space is explored whole before any LP: on a net of thousands of
             # transitions one disjunctive integer program can cost more than every
             # marking (a quick look, a second at most, used only when it is complete)
             self._quick_look([r for r in results if r.value is None])
+            self._publish()
         for r in results:
-            if self.budget.exhausted():
+            if self.budget.exhausted() or not self.structural:
                 break
             if r.value is None:
                 self._cheap(r)
+                self._publish()
         # a bound the state equation cannot cap may be infinite: look for a pump before
         # spending the budget on a state space that may have no end
         uncapped = [r for r in results if r.value is None and r.kind == "bound" and
-                    (not lp_trusted(self.net) or self._bound_upper(r.query.places) is None)]
+                    (not lp_trusted(self.net) or self._bound_upper(r.query.places) is None)
+                    ] if self.structural else []
         if uncapped and not self.budget.exhausted():
             self._unbounded(uncapped)
+            self._publish()
         open_ = [r for r in results if r.value is None]
         if open_ and explore and self._graph is None and not self.budget.exhausted():
             # a small breadth-first sample first: witnesses and attained bounds are
@@ -258,18 +284,101 @@ class Solver:
             if sample.complete:
                 self._graph = sample
             self._explicit(open_, sample)
+            self._publish()
         open_ = [r for r in results if r.value is None]
         if open_ and explore and not self.budget.exhausted():
             self._explicit(open_, self.graph())
+            self._publish()
         open_ = [r for r in results if r.value is None and r.kind != "bound"]
         if open_ and not self.budget.exhausted():
             self._random_walk(open_)
+            self._publish()
         spent = time.perf_counter() - started
         for r in every:
             r.seconds = spent
             if r.value is None and not r.note:
                 why = self.budget.exhausted()
                 r.note = f"not decided within the budget ({why})" if why else "not decided"
+        return every
+
+    def _trivial(self, queries: list[Query]) -> bool:
+        """Nothing for a second worker: every query is settled at M0, or temporal (the
+        temporal engines explore, and settle their atoms by the state equation
+        themselves)."""
+        return all(q.kind in ("CTL", "LTL") or (q.kind in ("EF", "AG") and
+                                                 self._holds_at_m0(_target(q)))
+                   for q in queries)
+
+    def _publish(self) -> None:
+        """Hand each newly decided answer to the listener (a portfolio worker sends it
+        to the coordinator at once, so that a fast answer is not held back by the
+        slow ones)."""
+        if self.listener is None:
+            return
+        for k, r in enumerate(self._every):
+            if r.value is not None and k not in self._published:
+                self._published.add(k)
+                self.listener(k, (r.value, r.techniques, r.witness, r.note, r.cycle,
+                                  r.ends_dead))
+
+    def _prelude_then_race(self, queries: list[Query]) -> list[QueryResult] | None:
+        """What is cheap and the same every time, here: the initial marking, the quick
+        look, and on a small net the state equation.  Then the open queries race, or
+        None when the quick look saw the whole space (the sequential path is quicker)."""
+        started = time.perf_counter()
+        every = [QueryResult(q, None) for q in queries]
+        results = [r for r in every if r.kind not in ("CTL", "LTL")]
+        for r in results:
+            self._cheap(r, lp=False)
+        self._quick_look([])
+        if self._graph is not None:
+            return None
+        if len(self.net.places) * len(self.net.transitions) <= SMALL_NET:
+            ahead = Solver(self.net, self.budget.slice(0.2))
+            for r in results:
+                if r.value is None and not ahead.budget.exhausted():
+                    ahead._cheap(r)
+        open_ = [k for k, r in enumerate(every) if r.value is None]
+        if open_:
+            raced = self._race([queries[k] for k in open_])
+            for k, r in zip(open_, raced, strict=True):
+                every[k] = r
+        spent = time.perf_counter() - started
+        for r in every:
+            r.seconds = spent
+        return every
+
+    def _race(self, queries: list[Query]) -> list[QueryResult]:
+        """The exploration (with the temporal engines) in one worker, the state
+        equation, the pump search and the random walk in another; the first answer to
+        each query wins."""
+        from petrikit.analysis.portfolio import Technique, race
+
+        started = time.perf_counter()
+
+        def explicit(budget: Budget, emit: Callable[[Any, Any], None]) -> None:
+            Solver(self.net, budget, seed=self.seed, walk_steps=self.walk_steps,
+                   structural=False, listener=emit, _sample=self._sample).solve(queries)
+
+        def structural(budget: Budget, emit: Callable[[Any, Any], None]) -> None:
+            Solver(self.net, budget, seed=self.seed, walk_steps=self.walk_steps,
+                   listener=emit).solve(queries, explore=False)
+
+        outcome = race([Technique("explicit", explicit), Technique("structural", structural)],
+                       range(len(queries)), self.budget)
+        spent = time.perf_counter() - started
+        every = []
+        for k, q in enumerate(queries):
+            r = QueryResult(q, None, seconds=spent)
+            if k in outcome.answers:
+                (r.value, r.techniques, r.witness, r.note, r.cycle,
+                 r.ends_dead) = outcome.answers[k]
+            else:
+                why = self.budget.exhausted()
+                r.note = f"not decided within the budget ({why})" if why else "not decided"
+                if outcome.notes:
+                    r.note += "; " + "; ".join(outcome.notes)
+            every.append(r)
         return every
 
     def graph(self) -> Any:
@@ -286,7 +395,10 @@ class Solver:
     # -------------------------------------------------------- methods
 
     def _quick_look(self, results: list[QueryResult]) -> None:
-        if self.budget.exhausted():
+        if self._graph is not None:          # looked already, and it was the whole space
+            self._explicit(results, self._graph)
+            return
+        if self._sample is not None or self.budget.exhausted():
             return
         quick = quick_look(self.net, self.budget, edges=not self.net.is_plain,
                            parents=True)
@@ -462,6 +574,7 @@ class Solver:
                         if _replays(net, witness, target):
                             self._decide(r, target, witness, ("RANDOM_WALK",))
                             pending.remove(r)
+                            self._publish()
                 offset += len(rows) - 1
                 rows = [m]
                 if self.budget.exhausted():
@@ -512,8 +625,20 @@ def quick_look(net: Net, budget: Budget, *, edges: bool = False, parents: bool =
     on a net of thousands of places and transitions."""
     from petrikit.analysis.reachability import reachability_graph
 
-    return reachability_graph(net, max_states=SAMPLE_STATES, edges=edges, parents=parents,
-                              budget=budget.slice(0.1, at_most=QUICK_SECONDS))
+    memo = net.derived(_quick_memo)
+    for (has_edges, has_parents), graph in memo.items():     # a complete one is kept
+        if has_edges >= edges and has_parents >= parents:
+            return graph
+    graph = reachability_graph(net, max_states=SAMPLE_STATES, edges=edges, parents=parents,
+                               budget=budget.slice(0.1, at_most=QUICK_SECONDS))
+    if graph.complete:
+        memo[edges, parents] = graph
+    return graph
+
+
+def _quick_memo(net: Net) -> dict[tuple[bool, bool], Any]:
+    del net
+    return {}
 
 
 def _target(q: Query) -> Formula:
