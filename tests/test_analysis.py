@@ -418,3 +418,18 @@ def test_the_boundedness_shortcuts():
     assert is_safe(pump) is False
     assert is_k_bounded(pump, 10**6) is False
     assert place_bounds(pump) == {"s": 1, "q": None}
+
+
+def test_boundedness_of_a_colored_net_takes_checks_road():
+    # issue 24: the Python function explored 2 million states with the Python engine
+    # before it said "unknown"; check proved the same net unbounded by a pump at once
+    from petrikit.analysis import boundedness
+    from petrikit.io import load
+
+    report = boundedness(load(EXAMPLES / "producer_consumer.pn"))
+    assert report.bounded is False
+    consumed = report.place("consumed")
+    assert consumed.bound is None and consumed.witness is not None
+    assert consumed.witness.pump
+    assert not any("state space" in m for m in report.methods)
+    assert report.bound("buffer") == 3

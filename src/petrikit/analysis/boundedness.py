@@ -50,6 +50,7 @@ from petrikit.errors import PetriError, TokenOverflowError
 
 if TYPE_CHECKING:
     from petrikit.analysis.reachability import ReachabilityGraph
+    from petrikit.analysis.unfolding import Unfolding
 
 __all__ = [
     "BoundednessReport",
@@ -222,17 +223,8 @@ def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
                                        for p, b in zip(names, maxima, strict=True)],
                                  time.perf_counter() - started, ["state space"])
     if not net.is_plain:
-        if graph is None:
-            from petrikit.analysis.reachability import reachability_graph
-
-            graph = reachability_graph(net, max_states=max_nodes, edges=False, parents=False,
-                                       budget=budget)
-        if graph.complete:
-            maxima = graph.place_maxima.tolist()
-            return BoundednessReport(net, [PlaceBound(p, int(b), True, "state space")
-                                           for p, b in zip(names, maxima, strict=True)],
-                                     time.perf_counter() - started, ["state space"])
-        return _colored_lp(net, started, f"state space (incomplete: {graph.reason})")
+        return _colored(net, graph, max_nodes, budget, started, tight=tight,
+                        check_attained=check_attained, witness_budget=witness_budget)
     methods: list[str] = []
     bound: list[int | None] = [None] * n
     how: list[str] = [""] * n
@@ -330,6 +322,107 @@ def boundedness(net: Net, *, graph: ReachabilityGraph | None = None,
         else:
             places.append(PlaceBound(names[p], None, False, "not decided", decided=False))
     return BoundednessReport(net, places, time.perf_counter() - started, methods)
+
+
+def _colored(net: Net, graph: ReachabilityGraph | None, max_nodes: int,
+             budget: Budget | None, started: float, **options: Any) -> BoundednessReport:
+    """A colored net, by the road ``petrikit check`` takes: finite colors on the
+    unfolding (the P/T methods and the C kernel); otherwise the token counts (the state
+    equation, and a pump where the arcs move fixed numbers of tokens), and a state
+    space only for what they leave open."""
+    names = net.place_names
+
+    def from_space(g: ReachabilityGraph) -> BoundednessReport:
+        return BoundednessReport(net, [PlaceBound(p, int(b), True, "state space")
+                                       for p, b in zip(names, g.place_maxima.tolist(),
+                                                       strict=True)],
+                                 time.perf_counter() - started, ["state space"])
+
+    if graph is not None and graph.complete:
+        return from_space(graph)
+    if graph is None:
+        from petrikit.analysis.unfolding import finite_unfolding
+
+        unfolding = finite_unfolding(net, budget=budget)
+        if unfolding is not None:
+            inner = boundedness(unfolding.net, max_nodes=max_nodes, budget=budget, **options)
+            places = [summed_over_colors(p, [inner.places[k] for k in g], unfolding)
+                      for p, g in zip(names, unfolding.place_groups, strict=True)]
+            return BoundednessReport(net, places, time.perf_counter() - started,
+                                     [f"{m} (on the unfolding)" for m in inner.methods])
+    counts = counts_bounds(net, budget, started)
+    if counts.bounded is False or all(p.decided for p in counts.places):
+        return counts
+    if graph is None and (budget is None or budget.exhausted() is None):
+        from petrikit.analysis.reachability import reachability_graph
+
+        graph = reachability_graph(net, max_states=max_nodes, edges=False, parents=False,
+                                   budget=budget)
+        if graph.complete:
+            return from_space(graph)
+    if graph is None:
+        return counts
+    return BoundednessReport(net, counts.places, time.perf_counter() - started,
+                             [f"state space (incomplete: {graph.reason})", *counts.methods])
+
+
+def counts_bounds(net: Net, budget: Budget | None, started: float | None = None
+                  ) -> BoundednessReport:
+    """A colored net's token counts: bounded by the state equation where its arcs move
+    fixed numbers of tokens, unbounded where a pump on the counts is replayed."""
+    bounds = _colored_lp(net, time.perf_counter() if started is None else started,
+                         "state equation (token counts)")
+    pumps = {} if bounds.bounded else find_pumps(
+        net, wanted={i for i, p in enumerate(bounds.places) if p.bound is None},
+        budget=budget, max_nodes=20_000)
+    return _with_pumps(bounds, pumps) if pumps else bounds
+
+
+def summed_over_colors(place: str, parts: list[PlaceBound], unfolding: Unfolding) -> PlaceBound:
+    """A colored place's bound from its colors' bounds: unbounded if one is, else at
+    most their sum (attained only if one color carries it all)."""
+    for part in parts:
+        if part.decided and part.bound is None:
+            witness = None if part.witness is None else \
+                _colored_witness(part.witness, place, unfolding)
+            return PlaceBound(place, None, False, f"{part.method} (color {part.place})",
+                              witness=witness)
+    if not all(part.decided for part in parts):
+        return PlaceBound(place, None, False, "not decided", decided=False)
+    total = sum(part.bound or 0 for part in parts)
+    exact = (len(parts) <= 1 and all(part.exact for part in parts)) or total == 0
+    methods = sorted({part.method for part in parts})
+    return PlaceBound(place, total, exact, ", ".join(methods) + " (summed over colors)")
+
+
+def _colored_witness(w: Witness, place: str, unfolding: Unfolding) -> Witness:
+    """An unfolding's pump in the colored net's terms: its markings summed per colored
+    place, so that "each round adds" counts the colored place's tokens."""
+    owner = {unfolding.net.place_names[k]: unfolding.colored.place_names[c]
+             for k, (c, _) in enumerate(unfolding.places)}
+
+    def summed(marking: dict[str, int]) -> dict[str, int]:
+        out: dict[str, int] = {}
+        for name, count in marking.items():
+            key = owner.get(name, name)
+            out[key] = out.get(key, 0) + count
+        return out
+
+    return Witness(place, w.prefix, w.pump, summed(w.before), summed(w.after))
+
+
+
+
+def _with_pumps(bounds: BoundednessReport, pumps: dict[int, Any]) -> BoundednessReport:
+    places = []
+    for i, p in enumerate(bounds.places):
+        if i in pumps and not (p.decided and p.bound is None):
+            places.append(PlaceBound(p.place, None, False, "pumping sequence (token counts)",
+                                     witness=pumps[i]))
+        else:
+            places.append(p)
+    return BoundednessReport(bounds.net, places, bounds.seconds,
+                             [*bounds.methods, "pumping sequence (token counts, replayed)"])
 
 
 def _invariant_bounds(net: Net, budget: Budget | None) -> dict[int, int]:

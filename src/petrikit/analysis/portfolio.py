@@ -101,8 +101,11 @@ def race(techniques: Iterable[Technique], keys: Iterable[Hashable], budget: Budg
         for tech in todo:
             if wanted <= out.answers.keys() or budget.exhausted():
                 break
+            def heard(key: Hashable, answer: Any, name: str = tech.name) -> None:
+                take(name, key, answer)
+
             try:
-                tech.run(budget, lambda key, answer, name=tech.name: take(name, key, answer))
+                tech.run(budget, heard)
             except MemoryError:
                 out.notes.append(f"{tech.name}: ran out of memory")
         return out

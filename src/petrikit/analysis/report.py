@@ -13,7 +13,12 @@ from typing import Any
 
 import numpy as np
 
-from petrikit.analysis.boundedness import BoundednessReport, PlaceBound, Witness, boundedness
+from petrikit.analysis.boundedness import (
+    BoundednessReport,
+    PlaceBound,
+    boundedness,
+    summed_over_colors,
+)
 from petrikit.analysis.budget import Budget, BudgetExhausted
 from petrikit.analysis.invariants import p_invariants, t_invariants
 from petrikit.analysis.properties import BehaviourReport, analyse
@@ -239,15 +244,9 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
     else:
         # colored: a pump on the token counts (value-oblivious nets) proves unboundedness
         # at once; otherwise the state space is the evidence, explored once
-        from petrikit.analysis.boundedness import _colored_lp
-        from petrikit.analysis.pumping import find_pumps
+        from petrikit.analysis.boundedness import counts_bounds
 
-        bounds = _colored_lp(net, started, "state equation (token counts)")
-        pumps = {} if bounds.bounded else find_pumps(
-            net, wanted={i for i, p in enumerate(bounds.places) if p.bound is None},
-            budget=budget, max_nodes=20_000)
-        if pumps:
-            bounds = _with_pumps(bounds, pumps)
+        bounds = counts_bounds(net, budget)
         explore = bool(behavioural) or bounds.bounded is None or full
         if bounds.bounded is False:
             # an infinite state space: a part of it can only show a deadlock, or every
@@ -288,7 +287,7 @@ def _in_colored_terms(net: Net, unfolding: Unfolding, inner: CheckReport,
         places = [PlaceBound(p, b, True, "state space (unfolding)") for p, b in
                   zip(net.place_names, colored_maxima(graph, unfolding), strict=True)]
     else:
-        places = [_summed(p, [inner.bounds.places[k] for k in g], unfolding)
+        places = [summed_over_colors(p, [inner.bounds.places[k] for k in g], unfolding)
                   for p, g in zip(net.place_names, groups, strict=True)]
     bounds = BoundednessReport(net, places, inner.bounds.seconds,
                                [f"{m} (on the unfolding)" for m in inner.bounds.methods])
@@ -298,39 +297,6 @@ def _in_colored_terms(net: Net, unfolding: Unfolding, inner: CheckReport,
                             groups=unfolding.transition_groups)
     return CheckReport(net, bounds, behaviour, graph, inner.invariants, seconds,
                        inner.wanted, inner.stopped, inner.proved, unfolding)
-
-
-def _summed(place: str, parts: list[PlaceBound], unfolding: Unfolding) -> PlaceBound:
-    """A colored place's bound from its colors' bounds: unbounded if one is, else at
-    most their sum (attained only if one color carries it all)."""
-    for part in parts:
-        if part.decided and part.bound is None:
-            witness = None if part.witness is None else \
-                _colored_witness(part.witness, place, unfolding)
-            return PlaceBound(place, None, False, f"{part.method} (color {part.place})",
-                              witness=witness)
-    if not all(part.decided for part in parts):
-        return PlaceBound(place, None, False, "not decided", decided=False)
-    total = sum(part.bound or 0 for part in parts)
-    exact = (len(parts) <= 1 and all(part.exact for part in parts)) or total == 0
-    methods = sorted({part.method for part in parts})
-    return PlaceBound(place, total, exact, ", ".join(methods) + " (summed over colors)")
-
-
-def _colored_witness(w: Witness, place: str, unfolding: Unfolding) -> Witness:
-    """An unfolding's pump in the colored net's terms: its markings summed per colored
-    place, so that "each round adds" counts the colored place's tokens."""
-    owner = {unfolding.net.place_names[k]: unfolding.colored.place_names[c]
-             for k, (c, _) in enumerate(unfolding.places)}
-
-    def summed(marking: dict[str, int]) -> dict[str, int]:
-        out: dict[str, int] = {}
-        for name, count in marking.items():
-            key = owner.get(name, name)
-            out[key] = out.get(key, 0) + count
-        return out
-
-    return Witness(place, w.prefix, w.pump, summed(w.before), summed(w.after))
 
 
 def _explore(net: Net, cap: int | None, progress: Progress | None,
@@ -355,15 +321,3 @@ def _no_deadlock(net: Net, budget: Budget) -> bool:
 
     [dead] = Solver(net, budget.slice(0.5)).solve([Query("EF", Deadlock())], explore=False)
     return dead.value is False
-
-
-def _with_pumps(bounds: BoundednessReport, pumps: dict[int, Any]) -> BoundednessReport:
-    places = []
-    for i, p in enumerate(bounds.places):
-        if i in pumps and not (p.decided and p.bound is None):
-            places.append(PlaceBound(p.place, None, False, "pumping sequence (token counts)",
-                                     witness=pumps[i]))
-        else:
-            places.append(p)
-    return BoundednessReport(bounds.net, places, bounds.seconds,
-                             [*bounds.methods, "pumping sequence (token counts, replayed)"])

@@ -24,6 +24,7 @@ from __future__ import annotations
 import pyexpat
 
 import numpy as np
+import numpy.typing as npt
 
 from petrikit.core.petri.net import Net, Place, Transition
 from petrikit.core.petri.plain_parts import PlainParts, merge_rows
@@ -182,8 +183,8 @@ def _net(r: _Reader, ids: bool) -> Net | None:
         return None
     labels = r.place_label + r.transition_label
     use_labels = not ids and all(labels) and len(set(labels)) == len(labels)
-    place_names = r.place_label if use_labels else r.places
-    transition_names = r.transition_label if use_labels else r.transitions
+    place_names = [str(n) for n in r.place_label] if use_labels else r.places
+    transition_names = [str(n) for n in r.transition_label] if use_labels else r.transitions
     names = [*place_names, *transition_names]
     if len(set(names)) != len(names) or any(
             not n or n != n.strip() or "\n" in n for n in names):
@@ -207,19 +208,19 @@ def _net(r: _Reader, ids: bool) -> Net | None:
         t_list.append(owner)
         p_list.append(place)
         w_list.append(weight)
-    arrays = []
+    arrays: list[npt.NDArray[np.int64]] = []
     for kind in ("input", "output"):
         t_list, p_list, w_list = rows[kind]
         if w_list and max(w_list) * len(w_list) >= 1 << 63:
             return None                 # parallel arcs might add up past 2**63 - 1
-        weights = np.array(w_list, dtype=np.int64)
-        ptr, place, summed = merge_rows(n_t, np.array(t_list, dtype=np.int64),
-                                        np.array(p_list, dtype=np.int64), weights)
-        arrays += [ptr, place, summed]
+        arrays += merge_rows(n_t, np.array(t_list, dtype=np.int64),
+                             np.array(p_list, dtype=np.int64),
+                             np.array(w_list, dtype=np.int64))
     empty = np.zeros(0, dtype=np.int64)
+    i_ptr, i_place, i_weight, o_ptr, o_place, o_weight = arrays
     parts = PlainParts(tuple(transition_names), np.zeros(n_t, dtype=np.int64),
-                       (Transition("t"),), *arrays, np.zeros(n_t + 1, dtype=np.int64),
-                       empty, empty)
+                       (Transition("t"),), i_ptr, i_place, i_weight, o_ptr, o_place,
+                       o_weight, np.zeros(n_t + 1, dtype=np.int64), empty, empty)
     places = tuple(Place(name, initial=_whole(tokens, 0))
                    for name, tokens in zip(place_names, r.tokens, strict=True))
     return Net._from_parts(r.net_name or r.net_id or "pnml", places, parts)
