@@ -429,7 +429,8 @@ def test_boundedness_of_a_colored_net_takes_checks_road():
     report = boundedness(load(EXAMPLES / "producer_consumer.pn"))
     assert report.bounded is False
     consumed = report.place("consumed")
-    assert consumed.bound is None and consumed.witness is not None
+    assert consumed.bound is None
+    assert consumed.witness is not None
     assert consumed.witness.pump
     assert not any("state space" in m for m in report.methods)
     assert report.bound("buffer") == 3
