@@ -434,3 +434,32 @@ def test_boundedness_of_a_colored_net_takes_checks_road():
     assert consumed.witness.pump
     assert not any("state space" in m for m in report.methods)
     assert report.bound("buffer") == 3
+
+
+def test_check_hands_on_the_boundedness_verdict_before_it_explores():
+    from petrikit.analysis.report import check
+
+    heard = []
+    net = parse_net("place p = 1\nplace q\ntransition t : p -> q\ntransition u : q -> p")
+
+    def verdict(bounds):
+        assert not heard, "the verdict is handed on once"
+        heard.append(bounds.bounded)
+
+    report = check(net, on_bounds=verdict)
+    assert heard == [True]
+    assert report.graph is not None          # and the exploration still ran for the rest
+    assert report.graph.complete
+
+
+def test_the_cli_says_the_verdict_only_when_the_rest_takes_long(capsys):
+    from petrikit.cli._render import _Progress
+
+    progress = _Progress(False)
+    progress.say_later("petrikit: bounded: yes")
+    progress(10, 10)                          # within the first second: not yet
+    assert capsys.readouterr().err == ""
+    progress.started -= 2.0
+    progress(20, 20)
+    progress(30, 30)
+    assert capsys.readouterr().err == "petrikit: bounded: yes\n"

@@ -8,6 +8,7 @@ layout is documented in ``docs/analysis.md``.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -193,11 +194,14 @@ def _invariants(net: Net, budget: Budget | None) -> dict[str, Any]:
 
 def check(net: Net, *, max_states: int | None = None, progress: Progress | None = None,
           budget: Budget | None = None,
-          wanted: tuple[str, ...] | list[str] | None = None) -> CheckReport:
+          wanted: tuple[str, ...] | list[str] | None = None,
+          on_bounds: Callable[[BoundednessReport], object] | None = None) -> CheckReport:
     """Boundedness, invariants, and every behavioural property the budget allows.
 
     ``wanted`` names the properties to decide (from :data:`PROPERTIES`; default
     all, with invariants); methods that only serve the others are skipped.
+    ``on_bounds`` hears the boundedness verdict as soon as there is one, before the
+    state space is explored for the rest (``petrikit check`` prints it at once).
     """
     started = time.perf_counter()
     budget = budget if budget is not None else Budget(max_states=max_states)
@@ -213,7 +217,8 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
         # finite colors: the unfolding runs on the P/T methods and the C kernel
         unfolding = finite_unfolding(net, budget=budget)
         if unfolding is not None:
-            inner = check(unfolding.net, progress=progress, budget=budget, wanted=wanted)
+            inner = check(unfolding.net, progress=progress, budget=budget, wanted=wanted,
+                          on_bounds=on_bounds)
             return _in_colored_terms(net, unfolding, inner, time.perf_counter() - started)
     behavioural = {"deadlock_free", "quasi_live", "live", "reversible"} & set(chosen)
     graph: ReachabilityGraph | None = None
@@ -229,6 +234,8 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
         settled = bounds.bounded is not None and (
             "safe" not in chosen or bounds.safe is not None)
         explore = bool(behavioural) or not settled or full
+        if on_bounds is not None and bounds.bounded is not None and explore:
+            on_bounds(bounds)
         if explore and budget.exhausted() is None:
             # an unbounded net has no end; nor may a net with inhibitor arcs that
             # nothing proved bounded (boundedness is undecidable for them)
@@ -247,6 +254,8 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
         from petrikit.analysis.boundedness import counts_bounds
 
         bounds = counts_bounds(net, budget)
+        if on_bounds is not None and bounds.bounded is not None:
+            on_bounds(bounds)
         explore = bool(behavioural) or bounds.bounded is None or full
         if bounds.bounded is False:
             # an infinite state space: a part of it can only show a deadlock, or every

@@ -76,10 +76,19 @@ def structural_boundedness(net: Net, budget: Budget | None = None) -> Structural
         y1 = np.ones(n_p)
         total1 = float(m0.sum())
         return StructuralResult(True, y1, tuple(_floor(total1) for _ in range(n_p)))
-    c = m0 + 1e-6          # prefer small weights where M0 is empty, for tight bounds
     w = incidence(net)
-    res = _linprog()(c, A_ub=w.T if n_t else None, b_ub=np.zeros(n_t) if n_t else None,
-                     bounds=[(1, None)] * n_p, method="highs", options=lp_options(budget))
+    a_ub, b_ub = (w.T, np.zeros(n_t)) if n_t else (None, None)
+    if n_p * n_t > 1_000_000:
+        # on a large net that is not structurally bounded, HiGHS takes a minute to
+        # give up with the objective below and a second without it: ask "is there
+        # any y?" first, and optimize only when there is one
+        res = _linprog()(np.zeros(n_p), A_ub=a_ub, b_ub=b_ub, bounds=[(1, None)] * n_p,
+                         method="highs", options=lp_options(budget))
+        if res.status != 0:
+            return StructuralResult(False)
+    c = m0 + 1e-6          # prefer small weights where M0 is empty, for tight bounds
+    res = _linprog()(c, A_ub=a_ub, b_ub=b_ub, bounds=[(1, None)] * n_p, method="highs",
+                     options=lp_options(budget))
     if res.status != 0:
         return StructuralResult(False)
     y = np.asarray(res.x)

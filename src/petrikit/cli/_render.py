@@ -99,11 +99,19 @@ class _Progress:
         self.started = time.perf_counter()
         self.display: Any = None
         self.task: Any = None
+        self.note: str | None = None        # said once the exploration passes a second
+
+    def say_later(self, note: str) -> None:
+        """A line for stderr if what follows takes long (an answer already proved)."""
+        self.note = note
 
     def __call__(self, states: int, edges: int) -> None:
+        elapsed = time.perf_counter() - self.started
+        if self.note is not None and elapsed >= 1.0:
+            click.echo(self.note, err=True)
+            self.note = None
         if not self.enabled:
             return
-        elapsed = time.perf_counter() - self.started
         if self.display is None:
             if elapsed < 1.0:
                 return

@@ -68,7 +68,9 @@ def check(file: str, as_json: bool, max_states: int | None, timeout: float | Non
     with _Signals(budget):
         try:
             report = run_check(net, budget=budget, progress=progress,
-                               wanted=wanted or None)
+                               wanted=wanted or None,
+                               on_bounds=None if as_json else
+                               lambda bounds: progress.say_later(_bounds_line(bounds)))
             queries = _file_queries(net, budget)
         finally:
             progress.close()
@@ -96,6 +98,14 @@ def check(file: str, as_json: bool, max_states: int | None, timeout: float | Non
         raise Incomplete(f"incomplete ({data['stopped'] or 'not decided'}): "
                          + (", ".join(undecided) + " not decided" if undecided else
                             "some answers are unknown"))
+
+
+def _bounds_line(bounds: Any) -> str:
+    """The boundedness verdict, said while the state space for the other properties is
+    explored (when that takes more than a second)."""
+    how = ", ".join(bounds.methods) or "the methods above"
+    return (f"petrikit: bounded: {_yes_no(bounds.bounded)} ({how}, {bounds.seconds:.1f} s); "
+            "exploring for the other properties")
 
 
 def _file_queries(net: Net, budget: Any) -> list[Any] | None:
