@@ -290,3 +290,48 @@ def mcc_cmd(directory: str, examination: str | None, timeout: float | None,
     if incomplete:
         raise Incomplete("some answers were not decided")
 
+
+
+@cli.command("reduce", epilog=EXIT_CODES)
+@click.argument("file", type=_FILE)
+@click.option("--for", "question", type=click.Choice(["reachability", "deadlock", "ctl", "ltl"]),
+              default="reachability", show_default=True,
+              help="The class of questions the reduced net must still answer.")
+@click.option("--keep", default="", metavar="NAMES",
+              help="Places and transitions your questions name (comma-separated): never "
+                   "removed (a transition only when it can never fire).")
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=str), default=None,
+              help="Write the reduced net here (.pn or .pnml; without it, only the report).")
+@click.option("--json", "as_json", is_flag=True, help="The report as one JSON object.")
+@_define_option
+def reduce_cmd(file: str, question: str, keep: str, output: str | None, as_json: bool,
+               defines: tuple[str, ...]) -> None:
+    """Shrink a net by structural reductions that keep the answers to one class of
+    questions (dead transitions, constant, unread and parallel places, duplicate
+    transitions; for reachability also transitions that change nothing), and say
+    what each rule removed.  See docs/analysis.md, "Structural reductions"."""
+    from petrikit.analysis.reduction import reduce
+    from petrikit.io import save
+
+    net = _load(file, defines)
+    names = [n.strip() for n in keep.split(",") if n.strip()]
+    unknown = [n for n in names if n not in net.place_names and n not in net.transition_names]
+    if unknown:
+        raise click.BadParameter(f"{unknown[0]!r} is neither a place nor a transition of "
+                                 f"{net.name!r}", param_hint="--keep")
+    r = reduce(net, question,  # type: ignore[arg-type]
+               keep_places=[n for n in names if n in net.place_names],
+               keep_transitions=[n for n in names if n in net.transition_names])
+    if output is not None:
+        if not output.endswith((".pn", ".pnml")):
+            raise click.BadParameter("write the reduced net as .pn or .pnml", param_hint="-o")
+        save(r.net, output)
+    if as_json:
+        echo_json(r.to_json() | {"output": output})
+        return
+    click.echo(f"{net.name}: {len(net.places)} places -> {len(r.net.places)}, "
+               f"{len(net.transitions)} transitions -> {len(r.net.transitions)} "
+               f"(for {question})")
+    click.echo(f"  {r.summary()}")
+    if output is not None:
+        click.echo(f"  written to {output}")

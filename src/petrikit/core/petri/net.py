@@ -364,6 +364,13 @@ class Net:
         return self.derived(_all_plain)     # asked per query: kept, not recounted
 
     @property
+    def priorities(self) -> tuple[int, ...]:
+        """Each transition's priority, in definition order."""
+        if self._parts is not None:
+            return tuple(self._parts.priorities().tolist())
+        return tuple(t.priority for t in self._transitions)
+
+    @property
     def is_autonomous(self) -> bool:
         """Every transition is immediate (no delays, no events)."""
         if self._parts is not None:

@@ -1,0 +1,205 @@
+"""Structural reductions: the reduced net shows each question what the original shows."""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from petrikit import NetBuilder
+from petrikit.analysis._matrices import steps
+from petrikit.analysis.reduction import CLASSES, reduce
+from petrikit.cli import main
+from petrikit.dsl import parse_net
+
+
+@st.composite
+def reducible_nets(draw: st.DrawFn, inhibitors: bool = False):
+    """Small nets with what the rules look for: copies of transitions, places with the
+    same arcs, read-only places, places nobody reads, places nobody can mark."""
+    n_p = draw(st.integers(1, 4))
+    n_t = draw(st.integers(1, 4))
+    rows = []
+    for _ in range(n_t):
+        ins = {p: draw(st.integers(1, 2)) for p in draw(st.sets(st.integers(0, n_p - 1),
+                                                                max_size=2))}
+        outs = {p: draw(st.integers(1, 2)) for p in draw(st.sets(st.integers(0, n_p - 1),
+                                                                 max_size=2))}
+        inh = {p: draw(st.integers(1, 3)) for p in draw(st.sets(
+            st.integers(0, n_p - 1), max_size=1))} if inhibitors else {}
+        rows.append((ins, outs, inh))
+    tokens = [draw(st.integers(0, 2)) for _ in range(n_p)]
+    extra = draw(st.lists(st.sampled_from(["copy_t", "parallel", "sink", "read", "never"]),
+                          max_size=4))
+    for what in extra:
+        if what == "copy_t":
+            rows.append(rows[draw(st.integers(0, len(rows) - 1))])
+        elif what == "parallel":
+            src = draw(st.integers(0, n_p - 1))
+            new = len(tokens)
+            tokens.append(tokens[src] + draw(st.integers(0, 2)))
+            for ins, outs, _ in rows:
+                if src in ins:
+                    ins[new] = ins[src]
+                if src in outs:
+                    outs[new] = outs[src]
+        elif what == "sink":
+            new = len(tokens)
+            tokens.append(draw(st.integers(0, 1)))
+            rows[draw(st.integers(0, len(rows) - 1))][1][new] = 1
+        elif what == "read":
+            new = len(tokens)
+            tokens.append(draw(st.integers(0, 2)))
+            w = draw(st.integers(1, 2))
+            ins, outs, _ = rows[draw(st.integers(0, len(rows) - 1))]
+            ins[new] = outs[new] = w
+        else:
+            new = len(tokens)
+            tokens.append(0)
+            rows[draw(st.integers(0, len(rows) - 1))][0][new] = 1
+    b = NetBuilder("reducible")
+    for p, k in enumerate(tokens):
+        b.place(f"p{p}", tokens=k)
+    for t, (ins, outs, inh) in enumerate(rows):
+        b.transition(f"t{t}")
+        for p, w in ins.items():
+            b.arc(f"p{p}", f"t{t}", weight=w)
+        for p, w in outs.items():
+            b.arc(f"t{t}", f"p{p}", weight=w)
+        for p, w in inh.items():
+            b.inhibitor(f"p{p}", f"t{t}", weight=w)
+    return b.build()
+
+
+def _space(net, limit=3000):
+    """Markings -> (enabled transition names, successor markings), or None if large."""
+    st_ = steps(net)
+    names = net.transition_names
+    start = tuple(net.initial_marking.counts.tolist())
+    seen = {start: None}
+    todo = deque([start])
+    out = {}
+    while todo:
+        m = todo.popleft()
+        arr = np.array(m, dtype=np.int64)
+        enabled = np.flatnonzero(st_.enabled(arr)).tolist()
+        succ = set()
+        for t in enabled:
+            nxt = tuple(st_.fire(arr, t).tolist())
+            succ.add(nxt)
+            if nxt not in seen:
+                if len(seen) >= limit:
+                    return None
+                seen[nxt] = None
+                todo.append(nxt)
+        out[m] = ({names[t] for t in enabled}, succ)
+    return out
+
+
+@settings(max_examples=150, deadline=None)
+@given(reducible_nets(inhibitors=False), st.sampled_from(CLASSES), st.data())
+def test_the_reduced_net_shows_what_the_original_shows(net, question, data):
+    self_check(net, question, data)
+
+
+@settings(max_examples=80, deadline=None)
+@given(reducible_nets(inhibitors=True), st.sampled_from(CLASSES), st.data())
+def test_reductions_with_inhibitor_arcs(net, question, data):
+    self_check(net, question, data)
+
+
+def self_check(net, question, data):
+    keep_p = data.draw(st.sets(st.sampled_from(net.place_names), max_size=2))
+    keep_t = data.draw(st.sets(st.sampled_from(net.transition_names), max_size=1))
+    r = reduce(net, question, keep_places=keep_p, keep_transitions=keep_t)
+    assert set(keep_p) <= set(r.net.place_names)
+    original, reduced = _space(net), _space(r.net)
+    if original is None or reduced is None:
+        return
+    project = r.places
+
+    def proj(m):
+        return tuple(m[p] for p in project)
+
+    # the same markings, seen through the kept places
+    assert {proj(m) for m in original} == set(reduced)
+    kept_t = set(r.net.transition_names)
+    for m, (enabled, succ) in original.items():
+        r_enabled, r_succ = reduced[proj(m)]
+        # the question's transitions are enabled alike (a dead one was never enabled)
+        for t in keep_t:
+            assert (t in enabled) == (t in r_enabled), (t, m)
+        assert r_enabled <= enabled
+        if question != "reachability":
+            # a bisimulation: the same deadlocks, the same successors
+            assert (not enabled) == (not r_enabled), m
+            assert {proj(s) for s in succ} == r_succ, m
+        else:
+            assert {proj(s) for s in succ} - {proj(m)} <= r_succ | {proj(m)}
+    assert kept_t <= set(net.transition_names)
+
+
+def test_the_rules_name_what_they_removed():
+    net = parse_net("""
+place p = 1
+place copy = 3
+place q
+place lock = 1
+place log
+place never
+transition go : p + copy + lock -> q + copy + lock + log
+transition go2 : p + copy + lock -> q + copy + lock + log
+transition back : q + copy -> p + copy
+transition idle : p -> p
+transition stuck : never -> p
+""")
+    r = reduce(net, "reachability", keep_places={"p"})
+    assert r.net.place_names == ("p", "q")
+    assert r.net.transition_names == ("go", "back")
+    assert r.removed["dead"] == [1, 1]
+    assert r.removed["no-op"] == [0, 1]
+    assert r.removed["duplicate transitions"] == [0, 1]
+    assert r.removed["sink"] == [1, 0]
+    assert r.removed["constant"][0] + r.removed["parallel places"][0] == 2
+    # no-op transitions keep their part in deadlocks and runs
+    assert "idle" in reduce(net, "deadlock", keep_places={"p"}).net.transition_names
+
+
+@pytest.mark.parametrize("text, why", [
+    ("colorset C = enum { a, b }\nplace p : C = a\ntransition t : p(x) -> p(x)", "colored"),
+    ("place p = 1\ntransition t after 1.0 : p -> p", "timed"),
+    ("place p = 1\ntransition t priority 2 : p -> p\ntransition u : p -> p",
+     "priorities"),
+])
+def test_nets_the_rules_are_not_proved_for_are_left_alone(text, why):
+    net = parse_net(text)
+    r = reduce(net, "reachability")
+    assert r.net is net
+    assert why in r.note
+
+
+def test_an_unknown_question_is_refused():
+    with pytest.raises(ValueError, match="unknown question 'liveness'"):
+        reduce(parse_net("place p"), "liveness")
+
+
+def test_petrikit_reduce_writes_the_net_and_says_what_went(tmp_path, capsys):
+    src = tmp_path / "n.pn"
+    src.write_text("place p = 1\nplace q\nplace log\nplace never\n"
+                   "transition go : p -> q + log\ntransition back : q -> p\n"
+                   "transition stuck : never -> q\n")
+    out = tmp_path / "small.pnml"
+    assert main(["reduce", str(src), "--for", "deadlock", "-o", str(out)]) == 0
+    said = capsys.readouterr().out
+    assert "4 places -> 2, 3 transitions -> 2" in said
+    assert "dead: 1 place, 1 transition" in said
+    assert "sink: 1 place" in said
+    from petrikit.io import load
+
+    small = load(out)
+    assert small.place_names == ("p", "q")
+    assert main(["reduce", str(src), "--for", "liveness", "-o", str(out)]) == 2
+    assert "liveness" in capsys.readouterr().err
