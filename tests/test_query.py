@@ -102,6 +102,9 @@ def test_bounds_exact_attained_and_infinite():
     r = query(parse_net("place a = 3\nplace b\ntransition t : a -> b"), "bound(b)")
     assert (r.value, r.techniques) == (3, ("EXPLICIT",))       # the whole space: exact
     r = query(TOKEN, "bound(p, q)")
+    # nothing reads the counter r: without it the space is finite, and explored whole
+    assert (r.value, r.techniques) == (1, ("STRUCTURAL_REDUCTION", "EXPLICIT"))
+    r = query(TOKEN, "bound(p, q)", budget=Budget(jobs=1), reduce=False)
     assert (r.value, r.techniques) == (1, ("STATE_EQUATION", "INITIAL_MARKING"))
     r = query(TOKEN, "bound(r)", budget=Budget(timeout=5, max_states=1000))
     assert r.value == math.inf
@@ -252,9 +255,17 @@ def test_query_command_exit_codes(tmp_path, capsys):
     assert "query 1:1:4: unknown place 'z'" in capsys.readouterr().err
     # c is unreachable, the state equation cannot see it, and the space is infinite
     grow = tmp_path / "grow.pn"
-    grow.write_text(print_net(SPURIOUS) + "place g = 1\nplace h\ntransition more : g -> g + h\n")
+    # (t1 and t2 need two b and there is one: a weight the state equation and the
+    # reductions' dead-transition rule do not see)
+    grow.write_text("place a = 1\nplace b = 1\nplace c\ntransition t1 : a + 2 b -> 3 b\n"
+                    "transition t2 : 2 b -> c\nplace g = 1\nplace h\n"
+                    "transition more : g -> g + h\ntransition eat : 2 h -> h\n")
     assert main(["query", str(grow), "EF c >= 1", "--timeout", "1"]) == 3
     assert "unknown" in capsys.readouterr().out
+    # when nothing reads h, the reduced net is finite, and the answer is proved
+    grow.write_text(print_net(SPURIOUS) + "place g = 1\nplace h\ntransition more : g -> g + h\n")
+    assert main(["query", str(grow), "EF c >= 1", "--timeout", "20"]) == 1
+    assert "FALSE (STRUCTURAL_REDUCTION, EXPLICIT)" in capsys.readouterr().out
 
 
 def test_check_answers_the_files_queries(tmp_path, capsys):

@@ -168,7 +168,7 @@ transition stuck : never -> p
     assert "idle" in reduce(net, "deadlock", keep_places={"p"}).net.transition_names
 
 
-@pytest.mark.parametrize("text, why", [
+@pytest.mark.parametrize(("text", "why"), [
     ("colorset C = enum { a, b }\nplace p : C = a\ntransition t : p(x) -> p(x)", "colored"),
     ("place p = 1\ntransition t after 1.0 : p -> p", "timed"),
     ("place p = 1\ntransition t priority 2 : p -> p\ntransition u : p -> p",

@@ -101,14 +101,14 @@ def working_seconds(timeout: float | None = None) -> float | None:
 
 def run(directory: str | pathlib.Path = ".", examination: str | None = None, *,
         timeout: float | None = None, budget: Budget | None = None,
-        jobs: int | None = None) -> Outcome:
+        jobs: int | None = None, reduce: bool = True) -> Outcome:
     """Answer one examination on the model in ``directory``.
 
     ``examination`` and ``timeout`` default to ``BK_EXAMINATION`` and
     ``BK_TIME_CONFINEMENT``; the work stops a little before the time is up
     (90 %), so that the answers are printed in time.  ``jobs`` is the number of
     worker processes (default: every core; ignored when ``budget`` is given, whose
-    own ``jobs`` counts).
+    own ``jobs`` counts).  ``reduce=False`` turns the structural reductions off.
     """
     started = time.perf_counter()
     exam = examination or os.environ.get("BK_EXAMINATION")
@@ -139,11 +139,11 @@ def run(directory: str | pathlib.Path = ".", examination: str | None = None, *,
             raise MCCError(f"{folder}: no {exam}.xml")
         queries = load_properties(xml, net, skip_unsupported=True, unfolding=unfolding,
                                   ltl=exam.startswith("LTL"))
-        outcome = _properties(net, exam, queries, budget)
+        outcome = _properties(net, exam, queries, budget, reduce)
     elif exam == "StateSpace":
         outcome = _state_space(net, budget)
     else:
-        outcome = _global(net, exam, budget, _Groups.of(net, unfolding))
+        outcome = _global(net, exam, budget, _Groups.of(net, unfolding), reduce)
     outcome.seconds = time.perf_counter() - started
     if not outcome.lines:
         outcome.lines = ["CANNOT_COMPUTE"]
@@ -151,8 +151,9 @@ def run(directory: str | pathlib.Path = ".", examination: str | None = None, *,
     return outcome
 
 
-def _properties(net: Net, exam: str, queries: list[Query], budget: Budget) -> Outcome:
-    results = Solver(net, budget).solve(queries)
+def _properties(net: Net, exam: str, queries: list[Query], budget: Budget,
+                reduce: bool = True) -> Outcome:
+    results = Solver(net, budget, reduce=reduce).solve(queries)
     out = Outcome(exam, results=results)
     for r in results:
         if r.value is None:
@@ -216,7 +217,8 @@ class _Groups:
 Answer = tuple[bool, tuple[str, ...]]
 
 
-def _global(net: Net, exam: str, budget: Budget, groups: _Groups) -> Outcome:
+def _global(net: Net, exam: str, budget: Budget, groups: _Groups,
+            reduce: bool = True) -> Outcome:
     """One examination about the whole net.  The exploration and the structural
     methods of its decider race in two workers (:mod:`petrikit.analysis.portfolio`)
     when the budget allows more than one job, and run in turn when it does not."""
@@ -225,17 +227,18 @@ def _global(net: Net, exam: str, budget: Budget, groups: _Groups) -> Outcome:
     answer: Answer | None
     out = Outcome(exam)
     if exam == "ReachabilityDeadlock":
-        r = Solver(net, budget).solve([Query("EF", Deadlock(), name=exam)])[0]
+        r = Solver(net, budget, reduce=reduce).solve([Query("EF", Deadlock(), name=exam)])[0]
         answer = None if r.value is None else (bool(r.value), r.techniques)
     else:
         decide = {"OneSafe": _one_safe, "StableMarking": _stable,
                   "QuasiLiveness": _quasi_live, "Liveness": _live}[exam]
         if jobs_of(budget) == 1:
-            answer = decide(net, budget, groups, explore=True, structural=True)
+            answer = decide(net, budget, groups, explore=True, structural=True, reduce=reduce)
         else:
             def part(explore: bool) -> Technique:
                 def run(b: Budget, emit: Any) -> None:
-                    found = decide(net, b, groups, explore=explore, structural=not explore)
+                    found = decide(net, b, groups, explore=explore, structural=not explore,
+                                   reduce=reduce)
                     if found is not None:
                         emit(exam, found)
                 return Technique("explicit" if explore else "structural", run)
@@ -288,7 +291,7 @@ def _group_extremes(graph: Any, groups: _Groups) -> tuple[Any, Any]:
 
 
 def _one_safe(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
-              structural: bool = True) -> Answer | None:
+              structural: bool = True, reduce: bool = True) -> Answer | None:
     from petrikit.analysis.structural import linear_bound, state_equation_bounds
 
     m0 = net.initial_marking.counts
@@ -306,15 +309,15 @@ def _one_safe(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True
         if all(b is not None and b <= 1 for b in bounds):
             return True, ("STATE_EQUATION",)
     more = Or(tuple(Le(Linear(tuple((p, -1) for p in g), 2)) for g in groups.places if g))
-    r = Solver(net, budget, structural=structural).solve([Query("EF", more, name="OneSafe")],
-                                                         explore=explore)[0]
+    r = Solver(net, budget, structural=structural, reduce=reduce).solve(
+        [Query("EF", more, name="OneSafe")], explore=explore)[0]
     if r.value is None:
         return None
     return (not r.value), r.techniques
 
 
 def _stable(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
-            structural: bool = True) -> Answer | None:
+            structural: bool = True, reduce: bool = True) -> Answer | None:
     from petrikit.analysis._matrices import steps
     from petrikit.analysis.reachability import reachability_graph
 
@@ -359,7 +362,7 @@ def _stable(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
 
 
 def _quasi_live(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
-                structural: bool = True) -> Answer | None:
+                structural: bool = True, reduce: bool = True) -> Answer | None:
     if not groups.transitions:
         return True, ("TOPOLOGICAL",)
     if any(not g for g in groups.transitions):
@@ -373,7 +376,7 @@ def _quasi_live(net: Net, budget: Budget, groups: _Groups, *, explore: bool = Tr
         if answer[0] is False:
             enough.cancel("a dead transition was found")
 
-    results = Solver(net, enough, structural=structural, listener=heard).solve(
+    results = Solver(net, enough, structural=structural, listener=heard, reduce=reduce).solve(
         queries, explore=explore)
     if any(r.value is False for r in results):
         dead = next(r for r in results if r.value is False)
@@ -385,17 +388,17 @@ def _quasi_live(net: Net, budget: Budget, groups: _Groups, *, explore: bool = Tr
 
 
 def _live(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
-          structural: bool = True) -> Answer | None:
+          structural: bool = True, reduce: bool = True) -> Answer | None:
     from petrikit.analysis.properties import analyse
     from petrikit.analysis.reachability import reachability_graph
 
     if not groups.transitions:
         return True, ("TOPOLOGICAL",)
     quasi = _quasi_live(net, budget.slice(0.3), groups, explore=explore,
-                        structural=structural)
+                        structural=structural, reduce=reduce)
     if quasi is not None and not quasi[0]:
         return False, quasi[1]
-    dead = Solver(net, budget.slice(0.3), structural=structural).solve(
+    dead = Solver(net, budget.slice(0.3), structural=structural, reduce=reduce).solve(
         [Query("EF", Deadlock())], explore=explore)[0]
     if dead.value is True:
         return False, dead.techniques

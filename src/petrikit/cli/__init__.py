@@ -22,6 +22,8 @@ EXAMPLES: dict[str, list[str]] = {
     "reach": ["petrikit reach examples/kanban.pn -D N=4 --no-edges --timeout 60"],
     "query": ["petrikit query examples/fig3_3.pn 'EF P4 >= 1' 'AG not deadlock'"],
     "mcc": ["petrikit mcc tests/data/mcc/Dekker-PT-010 --examination ReachabilityDeadlock"],
+    "reduce": [("petrikit reduce tests/data/mcc/Railroad-PT-005/model.pnml --for deadlock "
+                "-o railroad-reduced.pnml")],
     "fmt": ["petrikit fmt examples/fig3_5.pn", "petrikit fmt --check examples/fig3_3.pn"],
     "convert": ["petrikit convert examples/fig3_3.pn --to pnml -o fig3_3.pnml",
                 "petrikit convert examples/fig3_5.pn --unfold --to pn"],

@@ -214,6 +214,7 @@ class Solver:
     seed: int = 0
     walk_steps: int = 200_000
     structural: bool = True          # False: no LP and no pump search (the explorer's part)
+    reduce: bool = True              # first shrink the net for the queries (see reduction)
     listener: Callable[[int, tuple[Any, ...]], None] | None = None   # see _publish
     _graph: Any = None
     _sample: Any = None
@@ -229,6 +230,10 @@ class Solver:
         the exploration and the structural methods race in two worker processes
         (:mod:`petrikit.analysis.portfolio`); with one job they run in turn, here.
         """
+        if self.reduce and queries and explore:
+            reduced = self._on_reduced_net(queries, explore)
+            if reduced is not None:
+                return reduced
         if explore and self.structural and self.listener is None and queries \
                 and not self.budget.exhausted() and not self._trivial(queries):
             from petrikit.analysis.portfolio import jobs_of
@@ -301,6 +306,36 @@ class Solver:
                 r.note = f"not decided within the budget ({why})" if why else "not decided"
         return every
 
+    def _on_reduced_net(self, queries: list[Query], explore: bool
+                        ) -> list[QueryResult] | None:
+        """The queries answered on the net reduced for them (None when no rule removes
+        anything).  A witness is replayed on this net before it is believed."""
+        from petrikit.analysis.reduction import for_queries, moved_query
+
+        # what the initial marking or a space small enough for the quick look settles
+        # is answered on the net itself (the quick look's graph is kept for it)
+        if self._trivial(queries) or (explore and not self.budget.exhausted() and
+                                      quick_look(self.net, self.budget,
+                                                 edges=not self.net.is_plain,
+                                                 parents=True).complete):
+            return None
+        reduction = for_queries(self.net, queries)
+        if not reduction.changed:
+            return None
+        inner = Solver(reduction.net, self.budget, seed=self.seed, walk_steps=self.walk_steps,
+                       structural=self.structural, listener=self.listener, reduce=False)
+        results = inner.solve([moved_query(reduction, q) for q in queries], explore=explore)
+        for q, r in zip(queries, results, strict=True):
+            r.query = q
+            if r.value is None:
+                continue
+            r.techniques = ("STRUCTURAL_REDUCTION", *r.techniques)
+            if r.witness is not None and q.kind in ("EF", "AG") and not _replays(
+                    self.net, r.witness, _target(q)):     # pragma: no cover - a defect
+                r.value, r.witness = None, None
+                r.note = "the reduced net's witness did not replay on the net: not believed"
+        return results
+
     def _trivial(self, queries: list[Query]) -> bool:
         """Nothing for a second worker: every query is settled at M0, or temporal (the
         temporal engines explore, and settle their atoms by the state equation
@@ -358,11 +393,12 @@ class Solver:
 
         def explicit(budget: Budget, emit: Callable[[Any, Any], None]) -> None:
             Solver(self.net, budget, seed=self.seed, walk_steps=self.walk_steps,
-                   structural=False, listener=emit, _sample=self._sample).solve(queries)
+                   structural=False, listener=emit, reduce=False,
+                   _sample=self._sample).solve(queries)
 
         def structural(budget: Budget, emit: Callable[[Any, Any], None]) -> None:
             Solver(self.net, budget, seed=self.seed, walk_steps=self.walk_steps,
-                   listener=emit).solve(queries, explore=False)
+                   listener=emit, reduce=False).solve(queries, explore=False)
 
         outcome = race([Technique("explicit", explicit), Technique("structural", structural)],
                        range(len(queries)), self.budget)
