@@ -65,6 +65,7 @@ QUICK_SECONDS = 1.0        # the most the quick look before the LPs may take
 MAX_TRAP_CUTS = 20         # trap constraints added to one integer state equation
 INF = math.inf
 SMALL_NET = 20_000         # places x transitions: the LPs are solved before any race
+SIPHON_SECONDS = 10.0      # the most the siphon-trap argument takes for one net
 
 
 @dataclass
@@ -465,6 +466,19 @@ class Solver:
         linear = self.net.is_plain or not _uses_enabling(target) or self._oblivious()
         if lp_trusted(self.net) and linear and self._state_equation_refutes(target):
             self._decide(r, target, None, ("STATE_EQUATION",))
+        elif target == Deadlock() and self._siphons_rule_out_deadlocks():
+            self._decide(r, target, None, ("SIPHON_TRAP",))
+
+    def _siphons_rule_out_deadlocks(self) -> bool:
+        """Commoner's argument (see :mod:`petrikit.analysis.siphons`), within a quarter
+        of the budget and :data:`SIPHON_SECONDS`; a proof is kept with the net."""
+        from petrikit.analysis.siphons import applies, deadlock_free
+
+        proved = self.net.derived(_siphon_memo)
+        if not proved and not applies(self.net) and not self.budget.exhausted():
+            if deadlock_free(self.net, self.budget.slice(0.25, at_most=SIPHON_SECONDS)):
+                proved.append(True)
+        return bool(proved)
 
     def _oblivious(self) -> bool:
         """Colored, but enabled exactly when the counts allow (see pumping.value_oblivious)."""
@@ -675,6 +689,11 @@ def quick_look(net: Net, budget: Budget, *, edges: bool = False, parents: bool =
 def _quick_memo(net: Net) -> dict[tuple[bool, bool], Any]:
     del net
     return {}
+
+
+def _siphon_memo(net: Net) -> list[bool]:
+    del net
+    return []
 
 
 def _target(q: Query) -> Formula:
