@@ -475,9 +475,9 @@ class Solver:
         from petrikit.analysis.siphons import applies, deadlock_free
 
         proved = self.net.derived(_siphon_memo)
-        if not proved and not applies(self.net) and not self.budget.exhausted():
-            if deadlock_free(self.net, self.budget.slice(0.25, at_most=SIPHON_SECONDS)):
-                proved.append(True)
+        if not proved and not applies(self.net) and not self.budget.exhausted() and \
+                deadlock_free(self.net, self.budget.slice(0.25, at_most=SIPHON_SECONDS)):
+            proved.append(True)
         return bool(proved)
 
     def _oblivious(self) -> bool:
