@@ -164,6 +164,6 @@ def test_a_small_state_space_is_explored_before_any_lp(tmp_path):
     assert mcc.run(tmp_path, "OneSafe", timeout=30).lines == [
         "FORMULA OneSafe TRUE TECHNIQUES EXPLICIT"]
     assert mcc.run(tmp_path, "ReachabilityDeadlock", timeout=30).lines == [
-        "FORMULA ReachabilityDeadlock FALSE TECHNIQUES EXPLICIT"]
+        "FORMULA ReachabilityDeadlock FALSE TECHNIQUES EXPLICIT STUBBORN_SETS"]
     assert mcc.run(tmp_path, "StableMarking", timeout=30).lines == [
         "FORMULA StableMarking FALSE TECHNIQUES EXPLICIT"]

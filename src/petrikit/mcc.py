@@ -22,7 +22,7 @@ Examples
 >>> save_pnml(parse_net("place p = 1\\nplace q\\ntransition t : p -> q"), folder / "model.pnml")
 >>> for line in run(folder, "ReachabilityDeadlock").lines:
 ...     print(line)
-FORMULA ReachabilityDeadlock TRUE TECHNIQUES EXPLICIT
+FORMULA ReachabilityDeadlock TRUE TECHNIQUES EXPLICIT STUBBORN_SETS
 >>> run(folder, "StateSpace").lines[0]
 'STATE_SPACE STATES 2 TECHNIQUES EXPLICIT'
 """
@@ -101,14 +101,15 @@ def working_seconds(timeout: float | None = None) -> float | None:
 
 def run(directory: str | pathlib.Path = ".", examination: str | None = None, *,
         timeout: float | None = None, budget: Budget | None = None,
-        jobs: int | None = None, reduce: bool = True) -> Outcome:
+        jobs: int | None = None, reduce: bool = True, por: bool = True) -> Outcome:
     """Answer one examination on the model in ``directory``.
 
     ``examination`` and ``timeout`` default to ``BK_EXAMINATION`` and
     ``BK_TIME_CONFINEMENT``; the work stops a little before the time is up
     (90 %), so that the answers are printed in time.  ``jobs`` is the number of
     worker processes (default: every core; ignored when ``budget`` is given, whose
-    own ``jobs`` counts).  ``reduce=False`` turns the structural reductions off.
+    own ``jobs`` counts).  ``reduce=False`` turns the structural reductions off,
+    ``por=False`` the stubborn sets.
     """
     started = time.perf_counter()
     exam = examination or os.environ.get("BK_EXAMINATION")
@@ -139,11 +140,12 @@ def run(directory: str | pathlib.Path = ".", examination: str | None = None, *,
             raise MCCError(f"{folder}: no {exam}.xml")
         queries = load_properties(xml, net, skip_unsupported=True, unfolding=unfolding,
                                   ltl=exam.startswith("LTL"))
-        outcome = _properties(net, exam, queries, budget, reduce)
+        outcome = _properties(net, exam, queries, budget, Methods(reduce, por))
     elif exam == "StateSpace":
         outcome = _state_space(net, budget)
     else:
-        outcome = _global(net, exam, budget, _Groups.of(net, unfolding), reduce)
+        outcome = _global(net, exam, budget, _Groups.of(net, unfolding),
+                          Methods(reduce, por))
     outcome.seconds = time.perf_counter() - started
     if not outcome.lines:
         outcome.lines = ["CANNOT_COMPUTE"]
@@ -151,9 +153,20 @@ def run(directory: str | pathlib.Path = ".", examination: str | None = None, *,
     return outcome
 
 
+@dataclass(frozen=True)
+class Methods:
+    """The solver's switches a run was given (``reduce``, ``por``)."""
+
+    reduce: bool = True
+    por: bool = True
+
+    def solver(self, net: Net, budget: Budget, **options: Any) -> Solver:
+        return Solver(net, budget, reduce=self.reduce, por=self.por, **options)
+
+
 def _properties(net: Net, exam: str, queries: list[Query], budget: Budget,
-                reduce: bool = True) -> Outcome:
-    results = Solver(net, budget, reduce=reduce).solve(queries)
+                methods: Methods | None = None) -> Outcome:
+    results = (methods or Methods()).solver(net, budget).solve(queries)
     out = Outcome(exam, results=results)
     for r in results:
         if r.value is None:
@@ -218,7 +231,7 @@ Answer = tuple[bool, tuple[str, ...]]
 
 
 def _global(net: Net, exam: str, budget: Budget, groups: _Groups,
-            reduce: bool = True) -> Outcome:
+            methods: Methods | None = None) -> Outcome:
     """One examination about the whole net.  The exploration and the structural
     methods of its decider race in two workers (:mod:`petrikit.analysis.portfolio`)
     when the budget allows more than one job, and run in turn when it does not."""
@@ -227,18 +240,19 @@ def _global(net: Net, exam: str, budget: Budget, groups: _Groups,
     answer: Answer | None
     out = Outcome(exam)
     if exam == "ReachabilityDeadlock":
-        r = Solver(net, budget, reduce=reduce).solve([Query("EF", Deadlock(), name=exam)])[0]
+        r = (methods or Methods()).solver(net, budget).solve(
+            [Query("EF", Deadlock(), name=exam)])[0]
         answer = None if r.value is None else (bool(r.value), r.techniques)
     else:
         decide = {"OneSafe": _one_safe, "StableMarking": _stable,
                   "QuasiLiveness": _quasi_live, "Liveness": _live}[exam]
         if jobs_of(budget) == 1:
-            answer = decide(net, budget, groups, explore=True, structural=True, reduce=reduce)
+            answer = decide(net, budget, groups, explore=True, structural=True, methods=methods)
         else:
             def part(explore: bool) -> Technique:
                 def run(b: Budget, emit: Any) -> None:
                     found = decide(net, b, groups, explore=explore, structural=not explore,
-                                   reduce=reduce)
+                                   methods=methods)
                     if found is not None:
                         emit(exam, found)
                 return Technique("explicit" if explore else "structural", run)
@@ -291,7 +305,7 @@ def _group_extremes(graph: Any, groups: _Groups) -> tuple[Any, Any]:
 
 
 def _one_safe(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
-              structural: bool = True, reduce: bool = True) -> Answer | None:
+              structural: bool = True, methods: Methods | None = None) -> Answer | None:
     from petrikit.analysis.structural import linear_bound, state_equation_bounds
 
     m0 = net.initial_marking.counts
@@ -309,7 +323,7 @@ def _one_safe(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True
         if all(b is not None and b <= 1 for b in bounds):
             return True, ("STATE_EQUATION",)
     more = Or(tuple(Le(Linear(tuple((p, -1) for p in g), 2)) for g in groups.places if g))
-    r = Solver(net, budget, structural=structural, reduce=reduce).solve(
+    r = (methods or Methods()).solver(net, budget, structural=structural).solve(
         [Query("EF", more, name="OneSafe")], explore=explore)[0]
     if r.value is None:
         return None
@@ -317,7 +331,7 @@ def _one_safe(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True
 
 
 def _stable(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
-            structural: bool = True, reduce: bool = True) -> Answer | None:
+            structural: bool = True, methods: Methods | None = None) -> Answer | None:
     from petrikit.analysis._matrices import steps
     from petrikit.analysis.reachability import reachability_graph
 
@@ -362,7 +376,7 @@ def _stable(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
 
 
 def _quasi_live(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
-                structural: bool = True, reduce: bool = True) -> Answer | None:
+                structural: bool = True, methods: Methods | None = None) -> Answer | None:
     if not groups.transitions:
         return True, ("TOPOLOGICAL",)
     if any(not g for g in groups.transitions):
@@ -376,8 +390,8 @@ def _quasi_live(net: Net, budget: Budget, groups: _Groups, *, explore: bool = Tr
         if answer[0] is False:
             enough.cancel("a dead transition was found")
 
-    results = Solver(net, enough, structural=structural, listener=heard, reduce=reduce).solve(
-        queries, explore=explore)
+    solver = (methods or Methods()).solver(net, enough, structural=structural, listener=heard)
+    results = solver.solve(queries, explore=explore)
     if any(r.value is False for r in results):
         dead = next(r for r in results if r.value is False)
         return False, dead.techniques
@@ -388,17 +402,17 @@ def _quasi_live(net: Net, budget: Budget, groups: _Groups, *, explore: bool = Tr
 
 
 def _live(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
-          structural: bool = True, reduce: bool = True) -> Answer | None:
+          structural: bool = True, methods: Methods | None = None) -> Answer | None:
     from petrikit.analysis.properties import analyse
     from petrikit.analysis.reachability import reachability_graph
 
     if not groups.transitions:
         return True, ("TOPOLOGICAL",)
     quasi = _quasi_live(net, budget.slice(0.3), groups, explore=explore,
-                        structural=structural, reduce=reduce)
+                        structural=structural, methods=methods)
     if quasi is not None and not quasi[0]:
         return False, quasi[1]
-    dead = Solver(net, budget.slice(0.3), structural=structural, reduce=reduce).solve(
+    dead = (methods or Methods()).solver(net, budget.slice(0.3), structural=structural).solve(
         [Query("EF", Deadlock())], explore=explore)[0]
     if dead.value is True:
         return False, dead.techniques

@@ -131,6 +131,9 @@ typedef struct {
     const uint64_t *d_add;                  /* ... and what it adds to each (mod 2^64) */
     uint64_t *delta1;                       /* one-word keys: the whole delta of each t */
     const int64_t *h_ptr, *h_place, *h_w;   /* inhibitor arcs: enabled while count < w */
+    /* stubborn sets (NULL: every enabled transition is fired): per place, the
+       transitions taking from it (c_*) and those whose firing adds to it (i_*) */
+    const int64_t *c_ptr, *c_tr, *i_ptr, *i_tr;
 } Net;
 
 typedef struct {
@@ -310,6 +313,58 @@ static inline int64_t overflows(const Net *n, const uint64_t *key, Py_ssize_t t)
     return -1;
 }
 
+/* A stubborn set of the state key, for nets without inhibitor arcs (Valmari): from the
+   first enabled transition, close under "an enabled member brings every transition
+   that takes from one of its input places" and "a disabled member brings every
+   transition that adds to one input place it lacks tokens in".  Transitions outside
+   the set can then neither disable a member nor enable a disabled one, so firing
+   only the set's enabled members keeps every reachable dead marking (and leaves a
+   state dead exactly when it is).  The set's transitions are written to out (members
+   are stamped in mark); returns how many, 0 when no transition is enabled. */
+static Py_ssize_t stubborn(const Net *n, const uint64_t *key, uint32_t *mark,
+                           uint32_t stamp, Py_ssize_t *out) {
+    Py_ssize_t t0 = -1;
+    for (Py_ssize_t t = 0; t < n->n_trans; ++t)
+        if (enabled_in(n, key, t)) { t0 = t; break; }
+    if (t0 < 0) return 0;
+    Py_ssize_t len = 0, head = 0;
+    out[len++] = t0;
+    mark[t0] = stamp;
+    while (head < len) {
+        Py_ssize_t t = out[head++];
+        int64_t lacking = -1;
+        for (int64_t a = n->in_ptr[t]; a < n->in_ptr[t + 1]; ++a) {
+            int64_t p = n->in_place[a];
+            uint64_t c = (key[n->fword[p]] >> n->fshift[p]) & (uint64_t)n->fmax[p];
+            if (c < (uint64_t)n->in_w[a]) { lacking = p; break; }
+        }
+        if (lacking < 0) {
+            for (int64_t a = n->in_ptr[t]; a < n->in_ptr[t + 1]; ++a) {
+                int64_t p = n->in_place[a];
+                for (int64_t k = n->c_ptr[p]; k < n->c_ptr[p + 1]; ++k) {
+                    int64_t u = n->c_tr[k];
+                    if (mark[u] != stamp) { mark[u] = stamp; out[len++] = u; }
+                }
+            }
+        } else {
+            for (int64_t k = n->i_ptr[lacking]; k < n->i_ptr[lacking + 1]; ++k) {
+                int64_t u = n->i_tr[k];
+                if (mark[u] != stamp) { mark[u] = stamp; out[len++] = u; }
+            }
+        }
+    }
+    return len;
+}
+
+/* The next stamp for stubborn(), clearing the marks when the counter wraps. */
+static inline uint32_t next_stamp(uint32_t *stamp, uint32_t *mark, Py_ssize_t n_trans) {
+    if (++*stamp == 0) {
+        memset(mark, 0, sizeof(uint32_t) * (size_t)(n_trans > 0 ? n_trans : 1));
+        *stamp = 1;
+    }
+    return *stamp;
+}
+
 /* Bound statistics of a newly stored state, kept as the exploration goes, so that
    nobody has to unpack the states afterwards. */
 static inline void note_state(Run *r, const Net *n, const uint64_t *key) {
@@ -378,9 +433,12 @@ static void free_packed(Packed *k) {
 static inline Py_ssize_t expand_one_word(const Net *n, const Packed *k, uint64_t key,
                                          uint64_t *succ, uint64_t *hv, Py_ssize_t *tr,
                                          const unsigned char *table, size_t mask, size_t S,
-                                         int64_t *overflow) {
+                                         int64_t *overflow, const Py_ssize_t *only,
+                                         Py_ssize_t n_only) {
     Py_ssize_t m = 0;
-    for (Py_ssize_t t = 0; t < n->n_trans; ++t) {
+    Py_ssize_t count = only ? n_only : n->n_trans;
+    for (Py_ssize_t i = 0; i < count; ++i) {
+        Py_ssize_t t = only ? only[i] : i;
         int64_t a = n->in_ptr[t], end = n->in_ptr[t + 1];
         for (; a < end; ++a)
             if ((key & k->in_mask[a]) < k->in_need[a]) break;
@@ -418,7 +476,13 @@ static void run_one_word(const Net *n, Run *r) {
     Py_ssize_t *tr = malloc(sizeof(Py_ssize_t) * 2 * T1);
     size_t next_report = (size_t)r->progress_every;
     Packed pk = {NULL, NULL, NULL, NULL};
-    if (!table || !succ || !hv || !tr || pack_arcs(n, &pk) < 0) {
+    /* stubborn sets: the members of the two buffered states' sets, and the stamps */
+    Py_ssize_t *only = n->c_ptr ? malloc(sizeof(Py_ssize_t) * 2 * T1) : NULL;
+    uint32_t *mark = n->c_ptr ? calloc(T1, sizeof(uint32_t)) : NULL;
+    uint32_t stamp = 0;
+    Py_ssize_t n_only[2] = {0, 0};
+    if (!table || !succ || !hv || !tr || pack_arcs(n, &pk) < 0 ||
+        (n->c_ptr && (!only || !mark))) {
         r->status = NOMEMORY;
         goto done;
     }
@@ -441,13 +505,23 @@ static void run_one_word(const Net *n, Run *r) {
             cb ^= 1;
             m = m_ready;
         } else {
-            m = expand_one_word(n, &pk, AT(r->states, uint64_t, s), succ + cb * T1, hv + cb * T1,
-                                tr + cb * T1, table, mask, S, &ov);
+            uint64_t key = AT(r->states, uint64_t, s);
+            if (only)
+                n_only[cb] = stubborn(n, &key, mark, next_stamp(&stamp, mark, n->n_trans),
+                                      only + cb * T1);
+            m = expand_one_word(n, &pk, key, succ + cb * T1, hv + cb * T1,
+                                tr + cb * T1, table, mask, S, &ov,
+                                only ? only + cb * T1 : NULL, n_only[cb]);
         }
         if (m >= 0 && s + 1 < r->states.len) {
             int nb = cb ^ 1;
-            m_ready = expand_one_word(n, &pk, AT(r->states, uint64_t, s + 1), succ + nb * T1,
-                                      hv + nb * T1, tr + nb * T1, table, mask, S, &ov);
+            uint64_t key = AT(r->states, uint64_t, s + 1);
+            if (only)
+                n_only[nb] = stubborn(n, &key, mark, next_stamp(&stamp, mark, n->n_trans),
+                                      only + nb * T1);
+            m_ready = expand_one_word(n, &pk, key, succ + nb * T1,
+                                      hv + nb * T1, tr + nb * T1, table, mask, S, &ov,
+                                      only ? only + nb * T1 : NULL, n_only[nb]);
             ready = m_ready >= 0 ? s + 1 : (size_t)-1;
             if (m_ready < 0) m = -1;
         }
@@ -528,6 +602,8 @@ done:
     free(succ);
     free(hv);
     free(tr);
+    free(only);
+    free(mark);
 }
 
 /* ------------------------------------------------------------ multi-word keys */
@@ -561,9 +637,15 @@ static void run_general(const Net *n, Run *r) {
     size_t next_report = (size_t)r->progress_every;
     size_t work = 0;                     /* key words copied since the last check-in */
     const size_t item = r->states.item;
+    Py_ssize_t *only = n->c_ptr ? malloc(sizeof(Py_ssize_t) * T1) : NULL;
+    uint32_t *mark = n->c_ptr ? calloc(T1, sizeof(uint32_t)) : NULL;
+    uint32_t stamp = 0;
 #define SLOT_FREE(tb, h) (*(const uint64_t *)((tb) + (h) * S) == NO_KEY)
 #define CLEAR(tb, h) (*(uint64_t *)((tb) + (h) * S) = NO_KEY)
-    if (!table || !succ || !hv || !tr) { r->status = NOMEMORY; goto done; }
+    if (!table || !succ || !hv || !tr || (n->c_ptr && (!only || !mark))) {
+        r->status = NOMEMORY;
+        goto done;
+    }
     for (size_t i = 0; i < size; ++i) CLEAR(table, i);
     {
         size_t h = hash_key((const uint64_t *)r->states.data, W) & (size - 1);
@@ -576,7 +658,10 @@ static void run_general(const Net *n, Run *r) {
         const uint64_t *key = (const uint64_t *)(r->states.data + s * item);
         size_t mask = size - 1;
         Py_ssize_t m = 0;
-        for (Py_ssize_t t = 0; t < n->n_trans; ++t) {
+        Py_ssize_t count = only ? stubborn(n, key, mark, next_stamp(&stamp, mark, n->n_trans),
+                                           only) : n->n_trans;
+        for (Py_ssize_t i = 0; i < count; ++i) {
+            Py_ssize_t t = only ? only[i] : i;
             if (!enabled_in(n, key, t)) continue;
             int64_t p = overflows(n, key, t);
             if (p >= 0) { r->overflow_place = p; r->status = OVERFLOW; goto done; }
@@ -675,6 +760,8 @@ done:
     free(succ);
     free(hv);
     free(tr);
+    free(only);
+    free(mark);
 }
 
 /* ------------------------------------------------------------ entry point */
@@ -691,25 +778,30 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
                              "in_ptr", "in_place", "in_w", "up_ptr", "up_place", "up_val",
                              "d_ptr", "h_ptr", "h_place", "h_w", "d_word", "d_add",
                              "max_states", "keep_edges", "keep_parents", "progress",
-                             "progress_every", "max_bytes", NULL};
+                             "progress_every", "max_bytes", "stub_c_ptr", "stub_c_tr",
+                             "stub_i_ptr", "stub_i_tr", NULL};
     int n_words, keep_edges, keep_parents;
     long long max_states, progress_every, max_bytes = 0;
-    PyObject *o[16], *progress;
-    if (!PyArg_ParseTupleAndKeywords(args, kw, "iOOOOOOOOOOOOOOOOLppOL|L", kwlist, &n_words,
-                                     &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6], &o[7],
-                                     &o[8], &o[9], &o[10], &o[11], &o[12], &o[13], &o[14],
-                                     &o[15], &max_states, &keep_edges, &keep_parents,
-                                     &progress, &progress_every, &max_bytes))
+    PyObject *o[20] = {NULL}, *progress;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "iOOOOOOOOOOOOOOOOLppOL|LOOOO", kwlist,
+                                     &n_words, &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
+                                     &o[7], &o[8], &o[9], &o[10], &o[11], &o[12], &o[13],
+                                     &o[14], &o[15], &max_states, &keep_edges, &keep_parents,
+                                     &progress, &progress_every, &max_bytes, &o[16], &o[17],
+                                     &o[18], &o[19]))
         return NULL;
-    static const char *names[16] = {"field_word", "field_shift", "field_max", "initial",
+    static const char *names[20] = {"field_word", "field_shift", "field_max", "initial",
                                     "in_ptr", "in_place", "in_w", "up_ptr", "up_place",
                                     "up_val", "d_ptr", "h_ptr", "h_place", "h_w", "d_word",
-                                    "d_add"};
-    ivec v[16];
+                                    "d_add", "stub_c_ptr", "stub_c_tr", "stub_i_ptr",
+                                    "stub_i_tr"};
+    int stub = o[16] != NULL && o[16] != Py_None;
+    int n_arrays = stub ? 20 : 16;
+    ivec v[20];
     int got = 0;
     PyObject *result = NULL;
     uint64_t *delta1 = NULL;    /* freed at release */
-    for (; got < 16; ++got)
+    for (; got < n_arrays; ++got)
         if (get_ivec(o[got], &v[got], names[got]) < 0) goto release;
     if (n_words < 1 || max_states < 1 || max_states > 0xFFFFFFF0LL || progress_every < 1) {
         PyErr_SetString(PyExc_ValueError, "bad n_words, max_states or progress_every");
@@ -757,6 +849,17 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
         for (Py_ssize_t a = 0; !bad && a < v[12].len; ++a)
             if (v[12].data[a] < 0 || v[12].data[a] >= P || v[13].data[a] < 1)
                 bad = "an inhibitor arc names no place or has a weight below 1";
+        if (!bad && stub && v[12].len)
+            bad = "stubborn sets need a net without inhibitor arcs";
+        for (int k = 16; !bad && stub && k < 20; k += 2) {
+            const ivec *ptr = &v[k], *tr = &v[k + 1];
+            if (ptr->len != P + 1 || ptr->data[0] != 0 || ptr->data[P] != tr->len)
+                bad = "stub_*_ptr must have one entry per place plus one, from 0 to the end";
+            for (Py_ssize_t p = 0; !bad && p < P; ++p)
+                if (ptr->data[p] > ptr->data[p + 1]) bad = "stub_*_ptr must not decrease";
+            for (Py_ssize_t i = 0; !bad && i < tr->len; ++i)
+                if (tr->data[i] < 0 || tr->data[i] >= T) bad = "stub_*_tr names no transition";
+        }
         if (bad) {
             PyErr_Format(PyExc_ValueError, "explore: %s", bad);
             goto release;
@@ -766,7 +869,8 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
         Net net = {n_words, v[4].len - 1, v[0].len, v[0].data, v[1].data, v[2].data, v[4].data,
                    v[5].data, v[6].data, v[7].data, v[8].data, v[9].data, v[10].data,
                    v[14].data, (const uint64_t *)v[15].data, NULL, v[11].data, v[12].data,
-                   v[13].data};
+                   v[13].data, stub ? v[16].data : NULL, stub ? v[17].data : NULL,
+                   stub ? v[18].data : NULL, stub ? v[19].data : NULL};
         if (n_words == 1) {     /* one-word keys: each transition's delta is one word */
             delta1 = calloc((size_t)(net.n_trans > 0 ? net.n_trans : 1), sizeof(uint64_t));
             if (!delta1) {

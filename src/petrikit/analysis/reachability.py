@@ -132,6 +132,7 @@ class ReachabilityGraph:
     _markings: list[Marking] | None = None
     _parent_binding: list[Binding | None] | None = None
     engine: str = "packed C kernel"          # or "python" (colored nets, or no compiler)
+    stubborn: bool = False    # only stubborn successors: every deadlock, not every state
     _stats: dict[str, int] = field(default_factory=dict)
     _place_max: npt.NDArray[np.int64] | None = None    # kept by the kernel as it explores
     _place_min: npt.NDArray[np.int64] | None = None
@@ -400,7 +401,8 @@ def _tables(net: Net, layout: _Layout) -> dict[str, npt.NDArray[np.int64]]:
 def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool = True,
                        parents: bool = True, progress: Progress | None = None,
                        bounds: list[int | None] | None = None,
-                       budget: Budget | None = None) -> ReachabilityGraph:
+                       budget: Budget | None = None, stubborn: bool = False
+                       ) -> ReachabilityGraph:
     """Explore every marking reachable from ``net.initial_marking``.
 
     Parameters
@@ -424,6 +426,12 @@ def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool =
         A :class:`~petrikit.analysis.budget.Budget`: its deadline, memory ceiling
         and state count stop the exploration (``reason`` says which), checked
         every few thousand states.
+    stubborn:
+        Fire only a stubborn set's enabled transitions in each state (partial-order
+        reduction, :func:`stubborn_applies`): the graph holds every reachable dead
+        marking, with a firing sequence to it, but not every reachable marking, so it
+        answers deadlock questions only (``graph.stubborn`` says so).  Ignored (the
+        whole space is explored) where it does not apply.
 
     Raises
     ------
@@ -443,7 +451,8 @@ def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool =
     if net.is_plain and _statespace is not None:
         graph = _explore_packed(net, max_states=min(max_states, 0xFFFFFFF0), edges=edges,
                                 parents=parents, check_in=check_in, bounds=bounds,
-                                memory_left=_memory_left(budget))
+                                memory_left=_memory_left(budget),
+                                stubborn=stubborn and not stubborn_applies(net))
     else:
         if net.is_plain:
             kernels.warn_missing("state space")
@@ -454,6 +463,36 @@ def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool =
         # once the kernel's buffers are handed over)
         graph.reason = getattr(check_in, "reason", None) or _budget_reason(budget)
     return graph
+
+
+def stubborn_applies(net: Net) -> str:
+    """Why stubborn sets cannot be used on ``net`` ('' when they can): they are built
+    here for place/transition nets without inhibitor arcs or priorities."""
+    if not net.is_plain:
+        return "a colored net"
+    if net.has_inhibitors:
+        return "inhibitor arcs"
+    if len(set(net.priorities)) > 1:
+        return "priorities"
+    return ""
+
+
+def _stubborn_tables(net: Net) -> dict[str, npt.NDArray[np.int64]]:
+    """Per place, the transitions taking from it and those adding to it (CSR)."""
+    shared = net.tables
+    n_p, n_t = len(net.places), len(shared.in_ptr) - 1
+
+    def by_place(place: Any, owner: Any) -> tuple[Any, Any]:
+        order = np.lexsort((owner, place))
+        ptr = np.searchsorted(place[order], np.arange(n_p + 1)).astype(np.int64)
+        return ptr, np.ascontiguousarray(owner[order], dtype=np.int64)
+
+    in_owner = np.repeat(np.arange(n_t, dtype=np.int64), np.diff(shared.in_ptr))
+    c_ptr, c_tr = by_place(np.asarray(shared.plain_place, dtype=np.int64), in_owner)
+    d_owner = np.repeat(np.arange(n_t, dtype=np.int64), np.diff(shared.d_ptr))
+    up = np.asarray(shared.d_val) > 0
+    i_ptr, i_tr = by_place(np.asarray(shared.d_place, dtype=np.int64)[up], d_owner[up])
+    return {"stub_c_ptr": c_ptr, "stub_c_tr": c_tr, "stub_i_ptr": i_ptr, "stub_i_tr": i_tr}
 
 
 def _memory_left(budget: Budget | None) -> Callable[[], int]:
@@ -472,10 +511,12 @@ def _memory_left(budget: Budget | None) -> Callable[[], int]:
 
 def _run_kernel(net: Net, widths: list[int], *, max_states: int, edges: bool, parents: bool,
                 check_in: Callable[[int, int], bool],
-                memory_left: Callable[[], int] | None = None
+                memory_left: Callable[[], int] | None = None, stubborn: bool = False
                 ) -> tuple[_Layout, dict[str, Any]]:
     layout = _Layout.pack(widths)
     tables = _tables(net, layout)
+    if stubborn:
+        tables |= net.derived(_stubborn_tables)
     initial = layout.encode(net.initial_marking.counts.tolist()).view(np.int64)
     out = _statespace.explore(
         n_words=layout.n_words, field_word=layout.word, field_shift=layout.shift,
@@ -538,12 +579,13 @@ def _pilot_widths(net: Net, check_in: Callable[[int, int], bool]) -> list[int]:
 
 def _widening(net: Net, widths: list[int], *, max_states: int, edges: bool, parents: bool,
               check_in: Callable[[int, int], bool],
-              memory_left: Callable[[], int] | None = None
+              memory_left: Callable[[], int] | None = None, stubborn: bool = False
               ) -> tuple[_Layout, dict[str, Any]]:
     """Run the kernel, widening fields and starting again until no count overflows."""
     while True:
         layout, out = _run_kernel(net, widths, max_states=max_states, edges=edges,
-                                  parents=parents, check_in=check_in, memory_left=memory_left)
+                                  parents=parents, check_in=check_in, memory_left=memory_left,
+                                  stubborn=stubborn)
         if out["status"] != _statespace.OVERFLOW:
             return layout, out
         widths = _widened(net, widths, layout, out)
@@ -579,7 +621,8 @@ _PILOT_STATES = 1 << 15
 def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
                     check_in: Callable[[int, int], bool],
                     bounds: list[int | None] | None,
-                    memory_left: Callable[[], int] | None = None) -> ReachabilityGraph:
+                    memory_left: Callable[[], int] | None = None,
+                    stubborn: bool = False) -> ReachabilityGraph:
     started = time.perf_counter()
     if bounds is None and len(net.places):
         # the pilot's widths are a starting guess (a count past them only widens and
@@ -591,7 +634,7 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
     else:
         widths = _initial_widths(net, bounds)
     layout, out = _widening(net, widths, max_states=max_states, edges=edges, parents=parents,
-                            check_in=check_in, memory_left=memory_left)
+                            check_in=check_in, memory_left=memory_left, stubborn=stubborn)
     n = int(out["states"])
     keys = np.frombuffer(out["keys"], dtype=np.uint64).reshape(n, layout.n_words)
 
@@ -617,7 +660,7 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
         dead=np.frombuffer(out["dead"], dtype=np.uint32).astype(np.int64),
         offsets=arr("offsets", np.int64), targets=arr("targets", np.uint32),
         labels=arr("labels", np.uint32), parents=par, via=arr("via", np.uint32),
-        _keys=keys, _layout=layout, _stats=stats,
+        _keys=keys, _layout=layout, _stats=stats, stubborn=stubborn,
         _place_max=place_max, _place_min=np.frombuffer(out["place_min"], dtype=np.int64))
 
 

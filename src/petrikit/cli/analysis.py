@@ -211,6 +211,8 @@ def _pump_text(w: Any) -> str:
 
 _NO_REDUCE_HELP = ("Analyse the net as it is, without the structural reductions made "
                    "for the question (see petrikit reduce).")
+_NO_STUBBORN_HELP = ("Explore every interleaving, without stubborn sets (partial-order "
+                     "reduction, used for deadlock questions).")
 
 
 @cli.command("query", epilog=EXIT_CODES)
@@ -219,9 +221,10 @@ _NO_REDUCE_HELP = ("Analyse the net as it is, without the structural reductions 
 @click.option("--json", "as_json", is_flag=True, help="One JSON object per query, one per line.")
 @_budget_options
 @click.option("--no-reduce", "no_reduce", is_flag=True, help=_NO_REDUCE_HELP)
+@click.option("--no-stubborn", "no_stubborn", is_flag=True, help=_NO_STUBBORN_HELP)
 @_define_option
 def query_cmd(file: str, queries: tuple[str, ...], as_json: bool, timeout: float | None,
-              max_memory: str | None, jobs: int | None, no_reduce: bool,
+              max_memory: str | None, jobs: int | None, no_reduce: bool, no_stubborn: bool,
               defines: tuple[str, ...]) -> None:
     """Ask questions of a net: 'EF (p >= 2 and fireable(t))', 'AG not deadlock',
     'bound(p, q)', CTL such as 'AG EF home' or 'A[p U q]', LTL such as
@@ -243,7 +246,8 @@ def query_cmd(file: str, queries: tuple[str, ...], as_json: bool, timeout: float
         target = unfolding.net if unfolding is not None else net
         asked = [parse_query(text, target, name=name, where=where, unfolding=unfolding)
                  for where, name, text in texts]
-        results = run_queries(target, asked, budget=budget, reduce=not no_reduce)
+        results = run_queries(target, asked, budget=budget, reduce=not no_reduce,
+                              por=not no_stubborn)
     for r in results:
         echo_json(r.to_json()) if as_json else click.echo(r.text())
     if any(r.value is False for r in results):
@@ -269,8 +273,10 @@ def query_cmd(file: str, queries: tuple[str, ...], as_json: bool, timeout: float
               help="One JSON object per examination instead of the contest's lines.")
 @_jobs_option
 @click.option("--no-reduce", "no_reduce", is_flag=True, help=_NO_REDUCE_HELP)
+@click.option("--no-stubborn", "no_stubborn", is_flag=True, help=_NO_STUBBORN_HELP)
 def mcc_cmd(directory: str, examination: str | None, timeout: float | None,
-            max_memory: str | None, as_json: bool, jobs: int | None, no_reduce: bool) -> None:
+            max_memory: str | None, as_json: bool, jobs: int | None, no_reduce: bool,
+            no_stubborn: bool) -> None:
     """Run Model Checking Contest examinations on DIRECTORY (model.pnml and the property
     files), printing the contest's FORMULA / STATE_SPACE / CANNOT_COMPUTE lines."""
     from petrikit import mcc
@@ -283,7 +289,8 @@ def mcc_cmd(directory: str, examination: str | None, timeout: float | None,
     for exam in exams:
         budget = _make_budget(seconds, max_memory, None, jobs)
         with _Signals(budget):
-            outcome = mcc.run(directory, exam, budget=budget, reduce=not no_reduce)
+            outcome = mcc.run(directory, exam, budget=budget, reduce=not no_reduce,
+                              por=not no_stubborn)
         if as_json:
             echo_json(outcome.to_json())
         else:

@@ -36,11 +36,13 @@ __all__ = ["PropertyError", "Query", "QueryError", "QueryResult", "Solver", "loa
 
 
 def query(net: Net, text: str | Query, *, budget: Budget | None = None,
-          timeout: float | None = None, reduce: bool = True) -> QueryResult:
+          timeout: float | None = None, reduce: bool = True, por: bool = True
+          ) -> QueryResult:
     """Answer one query (text in petrikit's language, or a :class:`Query`).
 
     ``reduce=False`` explores the net itself, not the net structural reductions
-    make for the query (see :mod:`petrikit.analysis.reduction`)."""
+    make for the query (see :mod:`petrikit.analysis.reduction`); ``por=False``
+    explores every interleaving where stubborn sets would do for a deadlock."""
     b = budget if budget is not None else Budget(timeout=timeout)
     if isinstance(text, str):
         from petrikit.analysis.unfolding import finite_unfolding
@@ -48,15 +50,16 @@ def query(net: Net, text: str | Query, *, budget: Budget | None = None,
         unfolding = finite_unfolding(net, budget=b)   # a finite colored net: on the kernel
         if unfolding is not None:
             q = parse_query(text, unfolding.net, unfolding=unfolding)
-            return Solver(unfolding.net, b, reduce=reduce).solve([q])[0]
-        return Solver(net, b, reduce=reduce).solve([parse_query(text, net)])[0]
-    return Solver(net, b, reduce=reduce).solve([text])[0]
+            return Solver(unfolding.net, b, reduce=reduce, por=por).solve([q])[0]
+        return Solver(net, b, reduce=reduce, por=por).solve([parse_query(text, net)])[0]
+    return Solver(net, b, reduce=reduce, por=por).solve([text])[0]
 
 
 def run_queries(net: Net, queries: list[Query], *, budget: Budget | None = None,
-                reduce: bool = True) -> list[QueryResult]:
+                reduce: bool = True, por: bool = True) -> list[QueryResult]:
     """Answer several queries, sharing one state space and the LPs among them."""
-    return Solver(net, budget if budget is not None else Budget(), reduce=reduce).solve(queries)
+    return Solver(net, budget if budget is not None else Budget(), reduce=reduce,
+                  por=por).solve(queries)
 
 
 def net_queries(net: Net) -> list[Query]:

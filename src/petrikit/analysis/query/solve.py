@@ -216,11 +216,13 @@ class Solver:
     walk_steps: int = 200_000
     structural: bool = True          # False: no LP and no pump search (the explorer's part)
     reduce: bool = True              # first shrink the net for the queries (see reduction)
+    por: bool = True                 # stubborn sets when every query is about deadlocks
     listener: Callable[[int, tuple[Any, ...]], None] | None = None   # see _publish
     _graph: Any = None
     _sample: Any = None
     _every: list[QueryResult] = field(default_factory=list)
     _published: set[int] = field(default_factory=set)
+    _stubborn: bool = False
 
     # -------------------------------------------------------- public
 
@@ -231,6 +233,12 @@ class Solver:
         the exploration and the structural methods race in two worker processes
         (:mod:`petrikit.analysis.portfolio`); with one job they run in turn, here.
         """
+        # a question about deadlocks only may explore stubborn successors alone
+        self._stubborn = self.por and bool(queries) and all(
+            q.kind in ("EF", "AG") and _target(q) == Deadlock() for q in queries)
+        for kept in ("_graph", "_sample"):     # a stubborn space answers deadlocks only
+            if getattr(getattr(self, kept), "stubborn", False) and not self._stubborn:
+                setattr(self, kept, None)
         if self.reduce and queries and explore:
             reduced = self._on_reduced_net(queries, explore)
             if reduced is not None:
@@ -286,7 +294,7 @@ class Solver:
 
             sample = self._sample or reachability_graph(
                 self.net, max_states=SAMPLE_STATES, edges=not self.net.is_plain,
-                parents=True, budget=self.budget)
+                parents=True, budget=self.budget, stubborn=self._stubborn)
             if sample.complete:
                 self._graph = sample
             self._explicit(open_, sample)
@@ -317,14 +325,15 @@ class Solver:
         # is answered on the net itself (the quick look's graph is kept for it)
         if self._trivial(queries) or (explore and not self.budget.exhausted() and
                                       quick_look(self.net, self.budget,
-                                                 edges=not self.net.is_plain,
-                                                 parents=True).complete):
+                                                 edges=not self.net.is_plain, parents=True,
+                                                 stubborn=self._stubborn).complete):
             return None
         reduction = for_queries(self.net, queries)
         if not reduction.changed:
             return None
         inner = Solver(reduction.net, self.budget, seed=self.seed, walk_steps=self.walk_steps,
-                       structural=self.structural, listener=self.listener, reduce=False)
+                       structural=self.structural, listener=self.listener, reduce=False,
+                       por=self.por)
         results = inner.solve([moved_query(reduction, q) for q in queries], explore=explore)
         for q, r in zip(queries, results, strict=True):
             r.query = q
@@ -394,12 +403,12 @@ class Solver:
 
         def explicit(budget: Budget, emit: Callable[[Any, Any], None]) -> None:
             Solver(self.net, budget, seed=self.seed, walk_steps=self.walk_steps,
-                   structural=False, listener=emit, reduce=False,
+                   structural=False, listener=emit, reduce=False, por=self.por,
                    _sample=self._sample).solve(queries)
 
         def structural(budget: Budget, emit: Callable[[Any, Any], None]) -> None:
             Solver(self.net, budget, seed=self.seed, walk_steps=self.walk_steps,
-                   listener=emit, reduce=False).solve(queries, explore=False)
+                   listener=emit, reduce=False, por=self.por).solve(queries, explore=False)
 
         outcome = race([Technique("explicit", explicit), Technique("structural", structural)],
                        range(len(queries)), self.budget)
@@ -426,7 +435,8 @@ class Solver:
             # most of what is left, so that reading the states and the random walks
             # still have time when the exploration does not finish
             self._graph = reachability_graph(self.net, edges=not self.net.is_plain,
-                                             parents=True, budget=self.budget.slice(0.6))
+                                             parents=True, budget=self.budget.slice(0.6),
+                                             stubborn=self._stubborn)
         return self._graph
 
     # -------------------------------------------------------- methods
@@ -438,7 +448,7 @@ class Solver:
         if self._sample is not None or self.budget.exhausted():
             return
         quick = quick_look(self.net, self.budget, edges=not self.net.is_plain,
-                           parents=True)
+                           parents=True, stubborn=self._stubborn)
         if quick.complete:
             self._graph = quick
             self._explicit(results, quick)
@@ -530,6 +540,7 @@ class Solver:
                 targets[id(r)] = _target(r.query)
         pending = list(results)
         finished = True
+        found_by = ("EXPLICIT", "STUBBORN_SETS") if graph.stubborn else ("EXPLICIT",)
         for start in range(0, n, chunk):
             if not pending:
                 break
@@ -566,11 +577,11 @@ class Solver:
                 mask = evaluate(target, self.net, cut, size, enabled=enabled)
                 hits = np.flatnonzero(mask)
                 if len(hits):
-                    self._decide(r, target, graph.trace_to(start + int(hits[0])),
-                                 ("EXPLICIT",))
+                    self._decide(r, target, graph.trace_to(start + int(hits[0])), found_by)
                     pending.remove(r)
         for r in pending:
             if r.kind == "bound":
+                assert not graph.stubborn, "a stubborn graph answers deadlock questions only"
                 if graph.complete and finished:
                     r.value, r.techniques = best[id(r)], ("EXPLICIT",)
                     continue
@@ -578,7 +589,7 @@ class Solver:
                 if upper is not None and best[id(r)] >= upper:
                     r.value, r.techniques = upper, ("STATE_EQUATION", "EXPLICIT")
             elif graph.complete and finished:
-                self._decide(r, targets[id(r)], None, ("EXPLICIT",))
+                self._decide(r, targets[id(r)], None, found_by)
 
     def _random_walk(self, results: list[QueryResult]) -> None:
         if not self.net.is_plain:
@@ -668,25 +679,27 @@ class Solver:
 # ---------------------------------------------------------------- helpers
 
 
-def quick_look(net: Net, budget: Budget, *, edges: bool = False, parents: bool = False
-               ) -> Any:
+def quick_look(net: Net, budget: Budget, *, edges: bool = False, parents: bool = False,
+               stubborn: bool = False) -> Any:
     """Up to :data:`SAMPLE_STATES` markings, for a tenth of the budget and at most
     :data:`QUICK_SECONDS`: when that is the whole space, it is cheaper than the LPs
-    on a net of thousands of places and transitions."""
+    on a net of thousands of places and transitions.  ``stubborn``: for deadlock
+    questions only (see :func:`~petrikit.analysis.reachability.reachability_graph`)."""
     from petrikit.analysis.reachability import reachability_graph
 
     memo = net.derived(_quick_memo)
-    for (has_edges, has_parents), graph in memo.items():     # a complete one is kept
-        if has_edges >= edges and has_parents >= parents:
+    for (has_edges, has_parents, reduced), graph in memo.items():   # a complete one is kept
+        if has_edges >= edges and has_parents >= parents and stubborn >= reduced:
             return graph
     graph = reachability_graph(net, max_states=SAMPLE_STATES, edges=edges, parents=parents,
-                               budget=budget.slice(0.1, at_most=QUICK_SECONDS))
+                               budget=budget.slice(0.1, at_most=QUICK_SECONDS),
+                               stubborn=stubborn)
     if graph.complete:
-        memo[edges, parents] = graph
+        memo[edges, parents, graph.stubborn] = graph
     return graph
 
 
-def _quick_memo(net: Net) -> dict[tuple[bool, bool], Any]:
+def _quick_memo(net: Net) -> dict[tuple[bool, bool, bool], Any]:
     del net
     return {}
 
