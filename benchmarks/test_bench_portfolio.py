@@ -1,0 +1,76 @@
+"""The portfolio, the reductions and the stubborn sets (issue 24), whole process where a
+user would compare.
+
+    python -m pytest benchmarks/test_bench_portfolio.py --benchmark-only
+
+``token_walk`` (``nets.py``) is the shape of the held-out case: 2,421 places, 4,200
+transitions, 2,201 reachable markings, written as a contest PNML (no petrikit part).
+"""
+
+from __future__ import annotations
+
+import pathlib
+import tempfile
+
+import pytest
+from nets import kanban, token_walk
+from test_bench_io import _mcc_style_pnml
+from test_bench_pipeline import MCC, _measure
+
+from petrikit.analysis.budget import Budget
+from petrikit.analysis.query.formula import Deadlock, Query
+from petrikit.analysis.query.solve import Solver
+from petrikit.analysis.reduction import reduce
+from petrikit.analysis.siphons import deadlock_free
+from petrikit.io.pnml import dumps_pnml, load_pnml, loads_pnml
+
+GLOBAL = ["ReachabilityDeadlock", "OneSafe", "StableMarking", "QuasiLiveness", "Liveness"]
+
+
+@pytest.fixture(scope="module")
+def walk_dir():
+    folder = pathlib.Path(tempfile.mkdtemp())
+    text = dumps_pnml(token_walk())
+    start, end = text.index("<toolspecific"), text.index("</toolspecific>") + 15
+    (folder / "model.pnml").write_text(text[:start] + text[end:])   # as the contest's
+    return folder
+
+
+@pytest.mark.benchmark(group="whole process: global examinations, 2,421 places")
+@pytest.mark.parametrize("exam", GLOBAL)
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_global_examinations_on_a_wide_net(benchmark, walk_dir, exam, jobs):
+    code, out = _measure(benchmark, ["mcc", str(walk_dir), "--examination", exam,
+                                     "--timeout", "10", "--jobs", str(jobs)])
+    assert code == 0
+    assert out.startswith(f"FORMULA {exam} ")
+
+
+@pytest.mark.benchmark(group="deadlock: stubborn sets")
+@pytest.mark.parametrize("por", [True, False], ids=["stubborn", "every-interleaving"])
+def test_kanban5_deadlock(benchmark, por):
+    net = kanban(5)
+
+    def solve():
+        # a fresh copy of the net each round: no quick look kept from the last one
+        fresh = loads_pnml(dumps_pnml(net))
+        return Solver(fresh, Budget(jobs=1), reduce=False, por=por).solve(
+            [Query("EF", Deadlock())])[0]
+
+    r = benchmark.pedantic(solve, rounds=3, iterations=1)
+    assert r.value is False
+
+
+@pytest.mark.benchmark(group="structural reductions")
+def test_reduce_27370_transitions(benchmark):
+    net = loads_pnml(_mcc_style_pnml(754, 27_370).encode(), ids=True)
+    r = benchmark.pedantic(reduce, args=(net, "deadlock"), rounds=3, iterations=1)
+    assert len(r.net.transitions) <= len(net.transitions)
+    benchmark.extra_info["removed"] = r.summary()
+
+
+@pytest.mark.benchmark(group="siphons and traps")
+@pytest.mark.parametrize("model", ["Dekker-PT-010", "TokenRing-PT-005", "Peterson-PT-2"])
+def test_siphon_trap_deadlock_freedom(benchmark, model):
+    net = load_pnml(MCC / model / "model.pnml", ids=True)
+    assert benchmark.pedantic(deadlock_free, args=(net,), rounds=3, iterations=1)
