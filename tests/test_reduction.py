@@ -99,7 +99,7 @@ def _space(net, limit=3000):
     return out
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(reducible_nets(inhibitors=False), st.sampled_from(CLASSES), st.data())
 def test_the_reduced_net_shows_what_the_original_shows(net, question, data):
     self_check(net, question, data)

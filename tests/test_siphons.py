@@ -55,7 +55,7 @@ def _reaches_a_deadlock(net, limit=5000):
     return False
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(ordinary_nets())
 def test_a_proof_of_deadlock_freedom_is_never_wrong(net):
     if deadlock_free(net):

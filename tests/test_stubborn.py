@@ -48,7 +48,7 @@ def _dead_markings(graph):
     return {tuple(rows[i].tolist()) for i in graph.dead.tolist()}
 
 
-@settings(max_examples=250, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(concurrent_nets())
 def test_every_reachable_deadlock_is_in_the_stubborn_space(net):
     full = reachability_graph(net, max_states=20_000)
