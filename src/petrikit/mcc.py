@@ -381,6 +381,10 @@ def _quasi_live(net: Net, budget: Budget, groups: _Groups, *, explore: bool = Tr
         return True, ("TOPOLOGICAL",)
     if any(not g for g in groups.transitions):
         return False, ("TOPOLOGICAL",)       # a colored transition no binding allows
+    quick = _quick_graph(net, budget) if explore else None
+    if quick is not None:      # the whole space: a transition is quasi-live iff it fired
+        fired = quick.fired
+        return bool(all(fired[g].any() for g in groups.transitions)), ("EXPLICIT",)
     queries = [Query("EF", Fireable(tuple(g)), name=str(k))
                for k, g in enumerate(groups.transitions)]
     # one transition shown dead settles the examination: the rest are not asked
