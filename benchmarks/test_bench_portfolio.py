@@ -17,9 +17,7 @@ from nets import kanban, token_walk
 from test_bench_io import _mcc_style_pnml
 from test_bench_pipeline import MCC, _measure
 
-from petrikit.analysis.budget import Budget
-from petrikit.analysis.query.formula import Deadlock, Query
-from petrikit.analysis.query.solve import Solver
+from petrikit.analysis.reachability import reachability_graph
 from petrikit.analysis.reduction import reduce
 from petrikit.analysis.siphons import deadlock_free
 from petrikit.io.pnml import dumps_pnml, load_pnml, loads_pnml
@@ -47,18 +45,17 @@ def test_global_examinations_on_a_wide_net(benchmark, walk_dir, exam, jobs):
 
 
 @pytest.mark.benchmark(group="deadlock: stubborn sets")
-@pytest.mark.parametrize("por", [True, False], ids=["stubborn", "every-interleaving"])
-def test_kanban5_deadlock(benchmark, por):
+@pytest.mark.parametrize("stubborn", [True, False], ids=["stubborn", "every-interleaving"])
+def test_kanban5_space_for_deadlocks(benchmark, stubborn):
+    # the exploration a deadlock question makes (the state equation and the siphons
+    # settle Kanban without one: this times what a net they cannot settle costs)
     net = kanban(5)
-
-    def solve():
-        # a fresh copy of the net each round: no quick look kept from the last one
-        fresh = loads_pnml(dumps_pnml(net))
-        return Solver(fresh, Budget(jobs=1), reduce=False, por=por).solve(
-            [Query("EF", Deadlock())])[0]
-
-    r = benchmark.pedantic(solve, rounds=3, iterations=1)
-    assert r.value is False
+    graph = benchmark.pedantic(reachability_graph, args=(net,),
+                               kwargs={"edges": False, "parents": True, "stubborn": stubborn},
+                               rounds=3, iterations=1)
+    assert graph.complete
+    assert len(graph.dead) == 0
+    benchmark.extra_info["states"] = graph.n_states
 
 
 @pytest.mark.benchmark(group="structural reductions")
