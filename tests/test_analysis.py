@@ -463,3 +463,30 @@ def test_the_cli_says_the_verdict_only_when_the_rest_takes_long(capsys):
     progress(20, 20)
     progress(30, 30)
     assert capsys.readouterr().err == "petrikit: bounded: yes\n"
+
+
+@settings(max_examples=60, deadline=None)
+@given(plain_nets(max_places=5, max_transitions=6), st.lists(st.integers(0, 50), max_size=40))
+def test_the_pump_searchs_enabling_follows_every_step_and_undo(net, picks):
+    # the depth-first pump search keeps enabling up to date incrementally; it must agree
+    # with a full test after any mix of firings and undos
+    from petrikit.analysis._matrices import steps
+    from petrikit.analysis.pumping import _Enabling
+
+    s = steps(net)
+    path = [net.initial_marking.counts.astype(np.int64)]
+    fired = []
+    live = _Enabling(s, path[0])
+    live.full = False                 # the incremental way, even on a small net
+    for k in picks:
+        enabled = np.flatnonzero(s.enabled(path[-1]))
+        assert (live.enabled(path[-1]) == s.enabled(path[-1])).all()
+        if k % 3 == 0 and fired:                      # undo the last firing
+            path.pop()
+            live.step(path[-1], fired.pop())
+        elif len(enabled):
+            t = int(enabled[k % len(enabled)])
+            path.append(s.fire(path[-1], t))
+            fired.append(t)
+            live.step(path[-1], t)
+    assert (live.enabled(path[-1]) == s.enabled(path[-1])).all()

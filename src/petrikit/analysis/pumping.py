@@ -266,6 +266,53 @@ class _Path:
         self.size -= 1
 
 
+class _Enabling:
+    """Which transitions the marking at the top of the path enables, kept up to date
+    as the search steps down and back: a step changes a few places, so only their arcs
+    are tested again (a full test reads every input arc of the net, which on tens of
+    thousands of transitions is most of the search's time)."""
+
+    INCREMENTAL_ARCS = 4096     # fewer input arcs: a full test is cheaper than the updates
+
+    def __init__(self, st: Any, m0: I64) -> None:
+        self.st = st
+        self.full = len(st.in_place) <= self.INCREMENTAL_ARCS
+        self.short = m0[st.in_place] < st.in_weight           # per input arc
+        self.blocked = np.bincount(st.in_owner[self.short],
+                                   minlength=st.n_transitions).astype(np.int64)
+        order = np.argsort(st.in_place, kind="stable")
+        n_p = len(m0)
+        self.arc_ptr = np.searchsorted(st.in_place[order], np.arange(n_p + 1))
+        self.arc_of = order
+
+    def step(self, m: I64, t: int) -> None:
+        """The marking became ``m`` by firing ``t`` (or by undoing it)."""
+        st = self.st
+        if self.full:
+            return
+        places = st.change_place[st.change_ptr[t]: st.change_ptr[t + 1]]
+        if not len(places):
+            return
+        arcs = np.concatenate([self.arc_of[self.arc_ptr[p]: self.arc_ptr[p + 1]]
+                               for p in places.tolist()])
+        if not len(arcs):
+            return
+        now = m[st.in_place[arcs]] < st.in_weight[arcs]
+        diff = now.astype(np.int64) - self.short[arcs]
+        moved = diff != 0
+        if moved.any():
+            np.add.at(self.blocked, st.in_owner[arcs[moved]], diff[moved])
+            self.short[arcs] = now
+
+    def enabled(self, m: I64) -> npt.NDArray[np.bool_]:
+        """The transitions ``m`` (the marking at the top of the path) enables."""
+        if self.full:
+            full: npt.NDArray[np.bool_] = self.st.enabled(m)
+            return full
+        out: npt.NDArray[np.bool_] = self.blocked == 0
+        return out
+
+
 def _depth_first(net: Net, targets: set[int], budget: Budget | None, max_nodes: int,
                  max_depth: int, first: bool = False) -> dict[int, Witness]:
     st = steps(net)
@@ -280,7 +327,8 @@ def _depth_first(net: Net, targets: set[int], budget: Budget | None, max_nodes: 
     seen = {m0.tobytes()}
     found: dict[int, Witness] = {}
     nodes = 1
-    choices.append(order[st.enabled(m0)[order]])
+    live = _Enabling(st, m0)
+    choices.append(order[live.enabled(m0)[order]])
     while choices and nodes < max_nodes and not targets <= set(found) and \
             not (first and found):
         if budget is not None and nodes % 256 == 0 and budget.exhausted():
@@ -290,7 +338,7 @@ def _depth_first(net: Net, targets: set[int], budget: Budget | None, max_nodes: 
             choices.pop()              # path, choices and via grow and shrink together
             path.pop()
             if via:
-                via.pop()
+                live.step(path.rows[path.size - 1], via.pop())   # back to the parent
             continue
         t, choices[-1] = int(choices[-1][0]), choices[-1][1:]
         try:
@@ -324,5 +372,6 @@ def _depth_first(net: Net, targets: set[int], budget: Budget | None, max_nodes: 
             break
         path.append(m)
         via.append(t)
-        choices.append(order[st.enabled(m)[order]])
+        live.step(m, t)
+        choices.append(order[live.enabled(m)[order]])
     return found
