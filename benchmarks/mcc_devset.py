@@ -2,6 +2,7 @@
 
     python benchmarks/mcc_devset.py ../shared/mcc/dev 60
     python benchmarks/mcc_devset.py ../shared/mcc/dev 10 CTLCardinality,LTLFireability
+    PETRIKIT_JOBS=1 python benchmarks/mcc_devset.py ../shared/mcc/dev 10   # one job
 
 Prints one line per model and examination (answered / asked, seconds), then per
 examination the totals, and every answer that differs from the contest's (an
@@ -11,6 +12,7 @@ Exits 1 if any answer is wrong.
 
 from __future__ import annotations
 
+import os
 import pathlib
 import sys
 import time
@@ -36,7 +38,8 @@ def main(root: str, timeout: float, exams: tuple[str, ...] = mcc.EXAMINATIONS) -
         expected = _expected(folder)
         for exam in exams:
             started = time.perf_counter()
-            outcome = mcc.run(folder, exam, timeout=timeout)
+            jobs = int(os.environ["PETRIKIT_JOBS"]) if os.environ.get("PETRIKIT_JOBS") else None
+            outcome = mcc.run(folder, exam, timeout=timeout, jobs=jobs)
             seconds = time.perf_counter() - started
             asked = (16 if exam in mcc.PROPERTY_FILES else
                      4 if exam == "StateSpace" else 1)

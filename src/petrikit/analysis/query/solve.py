@@ -66,6 +66,8 @@ MAX_TRAP_CUTS = 20         # trap constraints added to one integer state equatio
 INF = math.inf
 SMALL_NET = 20_000         # places x transitions: the LPs are solved before any race
 SIPHON_SECONDS = 10.0      # the most the siphon-trap argument takes for one net
+LARGE_NET = 1_000_000      # places x transitions: the state equation gets a share ...
+LARGE_NET_LP_SHARE = 0.05  # ... of the time left per question, when run in turn
 
 
 @dataclass
@@ -513,13 +515,19 @@ class Solver:
         """Does the state equation prove that no reachable marking satisfies ``f``?
         With ``integer`` False only the LP relaxation is solved (cheap on any net: the
         temporal engine asks it of many atoms)."""
+        budget = self.budget
+        if self.listener is None and \
+                len(self.net.places) * len(self.net.transitions) > LARGE_NET:
+            # one after another on a large net, an integer program may take what the
+            # exploration needs: a share per question (a structural worker takes all)
+            budget = budget.slice(LARGE_NET_LP_SHARE)
         clauses = _dnf(f, self.net)
         if clauses is None:         # too many clauses: one integer program with indicators
-            return integer and _milp_refutes(self.net, f, self.budget)
+            return integer and _milp_refutes(self.net, f, budget)
         for clause in clauses:
-            if self.budget.exhausted():
+            if budget.exhausted():
                 return False
-            if _feasible(self.net, clause, self.budget, integer=integer):
+            if _feasible(self.net, clause, budget, integer=integer):
                 return False
         return True
 
