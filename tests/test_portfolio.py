@@ -132,3 +132,41 @@ def test_a_racing_answer_comes_back_with_its_witness():
     [r] = Solver(net, Budget(timeout=20, jobs=2)).solve([parse_query("EF q >= 3", net)])
     assert r.value is True
     assert r.witness == ["t", "t", "t"]
+
+
+def _report(net, jobs):
+    from petrikit.analysis.report import check
+
+    data = check(net, budget=Budget(timeout=60, jobs=jobs)).to_json()
+    data.pop("seconds")
+    data.pop("state_space")
+    return data
+
+
+@pytest.mark.parametrize("example", ["philosophers.pn", "producer_consumer.pn", "fms.pn"])
+def test_check_says_the_same_with_workers_beside_the_exploration(example):
+    import pathlib
+
+    from petrikit.io import load
+
+    net = load(pathlib.Path(__file__).resolve().parents[1] / "examples" / example)
+    assert _report(net, 2) == _report(net, 1)
+
+
+def test_a_failing_worker_beside_checks_exploration_is_reported(monkeypatch):
+    from petrikit.analysis import report as report_module
+    from petrikit.dsl import parse_net
+
+    real = report_module._invariants
+    parent = os.getpid()
+
+    def broken(net, budget):
+        if os.getpid() != parent:
+            raise RuntimeError("no invariants today")
+        return real(net, budget)
+
+    monkeypatch.setattr(report_module, "_invariants", broken)
+    net = parse_net("place p = 1\nplace q\ntransition t : p -> q\ntransition u : q -> p")
+    data = _report(net, 2)
+    assert any("invariants: RuntimeError: no invariants today" in n for n in data["notes"])
+    assert data["invariants"]["p"] == 1                 # made here instead

@@ -41,11 +41,11 @@ import traceback
 from collections.abc import Callable, Hashable, Iterable
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
-from typing import Any
+from typing import Any, Self
 
 from petrikit.analysis.budget import Budget
 
-__all__ = ["Race", "Technique", "available_cores", "race"]
+__all__ = ["Background", "Race", "Technique", "available_cores", "jobs_of", "race"]
 
 Emit = Callable[[Hashable, Any], None]
 
@@ -127,46 +127,151 @@ class _Worker:
 
 def _run_parallel(todo: list[Technique], wanted: set[Hashable], budget: Budget, jobs: int,
                   take: Callable[[str, Hashable, Any], None], out: Race) -> None:
-    ctx = multiprocessing.get_context("fork")
-    share = None if budget.max_memory is None else max(1 << 26, int(budget.max_memory) // jobs)
-    running: list[_Worker] = []
-    queue = list(todo)
+    pool = _Pool(todo, wanted, budget, jobs, take, out)
     try:
-        while True:
-            while queue and len(running) < jobs and not budget.exhausted():
-                tech = queue.pop(0)
-                theirs, ours = ctx.Pipe(duplex=False)
-                proc = ctx.Process(target=_work, args=(tech, budget, share, ours),
-                                   name=f"petrikit-{tech.name}", daemon=True)
-                proc.start()
-                ours.close()
-                running.append(_Worker(tech, proc, theirs))
-            if not running or wanted <= out.answers.keys():
-                return
-            left = budget.remaining()
-            ready = wait([w.conn for w in running], timeout=0.05 if left is None
-                         else min(0.05, left))
-            for w in running:
-                if w.conn in ready:
-                    _drain(w, take, out)
-            for w in list(running):
-                if w.finished or not w.process.is_alive():
-                    _drain(w, take, out)
-                    w.process.join(timeout=1.0)
-                    code = w.process.exitcode
-                    if not w.finished and code not in (0, None):
-                        out.notes.append(f"{w.technique.name}: worker stopped with "
-                                         f"{_how(code)}; the others went on")
-                    w.conn.close()
-                    running.remove(w)
-            if budget.exhausted():
-                return
+        while pool.poll(0.05):
+            pass
     finally:
-        for w in running:
+        pool.stop()
+
+
+class _Pool:
+    """Worker processes for a queue of techniques, at most ``jobs`` at a time."""
+
+    def __init__(self, todo: list[Technique], wanted: set[Hashable], budget: Budget,
+                 jobs: int, take: Callable[[str, Hashable, Any], None], out: Race,
+                 parts: int | None = None) -> None:
+        self.ctx = multiprocessing.get_context("fork")
+        # each worker's memory ceiling: the budget's, shared by all that run at once
+        self.share = None if budget.max_memory is None else \
+            max(1 << 26, int(budget.max_memory) // (parts or jobs))
+        self.queue, self.wanted, self.budget, self.jobs = list(todo), wanted, budget, jobs
+        self.take, self.out = take, out
+        self.running: list[_Worker] = []
+        self._fill()
+
+    def _fill(self) -> None:
+        while self.queue and len(self.running) < self.jobs and not self.budget.exhausted():
+            tech = self.queue.pop(0)
+            theirs, ours = self.ctx.Pipe(duplex=False)
+            proc = self.ctx.Process(target=_work, args=(tech, self.budget, self.share, ours),
+                                    name=f"petrikit-{tech.name}", daemon=True)
+            proc.start()
+            ours.close()
+            self.running.append(_Worker(tech, proc, theirs))
+
+    def poll(self, timeout: float) -> bool:
+        """Take what the workers sent within ``timeout`` seconds; False once there is
+        nothing more to wait for (all decided, all finished, or the budget spent)."""
+        self._fill()
+        if not self.running or self.wanted <= self.out.answers.keys():
+            return False
+        left = self.budget.remaining()
+        ready = wait([w.conn for w in self.running],
+                     timeout=timeout if left is None else min(timeout, left))
+        for w in self.running:
+            if w.conn in ready:
+                _drain(w, self.take, self.out)
+        for w in list(self.running):
+            if w.finished or not w.process.is_alive():
+                _drain(w, self.take, self.out)
+                w.process.join(timeout=1.0)
+                code = w.process.exitcode
+                if not w.finished and code not in (0, None):
+                    self.out.notes.append(f"{w.technique.name}: worker stopped with "
+                                          f"{_how(code)}; the others went on")
+                w.conn.close()
+                self.running.remove(w)
+        self._fill()
+        return bool(self.running) and not self.budget.exhausted() and \
+            not self.wanted <= self.out.answers.keys()
+
+    def stop(self) -> None:
+        for w in self.running:
             if w.process.is_alive():
                 w.process.kill()
             w.process.join(timeout=1.0)
             w.conn.close()
+        self.running = []
+        self.queue = []
+
+
+class Background:
+    """Techniques started in worker processes while this process goes on with work of
+    its own (``check`` explores the state space meanwhile); :meth:`collect` waits for
+    their answers when they are needed, :meth:`stop` ends them.  With one job nothing
+    runs in the background: :meth:`collect` runs the techniques here, in turn.
+
+    >>> def slow_square(budget, emit):
+    ...     emit("square", 7 * 7)
+    >>> with Background([Technique("square", slow_square)], ["square"],
+    ...                 Budget(timeout=30, jobs=2)) as side:
+    ...     mine = sum(range(10))                  # this process's own work
+    ...     side.collect().answers["square"], mine
+    (49, 45)
+    """
+
+    def __init__(self, techniques: Iterable[Technique], keys: Iterable[Hashable],
+                 budget: Budget) -> None:
+        self.todo = list(techniques)
+        self.wanted = set(keys)
+        self.budget = budget
+        self.out = Race()
+        workers = jobs_of(budget) - 1            # this process keeps a core for itself
+        self.pool = _Pool(self.todo, self.wanted, budget, workers, self._take, self.out,
+                          parts=workers + 1) \
+            if workers >= 1 and self.todo and _can_fork() else None
+
+    def _take(self, technique: str, key: Hashable, answer: Any) -> None:
+        if key in self.wanted and key not in self.out.answers:
+            self.out.answers[key] = answer
+            self.out.by[key] = technique
+
+    def collect(self) -> Race:
+        """Every answer the techniques give within the budget (waiting for them)."""
+        if self.pool is None:
+            rest = list(self.todo)
+            self.todo = []
+            for tech in rest:
+                if self.wanted <= self.out.answers.keys() or self.budget.exhausted():
+                    break
+
+                def heard(key: Hashable, answer: Any, name: str = tech.name) -> None:
+                    self._take(name, key, answer)
+
+                try:
+                    tech.run(self.budget, heard)
+                except MemoryError:
+                    self.out.notes.append(f"{tech.name}: ran out of memory")
+            return self.out
+        while self.pool.poll(0.05):
+            pass
+        self.pool.stop()
+        return self.out
+
+    def drop(self, key: Hashable, technique: str) -> None:
+        """``key`` is no longer wanted: ``technique``, which only served it, is stopped
+        (or never started)."""
+        self.wanted.discard(key)
+        self.todo = [t for t in self.todo if t.name != technique]
+        if self.pool is not None:
+            self.pool.queue = [t for t in self.pool.queue if t.name != technique]
+            for w in list(self.pool.running):
+                if w.technique.name == technique:
+                    w.process.kill()
+                    w.process.join(timeout=1.0)
+                    w.conn.close()
+                    self.pool.running.remove(w)
+
+    def stop(self) -> None:
+        if self.pool is not None:
+            self.pool.stop()
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        self.stop()
 
 
 def _drain(w: _Worker, take: Callable[[str, Hashable, Any], None], out: Race) -> None:

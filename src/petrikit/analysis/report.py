@@ -55,6 +55,7 @@ class CheckReport:
     stopped: str | None = None          # why the budget stopped a method, if it did
     proved: dict[str, bool] = field(default_factory=dict)   # decided without the graph
     unfolding: Unfolding | None = None  # the graph is of this unfolding of ``net``
+    notes: list[str] = field(default_factory=list)   # workers that failed, and so on
 
     def properties(self) -> dict[str, bool | None]:
         b = self.behaviour
@@ -122,6 +123,8 @@ class CheckReport:
         out["methods"] = self.bounds.methods + (
             ["deadlock freedom: state equation (ILP)"] if self.proved.get("deadlock_free")
             else [])
+        if self.notes:
+            out["notes"] = self.notes
         out["seconds"] = round(self.seconds, 6)
         plain: dict[str, Any] = jsonable(out)
         return plain
@@ -223,6 +226,8 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
     behavioural = {"deadlock_free", "quasi_live", "live", "reversible"} & set(chosen)
     graph: ReachabilityGraph | None = None
     proved: dict[str, bool] = {}
+    beside: dict[Any, Any] = {}           # what the workers beside the exploration found
+    stopped_notes: list[str] = []
     if net.is_plain:
         # a full check explores anyway, and a complete state space makes exact bounds
         # (an LP per place) needless: it settles the yes or no first (one LP, or a
@@ -236,6 +241,8 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
         explore = bool(behavioural) or not settled or full
         if on_bounds is not None and bounds.bounded is not None and explore:
             on_bounds(bounds)
+        # with more than one job, what does not need the state space runs beside it
+        side = _beside_the_exploration(net, budget, full, chosen) if explore else None
         if explore and budget.exhausted() is None:
             # an unbounded net has no end; nor may a net with inhibitor arcs that
             # nothing proved bounded (boundedness is undecidable for them)
@@ -244,8 +251,19 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
             # with a deadline, the bounds keep a share of the time in case it is cut short
             graph = _explore(net, cap, progress,
                              budget.slice(0.75) if budget.remaining() is not None else budget)
+        if side is not None:
+            if graph is not None and graph.complete:   # the space says both exactly
+                side.drop("bounds", "bounds")
+                side.drop("deadlock_free", "deadlocks")
+            found = side.collect()
+            side.stop()
+            beside = found.answers
+            stopped_notes.extend(found.notes)
         if graph is not None and graph.complete:
             bounds = boundedness(net, graph=graph)
+        elif full and "bounds" in beside:
+            places, methods, seconds = beside["bounds"]
+            bounds = BoundednessReport(net, places, seconds, methods)
         elif full and budget.exhausted() is None:
             bounds = boundedness(net, budget=budget, check_attained=True, tight=True)
     else:
@@ -270,10 +288,12 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
                 bounds = boundedness(net, graph=graph)
     behaviour = analyse(net, graph=graph) if graph is not None else None
     if "deadlock_free" in chosen and "deadlock_free" not in proved and (
-            behaviour is None or behaviour.deadlock_free is None) and _no_deadlock(net, budget):
+            behaviour is None or behaviour.deadlock_free is None) and (
+            beside.get("deadlock_free") or _no_deadlock(net, budget)):
         proved["deadlock_free"] = True      # none in what was explored, none at all
     # the minimal invariants can be exponentially many: a share of the time, 10 s at most
-    invariants = _invariants(net, budget.slice(0.25, at_most=INVARIANT_SECONDS)) \
+    invariants = beside["invariants"] if "invariants" in beside else \
+        _invariants(net, budget.slice(0.25, at_most=INVARIANT_SECONDS)) \
         if full and budget.exhausted() is None else (
         {"p": None, "t": None, "p_covered": None, "t_covered": None} | (
             {"note": "not computed within the budget"} if full else {}))
@@ -283,7 +303,8 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
     if stopped is None and explore and graph is None:
         stopped = "token overflow"      # see _explore: no state space to read
     return CheckReport(net, bounds, behaviour, graph, invariants,
-                       time.perf_counter() - started, chosen, stopped, proved)
+                       time.perf_counter() - started, chosen, stopped, proved,
+                       notes=stopped_notes)
 
 
 def _in_colored_terms(net: Net, unfolding: Unfolding, inner: CheckReport,
@@ -306,6 +327,37 @@ def _in_colored_terms(net: Net, unfolding: Unfolding, inner: CheckReport,
                             groups=unfolding.transition_groups)
     return CheckReport(net, bounds, behaviour, graph, inner.invariants, seconds,
                        inner.wanted, inner.stopped, inner.proved, unfolding)
+
+
+def _beside_the_exploration(net: Net, budget: Budget, full: bool,
+                            chosen: tuple[str, ...]) -> Any:
+    """Workers for what ``check`` needs besides the state space, started before it is
+    explored: the tight bounds (for a space cut short), the state equation and
+    siphons on deadlocks, the invariants.  None with one job (they run after it)."""
+    from petrikit.analysis.portfolio import Background, Technique, jobs_of
+
+    if jobs_of(budget) < 2:
+        return None
+
+    def bounds(b: Budget, emit: Any) -> None:
+        report = boundedness(net, budget=b, check_attained=True, tight=True)
+        emit("bounds", (report.places, report.methods, report.seconds))
+
+    def deadlocks(b: Budget, emit: Any) -> None:
+        emit("deadlock_free", _no_deadlock(net, b))
+
+    def invariants(b: Budget, emit: Any) -> None:
+        emit("invariants", _invariants(net, b.slice(0.25, at_most=INVARIANT_SECONDS)))
+
+    # the invariants first (always wanted); deadlocks and bounds count only if the
+    # exploration is cut short
+    techniques = ([Technique("invariants", invariants)] if full else []) + \
+        ([Technique("deadlocks", deadlocks)] if "deadlock_free" in chosen else []) + \
+        ([Technique("bounds", bounds)] if full else [])
+    if not techniques:
+        return None
+    return Background(techniques, [t.name.replace("deadlocks", "deadlock_free")
+                                   for t in techniques], budget)
 
 
 def _explore(net: Net, cap: int | None, progress: Progress | None,
