@@ -152,3 +152,14 @@ def test_the_mcc_colored_models_survive_petrikit_s_symmetric_writer(family):
     a = reachability_graph(unfold(net).net)
     b = reachability_graph(unfold(again).net)
     assert (a.n_states, a.n_edges) == (b.n_states, b.n_edges)
+
+
+def test_false_and_zero_markings_on_two_places_stay_apart():
+    # found by the random nets above: Const(False) == Const(0) in Python, and the
+    # reader's cache of computed markings gave the bool place the int place's 0
+    net = parse_net("colorset Level = int 0..3\nplace p0 : Level = 2'0\n"
+                    "place p1 : bool = 2'false\n")
+    back = loads_pnml(dumps_pnml(net))
+    assert back == net
+    other = loads_pnml(standard_part_only(dumps_pnml(net)))
+    assert other.place("p1").initial == net.place("p1").initial

@@ -108,7 +108,7 @@ class _Reader:
         self.variable_sorts: dict[str, ColorSet] = {}
         self.taken: set[str] = set()
         self.entries = 0                              # (place, color) pairs marked so far
-        self.computed: dict[Node, Any] = {}           # initial markings, by term
+        self.computed: dict[str, Any] = {}            # initial markings, by term
 
     def fail(self, elem: ET.Element, message: str) -> InterchangeError:
         return InterchangeError(f"{self.source}: <{_local(elem.tag)}>: {message}")
@@ -395,12 +395,15 @@ class _Reader:
 
     def constant_value(self, elem: ET.Element) -> Any:
         node = self.term(elem)
-        if node in self.computed:           # the same marking on many places: once
-            return self.computed[node]
+        # the same marking on many places is computed once; keyed by its repr, since
+        # Const(False) == Const(0) (False == 0 in Python) but the markings differ
+        key = repr(node)
+        if key in self.computed:
+            return self.computed[key]
         constants = expression_constants({}, self.sorts.values())
         try:
             value = compile_expression(node, constants)({})
-            self.computed[node] = value
+            self.computed[key] = value
             return value
         except ExpressionError as err:
             raise self.fail(elem, f"cannot compute the marking: {err}") from None
