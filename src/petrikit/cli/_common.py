@@ -51,7 +51,6 @@ def _jobs_option(f: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def _budget_options(f: Callable[..., Any]) -> Callable[..., Any]:
-    f = _jobs_option(f)
     f = click.option("--max-memory", default=None, metavar="SIZE",
                      help="Stop analysing when the process holds this much memory, e.g. 4G "
                           "(default: 80% of the machine's memory).")(f)

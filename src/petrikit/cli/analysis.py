@@ -50,6 +50,7 @@ def _requirements(text: str | None) -> list[str]:
 @click.option("--max-states", type=click.IntRange(min=1), default=None,
               help="Explore at most this many states (default: no limit but memory).")
 @_budget_options
+@_jobs_option
 @click.option("--require", "require", default=None, metavar="PROPS",
               help="Exit 1 unless these hold, e.g. bounded,safe,deadlock-free,live "
                    "(also quasi-live, reversible); only these are analysed.")
@@ -131,8 +132,8 @@ def _file_queries(net: Net, budget: Any) -> list[Any] | None:
               help="Write the reachability graph as DOT to this file.")
 @_define_option
 def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
-          timeout: float | None, max_memory: str | None, jobs: int | None,
-          dot_file: str | None, defines: tuple[str, ...]) -> None:
+          timeout: float | None, max_memory: str | None, dot_file: str | None,
+          defines: tuple[str, ...]) -> None:
     """Explore the reachability graph and report its size."""
     from petrikit.analysis.reachability import reachability_graph
     from petrikit.analysis.report import state_space_summary
@@ -142,7 +143,7 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
     from petrikit.analysis.unfolding import finite_unfolding
 
     net = _load(file, defines)
-    budget = _make_budget(timeout, max_memory, max_states, jobs)
+    budget = _make_budget(timeout, max_memory, max_states)
     progress = _Progress(not as_json and sys.stderr.isatty())
     with _Signals(budget):
         # an infinite state space has no end to explore to: a pump (cheap to look for)
@@ -220,6 +221,7 @@ _NO_STUBBORN_HELP = ("Explore every interleaving, without stubborn sets (partial
 @click.argument("queries", nargs=-1)
 @click.option("--json", "as_json", is_flag=True, help="One JSON object per query, one per line.")
 @_budget_options
+@_jobs_option
 @click.option("--no-reduce", "no_reduce", is_flag=True, help=_NO_REDUCE_HELP)
 @click.option("--no-stubborn", "no_stubborn", is_flag=True, help=_NO_STUBBORN_HELP)
 @_define_option
