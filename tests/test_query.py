@@ -108,8 +108,14 @@ def test_bounds_exact_attained_and_infinite():
     assert (r.value, r.techniques) == (1, ("STATE_EQUATION", "INITIAL_MARKING"))
     r = query(TOKEN, "bound(r)", budget=Budget(timeout=5, max_states=1000))
     assert r.value == math.inf
-    assert r.techniques == ("PUMPING_SEQUENCE",)
+    # q, filled by t alone and emptied by u alone, is fused away: t stands for "t u",
+    # and the pump is said in the net's own transitions
+    assert r.techniques == ("STRUCTURAL_REDUCTION", "PUMPING_SEQUENCE")
+    assert r.note == "repeat [t u] after the prefix"
+    assert r.witness == ["t", "u"]
     assert r.answer_text() == "inf"
+    r = query(TOKEN, "bound(r)", budget=Budget(timeout=5, max_states=1000), reduce=False)
+    assert r.techniques == ("PUMPING_SEQUENCE",)
 
 
 def test_deadlock_queries():

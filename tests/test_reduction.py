@@ -192,7 +192,7 @@ def test_petrikit_reduce_writes_the_net_and_says_what_went(tmp_path, capsys):
                    "transition go : p -> q + log\ntransition back : q -> p\n"
                    "transition stuck : never -> q\n")
     out = tmp_path / "small.pnml"
-    assert main(["reduce", str(src), "--for", "deadlock", "-o", str(out)]) == 0
+    assert main(["reduce", str(src), "--for", "ltl", "-o", str(out)]) == 0
     said = capsys.readouterr().out
     assert "4 places -> 2, 3 transitions -> 2" in said
     assert "dead: 1 place, 1 transition" in said
@@ -201,5 +201,131 @@ def test_petrikit_reduce_writes_the_net_and_says_what_went(tmp_path, capsys):
 
     small = load(out)
     assert small.place_names == ("p", "q")
+    # for deadlocks alone the loop p -> q -> p fuses, and what is left can never stop
+    assert main(["reduce", str(src), "--for", "deadlock", "--json"]) == 0
+    import json
+
+    data = json.loads(capsys.readouterr().out)
+    assert data["places"] == [4, 0]
+    assert data["removed"]["agglomeration"] == {"places": 1, "transitions": 1}
     assert main(["reduce", str(src), "--for", "liveness", "-o", str(out)]) == 2
     assert "liveness" in capsys.readouterr().err
+
+
+@st.composite
+def chained_nets(draw):
+    """Random nets without inhibitor arcs, with chains t -> p -> u (u takes only p)
+    spliced in: what agglomeration looks for."""
+    net = draw(reducible_nets(inhibitors=False))
+    b = NetBuilder("chained")
+    for p in net.places:
+        b.place(p.name, tokens=p.initial)
+    for t in net.transition_names:
+        b.transition(t)
+    for a in net.arcs:
+        if a.kind == "input":
+            b.arc(a.place, a.transition, weight=a.weight)
+        else:
+            b.arc(a.transition, a.place, weight=a.weight)
+    names = list(net.place_names)
+    for k in range(draw(st.integers(1, 3))):
+        t = draw(st.sampled_from(net.transition_names))
+        b.place(f"mid{k}")
+        b.arc(t, f"mid{k}")
+        b.transition(f"then{k}")
+        b.arc(f"mid{k}", f"then{k}")
+        for q in sorted(draw(st.sets(st.sampled_from(names), max_size=2))):
+            b.arc(f"then{k}", q)
+        names.append(f"mid{k}")
+    return b.build()
+
+
+def _reachable(net, limit=3000):
+    space = _space(net, limit)
+    return None if space is None else space
+
+
+@settings(max_examples=100, deadline=None)
+@given(chained_nets(), st.data())
+def test_agglomeration_keeps_reachability_of_what_the_atoms_see(net, data):
+    from petrikit.analysis.query import parse_query
+    from petrikit.analysis.query.formula import evaluate
+    from petrikit.analysis.reduction import for_queries, moved_query
+
+    atoms = data.draw(st.lists(st.tuples(st.sampled_from(net.place_names),
+                                         st.integers(0, 3)), min_size=1, max_size=2))
+    text = " and ".join(f'"{p}" >= {k}' for p, k in atoms)
+    q = parse_query(f"EF {text}", net)
+    r = for_queries(net, [q])
+    original, reduced = _space(net), _space(r.net)
+    if original is None or reduced is None:
+        return
+
+    def somewhere(n, space, f):
+        rows = np.array(list(space), dtype=np.int64).reshape(len(space), len(n.places))
+        return bool(evaluate(f, n, lambda p: rows[:, p], len(rows)).any())
+
+    moved = moved_query(r, q)
+    assert somewhere(r.net, reduced, moved.formula) == somewhere(net, original, q.formula), \
+        (text, r.summary())
+    # a reduced firing sequence, expanded, fires on the net itself
+    from petrikit import fire_sequence
+
+    for m in list(reduced)[:5]:
+        path = _path_to(r.net, m)
+        end = fire_sequence(net, net.initial_marking, r.expand(path))
+        assert tuple(end.counts[r.places].tolist()) == m
+
+
+@settings(max_examples=80, deadline=None)
+@given(chained_nets())
+def test_agglomeration_keeps_deadlocks(net):
+    from petrikit.analysis.query import parse_query
+    from petrikit.analysis.reduction import for_queries
+
+    r = for_queries(net, [parse_query("EF deadlock", net)])
+    original, reduced = _space(net), _space(r.net)
+    if original is None or reduced is None:
+        return
+    dead = any(not enabled for enabled, _ in original.values())
+    assert dead == any(not enabled for enabled, _ in reduced.values()), r.summary()
+
+
+def _path_to(net, target):
+    """A firing sequence from M0 to the marking ``target`` (breadth first)."""
+    st_ = steps(net)
+    start = tuple(net.initial_marking.counts.tolist())
+    back = {start: None}
+    todo = deque([start])
+    while todo:
+        m = todo.popleft()
+        if m == target:
+            path = []
+            while back[m] is not None:
+                m, t = back[m]
+                path.append(net.transition_names[t])
+            return path[::-1]
+        arr = np.array(m, dtype=np.int64)
+        for t in np.flatnonzero(st_.enabled(arr)).tolist():
+            nxt = tuple(st_.fire(arr, t).tolist())
+            if nxt not in back:
+                back[nxt] = (m, t)
+                todo.append(nxt)
+    raise AssertionError("unreachable")
+
+
+def test_a_chain_is_fused_and_its_witness_expanded():
+    from petrikit.analysis.query import parse_query, query
+
+    net = parse_net("place a = 1\nplace mid\nplace b\nplace c\n"
+                    "transition t : a -> mid\ntransition u : mid -> b\n"
+                    "transition v : b -> c + b\n")        # c grows: the space is infinite
+    r = reduce(net, "reachability", keep_places={"a"})
+    assert r.removed["agglomeration"] == [1, 1]
+    assert r.expand(["t"]) == ["t", "u"]
+    q = query(net, "EF a == 0")
+    assert q.value is True
+    assert q.witness in (["t"], ["t", "u"])
+    # atoms that see what u puts out keep the chain
+    assert reduce(net, "reachability", keep_places={"b"}).removed["agglomeration"] == [0, 0]
+    assert parse_query("EF deadlock", net).kind == "EF"

@@ -324,8 +324,9 @@ def reduce_cmd(file: str, question: str, keep: str, output: str | None, as_json:
                defines: tuple[str, ...]) -> None:
     """Shrink a net by structural reductions that keep the answers to one class of
     questions (dead transitions, constant, unread and parallel places, duplicate
-    transitions; for reachability also transitions that change nothing), and say
-    what each rule removed.  See docs/analysis.md, "Structural reductions"."""
+    transitions; for reachability also transitions that change nothing; for
+    reachability and deadlock also chains fused by agglomeration), and say what each
+    rule removed.  See docs/analysis.md, "Structural reductions"."""
     from petrikit.analysis.reduction import reduce
     from petrikit.io import save
 

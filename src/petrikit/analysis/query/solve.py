@@ -83,6 +83,7 @@ class QueryResult:
     seconds: float = 0.0
     cycle: list[str] | None = None      # a lasso's loop, fired forever after the witness
     ends_dead: bool = False             # the witness run ends in a dead marking
+    pump: list[str] | None = None       # bound inf: the witness's last firings, repeated
 
     @property
     def kind(self) -> str:
@@ -342,6 +343,15 @@ class Solver:
             if r.value is None:
                 continue
             r.techniques = ("STRUCTURAL_REDUCTION", *r.techniques)
+            if r.witness is not None:          # fused transitions stand for their firings
+                r.witness = reduction.expand(r.witness)
+                if q.kind in ("EF", "AG") and reduction.fused:
+                    r.witness = _trimmed(self.net, r.witness, _target(q))
+            if r.cycle is not None:
+                r.cycle = reduction.expand(r.cycle)
+            if r.pump is not None:
+                r.pump = reduction.expand(r.pump)
+                r.note = _pump_note(r.pump)
             if r.witness is not None and q.kind in ("EF", "AG") and not _replays(
                     self.net, r.witness, _target(q)):     # pragma: no cover - a defect
                 r.value, r.witness = None, None
@@ -366,7 +376,7 @@ class Solver:
             if r.value is not None and k not in self._published:
                 self._published.add(k)
                 self.listener(k, (r.value, r.techniques, r.witness, r.note, r.cycle,
-                                  r.ends_dead))
+                                  r.ends_dead, r.pump))
 
     def _prelude_then_race(self, queries: list[Query]) -> list[QueryResult] | None:
         """What is cheap and the same every time, here: the initial marking, the quick
@@ -420,7 +430,7 @@ class Solver:
             r = QueryResult(q, None, seconds=spent)
             if k in outcome.answers:
                 (r.value, r.techniques, r.witness, r.note, r.cycle,
-                 r.ends_dead) = outcome.answers[k]
+                 r.ends_dead, r.pump) = outcome.answers[k]
             else:
                 why = self.budget.exhausted()
                 r.note = f"not decided within the budget ({why})" if why else "not decided"
@@ -680,7 +690,8 @@ class Solver:
                 if w is not None:
                     r.value, r.techniques = INF, ("PUMPING_SEQUENCE",)
                     r.witness = [*w.prefix, *w.pump]
-                    r.note = f"repeat [{' '.join(w.pump)}] after the prefix"
+                    r.pump = list(w.pump)
+                    r.note = _pump_note(r.pump)
                     break
 
 
@@ -715,6 +726,23 @@ def _quick_memo(net: Net) -> dict[tuple[bool, bool, bool], Any]:
 def _siphon_memo(net: Net) -> list[bool]:
     del net
     return []
+
+
+def _pump_note(pump: list[str]) -> str:
+    return f"repeat [{' '.join(pump)}] after the prefix"
+
+
+def _trimmed(net: Net, witness: list[str], target: Formula) -> list[str]:
+    """The shortest prefix of ``witness`` that reaches ``target`` (an expanded fused
+    transition ends with firings its target may come before)."""
+    from petrikit.core.petri.semantics import fire_sequence
+
+    marking = net.initial_marking
+    for k, name in enumerate(witness):
+        if _holds(net, marking.counts, target):
+            return witness[:k]
+        marking = fire_sequence(net, marking, [name])
+    return witness
 
 
 def _target(q: Query) -> Formula:

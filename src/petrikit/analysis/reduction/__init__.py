@@ -6,12 +6,13 @@ removed.  The engines then run on the smaller net; an answer found there holds f
 the original, and a witness found there (a firing sequence of transitions that the
 original has too) is replayed on the original before it is reported.
 
-Every rule here keeps the reachability graph up to a bisimulation that respects the
-question's atoms: each reduced marking stands for exactly the original markings
-that agree with it on the kept places, with the same transitions enabled, except
-for the rule that drops transitions which change nothing, kept out of every class
-but plain reachability.  So the rules are sound for reachability (``EF``, ``AG``,
-bounds of the atoms' places), deadlock, CTL and LTL (with next).  They are:
+The first five rules keep the reachability graph up to a bisimulation that respects
+the question's atoms: each reduced marking stands for exactly the original markings
+that agree with it on the kept places, with the same transitions enabled.  So they
+are sound for reachability (``EF``, ``AG``, bounds of the atoms' places), deadlock,
+CTL and LTL (with next).  The last two keep less, and are used only where that is
+enough.  ``deadlock`` is the class of questions that ask only whether a dead marking
+is reachable; a deadlock atom among others gets the rules of ``ctl``.  They are:
 
 ``dead``
     transitions that can never fire because an input place can never be marked
@@ -34,6 +35,14 @@ bounds of the atoms' places), deadlock, CTL and LTL (with next).  They are:
 ``no-op`` (reachability only)
     a transition that puts back what it takes: firing it changes no marking, so the
     reachable markings do not change without it; a deadlock or a run could.
+``agglomeration`` (reachability and deadlock only)
+    a place p, empty at M0, that one transition t fills with one token and one
+    transition u empties, u taking nothing else: any run can fire u at once after
+    t (its token is there, and more tokens earlier never disable anything without
+    inhibitor arcs), so t becomes "t then u" and p and u go.  The intermediate
+    markings are lost, so the atoms must not see p, what u puts out, or a
+    transition taking from those; a dead marking has p empty, so deadlocks stay.
+    A witness is expanded back (:meth:`Reduction.expand`).
 
 Places in the question's atoms (and in a bound) are never removed, and transitions
 in its ``fireable`` atoms only when they are dead; the atoms are renumbered onto
@@ -92,8 +101,9 @@ __all__ = ["CLASSES", "RULES", "Reduction", "atoms_of", "for_queries", "moved_qu
 
 Class = Literal["reachability", "deadlock", "ctl", "ltl"]
 CLASSES: tuple[Class, ...] = ("reachability", "deadlock", "ctl", "ltl")
-RULES = ("dead", "constant", "sink", "parallel places", "duplicate transitions", "no-op")
-_ONLY_FOR = {"no-op": ("reachability",)}
+RULES = ("dead", "constant", "sink", "parallel places", "duplicate transitions", "no-op",
+         "agglomeration")
+_ONLY_FOR = {"no-op": ("reachability",), "agglomeration": ("reachability", "deadlock")}
 
 
 @dataclass
@@ -107,6 +117,17 @@ class Reduction:
     transitions: list[int]            # reduced transition j is original transitions[j]
     removed: dict[str, list[int]] = field(default_factory=dict)   # rule -> [places, trans]
     note: str = ""
+    fused: dict[int, list[int]] = field(default_factory=dict)   # original t -> its firings
+
+    def expand(self, witness: Iterable[str]) -> list[str]:
+        """A firing sequence of the reduced net as one of the original: a transition
+        that agglomeration fused with others stands for all of them, in order."""
+        names = self.original.transition_names
+        out: list[str] = []
+        for name in witness:
+            t = self.original.transition_index(name)
+            out.extend(names[k] for k in self.fused.get(t, [t]))
+        return out
 
     @property
     def changed(self) -> bool:
@@ -198,6 +219,7 @@ class _Work:
                 for p in row:
                     self.touch[p].add(t)
         self.removed: dict[str, list[int]] = defaultdict(lambda: [0, 0])
+        self.fused: dict[int, list[int]] = {}     # t -> the original firings it stands for
 
     # ------------------------------------------------------------ bookkeeping
 
@@ -321,6 +343,44 @@ class _Work:
                 if t not in kept:
                     self._drop_transition(t, "duplicate transitions")
 
+    def _agglomeration(self) -> None:
+        """A place p that one transition t fills (one token) and one transition u
+        empties, u taking nothing else: u may as well fire at once after t, so t
+        becomes "t then u" and p and u go.  For reachability the atoms must not look
+        at what u puts out (the tokens arrive earlier) nor at u; deadlocks are kept,
+        since a dead marking has p empty.  No inhibitor arcs (an earlier token could
+        disable a transition)."""
+        live = self._live()
+        if any(self.inh[t] for t in live):
+            return
+        takes, gives, _ = self._uses()
+        watched = set(self.keep_p)
+        for k in self.keep_t:
+            if self.alive_t[k]:
+                watched |= set(self.pre[k])
+        for p, ok in enumerate(self.alive_p):
+            if not ok or p in self.keep_p or self.m0[p] or len(gives.get(p, ())) != 1 or \
+                    len(takes.get(p, ())) != 1:
+                continue
+            (t,), (u,) = gives[p], takes[p]
+            if t == u or u in self.keep_t or self.post[t].get(p) != 1 or p in self.pre[t] \
+                    or self.pre[u] != {p: 1} or p in self.post[u] or \
+                    (set(self.post[u]) | {p}) & watched:
+                continue
+            fused = dict(self.post[t])
+            del fused[p]
+            for q, w in self.post[u].items():
+                fused[q] = fused.get(q, 0) + w
+                gives.setdefault(q, set()).discard(u)
+                gives[q].add(t)
+                self.touch[q].add(t)
+            self.post[t] = fused
+            self.fused[t] = self.fused.get(t, [t]) + self.fused.pop(u, [u])
+            self._drop_transition(u, "agglomeration")
+            self._drop_place(p, "agglomeration")
+            gives.pop(p, None)
+            takes.pop(p, None)
+
     def _no_op(self) -> None:
         for t in self._live():
             if t not in self.keep_t and self.pre[t] == self.post[t]:
@@ -333,7 +393,7 @@ class _Work:
         places = [p for p, ok in enumerate(self.alive_p) if ok]
         trans = self._live()
         if len(places) == len(net.places) and len(trans) == len(net.transitions):
-            return Reduction(net, net, question, places, trans, self._counts())
+            return Reduction(net, net, question, places, trans, self._counts(), fused={})
         new_p = {p: i for i, p in enumerate(places)}
         rows: list[npt.NDArray[np.int64]] = []
         for table in (self.pre, self.post, self.inh):
@@ -349,7 +409,8 @@ class _Work:
                            (Transition("t", priority=priority),), *rows)
         kept = tuple(Place(net.place_names[p], initial=self.m0[p]) for p in places)
         reduced = Net._from_parts(net.name, kept, parts)
-        return Reduction(net, reduced, question, places, trans, self._counts())
+        return Reduction(net, reduced, question, places, trans, self._counts(),
+                         fused={t: ks for t, ks in self.fused.items() if len(ks) > 1})
 
     def _counts(self) -> dict[str, list[int]]:
         return {rule: list(self.removed.get(rule, [0, 0])) for rule in RULES}
@@ -387,14 +448,20 @@ def atoms_of(queries: Iterable[Query]) -> tuple[set[int], set[int], bool]:
 
 
 def question_of(queries: Iterable[Query]) -> Class:
-    """The narrowest class of :data:`CLASSES` that covers every query."""
+    """The narrowest class of :data:`CLASSES` that covers every query: ``deadlock``
+    only when every query asks just whether a dead marking is reachable; a deadlock
+    atom among others gets the rules that keep everything (``ctl``)."""
     queries = list(queries)
     kinds = {q.kind for q in queries}
     if "CTL" in kinds:
         return "ctl"
     if "LTL" in kinds:
         return "ltl"
-    return "deadlock" if atoms_of(queries)[2] else "reachability"
+    if not atoms_of(queries)[2]:
+        return "reachability"
+    pure = all(q.kind in ("EF", "AG") and q.formula in (Deadlock(), Not(Deadlock()))
+               for q in queries)
+    return "deadlock" if pure else "ctl"
 
 
 def for_queries(net: Net, queries: list[Query]) -> Reduction:
