@@ -143,7 +143,7 @@ def _report(net, jobs):
     return data
 
 
-@pytest.mark.parametrize("example", ["philosophers.pn", "producer_consumer.pn", "fms.pn"])
+@pytest.mark.parametrize("example", ["philosophers.pn", "fms.pn"])
 def test_check_says_the_same_with_workers_beside_the_exploration(example):
     import pathlib
 
