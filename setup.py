@@ -1,4 +1,5 @@
-"""Build the optional C kernels (token game, state space); petrikit works without them.
+"""Build the optional C kernels (token game, state space, PNML scanner); petrikit works
+without them.
 
 A failed kernel build leaves a working, slower petrikit (it says so at first use).
 ``PETRIKIT_REQUIRE_KERNELS=1`` makes a failed build an error instead: the wheel builds
@@ -22,6 +23,12 @@ setup(
         Extension(
             "petrikit.analysis._statespace",
             ["src/petrikit/analysis/_statespace.c"],
+            extra_compile_args=["-O3"],
+            optional=not required,
+        ),
+        Extension(
+            "petrikit.io._pnmlscan",
+            ["src/petrikit/io/_pnmlscan.c"],
             extra_compile_args=["-O3"],
             optional=not required,
         ),

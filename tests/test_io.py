@@ -387,3 +387,98 @@ def test_a_dtd_is_refused_by_the_streaming_reader_too():
     assert read_plain(doc, True) is None
     with pytest.raises(InterchangeError, match="refused: the XML declares a DTD"):
         loads_pnml(doc)
+
+
+def _both_readers(doc: bytes, ids: bool = True):
+    """The C scanner's net and the expat reader's (None where one leaves the document
+    to the full reader)."""
+    from petrikit.io import pnml_fast
+
+    fast = pnml_fast.read_plain(doc, ids)
+    saved = pnml_fast._pnmlscan
+    try:
+        pnml_fast._pnmlscan = None
+        slow = pnml_fast.read_plain(doc, ids)
+    finally:
+        pnml_fast._pnmlscan = saved
+    return fast, slow
+
+
+def _same_net(a, b):
+    return (a.name == b.name and a.place_names == b.place_names
+            and a.transition_names == b.transition_names
+            and (a.initial_marking.counts == b.initial_marking.counts).all()
+            and (a.incidence == b.incidence).all()
+            and sorted(map(str, a.arcs)) == sorted(map(str, b.arcs)))
+
+
+_BASE = ('<pnml xmlns="http://www.pnml.org/version-2009/grammar/pnml"><net id="n" '
+         'type="http://www.pnml.org/version-2009/grammar/ptnet"><name><text> N </text></name>'
+         '<page id="pg"><place id="p"><name><text>P</text></name><initialMarking><text>2'
+         '</text></initialMarking></place><transition id="t"><name><text>T</text></name>'
+         '</transition><arc id="a" source="p" target="t"><inscription><text>2</text>'
+         '</inscription></arc>{extra}</page></net></pnml>')
+
+
+@pytest.mark.parametrize("extra", [
+    "",
+    '<place id="q"/>',
+    '<place id="q"><name><text>  spaced  </text></name></place>',
+    '<place id="q"><name/></place>',
+    '<place id="q"><initialMarking><text/></initialMarking></place>',
+    '<place id="q"><initialMarking/></place>',
+    '<place id="q"><graphics><position x="1" y="2"/></graphics></place>',
+    '<place id="q"><toolspecific tool="other"><x><y/></x></toolspecific></place>',
+    '<place id="q"><name><text>a<graphics/>b</text></name></place>',
+    '<place id="q"><name><text>x</text><text>y</text></name></place>',
+    '<place id="q"><name><text>caf\u00e9</text></name></place>',
+    '<place id="q"><name><text>a\r\nb</text></name></place>',
+    '<place id="q\tr"/>',
+    "<place id='q'/>",
+    '<place id="q" ><name ><text >q</text ></name ></place >',
+    '<!-- a comment --><place id="q"/>',
+    '<place id="q"><name><text><![CDATA[q]]></text></name></place>',
+    '<place id="q"><name><text>a &amp; b</text></name></place>',
+    '<place id="q"><place id="r"/></place>',
+    '<arc id="b" source="t" target="p"/>',
+    '<arc id="b" source="p" target="p"/>',
+    '<arc id="b" source="t" target="p"><inscription><text>0</text></inscription></arc>',
+    '<arc id="b" source="t" target="nowhere"/>',
+    '<page id="inner"><place id="q"/></page>',
+    '<page id="p"/>',
+    '<pnml:place xmlns:pnml="x" id="q"/>',
+    '<?pi data?><place id="q"/>',
+    '<arc id="b" source="t" target="q"/><place id="q"/>',          # an arc before its place
+    '<arc id="b" source="t" target="p"><inscription><text> 007 </text></inscription></arc>',
+    '<arc id="b" source="t" target="p"><inscription><text>1234567890123456789</text>'
+    '</inscription></arc>',
+    '<arc id="p" source="t" target="p"/>',                           # an id twice
+    '<place id="q"><initialMarking><text>  3 </text></initialMarking></place>',
+    '<place id="q"><name><text>\u00a0q\u00a0</text></name></place>',
+    '<place id="q"><name><text>q\u2003</text></name></place>',
+    '<transition id="u"><name><text>P</text></name></transition>',  # a name twice: ids
+])
+def test_the_c_scanner_reads_what_the_expat_reader_reads(extra):
+    doc = ('<?xml version="1.0" encoding="UTF-8"?>\n' + _BASE.format(extra=extra)).encode()
+    for ids in (True, False):
+        fast, slow = _both_readers(doc, ids)
+        assert (fast is None) == (slow is None), extra
+        if fast is not None:
+            assert _same_net(fast, slow), extra
+
+
+@pytest.mark.parametrize("head", [b"", b"\xef\xbb\xbf", b'<?xml version="1.0"?>',
+                                  b"<?xml version='1.0' encoding='latin-1'?>"])
+def test_the_c_scanner_and_declarations(head):
+    body = _BASE.format(extra='<place id="q"><name><text>Q</text></name></place>')
+    fast, slow = _both_readers(head + body.encode("latin-1"))
+    assert (fast is None) == (slow is None)
+    if fast is not None:
+        assert _same_net(fast, slow)
+
+
+def test_the_c_scanner_takes_the_contest_models():
+    scanner = pytest.importorskip("petrikit.io._pnmlscan")
+    models = sorted((pathlib.Path(__file__).parent / "data" / "mcc").glob("*-PT-*/model.pnml"))
+    for path in models:
+        assert scanner.scan(path.read_bytes()) is not None, path    # not left to Python

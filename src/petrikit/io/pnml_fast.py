@@ -17,17 +17,30 @@ accepts without both giving the same net (``tests/test_io.py`` checks this).
 
 A DTD is refused at its declaration, before any entity can be declared or expanded:
 the same hardening as defusedxml's ``forbid_dtd``.
+
+Where the C scanner (``_pnmlscan.c``) is built, bytes go through it first: expat
+parses the document once with no handlers (well formed, no DTD), and the scanner
+collects the same elements by the same rules in C, leaving to the Python reader
+anything it is not sure of (comments, character references, CR in text, ...).
 """
 
 from __future__ import annotations
 
+import importlib
 import pyexpat
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from petrikit.core.petri.net import Net, Place, Transition
 from petrikit.core.petri.plain_parts import PlainParts, merge_rows
+
+_pnmlscan: Any
+try:
+    _pnmlscan = importlib.import_module("petrikit.io._pnmlscan")
+except ImportError:         # pragma: no cover - no compiler: the expat reader below does
+    _pnmlscan = None
 
 __all__ = ["read_plain"]
 
@@ -161,6 +174,10 @@ def _whole(text: str | None, default: int) -> int:
 
 def read_plain(data: str | bytes, ids: bool) -> Net | None:
     """The net of a plain P/T document, or None when the document is anything else."""
+    if isinstance(data, bytes) and _pnmlscan is not None:
+        handled, net = _scanned(data, ids)
+        if handled:
+            return net
     reader = _Reader()
     # no namespace processing: PNML's elements come unprefixed in its default namespace,
     # and a prefixed name ("pnml:place") is simply not in the subset
@@ -178,6 +195,61 @@ def read_plain(data: str | bytes, ids: bool) -> Net | None:
         return None
 
 
+def _scanned(data: bytes, ids: bool) -> tuple[bool, Net | None]:
+    """The C scanner's reading (``_pnmlscan.c``): expat first checks that the document
+    is well formed and has no DTD (with no handlers, a tenth of the cost), then the
+    scanner collects the elements.  ``(False, None)`` when it leaves the document to
+    the reader above; ``(True, None)`` when it is not a plain P/T net at all."""
+    parser = pyexpat.ParserCreate()
+    parser.StartDoctypeDeclHandler = _refuse
+    parser.EntityDeclHandler = _refuse
+    try:
+        parser.Parse(data, True)
+    except (_NotPlain, pyexpat.ExpatError, ValueError, LookupError, RecursionError):
+        return True, None
+    found = _pnmlscan.scan(data)
+    if found is None:
+        return False, None
+    net_id, net_name, p_ids, p_names, p_marks, t_ids, t_names, arcs, n_arcs = found
+    columns = np.frombuffer(arcs, dtype=np.int64).reshape(3, n_arcs)
+    try:
+        return True, _built(net_name or net_id or "pnml", p_ids, p_names, p_marks, t_ids,
+                            t_names, columns, ids)
+    except (_NotPlain, ValueError):
+        return True, None
+
+
+def _built(name: str, p_ids: list[str], p_names: list[str | None],
+           p_marks: list[str | None], t_ids: list[str], t_names: list[str | None],
+           arcs: npt.NDArray[np.int64], ids: bool) -> Net | None:
+    """The net from the scanner's columns (``arcs``: sources, targets, weights; a
+    place by its index, transition t as -1 - t)."""
+    labels = p_names + t_names
+    use_labels = not ids and all(labels) and len(set(labels)) == len(labels)
+    place_names = [str(n) for n in p_names] if use_labels else p_ids
+    transition_names = [str(n) for n in t_names] if use_labels else t_ids
+    names = [*place_names, *transition_names]
+    if len(set(names)) != len(names) or any(
+            not n or n != n.strip() or "\n" in n for n in names):
+        return None
+    src, dst, weight = arcs
+    n_t = len(t_ids)
+    rows: list[npt.NDArray[np.int64]] = []
+    for chosen, owner, place in ((src >= 0, -1 - dst, src), (dst >= 0, -1 - src, dst)):
+        w = weight[chosen]
+        if len(w) and int(w.max()) * len(w) >= 1 << 63:
+            return None                 # parallel arcs might add up past 2**63 - 1
+        rows += merge_rows(n_t, owner[chosen], place[chosen], w)
+    empty = np.zeros(0, dtype=np.int64)
+    i_ptr, i_place, i_weight, o_ptr, o_place, o_weight = rows
+    parts = PlainParts(tuple(transition_names), np.zeros(n_t, dtype=np.int64),
+                       (Transition("t"),), i_ptr, i_place, i_weight, o_ptr, o_place,
+                       o_weight, np.zeros(n_t + 1, dtype=np.int64), empty, empty)
+    places = tuple(Place(n, initial=_whole(k, 0)) for n, k in zip(place_names, p_marks,
+                                                                   strict=True))
+    return Net._from_parts(name, places, parts)
+
+
 def _net(r: _Reader, ids: bool) -> Net | None:
     if r.nets != 1:
         return None
@@ -189,33 +261,32 @@ def _net(r: _Reader, ids: bool) -> Net | None:
     if len(set(names)) != len(names) or any(
             not n or n != n.strip() or "\n" in n for n in names):
         return None
-    place_of = {ident: k for k, ident in enumerate(r.places)}
-    transition_of = {ident: k for k, ident in enumerate(r.transitions)}
+    # one code per id: a place's index, or -1 - a transition's; anything else is absent
+    code = {ident: k for k, ident in enumerate(r.places)}
+    code.update((ident, -1 - k) for k, ident in enumerate(r.transitions))
     n_t = len(r.transitions)
-    rows: dict[str, tuple[list[int], list[int], list[int]]] = {
-        "input": ([], [], []), "output": ([], [], [])}
-    for src, dst, inscription in r.arcs:
-        weight = _whole(inscription, 1)
-        if weight < 1:
-            return None
-        if src in place_of and dst in transition_of:
-            owner, place, kind = transition_of[dst], place_of[src], "input"
-        elif src in transition_of and dst in place_of:
-            owner, place, kind = transition_of[src], place_of[dst], "output"
-        else:
-            return None                 # a reference, a page, two places: the full reader
-        t_list, p_list, w_list = rows[kind]
-        t_list.append(owner)
-        p_list.append(place)
-        w_list.append(weight)
+    absent = len(r.places) + n_t + 1
+    # per arc, as whole columns: the source and target as place / transition indices
+    # (-1 where it is not one), the weight (most inscriptions are absent or "1")
+    srcs, dsts, inscriptions = zip(*r.arcs, strict=True) if r.arcs else ((), (), ())
+    src = np.array([code.get(x, absent) for x in srcs], dtype=np.int64)
+    dst = np.array([code.get(x, absent) for x in dsts], dtype=np.int64)
+    src_p = np.where((src >= 0) & (src < absent), src, -1)
+    dst_p = np.where((dst >= 0) & (dst < absent), dst, -1)
+    src_t = np.where(src < 0, -1 - src, -1)
+    dst_t = np.where(dst < 0, -1 - dst, -1)
+    weight = np.array([1 if w is None or w == "1" else _whole(w, 1) for w in inscriptions],
+                      dtype=np.int64)
+    inputs = (src_p >= 0) & (dst_t >= 0)
+    outputs = (src_t >= 0) & (dst_p >= 0)
+    if not (inputs | outputs).all() or (len(weight) and int(weight.min()) < 1):
+        return None                     # a reference, a page, two places: the full reader
     arrays: list[npt.NDArray[np.int64]] = []
-    for kind in ("input", "output"):
-        t_list, p_list, w_list = rows[kind]
-        if w_list and max(w_list) * len(w_list) >= 1 << 63:
+    for chosen, owner, place in ((inputs, dst_t, src_p), (outputs, src_t, dst_p)):
+        w = weight[chosen]
+        if len(w) and int(w.max()) * len(w) >= 1 << 63:
             return None                 # parallel arcs might add up past 2**63 - 1
-        arrays += merge_rows(n_t, np.array(t_list, dtype=np.int64),
-                             np.array(p_list, dtype=np.int64),
-                             np.array(w_list, dtype=np.int64))
+        arrays += merge_rows(n_t, owner[chosen], place[chosen], w)
     empty = np.zeros(0, dtype=np.int64)
     i_ptr, i_place, i_weight, o_ptr, o_place, o_weight = arrays
     parts = PlainParts(tuple(transition_names), np.zeros(n_t, dtype=np.int64),
