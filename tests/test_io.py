@@ -437,6 +437,8 @@ _BASE = ('<pnml xmlns="http://www.pnml.org/version-2009/grammar/pnml"><net id="n
     "<place id='q'/>",
     '<place id="q" ><name ><text >q</text ></name ></place >',
     '<!-- a comment --><place id="q"/>',
+    '<place id="q"><name><text>a<!-- split -->b</text></name></place>',
+    '<place id="q"><name><text><!-- before -->b</text></name></place>',
     '<place id="q"><name><text><![CDATA[q]]></text></name></place>',
     '<place id="q"><name><text>a &amp; b</text></name></place>',
     '<place id="q"><place id="r"/></place>',

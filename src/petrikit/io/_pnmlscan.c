@@ -206,8 +206,9 @@ static PyObject *scan(PyObject *self, PyObject *arg) {
             if (enc < end && (*enc == '"' || *enc == '\'')) ++enc;
             if (!(strncasecmp(enc, "utf-8", 5) == 0 || strncasecmp(enc, "utf8", 4) == 0 ||
                   strncasecmp(enc, "us-ascii", 8) == 0 || strncasecmp(enc, "ascii", 5) == 0)) {
-                status = OUTSIDE;
-                goto out;
+                /* another encoding (ISO-8859-1 ...) reads as UTF-8 only when all ASCII */
+                for (Py_ssize_t k = 0; k < n; ++k)
+                    if ((unsigned char)d[k] >= 0x80) { status = OUTSIDE; goto out; }
             }
         }
         i = stop + 2;
@@ -229,7 +230,16 @@ static PyObject *scan(PyObject *self, PyObject *arg) {
         }
         if (i + 1 >= n) { status = OUTSIDE; goto out; }
         char c1 = d[i + 1];
-        if (c1 == '!' || c1 == '?') { status = OUTSIDE; goto out; }  /* comments, CDATA */
+        if (c1 == '!' && i + 3 < n && d[i + 2] == '-' && d[i + 3] == '-') {
+            /* a comment (expat checked it): skipped; one inside a <text> splits it into
+               two runs of characters, which the check above refuses */
+            Py_ssize_t k = i + 4;
+            while (k + 2 < n && !(d[k] == '-' && d[k + 1] == '-' && d[k + 2] == '>')) ++k;
+            if (k + 2 >= n) { status = OUTSIDE; goto out; }
+            i = k + 3;
+            continue;
+        }
+        if (c1 == '!' || c1 == '?') { status = OUTSIDE; goto out; }  /* CDATA, PIs */
         int closing = c1 == '/';
         Py_ssize_t j = i + 1 + closing;
         Py_ssize_t name_at = j;
