@@ -452,8 +452,8 @@ _BASE = ('<pnml xmlns="http://www.pnml.org/version-2009/grammar/pnml"><net id="n
     '<?pi data?><place id="q"/>',
     '<arc id="b" source="t" target="q"/><place id="q"/>',          # an arc before its place
     '<arc id="b" source="t" target="p"><inscription><text> 007 </text></inscription></arc>',
-    '<arc id="b" source="t" target="p"><inscription><text>1234567890123456789</text>'
-    '</inscription></arc>',
+    ('<arc id="b" source="t" target="p"><inscription><text>1234567890123456789</text>'
+     '</inscription></arc>'),
     '<arc id="p" source="t" target="p"/>',                           # an id twice
     '<place id="q"><initialMarking><text>  3 </text></initialMarking></place>',
     '<place id="q"><name><text>\u00a0q\u00a0</text></name></place>',
