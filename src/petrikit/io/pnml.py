@@ -12,7 +12,10 @@ and would mislead other readers).  A file whose P/T part another tool edited is
 refused rather than read from the stale ``<toolspecific>`` copy.
 
 XML is parsed with defusedxml and any DTD is refused, which stops entity
-expansion ("billion laughs") and external entities before they start.
+expansion ("billion laughs") and external entities before they start.  A plain
+P/T file is first offered to :mod:`petrikit.io.pnml_fast` (expat with the DTD
+refused, and a C scanner where it is built), which reads the contest's models ten
+times faster and hands back anything it is not sure of.
 """
 
 from __future__ import annotations
