@@ -1,7 +1,7 @@
 from __future__ import annotations
 
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from petrikit import (
@@ -209,3 +209,36 @@ def test_a_constant_if_condition_that_is_not_a_truth_value_is_an_expression_erro
 
     with pytest.raises(ExpressionError, match="the if condition must be true or false"):
         compile_expression(parse_expression("if g then 1 else 2"), {"g": "g"})
+
+
+_VALUES = [st.integers(-5, 40), st.text(max_size=2), st.one_of(st.integers(0, 3), st.booleans()),
+           st.one_of(st.integers(0, 9), st.text(max_size=1))]
+
+
+@pytest.mark.parametrize("values", _VALUES, ids=["int", "str", "int-bool", "int-str"])
+def test_adding_and_removing_a_few_values_is_the_canonical_multiset(values):
+    # a few values into or out of a large multiset of one type go by bisection: the
+    # result must be the multiset built from scratch, to the order of its items
+    from petrikit.core.petri.colors import Multiset
+
+    pairs = st.lists(st.tuples(values, st.integers(1, 3)), max_size=40)
+
+    @settings(max_examples=150, deadline=None)
+    @given(pairs, st.lists(st.tuples(values, st.integers(1, 3)), max_size=4))
+    def check(big, small):
+        a, b = Multiset(big), Multiset(small)
+        summed = a + b
+        assert summed.items() == Multiset(list(a.items()) + list(b.items())).items()
+        assert summed.size == a.size + b.size
+        assert hash(summed) == hash(Multiset(summed.as_dict()))
+        if b <= a:
+            left = a - b
+            theirs = b.as_dict()
+            expected = {v: n - theirs.get(v, 0) for v, n in a.items()}
+            assert left.items() == Multiset(expected).items()
+            assert left.size == a.size - b.size
+        else:
+            with pytest.raises(ColorError, match="cannot remove"):
+                a - b
+
+    check()

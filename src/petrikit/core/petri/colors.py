@@ -21,6 +21,7 @@ Multiset({'g': 1, 'r': 2})
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -278,6 +279,13 @@ REAL = RealColors()
 STRING = StringColors()
 
 
+def _value(item: tuple[Any, int]) -> Any:
+    return item[0]
+
+
+_PLAIN = (int, str)     # value types whose own order is the canonical one (see _kind)
+
+
 class Multiset:
     """An immutable, canonical, hashable multiset of token values.
 
@@ -285,9 +293,22 @@ class Multiset:
     Iteration yields ``(value, count)`` pairs in canonical order.
     """
 
-    __slots__ = ("_hash", "_items", "_size")
+    __slots__ = ("_hash", "_items", "_kind", "_size")
+    _items: tuple[tuple[Any, int], ...]
+    _size: int
+    _hash: int | None
+    _kind: type | None          # the one type of all values, where it is int or str
 
     def __init__(self, counts: Mapping[Any, int] | Iterable[tuple[Any, int]] = ()) -> None:
+        if type(counts) is tuple and len(counts) == 1:     # one value: nothing to order
+            ((value, n),) = counts
+            if not _is_int(n) or n < 0:
+                raise ColorError(f"token count for {value!r} must be a whole number >= 0, got {n!r}")
+            self._items = ((value, n),) if n else ()
+            self._size = n
+            self._hash = None
+            self._kind = type(value) if n and type(value) in _PLAIN else None
+            return
         merged: dict[Any, int] = {}
         pairs = counts.items() if isinstance(counts, Mapping) else counts
         for value, n in pairs:
@@ -295,11 +316,12 @@ class Multiset:
                 raise ColorError(f"token count for {value!r} must be a whole number >= 0, got {n!r}")
             if n:
                 merged[value] = merged.get(value, 0) + n
-        self._items: tuple[tuple[Any, int], ...] = tuple(
-            sorted(merged.items(), key=lambda kv: sort_key(kv[0]))
-        )
+        self._items = tuple(sorted(merged.items(), key=lambda kv: sort_key(kv[0])))
         self._size = sum(merged.values())
-        self._hash: int | None = None
+        self._hash = None
+        kinds = {type(v) for v in merged}
+        self._kind = kinds.pop() if len(kinds) == 1 and \
+            not kinds.isdisjoint(_PLAIN) else None
 
     @classmethod
     def of(cls, *values: Any) -> Multiset:
@@ -307,11 +329,13 @@ class Multiset:
         return cls((v, 1) for v in values)
 
     @classmethod
-    def _canonical(cls, items: tuple[tuple[Any, int], ...], size: int) -> Multiset:
+    def _canonical(cls, items: tuple[tuple[Any, int], ...], size: int,
+                   kind: type | None) -> Multiset:
         ms = object.__new__(cls)
         ms._items = items
         ms._size = size
         ms._hash = None
+        ms._kind = kind if items else None
         return ms
 
     @property
@@ -340,6 +364,15 @@ class Multiset:
     def as_dict(self) -> dict[Any, int]:
         return dict(self._items)
 
+    def _plain_with(self, other: Multiset) -> bool:
+        """Are both multisets' values of one type, int or str (``_kind``)?  Then the
+        canonical order is the values' own and equal values are equal objects of that
+        type, so a few values go in or out by bisection instead of sorting every value
+        again (a place that collects tokens would otherwise cost each firing its whole
+        size)."""
+        return self._kind is not None and self._kind is other._kind and \
+            len(other._items) * 8 <= len(self._items)
+
     def __add__(self, other: Multiset) -> Multiset:
         if not isinstance(other, Multiset):
             return NotImplemented
@@ -347,11 +380,32 @@ class Multiset:
             return self
         if not self._items:
             return other
-        return Multiset(self._items + other._items)
+        if not self._plain_with(other):
+            return Multiset(self._items + other._items)
+        items = list(self._items)
+        for v, n in other._items:
+            i = bisect.bisect_left(items, v, key=_value)
+            if i < len(items) and items[i][0] == v:
+                items[i] = (items[i][0], items[i][1] + n)
+            else:
+                items.insert(i, (v, n))
+        return Multiset._canonical(tuple(items), self._size + other._size, self._kind)
 
     def __sub__(self, other: Multiset) -> Multiset:
         if not isinstance(other, Multiset):
             return NotImplemented
+        if self._items and other._items and self._plain_with(other):
+            items = list(self._items)
+            for v, n in other._items:
+                i = bisect.bisect_left(items, v, key=_value)
+                have = items[i][1] if i < len(items) and items[i][0] == v else 0
+                if have < n:
+                    raise ColorError(f"cannot remove {n} x {v!r}: only {have} present")
+                if have == n:
+                    del items[i]
+                else:
+                    items[i] = (items[i][0], have - n)
+            return Multiset._canonical(tuple(items), self._size - other._size, self._kind)
         mine = dict(self._items)
         for v, n in other._items:
             have = mine.get(v, 0)

@@ -595,8 +595,8 @@ def _produce(net: Net, intermediate: Marking, ct: CompiledTransition,
         produced = v if isinstance(v, Multiset) else Multiset(((v, 1),))
         color = places[p].color
         try:
-            produced = Multiset((color.check(val, f"{arc}"), k * weight)
-                                for val, k in produced.items())
+            produced = Multiset(tuple((color.check(val, f"{arc}"), k * weight)
+                                      for val, k in produced.items()))
         except ColorError as err:
             raise ColorError(f"{err}; binding {binding!r}") from None
         ms = colored[p]
