@@ -40,6 +40,7 @@ PROPERTIES = ("bounded", "safe", "deadlock_free", "quasi_live", "live", "reversi
 # an unbounded net's state space is infinite: look for deadlocks in this many states only
 UNBOUNDED_BUDGET = 1_000_000
 COLORED_UNBOUNDED_BUDGET = 20_000        # colored states are explored in Python
+COLORED_FIRST_LOOK = 1_000               # ... of which a first look, often enough
 INVARIANT_SECONDS = 10.0
 
 
@@ -283,7 +284,18 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
             explore = explore and ("quasi_live" in chosen or "deadlock_free" not in proved)
         if explore:
             cap = COLORED_UNBOUNDED_BUDGET if bounds.bounded is False else None
-            graph = _explore(net, cap, progress, budget)
+            graph = None
+            if cap is not None:
+                # all a part of an infinite space can show is a deadlock and which
+                # transitions fire: a first look often shows both, and then the rest
+                # of the cap (seconds in Python) would show nothing more
+                graph = _explore(net, COLORED_FIRST_LOOK, progress, budget)
+                if graph is None or not graph.fired.all() or (
+                        "deadlock_free" in chosen and "deadlock_free" not in proved and
+                        not len(graph.dead)):
+                    graph = None
+            if graph is None:
+                graph = _explore(net, cap, progress, budget)
             if graph is not None and graph.complete:
                 bounds = boundedness(net, graph=graph)
     behaviour = analyse(net, graph=graph) if graph is not None else None
