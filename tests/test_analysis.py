@@ -490,3 +490,23 @@ def test_the_pump_searchs_enabling_follows_every_step_and_undo(net, picks):
             fired.append(t)
             live.step(path[-1], t)
     assert (live.enabled(path[-1]) == s.enabled(path[-1])).all()
+
+
+def test_check_on_an_infinite_colored_space_stops_at_a_first_look_when_it_shows_all():
+    from petrikit.analysis.report import COLORED_FIRST_LOOK, COLORED_UNBOUNDED_BUDGET, check
+    from petrikit.io import load
+
+    data = check(load(EXAMPLES / "producer_consumer.pn")).to_json()
+    assert (data["bounded"], data["deadlock_free"], data["quasi_live"]) == (False, True, True)
+    assert data["state_space"]["states"] == COLORED_FIRST_LOOK
+    # a transition that fires only deep in the space (after a chain of 60 steps, which
+    # interleave with the counter's): the first look is not enough, the cap is taken
+    chain = "".join(f"place c{i}{' = 1' if i == 0 else ''}\n"
+                    f"transition s{i} : c{i} -> c{i + 1}\n" for i in range(60))
+    late = parse_net("place n : int = 0\nplace log\n"
+                     "transition count : n(k) -> n(k + 1) + log\n" + chain + "place c60\n"
+                     "transition finish : c60 -> c60\n")
+    data = check(late).to_json()
+    assert data["bounded"] is False
+    assert data["quasi_live"] is True
+    assert data["state_space"]["states"] == COLORED_UNBOUNDED_BUDGET
