@@ -37,7 +37,7 @@ from petrikit.core.petri.net import Net
 __all__ = [
     "And", "Const", "Deadlock", "Fireable", "Formula", "Le", "Linear", "Not", "Or", "Path",
     "Quantified", "Query", "Temporal", "TemporalError", "classify", "compare", "evaluate",
-    "is_state", "junction", "negate",
+    "is_state", "junction", "negate", "subformulas",
 ]
 
 
@@ -261,7 +261,7 @@ def classify(f: Formula, *, ltl: bool = False) -> tuple[Kind, Formula]:
         body = top.item
         simple = isinstance(body, Path) and not any(_has_path(x) for x in body.args) \
             and not (ltl and body.op == "X")
-        nested = any(isinstance(x, Quantified | Temporal) for x in _walk(body))
+        nested = any(isinstance(x, Quantified | Temporal) for x in subformulas(body))
         if not simple and not nested:
             return "LTL", _path_only(body)
     g = _ctl(top)
@@ -273,7 +273,8 @@ def classify(f: Formula, *, ltl: bool = False) -> tuple[Kind, Formula]:
     return "CTL", g
 
 
-def _walk(f: Formula) -> list[Formula]:
+def subformulas(f: Formula) -> list[Formula]:
+    """``f`` and every formula inside it (operands of every operator, atoms last)."""
     out = [f]
     stack = [f]
     while stack:

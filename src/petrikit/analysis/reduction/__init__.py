@@ -92,6 +92,7 @@ from petrikit.analysis.query.formula import (
     Path,
     Query,
     Temporal,
+    subformulas,
 )
 from petrikit.core.petri.net import Net, Place, Transition
 from petrikit.core.petri.plain_parts import PlainParts, merge_rows
@@ -425,25 +426,15 @@ def atoms_of(queries: Iterable[Query]) -> tuple[set[int], set[int], bool]:
     places: set[int] = set()
     trans: set[int] = set()
     dead = False
-    stack: list[object] = []
     for q in queries:
         places |= set(q.places)
-        if q.formula is not None:
-            stack.append(q.formula)
-    while stack:
-        f = stack.pop()
-        if isinstance(f, Le):
-            places |= {p for p, _ in f.expr.terms}
-        elif isinstance(f, Fireable):
-            trans |= set(f.transitions)
-        elif isinstance(f, Deadlock):
-            dead = True
-        elif isinstance(f, Not):
-            stack.append(f.item)
-        elif isinstance(f, And | Or):
-            stack.extend(f.items)
-        elif isinstance(f, Temporal | Path):
-            stack.extend(f.args)
+        for f in subformulas(q.formula) if q.formula is not None else ():
+            if isinstance(f, Le):
+                places |= {p for p, _ in f.expr.terms}
+            elif isinstance(f, Fireable):
+                trans |= set(f.transitions)
+            elif isinstance(f, Deadlock):
+                dead = True
     return places, trans, dead
 
 
