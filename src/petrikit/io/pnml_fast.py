@@ -251,47 +251,22 @@ def _built(name: str, p_ids: list[str], p_names: list[str | None],
 
 
 def _net(r: _Reader, ids: bool) -> Net | None:
+    """The net of what the expat reader collected, in the scanner's columns."""
     if r.nets != 1:
-        return None
-    labels = r.place_label + r.transition_label
-    use_labels = not ids and all(labels) and len(set(labels)) == len(labels)
-    place_names = [str(n) for n in r.place_label] if use_labels else r.places
-    transition_names = [str(n) for n in r.transition_label] if use_labels else r.transitions
-    names = [*place_names, *transition_names]
-    if len(set(names)) != len(names) or any(
-            not n or n != n.strip() or "\n" in n for n in names):
         return None
     # one code per id: a place's index, or -1 - a transition's; anything else is absent
     code = {ident: k for k, ident in enumerate(r.places)}
     code.update((ident, -1 - k) for k, ident in enumerate(r.transitions))
-    n_t = len(r.transitions)
-    absent = len(r.places) + n_t + 1
-    # per arc, as whole columns: the source and target as place / transition indices
-    # (-1 where it is not one), the weight (most inscriptions are absent or "1")
+    absent = len(r.places) + len(r.transitions) + 1
     srcs, dsts, inscriptions = zip(*r.arcs, strict=True) if r.arcs else ((), (), ())
     src = np.array([code.get(x, absent) for x in srcs], dtype=np.int64)
     dst = np.array([code.get(x, absent) for x in dsts], dtype=np.int64)
-    src_p = np.where((src >= 0) & (src < absent), src, -1)
-    dst_p = np.where((dst >= 0) & (dst < absent), dst, -1)
-    src_t = np.where(src < 0, -1 - src, -1)
-    dst_t = np.where(dst < 0, -1 - dst, -1)
+    # most inscriptions are absent or "1"
     weight = np.array([1 if w is None or w == "1" else _whole(w, 1) for w in inscriptions],
                       dtype=np.int64)
-    inputs = (src_p >= 0) & (dst_t >= 0)
-    outputs = (src_t >= 0) & (dst_p >= 0)
-    if not (inputs | outputs).all() or (len(weight) and int(weight.min()) < 1):
+    one_place = ((src >= 0) & (src < absent) & (dst < 0)) | \
+        ((dst >= 0) & (dst < absent) & (src < 0))
+    if not one_place.all() or (len(weight) and int(weight.min()) < 1):
         return None                     # a reference, a page, two places: the full reader
-    arrays: list[npt.NDArray[np.int64]] = []
-    for chosen, owner, place in ((inputs, dst_t, src_p), (outputs, src_t, dst_p)):
-        w = weight[chosen]
-        if len(w) and int(w.max()) * len(w) >= 1 << 63:
-            return None                 # parallel arcs might add up past 2**63 - 1
-        arrays += merge_rows(n_t, owner[chosen], place[chosen], w)
-    empty = np.zeros(0, dtype=np.int64)
-    i_ptr, i_place, i_weight, o_ptr, o_place, o_weight = arrays
-    parts = PlainParts(tuple(transition_names), np.zeros(n_t, dtype=np.int64),
-                       (Transition("t"),), i_ptr, i_place, i_weight, o_ptr, o_place,
-                       o_weight, np.zeros(n_t + 1, dtype=np.int64), empty, empty)
-    places = tuple(Place(name, initial=_whole(tokens, 0))
-                   for name, tokens in zip(place_names, r.tokens, strict=True))
-    return Net._from_parts(r.net_name or r.net_id or "pnml", places, parts)
+    return _built(r.net_name or r.net_id or "pnml", r.places, r.place_label, r.tokens,
+                  r.transitions, r.transition_label, np.stack([src, dst, weight]), ids)
