@@ -98,19 +98,26 @@ def race(techniques: Iterable[Technique], keys: Iterable[Hashable], budget: Budg
 
     jobs = jobs_of(budget)
     if jobs == 1 or len(todo) == 1 or not _can_fork():
-        for tech in todo:
-            if wanted <= out.answers.keys() or budget.exhausted():
-                break
-            def heard(key: Hashable, answer: Any, name: str = tech.name) -> None:
-                take(name, key, answer)
-
-            try:
-                tech.run(budget, heard)
-            except MemoryError:
-                out.notes.append(f"{tech.name}: ran out of memory")
+        _in_turn(todo, wanted, budget, take, out)
         return out
     _run_parallel(todo, wanted, budget, jobs, take, out)
     return out
+
+
+def _in_turn(todo: list[Technique], wanted: set[Hashable], budget: Budget,
+             take: Callable[[str, Hashable, Any], None], out: Race) -> None:
+    """The techniques one after another in this process, while keys are open."""
+    for tech in todo:
+        if wanted <= out.answers.keys() or budget.exhausted():
+            break
+
+        def heard(key: Hashable, answer: Any, name: str = tech.name) -> None:
+            take(name, key, answer)
+
+        try:
+            tech.run(budget, heard)
+        except MemoryError:
+            out.notes.append(f"{tech.name}: ran out of memory")
 
 
 def _can_fork() -> bool:
@@ -230,29 +237,18 @@ class Background:
     def collect(self) -> Race:
         """Every answer the techniques give within the budget (waiting for them)."""
         if self.pool is None:
-            rest = list(self.todo)
-            self.todo = []
-            for tech in rest:
-                if self.wanted <= self.out.answers.keys() or self.budget.exhausted():
-                    break
-
-                def heard(key: Hashable, answer: Any, name: str = tech.name) -> None:
-                    self._take(name, key, answer)
-
-                try:
-                    tech.run(self.budget, heard)
-                except MemoryError:
-                    self.out.notes.append(f"{tech.name}: ran out of memory")
+            rest, self.todo = self.todo, []
+            _in_turn(rest, self.wanted, self.budget, self._take, self.out)
             return self.out
         while self.pool.poll(0.05):
             pass
         self.pool.stop()
         return self.out
 
-    def drop(self, key: Hashable, technique: str) -> None:
-        """``key`` is no longer wanted: ``technique``, which only served it, is stopped
-        (or never started)."""
-        self.wanted.discard(key)
+    def drop(self, technique: str) -> None:
+        """The key named like ``technique`` is no longer wanted: the technique, which
+        only served it, is stopped (or never started)."""
+        self.wanted.discard(technique)
         self.todo = [t for t in self.todo if t.name != technique]
         if self.pool is not None:
             self.pool.queue = [t for t in self.pool.queue if t.name != technique]

@@ -228,7 +228,7 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
     graph: ReachabilityGraph | None = None
     proved: dict[str, bool] = {}
     beside: dict[Any, Any] = {}           # what the workers beside the exploration found
-    stopped_notes: list[str] = []
+    side_notes: list[str] = []
     if net.is_plain:
         # a full check explores anyway, and a complete state space makes exact bounds
         # (an LP per place) needless: it settles the yes or no first (one LP, or a
@@ -254,12 +254,12 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
                              budget.slice(0.75) if budget.remaining() is not None else budget)
         if side is not None:
             if graph is not None and graph.complete:   # the space says both exactly
-                side.drop("bounds", "bounds")
-                side.drop("deadlock_free", "deadlocks")
+                side.drop("bounds")
+                side.drop("deadlock_free")
             found = side.collect()
             side.stop()
             beside = found.answers
-            stopped_notes.extend(found.notes)
+            side_notes.extend(found.notes)
         if graph is not None and graph.complete:
             bounds = boundedness(net, graph=graph)
         elif full and "bounds" in beside:
@@ -316,7 +316,7 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
         stopped = "token overflow"      # see _explore: no state space to read
     return CheckReport(net, bounds, behaviour, graph, invariants,
                        time.perf_counter() - started, chosen, stopped, proved,
-                       notes=stopped_notes)
+                       notes=side_notes)
 
 
 def _in_colored_terms(net: Net, unfolding: Unfolding, inner: CheckReport,
@@ -355,7 +355,7 @@ def _beside_the_exploration(net: Net, budget: Budget, full: bool,
         report = boundedness(net, budget=b, check_attained=True, tight=True)
         emit("bounds", (report.places, report.methods, report.seconds))
 
-    def deadlocks(b: Budget, emit: Any) -> None:
+    def deadlock_free(b: Budget, emit: Any) -> None:
         emit("deadlock_free", _no_deadlock(net, b))
 
     def invariants(b: Budget, emit: Any) -> None:
@@ -364,12 +364,11 @@ def _beside_the_exploration(net: Net, budget: Budget, full: bool,
     # the invariants first (always wanted); deadlocks and bounds count only if the
     # exploration is cut short
     techniques = ([Technique("invariants", invariants)] if full else []) + \
-        ([Technique("deadlocks", deadlocks)] if "deadlock_free" in chosen else []) + \
+        ([Technique("deadlock_free", deadlock_free)] if "deadlock_free" in chosen else []) + \
         ([Technique("bounds", bounds)] if full else [])
     if not techniques:
         return None
-    return Background(techniques, [t.name.replace("deadlocks", "deadlock_free")
-                                   for t in techniques], budget)
+    return Background(techniques, [t.name for t in techniques], budget)   # key = name
 
 
 def _explore(net: Net, cap: int | None, progress: Progress | None,
