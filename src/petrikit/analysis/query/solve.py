@@ -242,12 +242,14 @@ class Solver:
         for kept in ("_graph", "_sample"):     # a stubborn space answers deadlocks only
             if getattr(getattr(self, kept), "stubborn", False) and not self._stubborn:
                 setattr(self, kept, None)
-        if self.reduce and queries and explore:
+        # every query settled at M0, or temporal: asked once (it reads M0 per query)
+        trivial = bool(queries) and self._trivial(queries)
+        if self.reduce and queries and explore and not trivial:
             reduced = self._on_reduced_net(queries, explore)
             if reduced is not None:
                 return reduced
         if explore and self.structural and self.listener is None and queries \
-                and not self.budget.exhausted() and not self._trivial(queries):
+                and not self.budget.exhausted() and not trivial:
             from petrikit.analysis.portfolio import jobs_of
 
             if jobs_of(self.budget) > 1:
@@ -314,8 +316,7 @@ class Solver:
         for r in every:
             r.seconds = spent
             if r.value is None and not r.note:
-                why = self.budget.exhausted()
-                r.note = f"not decided within the budget ({why})" if why else "not decided"
+                r.note = self._undecided()
         return every
 
     def _on_reduced_net(self, queries: list[Query], explore: bool
@@ -324,12 +325,12 @@ class Solver:
         anything).  A witness is replayed on this net before it is believed."""
         from petrikit.analysis.reduction import for_queries, moved_query
 
-        # what the initial marking or a space small enough for the quick look settles
-        # is answered on the net itself (the quick look's graph is kept for it)
-        if self._trivial(queries) or (explore and not self.budget.exhausted() and
-                                      quick_look(self.net, self.budget,
-                                                 edges=not self.net.is_plain, parents=True,
-                                                 stubborn=self._stubborn).complete):
+        # what a space small enough for the quick look settles is answered on the net
+        # itself (the quick look's graph is kept for it; the caller leaves out what the
+        # initial marking settles)
+        if explore and not self.budget.exhausted() and quick_look(
+                self.net, self.budget, edges=not self.net.is_plain, parents=True,
+                stubborn=self._stubborn).complete:
             return None
         reduction = for_queries(self.net, queries)
         if not reduction.changed:
@@ -357,6 +358,10 @@ class Solver:
                 r.value, r.witness = None, None
                 r.note = "the reduced net's witness did not replay on the net: not believed"
         return results
+
+    def _undecided(self) -> str:
+        why = self.budget.exhausted()
+        return f"not decided within the budget ({why})" if why else "not decided"
 
     def _trivial(self, queries: list[Query]) -> bool:
         """Nothing for a second worker: every query is settled at M0, or temporal (the
@@ -432,8 +437,7 @@ class Solver:
                 (r.value, r.techniques, r.witness, r.note, r.cycle,
                  r.ends_dead, r.pump) = outcome.answers[k]
             else:
-                why = self.budget.exhausted()
-                r.note = f"not decided within the budget ({why})" if why else "not decided"
+                r.note = self._undecided()
                 if outcome.notes:
                     r.note += "; " + "; ".join(outcome.notes)
             every.append(r)
