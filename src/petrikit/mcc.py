@@ -164,9 +164,12 @@ class Methods:
         return Solver(net, budget, reduce=self.reduce, por=self.por, **options)
 
 
+EVERY_METHOD = Methods()
+
+
 def _properties(net: Net, exam: str, queries: list[Query], budget: Budget,
-                methods: Methods | None = None) -> Outcome:
-    results = (methods or Methods()).solver(net, budget).solve(queries)
+                methods: Methods = EVERY_METHOD) -> Outcome:
+    results = methods.solver(net, budget).solve(queries)
     out = Outcome(exam, results=results)
     for r in results:
         if r.value is None:
@@ -231,7 +234,7 @@ Answer = tuple[bool, tuple[str, ...]]
 
 
 def _global(net: Net, exam: str, budget: Budget, groups: _Groups,
-            methods: Methods | None = None) -> Outcome:
+            methods: Methods = EVERY_METHOD) -> Outcome:
     """One examination about the whole net.  The exploration and the structural
     methods of its decider race in two workers (:mod:`petrikit.analysis.portfolio`)
     when the budget allows more than one job, and run in turn when it does not."""
@@ -240,7 +243,7 @@ def _global(net: Net, exam: str, budget: Budget, groups: _Groups,
     answer: Answer | None
     out = Outcome(exam)
     if exam == "ReachabilityDeadlock":
-        r = (methods or Methods()).solver(net, budget).solve(
+        r = methods.solver(net, budget).solve(
             [Query("EF", Deadlock(), name=exam)])[0]
         answer = None if r.value is None else (bool(r.value), r.techniques)
     else:
@@ -305,7 +308,7 @@ def _group_extremes(graph: Any, groups: _Groups) -> tuple[Any, Any]:
 
 
 def _one_safe(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
-              structural: bool = True, methods: Methods | None = None) -> Answer | None:
+              structural: bool = True, methods: Methods = EVERY_METHOD) -> Answer | None:
     from petrikit.analysis.structural import linear_bound, state_equation_bounds
 
     m0 = net.initial_marking.counts
@@ -323,7 +326,7 @@ def _one_safe(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True
         if all(b is not None and b <= 1 for b in bounds):
             return True, ("STATE_EQUATION",)
     more = Or(tuple(Le(Linear(tuple((p, -1) for p in g), 2)) for g in groups.places if g))
-    r = (methods or Methods()).solver(net, budget, structural=structural).solve(
+    r = methods.solver(net, budget, structural=structural).solve(
         [Query("EF", more, name="OneSafe")], explore=explore)[0]
     if r.value is None:
         return None
@@ -331,7 +334,7 @@ def _one_safe(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True
 
 
 def _stable(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
-            structural: bool = True, methods: Methods | None = None) -> Answer | None:
+            structural: bool = True, methods: Methods = EVERY_METHOD) -> Answer | None:
     from petrikit.analysis._matrices import steps
     from petrikit.analysis.reachability import reachability_graph
 
@@ -376,7 +379,7 @@ def _stable(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
 
 
 def _quasi_live(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
-                structural: bool = True, methods: Methods | None = None) -> Answer | None:
+                structural: bool = True, methods: Methods = EVERY_METHOD) -> Answer | None:
     if not groups.transitions:
         return True, ("TOPOLOGICAL",)
     if any(not g for g in groups.transitions):
@@ -394,7 +397,7 @@ def _quasi_live(net: Net, budget: Budget, groups: _Groups, *, explore: bool = Tr
         if answer[0] is False:
             enough.cancel("a dead transition was found")
 
-    solver = (methods or Methods()).solver(net, enough, structural=structural, listener=heard)
+    solver = methods.solver(net, enough, structural=structural, listener=heard)
     results = solver.solve(queries, explore=explore)
     if any(r.value is False for r in results):
         dead = next(r for r in results if r.value is False)
@@ -406,7 +409,7 @@ def _quasi_live(net: Net, budget: Budget, groups: _Groups, *, explore: bool = Tr
 
 
 def _live(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
-          structural: bool = True, methods: Methods | None = None) -> Answer | None:
+          structural: bool = True, methods: Methods = EVERY_METHOD) -> Answer | None:
     from petrikit.analysis.properties import analyse
     from petrikit.analysis.reachability import reachability_graph
 
@@ -416,7 +419,7 @@ def _live(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
                         structural=structural, methods=methods)
     if quasi is not None and not quasi[0]:
         return False, quasi[1]
-    dead = (methods or Methods()).solver(net, budget.slice(0.3), structural=structural).solve(
+    dead = methods.solver(net, budget.slice(0.3), structural=structural).solve(
         [Query("EF", Deadlock())], explore=explore)[0]
     if dead.value is True:
         return False, dead.techniques
