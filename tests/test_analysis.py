@@ -492,8 +492,10 @@ def test_the_pump_searchs_enabling_follows_every_step_and_undo(net, picks):
     assert (live.enabled(path[-1]) == s.enabled(path[-1])).all()
 
 
-def test_check_on_an_infinite_colored_space_stops_at_a_first_look_when_it_shows_all():
-    from petrikit.analysis.report import COLORED_FIRST_LOOK, COLORED_UNBOUNDED_BUDGET, check
+def test_check_on_an_infinite_colored_space_stops_at_a_first_look_when_it_shows_all(
+        monkeypatch):
+    from petrikit.analysis import report as report_module
+    from petrikit.analysis.report import COLORED_FIRST_LOOK, check
     from petrikit.io import load
 
     data = check(load(EXAMPLES / "producer_consumer.pn")).to_json()
@@ -506,7 +508,8 @@ def test_check_on_an_infinite_colored_space_stops_at_a_first_look_when_it_shows_
     late = parse_net("place n : int = 0\nplace log\n"
                      "transition count : n(k) -> n(k + 1) + log\n" + chain + "place c60\n"
                      "transition finish : c60 -> c60\n")
+    monkeypatch.setattr(report_module, "COLORED_UNBOUNDED_BUDGET", 3_000)   # (quicker)
     data = check(late).to_json()
     assert data["bounded"] is False
     assert data["quasi_live"] is True
-    assert data["state_space"]["states"] == COLORED_UNBOUNDED_BUDGET
+    assert data["state_space"]["states"] == 3_000

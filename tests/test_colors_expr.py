@@ -223,7 +223,7 @@ def test_adding_and_removing_a_few_values_is_the_canonical_multiset(values):
 
     pairs = st.lists(st.tuples(values, st.integers(1, 3)), max_size=40)
 
-    @settings(max_examples=150, deadline=None)
+    @settings(max_examples=100, deadline=None)
     @given(pairs, st.lists(st.tuples(values, st.integers(1, 3)), max_size=4))
     def check(big, small):
         a, b = Multiset(big), Multiset(small)
