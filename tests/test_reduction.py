@@ -32,8 +32,8 @@ def reducible_nets(draw: st.DrawFn, inhibitors: bool = False):
             st.integers(0, n_p - 1), max_size=1))} if inhibitors else {}
         rows.append((ins, outs, inh))
     tokens = [draw(st.integers(0, 2)) for _ in range(n_p)]
-    extra = draw(st.lists(st.sampled_from(["copy_t", "parallel", "sink", "read", "never"]),
-                          max_size=4))
+    extra = draw(st.lists(st.sampled_from(["copy_t", "parallel", "sink", "read", "never",
+                                           "implicit"]), max_size=4))
     for what in extra:
         if what == "copy_t":
             rows.append(rows[draw(st.integers(0, len(rows) - 1))])
@@ -46,6 +46,19 @@ def reducible_nets(draw: st.DrawFn, inhibitors: bool = False):
                     ins[new] = ins[src]
                 if src in outs:
                     outs[new] = outs[src]
+        elif what == "implicit":
+            # a place that changes as src does, holds more and asks for less: implied
+            src = draw(st.integers(0, n_p - 1))
+            new = len(tokens)
+            tokens.append(tokens[src] + draw(st.integers(0, 2)))
+            for ins, outs, _ in rows:
+                take, give = ins.get(src, 0), outs.get(src, 0)
+                lower = max(0, take - give)
+                mine = draw(st.integers(lower, max(lower, take)))
+                if mine:
+                    ins[new] = mine
+                if give - take + mine:
+                    outs[new] = give - take + mine
         elif what == "sink":
             new = len(tokens)
             tokens.append(draw(st.integers(0, 1)))
@@ -166,6 +179,45 @@ transition stuck : never -> p
     assert r.removed["constant"][0] + r.removed["parallel places"][0] == 2
     # no-op transitions keep their part in deadlocks and runs
     assert "idle" in reduce(net, "deadlock", keep_places={"p"}).net.transition_names
+
+
+_MUTEX = """
+place idle1 = 1
+place busy1
+place idle2 = 1
+place busy2
+place free = 1
+place guard = 3
+transition enter1 : idle1 + free + 2 guard -> busy1
+transition leave1 : busy1 -> idle1 + free + 2 guard
+transition enter2 : idle2 + free + 2 guard -> busy2
+transition leave2 : busy2 -> idle2 + free + 2 guard
+"""
+
+
+def test_an_implied_place_is_removed_for_every_question():
+    # guard = 2 free + 1 always, and it is asked for two tokens where free is for one
+    net = parse_net(_MUTEX)
+    for question in CLASSES:
+        r = reduce(net, question, keep_places={"busy1", "busy2", "free"})
+        assert "guard" not in r.net.place_names, question
+        assert r.removed["implicit"] == [1, 0]
+    # a place in the question stays
+    assert "guard" in reduce(net, "ctl", keep_places={"guard", "free"}).net.place_names
+
+
+def test_an_lp_answer_that_does_not_check_out_exactly_removes_nothing(monkeypatch):
+    import types
+
+    from petrikit.analysis.reduction import implicit
+
+    def wrong(c, **kw):            # y = 0 and mu = 5: "guard" bounded by nothing
+        return types.SimpleNamespace(status=0, x=np.array([0.0] * (len(c) - 1) + [5.0]))
+
+    monkeypatch.setattr(implicit, "linprog", wrong)
+    r = reduce(parse_net(_MUTEX), "ctl", keep_places={"busy1", "busy2", "free"})
+    assert r.removed["implicit"] == [0, 0]
+    assert "guard" in r.net.place_names
 
 
 @pytest.mark.parametrize(("text", "why"), [

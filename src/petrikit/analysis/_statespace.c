@@ -134,7 +134,21 @@ typedef struct {
     /* stubborn sets (NULL: every enabled transition is fired): per place, the
        transitions taking from it (c_*) and those whose firing adds to it (i_*) */
     const int64_t *c_ptr, *c_tr, *i_ptr, *i_tr;
+    const struct Goal *goal;                /* NULL: the sets keep every deadlock */
 } Net;
+
+/* A state formula that the stubborn sets are guided by (see goal_seeds), as a tree of
+   nodes in array form: node 0 is the root, and a node's children come after it. */
+typedef struct Goal {
+    Py_ssize_t n_nodes;
+    const int64_t *kind, *arg;              /* arg: a transition, or LEQ's bound */
+    const int64_t *c_ptr, *child;           /* AND, OR: the children */
+    const int64_t *t_ptr, *t_place, *t_coef;  /* LEQ: sum of coef * M(place) <= arg */
+    const int64_t *s_ptr, *seed;            /* LEQ: the transitions that lower its sum */
+} Goal;
+
+enum { G_AND = 0, G_OR = 1, G_LEQ = 2, G_FIRE = 3, G_NOTFIRE = 4, G_DEAD = 5, G_ALIVE = 6,
+       G_TRUE = 7, G_FALSE = 8, G_KINDS = 9 };
 
 typedef struct {
     vec states, offsets, targets, labels, parents, via, dead;
@@ -144,12 +158,13 @@ typedef struct {
     int total_wrapped;           /* ... unless a sum could pass 2^64: Python sums then */
     long long n_edges, overflow_place, expanded, max_states, progress_every;
     long long max_bytes;         /* what the run may hold at its peak; 0: no ceiling */
+    long long goal_at;           /* a stored state where the goal holds, or -1 */
     int status, keep_edges, keep_parents;
     PyObject *progress;
 } Run;
 
 enum { COMPLETE = 0, LIMIT = 1, OVERFLOW = 2, INTERRUPTED = 3, NOMEMORY = 4, PYERROR = 5,
-       BUDGET = 6, MEMORY = 7 };
+       BUDGET = 6, MEMORY = 7, GOAL = 8 };
 
 /* A vector's growth, in bytes, if it must hold n items (vec_reserve's rule). */
 static size_t vec_growth(const vec *v, size_t n) {
@@ -313,23 +328,15 @@ static inline int64_t overflows(const Net *n, const uint64_t *key, Py_ssize_t t)
     return -1;
 }
 
-/* A stubborn set of the state key, for nets without inhibitor arcs (Valmari): from the
-   first enabled transition, close under "an enabled member brings every transition
-   that takes from one of its input places" and "a disabled member brings every
-   transition that adds to one input place it lacks tokens in".  Transitions outside
-   the set can then neither disable a member nor enable a disabled one, so firing
-   only the set's enabled members keeps every reachable dead marking (and leaves a
-   state dead exactly when it is).  The set's transitions are written to out (members
-   are stamped in mark); returns how many, 0 when no transition is enabled. */
-static Py_ssize_t stubborn(const Net *n, const uint64_t *key, uint32_t *mark,
-                           uint32_t stamp, Py_ssize_t *out) {
-    Py_ssize_t t0 = -1;
-    for (Py_ssize_t t = 0; t < n->n_trans; ++t)
-        if (enabled_in(n, key, t)) { t0 = t; break; }
-    if (t0 < 0) return 0;
-    Py_ssize_t len = 0, head = 0;
-    out[len++] = t0;
-    mark[t0] = stamp;
+/* The closure of the len transitions in out (stamped in mark), for nets without
+   inhibitor arcs (Valmari): "an enabled member brings every transition that takes from
+   one of its input places" and "a disabled member brings every transition that adds to
+   one input place it lacks tokens in".  Transitions outside the set can then neither
+   disable a member nor enable a disabled one, so a sequence of them followed by a
+   member can fire that member first, to the same marking.  Returns the set's size. */
+static Py_ssize_t closure(const Net *n, const uint64_t *key, uint32_t *mark, uint32_t stamp,
+                          Py_ssize_t *out, Py_ssize_t len) {
+    Py_ssize_t head = 0;
     while (head < len) {
         Py_ssize_t t = out[head++];
         int64_t lacking = -1;
@@ -352,6 +359,129 @@ static Py_ssize_t stubborn(const Net *n, const uint64_t *key, uint32_t *mark,
                 if (mark[u] != stamp) { mark[u] = stamp; out[len++] = u; }
             }
         }
+    }
+    return len;
+}
+
+static inline void add_member(uint32_t *mark, uint32_t stamp, Py_ssize_t *out,
+                              Py_ssize_t *len, Py_ssize_t t) {
+    if (mark[t] != stamp) { mark[t] = stamp; out[(*len)++] = t; }
+}
+
+/* The goal's node i in the state key: 1 true, 0 false, -1 when a sum passes 2^63 (the
+   state is then expanded in full). */
+static int goal_value(const Net *n, const uint64_t *key, int64_t i) {
+    const Goal *g = n->goal;
+    switch (g->kind[i]) {
+    case G_AND: case G_OR: {
+        int want = g->kind[i] == G_OR, unknown = 0;
+        for (int64_t c = g->c_ptr[i]; c < g->c_ptr[i + 1]; ++c) {
+            int v = goal_value(n, key, g->child[c]);
+            if (v == want) return want;
+            if (v < 0) unknown = 1;
+        }
+        return unknown ? -1 : !want;
+    }
+    case G_LEQ: {
+        int64_t sum = 0;
+        for (int64_t k = g->t_ptr[i]; k < g->t_ptr[i + 1]; ++k) {
+            int64_t p = g->t_place[k], term;
+            int64_t c = (int64_t)((key[n->fword[p]] >> n->fshift[p]) & (uint64_t)n->fmax[p]);
+            if (__builtin_mul_overflow(c, g->t_coef[k], &term) ||
+                __builtin_add_overflow(sum, term, &sum))
+                return -1;
+        }
+        return sum <= g->arg[i];
+    }
+    case G_FIRE: return enabled_in(n, key, g->arg[i]);
+    case G_NOTFIRE: return !enabled_in(n, key, g->arg[i]);
+    case G_DEAD: case G_ALIVE: {
+        int any = 0;
+        for (Py_ssize_t t = 0; t < n->n_trans && !any; ++t) any = enabled_in(n, key, t);
+        return g->kind[i] == G_ALIVE ? any : !any;
+    }
+    case G_TRUE: return 1;
+    default: return 0;
+    }
+}
+
+/* For node i, false in key: transitions of which every firing sequence that makes it
+   true fires one (an "up set", Kristensen, Schmidt and Valmari 2006).  A false
+   conjunction needs one false conjunct made true, a false disjunction any disjunct;
+   a sum above its bound must be lowered; a disabled transition is its own seed (the
+   closure brings what adds to a place it lacks); an enabled one must fire or lose a
+   token of an input place, so it is its own seed too (the closure brings the
+   transitions taking from its input places); a live state must disable one enabled
+   transition. */
+static void goal_seeds(const Net *n, const uint64_t *key, int64_t i, uint32_t *mark,
+                       uint32_t stamp, Py_ssize_t *out, Py_ssize_t *len) {
+    const Goal *g = n->goal;
+    switch (g->kind[i]) {
+    case G_AND:
+        for (int64_t c = g->c_ptr[i]; c < g->c_ptr[i + 1]; ++c)
+            if (goal_value(n, key, g->child[c]) == 0) {
+                goal_seeds(n, key, g->child[c], mark, stamp, out, len);
+                return;
+            }
+        return;
+    case G_OR:
+        for (int64_t c = g->c_ptr[i]; c < g->c_ptr[i + 1]; ++c)
+            goal_seeds(n, key, g->child[c], mark, stamp, out, len);
+        return;
+    case G_LEQ:
+        for (int64_t k = g->s_ptr[i]; k < g->s_ptr[i + 1]; ++k)
+            add_member(mark, stamp, out, len, g->seed[k]);
+        return;
+    case G_FIRE: case G_NOTFIRE:
+        add_member(mark, stamp, out, len, g->arg[i]);
+        return;
+    case G_DEAD:
+        for (Py_ssize_t t = 0; t < n->n_trans; ++t)
+            if (enabled_in(n, key, t)) { add_member(mark, stamp, out, len, t); return; }
+        return;
+    default:        /* ALIVE false: a dead state; FALSE: never true */
+        return;
+    }
+}
+
+enum { GOAL_HOLDS = -2 };
+
+/* A stubborn set of the state key, written to out (members are stamped in mark);
+   returns its size, 0 when no transition is enabled.  Without a goal it starts from
+   the first enabled transition: firing only its enabled members keeps every
+   reachable dead marking, and leaves a state dead exactly when it is.  With a goal it
+   starts from the goal's up set, and then every firing sequence to a state where the
+   goal holds starts, after reordering, with an enabled member: the reduced space
+   reaches the goal exactly when the whole space does, with no cycle proviso (the
+   argument shortens the sequence at each step).  Returns GOAL_HOLDS where the goal
+   holds, and every transition where it cannot be told. */
+static Py_ssize_t stubborn(const Net *n, const uint64_t *key, uint32_t *mark,
+                           uint32_t stamp, Py_ssize_t *out) {
+    Py_ssize_t len = 0;
+    if (n->goal) {
+        int v = goal_value(n, key, 0);
+        if (v == 1) return GOAL_HOLDS;
+        if (v < 0) {
+            for (Py_ssize_t t = 0; t < n->n_trans; ++t) out[t] = t;
+            return n->n_trans;
+        }
+        goal_seeds(n, key, 0, mark, stamp, out, &len);
+        return closure(n, key, mark, stamp, out, len);
+    }
+    for (Py_ssize_t t = 0; t < n->n_trans; ++t)
+        if (enabled_in(n, key, t)) { add_member(mark, stamp, out, &len, t); break; }
+    if (len == 0) return 0;
+    return closure(n, key, mark, stamp, out, len);
+}
+
+/* A stored state's stubborn set: a state where the goal holds is noted (the run stops
+   before the next state) and gets no successors. */
+static Py_ssize_t stubborn_of(const Net *n, Run *r, size_t s, const uint64_t *key,
+                              uint32_t *mark, uint32_t stamp, Py_ssize_t *out) {
+    Py_ssize_t len = stubborn(n, key, mark, stamp, out);
+    if (len == GOAL_HOLDS) {
+        if (r->goal_at < 0) r->goal_at = (long long)s;
+        return 0;
     }
     return len;
 }
@@ -497,6 +627,7 @@ static void run_one_word(const Net *n, Run *r) {
     Py_ssize_t m_ready = 0;
     int cb = 0;                          /* buffer of the current state */
     for (; s < r->states.len; ++s) {
+        if (r->goal_at >= 0) { r->status = GOAL; break; }
         if (begin_state(r, s, &next_report)) break;
         size_t mask = size - 1;
         Py_ssize_t m;
@@ -507,8 +638,8 @@ static void run_one_word(const Net *n, Run *r) {
         } else {
             uint64_t key = AT(r->states, uint64_t, s);
             if (only)
-                n_only[cb] = stubborn(n, &key, mark, next_stamp(&stamp, mark, n->n_trans),
-                                      only + cb * T1);
+                n_only[cb] = stubborn_of(n, r, s, &key, mark,
+                                         next_stamp(&stamp, mark, n->n_trans), only + cb * T1);
             m = expand_one_word(n, &pk, key, succ + cb * T1, hv + cb * T1,
                                 tr + cb * T1, table, mask, S, &ov,
                                 only ? only + cb * T1 : NULL, n_only[cb]);
@@ -517,8 +648,8 @@ static void run_one_word(const Net *n, Run *r) {
             int nb = cb ^ 1;
             uint64_t key = AT(r->states, uint64_t, s + 1);
             if (only)
-                n_only[nb] = stubborn(n, &key, mark, next_stamp(&stamp, mark, n->n_trans),
-                                      only + nb * T1);
+                n_only[nb] = stubborn_of(n, r, s + 1, &key, mark,
+                                         next_stamp(&stamp, mark, n->n_trans), only + nb * T1);
             m_ready = expand_one_word(n, &pk, key, succ + nb * T1,
                                       hv + nb * T1, tr + nb * T1, table, mask, S, &ov,
                                       only ? only + nb * T1 : NULL, n_only[nb]);
@@ -529,7 +660,11 @@ static void run_one_word(const Net *n, Run *r) {
         uint64_t *succ_c = succ + cb * T1, *hv_c = hv + cb * T1;
         Py_ssize_t *tr_c = tr + cb * T1;
         if (edges_over_memory(r, size * S, (size_t)m)) { r->status = MEMORY; break; }
-        if (m == 0 && vec_push_u32(&r->dead, (uint32_t)s) < 0) { r->status = NOMEMORY; break; }
+        /* (a goal's stubborn set may hold no enabled transition in a live state) */
+        if (m == 0 && !n->goal && vec_push_u32(&r->dead, (uint32_t)s) < 0) {
+            r->status = NOMEMORY;
+            break;
+        }
         if (r->keep_edges && (vec_reserve(&r->targets, r->targets.len + (size_t)m) < 0 ||
                               vec_reserve(&r->labels, r->labels.len + (size_t)m) < 0)) {
             r->status = NOMEMORY;
@@ -654,12 +789,14 @@ static void run_general(const Net *n, Run *r) {
     }
     size_t s = 0;
     for (; s < r->states.len; ++s) {
+        if (r->goal_at >= 0) { r->status = GOAL; break; }
         if (begin_state(r, s, &next_report)) break;
         const uint64_t *key = (const uint64_t *)(r->states.data + s * item);
         size_t mask = size - 1;
         Py_ssize_t m = 0;
-        Py_ssize_t count = only ? stubborn(n, key, mark, next_stamp(&stamp, mark, n->n_trans),
-                                           only) : n->n_trans;
+        Py_ssize_t count = only ? stubborn_of(n, r, s, key, mark,
+                                              next_stamp(&stamp, mark, n->n_trans), only)
+                                : n->n_trans;
         for (Py_ssize_t i = 0; i < count; ++i) {
             Py_ssize_t t = only ? only[i] : i;
             if (!enabled_in(n, key, t)) continue;
@@ -682,7 +819,11 @@ static void run_general(const Net *n, Run *r) {
             __builtin_prefetch(table + (hv[m] & mask) * S);
             ++m;
         }
-        if (m == 0 && vec_push_u32(&r->dead, (uint32_t)s) < 0) { r->status = NOMEMORY; break; }
+        /* (a goal's stubborn set may hold no enabled transition in a live state) */
+        if (m == 0 && !n->goal && vec_push_u32(&r->dead, (uint32_t)s) < 0) {
+            r->status = NOMEMORY;
+            break;
+        }
         for (Py_ssize_t i = 0; i < m; ++i) {
             const uint64_t *cand = succ + (size_t)i * (size_t)W;
             work += (size_t)W;           /* (a stored successor is copied twice more) */
@@ -772,6 +913,37 @@ static void free_run(Run *r) {
     free(r->hi); free(r->lo);
 }
 
+/* What is wrong with a goal's arrays (v: kind, arg, c_ptr, child, t_ptr, t_place,
+   t_coef, s_ptr, seed), or NULL.  Children come after their node, so that the tree
+   has no cycle and every walk of it ends. */
+static const char *goal_problem(const ivec *v, Py_ssize_t P, Py_ssize_t T) {
+    Py_ssize_t N = v[0].len;
+    if (N < 1 || v[1].len != N) return "goal kind and arg must have one entry per node";
+    const ivec *ptrs[3] = {&v[2], &v[4], &v[7]}, *items[3] = {&v[3], &v[5], &v[8]};
+    for (int k = 0; k < 3; ++k) {
+        if (ptrs[k]->len != N + 1 || ptrs[k]->data[0] != 0 ||
+            ptrs[k]->data[N] != items[k]->len)
+            return "a goal's offsets must have one entry per node plus one, from 0 to the end";
+        for (Py_ssize_t i = 0; i < N; ++i)
+            if (ptrs[k]->data[i] > ptrs[k]->data[i + 1]) return "a goal's offsets decrease";
+    }
+    if (v[6].len != v[5].len) return "goal t_place and t_coef differ in length";
+    for (Py_ssize_t i = 0; i < N; ++i) {
+        int64_t kind = v[0].data[i];
+        if (kind < 0 || kind >= G_KINDS) return "a goal node of no known kind";
+        if ((kind == G_FIRE || kind == G_NOTFIRE) && (v[1].data[i] < 0 || v[1].data[i] >= T))
+            return "a goal's transition is out of range";
+        for (int64_t c = v[2].data[i]; c < v[2].data[i + 1]; ++c)
+            if (v[3].data[c] <= i || v[3].data[c] >= N)
+                return "a goal node's child must come after it";
+    }
+    for (Py_ssize_t k = 0; k < v[5].len; ++k)
+        if (v[5].data[k] < 0 || v[5].data[k] >= P) return "a goal's place is out of range";
+    for (Py_ssize_t k = 0; k < v[8].len; ++k)
+        if (v[8].data[k] < 0 || v[8].data[k] >= T) return "a goal's seed is out of range";
+    return NULL;
+}
+
 static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
     (void)self;
     static char *kwlist[] = {"n_words", "field_word", "field_shift", "field_max", "initial",
@@ -779,25 +951,35 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
                              "d_ptr", "h_ptr", "h_place", "h_w", "d_word", "d_add",
                              "max_states", "keep_edges", "keep_parents", "progress",
                              "progress_every", "max_bytes", "stub_c_ptr", "stub_c_tr",
-                             "stub_i_ptr", "stub_i_tr", NULL};
+                             "stub_i_ptr", "stub_i_tr", "goal", NULL};
     int n_words, keep_edges, keep_parents;
     long long max_states, progress_every, max_bytes = 0;
-    PyObject *o[20] = {NULL}, *progress;
-    if (!PyArg_ParseTupleAndKeywords(args, kw, "iOOOOOOOOOOOOOOOOLppOL|LOOOO", kwlist,
+    PyObject *o[29] = {NULL}, *progress, *goal = NULL;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "iOOOOOOOOOOOOOOOOLppOL|LOOOOO", kwlist,
                                      &n_words, &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
                                      &o[7], &o[8], &o[9], &o[10], &o[11], &o[12], &o[13],
                                      &o[14], &o[15], &max_states, &keep_edges, &keep_parents,
                                      &progress, &progress_every, &max_bytes, &o[16], &o[17],
-                                     &o[18], &o[19]))
+                                     &o[18], &o[19], &goal))
         return NULL;
-    static const char *names[20] = {"field_word", "field_shift", "field_max", "initial",
+    static const char *names[29] = {"field_word", "field_shift", "field_max", "initial",
                                     "in_ptr", "in_place", "in_w", "up_ptr", "up_place",
                                     "up_val", "d_ptr", "h_ptr", "h_place", "h_w", "d_word",
                                     "d_add", "stub_c_ptr", "stub_c_tr", "stub_i_ptr",
-                                    "stub_i_tr"};
+                                    "stub_i_tr", "goal kind", "goal arg", "goal c_ptr",
+                                    "goal child", "goal t_ptr", "goal t_place", "goal t_coef",
+                                    "goal s_ptr", "goal seed"};
     int stub = o[16] != NULL && o[16] != Py_None;
-    int n_arrays = stub ? 20 : 16;
-    ivec v[20];
+    int has_goal = goal != NULL && goal != Py_None;
+    if (has_goal && (!stub || !PyArg_ParseTuple(goal, "OOOOOOOOO;goal must be a tuple of 9 "
+                                                "arrays", &o[20], &o[21], &o[22], &o[23],
+                                                &o[24], &o[25], &o[26], &o[27], &o[28]))) {
+        if (!PyErr_Occurred())
+            PyErr_SetString(PyExc_ValueError, "explore: a goal needs the stubborn tables");
+        return NULL;
+    }
+    int n_arrays = has_goal ? 29 : stub ? 20 : 16;
+    ivec v[29];
     int got = 0;
     PyObject *result = NULL;
     uint64_t *delta1 = NULL;    /* freed at release */
@@ -860,6 +1042,7 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
             for (Py_ssize_t i = 0; !bad && i < tr->len; ++i)
                 if (tr->data[i] < 0 || tr->data[i] >= T) bad = "stub_*_tr names no transition";
         }
+        if (!bad && has_goal) bad = goal_problem(v + 20, P, T);
         if (bad) {
             PyErr_Format(PyExc_ValueError, "explore: %s", bad);
             goto release;
@@ -870,7 +1053,13 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
                    v[5].data, v[6].data, v[7].data, v[8].data, v[9].data, v[10].data,
                    v[14].data, (const uint64_t *)v[15].data, NULL, v[11].data, v[12].data,
                    v[13].data, stub ? v[16].data : NULL, stub ? v[17].data : NULL,
-                   stub ? v[18].data : NULL, stub ? v[19].data : NULL};
+                   stub ? v[18].data : NULL, stub ? v[19].data : NULL, NULL};
+        Goal goal_tree = {has_goal ? v[20].len : 0, has_goal ? v[20].data : NULL,
+                          has_goal ? v[21].data : NULL, has_goal ? v[22].data : NULL,
+                          has_goal ? v[23].data : NULL, has_goal ? v[24].data : NULL,
+                          has_goal ? v[25].data : NULL, has_goal ? v[26].data : NULL,
+                          has_goal ? v[27].data : NULL, has_goal ? v[28].data : NULL};
+        if (has_goal) net.goal = &goal_tree;
         if (n_words == 1) {     /* one-word keys: each transition's delta is one word */
             delta1 = calloc((size_t)(net.n_trans > 0 ? net.n_trans : 1), sizeof(uint64_t));
             if (!delta1) {
@@ -889,6 +1078,7 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
         r.targets.item = r.labels.item = r.parents.item = r.via.item = r.dead.item =
             sizeof(uint32_t);
         r.overflow_place = -1;
+        r.goal_at = -1;
         r.max_states = max_states;
         r.max_bytes = max_bytes;
         r.progress_every = progress_every;
@@ -931,6 +1121,7 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
             free_run(&r);
             goto release;
         }
+        if (r.goal_at >= 0 && r.status == COMPLETE) r.status = GOAL;
         if (keep_edges && r.status != NOMEMORY) {
             /* close the CSR: states not expanded (limit, interruption) get no edges */
             if (vec_reserve(&r.offsets, r.states.len + 1) == 0) {
@@ -963,14 +1154,14 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
         PyObject *lo = wrap(r.lo, (Py_ssize_t)(net.n_places * 8));
         if (st && fi && de && of && ta && la && pa && vi && hi && lo)
             result = Py_BuildValue("{s:i,s:L,s:L,s:L,s:L,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,"
-                                   "s:N,s:N,s:K,s:i}",
+                                   "s:N,s:N,s:K,s:i,s:L}",
                                    "status", r.status, "states", (long long)r.states.len,
                                    "edges", r.n_edges, "expanded", r.expanded,
                                    "overflow_place", r.overflow_place, "keys", st, "fired", fi,
                                    "dead", de, "offsets", of, "targets", ta, "labels", la,
                                    "parents", pa, "via", vi, "place_max", hi, "place_min", lo,
                                    "max_total", (unsigned long long)r.best_total,
-                                   "total_wrapped", r.total_wrapped);
+                                   "total_wrapped", r.total_wrapped, "goal_at", r.goal_at);
         else {
             Py_XDECREF(st); Py_XDECREF(fi); Py_XDECREF(de); Py_XDECREF(of);
             Py_XDECREF(ta); Py_XDECREF(la); Py_XDECREF(pa); Py_XDECREF(vi);
@@ -1247,7 +1438,8 @@ PyMODINIT_FUNC PyInit__statespace(void) {
         PyModule_AddIntConstant(m, "NOMEMORY", NOMEMORY) < 0 ||
         PyModule_AddIntConstant(m, "PYERROR", PYERROR) < 0 ||
         PyModule_AddIntConstant(m, "BUDGET", BUDGET) < 0 ||
-        PyModule_AddIntConstant(m, "MEMORY", MEMORY) < 0) {
+        PyModule_AddIntConstant(m, "MEMORY", MEMORY) < 0 ||
+        PyModule_AddIntConstant(m, "GOAL", GOAL) < 0) {
         Py_DECREF(m);
         return NULL;
     }

@@ -52,13 +52,16 @@ __all__ = ["DEFAULT_MAX_STATES", "AnalysisError", "ReachabilityGraph", "reachabi
 # the kernel numbers states in 32 bits; memory (Budget.max_memory) is the practical limit
 DEFAULT_MAX_STATES = 1_000_000_000
 Progress = Callable[[int, int], object]
-Reason = Literal["complete", "max_states", "interrupted", "timeout", "memory", "budget"]
+# a state formula compiled for the kernel's guided stubborn sets (query.guided)
+GoalTables = tuple[npt.NDArray[np.int64], ...]
+Reason = Literal["complete", "max_states", "interrupted", "timeout", "memory", "budget", "goal"]
 if _statespace is not None:   # the kernel's status codes, by name (defined in C)
     _STATUS: dict[int, Reason] = {_statespace.COMPLETE: "complete",
                                   _statespace.LIMIT: "max_states",
                                   _statespace.INTERRUPTED: "interrupted",
                                   _statespace.BUDGET: "budget",
-                                  _statespace.MEMORY: "memory"}
+                                  _statespace.MEMORY: "memory",
+                                  _statespace.GOAL: "goal"}
 _CHECK_EVERY = 1 << 13          # states between two check-ins of the kernel
 
 
@@ -133,6 +136,7 @@ class ReachabilityGraph:
     _parent_binding: list[Binding | None] | None = None
     engine: str = "packed C kernel"          # or "python" (colored nets, or no compiler)
     stubborn: bool = False    # only stubborn successors: every deadlock, not every state
+    guided: bool = False      # ... of one goal: the goal is reached, not every deadlock
     _stats: dict[str, int] = field(default_factory=dict)
     _place_max: npt.NDArray[np.int64] | None = None    # kept by the kernel as it explores
     _place_min: npt.NDArray[np.int64] | None = None
@@ -401,8 +405,8 @@ def _tables(net: Net, layout: _Layout) -> dict[str, npt.NDArray[np.int64]]:
 def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool = True,
                        parents: bool = True, progress: Progress | None = None,
                        bounds: list[int | None] | None = None,
-                       budget: Budget | None = None, stubborn: bool = False
-                       ) -> ReachabilityGraph:
+                       budget: Budget | None = None, stubborn: bool = False,
+                       goal: GoalTables | None = None) -> ReachabilityGraph:
     """Explore every marking reachable from ``net.initial_marking``.
 
     Parameters
@@ -432,6 +436,12 @@ def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool =
         marking, with a firing sequence to it, but not every reachable marking, so it
         answers deadlock questions only (``graph.stubborn`` says so).  Ignored (the
         whole space is explored) where it does not apply.
+    goal:
+        With ``stubborn``: the stubborn sets are guided by this state formula
+        (:func:`petrikit.analysis.query.guided.goal_tables` compiles one).  The graph
+        then reaches a marking where it holds exactly when the net does, and stops
+        there (``reason="goal"``); it answers that one question only
+        (``graph.guided``).
 
     Raises
     ------
@@ -452,7 +462,8 @@ def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool =
         graph = _explore_packed(net, max_states=min(max_states, 0xFFFFFFF0), edges=edges,
                                 parents=parents, check_in=check_in, bounds=bounds,
                                 memory_left=_memory_left(budget),
-                                stubborn=stubborn and not stubborn_applies(net))
+                                stubborn=stubborn and not stubborn_applies(net),
+                                goal=goal)
     else:
         if net.is_plain:
             kernels.warn_missing("state space")
@@ -511,12 +522,14 @@ def _memory_left(budget: Budget | None) -> Callable[[], int]:
 
 def _run_kernel(net: Net, widths: list[int], *, max_states: int, edges: bool, parents: bool,
                 check_in: Callable[[int, int], bool],
-                memory_left: Callable[[], int] | None = None, stubborn: bool = False
-                ) -> tuple[_Layout, dict[str, Any]]:
+                memory_left: Callable[[], int] | None = None, stubborn: bool = False,
+                goal: GoalTables | None = None) -> tuple[_Layout, dict[str, Any]]:
     layout = _Layout.pack(widths)
-    tables = _tables(net, layout)
+    tables: dict[str, Any] = dict(_tables(net, layout))
     if stubborn:
         tables |= net.derived(_stubborn_tables)
+        if goal is not None:
+            tables["goal"] = goal
     initial = layout.encode(net.initial_marking.counts.tolist()).view(np.int64)
     out = _statespace.explore(
         n_words=layout.n_words, field_word=layout.word, field_shift=layout.shift,
@@ -579,13 +592,13 @@ def _pilot_widths(net: Net, check_in: Callable[[int, int], bool]) -> list[int]:
 
 def _widening(net: Net, widths: list[int], *, max_states: int, edges: bool, parents: bool,
               check_in: Callable[[int, int], bool],
-              memory_left: Callable[[], int] | None = None, stubborn: bool = False
-              ) -> tuple[_Layout, dict[str, Any]]:
+              memory_left: Callable[[], int] | None = None, stubborn: bool = False,
+              goal: GoalTables | None = None) -> tuple[_Layout, dict[str, Any]]:
     """Run the kernel, widening fields and starting again until no count overflows."""
     while True:
         layout, out = _run_kernel(net, widths, max_states=max_states, edges=edges,
                                   parents=parents, check_in=check_in, memory_left=memory_left,
-                                  stubborn=stubborn)
+                                  stubborn=stubborn, goal=goal)
         if out["status"] != _statespace.OVERFLOW:
             return layout, out
         widths = _widened(net, widths, layout, out)
@@ -622,7 +635,8 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
                     check_in: Callable[[int, int], bool],
                     bounds: list[int | None] | None,
                     memory_left: Callable[[], int] | None = None,
-                    stubborn: bool = False) -> ReachabilityGraph:
+                    stubborn: bool = False, goal: GoalTables | None = None
+                    ) -> ReachabilityGraph:
     started = time.perf_counter()
     if bounds is None and len(net.places):
         # the pilot's widths are a starting guess (a count past them only widens and
@@ -634,7 +648,8 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
     else:
         widths = _initial_widths(net, bounds)
     layout, out = _widening(net, widths, max_states=max_states, edges=edges, parents=parents,
-                            check_in=check_in, memory_left=memory_left, stubborn=stubborn)
+                            check_in=check_in, memory_left=memory_left, stubborn=stubborn,
+                            goal=goal if stubborn else None)
     n = int(out["states"])
     keys = np.frombuffer(out["keys"], dtype=np.uint64).reshape(n, layout.n_words)
 
@@ -661,6 +676,7 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
         offsets=arr("offsets", np.int64), targets=arr("targets", np.uint32),
         labels=arr("labels", np.uint32), parents=par, via=arr("via", np.uint32),
         _keys=keys, _layout=layout, _stats=stats, stubborn=stubborn,
+        guided=stubborn and goal is not None,
         _place_max=place_max, _place_min=np.frombuffer(out["place_min"], dtype=np.int64))
 
 

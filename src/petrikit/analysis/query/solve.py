@@ -61,6 +61,8 @@ __all__ = ["QueryResult", "Solver", "quick_look"]
 
 MAX_CLAUSES = 256          # beyond this the DNF is not built (the LP step is skipped)
 SAMPLE_STATES = 1 << 16    # the breadth-first sample explored before the whole space
+GUIDED_SHARE = 0.5         # of the time left, for the queries' guided explorations
+GUIDED_STATES = 1 << 21    # the most states of one, without a deadline
 QUICK_SECONDS = 1.0        # the most the quick look before the LPs may take
 MAX_TRAP_CUTS = 20         # trap constraints added to one integer state equation
 INF = math.inf
@@ -303,6 +305,11 @@ class Solver:
             if sample.complete:
                 self._graph = sample
             self._explicit(open_, sample)
+            self._publish()
+        open_ = [r for r in results if r.value is None]
+        if open_ and explore and self._graph is None and not self.budget.exhausted():
+            # the sample did not see the whole space: each question may need far less
+            self._guided(open_)
             self._publish()
         open_ = [r for r in results if r.value is None]
         if open_ and explore and not self.budget.exhausted():
@@ -612,6 +619,32 @@ class Solver:
                     r.value, r.techniques = upper, ("STATE_EQUATION", "EXPLICIT")
             elif graph.complete and finished:
                 self._decide(r, targets[id(r)], None, found_by)
+
+    def _guided(self, results: list[QueryResult]) -> None:
+        """Each open ``EF``/``AG`` query explored on its own, with stubborn sets guided
+        by its formula (:mod:`petrikit.analysis.query.guided`), in half the time left
+        (or :data:`GUIDED_STATES` states each without a deadline), before the whole
+        space is explored for what remains."""
+        from petrikit.analysis.query.guided import goal_tables
+        from petrikit.analysis.reachability import reachability_graph, stubborn_applies
+
+        if not self.por or self._stubborn or stubborn_applies(self.net):
+            return
+        asked = [r for r in results if r.kind in ("EF", "AG") and r.value is None]
+        left = self.budget.remaining()
+        until = None if left is None else time.monotonic() + left * GUIDED_SHARE
+        for i, r in enumerate(asked):
+            if self.budget.exhausted():
+                return
+            goal = goal_tables(self.net, _target(r.query))
+            if goal is None:
+                continue
+            seconds = None if until is None else max(1e-3, (until - time.monotonic())
+                                                     / (len(asked) - i))
+            graph = reachability_graph(self.net, max_states=GUIDED_STATES, edges=False,
+                                       parents=True, stubborn=True, goal=goal,
+                                       budget=self.budget.slice(1.0, at_most=seconds))
+            self._explicit([r], graph)
 
     def _random_walk(self, results: list[QueryResult]) -> None:
         if not self.net.is_plain:

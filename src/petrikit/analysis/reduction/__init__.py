@@ -6,13 +6,14 @@ removed.  The engines then run on the smaller net; an answer found there holds f
 the original, and a witness found there (a firing sequence of transitions that the
 original has too) is replayed on the original before it is reported.
 
-The first five rules keep the reachability graph up to a bisimulation that respects
-the question's atoms: each reduced marking stands for exactly the original markings
-that agree with it on the kept places, with the same transitions enabled.  So they
-are sound for reachability (``EF``, ``AG``, bounds of the atoms' places), deadlock,
-CTL and LTL (with next).  The last two keep less, and are used only where that is
-enough.  ``deadlock`` is the class of questions that ask only whether a dead marking
-is reachable; a deadlock atom among others gets the rules of ``ctl``.  They are:
+The first five rules and the last keep the reachability graph up to a bisimulation
+that respects the question's atoms: each reduced marking stands for exactly the
+original markings that agree with it on the kept places, with the same transitions
+enabled.  So they are sound for reachability (``EF``, ``AG``, bounds of the atoms'
+places), deadlock, CTL and LTL (with next).  ``no-op`` and ``agglomeration`` keep
+less, and are used only where that is enough.  ``deadlock`` is the class of questions
+that ask only whether a dead marking is reachable; a deadlock atom among others gets
+the rules of ``ctl``.  They are:
 
 ``dead``
     transitions that can never fire because an input place can never be marked
@@ -43,6 +44,11 @@ is reachable; a deadlock atom among others gets the rules of ``ctl``.  They are:
     markings are lost, so the atoms must not see p, what u puts out, or a
     transition taking from those; a dead marking has p empty, so deadlocks stay.
     A witness is expanded back (:meth:`Reduction.expand`).
+``implicit``
+    a place whose tokens never disable a transition, shown by weights on the places
+    around it that bound it from below (an LP, its answer checked in exact
+    arithmetic: :mod:`petrikit.analysis.reduction.implicit`).  The markings without
+    it are a bisimulation quotient, so it is sound for every class.
 
 Places in the question's atoms (and in a bound) are never removed, and transitions
 in its ``fireable`` atoms only when they are dead; the atoms are renumbered onto
@@ -71,6 +77,7 @@ dead: 1 place, 1 transition; sink: 1 place
 
 from __future__ import annotations
 
+import time
 from collections import defaultdict
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -103,7 +110,8 @@ __all__ = ["CLASSES", "RULES", "Reduction", "atoms_of", "for_queries", "moved_qu
 Class = Literal["reachability", "deadlock", "ctl", "ltl"]
 CLASSES: tuple[Class, ...] = ("reachability", "deadlock", "ctl", "ltl")
 RULES = ("dead", "constant", "sink", "parallel places", "duplicate transitions", "no-op",
-         "agglomeration")
+         "agglomeration", "implicit")
+IMPLICIT_SECONDS = 1.0     # the most time the implicit-place LPs take in one reduction
 _ONLY_FOR = {"no-op": ("reachability",), "agglomeration": ("reachability", "deadlock")}
 
 
@@ -221,6 +229,8 @@ class _Work:
                     self.touch[p].add(t)
         self.removed: dict[str, list[int]] = defaultdict(lambda: [0, 0])
         self.fused: dict[int, list[int]] = {}     # t -> the original firings it stands for
+        self.not_implicit: set[int] = set()       # places the LP found no certificate for
+        self.lp_seconds = 0.0
 
     # ------------------------------------------------------------ bookkeeping
 
@@ -381,6 +391,29 @@ class _Work:
             self._drop_place(p, "agglomeration")
             gives.pop(p, None)
             takes.pop(p, None)
+
+    def _implicit(self) -> None:
+        """Places whose tokens never disable a transition, by an LP certificate that
+        is checked exactly (:mod:`.implicit`).  Not tested ones only: an inhibitor arc
+        reads the count itself.  A place the LP fails on is not asked again in this
+        reduction, and the LPs stop after :data:`IMPLICIT_SECONDS` in all."""
+        from petrikit.analysis.reduction.implicit import is_implicit
+
+        live = self._live()
+        tested = {p for t in live for p in self.inh[t]}
+        for p, ok in enumerate(self.alive_p):
+            if self.lp_seconds >= IMPLICIT_SECONDS:
+                return
+            if not ok or p in self.keep_p or p in tested or p in self.not_implicit:
+                continue
+            started = time.perf_counter()
+            found = is_implicit(p, self.pre, self.post, self.m0, live, self.touch,
+                                seconds=IMPLICIT_SECONDS - self.lp_seconds)
+            self.lp_seconds += time.perf_counter() - started
+            if found:
+                self._drop_place(p, "implicit")
+            else:
+                self.not_implicit.add(p)
 
     def _no_op(self) -> None:
         for t in self._live():
