@@ -16,7 +16,7 @@ from petrikit.analysis.query.formula import (
     And, Deadlock, Fireable, Le, Linear, Not, Or, evaluate,
 )
 from petrikit.analysis.query.guided import goal_tables
-from petrikit.analysis.query.solve import Solver
+from petrikit.analysis.query.solve import Solver, _target
 from petrikit.analysis.reachability import reachability_graph
 
 pytestmark = pytest.mark.skipif(_statespace is None, reason="no C kernel")
@@ -183,3 +183,26 @@ def test_the_kernel_checks_the_goal_tables():
         _statespace.explore(**base, goal=tuple(bad))
     with pytest.raises(TypeError, match="9 arrays"):
         _statespace.explore(**base, goal=(good[0],))
+
+
+def test_a_guided_run_that_saves_nothing_stops_early():
+    b = NetBuilder("bits")                   # 2**13 states; the goal needs every firing
+    for i in range(13):
+        b.place(f"a{i}", tokens=1)
+        b.place(f"b{i}")
+        b.transition(f"set{i}")
+        b.arc(f"a{i}", f"set{i}")
+        b.arc(f"set{i}", f"b{i}")
+        b.transition(f"clear{i}")
+        b.arc(f"b{i}", f"clear{i}")
+        b.arc(f"clear{i}", f"a{i}")
+    net = b.build()
+    every = " + ".join(f"b{i}" for i in range(13))
+    none = " + ".join(f"a{i}" for i in range(13))
+    query = parse_query(f"AG not ({every} >= 14 or {none} >= 14)", net)
+    goal = goal_tables(net, _target(query))      # the marking AG rules out
+    graph = reachability_graph(net, stubborn=True, goal=goal)
+    assert graph.reason == "unreduced"
+    assert graph.n_states < 2**13
+    [r] = Solver(net, Budget(timeout=20, jobs=1), reduce=False).solve([query])
+    assert r.value is True and r.techniques != ("EXPLICIT", "STUBBORN_SETS")

@@ -266,8 +266,8 @@ def test_petrikit_reduce_writes_the_net_and_says_what_went(tmp_path, capsys):
 
 @st.composite
 def chained_nets(draw):
-    """Random nets without inhibitor arcs, with chains t -> p -> u (u takes only p)
-    spliced in: what agglomeration looks for."""
+    """Random nets without inhibitor arcs, with chains t -> p -> u (u takes only p,
+    sometimes filled by more than one t) spliced in: what agglomeration looks for."""
     net = draw(reducible_nets(inhibitors=False))
     b = NetBuilder("chained")
     for p in net.places:
@@ -281,9 +281,10 @@ def chained_nets(draw):
             b.arc(a.transition, a.place, weight=a.weight)
     names = list(net.place_names)
     for k in range(draw(st.integers(1, 3))):
-        t = draw(st.sampled_from(net.transition_names))
         b.place(f"mid{k}")
-        b.arc(t, f"mid{k}")
+        for t in sorted(draw(st.sets(st.sampled_from(net.transition_names), min_size=1,
+                                     max_size=2))):
+            b.arc(t, f"mid{k}")
         b.transition(f"then{k}")
         b.arc(f"mid{k}", f"then{k}")
         for q in sorted(draw(st.sets(st.sampled_from(names), max_size=2))):
@@ -381,3 +382,13 @@ def test_a_chain_is_fused_and_its_witness_expanded():
     # atoms that see what u puts out keep the chain
     assert reduce(net, "reachability", keep_places={"b"}).removed["agglomeration"] == [0, 0]
     assert parse_query("EF deadlock", net).kind == "EF"
+
+
+def test_a_place_filled_by_two_transitions_is_fused_into_both():
+    net = parse_net("place a = 1\nplace z = 1\nplace mid\nplace b\n"
+                    "transition t : a -> mid\ntransition s : z -> mid\n"
+                    "transition u : mid -> b\n")
+    r = reduce(net, "deadlock")
+    assert r.removed["agglomeration"] == [1, 1]
+    assert r.net.transition_names == ("t", "s")
+    assert r.expand(["s", "t"]) == ["s", "u", "t", "u"]

@@ -159,12 +159,18 @@ typedef struct {
     long long n_edges, overflow_place, expanded, max_states, progress_every;
     long long max_bytes;         /* what the run may hold at its peak; 0: no ceiling */
     long long goal_at;           /* a stored state where the goal holds, or -1 */
+    long long probed, probe_enabled, probe_kept;  /* a goal's first sets, measured */
     int status, keep_edges, keep_parents;
     PyObject *progress;
 } Run;
 
 enum { COMPLETE = 0, LIMIT = 1, OVERFLOW = 2, INTERRUPTED = 3, NOMEMORY = 4, PYERROR = 5,
-       BUDGET = 6, MEMORY = 7, GOAL = 8 };
+       BUDGET = 6, MEMORY = 7, GOAL = 8, UNREDUCED = 9 };
+
+/* A goal's stubborn sets are measured on the first PROBE_STATES states: when they
+   keep nearly every enabled transition there, the guided run stops (UNREDUCED), for
+   it would cost more per state than the plain exploration and save nothing. */
+#define PROBE_STATES 4096
 
 /* A vector's growth, in bytes, if it must hold n items (vec_reserve's rule). */
 static size_t vec_growth(const vec *v, size_t n) {
@@ -345,15 +351,20 @@ static Py_ssize_t closure(const Net *n, const uint64_t *key, uint32_t *mark, uin
             uint64_t c = (key[n->fword[p]] >> n->fshift[p]) & (uint64_t)n->fmax[p];
             if (c < (uint64_t)n->in_w[a]) { lacking = p; break; }
         }
+        /* each place's list is added once per set (marks after the transitions':
+           "its takers are in", then "what adds to it is in") */
         if (lacking < 0) {
             for (int64_t a = n->in_ptr[t]; a < n->in_ptr[t + 1]; ++a) {
                 int64_t p = n->in_place[a];
+                if (mark[n->n_trans + p] == stamp) continue;
+                mark[n->n_trans + p] = stamp;
                 for (int64_t k = n->c_ptr[p]; k < n->c_ptr[p + 1]; ++k) {
                     int64_t u = n->c_tr[k];
                     if (mark[u] != stamp) { mark[u] = stamp; out[len++] = u; }
                 }
             }
-        } else {
+        } else if (mark[n->n_trans + n->n_places + lacking] != stamp) {
+            mark[n->n_trans + n->n_places + lacking] = stamp;
             for (int64_t k = n->i_ptr[lacking]; k < n->i_ptr[lacking + 1]; ++k) {
                 int64_t u = n->i_tr[k];
                 if (mark[u] != stamp) { mark[u] = stamp; out[len++] = u; }
@@ -483,13 +494,26 @@ static Py_ssize_t stubborn_of(const Net *n, Run *r, size_t s, const uint64_t *ke
         if (r->goal_at < 0) r->goal_at = (long long)s;
         return 0;
     }
+    if (n->goal && r->probed < PROBE_STATES) {
+        for (Py_ssize_t t = 0; t < n->n_trans; ++t) r->probe_enabled += enabled_in(n, key, t);
+        for (Py_ssize_t i = 0; i < len; ++i) r->probe_kept += enabled_in(n, key, out[i]);
+        r->probed++;
+    }
     return len;
 }
 
+/* Has the goal's probe shown no gain (see PROBE_STATES)? */
+static inline int unreduced(const Net *n, const Run *r) {
+    return n->goal && r->probed == PROBE_STATES && r->probe_kept * 100 >= r->probe_enabled * 95;
+}
+
+/* The stamps stubborn() keeps: one per transition, then two per place. */
+#define MARKS(n) ((size_t)((n)->n_trans + 2 * (n)->n_places + 1))
+
 /* The next stamp for stubborn(), clearing the marks when the counter wraps. */
-static inline uint32_t next_stamp(uint32_t *stamp, uint32_t *mark, Py_ssize_t n_trans) {
+static inline uint32_t next_stamp(uint32_t *stamp, uint32_t *mark, Py_ssize_t n_marks) {
     if (++*stamp == 0) {
-        memset(mark, 0, sizeof(uint32_t) * (size_t)(n_trans > 0 ? n_trans : 1));
+        memset(mark, 0, sizeof(uint32_t) * (size_t)n_marks);
         *stamp = 1;
     }
     return *stamp;
@@ -608,7 +632,7 @@ static void run_one_word(const Net *n, Run *r) {
     Packed pk = {NULL, NULL, NULL, NULL};
     /* stubborn sets: the members of the two buffered states' sets, and the stamps */
     Py_ssize_t *only = n->c_ptr ? malloc(sizeof(Py_ssize_t) * 2 * T1) : NULL;
-    uint32_t *mark = n->c_ptr ? calloc(T1, sizeof(uint32_t)) : NULL;
+    uint32_t *mark = n->c_ptr ? calloc(MARKS(n), sizeof(uint32_t)) : NULL;
     uint32_t stamp = 0;
     Py_ssize_t n_only[2] = {0, 0};
     if (!table || !succ || !hv || !tr || pack_arcs(n, &pk) < 0 ||
@@ -628,6 +652,7 @@ static void run_one_word(const Net *n, Run *r) {
     int cb = 0;                          /* buffer of the current state */
     for (; s < r->states.len; ++s) {
         if (r->goal_at >= 0) { r->status = GOAL; break; }
+        if (unreduced(n, r)) { r->status = UNREDUCED; break; }
         if (begin_state(r, s, &next_report)) break;
         size_t mask = size - 1;
         Py_ssize_t m;
@@ -639,7 +664,7 @@ static void run_one_word(const Net *n, Run *r) {
             uint64_t key = AT(r->states, uint64_t, s);
             if (only)
                 n_only[cb] = stubborn_of(n, r, s, &key, mark,
-                                         next_stamp(&stamp, mark, n->n_trans), only + cb * T1);
+                                         next_stamp(&stamp, mark, MARKS(n)), only + cb * T1);
             m = expand_one_word(n, &pk, key, succ + cb * T1, hv + cb * T1,
                                 tr + cb * T1, table, mask, S, &ov,
                                 only ? only + cb * T1 : NULL, n_only[cb]);
@@ -649,7 +674,7 @@ static void run_one_word(const Net *n, Run *r) {
             uint64_t key = AT(r->states, uint64_t, s + 1);
             if (only)
                 n_only[nb] = stubborn_of(n, r, s + 1, &key, mark,
-                                         next_stamp(&stamp, mark, n->n_trans), only + nb * T1);
+                                         next_stamp(&stamp, mark, MARKS(n)), only + nb * T1);
             m_ready = expand_one_word(n, &pk, key, succ + nb * T1,
                                       hv + nb * T1, tr + nb * T1, table, mask, S, &ov,
                                       only ? only + nb * T1 : NULL, n_only[nb]);
@@ -773,7 +798,7 @@ static void run_general(const Net *n, Run *r) {
     size_t work = 0;                     /* key words copied since the last check-in */
     const size_t item = r->states.item;
     Py_ssize_t *only = n->c_ptr ? malloc(sizeof(Py_ssize_t) * T1) : NULL;
-    uint32_t *mark = n->c_ptr ? calloc(T1, sizeof(uint32_t)) : NULL;
+    uint32_t *mark = n->c_ptr ? calloc(MARKS(n), sizeof(uint32_t)) : NULL;
     uint32_t stamp = 0;
 #define SLOT_FREE(tb, h) (*(const uint64_t *)((tb) + (h) * S) == NO_KEY)
 #define CLEAR(tb, h) (*(uint64_t *)((tb) + (h) * S) = NO_KEY)
@@ -790,12 +815,13 @@ static void run_general(const Net *n, Run *r) {
     size_t s = 0;
     for (; s < r->states.len; ++s) {
         if (r->goal_at >= 0) { r->status = GOAL; break; }
+        if (unreduced(n, r)) { r->status = UNREDUCED; break; }
         if (begin_state(r, s, &next_report)) break;
         const uint64_t *key = (const uint64_t *)(r->states.data + s * item);
         size_t mask = size - 1;
         Py_ssize_t m = 0;
         Py_ssize_t count = only ? stubborn_of(n, r, s, key, mark,
-                                              next_stamp(&stamp, mark, n->n_trans), only)
+                                              next_stamp(&stamp, mark, MARKS(n)), only)
                                 : n->n_trans;
         for (Py_ssize_t i = 0; i < count; ++i) {
             Py_ssize_t t = only ? only[i] : i;
@@ -1439,7 +1465,8 @@ PyMODINIT_FUNC PyInit__statespace(void) {
         PyModule_AddIntConstant(m, "PYERROR", PYERROR) < 0 ||
         PyModule_AddIntConstant(m, "BUDGET", BUDGET) < 0 ||
         PyModule_AddIntConstant(m, "MEMORY", MEMORY) < 0 ||
-        PyModule_AddIntConstant(m, "GOAL", GOAL) < 0) {
+        PyModule_AddIntConstant(m, "GOAL", GOAL) < 0 ||
+        PyModule_AddIntConstant(m, "UNREDUCED", UNREDUCED) < 0) {
         Py_DECREF(m);
         return NULL;
     }

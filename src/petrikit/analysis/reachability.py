@@ -54,14 +54,16 @@ DEFAULT_MAX_STATES = 1_000_000_000
 Progress = Callable[[int, int], object]
 # a state formula compiled for the kernel's guided stubborn sets (query.guided)
 GoalTables = tuple[npt.NDArray[np.int64], ...]
-Reason = Literal["complete", "max_states", "interrupted", "timeout", "memory", "budget", "goal"]
+Reason = Literal["complete", "max_states", "interrupted", "timeout", "memory", "budget", "goal",
+                 "unreduced"]
 if _statespace is not None:   # the kernel's status codes, by name (defined in C)
     _STATUS: dict[int, Reason] = {_statespace.COMPLETE: "complete",
                                   _statespace.LIMIT: "max_states",
                                   _statespace.INTERRUPTED: "interrupted",
                                   _statespace.BUDGET: "budget",
                                   _statespace.MEMORY: "memory",
-                                  _statespace.GOAL: "goal"}
+                                  _statespace.GOAL: "goal",
+                                  _statespace.UNREDUCED: "unreduced"}
 _CHECK_EVERY = 1 << 13          # states between two check-ins of the kernel
 
 
@@ -441,7 +443,8 @@ def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool =
         (:func:`petrikit.analysis.query.guided.goal_tables` compiles one).  The graph
         then reaches a marking where it holds exactly when the net does, and stops
         there (``reason="goal"``); it answers that one question only
-        (``graph.guided``).
+        (``graph.guided``).  Where the first few thousand states' sets keep nearly
+        every enabled transition, it stops early (``reason="unreduced"``).
 
     Raises
     ------

@@ -61,7 +61,7 @@ __all__ = ["QueryResult", "Solver", "quick_look"]
 
 MAX_CLAUSES = 256          # beyond this the DNF is not built (the LP step is skipped)
 SAMPLE_STATES = 1 << 16    # the breadth-first sample explored before the whole space
-GUIDED_SHARE = 0.5         # of the time left, for the queries' guided explorations
+GUIDED_SHARE = 0.4         # of the time left, for the queries' guided explorations
 GUIDED_STATES = 1 << 21    # the most states of one, without a deadline
 QUICK_SECONDS = 1.0        # the most the quick look before the LPs may take
 MAX_TRAP_CUTS = 20         # trap constraints added to one integer state equation

@@ -37,10 +37,10 @@ the rules of ``ctl``.  They are:
     a transition that puts back what it takes: firing it changes no marking, so the
     reachable markings do not change without it; a deadlock or a run could.
 ``agglomeration`` (reachability and deadlock only)
-    a place p, empty at M0, that one transition t fills with one token and one
-    transition u empties, u taking nothing else: any run can fire u at once after
-    t (its token is there, and more tokens earlier never disable anything without
-    inhibitor arcs), so t becomes "t then u" and p and u go.  The intermediate
+    a place p, empty at M0, that transitions t1 ... tk fill with one token each and
+    one transition u empties, u taking nothing else: any run can fire u at once
+    after each ti (its token is there, and more tokens earlier never disable
+    anything without inhibitor arcs), so each ti becomes "ti then u" and p and u go.  The intermediate
     markings are lost, so the atoms must not see p, what u puts out, or a
     transition taking from those; a dead marking has p empty, so deadlocks stay.
     A witness is expanded back (:meth:`Reduction.expand`).
@@ -355,12 +355,12 @@ class _Work:
                     self._drop_transition(t, "duplicate transitions")
 
     def _agglomeration(self) -> None:
-        """A place p that one transition t fills (one token) and one transition u
-        empties, u taking nothing else: u may as well fire at once after t, so t
-        becomes "t then u" and p and u go.  For reachability the atoms must not look
-        at what u puts out (the tokens arrive earlier) nor at u; deadlocks are kept,
-        since a dead marking has p empty.  No inhibitor arcs (an earlier token could
-        disable a transition)."""
+        """A place p that transitions t1 ... tk fill (one token each) and one transition
+        u empties, u taking nothing else: u may as well fire at once after each ti,
+        so each ti becomes "ti then u" and p and u go.  For reachability the atoms
+        must not look at what u puts out (the tokens arrive earlier) nor at u;
+        deadlocks are kept, since a dead marking has p empty.  No inhibitor arcs (an
+        earlier token could disable a transition)."""
         live = self._live()
         if any(self.inh[t] for t in live):
             return
@@ -370,23 +370,26 @@ class _Work:
             if self.alive_t[k]:
                 watched |= set(self.pre[k])
         for p, ok in enumerate(self.alive_p):
-            if not ok or p in self.keep_p or self.m0[p] or len(gives.get(p, ())) != 1 or \
+            if not ok or p in self.keep_p or self.m0[p] or not gives.get(p) or \
                     len(takes.get(p, ())) != 1:
                 continue
-            (t,), (u,) = gives[p], takes[p]
-            if t == u or u in self.keep_t or self.post[t].get(p) != 1 or p in self.pre[t] \
-                    or self.pre[u] != {p: 1} or p in self.post[u] or \
-                    (set(self.post[u]) | {p}) & watched:
+            (u,), producers = takes[p], sorted(gives[p])
+            if u in producers or u in self.keep_t or self.pre[u] != {p: 1} or \
+                    p in self.post[u] or (set(self.post[u]) | {p}) & watched or \
+                    any(self.post[t].get(p) != 1 or p in self.pre[t] for t in producers):
                 continue
-            fused = dict(self.post[t])
-            del fused[p]
-            for q, w in self.post[u].items():
-                fused[q] = fused.get(q, 0) + w
-                gives.setdefault(q, set()).discard(u)
-                gives[q].add(t)
-                self.touch[q].add(t)
-            self.post[t] = fused
-            self.fused[t] = self.fused.get(t, [t]) + self.fused.pop(u, [u])
+            tail = self.fused.pop(u, [u])
+            for t in producers:
+                fused = dict(self.post[t])
+                del fused[p]
+                for q, w in self.post[u].items():
+                    fused[q] = fused.get(q, 0) + w
+                    gives.setdefault(q, set()).add(t)
+                    self.touch[q].add(t)
+                self.post[t] = fused
+                self.fused[t] = self.fused.get(t, [t]) + tail
+            for q in self.post[u]:
+                gives[q].discard(u)
             self._drop_transition(u, "agglomeration")
             self._drop_place(p, "agglomeration")
             gives.pop(p, None)
