@@ -13,7 +13,14 @@ from petrikit.analysis import _statespace
 from petrikit.analysis.budget import Budget
 from petrikit.analysis.query import parse_query
 from petrikit.analysis.query.formula import (
-    And, Deadlock, Fireable, Le, Linear, Not, Or, evaluate,
+    And,
+    Deadlock,
+    Fireable,
+    Le,
+    Linear,
+    Not,
+    Or,
+    evaluate,
 )
 from petrikit.analysis.query.guided import goal_tables
 from petrikit.analysis.query.solve import Solver, _target
@@ -121,7 +128,8 @@ def test_only_the_transitions_the_goal_needs_are_fired():
     assert graph.n_states == 3                  # t3 then t7 (or t7 then t3), nothing else
     never = goal_tables(net, parse_query("EF b3 >= 1 and a3 >= 1", net).formula)
     graph = reachability_graph(net, stubborn=True, goal=never)
-    assert graph.complete and graph.n_states <= 2
+    assert graph.complete
+    assert graph.n_states <= 2
 
 
 def test_queries_on_a_large_space_use_them_and_the_switch_turns_them_off():
@@ -171,7 +179,8 @@ def test_the_kernel_checks_the_goal_tables():
                 **_stubborn_tables(net))
     good = list(goal_tables(net, parse_query("EF b0 >= 1", net).formula))
     out = _statespace.explore(**base, goal=tuple(good))
-    assert out["status"] == _statespace.GOAL and out["goal_at"] == 1
+    assert out["status"] == _statespace.GOAL
+    assert out["goal_at"] == 1
     cyclic = goal_tables(net, parse_query("EF b0 >= 1 or a0 >= 3", net).formula)
     bad = list(cyclic)
     bad[3] = np.zeros_like(bad[3])               # a child that points back at the root
@@ -205,4 +214,5 @@ def test_a_guided_run_that_saves_nothing_stops_early():
     assert graph.reason == "unreduced"
     assert graph.n_states < 2**13
     [r] = Solver(net, Budget(timeout=20, jobs=1), reduce=False).solve([query])
-    assert r.value is True and r.techniques != ("EXPLICIT", "STUBBORN_SETS")
+    assert r.value is True
+    assert r.techniques != ("EXPLICIT", "STUBBORN_SETS")

@@ -35,7 +35,15 @@ import numpy.typing as npt
 import scipy.sparse as sp
 
 from petrikit.analysis.query.formula import (
-    And, Const, Deadlock, Fireable, Formula, Le, Not, Or, negate,
+    And,
+    Const,
+    Deadlock,
+    Fireable,
+    Formula,
+    Le,
+    Not,
+    Or,
+    negate,
 )
 from petrikit.core.petri.net import Net
 
