@@ -266,8 +266,11 @@ def test_query_command_exit_codes(tmp_path, capsys):
     grow.write_text("place a = 1\nplace b = 1\nplace c\ntransition t1 : a + 2 b -> 3 b\n"
                     "transition t2 : 2 b -> c\nplace g = 1\nplace h\n"
                     "transition more : g -> g + h\ntransition eat : 2 h -> h\n")
-    assert main(["query", str(grow), "EF c >= 1", "--timeout", "1"]) == 3
+    assert main(["query", str(grow), "EF c >= 1", "--timeout", "1", "--no-stubborn"]) == 3
     assert "unknown" in capsys.readouterr().out
+    # guided stubborn sets see it: t2 needs a b, and only t1, which needs two, adds one
+    assert main(["query", str(grow), "EF c >= 1", "--timeout", "5"]) == 1
+    assert "FALSE (STRUCTURAL_REDUCTION, EXPLICIT, STUBBORN_SETS)" in capsys.readouterr().out
     # when nothing reads h, the reduced net is finite, and the answer is proved
     grow.write_text(print_net(SPURIOUS) + "place g = 1\nplace h\ntransition more : g -> g + h\n")
     assert main(["query", str(grow), "EF c >= 1", "--timeout", "20"]) == 1
