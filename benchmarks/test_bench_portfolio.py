@@ -71,3 +71,29 @@ def test_reduce_27370_transitions(benchmark):
 def test_siphon_trap_deadlock_freedom(benchmark, model):
     net = load_pnml(MCC / model / "model.pnml", ids=True)
     assert benchmark.pedantic(deadlock_free, args=(net,), rounds=3, iterations=1)
+
+
+@pytest.mark.benchmark(group="whole process: reachability with guided stubborn sets")
+@pytest.mark.parametrize("switch", [[], ["--no-stubborn"]], ids=["guided", "every-interleaving"])
+@pytest.mark.parametrize("exam", ["ReachabilityCardinality", "ReachabilityFireability"])
+def test_kanban5_reachability_examinations(benchmark, exam, switch):
+    code, out = _measure(benchmark, ["mcc", str(MCC / "Kanban-PT-00005"), "--examination",
+                                     exam, "--timeout", "10", "--jobs", "1", *switch])
+    benchmark.extra_info["answered"] = out.count("FORMULA")
+    assert out.count("FORMULA") == 16
+
+
+@pytest.mark.benchmark(group="guided stubborn sets: one query's space")
+@pytest.mark.parametrize("guided", [True, False], ids=["guided", "every-interleaving"])
+def test_kanban5_invariant_space(benchmark, guided):
+    from petrikit.analysis.query import parse_query
+    from petrikit.analysis.query.guided import goal_tables
+
+    net = kanban(5)
+    target = parse_query(f"EF {net.place_names[0]} >= 6", net).formula    # never: 5 cards
+    goal = goal_tables(net, target) if guided else None
+    graph = benchmark.pedantic(reachability_graph, args=(net,),
+                               kwargs={"edges": False, "parents": True, "stubborn": guided,
+                                       "goal": goal}, rounds=3, iterations=1)
+    assert graph.complete
+    benchmark.extra_info["states"] = graph.n_states

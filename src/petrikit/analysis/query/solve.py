@@ -836,17 +836,22 @@ def _system(net: Net, clause: Clause) -> tuple[Any, Any]:
     same, and a solver's rounding cannot turn a feasible system infeasible."""
     import scipy.sparse as sp
 
-    w = incidence(net)
-    m0 = net.initial_marking.counts.astype(float)
-    rows = [-w]
-    rhs = [m0 + 0.5]
-    for coef, bound in clause:
-        c = np.zeros(len(net.places))
+    w, base, m0 = net.derived(_base_system)
+    c = np.zeros((len(clause), len(net.places)))
+    bounds = np.zeros(len(clause))
+    for i, (coef, bound) in enumerate(clause):
         for p, k in coef.items():
-            c[p] = k
-        rows.append(sp.csr_array((w.T @ c)[None, :]))
-        rhs.append(np.array([bound - c @ m0 + 0.5]))
-    return sp.vstack(rows, format="csr"), np.concatenate(rhs)
+            c[i, p] = k
+        bounds[i] = bound
+    rows = np.asarray((w.T @ c.T).T)
+    a = sp.vstack([base, sp.csr_array(rows)], format="csr")
+    return a, np.concatenate([m0 + 0.5, bounds - c @ m0 + 0.5])
+
+
+def _base_system(net: Net) -> tuple[Any, Any, npt.NDArray[np.float64]]:
+    """The incidence matrix, the rows of ``M >= 0`` over the firing counts, and M0."""
+    w = incidence(net)
+    return w, (-w).tocsr(), net.initial_marking.counts.astype(float)
 
 
 def _too_large_for_lp(coef: dict[int, int], bound: int) -> bool:
