@@ -80,6 +80,7 @@ def test_kanban5_reachability_examinations(benchmark, exam, switch):
     code, out = _measure(benchmark, ["mcc", str(MCC / "Kanban-PT-00005"), "--examination",
                                      exam, "--timeout", "10", "--jobs", "1", *switch])
     benchmark.extra_info["answered"] = out.count("FORMULA")
+    assert code == 0
     assert out.count("FORMULA") == 16
 
 
