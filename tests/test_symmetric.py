@@ -60,7 +60,12 @@ def test_a_small_symmetric_net_with_successor_reads_and_unfolds():
          '<usersort declaration="r"/></productsort></namedsort>'), "more than 100,000"),
     ("", ('<namedsort id="r" name="R"><finiteintrange start="1" end="99999999999"/>'
          "</namedsort>"), "more than 100,000 values"),
-    ("", '<namedsort id="s" name="S"><partition/></namedsort>', "not supported"),
+    ("", '<namedsort id="s" name="S"><partition/></namedsort>',
+     "a partition needs one sort to divide"),
+    ("", '<namedsort id="s" name="S"><string/></namedsort>', "<string>: this sort is not"),
+    ("", ('<namedsort id="a" name="A"><usersort declaration="b"/></namedsort>'
+          '<namedsort id="b" name="B"><usersort declaration="a"/></namedsort>'),
+     r"sort 'a' refers to itself \(a -> b -> a\)"),
 ])
 def test_bad_symmetric_nets_are_named(page, extra, message):
     with pytest.raises(InterchangeError, match=message):

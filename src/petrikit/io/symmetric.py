@@ -18,6 +18,7 @@ ids); enumeration constants and variables become identifiers derived from their 
 
 from __future__ import annotations
 
+import itertools
 import re
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
@@ -36,6 +37,7 @@ from petrikit.core.petri.expr import (
     BinOp,
     Call,
     Compare,
+    Cond,
     Const,
     Copies,
     MSum,
@@ -45,7 +47,7 @@ from petrikit.core.petri.expr import (
     UnaryOp,
     compile_expression,
 )
-from petrikit.core.petri.net import Net, NetBuilder, expression_constants
+from petrikit.core.petri.net import BUILTIN_COLORS, Net, NetBuilder, expression_constants
 from petrikit.dsl.printer import RESERVED
 from petrikit.errors import ExpressionError, InterchangeError, NetStructureError
 
@@ -106,7 +108,11 @@ class _Reader:
         self.constants: dict[str, str] = {}           # feconstant id -> member name
         self.variables: dict[str, str] = {}           # variable id -> name
         self.variable_sorts: dict[str, ColorSet] = {}
-        self.taken: set[str] = set()
+        # a user sort may be named like a built-in one ("bool"): its color set is renamed
+        self.taken: set[str] = set(BUILTIN_COLORS)
+        self.declared: dict[str, ET.Element] = {}     # sort id -> namedsort / partition
+        self.resolving: list[str] = []                # sorts being resolved, for cycles
+        self.partitions: dict[str, list[tuple[str, list[Node]]]] = {}   # id -> elements
         self.entries = 0                              # (place, color) pairs marked so far
         self.computed: dict[str, Any] = {}            # initial markings, by term
 
@@ -116,14 +122,19 @@ class _Reader:
     # ------------------------------------------------------------ declarations
 
     def declarations(self) -> None:
+        # sorts may be used before they are declared: each is resolved when first used
         for decl in self.net_elem.iter():
-            kind = _local(decl.tag)
-            if kind == "namedsort":
+            if _local(decl.tag) in ("namedsort", "partition"):
                 ident = decl.get("id") or ""
-                body = _kids(decl)
-                if not ident or len(body) != 1:
-                    raise self.fail(decl, "a named sort needs an id and one sort")
-                self.sorts[ident] = self.sort(body[0], decl.get("name") or ident)
+                if not ident and _local(decl.tag) == "partition":
+                    continue                # the body of a named sort: read with it
+                if not ident:
+                    raise self.fail(decl, "a sort declaration needs an id")
+                if ident in self.declared:
+                    raise self.fail(decl, f"sort {ident!r} is declared twice")
+                self.declared[ident] = decl
+        for ident, decl in self.declared.items():
+            self.named_sort(ident, decl)
         for decl in self.net_elem.iter():
             if _local(decl.tag) == "variabledecl":
                 ident = decl.get("id") or ""
@@ -134,6 +145,74 @@ class _Reader:
                 self.variables[ident] = _identifier(name if name.isidentifier() else ident,
                                                     self.taken)
                 self.variable_sorts[ident] = self.sort(body[0], ident)
+
+    def named_sort(self, ident: str, user: ET.Element) -> ColorSet:
+        """The sort declared as ``ident`` (``user`` refers to it), resolved once."""
+        if ident in self.sorts:
+            return self.sorts[ident]
+        decl = self.declared.get(ident)
+        if decl is None:
+            raise self.fail(user, f"undeclared sort {ident!r}")
+        if ident in self.resolving:
+            cycle = " -> ".join([*self.resolving[self.resolving.index(ident):], ident])
+            raise self.fail(decl, f"the declaration of sort {ident!r} refers to itself "
+                                  f"({cycle})")
+        self.resolving.append(ident)
+        try:
+            name = decl.get("name") or ident
+            if _local(decl.tag) == "partition":
+                color = self.partition(decl, ident, name)
+            else:
+                body = _kids(decl)
+                if len(body) != 1:
+                    raise self.fail(decl, "a named sort needs one sort")
+                if _local(body[0].tag) == "partition":
+                    color = self.partition(body[0], ident, name)
+                else:
+                    color = self.sort(body[0], name)
+        finally:
+            self.resolving.pop()
+        self.sorts[ident] = color
+        return color
+
+    def partition(self, decl: ET.Element, ident: str, name: str) -> ColorSet:
+        """A partition of a finite sort into named elements: an enumeration of the
+        elements, in their order (``ltp`` and ``gtp`` compare positions), and for
+        ``partitionelementof`` the base values of each."""
+        bases = [k for k in _kids(decl) if _local(k.tag) != "partitionelement"]
+        if len(bases) != 1:
+            raise self.fail(decl, "a partition needs one sort to divide")
+        base = self.sort(bases[0], "base")
+        values = base.values()
+        if values is None:
+            raise self.fail(decl, "a partition of a sort without a finite set of values")
+        elements: list[tuple[str, list[Node]]] = []
+        seen: dict[Any, str] = {}
+        for pe in _kids(decl, "partitionelement"):
+            pid = pe.get("id") or ""
+            if not pid:
+                raise self.fail(pe, "a partition element has no id")
+            label = pe.get("name") or ""
+            member = _identifier(label if label.isidentifier() and label.isascii()
+                                 and label not in self.taken else pid, self.taken)
+            self.constants[pid] = member
+            terms = [self.term(t) for t in _kids(pe)]
+            for t in terms:
+                value = t.value if isinstance(t, Const) else getattr(t, "id", None)
+                if value not in values:
+                    raise self.fail(pe, f"{t} is not a value of the partitioned sort")
+                if value in seen:
+                    raise self.fail(pe, f"{t} is in partition elements {seen[value]!r} and "
+                                        f"{member!r}")
+                seen[value] = member
+            elements.append((member, terms))
+        if not elements:
+            raise self.fail(decl, "a partition without elements")
+        missing = [v for v in values if v not in seen]
+        if missing:
+            raise self.fail(decl, f"value {missing[0]!r} is in no partition element")
+        self.partitions[ident] = elements
+        return EnumColors(_identifier(name, self.taken), tuple(m for m, _ in elements))
 
     def sort(self, elem: ET.Element, name: str) -> ColorSet:
         kind = _local(elem.tag)
@@ -179,10 +258,7 @@ class _Reader:
         if kind == "bool":
             return BOOL
         if kind == "usersort":
-            ref = elem.get("declaration") or ""
-            if ref not in self.sorts:
-                raise self.fail(elem, f"undeclared sort {ref!r}")
-            return self.sorts[ref]
+            return self.named_sort(elem.get("declaration") or "", elem)
         raise self.fail(elem, "this sort is not supported (petrikit reads enumerations, "
                               "finite integer ranges, bool, products and dot)")
 
@@ -256,7 +332,26 @@ class _Reader:
         return parts[0] if len(parts) == 1 else MSum(tuple(parts))
 
     def tuple_(self, elem: ET.Element) -> Node:
-        return TupleExpr(tuple(self.subterms(elem)))
+        parts = self.subterms(elem)
+        spread = [_spread(p) for p in parts]
+        if all(s is None for s in spread):
+            return TupleExpr(tuple(parts))
+        # components that are multisets (all, add, numberof): the tuple is the
+        # multiset of every combination, counts multiplied
+        choices = [s if s is not None else [(1, p)] for s, p in zip(spread, parts, strict=True)]
+        combos = 1
+        for c in choices:
+            combos *= len(c)
+        if combos > _MAX_MEMBERS:
+            raise self.fail(elem, f"the tuple stands for {combos:,} combinations, more than "
+                                  f"{_MAX_MEMBERS:,}")
+        out = []
+        for combo in itertools.product(*choices):
+            count = 1
+            for n, _ in combo:
+                count *= n
+            out.append(Copies(Const(count), TupleExpr(tuple(v for _, v in combo))))
+        return out[0] if len(out) == 1 else MSum(tuple(out))
 
     def step(self, elem: ET.Element) -> Node:
         parts = self.subterms(elem)
@@ -299,6 +394,32 @@ class _Reader:
         for part in parts[1:]:
             out = Call("diff", (out, part))
         return out
+
+    def partitionelementof(self, elem: ET.Element) -> Node:
+        ref = elem.get("refpartition") or ""
+        if ref not in self.partitions:
+            self.named_sort(ref, elem)
+        if ref not in self.partitions:
+            raise self.fail(elem, f"{ref!r} is not a partition")
+        parts = self.subterms(elem)
+        if len(parts) != 1:
+            raise self.fail(elem, "takes one term")
+        elements = self.partitions[ref]
+        out: Node = Name(elements[-1][0])
+        for member, values in reversed(elements[:-1]):
+            test: Node = Const(False)
+            for v in values:
+                test = Compare("==", parts[0], v) if test == Const(False) else \
+                    BinOp("or", test, Compare("==", parts[0], v))
+            out = Cond(test, Name(member), out)
+        return out
+
+    def partition_order(self, elem: ET.Element) -> Node:
+        parts = self.subterms(elem)
+        if len(parts) != 2:
+            raise self.fail(elem, "a comparison needs two terms")
+        op = "<" if _local(elem.tag) == "ltp" else ">"
+        return Compare(op, Call("ord", (parts[0],)), Call("ord", (parts[1],)))
 
     def _enumerated(self, node: Node) -> bool:
         if isinstance(node, Name):
@@ -456,10 +577,29 @@ _TERMS: dict[str, Callable[[_Reader, ET.Element], Node]] = {
     "greaterthan": _Reader.compare, "greaterthanorequal": _Reader.compare,
     "and": _Reader.logic, "or": _Reader.logic, "not": _Reader.logic,
     "subtract": _Reader.subtract, "scalarproduct": _Reader.scalarproduct,
+    "partitionelementof": _Reader.partitionelementof,
+    "ltp": _Reader.partition_order, "gtp": _Reader.partition_order,
 }
 
 _COMPARE = {"equality": "==", "inequality": "!=", "lessthan": "<", "lessthanorequal": "<=",
             "greaterthan": ">", "greaterthanorequal": ">="}
+
+
+def _spread(node: Node) -> list[tuple[int, Node]] | None:
+    """A multiset term as (count, value term) pairs, or None for a single value.  A
+    term this cannot spread (a count that is not a number, a difference) is a single
+    value as far as this goes; the net's own checks then judge it."""
+    if isinstance(node, Copies):
+        inner = _spread(node.value) or [(1, node.value)]
+        if not isinstance(node.count, Const) or not isinstance(node.count.value, int):
+            return None
+        return [(node.count.value * n, v) for n, v in inner]
+    if isinstance(node, MSum):
+        out: list[tuple[int, Node]] = []
+        for item in node.terms:
+            out.extend(_spread(item) or [(1, item)])
+        return out
+    return None
 
 
 def from_symmetric(net_elem: ET.Element, source: str) -> Net:

@@ -1,0 +1,165 @@
+"""ISO/IEC 15909-2 symmetric nets: one small fixture per construct of the standard's
+grammar, read, unfolded and explored."""
+
+from __future__ import annotations
+
+import pytest
+
+from petrikit.analysis import reachability_graph, unfold
+from petrikit.errors import InterchangeError
+from petrikit.io.pnml import loads_pnml
+
+HEAD = ('<pnml xmlns="http://www.pnml.org/version-2009/grammar/pnml"><net id="n" '
+        'type="http://www.pnml.org/version-2009/grammar/symmetricnet"><page id="g">')
+
+
+def _doc(page: str, declarations: str) -> str:
+    return (HEAD + page + "</page><declaration><structure><declarations>" + declarations
+            + "</declarations></structure></declaration></net></pnml>")
+
+
+def _enum(ident: str, name: str, members: list[str]) -> str:
+    consts = "".join(f'<feconstant id="{m}" name="{m}"/>' for m in members)
+    return (f'<namedsort id="{ident}" name="{name}"><cyclicenumeration>{consts}'
+            "</cyclicenumeration></namedsort>")
+
+
+def _var(ident: str, sort: str) -> str:
+    return f'<variabledecl id="{ident}" name="{ident}"><usersort declaration="{sort}"/></variabledecl>'
+
+
+def _place(ident: str, sort: str, marking: str = "") -> str:
+    init = f"<hlinitialMarking><structure>{marking}</structure></hlinitialMarking>" \
+        if marking else ""
+    return (f'<place id="{ident}"><type><structure><usersort declaration="{sort}"/>'
+            f"</structure></type>{init}</place>")
+
+
+def _arc(ident: str, src: str, dst: str, term: str) -> str:
+    return (f'<arc id="{ident}" source="{src}" target="{dst}"><hlinscription><structure>'
+            f"{term}</structure></hlinscription></arc>")
+
+
+def _one(term: str, count: int = 1) -> str:
+    return (f'<numberof><subterm><numberconstant value="{count}"><positive/>'
+            f"</numberconstant></subterm><subterm>{term}</subterm></numberof>")
+
+
+def _all(sort: str) -> str:
+    return f'<all><usersort declaration="{sort}"/></all>'
+
+
+def _const(ident: str) -> str:
+    return f'<useroperator declaration="{ident}"/>'
+
+
+def _v(ident: str) -> str:
+    return f'<variable refvariable="{ident}"/>'
+
+
+def _sub(*terms: str) -> str:
+    return "".join(f"<subterm>{t}</subterm>" for t in terms)
+
+
+def _marking(net, place):
+    return net.initial_marking[place].as_dict()
+
+
+def test_a_sort_may_be_used_before_it_is_declared():
+    decls = ('<namedsort id="pair" name="Pair"><productsort><usersort declaration="c"/>'
+             '<usersort declaration="c"/></productsort></namedsort>'
+             + _var("x", "c") + _enum("c", "C", ["a", "b"]))
+    net = loads_pnml(_doc(_place("p", "pair", _one(f"<tuple>{_sub(_const('a'), _const('b'))}"
+                                                   "</tuple>")), decls), ids=True)
+    assert _marking(net, "p") == {("a", "b"): 1}
+
+
+def test_a_user_sort_may_have_a_built_in_name():
+    decls = _enum("b", "bool", ["yes", "no"]) + _var("x", "b")
+    page = (_place("p", "b", _all("b")) + '<transition id="t"/>'
+            + _arc("a1", "p", "t", _one(_v("x"))))
+    net = loads_pnml(_doc(page, decls), ids=True)
+    assert _marking(net, "p") == {"yes": 1, "no": 1}
+    assert net.place("p").color.name != "bool"            # renamed, not the built-in
+    assert set(unfold(net).net.transition_names) == {"t[x=yes]", "t[x=no]"}
+
+
+PARTITION = (_enum("c", "C", ["c1", "c2", "c3", "c4"]) + _var("x", "c")
+             + '<partition id="half" name="Half"><usersort declaration="c"/>'
+             '<partitionelement id="low" name="Low">' + _const("c1") + _const("c2")
+             + '</partitionelement><partitionelement id="high" name="High">'
+             + _const("c3") + _const("c4") + "</partitionelement></partition>")
+
+
+def _guarded(guard: str) -> str:
+    return (_place("p", "c", _all("c")) + '<transition id="t"><condition><structure>'
+            f"{guard}</structure></condition></transition>"
+            + _arc("a1", "p", "t", _one(_v("x"))))
+
+
+def test_partition_elements_and_partitionelementof():
+    guard = (f'<equality><subterm><partitionelementof refpartition="half">{_sub(_v("x"))}'
+             f"</partitionelementof></subterm><subterm>{_const('high')}</subterm></equality>")
+    net = loads_pnml(_doc(_guarded(guard), PARTITION), ids=True)
+    assert unfold(net).net.transition_names == ("t[x=c3]", "t[x=c4]")
+
+
+@pytest.mark.parametrize(("op", "fired"), [("ltp", ("t[x=c1]", "t[x=c2]")), ("gtp", ())])
+def test_partition_order(op, fired):
+    guard = (f'<{op}><subterm><partitionelementof refpartition="half">{_sub(_v("x"))}'
+             f"</partitionelementof></subterm><subterm>{_const('high')}</subterm></{op}>")
+    net = loads_pnml(_doc(_guarded(guard), PARTITION), ids=True)
+    assert unfold(net).net.transition_names == fired
+
+
+@pytest.mark.parametrize(("extra", "message"), [
+    ('<partition id="bad" name="Bad"><usersort declaration="c"/><partitionelement id="e" '
+     'name="E">' + _const("c1") + "</partitionelement></partition>", "'c2' is in no partition"),
+    ('<partition id="bad" name="Bad"><usersort declaration="c"/><partitionelement id="e" '
+     'name="E">' + _const("c1") + '</partitionelement><partitionelement id="f" name="F">'
+     + _const("c1") + _const("c2") + _const("c3") + _const("c4") + "</partitionelement>"
+     "</partition>", "c1 is in partition elements"),
+])
+def test_a_partition_that_does_not_divide_its_sort_is_refused(extra, message):
+    with pytest.raises(InterchangeError, match=message):
+        loads_pnml(_doc("", PARTITION + extra), ids=True)
+
+
+def test_all_inside_a_tuple_is_every_combination():
+    decls = (_enum("c", "C", ["a", "b"]) + '<namedsort id="pair" name="Pair"><productsort>'
+             '<usersort declaration="c"/><usersort declaration="c"/></productsort></namedsort>')
+    both = _one(f"<tuple>{_sub(_all('c'), _const('b'))}</tuple>", 2)
+    net = loads_pnml(_doc(_place("p", "pair", both), decls), ids=True)
+    assert _marking(net, "p") == {("a", "b"): 2, ("b", "b"): 2}
+    square = f"<tuple>{_sub(_all('c'), _all('c'))}</tuple>"
+    net = loads_pnml(_doc(_place("p", "pair", square), decls), ids=True)
+    assert _marking(net, "p") == {(x, y): 1 for x in "ab" for y in "ab"}
+
+
+def test_a_sum_inside_a_tuple_on_an_arc():
+    decls = (_enum("c", "C", ["a", "b"]) + _var("x", "c") + '<namedsort id="pair" name="Pair">'
+             '<productsort><usersort declaration="c"/><usersort declaration="c"/>'
+             "</productsort></namedsort>")
+    sum_ = f"<add>{_sub(_one(_const('a')), _one(_const('b')))}</add>"
+    page = (_place("p", "c", _all("c")) + _place("q", "pair") + '<transition id="t"/>'
+            + _arc("a1", "p", "t", _one(_v("x")))
+            + _arc("a2", "t", "q", f"<tuple>{_sub(_v('x'), sum_)}</tuple>"))
+    net = loads_pnml(_doc(page, decls), ids=True)
+    g = reachability_graph(unfold(net).net)
+    assert g.complete and g.n_states == 4         # each x fires once, putting (x,a)+(x,b)
+
+
+def test_finite_int_range_comparisons_and_nested_sums():
+    decls = ('<namedsort id="r" name="R"><finiteintrange start="1" end="3"/></namedsort>'
+             + _var("x", "r"))
+    three = "".join(f'<finiteintrangeconstant value="{k}"><finiteintrange start="1" end="3"/>'
+                    "</finiteintrangeconstant>" for k in (1, 2, 3))
+    terms = three.split("</finiteintrangeconstant>")[:-1]
+    terms = [t + "</finiteintrangeconstant>" for t in terms]
+    nested = f"<add>{_sub(f'<add>{_sub(_one(terms[0]), _one(terms[1]))}</add>', _one(terms[0]))}</add>"
+    guard = f"<lessthan>{_sub(_v('x'), terms[2])}</lessthan>"
+    page = (_place("p", "r", nested) + '<transition id="t"><condition><structure>'
+            f"{guard}</structure></condition></transition>" + _arc("a1", "p", "t", _one(_v("x"))))
+    net = loads_pnml(_doc(page, decls), ids=True)
+    assert _marking(net, "p") == {1: 2, 2: 1}
+    assert unfold(net).net.transition_names == ("t[x=1]", "t[x=2]")
