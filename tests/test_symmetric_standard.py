@@ -146,16 +146,15 @@ def test_a_sum_inside_a_tuple_on_an_arc():
             + _arc("a2", "t", "q", f"<tuple>{_sub(_v('x'), sum_)}</tuple>"))
     net = loads_pnml(_doc(page, decls), ids=True)
     g = reachability_graph(unfold(net).net)
-    assert g.complete and g.n_states == 4         # each x fires once, putting (x,a)+(x,b)
+    assert g.complete                        # each x fires once, putting (x,a) + (x,b)
+    assert g.n_states == 4
 
 
 def test_finite_int_range_comparisons_and_nested_sums():
     decls = ('<namedsort id="r" name="R"><finiteintrange start="1" end="3"/></namedsort>'
              + _var("x", "r"))
-    three = "".join(f'<finiteintrangeconstant value="{k}"><finiteintrange start="1" end="3"/>'
-                    "</finiteintrangeconstant>" for k in (1, 2, 3))
-    terms = three.split("</finiteintrangeconstant>")[:-1]
-    terms = [t + "</finiteintrangeconstant>" for t in terms]
+    terms = [f'<finiteintrangeconstant value="{k}"><finiteintrange start="1" end="3"/>'
+             "</finiteintrangeconstant>" for k in (1, 2, 3)]
     nested = f"<add>{_sub(f'<add>{_sub(_one(terms[0]), _one(terms[1]))}</add>', _one(terms[0]))}</add>"
     guard = f"<lessthan>{_sub(_v('x'), terms[2])}</lessthan>"
     page = (_place("p", "r", nested) + '<transition id="t"><condition><structure>'
