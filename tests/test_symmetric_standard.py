@@ -162,3 +162,30 @@ def test_finite_int_range_comparisons_and_nested_sums():
     net = loads_pnml(_doc(page, decls), ids=True)
     assert _marking(net, "p") == {1: 2, 2: 1}
     assert unfold(net).net.transition_names == ("t[x=1]", "t[x=2]")
+
+
+def test_a_variable_only_on_output_arcs_ranges_over_its_sort():
+    decls = (_enum("c", "C", ["a", "b", "c3"]) + _var("x", "c") + _var("f", "c"))
+    guard = f"<inequality>{_sub(_v('f'), _v('x'))}</inequality>"
+    page = (_place("p", "c", _one(_const("a"))) + _place("q", "c")
+            + '<transition id="t"><condition><structure>' + guard
+            + "</structure></condition></transition>"
+            + _arc("a1", "p", "t", _one(_v("x"))) + _arc("a2", "t", "q", _one(_v("f"))))
+    net = loads_pnml(_doc(page, decls), ids=True)
+    assert net.transition("t").chooses == (("f", net.place("q").color.name),)
+    g = reachability_graph(net)                       # the colored engine
+    assert g.n_states == 3                            # f = b or f = c3, never a (= x)
+    u = unfold(net)
+    assert {"t[f=b, x=a]", "t[f=c3, x=a]"} <= set(u.net.transition_names)
+    assert reachability_graph(u.net).n_states == 3
+
+
+def test_a_free_variable_of_an_inline_sort():
+    decls = (_enum("c", "C", ["a"]) + _var("x", "c")
+             + '<variabledecl id="k" name="k"><finiteintrange start="1" end="2"/>'
+             "</variabledecl>" + '<namedsort id="r" name="R"><finiteintrange start="1" '
+             'end="2"/></namedsort>')
+    page = (_place("p", "c", _one(_const("a"))) + _place("q", "r") + '<transition id="t"/>'
+            + _arc("a1", "p", "t", _one(_v("x"))) + _arc("a2", "t", "q", _one(_v("k"))))
+    net = loads_pnml(_doc(page, decls), ids=True)
+    assert reachability_graph(unfold(net).net).n_states == 3

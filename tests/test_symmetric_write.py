@@ -163,3 +163,16 @@ def test_false_and_zero_markings_on_two_places_stay_apart():
     assert back == net
     other = loads_pnml(standard_part_only(dumps_pnml(net)))
     assert other.place("p1").initial == net.place("p1").initial
+
+
+def test_a_chosen_variable_is_written_as_a_free_variable_and_read_back():
+    from petrikit.analysis import reachability_graph
+    from petrikit.dsl import parse_net
+
+    net = parse_net("colorset C = enum { a, b, c }\nplace go = 1\nplace out : C\n"
+                    "transition t choose f in C when f != a : go -> out(f)\n")
+    text = dumps_pnml(net)
+    start, end = text.index("<toolspecific"), text.index("</toolspecific>") + 15
+    standard = loads_pnml(text[:start] + text[end:])      # the symmetric part alone
+    assert standard.transition("t").chooses == (("f", "C"),)
+    assert reachability_graph(standard).n_states == reachability_graph(net).n_states == 3

@@ -331,9 +331,16 @@ class _Compiler:
         seen: dict[str, Pos] = {}
         options: dict[str, Any] = {}
         inhibitors: list[ArcSpec] = []
+        chooses: dict[str, str] = {}
         for clause in decl.clauses:
             if clause.kind == "inhibit":          # several 'unless' clauses add up
                 inhibitors.extend(clause.value)
+                continue
+            if clause.kind == "choose":           # one per chosen variable
+                var, colorset = clause.value
+                if var in chooses:
+                    raise self.error(f"transition {name!r} chooses {var!r} twice", clause.pos)
+                chooses[var] = colorset
                 continue
             if clause.kind in seen:
                 raise self.error(f"transition {name!r} has two '{_CLAUSE[clause.kind]}' clauses",
@@ -353,6 +360,8 @@ class _Compiler:
         if "after" in options and "on" in options:
             raise self.error(f"transition {name!r} has both 'after' and 'on': a transition has "
                              "one trigger", seen["event"])
+        if chooses:
+            options["chooses"] = chooses
         try:
             self.builder.transition(name, annotations=self.annotations(decl.annotations, loop),
                                     **options)

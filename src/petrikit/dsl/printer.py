@@ -29,7 +29,7 @@ __all__ = ["RESERVED", "format_name", "print_net"]
 RESERVED = frozenset({
     "net", "param", "colorset", "place", "transition", "for", "in", "when", "after", "on",
     "priority", "with", "enum", "if", "then", "else", "and", "or", "not", "true", "false",
-    "query", "unless",
+    "query", "unless", "choose",
 })
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z_0-9]*\Z")
 _INDEXED = re.compile(r"([A-Za-z_][A-Za-z_0-9]*)\[(-?\d+(?:, -?\d+)*)\]\Z")
@@ -123,6 +123,8 @@ def _arc(a: Arc) -> str:
 
 def _transition(t: Transition, arcs: list[Arc]) -> str:
     line = f"transition {format_name(t.name)}"
+    for var, colorset in t.chooses:
+        line += f" choose {var} in {colorset}"
     if t.guard is not None:
         line += f" when {t.guard}"
     if t.trigger.kind == "after":

@@ -107,7 +107,7 @@ class ArcSpec:
 
 @dataclass(frozen=True, slots=True)
 class Clause:
-    kind: str          # guard | delay | event | priority | inhibit
+    kind: str          # guard | delay | event | priority | inhibit | choose
     value: Any
     pos: Pos = field(default=Pos(), compare=False)
 
@@ -206,6 +206,9 @@ class ToDSL(ExpressionTransformer):
 
     def inhibit(self, kw: Token, arcs: tuple[ArcSpec, ...]) -> Clause:
         return Clause("inhibit", arcs, _pos(kw))
+
+    def choose(self, kw: Token, var: Token, colorset: Token) -> Clause:
+        return Clause("choose", (_s(var), _s(colorset)), _pos(kw))
 
     def event(self, kw: Token, name: Token, fields: tuple[str, ...] | None) -> Clause:
         return Clause("event", (_s(name), fields or ()), _pos(kw))

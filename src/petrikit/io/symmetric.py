@@ -453,7 +453,8 @@ class _Reader:
         self.declarations()
         name = self._text(_kid(self.net_elem, "name")) or self.net_elem.get("id") or "net"
         b = NetBuilder(_identifier(name, set()))
-        for cs in {id(c): c for c in self.sorts.values()}.values():
+        sorts = [*self.sorts.values(), *self.variable_sorts.values()]
+        for cs in {id(c): c for c in sorts}.values():
             if cs is not UNIT and cs is not BOOL:
                 try:
                     b.colorset(cs.name, cs)
@@ -463,24 +464,52 @@ class _Reader:
         for elem in self.net_elem.iter():
             if _local(elem.tag) == "place":
                 self.place(b, elem, places)
-        transitions: set[str] = set()
+        guards: dict[str, Node | None] = {}
         for elem in self.net_elem.iter():
             if _local(elem.tag) == "transition":
                 ident = elem.get("id") or ""
                 if not ident:
                     raise self.fail(elem, "a transition has no id")
+                if ident in guards or ident in places:
+                    raise self.fail(elem, f"id {ident!r} is used twice")
                 condition = _structure(_kid(elem, "condition"))
-                guard = self.term(condition) if condition is not None else None
-                try:
-                    b.transition(ident, guard=guard)
-                except NetStructureError as err:
-                    raise InterchangeError(f"{self.source}: {err}") from None
-                transitions.add(ident)
-        self.arcs(b, places, transitions)
+                guards[ident] = self.term(condition) if condition is not None else None
+        weights, found = self.arcs(places, set(guards))
+        free = self.free_variables(guards, found)
         try:
+            for ident, guard in guards.items():
+                b.transition(ident, guard=guard, chooses=free.get(ident))
+            for (src, dst), w in weights.items():
+                b.arc(src, dst, weight=w)
+            for (src, dst), terms in found.items():
+                b.arc(src, dst, inscription=terms[0] if len(terms) == 1 else MSum(tuple(terms)))
             return b.build()
         except (NetStructureError, ExpressionError) as err:
             raise InterchangeError(f"{self.source}: {err}") from None
+
+    def free_variables(self, guards: dict[str, Node | None],
+                       found: dict[tuple[str, str], list[Node]]) -> dict[str, dict[str, str]]:
+        """Per transition, the variables that its guard or output arcs use and no input
+        arc binds, with their sorts' color sets: in a symmetric net such a variable
+        ranges over its whole sort."""
+        names = set(self.variables.values())
+        sort_of = {self.variables[i]: self.variable_sorts[i] for i in self.variables}
+        bound: dict[str, set[str]] = {t: set() for t in guards}
+        used: dict[str, set[str]] = {t: set() for t, g in guards.items()}
+        for t, g in guards.items():
+            if g is not None:
+                used[t] |= g.free_names() & names
+        for (src, dst), terms in found.items():
+            incoming = dst in guards
+            t = dst if incoming else src
+            for term in terms:
+                (bound if incoming else used)[t] |= term.free_names() & names
+        out: dict[str, dict[str, str]] = {}
+        for t in guards:
+            free = sorted(used[t] - bound[t])
+            if free:
+                out[t] = {v: sort_of[v].name for v in free}
+        return out
 
     @staticmethod
     def _text(elem: ET.Element | None) -> str | None:
@@ -529,7 +558,9 @@ class _Reader:
         except ExpressionError as err:
             raise self.fail(elem, f"cannot compute the marking: {err}") from None
 
-    def arcs(self, b: NetBuilder, places: dict[str, ColorSet], transitions: set[str]) -> None:
+    def arcs(self, places: dict[str, ColorSet], transitions: set[str]
+             ) -> tuple[dict[tuple[str, str], int], dict[tuple[str, str], list[Node]]]:
+        """The arcs: weights of those to plain places, terms of those to colored ones."""
         found: dict[tuple[str, str], list[Node]] = {}
         weights: dict[tuple[str, str], int] = {}
         for elem in self.net_elem.iter():
@@ -550,13 +581,7 @@ class _Reader:
                     raise self.fail(elem, f"arc {elem.get('id')!r} to a colored place has no "
                                           "inscription")
                 found.setdefault(key, []).append(self.term(term_elem))
-        try:
-            for (src, dst), w in weights.items():
-                b.arc(src, dst, weight=w)
-            for (src, dst), terms in found.items():
-                b.arc(src, dst, inscription=terms[0] if len(terms) == 1 else MSum(tuple(terms)))
-        except NetStructureError as err:
-            raise InterchangeError(f"{self.source}: {err}") from None
+        return weights, found
 
     def dot_weight(self, elem: ET.Element) -> int:
         value = self.constant_value(elem)

@@ -263,10 +263,14 @@ class _Writer:
     # ------------------------------------------------------------ the net
 
     def types_of(self, t: Transition, arcs: Sequence[Arc]) -> dict[str, ColorSet]:
-        """The sort of each variable, from the input arcs that bind it."""
+        """The sort of each variable, from the input arcs that bind it (or the color
+        set it is chosen from: a free variable, as the standard has them)."""
         if t.trigger.fields:
             raise Inexpressible(f"transition {t.name!r} binds event fields")
-        types: dict[str, ColorSet] = {}
+        from petrikit.core.petri.net import BUILTIN_COLORS
+
+        types: dict[str, ColorSet] = {var: self.net.colorsets.get(name) or BUILTIN_COLORS[name]
+                                      for var, name in t.chooses}
         for a in arcs:
             if a.kind == "input" and a.inscription is not None:
                 cs = self.net.place(a.place).color

@@ -73,6 +73,8 @@ class CompiledTransition(NamedTuple):
     change: tuple[tuple[int, int], ...] = ()  # (place, net change) of plain arcs, non-zero only
     # (place, weight) of inhibitor arcs: enabled only while the place holds fewer tokens
     inhibitors: tuple[tuple[int, int], ...] = ()
+    # (variable, values) for variables no input arc binds (Transition.chooses)
+    chosen: tuple[tuple[str, tuple[Any, ...]], ...] = ()
 
     def inhibited(self, counts: Any) -> bool:
         """Whether an inhibitor arc holds the transition back in ``counts``."""
@@ -124,7 +126,7 @@ def _shown(constants: Mapping[str, Any]) -> list[str]:
 
 def compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransition:
     t = net.transitions[index]
-    if t.guard is None and t.trigger.kind == "immediate" and \
+    if t.guard is None and t.trigger.kind == "immediate" and not t.chooses and \
             all(a.inscription is None for a in arcs):
         return _compile_plain(net, index, arcs)
     constants = net._constants
@@ -169,6 +171,8 @@ def compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransit
         where = f"transition {t.name!r}, {a}"
         deferred.append((where, a.inscription))
         out_colored.append((p, a.weight, compile_expression(a.inscription, constants), where))
+    chosen = _chosen(net, t, bound)
+    bound.extend(var for var, _ in chosen)
     guard = delay = None
     guard_constant: bool | None = None
     if t.guard is not None:
@@ -194,7 +198,7 @@ def compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransit
                 + (f"; known constants: {', '.join(sorted(_shown(constants)))}"
                    if _shown(constants) else ""),
                 element=t.name)
-    plain = not in_colored and not out_colored and not bound and (
+    plain = not in_colored and not out_colored and not bound and not chosen and (
         t.guard is None or guard_constant is not None)
     return CompiledTransition(
         inhibitors=tuple((pidx[a.place], a.weight) for a in arcs if a.kind == "inhibitor"),
@@ -203,7 +207,30 @@ def compile_transition(net: Net, index: int, arcs: list[Arc]) -> CompiledTransit
         inputs_plain=tuple(in_plain), inputs_colored=tuple(in_colored),
         outputs_plain=tuple(out_plain), outputs_colored=tuple(out_colored),
         guard=guard, guard_constant=guard_constant, delay=delay,
-        variables=tuple(bound), fields=t.trigger.fields)
+        variables=tuple(bound), fields=t.trigger.fields, chosen=chosen)
+
+
+def _chosen(net: Net, t: Any, bound: list[str]) -> tuple[tuple[str, tuple[Any, ...]], ...]:
+    """The values each of the transition's chosen variables ranges over."""
+    from petrikit.core.petri.net import BUILTIN_COLORS
+
+    out = []
+    for var, name in t.chooses:
+        if var in bound:
+            raise NetStructureError(f"transition {t.name!r}: choose {var} in {name}: {var} is "
+                                    "bound by an input arc or event field already",
+                                    element=t.name)
+        color = net._colorsets.get(name) or BUILTIN_COLORS[name]
+        values = color.values()
+        if values is None or len(values) > MAX_CHOSEN:
+            raise NetStructureError(f"transition {t.name!r}: choose {var} in {name}: "
+                                    f"{color.describe()} has no finite set of at most "
+                                    f"{MAX_CHOSEN:,} values to choose from", element=t.name)
+        out.append((var, tuple(values)))
+    return tuple(out)
+
+
+MAX_CHOSEN = 100_000
 
 
 def _compile_plain(net: Net, index: int, arcs: list[Arc]) -> CompiledTransition:

@@ -139,11 +139,16 @@ IMMEDIATE = Trigger()
 
 @dataclass(frozen=True, slots=True)
 class Transition(_Annotated):
+    """A transition.  ``chooses`` pairs a variable that no input arc binds with the
+    color set it ranges over (``choose f in C`` in the DSL): each of the set's values
+    gives a binding, as a symmetric net's free output variable does."""
+
     name: str
     guard: Node | None = None
     trigger: Trigger = IMMEDIATE
     priority: int = 0
     annotations: tuple[tuple[str, Any], ...] = ()
+    chooses: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -791,10 +796,13 @@ class NetBuilder:
                    after: str | float | Node | None = None, on: str | None = None,
                    fields: Iterable[str] = (), priority: int = 0,
                    annotations: Mapping[str, Any] | None = None,
-                   trigger: Trigger | None = None) -> None:
+                   trigger: Trigger | None = None,
+                   chooses: Mapping[str, str] | None = None) -> None:
         """Add a transition: immediate, ``after=`` a delay, or ``on=`` an event.
 
-        ``fields`` names the event payload fields that bind variables.
+        ``fields`` names the event payload fields that bind variables; ``chooses``
+        maps variables that no input arc binds to the finite color set each ranges
+        over (every value gives a binding).
         """
         self._check_new("transition", name)
         if trigger is None:
@@ -818,9 +826,17 @@ class NetBuilder:
         if isinstance(priority, bool) or not isinstance(priority, int):
             raise NetStructureError(f"transition {name!r}: priority must be an integer, "
                                     f"got {priority!r}")
+        chosen = []
+        for var, colorset in (chooses or {}).items():
+            _check_name(f"transition {name!r} chosen variable", var)
+            if not isinstance(colorset, str) or (colorset not in self._colorsets
+                                                 and colorset not in BUILTIN_COLORS):
+                raise NetStructureError(f"transition {name!r}: choose {var} in {colorset!r}: "
+                                        "no such color set")
+            chosen.append((var, colorset))
         self._transitions[name] = Transition(
             name, _as_node(guard, f"transition {name!r} guard"), trigger, priority,
-            _annotations(annotations, name))
+            _annotations(annotations, name), tuple(chosen))
 
     def arc(self, source: str, target: str, *, weight: int = 1,
             inscription: str | Node | None = None) -> None:

@@ -350,6 +350,9 @@ class _BindingSearch:
 
     def search(self, i: int, env: dict[str, Any]) -> Iterator[Binding]:
         if i == len(self.terms):
+            if self.ct.chosen:
+                yield from self._choose(0, env)
+                return
             if self._accepted(env):
                 b = Binding(env)
                 if b not in self.seen:
@@ -361,6 +364,23 @@ class _BindingSearch:
             yield from self._bind_free(i, env)
         else:
             yield from self._take_bound(i, env)
+
+    def _choose(self, k: int, env: dict[str, Any]) -> Iterator[Binding]:
+        """The chosen variables (bound by no input arc): every value of each."""
+        if k == len(self.ct.chosen):
+            if self._accepted(env):
+                b = Binding(env)
+                if b not in self.seen:
+                    self.seen.add(b)
+                    yield b
+            return
+        var, values = self.ct.chosen[k]
+        if var in env:                    # fixed up front (a given binding)
+            if env[var] in values:
+                yield from self._choose(k + 1, env)
+            return
+        for value in values:
+            yield from self._choose(k + 1, {**env, var: value})
 
     def _bind_free(self, i: int, env: dict[str, Any]) -> Iterator[Binding]:
         """Some variable of the term is free: try every distinct token value."""

@@ -557,6 +557,8 @@ def _domains(net: Net, index: int) -> dict[str, tuple[Any, ...]]:
                               f"{color.describe()}, of {size:,} colors: too many to unfold")
         for term in terms:
             _pattern_domains(term.pattern, color, out)
+    for var, values in ct.chosen:
+        out[var] = values
     return out
 
 
