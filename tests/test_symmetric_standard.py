@@ -176,7 +176,8 @@ def test_a_variable_only_on_output_arcs_ranges_over_its_sort():
     g = reachability_graph(net)                       # the colored engine
     assert g.n_states == 3                            # f = b or f = c3, never a (= x)
     u = unfold(net)
-    assert {"t[f=b, x=a]", "t[f=c3, x=a]"} <= set(u.net.transition_names)
+    # x can only be a (p never holds another color): the unfolding lists f's two choices
+    assert sorted(u.net.transition_names) == ["t[f=b, x=a]", "t[f=c3, x=a]"]
     assert reachability_graph(u.net).n_states == 3
 
 

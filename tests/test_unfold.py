@@ -74,7 +74,24 @@ def test_a_budget_stops_an_enormous_unfolding():
     net = parse_net("colorset L = int 1..100\nplace p : L\nplace q : L\nplace r : L\n"
                     "transition t : p(x) + q(y) + r(z) -> p(x)")
     with pytest.raises(UnfoldError, match="more than 1,000 transitions"):
-        unfold(net, max_transitions=1000)
+        unfold(net, max_transitions=1000, prune=False)
+    # the places start empty: no binding can ever fire, and none is listed
+    pruned = unfold(net, max_transitions=1000)
+    assert len(pruned.net.transitions) == 0
+    assert pruned.pruned == 100 ** 3
+
+
+def test_only_bindings_whose_colors_can_be_there_are_unfolded():
+    # a million candidate bindings, of which one can fire, and then one more
+    net = parse_net("colorset L = int 0..999\ncolorset LL = L * L\nplace p : L = 3\n"
+                    "place q : L = 7\nplace r : LL\n"
+                    "transition t when x < 999 : p(x) + q(y) -> r((x, y)) + p(x + 1) + q(y)")
+    u = unfold(net, max_transitions=10_000)        # the whole unfolding has 10**6
+    assert u.pruned >= 990_000
+    g = reachability_graph(u.net, max_states=5000)
+    assert g.complete
+    assert g.n_states == 997                       # p holds 3, then 4, ... then 999
+    assert len(u.net.transitions) == 996
 
 
 C = EnumColors("C", ("a", "b", "c"))
@@ -170,7 +187,9 @@ def test_reach_explores_a_finite_colored_net_through_its_unfolding(capsys):
     data = json.loads(capsys.readouterr().out)
     colored = _colored_space(load_net(EXAMPLES / "fig3_5.pn"))
     assert (data["states"], data["edges"]) == (colored.n_states, colored.n_edges)
-    assert data["engine"].startswith("unfolding (9 places, 9 transitions) + ")
+    # one color of P2 can never be there: the unfolding leaves its place out
+    assert data["engine"].startswith("unfolding (8 places, 9 transitions) + ")
+    assert data["unfolding_left_out"]["colors"] == 1
     assert data["max_tokens_in_place"] == colored.max_tokens_in_place   # colored places
     assert main(["reach", str(EXAMPLES / "producer_consumer.pn"), "--max-states", "50",
                  "--json"]) == 3                      # an infinite color set: Python engine
@@ -365,7 +384,7 @@ def test_the_vectorized_search_takes_the_common_transitions():
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(unfolding, "vector_bindings", spy)
-        u = unfold(net)
+        u = unfold(net, prune=False)
     assert calls
     assert calls[0] is not None
     assert len(u.net.transitions) == 4       # x in {a, b}, y in {a, b, c} \ {x}
@@ -443,7 +462,7 @@ def test_rows_reordered_move_with_their_transitions():
     from petrikit.core.petri.plain_parts import PlainParts
 
     net = unfold(parse_net("colorset C = enum { a, b, c, d }\nplace p : C = a ++ c\nplace q : C\n"
-                           "transition t when x != b : p(x) -> q(x ++ succ(x))")).net
+                           "transition t when x != b : p(x) -> q(x ++ succ(x))"), prune=False).net
     order = [2, 0, 1]
     moved = Net._from_parts("moved", net.places, net._parts.reordered(order))
     assert moved.transition_names == tuple(net.transition_names[i] for i in order)
@@ -457,7 +476,7 @@ def test_an_unfolding_makes_bindings_only_when_asked():
     u = unfold(parse_net(
         "colorset C = int 1..40\ncolorset CC = C * C\nplace p : C = 1\nplace q : C = 2\n"
         "place r : CC\n"
-        "transition t when x != y : p(x) + q(y) -> r((x, y))"))
+        "transition t when x != y : p(x) + q(y) -> r((x, y))"), prune=False)
     assert "transitions" not in u.__dict__
     assert u.binding(0) == {"x": 1, "y": 2}
     assert u.colored_firing(len(u.origin) - 1) == ("t", {"x": 40, "y": 39})

@@ -136,13 +136,17 @@ def state_space_summary(graph: ReachabilityGraph, unfolding: Unfolding | None = 
     """The JSON summary of a state space; of a colored net's ``unfolding``, it names
     the unfolding as the engine and counts a place's tokens over all its colors (from
     ``maxima``, per colored place, when the caller has them: see :func:`colored_maxima`)."""
-    out = {"complete": graph.complete, "reason": graph.reason, "states": graph.n_states,
+    out: dict[str, Any] = {"complete": graph.complete, "reason": graph.reason, "states": graph.n_states,
            "edges": graph.n_edges, "max_tokens_in_place": graph.max_tokens_in_place,
            "max_tokens_per_marking": graph.max_tokens_per_marking,
            "seconds": round(graph.seconds, 6), "engine": graph.engine}
     if unfolding is not None:
         out["engine"] = f"unfolding ({len(unfolding.net.places):,} places, " \
                         f"{len(unfolding.net.transitions):,} transitions) + {graph.engine}"
+        if unfolding.pruned_places is not None:
+            # what the fixpoint over the colors left out: never there, never fired
+            out["unfolding_left_out"] = {"colors": unfolding.pruned_places,
+                                         "candidate_bindings": unfolding.pruned}
         if maxima is None:
             maxima = colored_maxima(graph, unfolding)
         out["max_tokens_in_place"] = max(maxima, default=0)

@@ -34,7 +34,7 @@ import bisect
 import dataclasses
 import gc
 import operator
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any, Protocol
@@ -42,6 +42,7 @@ from typing import Any, Protocol
 import numpy as np
 import numpy.typing as npt
 
+from petrikit.core.petri.colorflow import Flow, possible_colors
 from petrikit.core.petri.colors import UNIT, ColorSet, Multiset, ProductColors
 from petrikit.core.petri.expr import (
     BinOp,
@@ -92,6 +93,10 @@ class Unfolding:
     # for, since most analyses never ask
     _found: tuple[tuple[int, VectorBlock | list[Binding]], ...] = \
         dataclasses.field(repr=False, default=())
+    # candidate bindings left out because an input color can never be there
+    # (:mod:`petrikit.core.petri.colorflow`); None: that analysis did not run
+    pruned: int | None = None
+    pruned_places: int | None = None          # colors left out the same way
 
     def binding(self, transition: int) -> Binding:
         """The binding that unfolded transition ``transition`` stands for."""
@@ -175,8 +180,14 @@ least MIN_TRIES in all) before it gives up."""
 
 
 def unfold(net: Net, *, max_transitions: int = DEFAULT_MAX_TRANSITIONS,
-           budget: Budget | None = None) -> Unfolding:
+           budget: Budget | None = None, prune: bool = True) -> Unfolding:
     """The place/transition net of a colored net with finite color sets (module docs).
+
+    With ``prune`` (the default), only the bindings whose input colors can ever be
+    there are listed (:mod:`petrikit.core.petri.colorflow`): the reachable markings
+    and firings are those of the whole unfolding, and ``Unfolding.pruned`` says how
+    many candidate bindings were left out.  ``prune=False`` lists every binding the
+    guards allow.
 
     Raises
     ------
@@ -190,29 +201,52 @@ def unfold(net: Net, *, max_transitions: int = DEFAULT_MAX_TRANSITIONS,
     collecting = gc.isenabled()
     gc.disable()
     try:
-        return _unfold(net, max_transitions, budget)
+        return _unfold(net, max_transitions, budget, prune)
     finally:
         if collecting:
             gc.enable()
 
 
-def _unfold(net: Net, max_transitions: int, budget: Budget | None) -> Unfolding:
-    places, names, counts = _unfold_places(net)
+def _unfold(net: Net, max_transitions: int, budget: Budget | None, prune: bool) -> Unfolding:
+    _finite(net)
+    flow = possible_colors(net, budget) if prune and not net.is_plain else None
+    places, names, counts, dropped = _unfold_places(net, flow)
     index = {key: i for i, key in enumerate(places)}
     new_places = [Place(name, UNIT, count) for name, count in zip(names, counts, strict=True)]
     made = _Made(net, max_transitions, budget)
     locate = _Locate(net, index)
+    pruned = 0
     for ct in net.compiled:
+        if flow is not None and any(not flow.colors[p] for p, _w in ct.inputs_plain):
+            continue                    # a plain input place that is never marked
         inhibitors = _unfolded_inhibitors(net, ct.inhibitors, index)
-        for found in _bindings(net, ct.index, index, locate, made):
+        # a binding that takes a color no firing can put there finds no unfolded place
+        # for it, and is left out like one outside the color set
+        for found in _bindings(net, ct.index, index, locate, made, flow):
             if isinstance(found, VectorBlock):
                 made.block(ct.index, found, inhibitors)
             else:
                 made.row(ct.index, *found, inhibitors)
+        if flow is not None:
+            pruned += _narrowed(net, ct.index, flow)
     parts = made.parts()
     _named_once(net, names, parts.names)
     unfolded = Net._from_parts(f"{net.name}_unfolded", tuple(new_places), parts)
-    return Unfolding(net, unfolded, tuple(places), made.origin(), tuple(made.found))
+    return Unfolding(net, unfolded, tuple(places), made.origin(), tuple(made.found),
+                     pruned=None if flow is None else pruned,
+                     pruned_places=None if flow is None else dropped)
+
+
+def _narrowed(net: Net, index: int, flow: Flow) -> int:
+    """Candidate bindings the possible colors took out of the variables' domains (the
+    product of the domains before, less the product after)."""
+    before = _domains(net, index)
+    after = _domains(net, index, flow)
+    full = narrow = 1
+    for var, values in before.items():
+        full *= len(values)
+        narrow *= len(after.get(var, values))
+    return full - narrow
 
 
 def _named_once(net: Net, places: list[str], transitions: tuple[str, ...]) -> None:
@@ -407,23 +441,33 @@ def finite_unfolding(net: Net, *, budget: Budget | None = None) -> Unfolding | N
 # ---------------------------------------------------------------- places
 
 
-def _unfold_places(net: Net) -> tuple[list[tuple[int, Any]], list[str], list[int]]:
-    """Per unfolded place: (colored place, value), its name and its initial tokens."""
+def _finite(net: Net) -> None:
+    for place in net.places:
+        if not place.is_plain and place.color.cardinality() is None:
+            raise UnfoldError(f"place {place.name!r} has the infinite color set "
+                              f"{place.color.describe()}: only finite color sets unfold")
+
+
+def _unfold_places(net: Net, flow: Flow | None = None
+                   ) -> tuple[list[tuple[int, Any]], list[str], list[int], int]:
+    """Per unfolded place: (colored place, value), its name and its initial tokens; and
+    how many colors ``flow`` left out (those no firing can put there)."""
     keys: list[tuple[int, Any]] = []
     names: list[str] = []
     counts: list[int] = []
     m0 = net.initial_marking
     total = 0
-    for place in net.places:
+    for i, place in enumerate(net.places):
         size = 1 if place.is_plain else place.color.cardinality()
-        if size is None:
-            raise UnfoldError(f"place {place.name!r} has the infinite color set "
-                              f"{place.color.describe()}: only finite color sets unfold")
+        assert size is not None             # _finite refused infinite sets
+        if flow is not None and not place.is_plain:
+            size = len(flow.colors[i])
         total += size
         if total > MAX_PLACES:
             raise UnfoldError(f"the unfolding of {net.name!r} would have more than "
                               f"{MAX_PLACES:,} places (place {place.name!r} has "
                               f"{size:,} colors)")
+    dropped = 0
     for i, place in enumerate(net.places):
         if place.is_plain:
             keys.append((i, None))
@@ -431,13 +475,18 @@ def _unfold_places(net: Net) -> tuple[list[tuple[int, Any]], list[str], list[int
             counts.append(int(m0.counts[i]))
             continue
         members = place.color.values()
-        assert members is not None          # the first pass refused infinite sets
+        assert members is not None          # _finite refused infinite sets
+        if flow is not None:
+            there = flow.colors[i]
+            kept = tuple(v for v in members if v in there)
+            dropped += len(members) - len(kept)
+            members = kept
         keys.extend((i, v) for v in members)
         names.extend([f"{place.name}[{_show(v)}]" for v in members])
         held = m0.colored[i]
         tokens = held.as_dict() if held is not None else {}
         counts.extend([tokens.get(v, 0) for v in members])
-    return keys, names, counts
+    return keys, names, counts, dropped
 
 
 def _show(value: Any) -> str:
@@ -474,7 +523,7 @@ def _transition_name(name: str, binding: Binding,
 
 
 def _bindings(net: Net, index: int, places: dict[tuple[int, Any], int], locate: _Locate,
-              made: _Made | None = None) -> Iterator[VectorBlock |
+              made: _Made | None = None, flow: Flow | None = None) -> Iterator[VectorBlock |
                             tuple[Binding, dict[int, int], dict[int, int], float | None]]:
     """Each binding of transition ``index`` its guard allows, with its input and output
     arcs (unfolded place -> weight) and, for a timed transition, its delay; or all of
@@ -484,7 +533,7 @@ def _bindings(net: Net, index: int, places: dict[tuple[int, Any], int], locate: 
     if ct.fields:
         raise UnfoldError(f"transition {t.name!r} binds the event fields "
                           f"{', '.join(ct.fields)}: their values come from outside the net")
-    domains = _domains(net, index)
+    domains = _domains(net, index, flow)
     order = [v for v in ct.variables if v in domains]
     missing = [v for v in ct.variables if v not in domains]
     if missing:
@@ -545,8 +594,9 @@ def _net_constants(net: Net) -> dict[str, Any]:
     return dict(net.constants)
 
 
-def _domains(net: Net, index: int) -> dict[str, tuple[Any, ...]]:
-    """Each variable's values: the members of the color set its input pattern reads."""
+def _domains(net: Net, index: int, flow: Flow | None = None) -> dict[str, tuple[Any, ...]]:
+    """Each variable's values: the members of the color set its input pattern reads
+    (with ``flow``, only those that can be there)."""
     ct = net.compiled[index]
     out: dict[str, tuple[Any, ...]] = {}
     for p, _weight, terms, _where in ct.inputs_colored:
@@ -556,21 +606,35 @@ def _domains(net: Net, index: int) -> dict[str, tuple[Any, ...]]:
             raise UnfoldError(f"transition {net.transitions[index].name!r} reads "
                               f"{color.describe()}, of {size:,} colors: too many to unfold")
         for term in terms:
-            _pattern_domains(term.pattern, color, out)
+            _pattern_domains(term.pattern, color, out,
+                             None if flow is None else flow.colors[p])
     for var, values in ct.chosen:
         out[var] = values
     return out
 
 
-def _pattern_domains(pattern: Node, color: ColorSet, out: dict[str, tuple[Any, ...]]) -> None:
+def _pattern_domains(pattern: Node, color: ColorSet, out: dict[str, tuple[Any, ...]],
+                     seen: Iterable[Any] | None = None) -> None:
+    """The domain of each variable in ``pattern`` (a place of ``color``); with ``seen``,
+    the colors that can be there, only the values they have in the variable's spot."""
     if isinstance(pattern, Name):
         values = color.values()
         if values is not None and pattern.id not in out:
+            if seen is not None:
+                there = set(seen)
+                values = tuple(v for v in values if v in there)
             out[pattern.id] = values
     elif isinstance(pattern, TupleExpr) and isinstance(color, ProductColors) \
             and len(pattern.items) == len(color.components):
-        for item, component in zip(pattern.items, color.components, strict=True):
-            _pattern_domains(item, component, out)
+        spots: list[set[Any] | None] = [None] * len(pattern.items)
+        if seen is not None:
+            spots = [set() for _ in pattern.items]
+            for value in seen:
+                for k, part in enumerate(value):
+                    spots[k].add(part)       # type: ignore[union-attr]
+        for item, component, spot in zip(pattern.items, color.components, spots,
+                                         strict=True):
+            _pattern_domains(item, component, out, spot)
 
 
 def _conjuncts(node: Node | None) -> list[Node]:
@@ -665,17 +729,20 @@ class _Locate:
         for (p, value), k in places.items():
             if value is not None or not net.places[p].is_plain:
                 self.lut.setdefault(p, {})[value] = k
-        for p in self.lut:
-            self.spec[p] = _type_spec(net.places[p].color)
+        for p, place in enumerate(net.places):
+            if not place.is_plain:
+                self.spec[p] = _type_spec(place.color)
 
     def find(self, p: int, v: Any) -> int | None:
-        k = self.lut[p].get(v)
+        """The unfolded place, or None for a value outside the color set (or one the
+        pruned unfolding left out: no firing can put it there)."""
+        k = self.lut.get(p, {}).get(v)
         if k is not None and self.spec[p](v):
             return k
         color = self.net.places[p].color
         if not color.contains(v):
             return None
-        return self.places[p, color.normalize(v)]
+        return self.places.get((p, color.normalize(v)))
 
 
 def _type_spec(color: ColorSet) -> Callable[[Any], bool]:
