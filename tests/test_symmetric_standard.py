@@ -190,3 +190,39 @@ def test_a_free_variable_of_an_inline_sort():
             + _arc("a1", "p", "t", _one(_v("x"))) + _arc("a2", "t", "q", _one(_v("k"))))
     net = loads_pnml(_doc(page, decls), ids=True)
     assert reachability_graph(unfold(net).net).n_states == 3
+
+
+def test_a_sort_of_a_billion_values_unfolds_to_the_few_that_are_used():
+    decls = ('<namedsort id="r" name="R"><finiteintrange start="0" end="999999999"/>'
+             "</namedsort>" + _var("x", "r"))
+    values = [f'<finiteintrangeconstant value="{k}"><finiteintrange start="0" '
+              'end="999999999"/></finiteintrangeconstant>' for k in (3, 5, 10)]
+    marking = f"<add>{_sub(*(_one(v) for v in values))}</add>"
+    guard = f"<lessthan>{_sub(_v('x'), values[2])}</lessthan>"
+    page = (_place("p", "r", marking) + _place("q", "r")
+            + '<transition id="t"><condition><structure>'
+            f"{guard}</structure></condition></transition>"
+            + _arc("a1", "p", "t", _one(_v("x"))) + _arc("a2", "t", "q", _one(_v("x"))))
+    net = loads_pnml(_doc(page, decls), ids=True)
+    u = unfold(net)
+    assert len(u.net.places) == 5                 # p: 3, 5, 10; q: 3, 5
+    assert u.pruned_places == 2 * 10**9 - 5
+    assert reachability_graph(u.net).n_states == 4
+
+
+def test_a_product_of_twenty_sorts_is_read_and_unfolded_where_it_is_used():
+    sorts = "".join(_enum(f"s{k}", f"S{k}", [f"a{k}", f"b{k}"]) for k in range(20))
+    product = ('<namedsort id="big" name="Big"><productsort>'
+               + "".join(f'<usersort declaration="s{k}"/>' for k in range(20))
+               + "</productsort></namedsort>")
+    token = f"<tuple>{_sub(*(_const(f'a{k}') for k in range(20)))}</tuple>"
+    decls = sorts + product + _var("v", "big")
+    page = (_place("p", "big", _one(token)) + _place("q", "big") + '<transition id="t"/>'
+            + _arc("a1", "p", "t", _one(_v("v"))) + _arc("a2", "t", "q", _one(_v("v"))))
+    net = loads_pnml(_doc(page, decls), ids=True)
+    assert net.place("p").color.cardinality() == 2**20
+    u = unfold(net)
+    assert (len(u.net.places), len(u.net.transitions)) == (2, 1)
+    assert reachability_graph(u.net).n_states == 2
+    with pytest.raises(InterchangeError, match="more than 100,000 values to list"):
+        loads_pnml(_doc(_place("p", "big", _all("big")), decls), ids=True)

@@ -56,7 +56,8 @@ __all__ = ["SYMMETRIC_TYPES", "from_symmetric"]
 SYMMETRIC_TYPES = ("symmetricnet", "hlcorestructure")
 """Net types (the end of the type URI) read as symmetric nets."""
 
-_MAX_MEMBERS = 100_000
+_MAX_MEMBERS = 100_000      # values a term may list (all, a tuple's combinations)
+_MAX_SORT = 10**12          # values a sort may have: the unfolding lists only those used
 MAX_MARKED_COLORS = 2_000_000
 """The most (place, color) pairs an initial marking may mark: a colored state larger than
 this is beyond what the colored engine explores and what the unfolding lists."""
@@ -237,9 +238,9 @@ class _Reader:
                 low, high = int(elem.get("start", "")), int(elem.get("end", ""))
             except ValueError:
                 raise self.fail(elem, "start and end must be whole numbers") from None
-            if high < low or high - low >= _MAX_MEMBERS:
+            if high < low or high - low >= _MAX_SORT:
                 raise self.fail(elem, f"the range {low}..{high} is empty or has more than "
-                                      f"{_MAX_MEMBERS:,} values")
+                                      f"{_MAX_SORT:,} values")
             return IntColors(label, low, high)
         if kind == "productsort":
             parts = tuple(self.sort(c, c.get("declaration") or "part") for c in _kids(elem))
@@ -247,11 +248,10 @@ class _Reader:
                 raise self.fail(elem, "an empty product")
             size = 1
             for part in parts:
-                values = part.values()
-                size *= len(values) if values is not None else _MAX_MEMBERS
-            if size > _MAX_MEMBERS:
+                size *= part.cardinality() or _MAX_SORT
+            if size > _MAX_SORT:
                 raise self.fail(elem, f"the product has {size:,} values, more than "
-                                      f"{_MAX_MEMBERS:,}")
+                                      f"{_MAX_SORT:,}")
             return ProductColors(label, parts)
         if kind == "dot":
             return UNIT
@@ -312,9 +312,13 @@ class _Reader:
         sorts = _kids(elem)
         if len(sorts) != 1:
             raise self.fail(elem, "all needs a sort")
-        values = self.sort(sorts[0], "all").values()
-        if values is None or len(values) > _MAX_MEMBERS:
-            raise self.fail(elem, "all of a sort without a finite, small set of values")
+        color = self.sort(sorts[0], "all")
+        size = color.cardinality()
+        if size is None or size > _MAX_MEMBERS:
+            raise self.fail(elem, f"all of {color.describe()}: more than {_MAX_MEMBERS:,} "
+                                  "values to list")
+        values = color.values()
+        assert values is not None
         return MSum(tuple(Copies(Const(1), self.literal(v)) for v in values))
 
     def literal(self, value: Any) -> Node:

@@ -43,7 +43,14 @@ import numpy as np
 import numpy.typing as npt
 
 from petrikit.core.petri.colorflow import Flow, possible_colors
-from petrikit.core.petri.colors import UNIT, ColorSet, Multiset, ProductColors
+from petrikit.core.petri.colors import (
+    UNIT,
+    ColorSet,
+    IntColors,
+    Multiset,
+    ProductColors,
+    sort_key,
+)
 from petrikit.core.petri.expr import (
     BinOp,
     Const,
@@ -239,14 +246,29 @@ def _unfold(net: Net, max_transitions: int, budget: Budget | None, prune: bool) 
 
 def _narrowed(net: Net, index: int, flow: Flow) -> int:
     """Candidate bindings the possible colors took out of the variables' domains (the
-    product of the domains before, less the product after)."""
-    before = _domains(net, index)
+    product of the domains' sizes before, less the product after)."""
+    ct = net.compiled[index]
+    sizes: dict[str, int] = {}
+    for p, _weight, terms, _where in ct.inputs_colored:
+        for term in terms:
+            _pattern_sizes(term.pattern, net.places[p].color, sizes)
     after = _domains(net, index, flow)
     full = narrow = 1
-    for var, values in before.items():
-        full *= len(values)
-        narrow *= len(after.get(var, values))
+    for var, size in sizes.items():
+        full *= size
+        narrow *= len(after.get(var, ()))
     return full - narrow
+
+
+def _pattern_sizes(pattern: Node, color: ColorSet, out: dict[str, int]) -> None:
+    if isinstance(pattern, Name):
+        size = color.cardinality()
+        if size is not None and pattern.id not in out:
+            out[pattern.id] = size
+    elif isinstance(pattern, TupleExpr) and isinstance(color, ProductColors) \
+            and len(pattern.items) == len(color.components):
+        for item, component in zip(pattern.items, color.components, strict=True):
+            _pattern_sizes(item, component, out)
 
 
 def _named_once(net: Net, places: list[str], transitions: tuple[str, ...]) -> None:
@@ -474,13 +496,15 @@ def _unfold_places(net: Net, flow: Flow | None = None
             names.append(place.name)
             counts.append(int(m0.counts[i]))
             continue
-        members = place.color.values()
-        assert members is not None          # _finite refused infinite sets
         if flow is not None:
-            there = flow.colors[i]
-            kept = tuple(v for v in members if v in there)
-            dropped += len(members) - len(kept)
-            members = kept
+            # the colors that can be there, in the color set's order, without listing
+            # the set (a range of 10**9 integers of which a few are ever used)
+            members = tuple(sorted(flow.colors[i], key=sort_key))
+            dropped += (place.color.cardinality() or 0) - len(members)
+        else:
+            listed = place.color.values()
+            assert listed is not None       # _finite refused infinite sets
+            members = listed
         keys.extend((i, v) for v in members)
         names.extend([f"{place.name}[{_show(v)}]" for v in members])
         held = m0.colored[i]
@@ -601,7 +625,7 @@ def _domains(net: Net, index: int, flow: Flow | None = None) -> dict[str, tuple[
     out: dict[str, tuple[Any, ...]] = {}
     for p, _weight, terms, _where in ct.inputs_colored:
         color = net.places[p].color
-        size = color.cardinality()
+        size = color.cardinality() if flow is None else len(flow.colors[p])
         if size is not None and size > MAX_PLACES:
             raise UnfoldError(f"transition {net.transitions[index].name!r} reads "
                               f"{color.describe()}, of {size:,} colors: too many to unfold")
@@ -618,11 +642,11 @@ def _pattern_domains(pattern: Node, color: ColorSet, out: dict[str, tuple[Any, .
     """The domain of each variable in ``pattern`` (a place of ``color``); with ``seen``,
     the colors that can be there, only the values they have in the variable's spot."""
     if isinstance(pattern, Name):
-        values = color.values()
-        if values is not None and pattern.id not in out:
-            if seen is not None:
-                there = set(seen)
-                values = tuple(v for v in values if v in there)
+        if pattern.id in out:
+            return
+        values = color.values() if seen is None else \
+            tuple(sorted(set(seen), key=sort_key))     # the set's order, never listed
+        if values is not None:
             out[pattern.id] = values
     elif isinstance(pattern, TupleExpr) and isinstance(color, ProductColors) \
             and len(pattern.items) == len(color.components):
@@ -745,10 +769,19 @@ class _Locate:
         return self.places.get((p, color.normalize(v)))
 
 
+def _sample(color: ColorSet) -> Any:
+    """One value of a finite color set, without listing it (it may have 10**9)."""
+    if isinstance(color, ProductColors):
+        return tuple(_sample(c) for c in color.components)
+    if isinstance(color, IntColors):
+        return color.low
+    values = color.values()
+    return values[0] if values else None
+
+
 def _type_spec(color: ColorSet) -> Callable[[Any], bool]:
     """A test that a value has exactly the types of the color set's values."""
-    values = color.values()
-    sample = values[0] if values else None
+    sample = _sample(color)
     if isinstance(sample, tuple):
         types = tuple(type(x) for x in sample)
         if any(t is tuple for t in types):
