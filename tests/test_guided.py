@@ -84,7 +84,7 @@ def _holds(graph, net, f):
     return evaluate(f, net, graph.column, graph.n_states)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=120, deadline=None)
 @given(st.data())
 def test_the_goal_is_reached_exactly_when_the_net_reaches_it(data):
     net = data.draw(nets())

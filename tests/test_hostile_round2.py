@@ -361,10 +361,12 @@ def test_a_guard_that_rejects_every_binding_stops_on_the_budget(tmp_path, capsys
 
     net = parse_net(GUARDED)
     with pytest.raises(UnfoldError, match=r"stopped after trying .* bindings: timeout"):
-        unfold(net, budget=Budget(timeout=0.5))
+        unfold(net, budget=Budget(timeout=0.5), prune=False)
+    # only x = 1 and y = 2 can ever be there: one candidate, which the guard rejects
+    pruned = unfold(net, budget=Budget(timeout=0.5))
+    assert len(pruned.net.transitions) == 0
     path = tmp_path / "g.pn"
     path.write_text(GUARDED)
-    # the unfolding gets a third of the time, then the colored engine answers
     assert main(["query", str(path), "EF c >= 1", "--timeout", "3"]) == 1
     assert "EF c >= 1: FALSE" in capsys.readouterr().out
 
@@ -375,7 +377,7 @@ def test_the_binding_search_is_bounded_without_a_budget(monkeypatch):
 
     monkeypatch.setattr(unfolding, "MIN_TRIES", 50_000)
     with pytest.raises(unfolding.UnfoldError, match="the guards reject nearly all"):
-        unfolding.unfold(parse_net(GUARDED), max_transitions=1_000)
+        unfolding.unfold(parse_net(GUARDED), max_transitions=1_000, prune=False)
 
 
 @pytest.mark.parametrize("text", [
@@ -385,11 +387,16 @@ def test_the_binding_search_is_bounded_without_a_budget(monkeypatch):
 ])
 def test_large_color_sets_are_never_listed(text):
     from petrikit.analysis.report import check
-    from petrikit.core.petri.unfolding import finite_unfolding
+    from petrikit.core.petri.unfolding import UnfoldError, finite_unfolding, unfold
     from petrikit.dsl import parse_net
 
     net = parse_net(text)
-    assert finite_unfolding(net) is None          # refused before listing a color
+    with pytest.raises(UnfoldError, match="more than 2,000,000 places"):
+        unfold(net, prune=False)                  # refused before listing a color
+    # the colors that can be there are few: the unfolding lists those alone
+    u = finite_unfolding(net)
+    assert u is not None
+    assert len(u.net.places) <= 1
     report = check(net)
     assert report.bounds.bounded is True
 

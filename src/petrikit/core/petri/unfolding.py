@@ -21,9 +21,11 @@ outside their places' color sets can never be enabled and makes no transition.
 ... place q : C
 ... transition t when x != b : p(x) -> q(x)
 ... ''')
->>> u = unfold(net)
->>> u.net.place_names, u.net.transition_names
-(('p[a]', 'p[b]', 'q[a]', 'q[b]'), ('t[x=a]',))
+>>> u = unfold(net)          # q[b] can never be marked: it is left out
+>>> u.net.place_names, u.net.transition_names, u.pruned_places
+(('p[a]', 'p[b]', 'q[a]'), ('t[x=a]',), 1)
+>>> unfold(net, prune=False).net.place_names
+('p[a]', 'p[b]', 'q[a]', 'q[b]')
 >>> u.colored_marking(u.net.initial_marking)
 Marking({p: {'a': 1, 'b': 1}})
 """
