@@ -55,11 +55,12 @@ def test_a_small_symmetric_net_with_successor_reads_and_unfolds():
     (PLACE + '<transition id="t"/>' + ARC.format(k=1, s="p", t="t", term=(
         f"<subtract><subterm>{X}</subterm></subtract>")), "", "subtract needs two terms"),
     ("", '<namedsort id="e" name="E"><productsort/></namedsort>', "an empty product"),
-    ("", ('<namedsort id="r" name="R"><finiteintrange start="1" end="1000"/></namedsort>'
+    ("", ('<namedsort id="r" name="R"><finiteintrange start="1" end="10000000"/></namedsort>'
          '<namedsort id="big" name="Big"><productsort><usersort declaration="r"/>'
-         '<usersort declaration="r"/></productsort></namedsort>'), "more than 100,000"),
-    ("", ('<namedsort id="r" name="R"><finiteintrange start="1" end="99999999999"/>'
-         "</namedsort>"), "more than 100,000 values"),
+         '<usersort declaration="r"/></productsort></namedsort>'),
+     "more than 1,000,000,000,000"),
+    ("", ('<namedsort id="r" name="R"><finiteintrange start="1" end="99999999999999"/>'
+         "</namedsort>"), "more than 1,000,000,000,000 values"),
     ("", '<namedsort id="s" name="S"><partition/></namedsort>',
      "a partition needs one sort to divide"),
     ("", '<namedsort id="s" name="S"><string/></namedsort>', "<string>: this sort is not"),
