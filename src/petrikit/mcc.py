@@ -33,6 +33,7 @@ import math
 import os
 import pathlib
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -140,12 +141,16 @@ def run(directory: str | pathlib.Path = ".", examination: str | None = None, *,
             raise MCCError(f"{folder}: no {exam}.xml")
         queries = load_properties(xml, net, skip_unsupported=True, unfolding=unfolding,
                                   ltl=exam.startswith("LTL"))
-        outcome = _properties(net, exam, queries, budget, Methods(reduce, por))
+        quotient = _on_quotient(net, exam, budget, unfolding, queries) \
+            if unfolding is not None and exam == "UpperBounds" else None
+        outcome = quotient or _properties(net, exam, queries, budget, Methods(reduce, por))
     elif exam == "StateSpace":
-        outcome = _state_space(net, budget)
+        outcome = _state_space(net, budget, unfolding)
     else:
-        outcome = _global(net, exam, budget, _Groups.of(net, unfolding),
-                          Methods(reduce, por))
+        groups = _Groups.of(net, unfolding)
+        quotient = _on_quotient(net, exam, budget, unfolding, groups=groups) \
+            if unfolding is not None and exam != "Liveness" else None
+        outcome = quotient or _global(net, exam, budget, groups, Methods(reduce, por))
     outcome.seconds = time.perf_counter() - started
     if not outcome.lines:
         outcome.lines = ["CANNOT_COMPUTE"]
@@ -179,10 +184,14 @@ def _properties(net: Net, exam: str, queries: list[Query], budget: Budget,
     return out
 
 
-def _state_space(net: Net, budget: Budget) -> Outcome:
+def _state_space(net: Net, budget: Budget, unfolding: Unfolding | None = None) -> Outcome:
     from petrikit.analysis.reachability import reachability_graph
 
     out = Outcome("StateSpace")
+    if unfolding is not None:
+        quotient = _symmetric_state_space(net, budget, unfolding)
+        if quotient is not None:
+            return quotient
     if net.is_plain:
         from petrikit.analysis.pumping import find_pumps
         from petrikit.analysis.structural import structural_boundedness
@@ -207,6 +216,92 @@ def _state_space(net: Net, budget: Budget) -> Outcome:
                  f"STATE_SPACE MAX_TOKEN_IN_PLACE {graph.max_tokens_in_place} {tech}",
                  f"STATE_SPACE MAX_TOKEN_PER_MARKING {graph.max_tokens_per_marking} {tech}"]
     return out
+
+
+def _symmetric_state_space(net: Net, budget: Budget, unfolding: Unfolding
+                           ) -> Outcome | None:
+    """The state space counted on its quotient by a symmetry of the colored model
+    (:mod:`petrikit.analysis.symmetry`): each class's size is its markings, each of its
+    markings has the class's out-degree, and the bounds are the same in a class.  None
+    when the model has no symmetry or the quotient is not finished."""
+    from petrikit.analysis.reachability import reachability_graph
+    from petrikit.analysis.symmetry import class_sizes, find_symmetry
+
+    sym = find_symmetry(unfolding)
+    if sym is None:
+        return None
+    graph = reachability_graph(net, edges=True, parents=False, budget=budget.slice(0.5),
+                               symmetry=sym)
+    if not graph.complete:
+        return None
+    sizes = class_sizes(sym, graph.counts())
+    assert graph.offsets is not None                  # explored with edges
+    degree = np.diff(np.asarray(graph.offsets, dtype=np.int64)[: graph.n_states + 1])
+    states = sum(sizes.tolist())
+    edges = sum(int(d) * c for d, c in zip(degree.tolist(), sizes.tolist(), strict=True))
+    tech = "TECHNIQUES EXPLICIT SYMMETRIES"
+    out = Outcome("StateSpace")
+    out.lines = [f"STATE_SPACE STATES {states} {tech}",
+                 f"STATE_SPACE TRANSITIONS {edges} {tech}",
+                 f"STATE_SPACE MAX_TOKEN_IN_PLACE {graph.max_tokens_in_place} {tech}",
+                 f"STATE_SPACE MAX_TOKEN_PER_MARKING {graph.max_tokens_per_marking} {tech}"]
+    out.note = (f"{graph.n_states:,} classes of markings under the {sym.kind} symmetry of "
+                f"sort {sym.sort} ({len(sym.blocks)} colors)")
+    return out
+
+
+def _on_quotient(net: Net, exam: str, budget: Budget, unfolding: Unfolding,
+                 queries: list[Query] | None = None, groups: _Groups | None = None
+                 ) -> Outcome | None:
+    """An examination answered on the quotient of a symmetric colored model's state
+    space, when it finishes in half the budget: what it asks does not tell the colors
+    of the symmetric sort apart (dead markings, colored places' sums, which colored
+    transitions fire).  None otherwise, and the usual methods run."""
+    from petrikit.analysis.reachability import reachability_graph
+    from petrikit.analysis.symmetry import find_symmetry
+
+    sym = find_symmetry(unfolding)
+    if sym is None:
+        return None
+    if queries is not None and not all(q.kind == "bound" and _invariant(q.places, sym)
+                                       for q in queries):
+        return None
+    graph = reachability_graph(net, edges=False, parents=False, budget=budget.slice(0.5),
+                               symmetry=sym)
+    if not graph.complete:
+        return None
+    tech = ("EXPLICIT", "SYMMETRIES")
+    out = Outcome(exam)
+    out.note = f"{graph.n_states:,} classes of markings under the {sym.kind} symmetry " \
+               f"of sort {sym.sort}"
+    if queries is not None:
+        for q in queries:
+            total = np.zeros(graph.n_states, dtype=np.int64)
+            for p in q.places:
+                total += graph.column(p)
+            out.lines.append(_formula_line(q.name, str(int(total.max(initial=0))), tech))
+        return out
+    assert groups is not None
+    if exam == "ReachabilityDeadlock":
+        value = len(graph.dead) > 0
+    elif exam == "QuasiLiveness":
+        value = all(bool(graph.fired[g].any()) for g in groups.transitions)
+    else:
+        low, high = _group_extremes(graph, groups)
+        value = bool((high <= 1).all()) if exam == "OneSafe" else bool((low == high).any())
+    out.lines = [_formula_line(exam, "TRUE" if value else "FALSE", tech)]
+    return out
+
+
+def _invariant(places: Iterable[int], sym: Any) -> bool:
+    """Does a renaming of the symmetric sort's colors map this set of places onto
+    itself (each column of blocks wholly in it or wholly out)?"""
+    chosen = set(places)
+    for column in np.asarray(sym.blocks).T.tolist():
+        inside = [p in chosen for p in column]
+        if any(inside) and not all(inside):
+            return False
+    return True
 
 
 @dataclass(frozen=True)

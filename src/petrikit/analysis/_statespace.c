@@ -135,7 +135,23 @@ typedef struct {
        transitions taking from it (c_*) and those whose firing adds to it (i_*) */
     const int64_t *c_ptr, *c_tr, *i_ptr, *i_tr;
     const struct Goal *goal;                /* NULL: the sets keep every deadlock */
+    const struct Sym *sym;                  /* NULL: every marking is its own class */
 } Net;
+
+/* A symmetry of the net: n blocks of k places each (block c holds the places of the
+   c-th color of a sort used symmetrically), which a permutation of the colors moves
+   as wholes.  Every stored marking is the least of its class: with SYM_PERMUTE the
+   blocks sorted (every permutation of the colors), with SYM_ROTATE the least of the
+   n rotations (the colors' cyclic order kept, as successor needs). */
+typedef struct Sym {
+    int kind;
+    Py_ssize_t n, k;
+    const int64_t *place;                   /* n * k place indexes, block by block */
+    uint64_t *rows, *best;                  /* scratch: n * k counts each */
+    Py_ssize_t *order;                      /* scratch: n block indexes */
+} Sym;
+
+enum { SYM_PERMUTE = 1, SYM_ROTATE = 2 };
 
 /* A state formula that the stubborn sets are guided by (see goal_seeds), as a tree of
    nodes in array form: node 0 is the root, and a node's children come after it. */
@@ -332,6 +348,59 @@ static inline int64_t overflows(const Net *n, const uint64_t *key, Py_ssize_t t)
         if (c + (uint64_t)n->up_val[a] > (uint64_t)n->fmax[p]) return p;
     }
     return -1;
+}
+
+
+/* ------------------------------------------------------------ symmetry */
+
+static inline uint64_t field_of(const Net *n, const uint64_t *key, int64_t p) {
+    return (key[n->fword[p]] >> n->fshift[p]) & (uint64_t)n->fmax[p];
+}
+
+static inline void set_field(const Net *n, uint64_t *key, int64_t p, uint64_t v) {
+    uint64_t mask = (uint64_t)n->fmax[p] << n->fshift[p];
+    key[n->fword[p]] = (key[n->fword[p]] & ~mask) | (v << n->fshift[p]);
+}
+
+static inline int row_cmp(const uint64_t *a, const uint64_t *b, Py_ssize_t k) {
+    for (Py_ssize_t j = 0; j < k; ++j)
+        if (a[j] != b[j]) return a[j] < b[j] ? -1 : 1;
+    return 0;
+}
+
+/* The key made the least of its class (see Sym), in place. */
+static void canonical(const Net *n, uint64_t *key) {
+    const Sym *y = n->sym;
+    const Py_ssize_t N = y->n, K = y->k;
+    for (Py_ssize_t i = 0; i < N * K; ++i) y->rows[i] = field_of(n, key, y->place[i]);
+    if (y->kind == SYM_PERMUTE) {
+        /* insertion sort of the block indexes by their rows (N is small) */
+        for (Py_ssize_t i = 0; i < N; ++i) {
+            Py_ssize_t b = i, j = i;
+            while (j > 0 && row_cmp(y->rows + y->order[j - 1] * K, y->rows + b * K, K) > 0) {
+                y->order[j] = y->order[j - 1];
+                --j;
+            }
+            y->order[j] = b;
+        }
+    } else {
+        Py_ssize_t best = 0;
+        for (Py_ssize_t r = 1; r < N; ++r) {
+            int c = 0;
+            for (Py_ssize_t i = 0; i < N && !c; ++i)
+                c = row_cmp(y->rows + ((i + r) % N) * K, y->rows + ((i + best) % N) * K, K);
+            if (c < 0) best = r;
+        }
+        for (Py_ssize_t i = 0; i < N; ++i) y->order[i] = (i + best) % N;
+    }
+    for (Py_ssize_t i = 0; i < N; ++i)
+        for (Py_ssize_t j = 0; j < K; ++j)
+            set_field(n, key, y->place[i * K + j], y->rows[y->order[i] * K + j]);
+}
+
+static inline uint64_t canonical1(const Net *n, uint64_t key) {
+    canonical(n, &key);
+    return key;
 }
 
 /* The closure of the len transitions in out (stamped in mark), for nets without
@@ -609,6 +678,7 @@ static inline Py_ssize_t expand_one_word(const Net *n, const Packed *k, uint64_t
             }
         }
         succ[m] = key + n->delta1[t];
+        if (n->sym) succ[m] = canonical1(n, succ[m]);
         hv[m] = mix(succ[m]);
         tr[m] = t;
         __builtin_prefetch(table + (hv[m] & mask) * S);
@@ -840,6 +910,7 @@ static void run_general(const Net *n, Run *r) {
             memcpy(out, key, KB);
             for (int64_t d = n->d_ptr[t]; d < n->d_ptr[t + 1]; ++d)
                 out[n->d_word[d]] += n->d_add[d];
+            if (n->sym) canonical(n, out);
             hv[m] = hash_key(out, W);
             tr[m] = t;
             __builtin_prefetch(table + (hv[m] & mask) * S);
@@ -977,24 +1048,26 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
                              "d_ptr", "h_ptr", "h_place", "h_w", "d_word", "d_add",
                              "max_states", "keep_edges", "keep_parents", "progress",
                              "progress_every", "max_bytes", "stub_c_ptr", "stub_c_tr",
-                             "stub_i_ptr", "stub_i_tr", "goal", NULL};
+                             "stub_i_ptr", "stub_i_tr", "goal", "symmetry", NULL};
     int n_words, keep_edges, keep_parents;
     long long max_states, progress_every, max_bytes = 0;
-    PyObject *o[29] = {NULL}, *progress, *goal = NULL;
-    if (!PyArg_ParseTupleAndKeywords(args, kw, "iOOOOOOOOOOOOOOOOLppOL|LOOOOO", kwlist,
+    PyObject *o[30] = {NULL}, *progress, *goal = NULL, *symmetry = NULL;
+    int sym_kind = 0;
+    Py_ssize_t sym_n = 0, sym_k = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "iOOOOOOOOOOOOOOOOLppOL|LOOOOOO", kwlist,
                                      &n_words, &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
                                      &o[7], &o[8], &o[9], &o[10], &o[11], &o[12], &o[13],
                                      &o[14], &o[15], &max_states, &keep_edges, &keep_parents,
                                      &progress, &progress_every, &max_bytes, &o[16], &o[17],
-                                     &o[18], &o[19], &goal))
+                                     &o[18], &o[19], &goal, &symmetry))
         return NULL;
-    static const char *names[29] = {"field_word", "field_shift", "field_max", "initial",
+    static const char *names[30] = {"field_word", "field_shift", "field_max", "initial",
                                     "in_ptr", "in_place", "in_w", "up_ptr", "up_place",
                                     "up_val", "d_ptr", "h_ptr", "h_place", "h_w", "d_word",
                                     "d_add", "stub_c_ptr", "stub_c_tr", "stub_i_ptr",
                                     "stub_i_tr", "goal kind", "goal arg", "goal c_ptr",
                                     "goal child", "goal t_ptr", "goal t_place", "goal t_coef",
-                                    "goal s_ptr", "goal seed"};
+                                    "goal s_ptr", "goal seed", "symmetry places"};
     int stub = o[16] != NULL && o[16] != Py_None;
     int has_goal = goal != NULL && goal != Py_None;
     if (has_goal && (!stub || !PyArg_ParseTuple(goal, "OOOOOOOOO;goal must be a tuple of 9 "
@@ -1004,13 +1077,29 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
             PyErr_SetString(PyExc_ValueError, "explore: a goal needs the stubborn tables");
         return NULL;
     }
-    int n_arrays = has_goal ? 29 : stub ? 20 : 16;
-    ivec v[29];
+    int has_sym = symmetry != NULL && symmetry != Py_None;
+    if (has_sym && (!PyArg_ParseTuple(symmetry, "innO;symmetry must be (kind, n, k, places)",
+                                      &sym_kind, &sym_n, &sym_k, &o[29]))) {
+        return NULL;
+    }
+    if (has_sym && (stub || has_goal)) {
+        PyErr_SetString(PyExc_ValueError, "explore: symmetry and stubborn sets do not mix");
+        return NULL;
+    }
+    int n_arrays = has_sym ? 30 : has_goal ? 29 : stub ? 20 : 16;
+    ivec v[30];
+    uint64_t *sym_rows = NULL;
+    Py_ssize_t *sym_order = NULL;
     int got = 0;
     PyObject *result = NULL;
     uint64_t *delta1 = NULL;    /* freed at release */
-    for (; got < n_arrays; ++got)
+    for (; got < n_arrays; ++got) {
+        if (got >= 16 && (o[got] == NULL || o[got] == Py_None)) {
+            memset(&v[got], 0, sizeof v[got]);   /* absent optional tables: no buffer */
+            continue;
+        }
         if (get_ivec(o[got], &v[got], names[got]) < 0) goto release;
+    }
     if (n_words < 1 || max_states < 1 || max_states > 0xFFFFFFF0LL || progress_every < 1) {
         PyErr_SetString(PyExc_ValueError, "bad n_words, max_states or progress_every");
         goto release;
@@ -1069,6 +1158,28 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
                 if (tr->data[i] < 0 || tr->data[i] >= T) bad = "stub_*_tr names no transition";
         }
         if (!bad && has_goal) bad = goal_problem(v + 20, P, T);
+        if (!bad && has_sym) {
+            const ivec *pl = &v[29];
+            if ((sym_kind != SYM_PERMUTE && sym_kind != SYM_ROTATE) || sym_n < 2 || sym_k < 1 ||
+                sym_n > 4096 || pl->len != sym_n * sym_k)
+                bad = "symmetry: a kind, at least two blocks, and n * k places";
+            for (Py_ssize_t i = 0; !bad && i < pl->len; ++i)
+                if (pl->data[i] < 0 || pl->data[i] >= P) bad = "symmetry: a place out of range";
+            /* a count moves between the places of one column: their fields must match */
+            for (Py_ssize_t i = 0; !bad && i < pl->len; ++i) {
+                int64_t p = pl->data[i], q = pl->data[i % sym_k];
+                if (v[2].data[p] != v[2].data[q]) bad = "symmetry: a column's fields differ";
+            }
+            if (!bad) {
+                char *seen = calloc((size_t)(P > 0 ? P : 1), 1);
+                if (!seen) { PyErr_NoMemory(); goto release; }
+                for (Py_ssize_t i = 0; !bad && i < pl->len; ++i) {
+                    if (seen[pl->data[i]]) bad = "symmetry: a place is in two spots";
+                    seen[pl->data[i]] = 1;
+                }
+                free(seen);
+            }
+        }
         if (bad) {
             PyErr_Format(PyExc_ValueError, "explore: %s", bad);
             goto release;
@@ -1079,13 +1190,26 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
                    v[5].data, v[6].data, v[7].data, v[8].data, v[9].data, v[10].data,
                    v[14].data, (const uint64_t *)v[15].data, NULL, v[11].data, v[12].data,
                    v[13].data, stub ? v[16].data : NULL, stub ? v[17].data : NULL,
-                   stub ? v[18].data : NULL, stub ? v[19].data : NULL, NULL};
+                   stub ? v[18].data : NULL, stub ? v[19].data : NULL, NULL, NULL};
         Goal goal_tree = {has_goal ? v[20].len : 0, has_goal ? v[20].data : NULL,
                           has_goal ? v[21].data : NULL, has_goal ? v[22].data : NULL,
                           has_goal ? v[23].data : NULL, has_goal ? v[24].data : NULL,
                           has_goal ? v[25].data : NULL, has_goal ? v[26].data : NULL,
                           has_goal ? v[27].data : NULL, has_goal ? v[28].data : NULL};
         if (has_goal) net.goal = &goal_tree;
+        Sym sym = {sym_kind, sym_n, sym_k, has_sym ? v[29].data : NULL, NULL, NULL, NULL};
+        if (has_sym) {
+            sym_rows = malloc(sizeof(uint64_t) * (size_t)(sym_n * sym_k) * 2);
+            sym_order = malloc(sizeof(Py_ssize_t) * (size_t)sym_n);
+            if (!sym_rows || !sym_order) {
+                PyErr_NoMemory();
+                goto release;
+            }
+            sym.rows = sym_rows;
+            sym.best = sym_rows + sym_n * sym_k;
+            sym.order = sym_order;
+            net.sym = &sym;
+        }
         if (n_words == 1) {     /* one-word keys: each transition's delta is one word */
             delta1 = calloc((size_t)(net.n_trans > 0 ? net.n_trans : 1), sizeof(uint64_t));
             if (!delta1) {
@@ -1118,6 +1242,7 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
             goto release;
         }
         memcpy(r.states.data, v[3].data, r.states.item);
+        if (net.sym) canonical(&net, (uint64_t *)r.states.data);
         r.hi = calloc((size_t)(net.n_places > 0 ? net.n_places : 1), sizeof(int64_t));
         r.lo = malloc(sizeof(int64_t) * (size_t)(net.n_places > 0 ? net.n_places : 1));
         if (!r.hi || !r.lo) {
@@ -1196,6 +1321,8 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
     }
 release:
     free(delta1);
+    free(sym_rows);
+    free(sym_order);
     for (int i = 0; i < got; ++i) PyBuffer_Release(&v[i].view);
     return result;
 }

@@ -139,6 +139,7 @@ class ReachabilityGraph:
     engine: str = "packed C kernel"          # or "python" (colored nets, or no compiler)
     stubborn: bool = False    # only stubborn successors: every deadlock, not every state
     guided: bool = False      # ... of one goal: the goal is reached, not every deadlock
+    symmetry: Any = None      # a Symmetry: the states are the least of their classes
     _stats: dict[str, int] = field(default_factory=dict)
     _place_max: npt.NDArray[np.int64] | None = None    # kept by the kernel as it explores
     _place_min: npt.NDArray[np.int64] | None = None
@@ -408,7 +409,8 @@ def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool =
                        parents: bool = True, progress: Progress | None = None,
                        bounds: list[int | None] | None = None,
                        budget: Budget | None = None, stubborn: bool = False,
-                       goal: GoalTables | None = None) -> ReachabilityGraph:
+                       goal: GoalTables | None = None, symmetry: Any = None
+                       ) -> ReachabilityGraph:
     """Explore every marking reachable from ``net.initial_marking``.
 
     Parameters
@@ -445,6 +447,12 @@ def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool =
         there (``reason="goal"``); it answers that one question only
         (``graph.guided``).  Where the first few thousand states' sets keep nearly
         every enabled transition, it stops early (``reason="unreduced"``).
+    symmetry:
+        A :class:`~petrikit.analysis.symmetry.Symmetry` of ``net`` (an unfolding):
+        only the least marking of each class is stored, so the graph is the quotient
+        (``graph.symmetry``; :func:`~petrikit.analysis.symmetry.class_sizes` counts
+        what each state stands for).  Its traces are firings up to a renaming.
+        Not with ``stubborn``.
 
     Raises
     ------
@@ -466,7 +474,7 @@ def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool =
                                 parents=parents, check_in=check_in, bounds=bounds,
                                 memory_left=_memory_left(budget),
                                 stubborn=stubborn and not stubborn_applies(net),
-                                goal=goal)
+                                goal=goal, symmetry=symmetry)
     else:
         if net.is_plain:
             kernels.warn_missing("state space")
@@ -526,13 +534,20 @@ def _memory_left(budget: Budget | None) -> Callable[[], int]:
 def _run_kernel(net: Net, widths: list[int], *, max_states: int, edges: bool, parents: bool,
                 check_in: Callable[[int, int], bool],
                 memory_left: Callable[[], int] | None = None, stubborn: bool = False,
-                goal: GoalTables | None = None) -> tuple[_Layout, dict[str, Any]]:
+                goal: GoalTables | None = None, symmetry: Any = None
+                ) -> tuple[_Layout, dict[str, Any]]:
+    if symmetry is not None:
+        widths = _alike(widths, symmetry)
     layout = _Layout.pack(widths)
     tables: dict[str, Any] = dict(_tables(net, layout))
     if stubborn:
         tables |= net.derived(_stubborn_tables)
         if goal is not None:
             tables["goal"] = goal
+    if symmetry is not None:
+        blocks = np.ascontiguousarray(symmetry.blocks, dtype=np.int64)
+        tables["symmetry"] = (1 if symmetry.kind == "permute" else 2, blocks.shape[0],
+                              blocks.shape[1], blocks.ravel())
     initial = layout.encode(net.initial_marking.counts.tolist()).view(np.int64)
     out = _statespace.explore(
         n_words=layout.n_words, field_word=layout.word, field_shift=layout.shift,
@@ -543,6 +558,17 @@ def _run_kernel(net: Net, widths: list[int], *, max_states: int, edges: bool, pa
     if out["status"] == _statespace.NOMEMORY:  # pragma: no cover - it raises MemoryError
         raise MemoryError("state space exploration ran out of memory")
     return layout, out
+
+
+def _alike(widths: list[int], symmetry: Any) -> list[int]:
+    """Field widths equal down each column of the symmetry's blocks (a count moves
+    between the places of a column when a marking is made the least of its class)."""
+    out = list(widths)
+    for column in np.asarray(symmetry.blocks).T.tolist():
+        w = max(out[p] for p in column)
+        for p in column:
+            out[p] = w
+    return out
 
 
 def _check_every(net: Net) -> int:
@@ -596,12 +622,13 @@ def _pilot_widths(net: Net, check_in: Callable[[int, int], bool]) -> list[int]:
 def _widening(net: Net, widths: list[int], *, max_states: int, edges: bool, parents: bool,
               check_in: Callable[[int, int], bool],
               memory_left: Callable[[], int] | None = None, stubborn: bool = False,
-              goal: GoalTables | None = None) -> tuple[_Layout, dict[str, Any]]:
+              goal: GoalTables | None = None, symmetry: Any = None
+              ) -> tuple[_Layout, dict[str, Any]]:
     """Run the kernel, widening fields and starting again until no count overflows."""
     while True:
         layout, out = _run_kernel(net, widths, max_states=max_states, edges=edges,
                                   parents=parents, check_in=check_in, memory_left=memory_left,
-                                  stubborn=stubborn, goal=goal)
+                                  stubborn=stubborn, goal=goal, symmetry=symmetry)
         if out["status"] != _statespace.OVERFLOW:
             return layout, out
         widths = _widened(net, widths, layout, out)
@@ -638,8 +665,8 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
                     check_in: Callable[[int, int], bool],
                     bounds: list[int | None] | None,
                     memory_left: Callable[[], int] | None = None,
-                    stubborn: bool = False, goal: GoalTables | None = None
-                    ) -> ReachabilityGraph:
+                    stubborn: bool = False, goal: GoalTables | None = None,
+                    symmetry: Any = None) -> ReachabilityGraph:
     started = time.perf_counter()
     if bounds is None and len(net.places):
         # the pilot's widths are a starting guess (a count past them only widens and
@@ -652,7 +679,8 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
         widths = _initial_widths(net, bounds)
     layout, out = _widening(net, widths, max_states=max_states, edges=edges, parents=parents,
                             check_in=check_in, memory_left=memory_left, stubborn=stubborn,
-                            goal=goal if stubborn else None)
+                            goal=goal if stubborn else None,
+                            symmetry=None if stubborn else symmetry)
     n = int(out["states"])
     keys = np.frombuffer(out["keys"], dtype=np.uint64).reshape(n, layout.n_words)
 
@@ -679,7 +707,7 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
         offsets=arr("offsets", np.int64), targets=arr("targets", np.uint32),
         labels=arr("labels", np.uint32), parents=par, via=arr("via", np.uint32),
         _keys=keys, _layout=layout, _stats=stats, stubborn=stubborn,
-        guided=stubborn and goal is not None,
+        guided=stubborn and goal is not None, symmetry=None if stubborn else symmetry,
         _place_max=place_max, _place_min=np.frombuffer(out["place_min"], dtype=np.int64))
 
 
