@@ -565,7 +565,8 @@ def _alike(widths: list[int], symmetry: Any) -> list[int]:
     between the places of a column when a marking is made the least of its class)."""
     out = list(widths)
     for column in np.asarray(symmetry.blocks).T.tolist():
-        w = max(out[p] for p in column)
+        column = [p for p in column if 0 <= p < len(out)]   # (the kernel names the rest)
+        w = max((out[p] for p in column), default=0)
         for p in column:
             out[p] = w
     return out

@@ -1,0 +1,107 @@
+"""Symmetric colored nets explored one marking per class: the classes' sizes add up to
+the unfolding's markings, and what does not tell the colors apart is the same."""
+
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+import pytest
+
+from petrikit.analysis import _statespace, reachability_graph, unfold
+from petrikit.analysis.symmetry import class_sizes, find_symmetry
+from petrikit.dsl import parse_net
+
+pytestmark = pytest.mark.skipif(_statespace is None, reason="no C kernel")
+MCC = pathlib.Path(__file__).parent / "data" / "mcc"
+
+
+def philosophers(n: int) -> str:
+    ids = ", ".join(f"p{i}" for i in range(n))
+    every = " ++ ".join(f"p{i}" for i in range(n))
+    return (f"colorset Philo = enum {{ {ids} }}\nplace Think : Philo = {every}\n"
+            f"place Fork : Philo = {every}\nplace Catch1 : Philo\nplace Catch2 : Philo\n"
+            "place Eat : Philo\n"
+            "transition FF1a : Think(x) + Fork(pred(x)) -> Catch1(x)\n"
+            "transition FF1b : Think(x) + Fork(x) -> Catch2(x)\n"
+            "transition FF2a : Fork(x) + Catch1(x) -> Eat(x)\n"
+            "transition FF2b : Fork(pred(x)) + Catch2(x) -> Eat(x)\n"
+            "transition End : Eat(x) -> Think(x) + Fork(x ++ pred(x))\n")
+
+
+def clients(n: int, extra: str = "", marking: str | None = None) -> str:
+    ids = ", ".join(f"c{i}" for i in range(n))
+    every = marking or " ++ ".join(f"c{i}" for i in range(n))
+    return (f"colorset C = enum {{ {ids} }}\nplace idle : C = {every}\nplace busy : C\n"
+            f"place lock = 2\ntransition go {extra}: idle(x) + lock -> busy(x)\n"
+            "transition back : busy(x) -> idle(x) + lock\n")
+
+
+def _both(text: str):
+    u = unfold(parse_net(text))
+    sym = find_symmetry(u)
+    full = reachability_graph(u.net)
+    quotient = reachability_graph(u.net, symmetry=sym) if sym is not None else None
+    return u, sym, full, quotient
+
+
+@pytest.mark.parametrize(("text", "kind"), [(philosophers(10), "rotate"),
+                                            (philosophers(4), "rotate"),
+                                            (clients(6), "permute")])
+def test_the_classes_add_up_to_the_whole_space(text, kind):
+    u, sym, full, q = _both(text)
+    assert sym is not None
+    assert sym.kind == kind
+    assert q.complete
+    assert q.symmetry is sym
+    sizes = class_sizes(sym, q.counts())
+    assert sum(sizes) == full.n_states
+    degree = np.diff(q.offsets[: q.n_states + 1])
+    assert sum(int(d) * s for d, s in zip(degree, sizes, strict=True)) == full.n_edges
+    # dead markings, bounds and firings do not tell the colors apart
+    assert sum(sizes[i] for i in q.dead.tolist()) == len(full.dead)
+    assert q.max_tokens_in_place == full.max_tokens_in_place
+    assert q.max_tokens_per_marking == full.max_tokens_per_marking
+    for group in u.transition_groups:                # a colored transition fires or not
+        assert bool(q.fired[group].any()) == bool(full.fired[group].any())
+    # every class's least marking is a reachable marking
+    every = {tuple(r) for r in full.counts().tolist()}
+    assert {tuple(r) for r in q.counts().tolist()} <= every
+
+
+def test_ten_philosophers_store_ten_times_fewer_markings():
+    _, _, full, q = _both(philosophers(10))
+    assert (full.n_states, q.n_states) == (59_049, 5_934)
+
+
+@pytest.mark.parametrize("text", [
+    clients(4, extra="when x != c1 "),               # a constant of the sort
+    clients(4, extra="when ord(x) < 2 "),            # its order
+    clients(4, marking="c0 ++ c1"),                  # an initial marking that differs
+    ("colorset C = enum { a, b }\ncolorset CC = C * C\nplace p : CC = (a, b) ++ (b, a)\n"
+     "transition t : p((x, y)) -> p((y, x))\n"),     # the sort twice in one color
+])
+def test_a_net_that_tells_the_colors_apart_has_no_symmetry(text):
+    assert find_symmetry(unfold(parse_net(text))) is None
+
+
+def test_the_kernel_checks_the_blocks():
+    u, sym, _, _ = _both(clients(3))
+    bad = type(sym)(sym.sort, sym.kind, sym.blocks.copy())
+    bad.blocks[0, 0] = bad.blocks[1, 0]              # a place in two spots
+    with pytest.raises(ValueError, match="two spots"):
+        reachability_graph(u.net, symmetry=bad)
+    bad.blocks[0, 0] = 10**6
+    with pytest.raises(ValueError, match="out of range"):
+        reachability_graph(u.net, symmetry=bad)
+
+
+def test_mcc_counts_a_symmetric_model_on_its_quotient():
+    from petrikit.mcc import run
+
+    out = run(MCC / "Philosophers-COL-000005", "StateSpace", timeout=20)
+    expected = [line for line in (MCC / "Philosophers-COL-000005" / "expected.txt")
+                .read_text().splitlines() if line.startswith("STATE_SPACE")]
+    assert [" ".join(line.split()[:3]) for line in out.lines] == expected
+    assert all(line.endswith("EXPLICIT SYMMETRIES") for line in out.lines)
+    assert "51 classes" in out.note
