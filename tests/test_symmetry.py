@@ -7,6 +7,8 @@ import pathlib
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from petrikit.analysis import _statespace, reachability_graph, unfold
 from petrikit.analysis.symmetry import class_sizes, find_symmetry
@@ -105,3 +107,68 @@ def test_mcc_counts_a_symmetric_model_on_its_quotient():
     assert [" ".join(line.split()[:3]) for line in out.lines] == expected
     assert all(line.endswith("EXPLICIT SYMMETRIES") for line in out.lines)
     assert "51 classes" in out.note
+
+
+def test_reach_symmetry_from_the_command_line(tmp_path, capsys):
+    import json
+
+    from petrikit.cli import main
+
+    path = tmp_path / "philo.pn"
+    path.write_text(philosophers(10))
+    assert main(["reach", str(path), "--symmetry", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert (data["states"], data["edges"], data["classes"]) == (59_049, 459_270, 5_934)
+    assert data["symmetry"] == {"sort": "Philo", "kind": "rotate", "colors": 10}
+    assert main(["reach", str(path), "--symmetry"]) == 0
+    assert "59,049 states, 459,270 edges in 5,934 classes" in capsys.readouterr().out
+    plain = tmp_path / "fig.pn"
+    plain.write_text(clients(3, extra="when x != c1 "))
+    assert main(["reach", str(plain), "--symmetry"]) == 0
+    assert "uses no sort symmetrically" in capsys.readouterr().err
+    assert main(["reach", str(path), "--symmetry", "--dot", str(tmp_path / "g.dot")]) == 2
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(["philo", "clients"]), st.data())
+def test_symmetric_queries_answer_the_same_on_the_quotient(which, data):
+    from petrikit.analysis.budget import Budget
+    from petrikit.analysis.query import parse_query
+    from petrikit.analysis.query.formula import evaluate
+    from petrikit.mcc import _on_quotient_queries
+
+    text = philosophers(5) if which == "philo" else clients(4)
+    colored = parse_net(text)
+    u = unfold(colored)
+    places = list(colored.place_names)
+    transitions = list(colored.transition_names)
+    atoms = st.one_of(
+        st.builds(lambda p, k: f"{p} >= {k}", st.sampled_from(places), st.integers(0, 4)),
+        st.builds(lambda p, q: f"{p} + 2 * {q} <= 3", st.sampled_from(places),
+                  st.sampled_from(places)),
+        st.builds(lambda t: f"fireable({t})", st.sampled_from(transitions)),
+        st.just("deadlock"))
+    formula = data.draw(st.builds(lambda a, b, op: f"({a}) {op} ({b})", atoms, atoms,
+                                  st.sampled_from(["and", "or"])))
+    kind = data.draw(st.sampled_from(["EF", "AG"]))
+    query = parse_query(f"{kind} {formula}", u.net, unfolding=u)
+    known = _on_quotient_queries(u.net, Budget(timeout=20), u, [query])
+    assert 0 in known                       # colored atoms are symmetric
+    full = reachability_graph(u.net)
+    holds = evaluate(query.formula, u.net, full.column, full.n_states)
+    assert known[0].value == (bool(holds.any()) if kind == "EF" else bool(holds.all()))
+
+
+def test_a_query_that_tells_the_colors_apart_is_not_answered_on_the_quotient():
+    from petrikit.analysis.query.formula import Fireable, Le, Linear, Query
+    from petrikit.mcc import _symmetric_query
+
+    u = unfold(parse_net(philosophers(4)))
+    sym = find_symmetry(u)
+    one_place = Query("EF", Le(Linear.of({int(sym.blocks[0, 0]): 1}, -1)))
+    whole = Query("EF", Le(Linear.of({int(p): 1 for p in sym.blocks[:, 0]}, -1)))
+    one_binding = Query("EF", Fireable((0,)))
+    assert not _symmetric_query(u, one_place, sym)
+    assert _symmetric_query(u, whole, sym)
+    assert not _symmetric_query(u, one_binding, sym)
+    assert _symmetric_query(u, Query("EF", Fireable(tuple(u.transition_groups[0]))), sym)

@@ -141,9 +141,13 @@ def run(directory: str | pathlib.Path = ".", examination: str | None = None, *,
             raise MCCError(f"{folder}: no {exam}.xml")
         queries = load_properties(xml, net, skip_unsupported=True, unfolding=unfolding,
                                   ltl=exam.startswith("LTL"))
-        quotient = _on_quotient(net, exam, budget, unfolding, queries) \
-            if unfolding is not None and exam == "UpperBounds" else None
-        outcome = quotient or _properties(net, exam, queries, budget, Methods(reduce, por))
+        known = _on_quotient_queries(net, budget, unfolding, queries) \
+            if unfolding is not None and not exam.startswith(("CTL", "LTL")) else {}
+        rest = [q for k, q in enumerate(queries) if k not in known]
+        outcome = _properties(net, exam, rest, budget, Methods(reduce, por)) if rest \
+            else Outcome(exam)
+        if known:
+            outcome = _merged(exam, queries, known, outcome)
     elif exam == "StateSpace":
         outcome = _state_space(net, budget, unfolding)
     else:
@@ -250,38 +254,29 @@ def _symmetric_state_space(net: Net, budget: Budget, unfolding: Unfolding
     return out
 
 
-def _on_quotient(net: Net, exam: str, budget: Budget, unfolding: Unfolding,
-                 queries: list[Query] | None = None, groups: _Groups | None = None
-                 ) -> Outcome | None:
-    """An examination answered on the quotient of a symmetric colored model's state
-    space, when it finishes in half the budget: what it asks does not tell the colors
-    of the symmetric sort apart (dead markings, colored places' sums, which colored
-    transitions fire).  None otherwise, and the usual methods run."""
+def _quotient(net: Net, budget: Budget, unfolding: Unfolding) -> tuple[Any, Any] | None:
+    """The quotient of a symmetric colored model's state space by its symmetry, when it
+    is finished within half the budget (with the symmetry); else None."""
     from petrikit.analysis.reachability import reachability_graph
     from petrikit.analysis.symmetry import find_symmetry
 
     sym = find_symmetry(unfolding)
     if sym is None:
         return None
-    if queries is not None and not all(q.kind == "bound" and _invariant(q.places, sym)
-                                       for q in queries):
-        return None
     graph = reachability_graph(net, edges=False, parents=False, budget=budget.slice(0.5),
                                symmetry=sym)
-    if not graph.complete:
+    return (graph, sym) if graph.complete else None
+
+
+def _on_quotient(net: Net, exam: str, budget: Budget, unfolding: Unfolding,
+                 groups: _Groups) -> Outcome | None:
+    """A global examination answered on the quotient (:func:`_quotient`): dead
+    markings, colored places' sums and which colored transitions fire do not tell the
+    symmetric sort's colors apart.  None when there is no finished quotient."""
+    found = _quotient(net, budget, unfolding)
+    if found is None:
         return None
-    tech = ("EXPLICIT", "SYMMETRIES")
-    out = Outcome(exam)
-    out.note = f"{graph.n_states:,} classes of markings under the {sym.kind} symmetry " \
-               f"of sort {sym.sort}"
-    if queries is not None:
-        for q in queries:
-            total = np.zeros(graph.n_states, dtype=np.int64)
-            for p in q.places:
-                total += graph.column(p)
-            out.lines.append(_formula_line(q.name, str(int(total.max(initial=0))), tech))
-        return out
-    assert groups is not None
+    graph, sym = found
     if exam == "ReachabilityDeadlock":
         value = len(graph.dead) > 0
     elif exam == "QuasiLiveness":
@@ -289,7 +284,86 @@ def _on_quotient(net: Net, exam: str, budget: Budget, unfolding: Unfolding,
     else:
         low, high = _group_extremes(graph, groups)
         value = bool((high <= 1).all()) if exam == "OneSafe" else bool((low == high).any())
-    out.lines = [_formula_line(exam, "TRUE" if value else "FALSE", tech)]
+    out = Outcome(exam, note=f"{graph.n_states:,} classes of markings under the {sym.kind} "
+                             f"symmetry of sort {sym.sort}")
+    out.lines = [_formula_line(exam, "TRUE" if value else "FALSE", _SYMMETRIC)]
+    return out
+
+
+_SYMMETRIC = ("EXPLICIT", "SYMMETRIES")
+
+
+def _on_quotient_queries(net: Net, budget: Budget, unfolding: Unfolding,
+                         queries: list[Query]) -> dict[int, QueryResult]:
+    """The queries a renaming of the symmetric sort's colors leaves alone (bounds of
+    place sets and EF / AG formulas whose atoms it maps onto themselves), answered on
+    the finished quotient; by index.  Empty when there is none."""
+    from petrikit.analysis.query.formula import evaluate
+    from petrikit.analysis.symmetry import find_symmetry
+
+    sym = find_symmetry(unfolding)
+    if sym is None:
+        return {}
+    asked = {k: q for k, q in enumerate(queries) if _symmetric_query(unfolding, q, sym)}
+    if not asked:
+        return {}
+    found = _quotient(net, budget, unfolding)
+    if found is None:
+        return {}
+    graph, _ = found
+    out: dict[int, QueryResult] = {}
+    for k, q in asked.items():
+        if q.kind == "bound":
+            total = np.zeros(graph.n_states, dtype=np.int64)
+            for p in q.places:
+                total += graph.column(p)
+            value: Any = int(total.max(initial=0))
+        else:
+            assert q.formula is not None
+            holds = evaluate(q.formula, net, graph.column, graph.n_states)
+            value = bool(holds.any()) if q.kind == "EF" else bool(holds.all())
+        out[k] = QueryResult(q, value, techniques=_SYMMETRIC)
+    return out
+
+
+def _symmetric_query(unfolding: Unfolding, q: Query, sym: Any) -> bool:
+    """Does a renaming of the symmetric sort's colors leave the query alone?  Its sums
+    weigh every color of a place alike, and a fireability atom asks for whole colored
+    transitions (a renaming maps a binding onto another of the same transition)."""
+    from petrikit.analysis.query.formula import Fireable, Le, subformulas
+
+    if q.kind == "bound":
+        return _invariant(q.places, sym)
+    if q.kind not in ("EF", "AG") or q.formula is None:
+        return False
+    groups = unfolding.transition_groups
+    origin = unfolding.origin.tolist()
+    for f in subformulas(q.formula):
+        if isinstance(f, Le) and not _invariant_weights(dict(f.expr.terms), sym):
+            return False
+        if isinstance(f, Fireable) and not set(f.transitions) >= {
+                u for t in f.transitions for u in groups[origin[t]]}:
+            return False
+    return True
+
+
+def _invariant_weights(weights: dict[int, int], sym: Any) -> bool:
+    """Are the weights the same down each column of the symmetry's blocks?"""
+    for column in np.asarray(sym.blocks).T.tolist():
+        if len({weights.get(p, 0) for p in column}) > 1:
+            return False
+    return True
+
+
+def _merged(exam: str, queries: list[Query], known: dict[int, QueryResult],
+            rest: Outcome) -> Outcome:
+    """One outcome in the property file's order: the quotient's answers and the rest."""
+    others = iter(rest.results)
+    results = [known[k] if k in known else next(others) for k in range(len(queries))]
+    out = Outcome(exam, results=results, complete=rest.complete, note=rest.note)
+    for r in results:
+        if r.value is not None:
+            out.lines.append(_formula_line(r.query.name, r.answer_text(), r.techniques))
     return out
 
 

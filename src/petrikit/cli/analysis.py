@@ -130,16 +130,22 @@ def _file_queries(net: Net, budget: Any) -> list[Any] | None:
 @_budget_options
 @click.option("--dot", "dot_file", type=click.Path(dir_okay=False, path_type=str), default=None,
               help="Write the reachability graph as DOT to this file.")
+@click.option("--symmetry", "use_symmetry", is_flag=True,
+              help="For a colored net that uses a sort symmetrically: store one marking per "
+                   "class of markings that differ by a renaming of its colors, and count "
+                   "the whole space from the classes' sizes.")
 @_define_option
 def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
           timeout: float | None, max_memory: str | None, dot_file: str | None,
-          defines: tuple[str, ...]) -> None:
+          use_symmetry: bool, defines: tuple[str, ...]) -> None:
     """Explore the reachability graph and report its size."""
     from petrikit.analysis.reachability import reachability_graph
     from petrikit.analysis.report import state_space_summary
 
     if dot_file and no_edges:
         raise click.UsageError("--dot needs the edges; drop --no-edges")
+    if dot_file and use_symmetry:
+        raise click.UsageError("--dot draws every marking; drop --symmetry")
     from petrikit.analysis.unfolding import finite_unfolding
 
     net = _load(file, defines)
@@ -160,13 +166,16 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
                        f"{budget.max_states:,} states only", err=True)
         # a colored net with finite color sets is explored as its unfolding, on the kernel
         unfolding = finite_unfolding(net, budget=budget)
+        sym = _symmetry_of(unfolding, net) if use_symmetry else None
         try:
             graph = reachability_graph(unfolding.net if unfolding else net,
-                                       edges=not no_edges, parents=False,
-                                       progress=progress, budget=budget)
+                                       edges=not no_edges or sym is not None, parents=False,
+                                       progress=progress, budget=budget, symmetry=sym)
         finally:
             progress.close()
     summary = state_space_summary(graph, unfolding)
+    if sym is not None:
+        _count_classes(summary, graph, sym)
     if pump is not None:
         summary["unbounded"] = pump.to_dict()
     if dot_file:
@@ -179,8 +188,12 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
         flag = "complete" if graph.complete else f"incomplete ({graph.reason})"
         rate = graph.n_states / graph.seconds if graph.seconds else 0.0
         most = "at most" if graph.complete else "the explored states hold up to"
-        click.echo(f"{net.name}: {graph.n_states:,} states, {graph.n_edges:,} edges, {flag}, "
-                   f"{graph.seconds:.3f} s ({rate:,.0f} states/s); {most} "
+        classes = f" in {graph.n_states:,} classes ({sym.kind} symmetry of {sym.sort})" \
+            if sym is not None else ""
+        click.echo(f"{net.name}: {summary['states']:,} states, {summary['edges']:,} edges"
+                   f"{classes}, {flag}, "
+                   f"{graph.seconds:.3f} s ({rate:,.0f} {'classes' if sym else 'states'}/s); "
+                   f"{most} "
                    f"{summary['max_tokens_in_place']} tokens in a place, "
                    f"{graph.max_tokens_per_marking} in a marking; engine: "
                    f"{summary['engine']}")
@@ -189,6 +202,35 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
                          f"{graph.n_states:,} states explored")
     if not graph.complete:
         raise Incomplete(f"the state space is incomplete ({graph.reason})")
+
+
+def _symmetry_of(unfolding: Any, net: Net) -> Any:
+    """The symmetry ``reach --symmetry`` uses, or None (said on stderr)."""
+    from petrikit.analysis.symmetry import find_symmetry
+
+    sym = find_symmetry(unfolding) if unfolding is not None else None
+    if sym is None:
+        click.echo(f"petrikit: {net.name} uses no sort symmetrically (or is not a finite "
+                   "colored net): every marking is explored", err=True)
+    return sym
+
+
+def _count_classes(summary: dict[str, Any], graph: Any, sym: Any) -> None:
+    """The whole space's counts from the quotient's: each class's markings, each with
+    the class's out-degree (when the quotient is complete; else its own counts)."""
+    import numpy as np
+
+    from petrikit.analysis.symmetry import class_sizes
+
+    summary["classes"] = graph.n_states
+    summary["symmetry"] = {"sort": sym.sort, "kind": sym.kind, "colors": len(sym.blocks)}
+    if not graph.complete:
+        return
+    sizes = class_sizes(sym, graph.counts())
+    degree = np.diff(np.asarray(graph.offsets, dtype=np.int64)[: graph.n_states + 1])
+    summary["states"] = sum(sizes.tolist())
+    summary["edges"] = sum(int(d) * c for d, c in zip(degree.tolist(), sizes.tolist(),
+                                                         strict=True))
 
 
 def _a_pump(net: Net, budget: Any) -> Any:
