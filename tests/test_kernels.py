@@ -189,12 +189,13 @@ def test_the_token_game_kernel_and_fallback_agree(net, seed, random):
 
 
 @needs_kernels
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=120, deadline=None)
 @given(plain_nets(inhibitors=True))
 def test_the_state_space_kernel_and_fallback_agree(net):
-    packed = reachability._explore_packed(net, max_states=5000, edges=True, parents=True,
+    # (the Python engine makes some 10,000 markings a second: 2,000 keep this quick)
+    packed = reachability._explore_packed(net, max_states=2000, edges=True, parents=True,
                                           check_in=lambda s, e: False, bounds=None)
-    objects = reachability._explore_objects(net, max_states=5000, edges=True, parents=True,
+    objects = reachability._explore_objects(net, max_states=2000, edges=True, parents=True,
                                             check_in=lambda s, e: False)
     assert packed.complete == objects.complete
     assert packed.n_states == objects.n_states

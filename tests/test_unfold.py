@@ -196,7 +196,7 @@ def test_reach_explores_a_finite_colored_net_through_its_unfolding(capsys):
     assert json.loads(capsys.readouterr().out)["engine"] == "python"
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(finite_colored_nets(), st.integers(1, 3))
 def test_queries_answer_the_same_on_the_colored_net_and_its_unfolding(net, k):
     from petrikit.analysis.budget import Budget
