@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from petrikit.analysis import _statespace, reachability_graph, unfold
-from petrikit.analysis.symmetry import class_sizes, find_symmetry
+from petrikit.analysis.symmetry import class_sizes, find_symmetry, out_degrees
 from petrikit.dsl import parse_net
 
 pytestmark = pytest.mark.skipif(_statespace is None, reason="no C kernel")
@@ -60,6 +60,7 @@ def test_the_classes_add_up_to_the_whole_space(text, kind):
     assert sum(sizes) == full.n_states
     degree = np.diff(q.offsets[: q.n_states + 1])
     assert sum(int(d) * s for d, s in zip(degree, sizes, strict=True)) == full.n_edges
+    assert (out_degrees(u.net, q.counts()) == degree).all()   # without the edges
     # dead markings, bounds and firings do not tell the colors apart
     assert sum(sizes[i] for i in q.dead.tolist()) == len(full.dead)
     assert q.max_tokens_in_place == full.max_tokens_in_place

@@ -229,18 +229,18 @@ def _symmetric_state_space(net: Net, budget: Budget, unfolding: Unfolding
     markings has the class's out-degree, and the bounds are the same in a class.  None
     when the model has no symmetry or the quotient is not finished."""
     from petrikit.analysis.reachability import reachability_graph
-    from petrikit.analysis.symmetry import class_sizes, find_symmetry
+    from petrikit.analysis.symmetry import class_sizes, find_symmetry, out_degrees
 
     sym = find_symmetry(unfolding)
     if sym is None:
         return None
-    graph = reachability_graph(net, edges=True, parents=False, budget=budget.slice(0.5),
+    graph = reachability_graph(net, edges=False, parents=False, budget=budget.slice(0.5),
                                symmetry=sym)
     if not graph.complete:
         return None
-    sizes = class_sizes(sym, graph.counts())
-    assert graph.offsets is not None                  # explored with edges
-    degree = np.diff(np.asarray(graph.offsets, dtype=np.int64)[: graph.n_states + 1])
+    counts = graph.counts()
+    sizes = class_sizes(sym, counts)
+    degree = out_degrees(net, counts)
     states = sum(sizes.tolist())
     edges = sum(int(d) * c for d, c in zip(degree.tolist(), sizes.tolist(), strict=True))
     tech = "TECHNIQUES EXPLICIT SYMMETRIES"

@@ -33,7 +33,7 @@ from petrikit.core.petri.colors import ColorSet, EnumColors, ProductColors, sort
 from petrikit.core.petri.expr import BinOp, Call, Compare, Const, Copies, MSum, Name, Node
 from petrikit.core.petri.unfolding import Unfolding
 
-__all__ = ["Symmetry", "class_sizes", "find_symmetry"]
+__all__ = ["Symmetry", "class_sizes", "find_symmetry", "out_degrees"]
 
 MAX_BLOCKS = 4096
 
@@ -211,18 +211,48 @@ def _blocks(unfolding: Unfolding, sort: EnumColors) -> npt.NDArray[np.int64] | N
     return np.array([[k for _, k in row] for row in rows], dtype=np.int64)
 
 
+def out_degrees(net: Any, counts: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
+    """How many transitions of a place/transition net (an unfolding) each marking (a
+    row of ``counts``) enables: a class's markings all have its out-degree, so the
+    whole space's edges are counted without keeping the quotient's."""
+    tables = net.tables
+    enabled = np.ones((len(counts), len(net.transitions)), dtype=bool)
+    owner = np.repeat(np.arange(len(net.transitions)), np.diff(tables.in_ptr))
+    for p, w, t in zip(tables.plain_place.tolist(), tables.plain_weight.tolist(),
+                       owner.tolist(), strict=True):
+        enabled[:, t] &= counts[:, p] >= w
+    for p, w, t in zip(tables.inh_place.tolist(), tables.inh_weight.tolist(),
+                       tables.inh_owner.tolist(), strict=True):
+        enabled[:, t] &= counts[:, p] < w
+    enabled[:, np.asarray(tables.never, dtype=bool)] = False
+    degrees: npt.NDArray[np.int64] = enabled.sum(axis=1, dtype=np.int64)
+    return degrees
+
+
+def _row_ids(blocks: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
+    """Each block row (states x colors x places) as one integer, equal exactly when the
+    rows are: the counts as digits when they fit in 63 bits (no sort), else ranks."""
+    states, n, k = blocks.shape
+    base = int(blocks.max(initial=0)) + 1
+    if base ** k < 2**62:
+        ids = np.zeros((states, n), dtype=np.int64)
+        for j in range(k):
+            ids = ids * base + blocks[:, :, j]
+        return ids
+    _, inverse = np.unique(blocks.reshape(states * n, k), axis=0, return_inverse=True)
+    return inverse.reshape(states, n).astype(np.int64)
+
+
 def class_sizes(sym: Symmetry, counts: npt.NDArray[np.int64]) -> npt.NDArray[np.object_]:
     """How many markings each canonical marking (a row of ``counts``, over the
     unfolding's places) stands for: the group's order over the marking's stabilizer,
     as exact integers (``n!`` passes 2**63 from n = 21)."""
     blocks = counts[:, sym.blocks]                       # states x colors x places
-    states, n, k = blocks.shape
+    states, n, _ = blocks.shape
     out = np.empty(states, dtype=object)
     if states == 0:
         return out
-    # each block row as one id: equal ids, equal rows
-    _, ids = np.unique(blocks.reshape(states * n, k), axis=0, return_inverse=True)
-    ids = ids.reshape(states, n)
+    ids = _row_ids(blocks)
     if sym.kind == "rotate":
         fixed = np.ones(states, dtype=np.int64)
         for r in range(1, n):

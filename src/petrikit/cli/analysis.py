@@ -169,7 +169,7 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
         sym = _symmetry_of(unfolding, net) if use_symmetry else None
         try:
             graph = reachability_graph(unfolding.net if unfolding else net,
-                                       edges=not no_edges or sym is not None, parents=False,
+                                       edges=not no_edges, parents=False,
                                        progress=progress, budget=budget, symmetry=sym)
         finally:
             progress.close()
@@ -220,14 +220,16 @@ def _count_classes(summary: dict[str, Any], graph: Any, sym: Any) -> None:
     the class's out-degree (when the quotient is complete; else its own counts)."""
     import numpy as np
 
-    from petrikit.analysis.symmetry import class_sizes
+    from petrikit.analysis.symmetry import class_sizes, out_degrees
 
     summary["classes"] = graph.n_states
     summary["symmetry"] = {"sort": sym.sort, "kind": sym.kind, "colors": len(sym.blocks)}
     if not graph.complete:
         return
-    sizes = class_sizes(sym, graph.counts())
-    degree = np.diff(np.asarray(graph.offsets, dtype=np.int64)[: graph.n_states + 1])
+    counts = graph.counts()
+    sizes = class_sizes(sym, counts)
+    degree = out_degrees(graph.net, counts) if graph.offsets is None else \
+        np.diff(np.asarray(graph.offsets, dtype=np.int64)[: graph.n_states + 1])
     summary["states"] = sum(sizes.tolist())
     summary["edges"] = sum(int(d) * c for d, c in zip(degree.tolist(), sizes.tolist(),
                                                          strict=True))
