@@ -325,7 +325,7 @@ def test_past_the_unfolding_limit_check_runs_the_colored_engine(monkeypatch):
 
     net = load_net(EXAMPLES / "fig3_5.pn")
     unfolded = check(net).to_json()
-    monkeypatch.setattr(unfolding, "DEFAULT_MAX_TRANSITIONS", 3)     # fig3_5 has 9
+    monkeypatch.setattr(unfolding, "transition_cap", lambda budget: 3)     # fig3_5 has 9
     colored = check(net).to_json()
     assert unfolded["state_space"]["engine"].startswith("unfolding (")
     assert colored["state_space"]["engine"] == "python"
@@ -483,3 +483,16 @@ def test_an_unfolding_makes_bindings_only_when_asked():
     with pytest.raises(IndexError):
         u.binding(len(u.origin))
     assert [b for _, b in u.transitions] == [u.binding(i) for i in range(len(u.origin))]
+
+
+def test_the_unfolding_cap_is_a_memory_budget():
+    from petrikit.analysis.budget import Budget
+    from petrikit.core.petri.unfolding import (
+        BYTES_PER_TRANSITION,
+        DEFAULT_MAX_TRANSITIONS,
+        transition_cap,
+    )
+
+    assert transition_cap(Budget(max_memory="40G")) == 40 * 2**30 // BYTES_PER_TRANSITION
+    assert transition_cap(Budget(max_memory="10M")) == DEFAULT_MAX_TRANSITIONS   # the floor
+    assert transition_cap(None) >= DEFAULT_MAX_TRANSITIONS      # a quarter of this machine

@@ -129,7 +129,7 @@ def run(directory: str | pathlib.Path = ".", examination: str | None = None, *,
     try:
         net = load_pnml(model, ids=True)
         if not net.is_plain:        # a -COL- model: analysed as its P/T unfolding
-            unfolding = unfold(net)
+            unfolding = unfold(net, budget=budget.slice(0.5))
             net = unfolding.net
     except PetriError as err:
         out = Outcome(exam, ["CANNOT_COMPUTE"], complete=False, note=str(err))

@@ -58,7 +58,8 @@ def _finite(net: Net) -> bool:
                    "(place p[c] per color, one transition per binding).")
 @click.option("--max-transitions", type=click.IntRange(min=1), default=None,
               help="With --unfold: stop with an error past this many transitions "
-                   "(default 500,000: about 1.2 GB and 10 s).")
+                   "(default: as many as a quarter of this machine's memory holds, at "
+                   "about 2 kB each).")
 @_define_option
 def convert(file: str, to: str, output: str | None, unfold: bool,
             max_transitions: int | None, defines: tuple[str, ...]) -> None:
@@ -67,10 +68,9 @@ def convert(file: str, to: str, output: str | None, unfold: bool,
 
     net = _load(file, defines)
     if unfold:
-        from petrikit.analysis.unfolding import DEFAULT_MAX_TRANSITIONS
         from petrikit.analysis.unfolding import unfold as unfold_net
 
-        net = unfold_net(net, max_transitions=max_transitions or DEFAULT_MAX_TRANSITIONS).net
+        net = unfold_net(net, max_transitions=max_transitions).net
     elif max_transitions is not None:
         raise click.UsageError("--max-transitions goes with --unfold")
     if to == "pnml":

@@ -36,6 +36,7 @@ import bisect
 import dataclasses
 import gc
 import operator
+import os
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from functools import cached_property
@@ -80,9 +81,25 @@ class Budget(Protocol):
 
 
 DEFAULT_MAX_TRANSITIONS = 500_000
-"""Unfolded transitions beyond which :func:`unfold` stops (``max_transitions=``): an
-unfolded transition takes some 3 us and a few hundred bytes as rows, and about 2 kB
-once its objects are asked for (see ``plain_parts``), so this is at most about 1 GB."""
+"""The least cap :func:`unfold` puts on its transitions when ``max_transitions=`` is not
+given (it is otherwise a memory budget: see :func:`transition_cap`)."""
+
+BYTES_PER_TRANSITION = 2_000
+"""An unfolded transition takes some 3 us and a few hundred bytes as rows, and about
+2 kB once its objects are asked for (see ``plain_parts``)."""
+
+
+def transition_cap(budget: Budget | None) -> int:
+    """The most transitions an unfolding may make without ``max_transitions=``: the
+    budget's memory ceiling, else a quarter of this machine's memory, at
+    :data:`BYTES_PER_TRANSITION` each (never fewer than DEFAULT_MAX_TRANSITIONS)."""
+    ceiling = getattr(budget, "max_memory", None)
+    if ceiling is None:
+        try:
+            ceiling = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") // 4
+        except (OSError, ValueError, AttributeError):     # not a POSIX system
+            ceiling = DEFAULT_MAX_TRANSITIONS * BYTES_PER_TRANSITION
+    return max(DEFAULT_MAX_TRANSITIONS, int(ceiling) // BYTES_PER_TRANSITION)
 
 
 class UnfoldError(PetriError):
@@ -188,7 +205,7 @@ MIN_TRIES = 10_000_000
 least MIN_TRIES in all) before it gives up."""
 
 
-def unfold(net: Net, *, max_transitions: int = DEFAULT_MAX_TRANSITIONS,
+def unfold(net: Net, *, max_transitions: int | None = None,
            budget: Budget | None = None, prune: bool = True) -> Unfolding:
     """The place/transition net of a colored net with finite color sets (module docs).
 
@@ -202,7 +219,8 @@ def unfold(net: Net, *, max_transitions: int = DEFAULT_MAX_TRANSITIONS,
     ------
     UnfoldError
         A colored place with an infinite color set, a transition bound by event
-        fields, a token outside its color set, more than ``max_transitions``, or the
+        fields, a token outside its color set, more than ``max_transitions``
+        (default: as many as the memory allows, :func:`transition_cap`), or the
         ``budget`` (polled every 4,096 transitions) spent.
     """
     # hundreds of thousands of small acyclic objects: the cycle collector would scan the
@@ -210,7 +228,8 @@ def unfold(net: Net, *, max_transitions: int = DEFAULT_MAX_TRANSITIONS,
     collecting = gc.isenabled()
     gc.disable()
     try:
-        return _unfold(net, max_transitions, budget, prune)
+        most = max_transitions if max_transitions is not None else transition_cap(budget)
+        return _unfold(net, most, budget, prune)
     finally:
         if collecting:
             gc.enable()
@@ -327,7 +346,8 @@ class _Made:
         first = self.count
         if first + n > self.most:
             raise UnfoldError(f"the unfolding of {self.net.name!r} has more than "
-                              f"{self.most:,} transitions (max_transitions=)")
+                              f"{self.most:,} transitions (max_transitions=; about "
+                              f"{self.most * BYTES_PER_TRANSITION / 2**30:.1f} GiB)")
         if self.budget is not None and (n > 4096 or not first & 4095 or
                                         (first + n) >> 12 != first >> 12):
             spent = self.budget.exhausted()
@@ -457,7 +477,7 @@ def finite_unfolding(net: Net, *, budget: Budget | None = None) -> Unfolding | N
     share = full.slice(1 / 3) if full is not None and hasattr(full, "slice") and \
         full.remaining() is not None else budget
     try:
-        return unfold(net, max_transitions=DEFAULT_MAX_TRANSITIONS, budget=share)
+        return unfold(net, budget=share)
     except UnfoldError:
         return None
 
