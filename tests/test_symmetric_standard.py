@@ -226,3 +226,14 @@ def test_a_product_of_twenty_sorts_is_read_and_unfolded_where_it_is_used():
     assert reachability_graph(u.net).n_states == 2
     with pytest.raises(InterchangeError, match="more than 100,000 values to list"):
         loads_pnml(_doc(_place("p", "big", _all("big")), decls), ids=True)
+
+
+def test_an_error_says_the_line_and_column_of_its_element():
+    decls = ('<namedsort id="a" name="A"><usersort declaration="b"/></namedsort>\n'
+             '<namedsort id="b" name="B">\n  <usersort declaration="a"/></namedsort>')
+    text = _doc("", decls).replace("<declaration>", "\n<declaration>")
+    with pytest.raises(InterchangeError, match=r"<pnml>:2:\d+: <namedsort>: .*a -> b -> a"):
+        loads_pnml(text, ids=True)
+    bad_term = _doc(_place("p", "c", "\n\n<listappend/>"), _enum("c", "C", ["x"]))
+    with pytest.raises(InterchangeError, match=r"<pnml>:3:1: <listappend>: this term is not"):
+        loads_pnml(bad_term, ids=True)

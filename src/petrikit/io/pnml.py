@@ -24,6 +24,7 @@ import pathlib
 import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
+from typing import Any
 
 import defusedxml.ElementTree as SafeET
 from defusedxml import DefusedXmlException
@@ -130,6 +131,21 @@ def loads_pnml(data: str | bytes, *, source: str = "<pnml>", ids: bool = False,
                                    "read") from None
 
 
+class _PositionedParser(SafeET.DefusedXMLParser):  # type: ignore[misc]
+    """defusedxml's hardened parser, noting where each element starts, so that an error
+    in a symmetric net's terms can say the line and column of its element."""
+
+    def __init__(self, **options: Any) -> None:
+        super().__init__(**options)
+        self.positions: dict[int, tuple[int, int]] = {}
+
+    def _start(self, tag: str, attr_list: list[str]) -> ET.Element:
+        elem: ET.Element = super()._start(tag, attr_list)
+        self.positions[id(elem)] = (self.parser.CurrentLineNumber,
+                                    self.parser.CurrentColumnNumber + 1)
+        return elem
+
+
 def _loads_pnml(data: str | bytes, *, source: str, ids: bool,
                 prefer: str | None) -> Net:
     from petrikit.io.pnml_fast import read_plain
@@ -138,7 +154,9 @@ def _loads_pnml(data: str | bytes, *, source: str, ids: bool,
     if plain is not None:
         return plain
     try:
-        root = SafeET.fromstring(data, forbid_dtd=True)
+        parser = _PositionedParser(target=ET.TreeBuilder(), forbid_dtd=True)
+        parser.feed(data)
+        root = parser.close()
     except DefusedXmlException as err:
         raise InterchangeError(f"{source}: refused: the XML declares a DTD or entities "
                                f"({type(err).__name__}); PNML needs neither") from None
@@ -168,7 +186,7 @@ def _loads_pnml(data: str | bytes, *, source: str, ids: bool,
     from petrikit.io.symmetric import from_symmetric
 
     if net_type.rstrip("/").endswith(SYMMETRIC_TYPES):
-        return from_symmetric(net_elem, source)
+        return from_symmetric(net_elem, source, parser.positions)
     if not net_type.rstrip("/").endswith(("ptnet", "PTNet", "pnmlcoremodel")):
         raise InterchangeError(f"{source}: net type {net_type!r} is not a place/transition net; "
                                "petrikit reads P/T nets, symmetric nets and its own PNML")

@@ -102,9 +102,11 @@ def _identifier(text: str, taken: set[str]) -> str:
 
 
 class _Reader:
-    def __init__(self, net_elem: ET.Element, source: str) -> None:
+    def __init__(self, net_elem: ET.Element, source: str,
+                 positions: dict[int, tuple[int, int]] | None = None) -> None:
         self.net_elem = net_elem
         self.source = source
+        self.positions = positions or {}
         self.sorts: dict[str, ColorSet] = {}          # sort id -> color set
         self.constants: dict[str, str] = {}           # feconstant id -> member name
         self.variables: dict[str, str] = {}           # variable id -> name
@@ -118,7 +120,9 @@ class _Reader:
         self.computed: dict[str, Any] = {}            # initial markings, by term
 
     def fail(self, elem: ET.Element, message: str) -> InterchangeError:
-        return InterchangeError(f"{self.source}: <{_local(elem.tag)}>: {message}")
+        at = self.positions.get(id(elem))
+        where = f"{self.source}:{at[0]}:{at[1]}" if at else self.source
+        return InterchangeError(f"{where}: <{_local(elem.tag)}>: {message}")
 
     # ------------------------------------------------------------ declarations
 
@@ -631,6 +635,8 @@ def _spread(node: Node) -> list[tuple[int, Node]] | None:
     return None
 
 
-def from_symmetric(net_elem: ET.Element, source: str) -> Net:
-    """The petrikit colored net of a symmetric net's ``<net>`` element."""
-    return _Reader(net_elem, source).read()
+def from_symmetric(net_elem: ET.Element, source: str,
+                   positions: dict[int, tuple[int, int]] | None = None) -> Net:
+    """The petrikit colored net of a symmetric net's ``<net>`` element; ``positions``
+    (element id to line and column, from the parser) puts them in error messages."""
+    return _Reader(net_elem, source, positions).read()
