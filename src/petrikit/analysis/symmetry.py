@@ -30,7 +30,18 @@ import numpy as np
 import numpy.typing as npt
 
 from petrikit.core.petri.colors import ColorSet, EnumColors, ProductColors, sort_key
-from petrikit.core.petri.expr import BinOp, Call, Compare, Const, Copies, MSum, Name, Node
+from petrikit.core.petri.expr import (
+    BinOp,
+    Call,
+    Compare,
+    Const,
+    Copies,
+    MSum,
+    Name,
+    Node,
+    TupleExpr,
+)
+from petrikit.core.petri.net import BUILTIN_COLORS
 from petrikit.core.petri.unfolding import Unfolding
 
 __all__ = ["Symmetry", "class_sizes", "find_symmetry", "out_degrees"]
@@ -119,8 +130,6 @@ def _usage(net: Any, sort: EnumColors) -> Literal["permute", "rotate"] | None:
 def _variable_sorts(net: Any, index: int) -> dict[str, ColorSet]:
     """Each variable of a transition with the color set its input pattern reads (or the
     set it is chosen from)."""
-    from petrikit.core.petri.expr import TupleExpr
-
     out: dict[str, ColorSet] = {}
 
     def visit(pattern: Node, color: ColorSet) -> None:
@@ -136,8 +145,6 @@ def _variable_sorts(net: Any, index: int) -> dict[str, ColorSet]:
         for term in terms:
             visit(term.pattern, net.places[p].color)
     for var, name in net.transitions[index].chooses:
-        from petrikit.core.petri.net import BUILTIN_COLORS
-
         out[var] = net.colorsets.get(name) or BUILTIN_COLORS[name]
     return out
 
