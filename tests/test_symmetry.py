@@ -173,3 +173,21 @@ def test_a_query_that_tells_the_colors_apart_is_not_answered_on_the_quotient():
     assert _symmetric_query(u, whole, sym)
     assert not _symmetric_query(u, one_binding, sym)
     assert _symmetric_query(u, Query("EF", Fireable(tuple(u.transition_groups[0]))), sym)
+
+
+@pytest.mark.parametrize("text", [
+    clients(4),                                                   # live
+    philosophers(4),                                              # deadlocks
+    ("colorset C = enum { a, b, c }\nplace idle : C = a ++ b ++ c\nplace done : C\n"
+     "transition go : idle(x) -> done(x)\ntransition spin : done(x) -> done(x)\n"),
+])
+def test_liveness_on_the_quotient_is_liveness_on_the_whole_space(text):
+    from petrikit.analysis.properties import analyse
+
+    u, sym, _, _ = _both(text)
+    assert sym is not None
+    quotient = reachability_graph(u.net, edges=True, symmetry=sym)
+    on_quotient = analyse(u.net, graph=quotient, groups=u.transition_groups)
+    whole = analyse(u.net, groups=u.transition_groups)
+    assert on_quotient.live == whole.live
+    assert on_quotient.quasi_live == whole.quasi_live

@@ -153,7 +153,7 @@ def run(directory: str | pathlib.Path = ".", examination: str | None = None, *,
     else:
         groups = _Groups.of(net, unfolding)
         quotient = _on_quotient(net, exam, budget, unfolding, groups=groups) \
-            if unfolding is not None and exam != "Liveness" else None
+            if unfolding is not None else None
         outcome = quotient or _global(net, exam, budget, groups, Methods(reduce, por))
     outcome.seconds = time.perf_counter() - started
     if not outcome.lines:
@@ -254,7 +254,8 @@ def _symmetric_state_space(net: Net, budget: Budget, unfolding: Unfolding
     return out
 
 
-def _quotient(net: Net, budget: Budget, unfolding: Unfolding) -> tuple[Any, Any] | None:
+def _quotient(net: Net, budget: Budget, unfolding: Unfolding, *, edges: bool = False
+              ) -> tuple[Any, Any] | None:
     """The quotient of a symmetric colored model's state space by its symmetry, when it
     is finished within half the budget (with the symmetry); else None."""
     from petrikit.analysis.reachability import reachability_graph
@@ -263,7 +264,7 @@ def _quotient(net: Net, budget: Budget, unfolding: Unfolding) -> tuple[Any, Any]
     sym = find_symmetry(unfolding)
     if sym is None:
         return None
-    graph = reachability_graph(net, edges=False, parents=False, budget=budget.slice(0.5),
+    graph = reachability_graph(net, edges=edges, parents=False, budget=budget.slice(0.5),
                                symmetry=sym)
     return (graph, sym) if graph.complete else None
 
@@ -272,12 +273,20 @@ def _on_quotient(net: Net, exam: str, budget: Budget, unfolding: Unfolding,
                  groups: _Groups) -> Outcome | None:
     """A global examination answered on the quotient (:func:`_quotient`): dead
     markings, colored places' sums and which colored transitions fire do not tell the
-    symmetric sort's colors apart.  None when there is no finished quotient."""
-    found = _quotient(net, budget, unfolding)
+    symmetric sort's colors apart, and the quotient is a bisimulation for them, so
+    ``AG EF fireable(t)`` (Liveness) is read off its terminal components as on the
+    whole graph.  None when there is no finished quotient."""
+    from petrikit.analysis.properties import analyse
+
+    found = _quotient(net, budget, unfolding, edges=exam == "Liveness")
     if found is None:
         return None
     graph, sym = found
-    if exam == "ReachabilityDeadlock":
+    if exam == "Liveness":
+        value = analyse(net, graph=graph, groups=groups.transitions).live
+        if value is None:
+            return None
+    elif exam == "ReachabilityDeadlock":
         value = len(graph.dead) > 0
     elif exam == "QuasiLiveness":
         value = all(bool(graph.fired[g].any()) for g in groups.transitions)
