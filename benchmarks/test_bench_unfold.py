@@ -22,14 +22,18 @@ EXAMPLES = pathlib.Path(__file__).resolve().parents[1] / "examples"
 
 
 @pytest.mark.benchmark(group="unfolding: transitions per second")
-@pytest.mark.parametrize(("text", "transitions"), [
-    (colored_grid(300), 89_700),
-    (colored_philosophers(20_000), 100_000),
+@pytest.mark.parametrize(("text", "transitions", "pruned"), [
+    (colored_grid(300), 89_700, 1),
+    (colored_philosophers(20_000), 100_000, 100_000),
 ], ids=["grid-300", "philosophers-20000"])
-def test_unfolding_rate(benchmark, text, transitions):
+@pytest.mark.parametrize("prune", [False, True], ids=["whole", "pruned"])
+def test_unfolding_rate(benchmark, text, transitions, pruned, prune):
+    # the grid's places hold one color each: one of its 89,700 bindings can ever fire;
+    # every binding of the philosophers can, so pruning there only costs its fixed point
     net = parse_net(text)
-    u = benchmark.pedantic(unfold, args=(net,), rounds=3, iterations=1)
-    assert len(u.net.transitions) == transitions
+    u = benchmark.pedantic(unfold, args=(net,), kwargs={"prune": prune}, rounds=3,
+                           iterations=1)
+    assert len(u.net.transitions) == (pruned if prune else transitions)
     benchmark.extra_info["per_second"] = round(transitions / benchmark.stats.stats.mean)
 
 
