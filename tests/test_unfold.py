@@ -496,3 +496,21 @@ def test_the_unfolding_cap_is_a_memory_budget():
     assert transition_cap(Budget(max_memory="40G")) == 40 * 2**30 // BYTES_PER_TRANSITION
     assert transition_cap(Budget(max_memory="10M")) == DEFAULT_MAX_TRANSITIONS   # the floor
     assert transition_cap(None) >= DEFAULT_MAX_TRANSITIONS      # a quarter of this machine
+
+
+def test_where_most_bindings_can_fire_the_unfolding_is_made_whole(monkeypatch):
+    from petrikit.core.petri import unfolding
+
+    monkeypatch.setattr(unfolding, "QUICK_FLOW_STEPS", 10)
+    ring = parse_net("colorset C = int 0..1499\nplace p : C = "
+                     + " ++ ".join(map(str, range(1500)))
+                     + "\nplace q : C\ntransition t : p(x) -> q(x)\n"
+                     "transition u : q(x) -> p(x)")
+    whole = unfold(ring)     # 3,000 bindings, all possible (the steps are counted by 1,024)
+    assert whole.pruned_places is None
+    assert len(whole.net.transitions) == 3000
+    # a net too large to unfold whole still gets the fixed point, with its full allowance
+    sparse = parse_net("colorset L = int 0..999999999\nplace p : L = 3\nplace done\n"
+                       "transition t when x < 100 : p(x) -> p(x + 1)\n"
+                       "transition stop when x == 100 : p(x) -> done")
+    assert unfold(sparse).pruned_places == 10**9 - 98

@@ -237,7 +237,7 @@ def unfold(net: Net, *, max_transitions: int | None = None,
 
 def _unfold(net: Net, max_transitions: int, budget: Budget | None, prune: bool) -> Unfolding:
     _finite(net)
-    flow = possible_colors(net, budget) if prune and not net.is_plain else None
+    flow = _flow(net, budget, max_transitions) if prune and not net.is_plain else None
     places, names, counts, dropped = _unfold_places(net, flow)
     index = {key: i for i, key in enumerate(places)}
     new_places = [Place(name, UNIT, count) for name, count in zip(names, counts, strict=True)]
@@ -263,6 +263,39 @@ def _unfold(net: Net, max_transitions: int, budget: Budget | None, prune: bool) 
     return Unfolding(net, unfolded, tuple(places), made.origin(), tuple(made.found),
                      pruned=None if flow is None else pruned,
                      pruned_places=None if flow is None else dropped)
+
+
+QUICK_FLOW_STEPS = 20_000
+"""Bindings the colors' fixed point may try before an unfolding that can be made whole
+is made whole instead: the fixed point costs about 12 us a binding in Python, the
+whole unfolding about 3 us a transition, so where most bindings can fire, pruning
+would only slow it down."""
+
+
+def _flow(net: Net, budget: Budget | None, most: int) -> Flow | None:
+    """The possible colors, or None to unfold everything: a quick fixed point first;
+    if it does not finish, the whole unfolding when it is small enough to make (no
+    more colors than MAX_PLACES, candidate bindings within ``most``), else the fixed
+    point again with its full allowance (the only way such a net unfolds at all)."""
+    quick = possible_colors(net, budget, max_steps=QUICK_FLOW_STEPS)
+    if quick is not None:
+        return quick
+    colors = sum(p.color.cardinality() or 0 for p in net.places if not p.is_plain)
+    candidates = 0
+    for ct in net.compiled:
+        sizes: dict[str, int] = {}
+        for p, _weight, terms, _where in ct.inputs_colored:
+            for term in terms:
+                _pattern_sizes(term.pattern, net.places[p].color, sizes)
+        product = 1
+        for size in sizes.values():
+            product *= size
+        for _var, values in ct.chosen:
+            product *= len(values)
+        candidates += product
+    if colors <= MAX_PLACES and candidates <= most:
+        return None
+    return possible_colors(net, budget)
 
 
 def _narrowed(net: Net, index: int, flow: Flow) -> int:
