@@ -2,8 +2,10 @@
 without them.
 
 A failed kernel build leaves a working, slower petrikit (it says so at first use).
-``PETRIKIT_REQUIRE_KERNELS=1`` makes a failed build an error instead: the wheel builds
-(cibuildwheel, see pyproject.toml) set it, so no wheel ships without its kernels.
+``PETRIKIT_REQUIRE_KERNELS=1`` makes a failed build an error instead: the Linux and
+macOS wheel builds (cibuildwheel, see pyproject.toml) set it, so none of those ships
+without its kernels.  The kernels need GCC or Clang (their builtins); the Windows
+wheels are built without them and run the Python engines.
 """
 
 import os

@@ -1,5 +1,6 @@
-# Wheels with the C kernels for Linux (manylinux), macOS and Windows, by cibuildwheel;
-# its settings are in pyproject.toml ([tool.cibuildwheel]).
+# Wheels by cibuildwheel: with the C kernels for Linux (manylinux) and macOS, with the
+# Python engines only for Windows (the kernels need GCC or Clang); its settings are in
+# pyproject.toml ([tool.cibuildwheel]).
 name: wheels
 on:
   push:
