@@ -25,6 +25,23 @@ the same meaning it is mixed in, so ``except ValueError`` keeps working::
      |    +-- UnknownPluginError(PluginError, LookupError)
      +-- PrimitiveError(PetriError, ValueError)    a movement primitive that cannot be made
      +-- WorldError(PetriError)                    a simulated world gone wrong
+     +-- UnfoldError(PetriError)                   a colored net that cannot be unfolded
+     +-- AnalysisError(PetriError)                 an analysis this net cannot have
+     +-- CoverabilityError(PetriError)             coverability of a colored net
+     +-- BudgetExhausted(PetriError)               time, memory or states spent
+     +-- QueryError(PetriError, ValueError)        a query that cannot be read
+     +-- PropertyError(PetriError, ValueError)     an MCC property file
+     |    +-- UnsupportedProperty(PropertyError)   outside what petrikit answers
+     +-- MCCError(PetriError)                      an MCC folder or examination
+     +-- TPNError(PetriError)                      a task net that cannot be built
+     +-- MergeError(PetriError)                    demonstrations that do not merge
+     +-- ObserveError(PetriError, ValueError)      an observation rule
+     +-- RunError(PetriError, ValueError)          a recorded run
+     +-- ViewError(PetriError, ValueError)         what petrikit view cannot show
+
+Each is raised where its module says (``UnfoldError`` by the unfolding, ``QueryError``
+by the query parser ...) and may be imported from there too; they live here so that
+the whole tree reads in one place.
 
 The core never prints and never exits; the command line turns these into
 one-line messages and exit codes.
@@ -35,7 +52,10 @@ from __future__ import annotations
 from typing import Any
 
 __all__ = [
+    "AnalysisError",
+    "BudgetExhausted",
     "ColorError",
+    "CoverabilityError",
     "DSLError",
     "DSLSyntaxError",
     "DuplicatePluginError",
@@ -43,17 +63,27 @@ __all__ = [
     "ExpressionError",
     "ExpressionSyntaxError",
     "InterchangeError",
+    "MCCError",
     "MarkingError",
+    "MergeError",
     "MissingFileError",
     "NetStructureError",
     "NotEnabledError",
+    "ObserveError",
     "PetriError",
     "PluginError",
     "PrimitiveError",
+    "PropertyError",
+    "QueryError",
+    "RunError",
     "RunnerError",
+    "TPNError",
     "TokenOverflowError",
     "UnboundedError",
+    "UnfoldError",
     "UnknownPluginError",
+    "UnsupportedProperty",
+    "ViewError",
     "WorldError",
     "ZenoError",
 ]
@@ -218,3 +248,59 @@ class WorldError(PetriError):
         self.events = list(events or [])
         self.samples = list(samples or [])
 
+
+class UnfoldError(PetriError):
+    """A colored net cannot be unfolded: an infinite color set, event fields, a binding
+    that produces a token outside its color set, or more transitions than allowed."""
+
+
+class AnalysisError(PetriError):
+    """An analysis cannot be carried out on this net (or within its limits)."""
+
+
+class CoverabilityError(PetriError):
+    """The coverability construction needs a place/transition net."""
+
+
+class BudgetExhausted(PetriError):
+    """A method ran out of its budget (time, memory, states) or was cancelled."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+class QueryError(PetriError, ValueError):
+    """A query is malformed or names something the net does not have."""
+
+
+class PropertyError(PetriError, ValueError):
+    """A property file is malformed, hostile, or names what the net does not have."""
+
+
+class UnsupportedProperty(PropertyError):
+    """A well-formed property outside the fragment petrikit answers (CTL, LTL, ...)."""
+
+
+class MCCError(PetriError):
+    """An MCC directory or examination that cannot be used (missing model, bad name)."""
+
+
+class TPNError(PetriError):
+    """A task Petri net cannot be built from these streams."""
+
+
+class MergeError(PetriError):
+    """Several demonstrations cannot be merged into one task net."""
+
+
+class ObserveError(PetriError, ValueError):
+    """An observation or loop-exit rule that is malformed or does not fit the net."""
+
+
+class RunError(PetriError, ValueError):
+    """A recorded run that cannot be read, or does not fit the net."""
+
+
+class ViewError(PetriError, ValueError):
+    """A trace or a run that does not fit the net, or a file that is not one."""

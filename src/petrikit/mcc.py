@@ -46,7 +46,7 @@ from petrikit.analysis.query.mccxml import load_properties
 from petrikit.analysis.query.solve import QueryResult, Solver
 from petrikit.analysis.unfolding import Unfolding, unfold
 from petrikit.core.petri.net import Net
-from petrikit.errors import PetriError
+from petrikit.errors import MCCError, PetriError
 from petrikit.io.pnml import load_pnml
 
 __all__ = ["EXAMINATIONS", "GLOBAL", "PROPERTY_FILES", "TEMPORAL", "MCCError", "Outcome", "run",
@@ -58,10 +58,6 @@ PROPERTY_FILES = ("UpperBounds", "ReachabilityCardinality", "ReachabilityFireabi
 GLOBAL = ("ReachabilityDeadlock", "OneSafe", "StableMarking", "QuasiLiveness", "Liveness")
 EXAMINATIONS = ("StateSpace", *PROPERTY_FILES, *GLOBAL)
 SCC_SECONDS_PER_EDGE = 2e-7      # scipy's strongly connected components, measured generously
-
-
-class MCCError(PetriError):
-    """An MCC directory or examination that cannot be used (missing model, bad name)."""
 
 
 @dataclass

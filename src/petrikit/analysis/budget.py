@@ -25,17 +25,9 @@ import os
 import time
 from dataclasses import dataclass, field
 
-from petrikit.errors import PetriError
+from petrikit.errors import BudgetExhausted
 
 __all__ = ["Budget", "BudgetExhausted", "parse_size", "rss_bytes"]
-
-
-class BudgetExhausted(PetriError):
-    """A method ran out of its budget (time, memory, states) or was cancelled."""
-
-    def __init__(self, reason: str) -> None:
-        super().__init__(reason)
-        self.reason = reason
 
 
 _UNITS = {"": 1, "B": 1, "K": 1 << 10, "M": 1 << 20, "G": 1 << 30, "T": 1 << 40}

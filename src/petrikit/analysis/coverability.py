@@ -38,7 +38,7 @@ import numpy.typing as npt
 
 from petrikit.analysis.budget import Budget
 from petrikit.core.petri.net import Net
-from petrikit.errors import PetriError
+from petrikit.errors import CoverabilityError
 
 __all__ = ["OMEGA", "CoverabilitySet", "KarpMillerTree", "karp_miller",
            "minimal_coverability_set"]
@@ -55,10 +55,6 @@ _FAST_LIMIT = 1 << 40
 count then stays below 2**61 or the run restarts exactly (Python integers, omega as
 infinity), so no count is ever read as omega and no sum wraps."""
 _FAST_CEILING = 1 << 61
-
-
-class CoverabilityError(PetriError):
-    """The coverability construction needs a place/transition net."""
 
 
 class _TooLarge(Exception):

@@ -42,7 +42,7 @@ from petrikit.core.petri import kernels
 from petrikit.core.petri.marking import MAX_TOKENS, Marking
 from petrikit.core.petri.net import Net
 from petrikit.core.petri.semantics import Binding, fire_binding, iter_bindings
-from petrikit.errors import PetriError, TokenOverflowError
+from petrikit.errors import AnalysisError, TokenOverflowError
 
 # the C kernel; without it the pure-Python explorer below is used (see core kernels.py)
 _statespace: Any = kernels.load("state space")
@@ -65,10 +65,6 @@ if _statespace is not None:   # the kernel's status codes, by name (defined in C
                                   _statespace.GOAL: "goal",
                                   _statespace.UNREDUCED: "unreduced"}
 _CHECK_EVERY = 1 << 13          # states between two check-ins of the kernel
-
-
-class AnalysisError(PetriError):
-    """An analysis cannot be carried out on this net (or within its limits)."""
 
 
 @dataclass

@@ -31,7 +31,7 @@ from typing import Any
 from petrikit.core.petri.expr import compile_expression, format_value
 from petrikit.core.petri.marking import Marking
 from petrikit.core.petri.net import Net
-from petrikit.errors import PetriError
+from petrikit.errors import PetriError, ViewError
 from petrikit.view.svg import net_layers, tokens_text
 
 __all__ = ["MAX_PLACES", "MAX_STATES", "ViewError", "marking_text", "page_html", "page_model",
@@ -46,10 +46,6 @@ MAX_STATES = 20_000
 
 HERE = pathlib.Path(__file__).parent
 VENDOR = ("d3-dispatch", "d3-quadtree", "d3-timer", "d3-force")
-
-
-class ViewError(PetriError, ValueError):
-    """A trace or a run that does not fit the net, or a file that is not one."""
 
 
 def marking_text(marking: Marking) -> dict[str, str]:

@@ -51,7 +51,7 @@ from petrikit.analysis.query.formula import (
 from petrikit.analysis.unfolding import Unfolding, resolve
 from petrikit.core.limits import read_capped, recursion_room
 from petrikit.core.petri.net import Net
-from petrikit.errors import PetriError
+from petrikit.errors import PropertyError, UnsupportedProperty
 
 __all__ = ["MAX_BYTES", "PropertyError", "UnsupportedProperty", "load_properties",
            "parse_properties"]
@@ -59,14 +59,6 @@ __all__ = ["MAX_BYTES", "PropertyError", "UnsupportedProperty", "load_properties
 MAX_BYTES = 64 << 20        # the contest's largest property files are a few MB
 MAX_DEPTH = 2_000
 _ID = re.compile(r"[^\s\x00-\x1f\x7f-\x9f]+")
-
-
-class PropertyError(PetriError, ValueError):
-    """A property file is malformed, hostile, or names what the net does not have."""
-
-
-class UnsupportedProperty(PropertyError):
-    """A well-formed property outside the fragment petrikit answers (CTL, LTL, ...)."""
 
 
 @dataclass

@@ -39,7 +39,7 @@ Examples
 >>> parse_query("EF r >= 1", net)
 Traceback (most recent call last):
 ...
-petrikit.analysis.query.parse.QueryError: query:1:4: unknown place 'r'
+petrikit.errors.QueryError: query:1:4: unknown place 'r'
 """
 
 from __future__ import annotations
@@ -70,15 +70,11 @@ from petrikit.analysis.query.formula import (
 from petrikit.analysis.unfolding import Unfolding, resolve
 from petrikit.core.petri.lark_tables import cached_lalr
 from petrikit.core.petri.net import Net
-from petrikit.errors import PetriError
+from petrikit.errors import QueryError
 
 __all__ = ["MAX_QUERY_CHARS", "QueryError", "parse_query"]
 
 MAX_QUERY_CHARS = 1_000_000
-
-
-class QueryError(PetriError, ValueError):
-    """A query is malformed or names something the net does not have."""
 
 
 @functools.cache

@@ -69,7 +69,7 @@ from petrikit.core.petri.net import Net, Place, Transition, Trigger
 from petrikit.core.petri.plain_parts import PlainParts, merge_rows
 from petrikit.core.petri.semantics import Binding
 from petrikit.core.petri.unfold_vector import VectorBlock, vector_bindings
-from petrikit.errors import EvaluationError, PetriError
+from petrikit.errors import EvaluationError, UnfoldError
 
 __all__ = ["DEFAULT_MAX_TRANSITIONS", "UnfoldError", "Unfolding", "finite_unfolding",
            "resolve", "unfold"]
@@ -100,11 +100,6 @@ def transition_cap(budget: Budget | None) -> int:
         except (OSError, ValueError, AttributeError):     # not a POSIX system
             ceiling = DEFAULT_MAX_TRANSITIONS * BYTES_PER_TRANSITION
     return max(DEFAULT_MAX_TRANSITIONS, int(ceiling) // BYTES_PER_TRANSITION)
-
-
-class UnfoldError(PetriError):
-    """A colored net cannot be unfolded: an infinite color set, event fields, a binding
-    that produces a token outside its color set, or more transitions than allowed."""
 
 
 @dataclass(frozen=True, eq=False)

@@ -39,15 +39,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from petrikit.errors import PetriError
+from petrikit.errors import MergeError
 from petrikit.symbols import Symbol
 
 __all__ = ["Aligned", "Alternative", "MergeError", "Unit", "align", "compress_loops",
            "label_moves", "lcs_length"]
-
-
-class MergeError(PetriError):
-    """Several demonstrations cannot be merged into one task net."""
 
 
 @dataclass(frozen=True)

@@ -49,7 +49,7 @@ from petrikit.core.petri.colors import Multiset, RealColors
 from petrikit.core.petri.marking import Marking
 from petrikit.core.petri.net import Net, NetBuilder
 from petrikit.core.petri.runner import Firing, Runner
-from petrikit.errors import PetriError
+from petrikit.errors import PetriError, TPNError
 from petrikit.symbols import WAIT, StreamBundle, Symbol, end_event
 
 __all__ = ["FOLD_SECONDS", "FoldingStopped", "TPNError", "build_tpn", "end_event",
@@ -57,10 +57,6 @@ __all__ = ["FOLD_SECONDS", "FoldingStopped", "TPNError", "build_tpn", "end_event
 
 DUR = RealColors("Dur", 0.0, None)
 MIN_DURATION = 1e-6
-
-
-class TPNError(PetriError):
-    """A task Petri net cannot be built from these streams."""
 
 
 @dataclass

@@ -62,7 +62,7 @@ from petrikit.core.petri.expr import (
     substitute,
 )
 from petrikit.core.petri.net import Net, NetBuilder, Trigger
-from petrikit.errors import ExpressionError, PetriError
+from petrikit.errors import ExpressionError, ObserveError
 
 __all__ = ["BranchChoice", "LoopExit", "Observation", "ObserveError", "goal_evaluators",
            "observe", "parse_branch_choice", "parse_loop_exit", "parse_observation"]
@@ -72,10 +72,6 @@ RESERVED = {"d", "goal"}
 _RULE = re.compile(r"^\s*([A-Za-z_]\w*)\s*\(\s*([A-Za-z_]\w*(?:\s*,\s*[A-Za-z_]\w*)*)\s*\)"
                    r"\s*:\s*([A-Za-z_]\w*)\.([A-Za-z_]\w*)\s*=\s*(.+?)\s*$")
 _NAME = re.compile(r"^[A-Za-z_]\w*$")
-
-
-class ObserveError(PetriError, ValueError):
-    """An observation or loop-exit rule that is malformed or does not fit the net."""
 
 
 @dataclass(frozen=True)

@@ -21,14 +21,10 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from petrikit.core.petri.net import Net
-from petrikit.errors import PetriError
+from petrikit.errors import PetriError, RunError
 from petrikit.plugins.interfaces import Executor
 
 __all__ = ["RunError", "read_run", "replay_run"]
-
-
-class RunError(PetriError, ValueError):
-    """A recorded run that cannot be read, or does not fit the net."""
 
 
 class _Replay(Executor):
