@@ -147,7 +147,7 @@ typedef struct Sym {
     int kind;
     Py_ssize_t n, k;
     const int64_t *place;                   /* n * k place indexes, block by block */
-    uint64_t *rows, *best;                  /* scratch: n * k counts each */
+    uint64_t *rows;                         /* scratch: n * k counts */
     Py_ssize_t *order;                      /* scratch: n block indexes */
 } Sym;
 
@@ -327,15 +327,20 @@ static int begin_state(Run *r, size_t s, size_t *next_report) {
     return 0;
 }
 
+/* Place p's count in the packed key. */
+static inline uint64_t field_of(const Net *n, const uint64_t *key, int64_t p) {
+    return (key[n->fword[p]] >> n->fshift[p]) & (uint64_t)n->fmax[p];
+}
+
 static inline int enabled_in(const Net *n, const uint64_t *key, Py_ssize_t t) {
     for (int64_t a = n->in_ptr[t]; a < n->in_ptr[t + 1]; ++a) {
         int64_t p = n->in_place[a];
-        uint64_t c = (key[n->fword[p]] >> n->fshift[p]) & (uint64_t)n->fmax[p];
+        uint64_t c = field_of(n, key, p);
         if (c < (uint64_t)n->in_w[a]) return 0;
     }
     for (int64_t h = n->h_ptr[t]; h < n->h_ptr[t + 1]; ++h) {
         int64_t p = n->h_place[h];
-        uint64_t c = (key[n->fword[p]] >> n->fshift[p]) & (uint64_t)n->fmax[p];
+        uint64_t c = field_of(n, key, p);
         if (c >= (uint64_t)n->h_w[h]) return 0;
     }
     return 1;
@@ -344,7 +349,7 @@ static inline int enabled_in(const Net *n, const uint64_t *key, Py_ssize_t t) {
 static inline int64_t overflows(const Net *n, const uint64_t *key, Py_ssize_t t) {
     for (int64_t a = n->up_ptr[t]; a < n->up_ptr[t + 1]; ++a) {
         int64_t p = n->up_place[a];
-        uint64_t c = (key[n->fword[p]] >> n->fshift[p]) & (uint64_t)n->fmax[p];
+        uint64_t c = field_of(n, key, p);
         if (c + (uint64_t)n->up_val[a] > (uint64_t)n->fmax[p]) return p;
     }
     return -1;
@@ -352,10 +357,6 @@ static inline int64_t overflows(const Net *n, const uint64_t *key, Py_ssize_t t)
 
 
 /* ------------------------------------------------------------ symmetry */
-
-static inline uint64_t field_of(const Net *n, const uint64_t *key, int64_t p) {
-    return (key[n->fword[p]] >> n->fshift[p]) & (uint64_t)n->fmax[p];
-}
 
 static inline void set_field(const Net *n, uint64_t *key, int64_t p, uint64_t v) {
     uint64_t mask = (uint64_t)n->fmax[p] << n->fshift[p];
@@ -417,7 +418,7 @@ static Py_ssize_t closure(const Net *n, const uint64_t *key, uint32_t *mark, uin
         int64_t lacking = -1;
         for (int64_t a = n->in_ptr[t]; a < n->in_ptr[t + 1]; ++a) {
             int64_t p = n->in_place[a];
-            uint64_t c = (key[n->fword[p]] >> n->fshift[p]) & (uint64_t)n->fmax[p];
+            uint64_t c = field_of(n, key, p);
             if (c < (uint64_t)n->in_w[a]) { lacking = p; break; }
         }
         /* each place's list is added once per set (marks after the transitions':
@@ -466,7 +467,7 @@ static int goal_value(const Net *n, const uint64_t *key, int64_t i) {
         int64_t sum = 0;
         for (int64_t k = g->t_ptr[i]; k < g->t_ptr[i + 1]; ++k) {
             int64_t p = g->t_place[k], term;
-            int64_t c = (int64_t)((key[n->fword[p]] >> n->fshift[p]) & (uint64_t)n->fmax[p]);
+            int64_t c = (int64_t)field_of(n, key, p);
             if (__builtin_mul_overflow(c, g->t_coef[k], &term) ||
                 __builtin_add_overflow(sum, term, &sum))
                 return -1;
@@ -571,9 +572,15 @@ static Py_ssize_t stubborn_of(const Net *n, Run *r, size_t s, const uint64_t *ke
     return len;
 }
 
-/* Has the goal's probe shown no gain (see PROBE_STATES)? */
-static inline int unreduced(const Net *n, const Run *r) {
-    return n->goal && r->probed == PROBE_STATES && r->probe_kept * 100 >= r->probe_enabled * 95;
+/* Before the next state: has a guided run found its goal, or has its probe shown no
+   gain (see PROBE_STATES)?  Then the run's status says which. */
+static inline int goal_done(const Net *n, Run *r) {
+    if (!n->goal) return 0;
+    if (r->goal_at >= 0) r->status = GOAL;
+    else if (r->probed == PROBE_STATES && r->probe_kept * 100 >= r->probe_enabled * 95)
+        r->status = UNREDUCED;
+    else return 0;
+    return 1;
 }
 
 /* The stamps stubborn() keeps: one per transition, then two per place. */
@@ -593,7 +600,7 @@ static inline uint32_t next_stamp(uint32_t *stamp, uint32_t *mark, Py_ssize_t n_
 static inline void note_state(Run *r, const Net *n, const uint64_t *key) {
     uint64_t total = 0;    /* exact: the fields' maxima sum below 2^64 (else not kept) */
     for (Py_ssize_t p = 0; p < n->n_places; ++p) {
-        int64_t c = (int64_t)((key[n->fword[p]] >> n->fshift[p]) & (uint64_t)n->fmax[p]);
+        int64_t c = (int64_t)field_of(n, key, p);
         total += (uint64_t)c;
         if (c > r->hi[p]) r->hi[p] = c;
         if (c < r->lo[p]) r->lo[p] = c;
@@ -721,8 +728,7 @@ static void run_one_word(const Net *n, Run *r) {
     Py_ssize_t m_ready = 0;
     int cb = 0;                          /* buffer of the current state */
     for (; s < r->states.len; ++s) {
-        if (r->goal_at >= 0) { r->status = GOAL; break; }
-        if (unreduced(n, r)) { r->status = UNREDUCED; break; }
+        if (goal_done(n, r)) break;
         if (begin_state(r, s, &next_report)) break;
         size_t mask = size - 1;
         Py_ssize_t m;
@@ -884,8 +890,7 @@ static void run_general(const Net *n, Run *r) {
     }
     size_t s = 0;
     for (; s < r->states.len; ++s) {
-        if (r->goal_at >= 0) { r->status = GOAL; break; }
-        if (unreduced(n, r)) { r->status = UNREDUCED; break; }
+        if (goal_done(n, r)) break;
         if (begin_state(r, s, &next_report)) break;
         const uint64_t *key = (const uint64_t *)(r->states.data + s * item);
         size_t mask = size - 1;
@@ -1197,16 +1202,15 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
                           has_goal ? v[25].data : NULL, has_goal ? v[26].data : NULL,
                           has_goal ? v[27].data : NULL, has_goal ? v[28].data : NULL};
         if (has_goal) net.goal = &goal_tree;
-        Sym sym = {sym_kind, sym_n, sym_k, has_sym ? v[29].data : NULL, NULL, NULL, NULL};
+        Sym sym = {sym_kind, sym_n, sym_k, has_sym ? v[29].data : NULL, NULL, NULL};
         if (has_sym) {
-            sym_rows = malloc(sizeof(uint64_t) * (size_t)(sym_n * sym_k) * 2);
+            sym_rows = malloc(sizeof(uint64_t) * (size_t)(sym_n * sym_k));
             sym_order = malloc(sizeof(Py_ssize_t) * (size_t)sym_n);
             if (!sym_rows || !sym_order) {
                 PyErr_NoMemory();
                 goto release;
             }
             sym.rows = sym_rows;
-            sym.best = sym_rows + sym_n * sym_k;
             sym.order = sym_order;
             net.sym = &sym;
         }
