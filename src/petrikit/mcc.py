@@ -210,12 +210,17 @@ def _state_space(net: Net, budget: Budget, unfolding: Unfolding | None = None) -
         out.complete = False
         out.note = f"state space incomplete ({graph.reason})"
         return out
-    tech = "TECHNIQUES EXPLICIT"
-    out.lines = [f"STATE_SPACE STATES {graph.n_states} {tech}",
-                 f"STATE_SPACE TRANSITIONS {graph.n_edges} {tech}",
-                 f"STATE_SPACE MAX_TOKEN_IN_PLACE {graph.max_tokens_in_place} {tech}",
-                 f"STATE_SPACE MAX_TOKEN_PER_MARKING {graph.max_tokens_per_marking} {tech}"]
+    out.lines = _state_space_lines(graph.n_states, graph.n_edges, graph, ("EXPLICIT",))
     return out
+
+
+def _state_space_lines(states: int, edges: int, graph: Any, techniques: tuple[str, ...]
+                       ) -> list[str]:
+    tech = "TECHNIQUES " + " ".join(techniques)
+    return [f"STATE_SPACE STATES {states} {tech}",
+            f"STATE_SPACE TRANSITIONS {edges} {tech}",
+            f"STATE_SPACE MAX_TOKEN_IN_PLACE {graph.max_tokens_in_place} {tech}",
+            f"STATE_SPACE MAX_TOKEN_PER_MARKING {graph.max_tokens_per_marking} {tech}"]
 
 
 def _symmetric_state_space(net: Net, budget: Budget, unfolding: Unfolding
@@ -224,45 +229,28 @@ def _symmetric_state_space(net: Net, budget: Budget, unfolding: Unfolding
     (:mod:`petrikit.analysis.symmetry`): each class's size is its markings, each of its
     markings has the class's out-degree, and the bounds are the same in a class.  None
     when the model has no symmetry or the quotient is not finished."""
-    from petrikit.analysis.reachability import reachability_graph
-    from petrikit.analysis.symmetry import class_sizes, find_symmetry, out_degrees
+    from petrikit.analysis.symmetry import find_symmetry, whole_space
 
     sym = find_symmetry(unfolding)
-    if sym is None:
+    graph = _quotient(net, budget, sym) if sym is not None else None
+    if sym is None or graph is None:
         return None
-    graph = reachability_graph(net, edges=False, parents=False, budget=budget.slice(0.5),
-                               symmetry=sym)
-    if not graph.complete:
-        return None
-    counts = graph.counts()
-    sizes = class_sizes(sym, counts)
-    degree = out_degrees(net, counts)
-    states = sum(sizes.tolist())
-    edges = sum(int(d) * c for d, c in zip(degree.tolist(), sizes.tolist(), strict=True))
-    tech = "TECHNIQUES EXPLICIT SYMMETRIES"
+    states, edges = whole_space(sym, graph)
     out = Outcome("StateSpace")
-    out.lines = [f"STATE_SPACE STATES {states} {tech}",
-                 f"STATE_SPACE TRANSITIONS {edges} {tech}",
-                 f"STATE_SPACE MAX_TOKEN_IN_PLACE {graph.max_tokens_in_place} {tech}",
-                 f"STATE_SPACE MAX_TOKEN_PER_MARKING {graph.max_tokens_per_marking} {tech}"]
+    out.lines = _state_space_lines(states, edges, graph, _SYMMETRIC)
     out.note = (f"{graph.n_states:,} classes of markings under the {sym.kind} symmetry of "
                 f"sort {sym.sort} ({len(sym.blocks)} colors)")
     return out
 
 
-def _quotient(net: Net, budget: Budget, unfolding: Unfolding, *, edges: bool = False
-              ) -> tuple[Any, Any] | None:
-    """The quotient of a symmetric colored model's state space by its symmetry, when it
-    is finished within half the budget (with the symmetry); else None."""
+def _quotient(net: Net, budget: Budget, sym: Any, *, edges: bool = False) -> Any:
+    """The quotient of a symmetric colored model's state space by ``sym``, when it is
+    finished within half the budget; else None."""
     from petrikit.analysis.reachability import reachability_graph
-    from petrikit.analysis.symmetry import find_symmetry
 
-    sym = find_symmetry(unfolding)
-    if sym is None:
-        return None
     graph = reachability_graph(net, edges=edges, parents=False, budget=budget.slice(0.5),
                                symmetry=sym)
-    return (graph, sym) if graph.complete else None
+    return graph if graph.complete else None
 
 
 def _on_quotient(net: Net, exam: str, budget: Budget, unfolding: Unfolding,
@@ -273,11 +261,12 @@ def _on_quotient(net: Net, exam: str, budget: Budget, unfolding: Unfolding,
     ``AG EF fireable(t)`` (Liveness) is read off its terminal components as on the
     whole graph.  None when there is no finished quotient."""
     from petrikit.analysis.properties import analyse
+    from petrikit.analysis.symmetry import find_symmetry
 
-    found = _quotient(net, budget, unfolding, edges=exam == "Liveness")
-    if found is None:
+    sym = find_symmetry(unfolding)
+    graph = _quotient(net, budget, sym, edges=exam == "Liveness") if sym is not None else None
+    if sym is None or graph is None:
         return None
-    graph, sym = found
     if exam == "Liveness":
         value = analyse(net, graph=graph, groups=groups.transitions).live
         if value is None:
@@ -312,10 +301,9 @@ def _on_quotient_queries(net: Net, budget: Budget, unfolding: Unfolding,
     asked = {k: q for k, q in enumerate(queries) if _symmetric_query(unfolding, q, sym)}
     if not asked:
         return {}
-    found = _quotient(net, budget, unfolding)
-    if found is None:
+    graph = _quotient(net, budget, sym)
+    if graph is None:
         return {}
-    graph, _ = found
     out: dict[int, QueryResult] = {}
     for k, q in asked.items():
         if q.kind == "bound":
@@ -375,12 +363,7 @@ def _merged(exam: str, queries: list[Query], known: dict[int, QueryResult],
 def _invariant(places: Iterable[int], sym: Any) -> bool:
     """Does a renaming of the symmetric sort's colors map this set of places onto
     itself (each column of blocks wholly in it or wholly out)?"""
-    chosen = set(places)
-    for column in np.asarray(sym.blocks).T.tolist():
-        inside = [p in chosen for p in column]
-        if any(inside) and not all(inside):
-            return False
-    return True
+    return _invariant_weights(dict.fromkeys(places, 1), sym)
 
 
 @dataclass(frozen=True)

@@ -39,12 +39,11 @@ from petrikit.core.petri.expr import (
     MSum,
     Name,
     Node,
-    TupleExpr,
 )
 from petrikit.core.petri.net import BUILTIN_COLORS
-from petrikit.core.petri.unfolding import Unfolding
+from petrikit.core.petri.unfolding import Unfolding, variable_colors
 
-__all__ = ["Symmetry", "class_sizes", "find_symmetry", "out_degrees"]
+__all__ = ["Symmetry", "class_sizes", "find_symmetry", "out_degrees", "whole_space"]
 
 MAX_BLOCKS = 4096
 
@@ -56,11 +55,6 @@ class Symmetry:
     sort: str
     kind: Literal["permute", "rotate"]
     blocks: npt.NDArray[np.int64]          # colors x places per block: unfolded places
-
-    @property
-    def group_order(self) -> int:
-        n = len(self.blocks)
-        return math.factorial(n) if self.kind == "permute" else n
 
 
 def find_symmetry(unfolding: Unfolding) -> Symmetry | None:
@@ -130,20 +124,7 @@ def _usage(net: Any, sort: EnumColors) -> Literal["permute", "rotate"] | None:
 def _variable_sorts(net: Any, index: int) -> dict[str, ColorSet]:
     """Each variable of a transition with the color set its input pattern reads (or the
     set it is chosen from)."""
-    out: dict[str, ColorSet] = {}
-
-    def visit(pattern: Node, color: ColorSet) -> None:
-        if isinstance(pattern, Name):
-            out.setdefault(pattern.id, color)
-        elif isinstance(pattern, TupleExpr) and isinstance(color, ProductColors) and \
-                len(pattern.items) == len(color.components):
-            for item, c in zip(pattern.items, color.components, strict=True):
-                visit(item, c)
-
-    ct = net.compiled[index]
-    for p, _w, terms, _where in ct.inputs_colored:
-        for term in terms:
-            visit(term.pattern, net.places[p].color)
+    out = variable_colors(net, index)
     for var, name in net.transitions[index].chooses:
         out[var] = net.colorsets.get(name) or BUILTIN_COLORS[name]
     return out
@@ -216,6 +197,17 @@ def _blocks(unfolding: Unfolding, sort: EnumColors) -> npt.NDArray[np.int64] | N
     if not shape or any([key for key, _ in row] != shape for row in rows):
         return None
     return np.array([[k for _, k in row] for row in rows], dtype=np.int64)
+
+
+def whole_space(sym: Symmetry, graph: Any) -> tuple[int, int]:
+    """The markings and edges of the whole space, from its complete quotient ``graph``:
+    each class stands for its size in markings, each with the class's out-degree (read
+    off the quotient's edges where it kept them)."""
+    counts = graph.counts()
+    sizes = class_sizes(sym, counts).tolist()
+    degree = out_degrees(graph.net, counts) if graph.offsets is None else \
+        np.diff(np.asarray(graph.offsets, dtype=np.int64)[: graph.n_states + 1])
+    return sum(sizes), sum(int(d) * c for d, c in zip(degree.tolist(), sizes, strict=True))
 
 
 def out_degrees(net: Any, counts: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:

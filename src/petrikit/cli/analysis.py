@@ -216,23 +216,14 @@ def _symmetry_of(unfolding: Any, net: Net) -> Any:
 
 
 def _count_classes(summary: dict[str, Any], graph: Any, sym: Any) -> None:
-    """The whole space's counts from the quotient's: each class's markings, each with
-    the class's out-degree (when the quotient is complete; else its own counts)."""
-    import numpy as np
-
-    from petrikit.analysis.symmetry import class_sizes, out_degrees
+    """The whole space's counts from the quotient's (when it is complete; else its own
+    counts stay)."""
+    from petrikit.analysis.symmetry import whole_space
 
     summary["classes"] = graph.n_states
     summary["symmetry"] = {"sort": sym.sort, "kind": sym.kind, "colors": len(sym.blocks)}
-    if not graph.complete:
-        return
-    counts = graph.counts()
-    sizes = class_sizes(sym, counts)
-    degree = out_degrees(graph.net, counts) if graph.offsets is None else \
-        np.diff(np.asarray(graph.offsets, dtype=np.int64)[: graph.n_states + 1])
-    summary["states"] = sum(sizes.tolist())
-    summary["edges"] = sum(int(d) * c for d, c in zip(degree.tolist(), sizes.tolist(),
-                                                         strict=True))
+    if graph.complete:
+        summary["states"], summary["edges"] = whole_space(sym, graph)
 
 
 def _a_pump(net: Net, budget: Any) -> Any:

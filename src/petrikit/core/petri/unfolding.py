@@ -35,6 +35,7 @@ from __future__ import annotations
 import bisect
 import dataclasses
 import gc
+import math
 import operator
 import os
 from collections.abc import Callable, Iterable, Iterator
@@ -278,16 +279,8 @@ def _flow(net: Net, budget: Budget | None, most: int) -> Flow | None:
     colors = sum(p.color.cardinality() or 0 for p in net.places if not p.is_plain)
     candidates = 0
     for ct in net.compiled:
-        sizes: dict[str, int] = {}
-        for p, _weight, terms, _where in ct.inputs_colored:
-            for term in terms:
-                _pattern_sizes(term.pattern, net.places[p].color, sizes)
-        product = 1
-        for size in sizes.values():
-            product *= size
-        for _var, values in ct.chosen:
-            product *= len(values)
-        candidates += product
+        product = math.prod(_sizes(net, ct.index).values())
+        candidates += product * math.prod(len(values) for _var, values in ct.chosen)
     if colors <= MAX_PLACES and candidates <= most:
         return None
     return possible_colors(net, budget)
@@ -296,28 +289,35 @@ def _flow(net: Net, budget: Budget | None, most: int) -> Flow | None:
 def _narrowed(net: Net, index: int, flow: Flow) -> int:
     """Candidate bindings the possible colors took out of the variables' domains (the
     product of the domains' sizes before, less the product after)."""
-    ct = net.compiled[index]
-    sizes: dict[str, int] = {}
-    for p, _weight, terms, _where in ct.inputs_colored:
-        for term in terms:
-            _pattern_sizes(term.pattern, net.places[p].color, sizes)
+    sizes = _sizes(net, index)
     after = _domains(net, index, flow)
-    full = narrow = 1
-    for var, size in sizes.items():
-        full *= size
-        narrow *= len(after.get(var, ()))
-    return full - narrow
+    return math.prod(sizes.values()) - math.prod(len(after.get(v, ())) for v in sizes)
 
 
-def _pattern_sizes(pattern: Node, color: ColorSet, out: dict[str, int]) -> None:
-    if isinstance(pattern, Name):
-        size = color.cardinality()
-        if size is not None and pattern.id not in out:
-            out[pattern.id] = size
-    elif isinstance(pattern, TupleExpr) and isinstance(color, ProductColors) \
-            and len(pattern.items) == len(color.components):
-        for item, component in zip(pattern.items, color.components, strict=True):
-            _pattern_sizes(item, component, out)
+def _sizes(net: Net, index: int) -> dict[str, int]:
+    """Each input-bound variable's number of values, without listing them."""
+    return {var: size for var, color in variable_colors(net, index).items()
+            if (size := color.cardinality()) is not None}
+
+
+def variable_colors(net: Net, index: int) -> dict[str, ColorSet]:
+    """The color set each variable of transition ``index`` takes its values from, as
+    the first input pattern that reads it says (a tuple's component for a variable
+    inside a tuple); chosen variables (``Transition.chooses``) are not included."""
+    out: dict[str, ColorSet] = {}
+
+    def visit(pattern: Node, color: ColorSet) -> None:
+        if isinstance(pattern, Name):
+            out.setdefault(pattern.id, color)
+        elif isinstance(pattern, TupleExpr) and isinstance(color, ProductColors) \
+                and len(pattern.items) == len(color.components):
+            for item, component in zip(pattern.items, color.components, strict=True):
+                visit(item, component)
+
+    for p, _weight, terms, _where in net.compiled[index].inputs_colored:
+        for term in terms:
+            visit(term.pattern, net.places[p].color)
+    return out
 
 
 def _named_once(net: Net, places: list[str], transitions: tuple[str, ...]) -> None:
