@@ -156,12 +156,8 @@ def _lowering(net: Net, terms: tuple[tuple[int, int], ...]) -> npt.NDArray[np.in
 
 
 def _change_by_transition(net: Net) -> tuple[sp.csc_array, int]:
-    """Each transition's change of each place's count (transitions × places), and the
-    largest change in absolute value."""
-    tables = net.tables
-    n_t = len(tables.d_ptr) - 1
-    owner = np.repeat(np.arange(n_t), np.diff(tables.d_ptr))
-    values = np.asarray(tables.d_val, dtype=np.int64)
-    matrix = sp.csc_array((values, (owner, np.asarray(tables.d_place, dtype=np.int64))),
-                          shape=(n_t, len(net.places)))
-    return matrix, int(np.abs(values).max()) if len(values) else 0
+    """Each transition's change of each place's count (transitions × places, exact
+    integers: the LP's float incidence would not do), and the largest in absolute
+    value."""
+    change = sp.csc_array((net.post_sparse - net.pre_sparse).T)
+    return change, int(abs(change).max()) if change.nnz else 0

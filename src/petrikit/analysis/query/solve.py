@@ -622,8 +622,9 @@ class Solver:
 
     def _guided(self, results: list[QueryResult]) -> None:
         """Each open ``EF``/``AG`` query explored on its own, with stubborn sets guided
-        by its formula (:mod:`petrikit.analysis.query.guided`), in half the time left
-        (or :data:`GUIDED_STATES` states each without a deadline), before the whole
+        by its formula (:mod:`petrikit.analysis.query.guided`), in :data:`GUIDED_SHARE`
+        of the time left (or :data:`GUIDED_STATES` states each without a deadline),
+        before the whole
         space is explored for what remains."""
         from petrikit.analysis.query.guided import goal_tables
         from petrikit.analysis.reachability import reachability_graph, stubborn_applies

@@ -42,9 +42,6 @@ class Flow:
         self.colors = colors
         self.steps = steps                    # bindings tried
 
-    def allows(self, place: int, color: Any) -> bool:
-        return color in self.colors[place]
-
 
 class _Saturated:
     """What the binding search reads of a marking: every possible color, plenty of it."""
@@ -63,16 +60,6 @@ class _Items:
         return self.pool.items()
 
 
-class _Members:
-    """``v in members``: is v a value of the color set (without raising)?"""
-
-    def __init__(self, color: Any) -> None:
-        self.color = color
-
-    def __contains__(self, value: Any) -> bool:
-        return bool(self.color.contains(value))
-
-
 def possible_colors(net: Net, budget: Budget | None = None,
                     max_steps: int = 500_000) -> Flow | None:
     """The possible colors of each place of ``net`` (module docs), or None when the
@@ -81,7 +68,7 @@ def possible_colors(net: Net, budget: Budget | None = None,
     from petrikit.core.petri.semantics import _BindingSearch
 
     n = len(net.places)
-    colored = [p.color.name != "unit" for p in net.places]
+    colored = [not p.is_plain for p in net.places]
     sat = _Saturated(n, colored)
     colors: list[set[Any]] = [set() for _ in range(n)]
     m0 = net.initial_marking
@@ -95,7 +82,7 @@ def possible_colors(net: Net, budget: Budget | None = None,
         elif m0.counts[p] > 0:
             colors[p].add(())
             sat.counts[p] = _PLENTY
-    members = [_Members(p.color) for p in net.places]
+    members = [p.color for p in net.places]
     compiled = net.compiled
     readers: list[list[int]] = [[] for _ in range(n)]
     for ct in compiled:
@@ -188,7 +175,7 @@ def _produce(ct: Any, env: dict[str, Any], colors: list[set[Any]], found: list[l
         for v, k in produced:
             # a value outside the place's color set is an error when it fires, not a
             # color (the unfolding and the engine say so)
-            if k > 0 and v not in colors[p] and v in members[p]:
+            if k > 0 and v not in colors[p] and members[p].contains(v):
                 colors[p].add(v)
                 found[p].append(v)
                 if colored[p]:
