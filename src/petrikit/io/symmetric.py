@@ -388,7 +388,7 @@ class _Reader:
         if op not in ("==", "!=") and any(self._enumerated(part) for part in parts):
             # enumerations are ordered as declared; petrikit's < on members compares
             # their names, ord() their positions
-            return Compare(op, Call("ord", (parts[0],)), Call("ord", (parts[1],)))
+            return _by_position(op, parts[0], parts[1])
         return Compare(op, parts[0], parts[1])
 
     def scalarproduct(self, elem: ET.Element) -> Node:
@@ -415,10 +415,7 @@ class _Reader:
         elements = self.partitions[ref]
         out: Node = Name(elements[-1][0])
         for member, values in reversed(elements[:-1]):
-            test: Node = Const(False)
-            for v in values:
-                test = Compare("==", parts[0], v) if test == Const(False) else \
-                    BinOp("or", test, Compare("==", parts[0], v))
+            test = _joined("or", [Compare("==", parts[0], v) for v in values])
             out = Cond(test, Name(member), out)
         return out
 
@@ -426,8 +423,7 @@ class _Reader:
         parts = self.subterms(elem)
         if len(parts) != 2:
             raise self.fail(elem, "a comparison needs two terms")
-        op = "<" if _local(elem.tag) == "ltp" else ">"
-        return Compare(op, Call("ord", (parts[0],)), Call("ord", (parts[1],)))
+        return _by_position("<" if _local(elem.tag) == "ltp" else ">", parts[0], parts[1])
 
     def _enumerated(self, node: Node) -> bool:
         if isinstance(node, Name):
@@ -442,12 +438,7 @@ class _Reader:
             if len(parts) != 1:
                 raise self.fail(elem, "not takes one term")
             return UnaryOp("not", parts[0])
-        if len(parts) < 2:
-            return parts[0] if parts else Const(kind == "and")
-        out = parts[0]
-        for p in parts[1:]:
-            out = BinOp(kind, out, p)
-        return out
+        return _joined(kind, parts)
 
     def _sort_of(self, variable_name: str) -> ColorSet | None:
         for ident, name in self.variables.items():
@@ -503,7 +494,7 @@ class _Reader:
         names = set(self.variables.values())
         sort_of = {self.variables[i]: self.variable_sorts[i] for i in self.variables}
         bound: dict[str, set[str]] = {t: set() for t in guards}
-        used: dict[str, set[str]] = {t: set() for t, g in guards.items()}
+        used: dict[str, set[str]] = {t: set() for t in guards}
         for t, g in guards.items():
             if g is not None:
                 used[t] |= g.free_names() & names
@@ -616,6 +607,21 @@ _TERMS: dict[str, Callable[[_Reader, ET.Element], Node]] = {
 
 _COMPARE = {"equality": "==", "inequality": "!=", "lessthan": "<", "lessthanorequal": "<=",
             "greaterthan": ">", "greaterthanorequal": ">="}
+
+
+def _joined(kind: str, parts: list[Node]) -> Node:
+    """``and`` / ``or`` of the parts, left to right (of none: true / false)."""
+    if not parts:
+        return Const(kind == "and")
+    out = parts[0]
+    for p in parts[1:]:
+        out = BinOp(kind, out, p)
+    return out
+
+
+def _by_position(op: str, left: Node, right: Node) -> Node:
+    """``left op right`` on enumeration members by their declared positions."""
+    return Compare(op, Call("ord", (left,)), Call("ord", (right,)))
 
 
 def _spread(node: Node) -> list[tuple[int, Node]] | None:
