@@ -353,11 +353,9 @@ class _BindingSearch:
             if self.ct.chosen:
                 yield from self._choose(0, env)
                 return
-            if self._accepted(env):
-                b = Binding(env)
-                if b not in self.seen:
-                    self.seen.add(b)
-                    yield b
+            b = self._new_binding(env)
+            if b is not None:
+                yield b
             return
         _p, _weight, _count, matcher, _value, binds, _arc = self.terms[i]
         if matcher is not None and not binds <= env.keys():
@@ -368,11 +366,9 @@ class _BindingSearch:
     def _choose(self, k: int, env: dict[str, Any]) -> Iterator[Binding]:
         """The chosen variables (bound by no input arc): every value of each."""
         if k == len(self.ct.chosen):
-            if self._accepted(env):
-                b = Binding(env)
-                if b not in self.seen:
-                    self.seen.add(b)
-                    yield b
+            b = self._new_binding(env)
+            if b is not None:
+                yield b
             return
         var, values = self.ct.chosen[k]
         if var in env:                    # fixed up front (a given binding)
@@ -381,6 +377,16 @@ class _BindingSearch:
             return
         for value in values:
             yield from self._choose(k + 1, {**env, var: value})
+
+    def _new_binding(self, env: dict[str, Any]) -> Binding | None:
+        """The complete binding ``env``, when the guard accepts it and it is new."""
+        if not self._accepted(env):
+            return None
+        b = Binding(env)
+        if b in self.seen:
+            return None
+        self.seen.add(b)
+        return b
 
     def _bind_free(self, i: int, env: dict[str, Any]) -> Iterator[Binding]:
         """Some variable of the term is free: try every distinct token value."""
