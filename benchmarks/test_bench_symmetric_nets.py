@@ -11,29 +11,17 @@ import pathlib
 import tempfile
 
 import pytest
+from nets import colored_philosophers
 from test_bench_pipeline import MCC, _measure
 
 from petrikit.analysis import unfold
 from petrikit.dsl import parse_net
 
 
-def _philosophers(n: int) -> str:
-    ids = ", ".join(f"p{i}" for i in range(n))
-    every = " ++ ".join(f"p{i}" for i in range(n))
-    return (f"net philosophers_{n}\ncolorset Philo = enum {{ {ids} }}\n"
-            f"place Think : Philo = {every}\nplace Fork : Philo = {every}\n"
-            "place Catch1 : Philo\nplace Catch2 : Philo\nplace Eat : Philo\n"
-            "transition FF1a : Think(x) + Fork(pred(x)) -> Catch1(x)\n"
-            "transition FF1b : Think(x) + Fork(x) -> Catch2(x)\n"
-            "transition FF2a : Fork(x) + Catch1(x) -> Eat(x)\n"
-            "transition FF2b : Fork(pred(x)) + Catch2(x) -> Eat(x)\n"
-            "transition End : Eat(x) -> Think(x) + Fork(x ++ pred(x))\n")
-
-
 @pytest.fixture(scope="module")
 def philosophers_13() -> pathlib.Path:
     path = pathlib.Path(tempfile.mkdtemp()) / "philosophers_13.pn"
-    path.write_text(_philosophers(13))
+    path.write_text(colored_philosophers(13))
     return path
 
 

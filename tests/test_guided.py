@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from test_stubborn import concurrent_nets
 
 from petrikit import NetBuilder, fire_sequence
 from petrikit.analysis import _statespace
@@ -27,36 +28,6 @@ from petrikit.analysis.query.solve import Solver, _target
 from petrikit.analysis.reachability import reachability_graph
 
 pytestmark = pytest.mark.skipif(_statespace is None, reason="no C kernel")
-
-
-@st.composite
-def nets(draw):
-    """Random P/T nets of a few loosely coupled parts, sometimes with a place of 2**40
-    tokens (which makes the kernel's keys more than one word wide)."""
-    parts = draw(st.integers(1, 3))
-    b = NetBuilder("parts")
-    k = 0
-    for part in range(parts):
-        n_p, n_t = draw(st.integers(1, 3)), draw(st.integers(1, 3))
-        names = [f"p{part}_{i}" for i in range(n_p)]
-        for name in names:
-            b.place(name, tokens=draw(st.integers(0, 2)))
-        for _ in range(n_t):
-            b.transition(f"t{k}")
-            for i in sorted(draw(st.sets(st.integers(0, n_p - 1), max_size=2))):
-                b.arc(names[i], f"t{k}", weight=draw(st.integers(1, 2)))
-            for i in sorted(draw(st.sets(st.integers(0, n_p - 1), max_size=2))):
-                b.arc(f"t{k}", names[i], weight=draw(st.integers(1, 2)))
-            k += 1
-    if parts > 1 and draw(st.booleans()):
-        b.place("shared", tokens=draw(st.integers(0, 1)))
-        b.arc("shared", "t0")
-        b.arc(f"t{k - 1}", "shared")
-    if draw(st.booleans()):
-        b.place("big", tokens=2**40)
-        b.arc("big", "t0")
-        b.arc("t0", "big")
-    return b.build()
 
 
 def formulas(net, depth=2):
@@ -87,7 +58,7 @@ def _holds(graph, net, f):
 @settings(max_examples=120, deadline=None)
 @given(st.data())
 def test_the_goal_is_reached_exactly_when_the_net_reaches_it(data):
-    net = data.draw(nets())
+    net = data.draw(concurrent_nets(wide=True))
     target = data.draw(formulas(net))
     full = reachability_graph(net, max_states=20_000, edges=False)
     if not full.complete:
@@ -108,7 +79,8 @@ def test_the_goal_is_reached_exactly_when_the_net_reaches_it(data):
         assert guided.n_states <= full.n_states
 
 
-def _independent(n):
+def _independent_parts(n):
+    """n parts a_i -> t_i -> b_i, independent of each other (2**n markings)."""
     b = NetBuilder("independent")
     for i in range(n):
         b.place(f"a{i}", tokens=1)
@@ -116,7 +88,11 @@ def _independent(n):
         b.transition(f"t{i}")
         b.arc(f"a{i}", f"t{i}")
         b.arc(f"t{i}", f"b{i}")
-    return b.build()
+    return b
+
+
+def _independent(n):
+    return _independent_parts(n).build()
 
 
 def test_only_the_transitions_the_goal_needs_are_fired():
@@ -133,13 +109,7 @@ def test_only_the_transitions_the_goal_needs_are_fired():
 
 
 def test_queries_on_a_large_space_use_them_and_the_switch_turns_them_off():
-    b = NetBuilder("independent")          # 2**20 states, past the first sample ...
-    for i in range(20):
-        b.place(f"a{i}", tokens=1)
-        b.place(f"b{i}")
-        b.transition(f"t{i}")
-        b.arc(f"a{i}", f"t{i}")
-        b.arc(f"t{i}", f"b{i}")
+    b = _independent_parts(20)             # 2**20 states, past the first sample ...
     for p in ("q", "s", "r"):              # ... and a loop that the state equation
         b.place(p)                         # believes can put a token on r
     b.transition("u1")

@@ -18,9 +18,10 @@ pytestmark = pytest.mark.skipif(_statespace is None, reason="no C kernel")
 
 
 @st.composite
-def concurrent_nets(draw):
+def concurrent_nets(draw, wide: bool = False):
     """Random P/T nets without inhibitor arcs or priorities, often with independent
-    parts (where stubborn sets cut interleavings)."""
+    parts (where stubborn sets cut interleavings); with ``wide``, sometimes a place of
+    2**40 tokens (which makes the kernel's keys more than one word wide)."""
     parts = draw(st.integers(1, 3))
     b = NetBuilder("parts")
     k = 0
@@ -40,6 +41,10 @@ def concurrent_nets(draw):
         b.place("shared", tokens=draw(st.integers(0, 1)))
         b.arc("shared", "t0")
         b.arc(f"t{k - 1}", "shared")
+    if wide and draw(st.booleans()):
+        b.place("big", tokens=2**40)
+        b.arc("big", "t0")
+        b.arc("t0", "big")
     return b.build()
 
 
