@@ -32,6 +32,9 @@ _PLENTY = 1 << 62            # tokens of each possible color, more than any arc 
 
 
 class Budget(Protocol):
+    """What the fixed point and the unfolding ask of a budget (``petrikit.analysis.Budget``
+    is one)."""
+
     def exhausted(self) -> str | None: ...
 
 

@@ -41,12 +41,12 @@ import os
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from petrikit.core.petri.colorflow import Flow, possible_colors
+from petrikit.core.petri.colorflow import Budget, Flow, possible_colors
 from petrikit.core.petri.colors import (
     UNIT,
     ColorSet,
@@ -74,11 +74,6 @@ from petrikit.errors import EvaluationError, UnfoldError
 
 __all__ = ["DEFAULT_MAX_TRANSITIONS", "UnfoldError", "Unfolding", "finite_unfolding",
            "resolve", "unfold"]
-
-class Budget(Protocol):
-    """What the unfolding asks of a budget (``petrikit.analysis.Budget`` is one)."""
-
-    def exhausted(self) -> str | None: ...
 
 
 DEFAULT_MAX_TRANSITIONS = 500_000
