@@ -76,12 +76,12 @@ def test_guard_rejecting_every_binding(benchmark):
 def test_reach_stops_at_the_memory_ceiling(benchmark):
     import pathlib
 
-    from petrikit.analysis.budget import rss_bytes
+    from petrikit.core.limits import resident_bytes
     from petrikit.dsl import load_net
 
     net = load_net(pathlib.Path(__file__).resolve().parents[1] / "examples" / "kanban.pn",
                    defines={"N": 9})
-    cap = rss_bytes() + (200 << 20)
+    cap = (resident_bytes() or 0) + (200 << 20)
 
     def explore():
         return reachability_graph(net, budget=Budget(max_memory=cap))

@@ -19,6 +19,7 @@ from petrikit.analysis.invariants import farkas
 from petrikit.analysis.pumping import find_pumps, value_oblivious
 from petrikit.analysis.report import check
 from petrikit.cli import main
+from petrikit.core import limits
 from petrikit.dsl import parse_net
 
 try:
@@ -65,6 +66,33 @@ def test_slices_share_the_parent_cancel_and_cap_time():
 def test_memory_ceiling_is_read_from_the_process():
     assert Budget(max_memory=1).exhausted() == "memory"
     assert Budget(max_memory="1T").exhausted() is None
+
+
+def test_memory_is_read_alike_through_proc_and_through_psutil(monkeypatch):
+    """Linux reads /proc; macOS and Windows go through psutil: both paths agree here."""
+    psutil = pytest.importorskip("psutil")
+    ours = limits.resident_bytes()
+    monkeypatch.setattr(limits, "_PROC", False)
+    theirs = limits.resident_bytes()
+    assert ours is not None
+    assert theirs is not None
+    assert abs(ours - theirs) < 64 << 20          # two readings a moment apart
+    assert limits.machine_bytes() == psutil.virtual_memory().total
+
+
+def test_where_memory_cannot_be_read_a_memory_budget_is_refused(monkeypatch, tmp_path, capsys):
+    monkeypatch.setattr(limits, "_PROC", False)
+    monkeypatch.setattr(limits, "_psutil", lambda: None)
+    monkeypatch.setattr(limits, "_psutil_process", lambda: None)
+    assert limits.resident_bytes() is None
+    assert limits.machine_bytes() is None
+    with pytest.raises(ValueError, match="memory budget cannot be kept"):
+        Budget(max_memory="1G")
+    net = tmp_path / "n.pn"
+    net.write_text("place p = 1\ntransition t : p -> p\n")
+    assert main(["reach", str(net), "--max-memory", "1G"]) == 2
+    assert "memory budget cannot be kept" in capsys.readouterr().err
+    assert main(["reach", str(net)]) == 0        # without one, the default is no ceiling
 
 
 @needs_kernel

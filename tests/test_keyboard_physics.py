@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import builtins
+import sys
 
 import numpy as np
 import pytest
 
-from petrikit.errors import WorldError
+from petrikit.errors import MissingExtraError, WorldError
 
 pytest.importorskip("mujoco")
 
@@ -108,17 +108,13 @@ def test_a_bad_command_is_refused_by_shape():
         KeyboardWorld().command([1.0, 2.0])
 
 
-def test_without_mujoco_the_error_names_the_package_and_the_fallback(monkeypatch):
-    real = builtins.__import__
-
-    def no_mujoco(name, *args, **kwargs):
-        if name == "mujoco":
-            raise ImportError("No module named 'mujoco'")
-        return real(name, *args, **kwargs)
-
-    monkeypatch.setattr(builtins, "__import__", no_mujoco)
-    with pytest.raises(WorldError, match=r"'mujoco' package.*--world kinematic"):
+def test_without_mujoco_the_error_names_the_extra_and_the_fallback(monkeypatch):
+    monkeypatch.setitem(sys.modules, "mujoco", None)     # what an uninstalled module does
+    with pytest.raises(MissingExtraError,
+                       match=r"'mujoco' package.*petrikit\[robot\]") as err:
         KeyboardWorld()
+    assert "--world kinematic" in str(err.value)
+    assert err.value.extra == "robot"
 
 
 def test_the_keyboard_offset_shifts_the_keys_under_the_hand():

@@ -1,8 +1,9 @@
 """The architecture's promises: dependencies point down, imports stay light.
 
-The layers, bottom up.  ``errors`` holds the exception tree and imports nothing.
-``core`` is the formal engine (nets, markings, firing, the runner) and imports only
-``errors``.  ``symbols`` is the vocabulary segmenters, executors and the TPN profile
+The layers, bottom up.  ``errors`` holds the exception tree and imports nothing;
+``extras`` (importing an optional package, or naming the extra that brings it) imports
+only ``errors``.  ``core`` is the formal engine (nets, markings, firing, the runner) and
+imports only those two.  ``symbols`` is the vocabulary segmenters, executors and the TPN profile
 share (symbols, execution symbols, completions), so that plugins and profiles need not
 import each other for it; ``primitives`` (movement primitives: a move's learned shape)
 likewise.  ``dsl`` reads and prints the text language on top of core.
@@ -32,9 +33,10 @@ import petrikit
 
 SRC = pathlib.Path(petrikit.__file__).parent
 
-BASE = {"errors"}
+BASE = {"errors", "extras"}
 ALLOWED: dict[str, set[str]] = {
     "errors": set(),
+    "extras": {"errors"},
     "core": BASE,
     "symbols": BASE,
     "primitives": BASE,

@@ -20,6 +20,7 @@ the same meaning it is mixed in, so ``except ValueError`` keeps working::
      |    +-- DSLSyntaxError(DSLError)
      +-- InterchangeError(PetriError, ValueError)    PNML and other files
      +-- MissingFileError(PetriError, FileNotFoundError)   a file to read is not there
+     +-- MissingExtraError(PetriError, ImportError)  an optional part not installed
      +-- PluginError(PetriError)
      |    +-- DuplicatePluginError(PluginError)
      |    +-- UnknownPluginError(PluginError, LookupError)
@@ -66,6 +67,7 @@ __all__ = [
     "MCCError",
     "MarkingError",
     "MergeError",
+    "MissingExtraError",
     "MissingFileError",
     "NetStructureError",
     "NotEnabledError",
@@ -218,6 +220,17 @@ class MissingFileError(PetriError, FileNotFoundError):
 
     def __str__(self) -> str:
         return f"no such {self.what}: {self.filename}"
+
+
+class MissingExtraError(PetriError, ImportError):
+    """An optional part of petrikit is not installed; the message names the extra that
+    brings it (``pip install 'petrikit[robot]'``), ``extra`` and ``module`` say it to
+    programs (:func:`petrikit.extras.require`)."""
+
+    def __init__(self, message: str, *, module: str, extra: str) -> None:
+        super().__init__(message, name=module)
+        self.module = module
+        self.extra = extra
 
 
 class PluginError(PetriError):

@@ -37,6 +37,7 @@ import numpy as np
 import numpy.typing as npt
 
 from petrikit.errors import PrimitiveError
+from petrikit.extras import require
 
 __all__ = ["MIN_SAMPLES", "WEIGHTS", "Shape", "average", "fit", "rms", "rollout",
            "straight"]
@@ -96,9 +97,9 @@ def _number(value: Any) -> float:
 
 
 def _dmp(dims: int, duration: float, dt: float) -> Any:
-    from movement_primitives.dmp import DMP
-
-    return DMP(n_dims=dims, execution_time=duration, dt=dt, n_weights_per_dim=WEIGHTS,
+    dmp = require("movement_primitives.dmp", extra="robot",
+                  purpose="a movement primitive (DMP)")
+    return dmp.DMP(n_dims=dims, execution_time=duration, dt=dt, n_weights_per_dim=WEIGHTS,
                smooth_scaling=True)
 
 

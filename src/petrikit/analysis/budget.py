@@ -21,13 +21,13 @@ True
 
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import dataclass, field
 
+from petrikit.core.limits import resident_bytes
 from petrikit.errors import BudgetExhausted
 
-__all__ = ["Budget", "BudgetExhausted", "parse_size", "rss_bytes"]
+__all__ = ["Budget", "BudgetExhausted", "parse_size"]
 
 
 _UNITS = {"": 1, "B": 1, "K": 1 << 10, "M": 1 << 20, "G": 1 << 30, "T": 1 << 40}
@@ -55,15 +55,6 @@ def parse_size(text: str | int) -> int:
     return size
 
 
-def rss_bytes() -> int:
-    """This process's resident memory now (0 where it cannot be read)."""
-    try:
-        with open("/proc/self/statm", "rb") as f:
-            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
-    except (OSError, ValueError, IndexError):  # pragma: no cover - not Linux
-        return 0
-
-
 @dataclass
 class Budget:
     """Limits shared by the methods of one analysis.
@@ -87,6 +78,11 @@ class Budget:
             raise ValueError(f"timeout must be positive, got {self.timeout!r}")
         if self.max_memory is not None:
             self.max_memory = parse_size(self.max_memory)
+            if resident_bytes() is None:
+                raise ValueError(
+                    "a memory budget cannot be kept here: this platform does not tell a "
+                    "process's resident memory (petrikit reads /proc on Linux and uses "
+                    "psutil elsewhere; pip install psutil)")
         if self.max_states is not None and (isinstance(self.max_states, bool)
                                             or self.max_states < 1):
             raise ValueError(f"max_states must be a whole number >= 1, got {self.max_states!r}")
@@ -117,7 +113,7 @@ class Budget:
         d = self.deadline
         if d is not None and time.monotonic() >= d:
             return "timeout"
-        if self.max_memory is not None and rss_bytes() > int(self.max_memory):
+        if self.max_memory is not None and (resident_bytes() or 0) > int(self.max_memory):
             return "memory"
         return None
 

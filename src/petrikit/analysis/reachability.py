@@ -516,13 +516,13 @@ def _stubborn_tables(net: Net) -> dict[str, npt.NDArray[np.int64]]:
 def _memory_left(budget: Budget | None) -> Callable[[], int]:
     """Bytes the kernel may hold at its peak, asked at each run: the ceiling less what
     the process holds now, less a margin for making the graph of what it returns."""
-    from petrikit.analysis.budget import rss_bytes
+    from petrikit.core.limits import resident_bytes
 
     def left() -> int:
         if budget is None or budget.max_memory is None:
             return 0
         cap = int(budget.max_memory)
-        return max(1, int(cap * 0.97) - rss_bytes() - (8 << 20))
+        return max(1, int(cap * 0.97) - (resident_bytes() or 0) - (8 << 20))
 
     return left
 

@@ -4,7 +4,6 @@ KEY=VALUE options and the policy lookup."""
 from __future__ import annotations
 
 import contextlib
-import os
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, Self
 
@@ -68,16 +67,21 @@ def _make_budget(timeout: float | None, max_memory: str | None,
     else:
         try:
             memory = parse_size(max_memory)
-        except ValueError as err:
+            return Budget(timeout=timeout, max_memory=memory, max_states=max_states, jobs=jobs)
+        except ValueError as err:      # not a size, or a platform that cannot keep it
             raise click.BadParameter(str(err), param_hint="--max-memory") from None
     return Budget(timeout=timeout, max_memory=memory, max_states=max_states, jobs=jobs)
 
 
 def _default_memory() -> int | None:
-    try:
-        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") * 0.8)
-    except (ValueError, OSError):  # pragma: no cover - not POSIX
+    """Four fifths of the machine, where the platform tells both that and what this
+    process holds (without the second the budget could not be kept)."""
+    from petrikit.core.limits import machine_bytes, resident_bytes
+
+    machine = machine_bytes()
+    if machine is None or resident_bytes() is None:
         return None
+    return int(machine * 0.8)
 
 
 class _Signals:

@@ -124,9 +124,10 @@ class _Progress:
             self.display.start()
             self.task = self.display.add_task("exploring")
         rate = states / elapsed if elapsed > 0 else 0.0
+        memory = _memory_mb()
+        held = "" if memory is None else f", {memory:,.0f} MB"
         self.display.update(self.task, description=(
-            f"exploring: {states:,} states, {edges:,} edges, {rate:,.0f} states/s, "
-            f"{_memory_mb():,.0f} MB"))
+            f"exploring: {states:,} states, {edges:,} edges, {rate:,.0f} states/s{held}"))
         self.display.refresh()
 
     def close(self) -> None:
@@ -134,15 +135,11 @@ class _Progress:
             self.display.stop()
 
 
-def _memory_mb() -> float:
-    from petrikit.analysis.budget import rss_bytes
+def _memory_mb() -> float | None:
+    from petrikit.core.limits import resident_bytes
 
-    rss = rss_bytes()
-    if not rss:  # pragma: no cover - not Linux: the peak is the best there is
-        import resource
-
-        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    return rss / 2**20
+    rss = resident_bytes()
+    return None if rss is None else rss / 2**20
 
 
 def _yes_no(value: bool | None) -> str:

@@ -377,6 +377,13 @@ def demo_keyboard(speeds: str, out_dir: str, seed: int, world: str, offset: floa
     if not math.isfinite(offset) or abs(offset) > 4:
         raise click.BadParameter(f"{offset!r}: a shift of at most 4 keys either way",
                                  param_hint="--keyboard-offset")
+    from petrikit.extras import require
+
+    # said before any work: the demo is the robot extra's (the kinematic model needs all
+    # of it but the physics engine)
+    for module in ("movement_primitives", "matplotlib", "mido") + (
+            ("mujoco",) if world == "physics" else ()):
+        require(module, extra="robot", purpose=f"petrikit demo keyboard --world {world}")
     err = console(stderr=True)
     with err.status("keyboard demo") as status:
         def say(text: str) -> None:

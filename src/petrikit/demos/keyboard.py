@@ -29,6 +29,7 @@ import numpy.typing as npt
 from petrikit.core.petri.net import Net
 from petrikit.demos.keyboard_table import HAND, table_5_1
 from petrikit.errors import RunnerError
+from petrikit.extras import require
 from petrikit.io.atomic import write_text
 from petrikit.io.demo import Demonstration
 from petrikit.plugins.executors.sim import Latency, SimExecutor, SimOptions
@@ -251,7 +252,7 @@ def _write(out: pathlib.Path, net: Net, demo_onsets: list[float], demo_notes: li
 
 
 def _plots(out: pathlib.Path, runs: list[KeyboardRun]) -> None:
-    import matplotlib
+    matplotlib = require("matplotlib", extra="robot", purpose="the keyboard demo's plots")
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

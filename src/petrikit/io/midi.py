@@ -15,6 +15,7 @@ from __future__ import annotations
 import pathlib
 
 from petrikit.errors import InterchangeError, MissingFileError
+from petrikit.extras import require
 
 __all__ = ["read_notes"]
 
@@ -29,7 +30,7 @@ def read_notes(path: str | pathlib.Path) -> list[tuple[int, float, float]]:
     InterchangeError
         The file cannot be read or is not MIDI; the message names the file and why.
     """
-    import mido
+    mido = require("mido", extra="robot", purpose="reading a MIDI file")
 
     _check_chunks(path)
     try:

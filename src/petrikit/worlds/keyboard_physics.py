@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from petrikit.errors import WorldError
+from petrikit.extras import require
 from petrikit.worlds.keyboard_scene import KeyboardScene
 
 __all__ = ["COMPONENTS", "JOINTS", "KeyEvent", "KeyboardWorld", "Sample", "load_mujoco",
@@ -47,15 +48,10 @@ _THROUGH_STOP = 0.02                # rad past a key's end stop that no real key
 
 
 def load_mujoco() -> Any:
-    """The ``mujoco`` module, or a WorldError that names the package and the fallback."""
-    try:
-        import mujoco
-    except (ImportError, OSError) as err:   # not installed, or its native library fails
-        raise WorldError(f"the physics keyboard world needs the 'mujoco' package, which "
-                         f"could not be loaded ({type(err).__name__}: {err}); install it "
-                         "with 'pip install mujoco', or run the fast model with "
-                         "'--world kinematic'") from None
-    return mujoco
+    """The ``mujoco`` module, or a MissingExtraError that names the extra and the fallback."""
+    return require("mujoco", extra="robot",
+                   purpose="the physics keyboard world (the fast model, '--world kinematic', "
+                           "needs no physics engine)")
 
 
 @dataclass(frozen=True)

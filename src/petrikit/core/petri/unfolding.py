@@ -37,7 +37,6 @@ import dataclasses
 import gc
 import math
 import operator
-import os
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from functools import cached_property
@@ -46,6 +45,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from petrikit.core.limits import machine_bytes
 from petrikit.core.petri.colorflow import Budget, Flow, possible_colors
 from petrikit.core.petri.colors import (
     UNIT,
@@ -91,10 +91,9 @@ def transition_cap(budget: Budget | None) -> int:
     :data:`BYTES_PER_TRANSITION` each (never fewer than DEFAULT_MAX_TRANSITIONS)."""
     ceiling = getattr(budget, "max_memory", None)
     if ceiling is None:
-        try:
-            ceiling = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") // 4
-        except (OSError, ValueError, AttributeError):     # not a POSIX system
-            ceiling = DEFAULT_MAX_TRANSITIONS * BYTES_PER_TRANSITION
+        machine = machine_bytes()
+        ceiling = (DEFAULT_MAX_TRANSITIONS * BYTES_PER_TRANSITION if machine is None
+                   else machine // 4)
     return max(DEFAULT_MAX_TRANSITIONS, int(ceiling) // BYTES_PER_TRANSITION)
 
 

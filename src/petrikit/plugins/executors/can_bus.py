@@ -24,6 +24,7 @@ from typing import Any
 from pydantic import Field
 
 from petrikit.errors import PluginError
+from petrikit.extras import require
 from petrikit.plugins.interfaces import Completion, Executor
 from petrikit.plugins.specs import PluginOptions
 from petrikit.symbols import ExecSymbol
@@ -63,7 +64,7 @@ class CanExecutor(Executor):
 
     def __init__(self, options: CanOptions) -> None:
         super().__init__()
-        import can
+        can = require("can", extra="robot", purpose="the can executor")
 
         self.options = options
         self.clock: Callable[[], float] = time.monotonic

@@ -20,6 +20,7 @@ from collections.abc import Callable, Iterable
 from pydantic import Field
 
 from petrikit.errors import PluginError
+from petrikit.extras import require
 from petrikit.io.atomic import replacing
 from petrikit.plugins.interfaces import Executor
 from petrikit.plugins.specs import PluginOptions
@@ -52,7 +53,7 @@ def write_midi_events(path: str, events: Iterable[tuple[float, bool, int, int]],
                       channel: int = 0) -> None:
     """Write ``(seconds, note on?, note, velocity)`` events, in the order given, as a
     one-track MIDI file."""
-    import mido
+    mido = require("mido", extra="robot", purpose="writing a MIDI file")
 
     mid = mido.MidiFile(ticks_per_beat=TICKS_PER_BEAT)
     track = mido.MidiTrack()
@@ -78,7 +79,7 @@ class MidiExecutor(Executor):
         self._port = None
         self._timers: list[threading.Timer] = []
         if self.options.port is not None:
-            import mido
+            mido = require("mido", extra="robot", purpose="the midi executor")
 
             try:
                 self._port = mido.open_output(self.options.port)

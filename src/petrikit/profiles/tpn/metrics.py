@@ -19,6 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from petrikit.errors import InterchangeError
+from petrikit.extras import require
 
 __all__ = ["delays", "ete", "iete", "midi_onsets", "summary"]
 
@@ -74,7 +75,7 @@ def delays(dispatches: Sequence[object], groups: Mapping[str, str] | None = None
 
 def midi_onsets(path: str | pathlib.Path) -> list[float]:
     """Note-on times (seconds) of a MIDI file, read with mido."""
-    import mido
+    mido = require("mido", extra="robot", purpose="reading a MIDI file")
 
     try:
         mid = mido.MidiFile(str(path))
