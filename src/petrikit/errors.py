@@ -19,6 +19,7 @@ the same meaning it is mixed in, so ``except ValueError`` keeps working::
      +-- DSLError(PetriError)                        file:line:column: message
      |    +-- DSLSyntaxError(DSLError)
      +-- InterchangeError(PetriError, ValueError)    PNML and other files
+     |    +-- JSONInputError(InterchangeError)       a JSON text petrikit does not read
      +-- MissingFileError(PetriError, FileNotFoundError)   a file to read is not there
      +-- MissingExtraError(PetriError, ImportError)  an optional part not installed
      +-- PluginError(PetriError)
@@ -31,9 +32,11 @@ the same meaning it is mixed in, so ``except ValueError`` keeps working::
      +-- CoverabilityError(PetriError)             coverability of a colored net
      +-- BudgetExhausted(PetriError)               time, memory or states spent
      +-- QueryError(PetriError, ValueError)        a query that cannot be read
+     |    +-- TemporalError(QueryError)            a formula outside CTL and LTL
      +-- PropertyError(PetriError, ValueError)     an MCC property file
      |    +-- UnsupportedProperty(PropertyError)   outside what petrikit answers
      +-- MCCError(PetriError)                      an MCC folder or examination
+     +-- SymbolError(PetriError, ValueError)       a symbol or a stream that cannot be
      +-- TPNError(PetriError)                      a task net that cannot be built
      +-- MergeError(PetriError)                    demonstrations that do not merge
      +-- ObserveError(PetriError, ValueError)      an observation rule
@@ -64,6 +67,7 @@ __all__ = [
     "ExpressionError",
     "ExpressionSyntaxError",
     "InterchangeError",
+    "JSONInputError",
     "MCCError",
     "MarkingError",
     "MergeError",
@@ -79,7 +83,9 @@ __all__ = [
     "QueryError",
     "RunError",
     "RunnerError",
+    "SymbolError",
     "TPNError",
+    "TemporalError",
     "TokenOverflowError",
     "UnboundedError",
     "UnfoldError",
@@ -205,6 +211,11 @@ class InterchangeError(PetriError, ValueError):
     """A PNML, DOT or other interchange file cannot be read or written."""
 
 
+class JSONInputError(InterchangeError):
+    """A text that is not JSON petrikit reads (too deep, NaN, not JSON at all); the
+    message says why (:func:`petrikit.schema.jsonin.loads_json`)."""
+
+
 class MissingFileError(PetriError, FileNotFoundError):
     """A file petrikit was asked to read does not exist.
 
@@ -287,6 +298,10 @@ class QueryError(PetriError, ValueError):
     """A query is malformed or names something the net does not have."""
 
 
+class TemporalError(QueryError):
+    """A formula outside CTL and LTL (a CTL* formula, say); the message says why."""
+
+
 class PropertyError(PetriError, ValueError):
     """A property file is malformed, hostile, or names what the net does not have."""
 
@@ -297,6 +312,11 @@ class UnsupportedProperty(PropertyError):
 
 class MCCError(PetriError):
     """An MCC directory or examination that cannot be used (missing model, bad name)."""
+
+
+class SymbolError(PetriError, ValueError):
+    """A symbol that cannot be (it ends before it starts), or a stream of symbols out of
+    temporal order or holding another component's symbol."""
 
 
 class TPNError(PetriError):

@@ -16,6 +16,8 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from petrikit.errors import SymbolError
+
 __all__ = ["WAIT", "Completion", "ExecSymbol", "Status", "StreamBundle", "Symbol", "end_event"]
 
 WAIT = "wait"
@@ -42,7 +44,7 @@ class Symbol:
         object.__setattr__(self, "start", float(self.start))
         object.__setattr__(self, "end", float(self.end))
         if self.end < self.start:
-            raise ValueError(f"symbol of {self.component!r} ends ({self.end}) before it starts "
+            raise SymbolError(f"symbol of {self.component!r} ends ({self.end}) before it starts "
                              f"({self.start})")
 
     @property
@@ -88,11 +90,11 @@ class StreamBundle:
         for c, stream in self.streams.items():
             for a, b in itertools.pairwise(stream):
                 if b.start < a.start:
-                    raise ValueError(f"the symbols of {c!r} are not in temporal order "
+                    raise SymbolError(f"the symbols of {c!r} are not in temporal order "
                                      f"({a.start} then {b.start})")
             for s in stream:
                 if s.component != c:
-                    raise ValueError(f"a symbol of {s.component!r} is in the stream of {c!r}")
+                    raise SymbolError(f"a symbol of {s.component!r} is in the stream of {c!r}")
 
     def __iter__(self) -> Iterator[Symbol]:
         order = {c: i for i, c in enumerate(self.components)}

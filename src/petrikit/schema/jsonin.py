@@ -1,4 +1,5 @@
-"""Reading JSON from users: every failure is one :class:`ValueError` with a readable
+"""Reading JSON from users: every failure is one :class:`JSONInputError` (an
+:class:`~petrikit.errors.InterchangeError`, so a ``ValueError`` too) with a readable
 reason, never a traceback.
 
 The standard library's decoder raises ``RecursionError`` on deeply nested arrays,
@@ -12,14 +13,12 @@ from __future__ import annotations
 import json
 from typing import Any
 
+from petrikit.errors import JSONInputError
+
 __all__ = ["MAX_DEPTH", "JSONInputError", "loads_json"]
 
 MAX_DEPTH = 100
 """The deepest nesting of arrays and objects read; deeper input is refused up front."""
-
-
-class JSONInputError(ValueError):
-    """A text that is not JSON petrikit reads; the message says why."""
 
 
 def _refuse_constant(name: str) -> Any:

@@ -33,6 +33,7 @@ import numpy as np
 import numpy.typing as npt
 
 from petrikit.core.petri.net import Net
+from petrikit.errors import TemporalError
 
 __all__ = [
     "And", "Const", "Deadlock", "Fireable", "Formula", "Le", "Linear", "Not", "Or", "Path",
@@ -160,10 +161,6 @@ class Query:
     places: tuple[int, ...] = ()
     name: str = ""
     text: str = ""
-
-
-class TemporalError(ValueError):
-    """A formula outside CTL and LTL (a CTL* formula, say); the message says why."""
 
 
 def is_state(f: Formula) -> bool:

@@ -1,16 +1,36 @@
 """Conflict policies: which of the transitions ready at one instant fires first.
 
-At any instant the runner collects every *candidate* (a transition with a
-binding that may fire now) and asks the policy for one; it fires it and asks
-again, so the policy resolves effective conflicts (two candidates that need
-the same tokens) and also orders independent firings.
+*Conflict* has one meaning in petrikit, the Petri-net one: two transitions compete for
+the same tokens, so firing one may disable the other.  :attr:`Net.conflict
+<petrikit.core.petri.net.Net.conflict>` is the structural relation (two transitions
+share an input place); a merged task net's branches are in structural conflict by
+construction; and at run time, two *candidates* that need the same tokens are in
+effective conflict, which a conflict policy resolves.
 
-Two policies live in the core; the plugins layer adds more by name.
+At any instant the runner collects every candidate (a transition with a binding that
+may fire now) and asks the policy for one; it fires it and asks again, so the policy
+resolves effective conflicts and also orders independent firings.
 
-- :class:`PriorityPolicy` (the default): the highest ``priority``, then
-  definition order (then binding order).  Fully deterministic.
-- :class:`RandomPolicy`: uniform among the candidates of the highest
-  priority, from a seeded splitmix64 stream, so a seed gives one run.
+Every built-in policy lives here; :mod:`petrikit.plugins.conflict` registers them by
+name, as a third-party package registers its own.
+
+========== ================================================================
+priority   :class:`PriorityPolicy` (the default): the highest ``priority``,
+           then definition order (then binding order); deterministic
+loop-first :class:`LoopFirstPolicy`, the thesis's rule: a looping transition
+           (annotation ``loop = "back"``) wins over a loop exit
+           (``loop = "exit"``); then priority, then definition order
+random     :class:`RandomPolicy`: uniform among the candidates of the highest
+           priority, from a seeded splitmix64 stream, so a seed gives one run
+fifo       :class:`FifoPolicy`: the candidate enabled longest
+           (``enabled_since``), then priority, then definition order
+weighted   :class:`WeightedPolicy`: random, proportional to each transition's
+           ``weight`` annotation (default 1) among the highest-priority
+           candidates; seeded
+first      :class:`MostSupportedPolicy`: the most supported branch (the
+           ``support`` annotation a net merged from several demonstrations
+           carries), then as loop-first
+========== ================================================================
 
 Examples
 --------
@@ -23,14 +43,17 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, ClassVar, Protocol, runtime_checkable
+
+from petrikit.errors import RunnerError
 
 if TYPE_CHECKING:
     from petrikit.core.petri.marking import Marking
     from petrikit.core.petri.net import Net
     from petrikit.core.petri.semantics import Binding
 
-__all__ = ["Candidate", "ConflictPolicy", "PriorityPolicy", "RandomPolicy"]
+__all__ = ["Candidate", "ConflictPolicy", "FifoPolicy", "LoopFirstPolicy", "MostSupportedPolicy",
+           "PriorityPolicy", "RandomPolicy", "WeightedPolicy"]
 
 _MASK = (1 << 64) - 1
 
@@ -111,3 +134,78 @@ class RandomPolicy:
 
     def __repr__(self) -> str:
         return f"RandomPolicy(seed={self.seed})"
+
+
+class LoopFirstPolicy:
+    """Looping transitions before loop exits (thesis 4.7), then priority, then order."""
+
+    name = "loop-first"
+    RANK: ClassVar[dict[str, int]] = {"back": 0, "exit": 2}
+
+    def choose(self, net: Net, marking: Marking, candidates: Sequence[Candidate],
+               time: float) -> int:
+        def rank(i: int) -> tuple[int, int, int]:
+            c = candidates[i]
+            role = net.transitions[c.transition].annotation("loop")
+            return (self.RANK.get(role, 1), -c.priority, i)
+
+        return min(range(len(candidates)), key=rank)
+
+
+class MostSupportedPolicy(LoopFirstPolicy):
+    """The candidate with the largest ``support`` annotation (a branch of a merged task
+    net: the fraction of demonstrations that took it); without one, as loop-first."""
+
+    name = "first"
+
+    def choose(self, net: Net, marking: Marking, candidates: Sequence[Candidate],
+               time: float) -> int:
+        def support(i: int) -> float:
+            value = net.transitions[candidates[i].transition].annotation("support", None)
+            return float(value) if isinstance(value, int | float) else -1.0
+
+        best = max(support(i) for i in range(len(candidates)))
+        if best < 0:
+            return super().choose(net, marking, candidates, time)
+        return next(i for i in range(len(candidates)) if support(i) == best)
+
+
+class FifoPolicy:
+    """The candidate that has waited longest, then priority, then definition order."""
+
+    name = "fifo"
+
+    def choose(self, net: Net, marking: Marking, candidates: Sequence[Candidate],
+               time: float) -> int:
+        return min(range(len(candidates)),
+                   key=lambda i: (candidates[i].enabled_since, -candidates[i].priority, i))
+
+
+class WeightedPolicy(RandomPolicy):
+    """Random among the highest-priority candidates, in proportion to their weights."""
+
+    name = "weighted"
+
+    def choose(self, net: Net, marking: Marking, candidates: Sequence[Candidate],
+               time: float) -> int:
+        top = _top(candidates)
+        weights = []
+        for i in top:
+            w = net.transitions[candidates[i].transition].annotation("weight", 1)
+            if isinstance(w, bool) or not isinstance(w, int | float) or w < 0:
+                raise RunnerError(f"transition {candidates[i].name!r}: its weight annotation "
+                                  f"must be a number >= 0, got {w!r}")
+            weights.append(float(w))
+        total = sum(weights)
+        if total <= 0:
+            return top[0]
+        # a 53-bit uniform draw from the same splitmix64 stream
+        u = (self.next_u64() >> 11) * (1.0 / (1 << 53)) * total
+        for i, w in zip(top, weights, strict=True):
+            if u < w:
+                return i
+            u -= w
+        return top[-1]
+
+    def __repr__(self) -> str:
+        return f"WeightedPolicy(seed={self.seed})"

@@ -532,7 +532,9 @@ class Net:
 
     @property
     def conflict(self) -> npt.NDArray[np.bool_]:
-        """Transitions x transitions: True where two distinct transitions share an input place."""
+        """Transitions x transitions: True where two distinct transitions share an input
+        place, the structural conflict relation; a conflict policy resolves the effective
+        conflicts among them at run time (:mod:`petrikit.core.petri.conflict`)."""
         if "conflict" not in self._cache:
             uses = (self.pre_sparse > 0).astype(np.int64)
             shared = (uses.T @ uses).toarray() > 0
