@@ -1,8 +1,12 @@
 """The petrikit exception tree.
 
-Every error petrikit raises on purpose is a :class:`PetriError`, so a caller can
-catch "anything from petrikit" in one clause.  Where a built-in exception has
-the same meaning it is mixed in, so ``except ValueError`` keeps working::
+Every error petrikit raises about what it was given (a net, a file, a formula, a
+demonstration, a plugin, a budget spent) is a :class:`PetriError`, so a caller can
+catch "anything from petrikit" in one clause.  Where a built-in exception has the same
+meaning it is mixed in, so ``except ValueError`` keeps working.  A Python call with an
+argument of the wrong type or out of its range (``Budget(timeout=-1)``) raises
+``TypeError`` or ``ValueError``, as Python's own functions do, and pydantic models at
+the edges raise pydantic's ``ValidationError``::
 
     PetriError
      +-- NetStructureError(PetriError, ValueError)    a net that cannot be built
