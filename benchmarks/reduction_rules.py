@@ -15,10 +15,10 @@ import pathlib
 import sys
 
 from petrikit.analysis.query import parse_query
-from petrikit.analysis.query.mccxml import load_properties
 from petrikit.analysis.reduction import RULES, for_queries
 from petrikit.analysis.unfolding import unfold
 from petrikit.io.pnml import load_pnml
+from petrikit.io.properties import load_properties
 
 
 def main(root: str) -> int:

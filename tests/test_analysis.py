@@ -470,8 +470,8 @@ def test_the_cli_says_the_verdict_only_when_the_rest_takes_long(capsys):
 def test_the_pump_searchs_enabling_follows_every_step_and_undo(net, picks):
     # the depth-first pump search keeps enabling up to date incrementally; it must agree
     # with a full test after any mix of firings and undos
-    from petrikit.analysis._matrices import steps
     from petrikit.analysis.pumping import _Enabling
+    from petrikit.core.petri.matrices import steps
 
     s = steps(net)
     path = [net.initial_marking.counts.astype(np.int64)]

@@ -225,7 +225,7 @@ def test_a_signal_still_prints_the_report(sig):
 
 
 def test_a_net_too_large_for_dense_matrices_still_gets_an_honest_report(tmp_path, capsys):
-    from petrikit.analysis._matrices import is_small
+    from petrikit.core.petri.matrices import is_small
     from petrikit.core.petri.net import NetBuilder
     from petrikit.io.pnml import save_pnml
 

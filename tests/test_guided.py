@@ -13,7 +13,10 @@ from petrikit import NetBuilder, fire_sequence
 from petrikit.analysis import _statespace
 from petrikit.analysis.budget import Budget
 from petrikit.analysis.query import parse_query
-from petrikit.analysis.query.formula import (
+from petrikit.analysis.query.guided import goal_tables
+from petrikit.analysis.query.solve import Solver, _target
+from petrikit.analysis.reachability import reachability_graph
+from petrikit.core.petri.formula import (
     And,
     Deadlock,
     Fireable,
@@ -23,9 +26,6 @@ from petrikit.analysis.query.formula import (
     Or,
     evaluate,
 )
-from petrikit.analysis.query.guided import goal_tables
-from petrikit.analysis.query.solve import Solver, _target
-from petrikit.analysis.reachability import reachability_graph
 
 pytestmark = pytest.mark.skipif(_statespace is None, reason="no C kernel")
 

@@ -12,9 +12,9 @@ from petrikit import NetBuilder, Runner
 from petrikit.analysis import minimal_coverability_set, reachability_graph, unfold
 from petrikit.analysis.coverability import CoverabilityError
 from petrikit.analysis.query import Solver, query
-from petrikit.analysis.query.formula import Deadlock, Fireable, Query
 from petrikit.analysis.reachability import _explore_objects
 from petrikit.analysis.report import check
+from petrikit.core.petri.formula import Deadlock, Fireable, Query
 from petrikit.core.petri.semantics import enabled_transitions, fire
 from petrikit.dsl import parse_net, print_net
 from petrikit.errors import DSLError, NetStructureError, NotEnabledError

@@ -8,17 +8,11 @@ import time
 import pytest
 
 from petrikit.analysis.budget import Budget
-from petrikit.analysis.query import (
-    PropertyError,
-    QueryError,
-    Solver,
-    parse_properties,
-    parse_query,
-    query,
-)
-from petrikit.analysis.query.formula import Deadlock, Query
+from petrikit.analysis.query import QueryError, Solver, parse_query, query
+from petrikit.core.petri.formula import Deadlock, Query
 from petrikit.dsl import parse_net, print_net
-from petrikit.errors import DSLError
+from petrikit.errors import DSLError, PropertyError
+from petrikit.io.properties import parse_properties
 
 # two places that share one token (p + q = 1), and a counter r that t feeds
 TOKEN = parse_net("place p = 1\nplace q\nplace r\n"
@@ -174,8 +168,8 @@ EXTERNAL = ('<?xml version="1.0"?><!DOCTYPE x [<!ENTITY e SYSTEM "file:///etc/pa
 
 @pytest.mark.parametrize(("data", "message"), [
     ("<property-set><property>", ":1:25: not well-formed XML"),
-    (BOMB, "a DTD refused"),
-    (EXTERNAL, "a DTD refused"),
+    (BOMB, "refused: the XML declares a DTD"),
+    (EXTERNAL, "refused: the XML declares a DTD"),
     ("<other/>", ":1:1: <other>: expected <property-set>"),
     (_props(_prop("x", "<place-bound><place>zz</place></place-bound>")),
      "<place>: unknown place 'zz'"),
@@ -205,7 +199,7 @@ def test_bad_property_files_get_a_positioned_one_line_error(data, message):
 
 
 def test_an_oversized_property_file_is_not_read(tmp_path):
-    from petrikit.analysis.query.mccxml import MAX_BYTES, load_properties
+    from petrikit.io.properties import MAX_BYTES, load_properties
 
     big = tmp_path / "big.xml"
     with big.open("wb") as f:

@@ -10,9 +10,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from petrikit import NetBuilder
-from petrikit.analysis._matrices import steps
 from petrikit.analysis.reduction import CLASSES, reduce
 from petrikit.cli import main
+from petrikit.core.petri.matrices import steps
 from petrikit.dsl import parse_net
 
 
@@ -302,8 +302,8 @@ def _reachable(net, limit=3000):
 @given(chained_nets(), st.data())
 def test_agglomeration_keeps_reachability_of_what_the_atoms_see(net, data):
     from petrikit.analysis.query import parse_query
-    from petrikit.analysis.query.formula import evaluate
     from petrikit.analysis.reduction import for_queries, moved_query
+    from petrikit.core.petri.formula import evaluate
 
     atoms = data.draw(st.lists(st.tuples(st.sampled_from(net.place_names),
                                          st.integers(0, 3)), min_size=1, max_size=2))

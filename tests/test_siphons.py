@@ -10,11 +10,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from petrikit import NetBuilder
-from petrikit.analysis._matrices import steps
 from petrikit.analysis.budget import Budget
-from petrikit.analysis.query.formula import Deadlock, Query
 from petrikit.analysis.query.solve import Solver
 from petrikit.analysis.siphons import applies, deadlock_free, largest_trap
+from petrikit.core.petri.formula import Deadlock, Query
+from petrikit.core.petri.matrices import steps
 from petrikit.dsl import parse_net
 from petrikit.io.pnml import load_pnml
 

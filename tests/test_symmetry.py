@@ -135,7 +135,7 @@ def test_reach_symmetry_from_the_command_line(tmp_path, capsys):
 def test_symmetric_queries_answer_the_same_on_the_quotient(which, data):
     from petrikit.analysis.budget import Budget
     from petrikit.analysis.query import parse_query
-    from petrikit.analysis.query.formula import evaluate
+    from petrikit.core.petri.formula import evaluate
     from petrikit.mcc import _on_quotient_queries
 
     text = philosophers(5) if which == "philo" else clients(4)
@@ -161,7 +161,7 @@ def test_symmetric_queries_answer_the_same_on_the_quotient(which, data):
 
 
 def test_a_query_that_tells_the_colors_apart_is_not_answered_on_the_quotient():
-    from petrikit.analysis.query.formula import Fireable, Le, Linear, Query
+    from petrikit.core.petri.formula import Fireable, Le, Linear, Query
     from petrikit.mcc import _symmetric_query
 
     u = unfold(parse_net(philosophers(4)))

@@ -19,7 +19,11 @@ from hypothesis import strategies as st
 from petrikit import NetBuilder
 from petrikit.analysis.query import QueryError, parse_query, query
 from petrikit.analysis.query.ctl import label
-from petrikit.analysis.query.formula import (
+from petrikit.analysis.query.lasso import find_lasso
+from petrikit.analysis.query.ltl import translate
+from petrikit.analysis.query.space import Space
+from petrikit.analysis.reachability import reachability_graph
+from petrikit.core.petri.formula import (
     And,
     Const,
     Deadlock,
@@ -33,10 +37,6 @@ from petrikit.analysis.query.formula import (
     Temporal,
     is_state,
 )
-from petrikit.analysis.query.lasso import find_lasso
-from petrikit.analysis.query.ltl import translate
-from petrikit.analysis.query.space import Space
-from petrikit.analysis.reachability import reachability_graph
 from petrikit.dsl import parse_net
 
 # s0 = {p} <-> s1 = {q} -> s2 = {d}, dead
@@ -444,7 +444,7 @@ def test_the_solver_agrees_with_the_engines_on_random_formulas(data):
     space = Space.of(net, graph)
     f = data.draw(_ctl(net))
     from petrikit.analysis.query import run_queries
-    from petrikit.analysis.query.formula import Query
+    from petrikit.core.petri.formula import Query
 
     r = run_queries(net, [Query("CTL", f, name="x")])[0]
     assert r.value is not None
@@ -482,7 +482,8 @@ _XML = """<?xml version="1.0"?>
 
 
 def test_the_contests_ctl_and_ltl_xml_reads_into_the_same_formulas():
-    from petrikit.analysis.query import parse_properties, run_queries
+    from petrikit.analysis.query import run_queries
+    from petrikit.io.properties import parse_properties
 
     qs = parse_properties(_XML, LOOP_OR_STOP)
     assert [(q.name, q.kind) for q in qs] == [("ctl", "CTL"), ("ltl", "LTL"),
@@ -496,7 +497,7 @@ def test_the_contests_ctl_and_ltl_xml_reads_into_the_same_formulas():
 
 
 def test_bad_temporal_xml_is_named_and_ctl_star_is_skipped():
-    from petrikit.analysis.query import PropertyError, parse_properties
+    from petrikit.io.properties import PropertyError, parse_properties
 
     bad = _XML.replace("<reach>", "<after>").replace("</reach>", "</after>")
     with pytest.raises(PropertyError, match=r"<until>: expected <before> and <reach>"):
@@ -550,7 +551,8 @@ def test_the_command_line_answers_ctl_and_ltl(capsys):
 
 
 def test_next_in_an_ltl_file_is_ltls_and_a_dead_start_leaves_it_unknown():
-    from petrikit.analysis.query import parse_properties, run_queries
+    from petrikit.analysis.query import run_queries
+    from petrikit.io.properties import parse_properties
 
     dead = parse_net("place p = 1")              # no transition: M0 is dead
     xml = ("<property-set><property><id>x</id><formula><all-paths><next>"
@@ -611,7 +613,7 @@ def load_press_release():
     '<?xml version="1.0"?><!DOCTYPE x [<!ENTITY a "b">]><property-set/>',
 ])
 def test_a_refusal_made_while_parsing_is_reported_as_itself(data):
-    from petrikit.analysis.query import PropertyError, parse_properties
+    from petrikit.io.properties import PropertyError, parse_properties
 
     with pytest.raises(PropertyError) as err:
         parse_properties(data, LOOP_OR_STOP, source="p.xml")

@@ -2,7 +2,7 @@
 
 This module sits at the application layer, beside the command line: it reads the
 contest's directory (``model.pnml`` through :mod:`petrikit.io`, the property files
-through :mod:`petrikit.analysis.query.mccxml`) and prints the contest's lines, so
+through :mod:`petrikit.io.properties`) and prints the contest's lines, so
 that :mod:`petrikit.analysis` itself imports no I/O.
 
 A contest run gives a directory holding ``model.pnml`` and the property
@@ -41,13 +41,13 @@ import numpy as np
 import numpy.typing as npt
 
 from petrikit.analysis.budget import Budget
-from petrikit.analysis.query.formula import Deadlock, Fireable, Le, Linear, Or, Query
-from petrikit.analysis.query.mccxml import load_properties
 from petrikit.analysis.query.solve import QueryResult, Solver
 from petrikit.analysis.unfolding import Unfolding, unfold
+from petrikit.core.petri.formula import Deadlock, Fireable, Le, Linear, Or, Query
 from petrikit.core.petri.net import Net
 from petrikit.errors import MCCError, PetriError
 from petrikit.io.pnml import load_pnml
+from petrikit.io.properties import load_properties
 
 __all__ = ["EXAMINATIONS", "GLOBAL", "PROPERTY_FILES", "TEMPORAL", "MCCError", "Outcome", "run",
            "working_seconds"]
@@ -292,8 +292,8 @@ def _on_quotient_queries(net: Net, budget: Budget, unfolding: Unfolding,
     """The queries a renaming of the symmetric sort's colors leaves alone (bounds of
     place sets and EF / AG formulas whose atoms it maps onto themselves), answered on
     the finished quotient; by index.  Empty when there is none."""
-    from petrikit.analysis.query.formula import evaluate
     from petrikit.analysis.symmetry import find_symmetry
+    from petrikit.core.petri.formula import evaluate
 
     sym = find_symmetry(unfolding)
     if sym is None:
@@ -323,7 +323,7 @@ def _symmetric_query(unfolding: Unfolding, q: Query, sym: Any) -> bool:
     """Does a renaming of the symmetric sort's colors leave the query alone?  Its sums
     weigh every color of a place alike, and a fireability atom asks for whole colored
     transitions (a renaming maps a binding onto another of the same transition)."""
-    from petrikit.analysis.query.formula import Fireable, Le, subformulas
+    from petrikit.core.petri.formula import Fireable, Le, subformulas
 
     if q.kind == "bound":
         return _invariant(q.places, sym)
@@ -492,8 +492,8 @@ def _one_safe(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True
 
 def _stable(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
             structural: bool = True, methods: Methods = EVERY_METHOD) -> Answer | None:
-    from petrikit.analysis._matrices import steps
     from petrikit.analysis.reachability import reachability_graph
+    from petrikit.core.petri.matrices import steps
 
     if not groups.places:
         return None

@@ -40,11 +40,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from petrikit.analysis._matrices import is_small, lp_trusted, steps
 from petrikit.analysis.budget import Budget
 from petrikit.analysis.coverability import minimal_coverability_set
 from petrikit.analysis.pumping import Witness, find_pumps
 from petrikit.analysis.structural import state_equation_bounds, structural_boundedness
+from petrikit.core.petri.matrices import is_small, lp_trusted, steps
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError, TokenOverflowError
 

@@ -296,7 +296,7 @@ def _conservative(net: Net) -> bool:
     """Is there y >= 1 with y^T W = 0 (every transition keeps a positive weighted sum)?"""
     from scipy.optimize import linprog
 
-    from petrikit.analysis._matrices import incidence, lp_trusted
+    from petrikit.core.petri.matrices import incidence, lp_trusted
 
     if not lp_trusted(net):
         return False        # "not conservative" only costs the faster path
@@ -317,7 +317,7 @@ def minimal_coverability_set(net: Net, *, max_nodes: int = 2_000_000,
     """
     _check(net)
     started = time.perf_counter()
-    from petrikit.analysis._matrices import is_small
+    from petrikit.core.petri.matrices import is_small
 
     if not is_small(net):   # the construction compares dense markings: not for nets this size
         empty = np.zeros((0, len(net.places)), dtype=np.int64)

@@ -29,8 +29,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from petrikit.analysis._matrices import is_small, steps
 from petrikit.analysis.budget import Budget
+from petrikit.core.petri.matrices import is_small, steps
 from petrikit.core.petri.net import Net
 from petrikit.core.petri.semantics import fire_sequence
 from petrikit.errors import TokenOverflowError

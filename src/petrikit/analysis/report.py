@@ -178,7 +178,7 @@ def colored_maxima(graph: ReachabilityGraph, unfolding: Unfolding) -> list[int]:
 
 
 def _invariants(net: Net, budget: Budget | None) -> dict[str, Any]:
-    from petrikit.analysis._matrices import is_small
+    from petrikit.core.petri.matrices import is_small
 
     none: dict[str, Any] = {"p": None, "t": None, "p_covered": None, "t_covered": None}
     if not net.counts_exact:
@@ -388,12 +388,12 @@ def _explore(net: Net, cap: int | None, progress: Progress | None,
 
 def _no_deadlock(net: Net, budget: Budget) -> bool:
     """Does the state equation rule out every deadlock?"""
-    from petrikit.analysis._matrices import lp_trusted
+    from petrikit.core.petri.matrices import lp_trusted
 
     if budget.exhausted() is not None or not lp_trusted(net):
         return False
     from petrikit.analysis.query import Solver
-    from petrikit.analysis.query.formula import Deadlock, Query
+    from petrikit.core.petri.formula import Deadlock, Query
 
     [dead] = Solver(net, budget.slice(0.5)).solve([Query("EF", Deadlock())], explore=False)
     return dead.value is False

@@ -35,8 +35,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from petrikit.analysis._matrices import LP_LIMIT, incidence, lp_trusted, steps
 from petrikit.analysis.budget import Budget
+from petrikit.core.petri.matrices import LP_LIMIT, incidence, lp_trusted, steps
 from petrikit.core.petri.net import Net
 
 __all__ = ["StructuralResult", "linear_bound", "state_equation_bounds",

@@ -12,8 +12,10 @@ from typing import Any
 from petrikit.core.petri.net import Net
 from petrikit.errors import InterchangeError
 from petrikit.io.atomic import write_text
+from petrikit.io.properties import load_properties, parse_properties
 
-__all__ = ["DEMO_KINDS", "FORMATS", "demo_kind", "load", "save", "to_networkx"]
+__all__ = ["DEMO_KINDS", "FORMATS", "demo_kind", "load", "load_properties", "parse_properties",
+           "save", "to_networkx"]
 
 FORMATS = ("pn", "pnml", "dot", "svg", "png")
 

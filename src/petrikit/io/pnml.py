@@ -11,8 +11,9 @@ colored net gets none (a skeleton of arc weights would not say what inscriptions
 and would mislead other readers).  A file whose P/T part another tool edited is
 refused rather than read from the stale ``<toolspecific>`` copy.
 
-XML is parsed with defusedxml and any DTD is refused, which stops entity
-expansion ("billion laughs") and external entities before they start.  A plain
+XML is parsed by :mod:`petrikit.io.xml`, the one hardened reader: any DTD is refused,
+which stops entity expansion ("billion laughs") and external entities before they
+start.  A plain
 P/T file is first offered to :mod:`petrikit.io.pnml_fast` (expat with the DTD
 refused, and a C scanner where it is built), which reads the contest's models ten
 times faster and hands back anything it is not sure of.
@@ -24,10 +25,6 @@ import pathlib
 import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
-from typing import Any
-
-import defusedxml.ElementTree as SafeET
-from defusedxml import DefusedXmlException
 
 from petrikit.core.limits import read_capped, recursion_room
 from petrikit.core.petri.net import Net, NetBuilder
@@ -35,6 +32,7 @@ from petrikit.errors import DSLError, InterchangeError, MissingFileError, NetStr
 from petrikit.io.atomic import write_text
 from petrikit.io.symmetric import SYMMETRIC_TYPES
 from petrikit.io.symmetric_write import SYMMETRIC_NET, Inexpressible, symmetric_part
+from petrikit.io.xml import child, children, local, parse, text_of
 
 __all__ = ["PNML_NS", "dumps_pnml", "load_pnml", "loads_pnml", "save_pnml", "symmetric_reason"]
 
@@ -42,31 +40,6 @@ PNML_NS = "http://www.pnml.org/version-2009/grammar/pnml"
 PTNET = "http://www.pnml.org/version-2009/grammar/ptnet"
 TOOL = "petrikit"
 TOOL_VERSION = "1"
-
-
-def _local(tag: str) -> str:
-    return tag.rsplit("}", 1)[-1]
-
-
-def _children(elem: ET.Element, name: str) -> list[ET.Element]:
-    return [c for c in elem if _local(c.tag) == name]
-
-
-def _child(elem: ET.Element, name: str) -> ET.Element | None:
-    for c in elem:
-        if _local(c.tag) == name:
-            return c
-    return None
-
-
-def _text_of(elem: ET.Element | None) -> str | None:
-    """The ``<text>`` of a PNML label such as ``<name>`` or ``<initialMarking>``."""
-    if elem is None:
-        return None
-    text = _child(elem, "text")
-    if text is None or text.text is None:
-        return None
-    return text.text.strip()
 
 
 def _whole(text: str | None, what: str, default: int) -> int:
@@ -95,11 +68,11 @@ def _structured(elem: ET.Element | None, what: str, default: int) -> int:
     refused by its element's name."""
     if elem is None:
         return default
-    text = _text_of(elem)
+    text = text_of(elem)
     if text is None:
-        given = [c for c in elem if _local(c.tag) not in ("graphics", "toolspecific")]
+        given = [c for c in elem if local(c.tag) not in ("graphics", "toolspecific")]
         if given:
-            raise InterchangeError(f"{what}: given as <{_local(given[0].tag)}> without "
+            raise InterchangeError(f"{what}: given as <{local(given[0].tag)}> without "
                                    "<text>; petrikit reads the number in <text> (colored "
                                    "nets: as symmetric nets)")
         return default
@@ -131,21 +104,6 @@ def loads_pnml(data: str | bytes, *, source: str = "<pnml>", ids: bool = False,
                                    "read") from None
 
 
-class _PositionedParser(SafeET.DefusedXMLParser):  # type: ignore[misc]
-    """defusedxml's hardened parser, noting where each element starts, so that an error
-    in a symmetric net's terms can say the line and column of its element."""
-
-    def __init__(self, **options: Any) -> None:
-        super().__init__(**options)
-        self.positions: dict[int, tuple[int, int]] = {}
-
-    def _start(self, tag: str, attr_list: list[str]) -> ET.Element:
-        elem: ET.Element = super()._start(tag, attr_list)
-        self.positions[id(elem)] = (self.parser.CurrentLineNumber,
-                                    self.parser.CurrentColumnNumber + 1)
-        return elem
-
-
 def _loads_pnml(data: str | bytes, *, source: str, ids: bool,
                 prefer: str | None) -> Net:
     from petrikit.io.pnml_fast import read_plain
@@ -153,30 +111,18 @@ def _loads_pnml(data: str | bytes, *, source: str, ids: bool,
     plain = read_plain(data, ids)       # the common case in one pass, else None
     if plain is not None:
         return plain
-    try:
-        parser = _PositionedParser(target=ET.TreeBuilder(), forbid_dtd=True)
-        parser.feed(data)
-        root = parser.close()
-    except DefusedXmlException as err:
-        raise InterchangeError(f"{source}: refused: the XML declares a DTD or entities "
-                               f"({type(err).__name__}); PNML needs neither") from None
-    except ET.ParseError as err:
-        raise InterchangeError(f"{source}: not well-formed XML: {err}") from None
-    except LookupError as err:      # <?xml encoding="no-such-codec"?>
-        raise InterchangeError(f"{source}: the XML declares an encoding Python does not "
-                               f"know ({err})") from None
-    except RecursionError:
-        raise InterchangeError(f"{source}: the XML is nested too deeply to read") from None
-    if _local(root.tag) != "pnml":
-        raise InterchangeError(f"{source}: the root element is <{_local(root.tag)}>, not <pnml>")
-    nets = _children(root, "net")
+    doc = parse(data, source=source, max_depth=None)     # pages are walked without recursion
+    root = doc.root
+    if local(root.tag) != "pnml":
+        raise InterchangeError(f"{source}: the root element is <{local(root.tag)}>, not <pnml>")
+    nets = children(root, "net")
     if not nets:
         raise InterchangeError(f"{source}: the PNML document holds no <net>")
     if len(nets) > 1:
         raise InterchangeError(f"{source}: the document holds {len(nets)} nets; petrikit reads "
                                "one net per file")
     net_elem = nets[0]
-    for tool in _children(net_elem, "toolspecific"):
+    for tool in children(net_elem, "toolspecific"):
         if tool.get("tool") == TOOL:
             net = _from_toolspecific(tool, source)
             if prefer != "toolspecific":
@@ -186,7 +132,7 @@ def _loads_pnml(data: str | bytes, *, source: str, ids: bool,
     from petrikit.io.symmetric import from_symmetric
 
     if net_type.rstrip("/").endswith(SYMMETRIC_TYPES):
-        return from_symmetric(net_elem, source, parser.positions)
+        return from_symmetric(net_elem, source, doc.positions)
     if not net_type.rstrip("/").endswith(("ptnet", "PTNet", "pnmlcoremodel")):
         raise InterchangeError(f"{source}: net type {net_type!r} is not a place/transition net; "
                                "petrikit reads P/T nets, symmetric nets and its own PNML")
@@ -250,7 +196,7 @@ def _same_symmetric(net: Net, net_elem: ET.Element, source: str, fix: str) -> No
 def _from_toolspecific(tool: ET.Element, source: str) -> Net:
     from petrikit.dsl import parse_net
 
-    dsl = _child(tool, "dsl")
+    dsl = child(tool, "dsl")
     if dsl is None or not (dsl.text or "").strip():
         raise InterchangeError(f"{source}: the petrikit <toolspecific> part has no <dsl> text")
     try:
@@ -277,7 +223,7 @@ _IDENTIFIED = ("place", "transition", "arc", "referencePlace", "referenceTransit
 def _from_pt(net_elem: ET.Element, source: str, ids: bool = False) -> Net:
     parts = _collect(net_elem, source)
     name_of = _names(parts, ids)
-    net_name = _text_of(_child(net_elem, "name")) or net_elem.get("id") or "pnml"
+    net_name = text_of(child(net_elem, "name")) or net_elem.get("id") or "pnml"
     try:
         return _build(parts, name_of, net_name, source)
     except NetStructureError as err:
@@ -293,7 +239,7 @@ def _collect(net_elem: ET.Element, source: str) -> _Parts:
         if elem is None:
             stack.pop()
             continue
-        kind = _local(elem.tag)
+        kind = local(elem.tag)
         if kind not in _IDENTIFIED:
             continue
         ident = elem.get("id")
@@ -306,17 +252,17 @@ def _collect(net_elem: ET.Element, source: str) -> _Parts:
         if kind == "page":
             stack.append(iter(elem))
         elif kind == "place":
-            tokens = _marking(_child(elem, "initialMarking"),
+            tokens = _marking(child(elem, "initialMarking"),
                               f"{source}: initial marking of place {ident!r}")
-            parts.places.append((ident, _text_of(_child(elem, "name")), tokens))
+            parts.places.append((ident, text_of(child(elem, "name")), tokens))
         elif kind == "transition":
             for label in ("guard", "condition"):       # SNAKES writes <guard>
-                if _child(elem, label) is not None:
+                if child(elem, label) is not None:
                     raise InterchangeError(
                         f"{source}: transition {ident!r} has a <{label}>, which a "
                         "place/transition net does not; petrikit reads colored nets as "
                         "symmetric nets (ISO/IEC 15909-2)")
-            parts.transitions.append((ident, _text_of(_child(elem, "name"))))
+            parts.transitions.append((ident, text_of(child(elem, "name"))))
         elif kind == "arc":
             parts.arcs.append(_arc(elem, ident, source))
         else:
@@ -331,16 +277,16 @@ def _arc(elem: ET.Element, ident: str, source: str) -> tuple[str, str, str, int,
     src, dst = elem.get("source"), elem.get("target")
     if not src or not dst:
         raise InterchangeError(f"{source}: arc {ident!r} lacks a source or target")
-    arc_type = _child(elem, "type")                         # PIPE and TAPAAL: <type value>
+    arc_type = child(elem, "type")                         # PIPE and TAPAAL: <type value>
     kinds = {(arc_type.get("value") or "normal") if arc_type is not None else "normal",
-             _text_of(_child(elem, "arctype")) or "normal"}  # PM4Py: <arctype><text>
+             text_of(child(elem, "arctype")) or "normal"}  # PM4Py: <arctype><text>
     kinds = {k.strip().lower() or "normal" for k in kinds}
     kind = next(iter(kinds - {"normal"}), "normal") if len(kinds - {"normal"}) <= 1 else ""
     if kind not in ("normal", "inhibitor"):
         shown = kind or " and ".join(sorted(kinds - {"normal"}))
         raise InterchangeError(f"{source}: arc {ident!r} is of type {shown!r}; petrikit reads "
                                "normal and inhibitor arcs (reset arcs are not supported)")
-    inscription = _child(elem, "inscription")
+    inscription = child(elem, "inscription")
     weight = _structured(inscription, f"{source}: weight of arc {ident!r}", 1)
     return ident, src, dst, weight, kind
 

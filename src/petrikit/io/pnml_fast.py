@@ -15,8 +15,9 @@ returns None and :mod:`petrikit.io.pnml` reads the file its own way, with its ow
 checks and error messages.  So the two can never disagree on a file the fast path
 accepts without both giving the same net (``tests/test_io.py`` checks this).
 
-A DTD is refused at its declaration, before any entity can be declared or expanded:
-the same hardening as defusedxml's ``forbid_dtd``.
+A DTD is refused at its declaration, before any entity can be declared or expanded, by
+the parser :func:`petrikit.io.xml.expat_parser` makes: the hardening of every XML
+reader.
 
 Where the C scanner (``_pnmlscan.c``) is built, bytes go through it first: expat
 parses the document once with no handlers (well formed, no DTD), and the scanner
@@ -35,6 +36,7 @@ import numpy.typing as npt
 
 from petrikit.core.petri.net import Net, Place, Transition
 from petrikit.core.petri.plain_parts import PlainParts, merge_rows
+from petrikit.io.xml import expat_parser
 
 _pnmlscan: Any
 try:
@@ -181,9 +183,7 @@ def read_plain(data: str | bytes, ids: bool) -> Net | None:
     reader = _Reader()
     # no namespace processing: PNML's elements come unprefixed in its default namespace,
     # and a prefixed name ("pnml:place") is simply not in the subset
-    parser = pyexpat.ParserCreate()
-    parser.StartDoctypeDeclHandler = _refuse
-    parser.EntityDeclHandler = _refuse
+    parser = expat_parser(_refuse)
     parser.StartElementHandler = reader.start
     parser.EndElementHandler = reader.end
     parser.CharacterDataHandler = reader.chars
@@ -200,9 +200,7 @@ def _scanned(data: bytes, ids: bool) -> tuple[bool, Net | None]:
     is well formed and has no DTD (with no handlers, a tenth of the cost), then the
     scanner collects the elements.  ``(False, None)`` when it leaves the document to
     the reader above; ``(True, None)`` when it is not a plain P/T net at all."""
-    parser = pyexpat.ParserCreate()
-    parser.StartDoctypeDeclHandler = _refuse
-    parser.EntityDeclHandler = _refuse
+    parser = expat_parser(_refuse)
     try:
         parser.Parse(data, True)
     except (_NotPlain, pyexpat.ExpatError, ValueError, LookupError, RecursionError):

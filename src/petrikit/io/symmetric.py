@@ -50,6 +50,7 @@ from petrikit.core.petri.expr import (
 from petrikit.core.petri.net import BUILTIN_COLORS, Net, NetBuilder, expression_constants
 from petrikit.dsl.printer import RESERVED
 from petrikit.errors import ExpressionError, InterchangeError, NetStructureError
+from petrikit.io.xml import child, children, local
 
 __all__ = ["SYMMETRIC_TYPES", "from_symmetric"]
 
@@ -63,27 +64,14 @@ MAX_MARKED_COLORS = 2_000_000
 this is beyond what the colored engine explores and what the unfolding lists."""
 
 
-def _local(tag: str) -> str:
-    return tag.rsplit("}", 1)[-1]
-
-
-def _kids(elem: ET.Element, name: str | None = None) -> list[ET.Element]:
-    return [c for c in elem if name is None or _local(c.tag) == name]
-
-
-def _kid(elem: ET.Element, name: str) -> ET.Element | None:
-    found = _kids(elem, name)
-    return found[0] if found else None
-
-
 def _structure(elem: ET.Element | None) -> ET.Element | None:
     """The single term inside a ``<structure>`` (of a type, marking, inscription...)."""
     if elem is None:
         return None
-    structure = _kid(elem, "structure")
+    structure = child(elem, "structure")
     if structure is None:
         return None
-    terms = _kids(structure)
+    terms = children(structure)
     return terms[0] if terms else None
 
 
@@ -122,16 +110,16 @@ class _Reader:
     def fail(self, elem: ET.Element, message: str) -> InterchangeError:
         at = self.positions.get(id(elem))
         where = f"{self.source}:{at[0]}:{at[1]}" if at else self.source
-        return InterchangeError(f"{where}: <{_local(elem.tag)}>: {message}")
+        return InterchangeError(f"{where}: <{local(elem.tag)}>: {message}")
 
     # ------------------------------------------------------------ declarations
 
     def declarations(self) -> None:
         # sorts may be used before they are declared: each is resolved when first used
         for decl in self.net_elem.iter():
-            if _local(decl.tag) in ("namedsort", "partition"):
+            if local(decl.tag) in ("namedsort", "partition"):
                 ident = decl.get("id") or ""
-                if not ident and _local(decl.tag) == "partition":
+                if not ident and local(decl.tag) == "partition":
                     continue                # the body of a named sort: read with it
                 if not ident:
                     raise self.fail(decl, "a sort declaration needs an id")
@@ -141,9 +129,9 @@ class _Reader:
         for ident, decl in self.declared.items():
             self.named_sort(ident, decl)
         for decl in self.net_elem.iter():
-            if _local(decl.tag) == "variabledecl":
+            if local(decl.tag) == "variabledecl":
                 ident = decl.get("id") or ""
-                body = _kids(decl)
+                body = children(decl)
                 if not ident or len(body) != 1:
                     raise self.fail(decl, "a variable needs an id and a sort")
                 name = decl.get("name") or ident
@@ -165,13 +153,13 @@ class _Reader:
         self.resolving.append(ident)
         try:
             name = decl.get("name") or ident
-            if _local(decl.tag) == "partition":
+            if local(decl.tag) == "partition":
                 color = self.partition(decl, ident, name)
             else:
-                body = _kids(decl)
+                body = children(decl)
                 if len(body) != 1:
                     raise self.fail(decl, "a named sort needs one sort")
-                if _local(body[0].tag) == "partition":
+                if local(body[0].tag) == "partition":
                     color = self.partition(body[0], ident, name)
                 else:
                     color = self.sort(body[0], name)
@@ -184,7 +172,7 @@ class _Reader:
         """A partition of a finite sort into named elements: an enumeration of the
         elements, in their order (``ltp`` and ``gtp`` compare positions), and for
         ``partitionelementof`` the base values of each."""
-        bases = [k for k in _kids(decl) if _local(k.tag) != "partitionelement"]
+        bases = [k for k in children(decl) if local(k.tag) != "partitionelement"]
         if len(bases) != 1:
             raise self.fail(decl, "a partition needs one sort to divide")
         base = self.sort(bases[0], "base")
@@ -193,7 +181,7 @@ class _Reader:
             raise self.fail(decl, "a partition of a sort without a finite set of values")
         elements: list[tuple[str, list[Node]]] = []
         seen: dict[Any, str] = {}
-        for pe in _kids(decl, "partitionelement"):
+        for pe in children(decl, "partitionelement"):
             pid = pe.get("id") or ""
             if not pid:
                 raise self.fail(pe, "a partition element has no id")
@@ -201,7 +189,7 @@ class _Reader:
             member = _identifier(label if label.isidentifier() and label.isascii()
                                  and label not in self.taken else pid, self.taken)
             self.constants[pid] = member
-            terms = [self.term(t) for t in _kids(pe)]
+            terms = [self.term(t) for t in children(pe)]
             for t in terms:
                 value = t.value if isinstance(t, Const) else getattr(t, "id", None)
                 if value not in values:
@@ -220,11 +208,11 @@ class _Reader:
         return EnumColors(_identifier(name, self.taken), tuple(m for m, _ in elements))
 
     def sort(self, elem: ET.Element, name: str) -> ColorSet:
-        kind = _local(elem.tag)
+        kind = local(elem.tag)
         label = _identifier(name, self.taken) if kind != "usersort" else name
         if kind in ("cyclicenumeration", "finiteenumeration"):
             members = []
-            for c in _kids(elem, "feconstant"):
+            for c in children(elem, "feconstant"):
                 ident = c.get("id") or ""
                 if not ident:
                     raise self.fail(c, "a constant has no id")
@@ -247,7 +235,7 @@ class _Reader:
                                       f"{_MAX_SORT:,} values")
             return IntColors(label, low, high)
         if kind == "productsort":
-            parts = tuple(self.sort(c, c.get("declaration") or "part") for c in _kids(elem))
+            parts = tuple(self.sort(c, c.get("declaration") or "part") for c in children(elem))
             if not parts:
                 raise self.fail(elem, "an empty product")
             size = 1
@@ -269,7 +257,7 @@ class _Reader:
     # ------------------------------------------------------------ terms
 
     def term(self, elem: ET.Element) -> Node:
-        kind = _local(elem.tag)
+        kind = local(elem.tag)
         build = _TERMS.get(kind)
         if build is None:
             raise self.fail(elem, "this term is not supported")
@@ -277,8 +265,8 @@ class _Reader:
 
     def subterms(self, elem: ET.Element) -> list[Node]:
         out = []
-        for sub in _kids(elem, "subterm"):
-            inner = _kids(sub)
+        for sub in children(elem, "subterm"):
+            inner = children(sub)
             if len(inner) != 1:
                 raise self.fail(sub, "a subterm holds one term")
             out.append(self.term(inner[0]))
@@ -313,7 +301,7 @@ class _Reader:
         return Name(self.constants[ref])       # an enumeration member, printed bare
 
     def all_(self, elem: ET.Element) -> Node:
-        sorts = _kids(elem)
+        sorts = children(elem)
         if len(sorts) != 1:
             raise self.fail(elem, "all needs a sort")
         color = self.sort(sorts[0], "all")
@@ -365,7 +353,7 @@ class _Reader:
         parts = self.subterms(elem)
         if len(parts) != 1:
             raise self.fail(elem, "takes one term")
-        return Call("succ" if _local(elem.tag) == "successor" else "pred", (parts[0],))
+        return Call("succ" if local(elem.tag) == "successor" else "pred", (parts[0],))
 
     def dotconstant(self, elem: ET.Element) -> Node:
         del elem
@@ -384,7 +372,7 @@ class _Reader:
         parts = self.subterms(elem)
         if len(parts) != 2:
             raise self.fail(elem, "a comparison needs two terms")
-        op = _COMPARE[_local(elem.tag)]
+        op = _COMPARE[local(elem.tag)]
         if op not in ("==", "!=") and any(self._enumerated(part) for part in parts):
             # enumerations are ordered as declared; petrikit's < on members compares
             # their names, ord() their positions
@@ -423,7 +411,7 @@ class _Reader:
         parts = self.subterms(elem)
         if len(parts) != 2:
             raise self.fail(elem, "a comparison needs two terms")
-        return _by_position("<" if _local(elem.tag) == "ltp" else ">", parts[0], parts[1])
+        return _by_position("<" if local(elem.tag) == "ltp" else ">", parts[0], parts[1])
 
     def _enumerated(self, node: Node) -> bool:
         if isinstance(node, Name):
@@ -433,7 +421,7 @@ class _Reader:
 
     def logic(self, elem: ET.Element) -> Node:
         parts = self.subterms(elem)
-        kind = _local(elem.tag)
+        kind = local(elem.tag)
         if kind == "not":
             if len(parts) != 1:
                 raise self.fail(elem, "not takes one term")
@@ -450,7 +438,7 @@ class _Reader:
 
     def read(self) -> Net:
         self.declarations()
-        name = self._text(_kid(self.net_elem, "name")) or self.net_elem.get("id") or "net"
+        name = self._text(child(self.net_elem, "name")) or self.net_elem.get("id") or "net"
         b = NetBuilder(_identifier(name, set()))
         sorts = [*self.sorts.values(), *self.variable_sorts.values()]
         for cs in {id(c): c for c in sorts}.values():
@@ -461,17 +449,17 @@ class _Reader:
                     raise InterchangeError(f"{self.source}: {err}") from None
         places: dict[str, ColorSet] = {}
         for elem in self.net_elem.iter():
-            if _local(elem.tag) == "place":
+            if local(elem.tag) == "place":
                 self.place(b, elem, places)
         guards: dict[str, Node | None] = {}
         for elem in self.net_elem.iter():
-            if _local(elem.tag) == "transition":
+            if local(elem.tag) == "transition":
                 ident = elem.get("id") or ""
                 if not ident:
                     raise self.fail(elem, "a transition has no id")
                 if ident in guards or ident in places:
                     raise self.fail(elem, f"id {ident!r} is used twice")
-                condition = _structure(_kid(elem, "condition"))
+                condition = _structure(child(elem, "condition"))
                 guards[ident] = self.term(condition) if condition is not None else None
         weights, found = self.arcs(places, set(guards))
         free = self.free_variables(guards, found)
@@ -514,17 +502,17 @@ class _Reader:
     def _text(elem: ET.Element | None) -> str | None:
         if elem is None:
             return None
-        text = _kid(elem, "text")
+        text = child(elem, "text")
         return (text.text or "").strip() if text is not None else None
 
     def place(self, b: NetBuilder, elem: ET.Element, places: dict[str, ColorSet]) -> None:
         ident = elem.get("id") or ""
         if not ident:
             raise self.fail(elem, "a place has no id")
-        sort_elem = _structure(_kid(elem, "type"))
+        sort_elem = _structure(child(elem, "type"))
         color = self.sort(sort_elem, ident) if sort_elem is not None else UNIT
         places[ident] = color
-        initial = _structure(_kid(elem, "hlinitialMarking"))
+        initial = _structure(child(elem, "hlinitialMarking"))
         tokens: Any = None
         if initial is not None:
             value = self.constant_value(initial)
@@ -563,7 +551,7 @@ class _Reader:
         found: dict[tuple[str, str], list[Node]] = {}
         weights: dict[tuple[str, str], int] = {}
         for elem in self.net_elem.iter():
-            if _local(elem.tag) != "arc":
+            if local(elem.tag) != "arc":
                 continue
             src, dst = elem.get("source") or "", elem.get("target") or ""
             if (src in places) == (dst in places) or not ({src, dst} & transitions):
@@ -571,7 +559,7 @@ class _Reader:
                                       "transition")
             place = src if src in places else dst
             key = (src, dst)
-            term_elem = _structure(_kid(elem, "hlinscription"))
+            term_elem = _structure(child(elem, "hlinscription"))
             if places[place] is UNIT:
                 weights[key] = weights.get(key, 0) + (
                     self.dot_weight(term_elem) if term_elem is not None else 1)

@@ -33,7 +33,7 @@ def loads_json(text: str) -> Any:
     >>> loads_json("[" * 200 + "]" * 200)
     Traceback (most recent call last):
     ...
-    petrikit.schema.jsonin.JSONInputError: nested more than 100 levels deep
+    petrikit.errors.JSONInputError: nested more than 100 levels deep
     """
     if text.count("[") + text.count("{") > MAX_DEPTH and _depth(text) > MAX_DEPTH:
         raise JSONInputError(f"nested more than {MAX_DEPTH} levels deep")

@@ -15,24 +15,24 @@ True
 >>> r.value, r.witness, r.ends_dead
 (False, ['t', 't'], True)
 
-The language is in :mod:`.parse`, the objects in :mod:`.formula`, the methods
-and their order in :mod:`.solve` (reachability and bounds) and :mod:`.temporal`
-(CTL: :mod:`.ctl`; LTL: :mod:`.ltl`, :mod:`.lasso`; both over :mod:`.space`);
-the Model Checking Contest's XML property files are read by :mod:`.mccxml` into
+The language is in :mod:`.parse`, the objects in :mod:`petrikit.core.petri.formula`
+(below the analyses, so that the readers of files may make them too), the methods and
+their order in :mod:`.solve` (reachability and bounds) and :mod:`.temporal` (CTL:
+:mod:`.ctl`; LTL: :mod:`.ltl`, :mod:`.lasso`; both over :mod:`.space`); the Model
+Checking Contest's XML property files are read by :mod:`petrikit.io.properties` into
 the same objects.
 """
 
 from __future__ import annotations
 
 from petrikit.analysis.budget import Budget
-from petrikit.analysis.query.formula import Query
-from petrikit.analysis.query.mccxml import PropertyError, load_properties, parse_properties
 from petrikit.analysis.query.parse import QueryError, parse_query
 from petrikit.analysis.query.solve import QueryResult, Solver
+from petrikit.core.petri.formula import Query
 from petrikit.core.petri.net import Net
 
-__all__ = ["PropertyError", "Query", "QueryError", "QueryResult", "Solver", "load_properties",
-           "net_queries", "parse_properties", "parse_query", "query", "run_queries"]
+__all__ = ["Query", "QueryError", "QueryResult", "Solver", "net_queries", "parse_query",
+           "query", "run_queries"]
 
 
 def query(net: Net, text: str | Query, *, budget: Budget | None = None,

@@ -32,8 +32,8 @@ from typing import Any
 
 import numpy as np
 
-from petrikit.analysis.query.formula import And, Formula, Not, Or, Temporal, is_state
 from petrikit.analysis.query.space import Bools, Space, gather
+from petrikit.core.petri.formula import And, Formula, Not, Or, Temporal, is_state
 
 __all__ = ["Explained", "explain", "label"]
 

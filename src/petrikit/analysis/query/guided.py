@@ -34,7 +34,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.sparse as sp
 
-from petrikit.analysis.query.formula import (
+from petrikit.core.petri.formula import (
     And,
     Const,
     Deadlock,

@@ -24,7 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from petrikit.analysis.query.formula import (
+from petrikit.core.petri.formula import (
     And,
     Const,
     Formula,

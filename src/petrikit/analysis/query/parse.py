@@ -1,4 +1,4 @@
-"""petrikit's readable query language, parsed with lark into :mod:`.formula` objects.
+"""petrikit's readable query language, parsed with lark into :mod:`petrikit.core.petri.formula` objects.
 
 Grammar (``query.lark``), loosest binding first::
 
@@ -19,7 +19,7 @@ they can, as ``EF`` and ``AG`` always did: ``EF p and q`` is ``EF (p and q)``,
 ``AG EF home`` is CTL (every operator right after its ``A``/``E``); ``A G (p
 >= 1 -> F q >= 1)`` is LTL (one ``A`` around a path formula; a path formula
 with no ``A`` at all is read the same way); a formula that is neither (``E (F p
-and G q)``) is CTL*, and is refused by name (see :func:`.formula.classify`).
+and G q)``) is CTL*, and is refused by name (see :func:`petrikit.core.petri.formula.classify`).
 A sum alone is ``sum >= 1`` (``AG EF home``: the place ``home`` can always be
 marked again).  ``->`` and the binary path operators group to the right.  A place named like
 an operator (``A E X F G U R W``, ``EF`` ...) is written in double quotes.
@@ -51,7 +51,8 @@ from typing import Any
 from lark import Lark, Token, Transformer, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, VisitError
 
-from petrikit.analysis.query.formula import (
+from petrikit.analysis.unfolding import Unfolding, resolve
+from petrikit.core.petri.formula import (
     And,
     Const,
     Deadlock,
@@ -67,7 +68,6 @@ from petrikit.analysis.query.formula import (
     classify,
     compare,
 )
-from petrikit.analysis.unfolding import Unfolding, resolve
 from petrikit.core.petri.lark_tables import cached_lalr
 from petrikit.core.petri.net import Net
 from petrikit.errors import QueryError

@@ -39,9 +39,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from petrikit.analysis._matrices import LP_LIMIT, incidence, lp_trusted, steps
 from petrikit.analysis.budget import Budget
-from petrikit.analysis.query.formula import (
+from petrikit.core.petri.formula import (
     And,
     Const,
     Deadlock,
@@ -54,6 +53,7 @@ from petrikit.analysis.query.formula import (
     evaluate,
     negate,
 )
+from petrikit.core.petri.matrices import LP_LIMIT, incidence, lp_trusted, steps
 from petrikit.core.petri.net import Net
 from petrikit.errors import TokenOverflowError
 

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from petrikit.analysis.query.formula import Formula, evaluate
+from petrikit.core.petri.formula import Formula, evaluate
 from petrikit.core.petri.net import Net
 
 __all__ = ["Bools", "Space", "Stopped"]

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from petrikit.analysis.query.formula import (
+from petrikit.core.petri.formula import (
     And,
     Const,
     Deadlock,
@@ -176,8 +176,8 @@ def _at_start(solver: Solver, r: QueryResult) -> Formula:
 def _settled(solver: Solver, f: Formula) -> Formula:
     """``f`` with the state subformulas under its operators that the state equation
     settles replaced by constants, then folded (``f`` itself when nothing is settled)."""
-    from petrikit.analysis._matrices import lp_trusted
     from petrikit.analysis.query.solve import _holds
+    from petrikit.core.petri.matrices import lp_trusted
 
     net = solver.net
     if not _plain(solver) or not lp_trusted(net):

@@ -86,7 +86,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from petrikit.analysis.query.formula import (
+from petrikit.core.petri.formula import (
     And,
     Const,
     Deadlock,

@@ -1,4 +1,4 @@
-"""The Model Checking Contest's property files, read into :mod:`.formula` queries.
+"""The Model Checking Contest's property files, read into :mod:`petrikit.core.petri.formula` queries.
 
 A property file (``UpperBounds.xml``, ``ReachabilityCardinality.xml``, ...,
 ``CTLFireability.xml``, ``LTLCardinality.xml``) is a ``<property-set>`` of
@@ -8,7 +8,7 @@ A property file (``UpperBounds.xml``, ``ReachabilityCardinality.xml``, ...,
 - path quantifiers ``<all-paths>`` (A) and ``<exists-path>`` (E) around the
   temporal operators ``<globally>``, ``<finally>``, ``<next>`` and ``<until>``
   (``<before>`` φ, ``<reach>`` ψ), nested freely, and classified as the
-  reachability queries ``EF``/``AG``, CTL or LTL (:func:`.formula.classify`);
+  reachability queries ``EF``/``AG``, CTL or LTL (:func:`petrikit.core.petri.formula.classify`);
 - state formulas built from ``<negation>``, ``<conjunction>``, ``<disjunction>``,
   ``<true/>``, ``<false/>``, ``<is-fireable>`` (``<transition>`` children),
   ``<deadlock/>`` and ``<integer-le>`` between integer expressions:
@@ -16,9 +16,9 @@ A property file (``UpperBounds.xml``, ``ReachabilityCardinality.xml``, ...,
   ``<integer-sum>``, ``<integer-difference>`` and ``<integer-product>`` with
   at most one non-constant factor.
 
-The XML is parsed hardened, with the same refusals as the PNML reader: no DTD,
-so no entity expansion ("billion laughs") and no external entities; a size
-limit; a depth limit.  Every error is one line naming the file, the line and
+The XML is parsed by :mod:`petrikit.io.xml`, with the same refusals as the PNML
+reader: no DTD, so no entity expansion ("billion laughs") and no external entities;
+a size limit; a depth limit.  Every error is one line naming the file, the line and
 column, and the element: :class:`PropertyError`.  A formula outside CTL and
 LTL (CTL*, a product of token counts) is refused by name
 (:class:`UnsupportedProperty`); the examinations runner skips such a property
@@ -29,10 +29,10 @@ from __future__ import annotations
 
 import pathlib
 import re
-import xml.parsers.expat
-from dataclasses import dataclass, field
+import xml.etree.ElementTree as ET
 
-from petrikit.analysis.query.formula import (
+from petrikit.core.limits import read_capped, recursion_room
+from petrikit.core.petri.formula import (
     And,
     Const,
     Deadlock,
@@ -48,141 +48,67 @@ from petrikit.analysis.query.formula import (
     TemporalError,
     classify,
 )
-from petrikit.analysis.unfolding import Unfolding, resolve
-from petrikit.core.limits import read_capped, recursion_room
 from petrikit.core.petri.net import Net
+from petrikit.core.petri.unfolding import Unfolding, resolve
 from petrikit.errors import PropertyError, UnsupportedProperty
+from petrikit.io.xml import Document, local, parse
 
 __all__ = ["MAX_BYTES", "PropertyError", "UnsupportedProperty", "load_properties",
            "parse_properties"]
 
 MAX_BYTES = 64 << 20        # the contest's largest property files are a few MB
-MAX_DEPTH = 2_000
 _ID = re.compile(r"[^\s\x00-\x1f\x7f-\x9f]+")
 
 
-@dataclass
-class _El:
-    tag: str
-    line: int
-    column: int
-    children: list[_El] = field(default_factory=list)
-    # expat hands text over in pieces (one per line, say): joined once, at the end tag,
-    # since adding them up one by one is quadratic in a long text
-    parts: list[str] = field(default_factory=list, repr=False)
-    text: str = ""
-
-
-def _tree(data: bytes, where: str) -> _El:
-    """A hardened expat parse into a small tree that remembers positions."""
-    if len(data) > MAX_BYTES:
-        raise PropertyError(f"{where}: larger than {MAX_BYTES >> 20} MB; not read")
-    parser = xml.parsers.expat.ParserCreate()
-    stack: list[_El] = []
-    root: list[_El] = []
-
-    def refuse(what: str) -> None:
-        raise PropertyError(f"{where}:{parser.CurrentLineNumber}:"
-                            f"{parser.CurrentColumnNumber + 1}: {what} refused "
-                            "(property files need none)")
-
-    def start(tag: str, attrs: dict[str, str]) -> None:
-        del attrs
-        el = _El(tag.rsplit("}", 1)[-1].rsplit(":", 1)[-1], parser.CurrentLineNumber,
-                 parser.CurrentColumnNumber + 1)
-        if len(stack) >= MAX_DEPTH:
-            raise PropertyError(f"{where}:{el.line}:{el.column}: elements nested more than "
-                                f"{MAX_DEPTH} deep")
-        if stack:
-            stack[-1].children.append(el)
-        else:
-            root.append(el)
-        stack.append(el)
-
-    def end(tag: str) -> None:
-        del tag
-        el = stack.pop()
-        if el.parts:
-            el.text = "".join(el.parts)
-            el.parts = []
-
-    def chars(text: str) -> None:
-        if stack:
-            stack[-1].parts.append(text)
-
-    parser.StartElementHandler = start
-    parser.EndElementHandler = end
-    parser.CharacterDataHandler = chars
-    parser.StartDoctypeDeclHandler = lambda *a: refuse("a DTD")
-    parser.EntityDeclHandler = lambda *a: refuse("an entity declaration")
-    parser.ExternalEntityRefHandler = lambda *a: refuse("an external entity")  # type: ignore
-    parser.ProcessingInstructionHandler = None
-    try:
-        parser.Parse(data, True)
-    except PropertyError:
-        raise                   # a refusal made in a handler (depth, DTD): as it is
-    except xml.parsers.expat.ExpatError as err:
-        raise PropertyError(f"{where}:{err.lineno}:{err.offset + 1}: not well-formed XML "
-                            f"({xml.parsers.expat.errors.messages[err.code]})") from None
-    except (LookupError, ValueError, UnicodeError) as err:
-        # expat hands an encoding it does not know (UTF-7, a made-up name) to Python's
-        # codecs, which refuse it with these
-        raise PropertyError(f"{where}: the XML declares an encoding that cannot be read "
-                            f"({err}); property files are UTF-8") from None
-    if not root:
-        raise PropertyError(f"{where}: no XML element")
-    return root[0]
-
-
 class _Reader:
-    def __init__(self, net: Net, where: str, unfolding: Unfolding | None = None,
+    def __init__(self, net: Net, doc: Document, unfolding: Unfolding | None = None,
                  ltl: bool = False) -> None:
         self.ltl = ltl
         self.net = net
-        self.where = where
+        self.doc = doc
         # a colored model analysed through its unfolding: the file names colored places
         # and transitions, each standing for all of its unfolded ones
         self.unfolding = unfolding
 
-    def fail(self, el: _El, message: str, kind: type[PropertyError] = PropertyError
+    def fail(self, el: ET.Element, message: str, kind: type[PropertyError] = PropertyError
              ) -> PropertyError:
-        return kind(f"{self.where}:{el.line}:{el.column}: <{el.tag}>: {message}")
+        return kind(f"{self.doc.at(el)}: <{local(el.tag)}>: {message}")
 
-    def only(self, el: _El, n: int | None = None) -> list[_El]:
-        kids = el.children
+    def only(self, el: ET.Element, n: int | None = None) -> list[ET.Element]:
+        kids = list(el)
         if n is not None and len(kids) != n:
             raise self.fail(el, f"expected {n} child element{'s' if n != 1 else ''}, "
                                 f"found {len(kids)}")
         return kids
 
-    def place(self, el: _El) -> list[int]:
+    def place(self, el: ET.Element) -> list[int]:
         """The places (of the analysed net) that ``<place>name</place>`` stands for."""
         return self._resolve(el, "place")
 
-    def transition(self, el: _El) -> list[int]:
+    def transition(self, el: ET.Element) -> list[int]:
         """The transitions that ``<transition>name</transition>`` stands for."""
         return self._resolve(el, "transition")
 
-    def _resolve(self, el: _El, kind: str) -> list[int]:
+    def _resolve(self, el: ET.Element, kind: str) -> list[int]:
         name = self._name(el, kind)
         found = resolve(self.net, self.unfolding, kind, name)
         if found is None:
             raise self.fail(el, f"unknown {kind} {name!r}")
         return found
 
-    def _name(self, el: _El, kind: str) -> str:
+    def _name(self, el: ET.Element, kind: str) -> str:
         """The name that ``<kind>name</kind>`` gives."""
-        if el.tag != kind:
+        if local(el.tag) != kind:
             raise self.fail(el, f"expected <{kind}>")
-        return el.text.strip()
+        return _text(el)
 
-    def integer(self, el: _El) -> Linear:
-        tag = el.tag
+    def integer(self, el: ET.Element) -> Linear:
+        tag = local(el.tag)
         if tag == "integer-constant":
             try:
-                return Linear((), int(el.text.strip()))
+                return Linear((), int(_text(el)))
             except ValueError:
-                raise self.fail(el, f"not an integer: {el.text.strip()!r}") from None
+                raise self.fail(el, f"not an integer: {_text(el)!r}") from None
         if tag == "tokens-count":
             acc: dict[int, int] = {}
             for c in self.only(el):
@@ -216,8 +142,8 @@ class _Reader:
             return Linear.of({p: c * k for p, c in v.terms}, v.constant * k)
         raise self.fail(el, "not a supported integer expression", UnsupportedProperty)
 
-    def state(self, el: _El) -> Formula:
-        tag = el.tag
+    def state(self, el: ET.Element) -> Formula:
+        tag = local(el.tag)
         # double negations and nested conjunctions (disjunctions) are flattened as they
         # are read, so that a deep file makes a shallow formula for the analyses
         if tag == "negation":
@@ -259,7 +185,7 @@ class _Reader:
             return Path(_PATH_OPS[tag], (self.state(kids[0]),))  # type: ignore[arg-type]
         if tag == "until":
             kids = self.only(el, 2)
-            parts = {c.tag: c for c in kids}
+            parts = {local(c.tag): c for c in kids}
             if set(parts) != {"before", "reach"}:
                 raise self.fail(el, "expected <before> and <reach>")
             before, reach = (self.state(self.only(parts[k], 1)[0]) for k in ("before", "reach"))
@@ -269,9 +195,9 @@ class _Reader:
             return Quantified("A" if tag == "all-paths" else "E", inner)
         raise self.fail(el, "not supported in a formula", UnsupportedProperty)
 
-    def formula(self, el: _El) -> tuple[str, Formula | None, tuple[int, ...]]:
+    def formula(self, el: ET.Element) -> tuple[str, Formula | None, tuple[int, ...]]:
         body = self.only(el, 1)[0]
-        if body.tag == "place-bound":
+        if local(body.tag) == "place-bound":
             places = tuple(sorted({p for c in self.only(body) for p in self.place(c)}))
             if not places:
                 raise self.fail(body, "names no place")
@@ -284,6 +210,10 @@ class _Reader:
 
 
 _PATH_OPS = {"next": "X", "finally": "F", "globally": "G"}
+
+
+def _text(el: ET.Element) -> str:
+    return (el.text or "").strip()
 
 
 def parse_properties(data: str | bytes, net: Net, *, source: str = "<properties>",
@@ -315,20 +245,23 @@ def _shown(text: str) -> str:
 
 def _parse(raw: bytes, net: Net, source: str, skip_unsupported: bool,
            unfolding: Unfolding | None, ltl: bool) -> list[Query]:
-    root = _tree(raw, source)
-    reader = _Reader(net, source, unfolding, ltl)
-    if root.tag != "property-set":
+    if len(raw) > MAX_BYTES:
+        raise PropertyError(f"{source}: larger than {MAX_BYTES >> 20} MB; not read")
+    doc = parse(raw, source=source, error=PropertyError)
+    root = doc.root
+    reader = _Reader(net, doc, unfolding, ltl)
+    if local(root.tag) != "property-set":
         raise reader.fail(root, "expected <property-set>")
     out: list[Query] = []
     seen: set[str] = set()
-    for prop in root.children:
-        if prop.tag != "property":
+    for prop in root:
+        if local(prop.tag) != "property":
             raise reader.fail(prop, "expected <property>")
-        ids = [c for c in prop.children if c.tag == "id"]
-        forms = [c for c in prop.children if c.tag == "formula"]
+        ids = [c for c in prop if local(c.tag) == "id"]
+        forms = [c for c in prop if local(c.tag) == "formula"]
         if len(ids) != 1 or len(forms) != 1:
             raise reader.fail(prop, "needs exactly one <id> and one <formula>")
-        ident = ids[0].text.strip()
+        ident = _text(ids[0])
         if not ident:
             raise reader.fail(ids[0], "empty id")
         if not _ID.fullmatch(ident):

@@ -353,7 +353,7 @@ def evaluate(f: Formula, net: Net, columns: Callable[[int], npt.NDArray[np.int64
             cache[p] = columns(p)
         return cache[p]
 
-    from petrikit.analysis._matrices import steps
+    from petrikit.core.petri.matrices import steps
 
     st = steps(net)
 
