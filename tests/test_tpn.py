@@ -378,12 +378,13 @@ def _midi(path, notes):
 
 
 def test_midi_performance_as_a_demonstration(tmp_path, capsys):
-    from petrikit.plugins.segmenters.midi_notes import MidiNotesOptions, MidiNotesSegmenter
+    from petrikit.io.midi import load_midi
+    from petrikit.profiles.tpn.learn import segment
 
     path = tmp_path / "tune.mid"
     _midi(path, [(60, 0.0, 0.4), (62, 0.5, 0.9), (60, 1.0, 1.4), (64, 1.5, 2.0)])
-    seg = MidiNotesSegmenter(MidiNotesOptions(groups={"thumb": [60, 62], "index": [64]}))
-    streams = seg.streams(path)
+    demo = load_midi(path, groups={"thumb": [60, 62], "index": [64]})
+    streams = segment(demo, segmenter="midi-notes")     # the Segmenter protocol, as for CSV
     assert [s.primitive for s in streams["thumb"]] == ["press", "wait", "press", "wait", "press"]
     assert [s.goal for s in streams["thumb"] if not s.is_wait] == [(60.0,), (62.0,), (60.0,)]
     assert streams["index"][0].start == pytest.approx(1.5)

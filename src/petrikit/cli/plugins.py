@@ -13,7 +13,9 @@ from petrikit.cli._render import console, echo_json
 @cli.command()
 @click.option("--json", "as_json", is_flag=True, help="A JSON object instead of a table.")
 def plugins(as_json: bool) -> None:
-    """List every segmenter, executor and conflict policy, and where it comes from."""
+    """List every segmenter, executor, conflict policy, net format and demonstration
+    kind, and where it comes from."""
+    from petrikit.io.formats import DEMONSTRATIONS, NET_FORMATS
     from petrikit.plugins import registry
     from petrikit.plugins.specs import Kind
 
@@ -31,8 +33,15 @@ def plugins(as_json: bool) -> None:
                                          "default": None if f.is_required() else f.default,
                                          "required": f.is_required()}
                                      for k, f in spec.options.model_fields.items()}})
+    for group, formats in (("net-format", NET_FORMATS), ("demonstration", DEMONSTRATIONS)):
+        for fmt in formats:
+            distribution, version = formats.origins.get(fmt.name, ("", ""))
+            rows.append({"kind": group, "name": fmt.name, "description":
+                         f"{fmt.description} ({', '.join(fmt.suffixes)})",
+                         "plugin": fmt.name, "distribution": distribution, "version": version,
+                         "options": {}})
     failures = [{"entry_point": f.entry_point, "value": f.value, "error": f.error}
-                for f in reg.failures]
+                for f in [*reg.failures, *NET_FORMATS.failures, *DEMONSTRATIONS.failures]]
     if as_json:
         echo_json({"plugins": rows, "failed": failures}, default=str)
         return

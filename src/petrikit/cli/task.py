@@ -29,10 +29,12 @@ from petrikit.io.atomic import write_text
                 type=click.Path(path_type=str))   # a ROS 2 bag is a directory
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=str), default=None,
               help="Write the learned net here (DSL); default: print it.")
-@click.option("--segmenter", default="velocity", show_default=True, metavar="NAME",
-              help="Segmenter plugin for every component.")
+@click.option("--segmenter", default=None, metavar="NAME",
+              help="Segmenter plugin for every component (default: the one for the kind "
+                   "of demonstration: velocity, midi-notes for MIDI).")
 @click.option("--option", "options", multiple=True, metavar="KEY=VALUE",
-              help="An option of the segmenter (repeatable).")
+              help="An option of the segmenter, or of the demonstration's reader (a MIDI "
+                   "file's groups) (repeatable).")
 @click.option("--tolerance", type=float, default=0.05, show_default=True,
               help="How close goals and durations must be for symbols to count as equal "
                    "when folding loops.")
@@ -72,7 +74,7 @@ from petrikit.io.atomic import write_text
               help="A JSON summary (places, symbols per component, the output file, the "
                    "merge report, and the net's text when there is no -o) instead of the "
                    "net's text.")
-def learn(demos: tuple[str, ...], output: str | None, segmenter: str,
+def learn(demos: tuple[str, ...], output: str | None, segmenter: str | None,
           options: tuple[str, ...], tolerance: float, goal_tolerances: tuple[str, ...],
           min_support: float, observe: tuple[str, ...], loop_exits: tuple[str, ...],
           branch_events: tuple[str, ...], dmp: bool, bag_components: tuple[str, ...],
@@ -83,7 +85,7 @@ def learn(demos: tuple[str, ...], output: str | None, segmenter: str,
     into one net: aligned symbols become one place with mean parameters, the rest
     become branches with their support (docs/merging.md)."""
     from petrikit.dsl import print_net
-    from petrikit.io import demo_kind
+    from petrikit.io import DEMONSTRATIONS, demo_kind
 
     name = pathlib.Path(demos[0]).stem.replace("-", "_") or "task"
     kinds = {demo_kind(d) if not bag_components else "bag" for d in demos}
@@ -92,8 +94,14 @@ def learn(demos: tuple[str, ...], output: str | None, segmenter: str,
                                  + ", ".join(sorted(kinds)) + "): give files of one kind",
                                  param_hint="DEMOS")
     seg_options = _key_values(options)
-    kind = kinds.pop()
-    if dmp and kind == "midi":
+    kind = DEMONSTRATIONS.get(kinds.pop())
+    # the reader's own options (a MIDI file's groups) go to the reader, the rest to the
+    # segmenter; a bag's components and rate have options of their own
+    read_options: dict[str, Any] = {k: seg_options.pop(k) for k in kind.options
+                                    if k in seg_options}
+    if kind.name == "bag":
+        read_options.update(components=bag_components, rate=rate)
+    if dmp and kind.name == "midi":
         raise click.BadParameter("a MIDI performance has no trajectories to learn shapes "
                                  "from", param_hint="--dmp")
     import warnings
@@ -110,13 +118,21 @@ def learn(demos: tuple[str, ...], output: str | None, segmenter: str,
     rules = {"observe": observe, "loop_exits": loop_exits, "branch_events": branch_events}
     with warnings.catch_warnings(record=True) as caught, fold_time_limit(fold_timeout):
         warnings.simplefilter("always", FoldingStopped)
+        from petrikit.io import load_demo
+
+        loaded = [load_demo(d, kind=kind.name, **read_options) for d in demos]
+        learning: dict[str, Any] = {"segmenter": segmenter or kind.segmenter,
+                                    "options": seg_options, "name": name,
+                                    "tolerance": tolerance, "dmp": dmp, **rules}
         if len(demos) == 1:
-            net = _learn_one(demos[0], kind, segmenter, seg_options, name, tolerance,
-                             bag_components, rate, dmp, rules)
+            from petrikit.profiles.tpn.learn import learn as learn_net
+
+            net = learn_net(loaded[0], **learning)
         else:
-            merged = _learn_several(demos, kind, segmenter, seg_options, name, tolerance,
-                                    _goal_tolerance(goal_tolerances), min_support,
-                                    bag_components, rate, dmp, rules)
+            from petrikit.profiles.tpn.merge import learn_many
+
+            merged = learn_many(loaded, goal_tolerance=_goal_tolerance(goal_tolerances),
+                                min_support=min_support, sources=list(demos), **learning)
             net, report = merged.net, merged.report
     for w in caught:
         if issubclass(w.category, FoldingStopped):
@@ -168,58 +184,6 @@ def _goal_tolerance(given: tuple[str, ...]) -> float | dict[str, float] | None:
     if every is None:
         return per
     return {"*": every, **per} if per else every
-
-
-def _load_demo(path: str, kind: str, bag_components: tuple[str, ...],
-               rate: float | None) -> Any:
-    from petrikit.io.demo import load_csv
-
-    if kind == "bag":
-        from petrikit.io.bag import load_bag, parse_component_spec
-
-        specs = [parse_component_spec(c) for c in bag_components]
-        return load_bag(path, {n: (t, f) for n, t, f in specs}, rate=rate)
-    return load_csv(path)
-
-
-def _learn_one(path: str, kind: str, segmenter: str, options: dict[str, Any], name: str,
-               tolerance: float, bag_components: tuple[str, ...], rate: float | None,
-               dmp: bool, rules: dict[str, tuple[str, ...]]) -> Any:
-    """One demonstration's net, with the observation, loop-exit and branch rules."""
-    from petrikit.profiles.tpn.learn import learn as learn_net
-    from petrikit.profiles.tpn.learn import learn_midi, with_observations
-
-    if kind == "midi":       # a MIDI performance has no named dimensions: x0, x1, ...
-        net = learn_midi(path, options=options, name=name, tolerance=tolerance)
-        return with_observations(net, rules["observe"], rules["loop_exits"], None,
-                                 rules["branch_events"])
-    return learn_net(_load_demo(path, kind, bag_components, rate), segmenter=segmenter,
-                     options=options, name=name, tolerance=tolerance, dmp=dmp, **rules)
-
-
-def _learn_several(paths: tuple[str, ...], kind: str, segmenter: str,
-                   options: dict[str, Any], name: str, tolerance: float,
-                   goal_tolerance: float | dict[str, float] | None, min_support: float,
-                   bag_components: tuple[str, ...], rate: float | None, dmp: bool,
-                   rules: dict[str, tuple[str, ...]]) -> Any:
-    """The merged net of several demonstrations, with the rules applied."""
-    from petrikit.profiles.tpn.merge import learn_many, merge_streams
-
-    if kind == "midi":
-        from petrikit.plugins import registry
-        from petrikit.profiles.tpn.learn import with_observations
-
-        seg = registry().create("segmenter", "midi-notes", options)
-        merged = merge_streams([seg.streams(p) for p in paths], name=name,
-                               tolerance=tolerance, goal_tolerance=goal_tolerance,
-                               min_support=min_support, sources=list(paths))
-        merged.net = with_observations(merged.net, rules["observe"], rules["loop_exits"],
-                                       None, rules["branch_events"])
-        return merged
-    return learn_many([_load_demo(p, kind, bag_components, rate) for p in paths],
-                      segmenter=segmenter, options=options, name=name, tolerance=tolerance,
-                      goal_tolerance=goal_tolerance, min_support=min_support,
-                      sources=list(paths), dmp=dmp, **rules)
 
 
 @cli.command()

@@ -16,6 +16,7 @@ import csv
 import math
 import pathlib
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -27,9 +28,14 @@ __all__ = ["Demonstration", "load_csv", "save_csv"]
 
 @dataclass
 class Demonstration:
+    """One trajectory per component on a common clock.  ``clock`` is ``"sampled"`` (a
+    fixed rate, as sensors record) or ``"events"`` (a sample at each event, as a MIDI
+    performance gives: no rate to compare when demonstrations are merged)."""
+
     times: npt.NDArray[np.float64]
     components: dict[str, npt.NDArray[np.float64]]      # component -> (samples, dims)
     dimensions: dict[str, list[str]]
+    clock: Literal["sampled", "events"] = "sampled"
 
 
 def load_csv(path: str | pathlib.Path) -> Demonstration:

@@ -1,4 +1,13 @@
-"""MIDI files (read with mido): a performance as notes.
+"""MIDI files (read with mido): a performance as notes, and as a demonstration.
+
+:func:`load_midi` makes a performance a :class:`~petrikit.io.demo.Demonstration` like
+any other, so that the ``midi-notes`` segmenter segments it through the same protocol
+as trajectories are segmented.  Each key is a component (``note60``, ...), or each
+group of keys (``groups``: component -> notes).  A component's signal has three
+dimensions, sampled at every note-on and note-off of the file: ``note`` (the key last
+pressed), ``down`` (1 while it is held) and ``press`` (how many presses so far, so that
+a key released and pressed again at one instant is two presses).  A note that starts
+while another of its component is held starts when that one ends.
 
 >>> import mido, tempfile, pathlib
 >>> path = pathlib.Path(tempfile.mkdtemp()) / "one.mid"
@@ -8,16 +17,71 @@
 >>> mid.save(path)
 >>> read_notes(path)
 [(60, 0.0, 0.5)]
+>>> demo = load_midi(path)
+>>> demo.times.tolist(), demo.dimensions, demo.components["note60"].tolist()
+([0.0, 0.5], {'note60': ['note', 'down', 'press']}, [[60.0, 1.0, 1.0], [60.0, 0.0, 1.0]])
 """
 
 from __future__ import annotations
 
 import pathlib
+import warnings
+from collections.abc import Mapping, Sequence
+
+import numpy as np
 
 from petrikit.errors import InterchangeError, MissingFileError
 from petrikit.extras import require
+from petrikit.io.demo import Demonstration
 
-__all__ = ["read_notes"]
+__all__ = ["DIMENSIONS", "load_midi", "read_notes"]
+
+DIMENSIONS = ["note", "down", "press"]
+"""The dimensions of a MIDI demonstration's components."""
+
+
+def load_midi(path: str | pathlib.Path, *,
+              groups: Mapping[str, Sequence[int]] | None = None) -> Demonstration:
+    """A MIDI performance as a demonstration (see the module docs); ``groups`` puts keys
+    together in one component (``{"thumb": [60, 62]}``), the others are ``note<N>``."""
+    component_of: dict[int, str] = {}
+    for component, notes in (groups or {}).items():
+        for n in notes:
+            if isinstance(n, bool) or not isinstance(n, int) or not 0 <= n <= 127:
+                raise InterchangeError(f"groups: {component!r} holds {n!r}, which is not "
+                                       "a MIDI note number (0 to 127)")
+            if n in component_of and component_of[n] != component:
+                raise InterchangeError(f"groups: note {n} is in both {component_of[n]!r} "
+                                       f"and {component!r}")
+            component_of[n] = component
+    per: dict[str, list[tuple[int, float, float]]] = {}
+    for note, on, off in read_notes(path):
+        stream = per.setdefault(component_of.get(note, f"note{note}"), [])
+        start = max(on, stream[-1][2]) if stream else on
+        stream.append((note, start, max(off, start)))
+    if not per:
+        raise InterchangeError(f"{path}: the MIDI file holds no notes")
+    times = np.unique(np.array([x for s in per.values() for _, a, b in s for x in (a, b)]))
+    components: dict[str, np.ndarray] = {}
+    swallowed = 0
+    for component, stream in per.items():
+        x = np.zeros((len(times), 3))
+        x[:, 0] = stream[0][0]
+        for k, (note, a, b) in enumerate(stream):
+            i, j = np.searchsorted(times, [a, b])
+            if i == j:
+                swallowed += 1      # held entirely within another note of its component
+                continue
+            x[i:, 0] = note
+            x[i:j, 1] = 1.0
+            x[i:, 2] = k + 1
+        components[component] = x
+    if swallowed:
+        warnings.warn(f"{path}: {swallowed} note(s) lie wholly within another note of "
+                      "their component and are left out; put their keys in components "
+                      "of their own", stacklevel=2)
+    return Demonstration(times, components, {c: list(DIMENSIONS) for c in components},
+                         clock="events")
 
 
 def read_notes(path: str | pathlib.Path) -> list[tuple[int, float, float]]:

@@ -32,6 +32,7 @@ import pluggy
 from pydantic import ValidationError
 
 from petrikit.errors import DuplicatePluginError, PluginError, UnknownPluginError
+from petrikit.io.formats import LoadFailure
 from petrikit.plugins import hookspecs
 from petrikit.plugins.specs import Kind, Spec
 
@@ -72,13 +73,6 @@ class Origin:
 
     def __str__(self) -> str:
         return f"{self.plugin} ({self.distribution} {self.version})"
-
-
-@dataclass(frozen=True)
-class LoadFailure:
-    entry_point: str
-    value: str
-    error: str
 
 
 @dataclass(frozen=True)

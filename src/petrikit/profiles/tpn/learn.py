@@ -11,6 +11,7 @@
 
 from __future__ import annotations
 
+import pathlib
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -99,10 +100,11 @@ def segment_shape(demo: Demonstration, symbol: Symbol) -> Shape | None:
     return fit(t[inside], demo.components[symbol.component][inside])
 
 
-def learn_midi(path: str, *, options: Mapping[str, Any] | None = None, name: str = "task",
-               tolerance: float = 0.05) -> Net:
-    """The task Petri net of a MIDI performance (``midi-notes`` segmenter)."""
-    from petrikit.plugins import registry
+def learn_midi(path: str | pathlib.Path, *, groups: Mapping[str, Sequence[int]] | None = None,
+               name: str = "task", tolerance: float = 0.05) -> Net:
+    """The task Petri net of a MIDI performance: :func:`~petrikit.io.midi.load_midi`,
+    then :func:`learn` with the ``midi-notes`` segmenter."""
+    from petrikit.io.midi import load_midi
 
-    seg = registry().create("segmenter", "midi-notes", options or {})
-    return build_tpn(seg.streams(path), name=name, tolerance=tolerance)
+    return learn(load_midi(path, groups=groups), segmenter="midi-notes", name=name,
+                 tolerance=tolerance)

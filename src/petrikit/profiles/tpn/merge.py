@@ -159,7 +159,7 @@ def _check_runs(runs: Sequence[Mapping[str, Sequence[Symbol]]], sources: Sequenc
         raise MergeError(f"component {c!r} moves in {', '.join(has)} but not in "
                          f"{', '.join(lacks)}: merged demonstrations must move the same "
                          "components (for MIDI, group the keys into components with the "
-                         "midi-notes 'groups' option)")
+                         "MIDI reader's 'groups' option)")
 
 
 def _goal_tolerances(runs: Sequence[Mapping[str, Sequence[Symbol]]],
@@ -434,8 +434,9 @@ def learn_many(demos: Sequence[Demonstration], *, segmenter: str = "velocity",
             raise MergeError(f"component {c!r} has dimensions {demo.dimensions[c]} in "
                              f"{source} but {demos[0].dimensions[c]} in {names[0]}")
         rates.append(1.0 / float(np.median(np.diff(demo.times))))
+    sampled = all(d.clock == "sampled" for d in demos)     # a performance has no rate
     for rate, source in zip(rates[1:], names[1:], strict=True):
-        if abs(rate - rates[0]) > 0.01 * rates[0]:
+        if sampled and abs(rate - rates[0]) > 0.01 * rates[0]:
             raise MergeError(f"{source} is sampled at {rate:.4g} Hz, {names[0]} at "
                              f"{rates[0]:.4g} Hz: put the demonstrations on one clock "
                              "(resample them) before merging")
