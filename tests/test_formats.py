@@ -47,7 +47,7 @@ def test_unknown_and_write_only_formats_are_refused_by_name(tmp_path):
         load(tmp_path / "a.dot")
     with pytest.raises(InterchangeError, match="cannot write 'txt'"):
         save(load(EXAMPLES / "fig3_3.pn"), tmp_path / "b.txt")
-    with pytest.raises(InterchangeError, match="-D parameters apply to .pn files"):
+    with pytest.raises(InterchangeError, match=r"-D parameters apply to \.pn files"):
         load(tmp_path / "x.pnml", defines={"N": 3})
 
 
