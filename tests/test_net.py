@@ -195,3 +195,25 @@ def test_nets_markings_and_bindings_pickle_and_copy(fig3_5):
     (b, *_rest) = bindings(net, m, "T0")
     assert pickle.loads(pickle.dumps(b)) == b
     assert fire(net, m, "T0", b) == fire(fig3_5, fig3_5.initial_marking, "T0", b)
+
+
+def test_a_net_made_again_from_its_objects_keeps_everything():
+    """Net(...) from a net's own objects is the one way from a net to a changed net (the
+    TPN observations use it): a transition's chosen variables used to be dropped."""
+    from petrikit import Net
+    from petrikit.dsl import parse_net
+
+    net = parse_net("""
+        colorset C = enum { a, b }
+        place p = 1
+        place q : C
+        transition t choose f in C priority 2 : p -> q(f)
+        query reach = "EF q >= 1"
+    """)
+    again = Net(net.name, net.places, net.transitions, net.arcs, params=net.params,
+                colorsets=net.colorsets, queries=net.queries)
+    assert again.transitions == net.transitions
+    assert again.transition("t").chooses == (("f", "C"),)
+    assert again.places == net.places
+    assert again.arcs == net.arcs
+    assert again.queries == net.queries

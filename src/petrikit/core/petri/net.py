@@ -230,7 +230,7 @@ class Net:
             builder.place(p.name, color=p.color, tokens=p.initial, annotations=dict(p.annotations))
         for t in transitions:
             builder.transition(t.name, guard=t.guard, trigger=t.trigger, priority=t.priority,
-                               annotations=dict(t.annotations))
+                               annotations=dict(t.annotations), chooses=dict(t.chooses))
         for a in arcs:
             builder._add_arc(a.kind, a.place, a.transition, a.weight, a.inscription)
         built = builder.build()

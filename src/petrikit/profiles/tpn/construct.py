@@ -52,15 +52,18 @@ from petrikit.core.petri.runner import Firing, Runner
 from petrikit.errors import PetriError, TPNError
 from petrikit.symbols import WAIT, StreamBundle, Symbol, end_event
 
-__all__ = ["FOLD_SECONDS", "FoldingStopped", "TPNError", "build_tpn", "end_event",
-           "fold_time_limit"]
+__all__ = ["FOLD_SECONDS", "FoldingStopped", "TPNError", "TaskBuilder", "TaskPlace",
+           "TaskTransition", "build_tpn", "construct", "end_event", "fold_time_limit"]
 
 DUR = RealColors("Dur", 0.0, None)
 MIN_DURATION = 1e-6
 
 
 @dataclass
-class _Place:
+class TaskPlace:
+    """A place of a :class:`TaskBuilder`: a symbol (``ordinary``), the start, or a loop's
+    count; ``extra`` holds more annotations (a merge's support, a DMP)."""
+
     id: int
     kind: str                      # start | ordinary | count
     symbol: Symbol | None
@@ -80,7 +83,10 @@ class _Place:
 
 
 @dataclass
-class _Transition:
+class TaskTransition:
+    """A transition of a :class:`TaskBuilder`: input places with the tokens it takes, output
+    places (True: a zero-valued synchronization token), a delay or an end event."""
+
     id: int
     inputs: dict[int, int] = field(default_factory=dict)       # place -> tokens taken
     outputs: dict[int, bool] = field(default_factory=dict)     # place -> True: zero token
@@ -91,53 +97,62 @@ class _Transition:
     extra: dict[str, Any] = field(default_factory=dict)   # more annotations (merging)
 
 
-class _Builder:
+class TaskBuilder:
+    """A task net still being built: its places and transitions, which learning, merging
+    and grafting edit before :meth:`to_net` makes the net (:func:`construct` makes one
+    from symbol streams)."""
+
     def __init__(self) -> None:
-        self.places: list[_Place] = []
-        self.transitions: list[_Transition] = []
+        self.places: list[TaskPlace] = []
+        self.transitions: list[TaskTransition] = []
 
     def place(self, kind: str, symbol: Symbol | None, branch: str | None,
-              tokens: int = 0) -> _Place:
-        p = _Place(len(self.places), kind, symbol, branch, tokens)
+              tokens: int = 0) -> TaskPlace:
+        p = TaskPlace(len(self.places), kind, symbol, branch, tokens)
         self.places.append(p)
         return p
 
-    def transition(self) -> _Transition:
-        t = _Transition(len(self.transitions))
+    def transition(self) -> TaskTransition:
+        t = TaskTransition(len(self.transitions))
         self.transitions.append(t)
         return t
 
-    def copy(self) -> _Builder:
+    def copy(self) -> TaskBuilder:
         """A copy a fold may change: places and transitions anew, symbols shared (they
         are immutable), annotations copied one level (their values are not changed)."""
-        out = _Builder()
+        out = TaskBuilder()
         out.places = [dataclasses.replace(p, extra=dict(p.extra)) for p in self.places]
         out.transitions = [dataclasses.replace(t, inputs=dict(t.inputs),
                                                outputs=dict(t.outputs), extra=dict(t.extra))
                            for t in self.transitions]
         return out
 
-    def live_places(self) -> list[_Place]:
+    def live_places(self) -> list[TaskPlace]:
         """Symbol places (ordinary and auto) in temporal order."""
         return [p for p in self.places if not p.deleted and p.kind in ("ordinary", "auto")]
 
-    def input_transition(self, p: _Place) -> _Transition:
+    def input_transition(self, p: TaskPlace) -> TaskTransition:
         for t in self.transitions:
             if not t.deleted and p.id in t.outputs and not t.outputs[p.id]:
                 return t
         raise TPNError(f"place {p.id} has no input transition")  # pragma: no cover
 
-    def output_transitions(self, p: _Place) -> list[_Transition]:
+    def output_transitions(self, p: TaskPlace) -> list[TaskTransition]:
         return [t for t in self.transitions if not t.deleted and p.id in t.inputs]
 
+    def to_net(self, name: str = "task") -> Net:
+        """The task Petri net: places P0, P1, ... in temporal order, the start place,
+        the count places C<k>, transitions T0, T1, ... (the names the thesis uses)."""
+        return _to_net(self, name)
 
-def _naive(bundle: StreamBundle) -> _Builder:
+
+def _naive(bundle: StreamBundle) -> TaskBuilder:
     """Algorithm 4.1."""
-    b = _Builder()
+    b = TaskBuilder()
     start = b.place("start", None, None, tokens=1)
     t_start = b.transition()
     t_start.inputs[start.id] = 1
-    last_place: dict[str, _Place] = {}
+    last_place: dict[str, TaskPlace] = {}
     last_transition = t_start          # the input transition of the place created last
     for s in bundle:
         comp = s.component
@@ -166,7 +181,7 @@ def _naive(bundle: StreamBundle) -> _Builder:
     return b
 
 
-def _enforce_concurrency(b: _Builder) -> None:
+def _enforce_concurrency(b: TaskBuilder) -> None:
     """Algorithm 4.2 (places in temporal order)."""
     places = b.live_places()
     for i, p in enumerate(places):
@@ -192,7 +207,7 @@ def _enforce_concurrency(b: _Builder) -> None:
         out.delay = max(0.0, target.start - previous.start)
 
 
-def _equal(a: _Place, b: _Place, tolerance: float) -> bool:
+def _equal(a: TaskPlace, b: TaskPlace, tolerance: float) -> bool:
     sa, sb = a.symbol, b.symbol
     if sa is None or sb is None or a.kind != b.kind:
         return False
@@ -229,7 +244,7 @@ class FoldingStopped(UserWarning):
     """Loop folding ran out of its time: some repetitions stay unfolded."""
 
 
-def _fold(b: _Builder, tolerance: float, name: str) -> _Builder:
+def _fold(b: TaskBuilder, tolerance: float, name: str) -> TaskBuilder:
     """Algorithm 4.3, repeated until no repetition is left (per branch, longest first;
     loops are not nested in loops).
 
@@ -243,7 +258,7 @@ def _fold(b: _Builder, tolerance: float, name: str) -> _Builder:
 
     seconds = _fold_seconds.get()
     deadline = None if seconds is None else time.monotonic() + seconds
-    reference = _behaviour(_to_net(b, name))
+    reference = _behaviour(b.to_net(name))
     rejected: set[tuple[int, ...]] = set()
     folds = 0
     while True:
@@ -260,7 +275,7 @@ def _fold(b: _Builder, tolerance: float, name: str) -> _Builder:
         trial = b.copy()
         _merge(trial, [[trial.places[p.id] for p in inst] for inst in seq], count)
         try:
-            same = _behaviour(_to_net(trial, name)) == reference
+            same = _behaviour(trial.to_net(name)) == reference
         except PetriError:
             # the fold made a loop the runner cannot play (say, one that takes no time
             # and never ends): it changes the behaviour, so it is not taken
@@ -316,9 +331,9 @@ def _behaviour(net: Net) -> list[tuple[str, str, float]]:
     return started
 
 
-def _find_repetition(b: _Builder, tolerance: float, rejected: set[tuple[int, ...]]
-                     ) -> tuple[list[list[_Place]], int] | None:
-    branches: dict[str | None, list[_Place]] = {}
+def _find_repetition(b: TaskBuilder, tolerance: float, rejected: set[tuple[int, ...]]
+                     ) -> tuple[list[list[TaskPlace]], int] | None:
+    branches: dict[str | None, list[TaskPlace]] = {}
     for p in b.live_places():
         branches.setdefault(p.branch, []).append(p)
     for places in branches.values():
@@ -344,7 +359,7 @@ def _find_repetition(b: _Builder, tolerance: float, rejected: set[tuple[int, ...
     return None
 
 
-def _merge(b: _Builder, instances: list[list[_Place]], repetitions: int) -> None:
+def _merge(b: TaskBuilder, instances: list[list[TaskPlace]], repetitions: int) -> None:
     first = instances[0]
     mapping: dict[int, int] = {}
     for later in instances[1:]:
@@ -364,7 +379,7 @@ def _merge(b: _Builder, instances: list[list[_Place]], repetitions: int) -> None
             outputs[mapping.get(p, p)] = zero
         t.outputs = outputs
     # drop transitions that became equivalent to one that stays (same inputs, outputs)
-    seen: dict[tuple[object, ...], _Transition] = {}
+    seen: dict[tuple[object, ...], TaskTransition] = {}
     for t in b.transitions:
         if t.deleted:
             continue
@@ -386,7 +401,7 @@ def _merge(b: _Builder, instances: list[list[_Place]], repetitions: int) -> None
     # Transitions of the first instance that differ from their later twins (they also
     # spawn a branch or feed another branch's wait place) must fire on the first pass
     # only: they get a one-token pass place and win by priority while it lasts.
-    groups: dict[tuple[object, ...], list[_Transition]] = {}
+    groups: dict[tuple[object, ...], list[TaskTransition]] = {}
     for t in b.transitions:
         if not t.deleted and t.loop is None:
             groups.setdefault(tuple(sorted(t.inputs.items())), []).append(t)
@@ -413,12 +428,14 @@ def build_tpn(streams: dict[str, list[Symbol]] | StreamBundle, *, name: str = "t
         When there is no symbol at all (nothing moved), or a stream starts or
         ends with a wait.
     """
-    return _to_net(_construct(streams, tolerance, fold, name), name)
+    return construct(streams, tolerance=tolerance, fold=fold, name=name).to_net(name)
 
 
-def _construct(streams: dict[str, list[Symbol]] | StreamBundle, tolerance: float, fold: bool,
-               name: str) -> _Builder:
-    """Algorithms 4.1-4.3 up to the net: what :func:`build_tpn` builds, still editable."""
+def construct(streams: dict[str, list[Symbol]] | StreamBundle, *, tolerance: float = 0.05,
+              fold: bool = True, name: str = "task") -> TaskBuilder:
+    """Algorithms 4.1-4.3 up to the net: what :func:`build_tpn` builds, still editable
+    (merging grafts branches on it, learning adds DMPs); :meth:`TaskBuilder.to_net`
+    makes the net."""
     bundle = streams if isinstance(streams, StreamBundle) else StreamBundle(streams)
     for comp, stream in bundle.streams.items():
         if stream and (stream[0].is_wait or stream[-1].is_wait):
@@ -432,7 +449,7 @@ def _construct(streams: dict[str, list[Symbol]] | StreamBundle, tolerance: float
     return b
 
 
-def _to_net(b: _Builder, name: str) -> Net:
+def _to_net(b: TaskBuilder, name: str) -> Net:
     nb = NetBuilder(name)
     nb.colorset("Dur", DUR)
     names: dict[int, str] = {}

@@ -9,7 +9,7 @@ from typing import Any
 
 from petrikit.profiles.tpn.align import Aligned, Alternative
 from petrikit.profiles.tpn.consensus import EPS, Item, mean, mean_goal, std
-from petrikit.profiles.tpn.construct import _Builder, _Place
+from petrikit.profiles.tpn.construct import TaskBuilder, TaskPlace
 from petrikit.symbols import WAIT, Symbol
 
 __all__ = ["Grafter", "NeedsUnfolded", "annotate", "annotate_counts", "between",
@@ -25,7 +25,7 @@ def spread(values: Sequence[float]) -> dict[str, float]:
             "duration_max": max(values)}
 
 
-def annotate(place: _Place, item: Item, count: int) -> None:
+def annotate(place: TaskPlace, item: Item, count: int) -> None:
     durations = [s.duration for _, s in item.sources]
     place.extra.update(spread(durations))
     goals = [s.goal for _, s in item.sources]
@@ -36,18 +36,18 @@ def annotate(place: _Place, item: Item, count: int) -> None:
 
 
 class Grafter:
-    def __init__(self, b: _Builder, shaped: Callable[[_Place, Item], None]) -> None:
+    def __init__(self, b: TaskBuilder, shaped: Callable[[TaskPlace, Item], None]) -> None:
         self.b = b
         self.shaped = shaped
         self.at = {(p.symbol.component, round(p.symbol.start, 9)): p for p in b.places
                    if not p.deleted and p.symbol is not None and p.kind != "auto"}
 
-    def find(self, item: Item) -> _Place | None:
+    def find(self, item: Item) -> TaskPlace | None:
         """The place built for a symbol of the main performance (by component and start:
         within a component no two symbols start together), if it was not folded away."""
         return self.at.get((item.symbol.component, round(item.symbol.start, 9)))
 
-    def place_of(self, item: Item) -> _Place:
+    def place_of(self, item: Item) -> TaskPlace:
         """As :meth:`find`, for a branch to attach to: not inside a folded loop."""
         p = self.find(item)
         if p is None or p.loop is not None:
@@ -55,7 +55,7 @@ class Grafter:
         return p
 
     def name_of(self, item: Item) -> str:
-        """The place's name in the built net (the order :func:`_to_net` names them)."""
+        """The place's name in the built net (the order :meth:`TaskBuilder.to_net` names them)."""
         target = self.find(item)
         k = 0
         for p in self.b.places:
@@ -66,13 +66,13 @@ class Grafter:
             k += 1
         return "a folded loop"
 
-    def main_outputs(self, p: _Place) -> list[Any]:
+    def main_outputs(self, p: TaskPlace) -> list[Any]:
         outs = [t for t in self.b.output_transitions(p) if "branch" not in t.extra]
         if len(outs) > 1:
             raise NeedsUnfolded
         return outs
 
-    def main_output(self, p: _Place) -> Any:
+    def main_output(self, p: TaskPlace) -> Any:
         """The transition leaving ``p`` on the main path; the end of a stream gets one
         that ends it, so that going on in a branch is a choice, not a certainty."""
         outs = self.main_outputs(p)
@@ -158,7 +158,7 @@ def branch_chain(aligned: Aligned, r: int, alt: Alternative, before: Item,
     return out
 
 
-def annotate_counts(b: _Builder, aligned: Mapping[str, Aligned],
+def annotate_counts(b: TaskBuilder, aligned: Mapping[str, Aligned],
                      plan: Mapping[str, tuple[list[list[Item]], list[list[Item]]]]) -> None:
     """A folded loop's count place gets the spread of the demonstrations' passes
     (``passes_mean``, ``passes_min``, ``passes_max``)."""

@@ -50,20 +50,20 @@ def learn(demo: Demonstration, *, segmenter: str = "velocity",
     x + dx"``), ``loop_exits`` ends loops on an event (``"done"``, ``"arm=done"``),
     ``branch_events`` chooses a branch by an event (a net of one demonstration has none,
     so any is refused by name): see :mod:`petrikit.profiles.tpn.observe`."""
-    from petrikit.profiles.tpn.construct import _construct, _to_net
+    from petrikit.profiles.tpn.construct import construct
 
     streams = {c: s for c, s in segment(demo, segmenter=segmenter, options=options).items()
                if s}
     if not dmp:
         net = build_tpn(streams, name=name, tolerance=tolerance)
     else:
-        b = _construct(streams, tolerance, True, name)
+        b = construct(streams, tolerance=tolerance, name=name)
         for p in b.places:
             if not p.deleted and p.kind == "ordinary" and p.symbol and not p.symbol.is_wait:
                 shape = segment_shape(demo, p.symbol)
                 if shape is not None:
                     p.extra.update(shape.annotations())
-        net = _to_net(b, name)
+        net = b.to_net(name)
     return with_observations(net, observe, loop_exits, demo.dimensions, branch_events)
 
 

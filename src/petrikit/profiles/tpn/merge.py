@@ -55,7 +55,7 @@ from petrikit.profiles.tpn.consensus import (
     time_shifts,
     with_waits,
 )
-from petrikit.profiles.tpn.construct import _Builder, _construct, _Place, _to_net
+from petrikit.profiles.tpn.construct import TaskBuilder, TaskPlace, construct
 from petrikit.profiles.tpn.graft import (
     Grafter,
     NeedsUnfolded,
@@ -320,17 +320,17 @@ def merge_streams(runs: Sequence[Mapping[str, Sequence[Symbol]]], *, name: str =
             raise MergeError("a branch could not be attached to the main path (two "
                              "symbols of one component start at the same time); a "
                              "larger --min-support drops it") from None
-    return Merged(_to_net(b, name), report)
+    return Merged(b.to_net(name), report)
 
 
 def _assemble(streams: dict[str, list[Symbol]], flat: dict[str, list[Item]],
               plan: Mapping[str, tuple[list[list[Item]], list[list[Item]]]],
               aligned: Mapping[str, Aligned], kept: Mapping[str, list[list[Alternative]]],
               tolerance: float, fold: bool, name: str, count: int,
-              report: dict[str, Any], shape_of: ShapeOf | None) -> _Builder:
-    b = _construct(streams, tolerance, fold, name)
+              report: dict[str, Any], shape_of: ShapeOf | None) -> TaskBuilder:
+    b = construct(streams, tolerance=tolerance, fold=fold, name=name)
 
-    def shaped(place: _Place, item: Item) -> None:
+    def shaped(place: TaskPlace, item: Item) -> None:
         """The mean DMP of the demonstrated segments behind a move."""
         if shape_of is None or item.symbol.is_wait:
             return

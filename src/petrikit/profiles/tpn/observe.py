@@ -48,10 +48,10 @@ from __future__ import annotations
 
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, replace
+from typing import Any, Literal
 
-from petrikit.core.petri.colors import UNIT, RealColors
+from petrikit.core.petri.colors import UNIT, ColorSet, RealColors
 from petrikit.core.petri.expr import (
     Const,
     Name,
@@ -61,7 +61,7 @@ from petrikit.core.petri.expr import (
     parse_expression,
     substitute,
 )
-from petrikit.core.petri.net import Net, NetBuilder, Trigger
+from petrikit.core.petri.net import Arc, Net, Place, Transition, Trigger
 from petrikit.errors import ExpressionError, ObserveError
 
 __all__ = ["BranchChoice", "LoopExit", "Observation", "ObserveError", "goal_evaluators",
@@ -149,33 +149,37 @@ def parse_loop_exit(text: str) -> LoopExit:
     return LoopExit(event.strip(), component.strip() if eq else None)
 
 
-def _copy(net: Net) -> tuple[NetBuilder, dict[str, Any]]:
-    """A builder holding ``net``'s declarations, and its parts to edit before adding."""
-    nb = NetBuilder(net.name, params=net.params)
-    for name, cs in net.colorsets.items():
-        nb.colorset(name, cs)
-    parts = {
-        "places": [(p.name, p.color, p.initial, dict(p.annotations)) for p in net.places],
-        "transitions": [(t.name, t.guard, t.trigger, t.priority, dict(t.annotations))
-                        for t in net.transitions],
-        "arcs": [(a.kind, a.place, a.transition, a.weight, a.inscription) for a in net.arcs]}
-    return nb, parts
+@dataclass
+class _Parts:
+    """A net's objects, to edit before the net is made again with :class:`Net`: the one
+    way from a net to a changed net, so that nothing a transition carries is lost."""
 
+    places: list[Place]
+    transitions: list[Transition]
+    arcs: list[Arc]
+    colorsets: dict[str, ColorSet]
 
-def _build(nb: NetBuilder, parts: dict[str, Any]) -> Net:
-    for name, color, initial, info in parts["places"]:
-        nb.place(name, color=color, tokens=initial, annotations=info)
-    for name, guard, trigger, priority, info in parts["transitions"]:
-        nb.transition(name, guard=guard, trigger=trigger, priority=priority,
-                      annotations=info)
-    for kind, place, transition, weight, inscription in parts["arcs"]:
-        if kind == "input":
-            nb.arc(place, transition, weight=weight, inscription=inscription)
-        elif kind == "output":
-            nb.arc(transition, place, weight=weight, inscription=inscription)
-        else:
-            nb.inhibitor(place, transition, weight=weight)
-    return nb.build()
+    @classmethod
+    def of(cls, net: Net) -> _Parts:
+        return cls(list(net.places), list(net.transitions), list(net.arcs),
+                   dict(net.colorsets))
+
+    def build(self, net: Net) -> Net:
+        return Net(net.name, tuple(self.places), tuple(self.transitions), tuple(self.arcs),
+                   params=net.params, colorsets=self.colorsets, queries=net.queries)
+
+    def place(self, name: str, color: ColorSet, tokens: int, **info: Any) -> None:
+        self.places.append(Place(name, color, tokens, tuple(info.items())))
+
+    def transition(self, name: str, trigger: Trigger, **info: Any) -> None:
+        self.transitions.append(Transition(name, None, trigger, 0, tuple(info.items())))
+
+    def arc(self, kind: Literal["input", "output", "inhibitor"], place: str, transition: str,
+            inscription: Node | None = None) -> None:
+        self.arcs.append(Arc(place, transition, kind, 1, inscription))
+
+    def names(self) -> set[str]:
+        return {p.name for p in self.places}
 
 
 def _components(net: Net) -> list[str]:
@@ -201,14 +205,14 @@ def observe(net: Net, observations: Sequence[Observation] = (), *,
         raise ObserveError(f"net {net.name!r} has no start place: not a task Petri net")
     components = _components(net)
     used_events = {str(t.trigger.event) for t in net.transitions if t.trigger.kind == "on"}
-    nb, parts = _copy(net)
+    parts = _Parts.of(net)
     if observations:
-        _observe(net, nb, parts, observations, components, dimensions or {}, used_events)
+        _observe(net, parts, observations, components, dimensions or {}, used_events)
     for rule in loop_exits:
-        _loop_exit(net, parts, rule, components, used_events)
+        _loop_exit(parts, rule, components, used_events)
     for choice in branch_events:
         _branch_event(parts, choice, used_events)
-    return _build(nb, parts)
+    return parts.build(net)
 
 
 def _dims_of(net: Net, component: str, dimensions: Mapping[str, Sequence[str]]) -> list[str]:
@@ -219,7 +223,7 @@ def _dims_of(net: Net, component: str, dimensions: Mapping[str, Sequence[str]]) 
     return [f"x{k}" for k in range(width)]
 
 
-def _observe(net: Net, nb: NetBuilder, parts: dict[str, Any],
+def _observe(net: Net, parts: _Parts,
              observations: Sequence[Observation], components: list[str],
              dimensions: Mapping[str, Sequence[str]], used_events: set[str]) -> None:
     events: dict[str, list[str]] = {}
@@ -247,36 +251,34 @@ def _observe(net: Net, nb: NetBuilder, parts: dict[str, Any],
                                    "variable twice, so name them apart")
         fields = events.setdefault(rule.event, [])
         fields += [f for f in rule.fields if f not in fields]
-    nb.colorset("Seen", SEEN)
+    parts.colorsets["Seen"] = SEEN
     seen = {(e, f): f"seen_{e}_{f}" for e, fs in events.items() for f in fs}
     for (e, f), place in seen.items():
-        parts["places"].append((place, SEEN, (), {"kind": "observation", "event": e,
-                                                  "field": f}))
+        parts.place(place, SEEN, 0, kind="observation", event=e, field=f)
     # the chain of observations before the start transition
-    start_outputs = {a[2] for a in parts["arcs"] if a[0] == "input" and a[1] == "start"}
+    start_outputs = {a.transition for a in parts.arcs if a.kind == "input"
+                     and a.place == "start"}
     previous = "start"
     for e, fs in events.items():
         waiting = f"observed_{e}"
-        parts["places"].append((waiting, net.place("start").color, (),
-                                {"kind": "observed"}))
+        parts.place(waiting, net.place("start").color, 0, kind="observed")
         name = f"observe_{e}"
-        parts["transitions"].append((name, None, Trigger("on", event=e, fields=tuple(fs)), 0,
-                                     {"observe": e}))
-        parts["arcs"].append(("input", previous, name, 1, parse_expression("d")))
-        parts["arcs"].append(("output", waiting, name, 1, parse_expression("d")))
+        parts.transition(name, Trigger("on", event=e, fields=tuple(fs)), observe=e)
+        parts.arc("input", previous, name, parse_expression("d"))
+        parts.arc("output", waiting, name, parse_expression("d"))
         for f in fs:
-            parts["arcs"].append(("output", seen[(e, f)], name, 1, Name(f)))
+            parts.arc("output", seen[(e, f)], name, Name(f))
         previous = waiting
-    parts["arcs"] = [(kind, previous if kind == "input" and place == "start"
-                      and t in start_outputs else place, t, w, ins)
-                     for kind, place, t, w, ins in parts["arcs"]]
+    parts.arcs = [replace(a, place=previous) if a.kind == "input" and a.place == "start"
+                  and a.transition in start_outputs else a for a in parts.arcs]
     # goals as expressions, and read arcs where a move starts
     starters: dict[str, list[str]] = {}
-    for kind, place, t, _, _ in parts["arcs"]:
-        if kind == "output":
-            starters.setdefault(place, []).append(t)
+    for a in parts.arcs:
+        if a.kind == "output":
+            starters.setdefault(a.place, []).append(a.transition)
     reads: dict[str, set[tuple[str, str]]] = {}
-    for i, (name, color, initial, info) in enumerate(parts["places"]):
+    for i, place_obj in enumerate(parts.places):
+        info = dict(place_obj.annotations)
         if info.get("kind") != "ordinary" or info.get("primitive") == "wait":
             continue
         component = str(info.get("component"))
@@ -293,34 +295,34 @@ def _observe(net: Net, nb: NetBuilder, parts: dict[str, Any],
                        if f in given.fields}
         if not needed:
             continue
-        parts["places"][i] = (name, color, initial,
-                              {**info, "goal_expr": str(TupleExpr(tuple(items)))})
-        for t in starters.get(name, ()):
+        info["goal_expr"] = str(TupleExpr(tuple(items)))
+        parts.places[i] = replace(place_obj, annotations=tuple(info.items()))
+        for t in starters.get(place_obj.name, ()):
             reads.setdefault(t, set()).update(needed)
     for t, keys in reads.items():
         for event, field in sorted(keys):
-            parts["arcs"].append(("input", seen[(event, field)], t, 1, Name(field)))
-            parts["arcs"].append(("output", seen[(event, field)], t, 1, Name(field)))
+            parts.arc("input", seen[(event, field)], t, Name(field))
+            parts.arc("output", seen[(event, field)], t, Name(field))
 
 
-def _loop_exit(net: Net, parts: dict[str, Any], rule: LoopExit, components: list[str],
+def _loop_exit(parts: _Parts, rule: LoopExit, components: list[str],
                used_events: set[str]) -> None:
     if rule.component is not None and rule.component not in components:
         raise ObserveError(f"loop exit {rule.event!r}: the net moves no component "
                            f"{rule.component!r} (it moves {', '.join(components)})")
     if rule.event in used_events:
         raise ObserveError(f"loop exit {rule.event!r}: the net already uses that event")
-    by_place = {name: info for name, _, _, info in parts["places"]}
+    by_place = {p.name: dict(p.annotations) for p in parts.places}
     inputs: dict[str, list[tuple[str, int]]] = {}
-    for k, (kind, place, t, _, _) in enumerate(parts["arcs"]):
-        if kind == "input":
-            inputs.setdefault(t, []).append((place, k))
+    for k, a in enumerate(parts.arcs):
+        if a.kind == "input":
+            inputs.setdefault(a.transition, []).append((a.place, k))
 
     def source(t: str) -> str | None:
         main = [p for p, _ in inputs.get(t, ()) if by_place[p].get("kind") == "ordinary"]
         return main[0] if main else None
 
-    roles = {name: info.get("loop") for name, _, _, _, info in parts["transitions"]}
+    roles = {t.name: t.annotation("loop") for t in parts.transitions}
     backs = [t for t, role in roles.items() if role == "back" and (
         rule.component is None
         or by_place.get(source(t) or "", {}).get("component") == rule.component)]
@@ -338,56 +340,55 @@ def _loop_exit(net: Net, parts: dict[str, Any], rule: LoopExit, components: list
         for place, k in inputs[t]:
             if by_place[place].get("kind") == "count":
                 drop.add(k)
-        parts["arcs"].append(("inhibitor", stopped, t, 1, None))
+        parts.arc("inhibitor", stopped, t)
         for e in [x for x, role in roles.items() if role == "exit" and source(x) == tail]:
-            parts["arcs"].append(("input", stopped, e, 1, None))
-            parts["arcs"].append(("output", stopped, e, 1, None))
-    parts["arcs"] = [a for k, a in enumerate(parts["arcs"]) if k not in drop]
-    counts = {a[1] for a in parts["arcs"]}
-    parts["places"] = [p for p in parts["places"]
-                       if p[3].get("kind") != "count" or p[0] in counts]
+            parts.arc("input", stopped, e)
+            parts.arc("output", stopped, e)
+    parts.arcs = [a for k, a in enumerate(parts.arcs) if k not in drop]
+    counts = {a.place for a in parts.arcs}
+    parts.places = [p for p in parts.places
+                    if p.annotation("kind") != "count" or p.name in counts]
 
 
-def _flag(parts: dict[str, Any], event: str, armed: str, flagged: str, kind: str) -> None:
+def _flag(parts: _Parts, event: str, armed: str, flagged: str, kind: str) -> None:
     """``armed`` (one token) to ``flagged`` when ``event`` occurs (once)."""
-    if armed in {p[0] for p in parts["places"]}:
+    if armed in parts.names():
         return
-    parts["places"].append((armed, UNIT, 1, {"kind": kind, "event": event}))
-    parts["places"].append((flagged, UNIT, 0, {"kind": kind, "event": event}))
+    parts.place(armed, UNIT, 1, kind=kind, event=event)
+    parts.place(flagged, UNIT, 0, kind=kind, event=event)
     key = kind.replace("-", "_")
-    parts["transitions"].append((f"{key}_{event}", None, Trigger("on", event=event), 0,
-                                 {key: event}))
     name = f"{key}_{event}"
-    parts["arcs"].append(("input", armed, name, 1, None))
-    parts["arcs"].append(("output", flagged, name, 1, None))
+    parts.transition(name, Trigger("on", event=event), **{key: event})
+    parts.arc("input", armed, name)
+    parts.arc("output", flagged, name)
 
 
-def _branch_event(parts: dict[str, Any], choice: BranchChoice, used_events: set[str]) -> None:
-    firsts = [t for t, _, _, _, info in parts["transitions"]
-              if info.get("branch") == choice.branch]
+def _branch_event(parts: _Parts, choice: BranchChoice, used_events: set[str]) -> None:
+    firsts = [t.name for t in parts.transitions if t.annotation("branch") == choice.branch]
     if not firsts:
-        known = sorted({str(info["branch"]) for *_, info in parts["transitions"]
-                        if "branch" in info})
+        known = sorted({str(t.annotation("branch")) for t in parts.transitions
+                        if t.annotation("branch") is not None})
         raise ObserveError(f"branch choice {choice.branch!r}: the net has no such branch "
                            f"(its branches: {', '.join(known) or 'none'})")
     if choice.event in used_events:
         raise ObserveError(f"branch choice {choice.branch!r}: the net already uses the "
                            f"event {choice.event!r}")
-    if f"stopped_{choice.event}" in {p[0] for p in parts["places"]}:
+    if f"stopped_{choice.event}" in parts.names():
         raise ObserveError(f"branch choice {choice.branch!r}: {choice.event!r} already ends "
                            "loops; one occurrence cannot do both, use two events")
     (first,) = firsts
-    origin = {p for kind, p, t, _, _ in parts["arcs"] if kind == "input" and t == first}
-    rivals = [t for t, _, trigger, _, info in parts["transitions"]
-              if t != first and "branch" not in info and "support" in info
-              and {p for kind, p, x, _, _ in parts["arcs"]
-                   if kind == "input" and x == t} == origin]
+    def origin(t: str) -> set[str]:
+        return {a.place for a in parts.arcs if a.kind == "input" and a.transition == t}
+
+    rivals = [t.name for t in parts.transitions
+              if t.name != first and t.annotation("branch") is None
+              and t.annotation("support") is not None and origin(t.name) == origin(first)]
     armed, chosen = f"armed_{choice.event}", f"chosen_{choice.event}"
     _flag(parts, choice.event, armed, chosen, "branch-choice")
-    parts["arcs"].append(("input", chosen, first, 1, None))
-    parts["arcs"].append(("output", chosen, first, 1, None))
+    parts.arc("input", chosen, first)
+    parts.arc("output", chosen, first)
     for t in rivals:
-        parts["arcs"].append(("inhibitor", chosen, t, 1, None))
+        parts.arc("inhibitor", chosen, t)
 
 
 def goal_evaluators(net: Net) -> dict[str, Any]:
