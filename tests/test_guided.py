@@ -51,6 +51,14 @@ def formulas(net, depth=2):
                                                                   max_size=3)))
 
 
+def _may_pass_int64(f, counts) -> bool:
+    """Does a term of one of the formula's sums pass what an int64 holds at ``counts``?"""
+    if isinstance(f, Le):
+        return any(abs(coef) * counts[p] >= 2**63 for p, coef in f.expr.terms)
+    items = f.items if isinstance(f, And | Or) else (f.item,) if isinstance(f, Not) else ()
+    return any(_may_pass_int64(x, counts) for x in items)
+
+
 def _holds(graph, net, f):
     return evaluate(f, net, graph.column, graph.n_states)
 
@@ -70,10 +78,16 @@ def test_the_goal_is_reached_exactly_when_the_net_reaches_it(data):
     reachable = bool(_holds(full, net, target).any())
     hits = np.flatnonzero(_holds(guided, net, target))
     assert bool(len(hits)) == reachable
-    if reachable:                      # it stopped at the first, with a real trace
-        assert guided.reason == "goal"
+    if reachable and guided.reason == "goal":   # it stopped at the first, with a trace
         end = fire_sequence(net, net.initial_marking, guided.trace_to(int(hits[0])))
         assert evaluate(target, net, lambda p: np.array([end.counts[p]]), 1)[0]
+    elif reachable:
+        # the kernel could not tell the goal where a sum passes 2**63: it expanded that
+        # state in full and went on, and the goal is read off the stored states
+        assert guided.complete
+        at = int(hits[0])
+        counts = [int(guided.column(p)[at]) for p in range(len(net.places))]
+        assert _may_pass_int64(target, counts)
     else:
         assert guided.complete
         assert guided.n_states <= full.n_states
