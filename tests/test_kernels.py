@@ -38,7 +38,7 @@ def _game_args(net, steps=10, trace=None):
     counts = np.array(net.initial_marking.counts, dtype=np.int64)
     return [counts, tb.in_ptr, tb.plain_place, tb.plain_weight, tb.d_ptr, tb.d_place, tb.d_val,
             tb.a_ptr, tb.a_t, tb.pos_of, tb.trans_at, tb.group_of, tb.group_start,
-            tb.h_ptr, tb.h_place, tb.h_weight, 0, 0, steps, trace]
+            tb.inh_ptr, tb.inh_place, tb.inh_weight, 0, 0, steps, trace]
 
 
 # ------------------------------------------------------------ the boundary
@@ -81,7 +81,7 @@ tb = net.tables
 rng = np.random.default_rng(7)
 good = [np.array(net.initial_marking.counts), tb.in_ptr, tb.plain_place, tb.plain_weight,
         tb.d_ptr, tb.d_place, tb.d_val, tb.a_ptr, tb.a_t, tb.pos_of, tb.trans_at,
-        tb.group_of, tb.group_start, tb.h_ptr, tb.h_place, tb.h_weight]
+        tb.group_of, tb.group_start, tb.inh_ptr, tb.inh_place, tb.inh_weight]
 refused = 0
 for trial in range(3000):
     args = [a.copy() for a in good]

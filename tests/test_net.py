@@ -217,3 +217,26 @@ def test_a_net_made_again_from_its_objects_keeps_everything():
     assert again.places == net.places
     assert again.arcs == net.arcs
     assert again.queries == net.queries
+
+
+def test_every_matrix_of_a_net_is_read_off_its_rows(fig3_3):
+    """One table, ``net.rows``, whether a builder made the net or rows did: the dense and
+    sparse matrices, the analyses' steps and incidence, and the engine's tables agree."""
+    from petrikit.core.petri.matrices import incidence, steps
+    from petrikit.core.petri.net import Net
+    from petrikit.core.petri.plain_parts import PlainParts
+
+    rows = fig3_3.rows
+    again = Net._from_parts("again", fig3_3.places,
+                            PlainParts(rows.names, rows.kind_of, rows.kinds, *rows.arrays("input"),
+                                       *rows.arrays("output"), *rows.arrays("inhibitor")))
+    for net in (fig3_3, again):
+        assert (net.pre_sparse.toarray() == fig3_3.pre).all()
+        assert (net.post_sparse.toarray() == fig3_3.post).all()
+        assert (incidence(net).toarray() == fig3_3.incidence).all()
+        s = steps(net)
+        assert [s.change(t, 5).tolist() for t in range(4)] == fig3_3.incidence.T.tolist()
+    for name in ("in_ptr", "plain_place", "plain_weight", "d_ptr", "d_place", "d_val",
+                 "inh_ptr", "inh_place", "trans_at", "never"):
+        assert getattr(fig3_3.tables, name).tolist() == getattr(again.tables, name).tolist()
+    assert sorted(map(str, again.arcs)) == sorted(map(str, fig3_3.arcs))   # the object view

@@ -424,7 +424,7 @@ def _rebuilt(net):
 
 def _same_tables(a, b):
     ta, tb = a.tables, b.tables
-    for name in ("in_place", "in_weight", "in_owner", "inh_place", "inh_weight", "h_ptr",
+    for name in ("in_place", "in_weight", "in_owner", "inh_place", "inh_weight", "inh_ptr",
                  "in_ptr", "plain_place", "plain_weight", "d_ptr", "d_place", "d_val",
                  "trans_at", "pos_of", "group_of", "group_start", "never"):
         assert getattr(ta, name).tolist() == getattr(tb, name).tolist(), name

@@ -398,7 +398,7 @@ def _tables(net: Net, layout: _Layout) -> dict[str, npt.NDArray[np.int64]]:
             "d_ptr": np.searchsorted(owner[kept], np.arange(n + 1)).astype(np.int64),
             "d_word": words[kept].astype(np.int64),
             "d_add": np.ascontiguousarray(sums[sums != 0]).view(np.int64),
-            "h_ptr": shared.h_ptr, "h_place": shared.h_place, "h_w": shared.h_weight}
+            "h_ptr": shared.inh_ptr, "h_place": shared.inh_place, "h_w": shared.inh_weight}
 
 
 def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool = True,

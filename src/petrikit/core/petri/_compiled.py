@@ -38,7 +38,6 @@ from petrikit.errors import NetStructureError
 
 if TYPE_CHECKING:
     from petrikit.core.petri.net import Arc, Net
-    from petrikit.core.petri.plain_parts import PlainParts
 
 __all__ = ["CompiledTransition", "InputTerm", "NetTables", "compile_transition",
            "plain_transition", "tables"]
@@ -286,13 +285,12 @@ class NetTables:
     in_place: npt.NDArray[np.intp]
     in_weight: Ints
     in_owner: npt.NDArray[np.intp]
-    # the inhibitor check: one entry per inhibitor arc (the place must hold fewer)
-    inh_place: npt.NDArray[np.intp]
+    # the inhibitor check: one entry per inhibitor arc (the place must hold fewer), as
+    # compressed rows for the kernels and with each entry's transition for numpy
+    inh_ptr: Ints
+    inh_place: Ints
     inh_weight: Ints
     inh_owner: npt.NDArray[np.intp]
-    h_ptr: Ints                           # ... and as compressed rows, for the kernels
-    h_place: Ints
-    h_weight: Ints
     never: npt.NDArray[np.bool_]          # a guard that is constantly false
     colored: tuple[int, ...]              # transitions with colored arcs or variables
     # compressed rows: plain inputs and net changes (plain arcs)
@@ -382,9 +380,13 @@ class NetTables:
 
 
 def tables(net: Net) -> NetTables:
-    """The derived tables of ``net``; use ``net.derived(tables)`` to build them once."""
-    if net._parts is not None:
-        return _tables_of_parts(net, net._parts)
+    """The derived tables of ``net``; use ``net.derived(tables)`` to build them once.
+
+    A place/transition net's are read off its rows (``net.rows``), however it was made;
+    a colored net's off its compiled transitions, since only the plain arcs of those
+    move a fixed number of tokens of no particular value."""
+    if net.is_plain:
+        return _tables_of_rows(net)
     cts = net._compiled
     in_place: list[int] = []
     in_weight: list[int] = []
@@ -425,9 +427,8 @@ def tables(net: Net) -> NetTables:
     return NetTables(
         in_place=np.array(in_place, dtype=np.intp), in_weight=ints(in_weight),
         in_owner=np.array(in_owner, dtype=np.intp),
-        inh_place=np.array(h_place, dtype=np.intp), inh_weight=ints(h_weight),
-        inh_owner=np.array(h_owner, dtype=np.intp), h_ptr=ints(h_ptr),
-        h_place=ints(h_place), h_weight=ints(h_weight),
+        inh_ptr=ints(h_ptr), inh_place=ints(h_place), inh_weight=ints(h_weight),
+        inh_owner=np.array(h_owner, dtype=np.intp),
         never=np.array([ct.guard_constant is False for ct in cts], dtype=bool),
         colored=tuple(ct.index for ct in cts if not ct.plain),
         in_ptr=ints(in_ptr), plain_place=ints(plain_place), plain_weight=ints(plain_weight),
@@ -436,23 +437,28 @@ def tables(net: Net) -> NetTables:
         _net=net, _n_places=len(net.places))
 
 
-def _tables_of_parts(net: Net, parts: PlainParts) -> NetTables:
-    """The same tables, read off the compressed rows of a net made from arrays."""
-    n = len(parts)
+def _tables_of_rows(net: Net) -> NetTables:
+    """The tables of a place/transition net, read off its compressed rows."""
+    rows = net.rows
+    n = len(rows)
 
     def owners(ptr: Ints) -> npt.NDArray[np.intp]:
         return np.repeat(np.arange(n, dtype=np.intp), np.diff(ptr))
 
-    d_ptr, d_place, d_val = parts.change()
-    trans_at, pos_of, group_of, group_start = _priority_groups(parts.priorities())
+    d_ptr, d_place, d_val = net.derived(_change_of_rows)
+    trans_at, pos_of, group_of, group_start = _priority_groups(rows.priorities())
+    # a guard in a net without variables is constant; only a net with guards compiles
+    # them here (a net made from rows has none, and makes no objects for this)
+    never = np.zeros(n, dtype=bool)
+    if any(k.guard is not None for k in rows.kinds):
+        never = np.array([ct.guard_constant is False for ct in net.compiled], dtype=bool)
     return NetTables(
-        in_place=parts.in_place.astype(np.intp), in_weight=parts.in_weight,
-        in_owner=owners(parts.in_ptr),
-        inh_place=parts.inh_place.astype(np.intp), inh_weight=parts.inh_weight,
-        inh_owner=owners(parts.inh_ptr), h_ptr=parts.inh_ptr,
-        h_place=parts.inh_place, h_weight=parts.inh_weight,
-        never=np.zeros(n, dtype=bool), colored=(),
-        in_ptr=parts.in_ptr, plain_place=parts.in_place, plain_weight=parts.in_weight,
+        in_place=rows.in_place.astype(np.intp), in_weight=rows.in_weight,
+        in_owner=owners(rows.in_ptr),
+        inh_ptr=rows.inh_ptr, inh_place=rows.inh_place, inh_weight=rows.inh_weight,
+        inh_owner=owners(rows.inh_ptr),
+        never=never, colored=(),
+        in_ptr=rows.in_ptr, plain_place=rows.in_place, plain_weight=rows.in_weight,
         d_ptr=d_ptr, d_place=d_place, d_val=d_val,
         trans_at=trans_at, pos_of=pos_of, group_of=group_of, group_start=group_start,
         _net=net, _n_places=len(net.places))
@@ -473,3 +479,9 @@ def _priority_groups(priorities: Ints) -> tuple[Ints, Ints, Ints, Ints]:
     starts = np.concatenate([[0], np.flatnonzero(new_group), [nt]]).astype(np.int64) \
         if nt else np.array([0, 0], dtype=np.int64)
     return order, pos_of, group_of, starts
+
+
+def _change_of_rows(net: Net) -> tuple[Ints, Ints, Ints]:
+    """Each transition's net change as compressed rows (``net.rows.change()``), made once
+    per net for the engine's tables and the analyses' matrices alike."""
+    return net.rows.change()

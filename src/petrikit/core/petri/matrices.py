@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from petrikit.core.petri._compiled import _change_of_rows
 from petrikit.core.petri.marking import MAX_TOKENS
 from petrikit.core.petri.net import Net
 from petrikit.errors import TokenOverflowError
@@ -69,15 +70,14 @@ def incidence(net: Net) -> Any:
 def _incidence(net: Net) -> Any:
     import scipy.sparse as sp
 
-    shape = (len(net.places), len(net.transitions))
-    r_in, c_in, v_in = net.arc_arrays("input")
-    r_out, c_out, v_out = net.arc_arrays("output")
-    w = sp.csr_array((np.concatenate([-v_in, v_out]).astype(float),
-                      (np.concatenate([r_in, r_out]), np.concatenate([c_in, c_out]))),
-                     shape=shape)
-    w.sum_duplicates()
-    w.eliminate_zeros()
-    return w
+    ptr, place, change = _change(net)
+    shape = (len(net.places), len(net.transition_names))
+    return sp.csc_array((change.astype(float), place, ptr), shape=shape).tocsr()
+
+
+def _change(net: Net) -> tuple[I64, I64, I64]:
+    """Each transition's net change as compressed rows, read once off ``net.rows``."""
+    return net.derived(_change_of_rows)
 
 
 @dataclass(frozen=True)
@@ -153,43 +153,21 @@ def steps(net: Net) -> Steps:
 
 
 def _steps(net: Net) -> Steps:
-    n_t = len(net.transitions)
-    r_in, c_in, v_in = net.arc_arrays("input")
-    order = np.lexsort((r_in, c_in))
-    r_in, c_in, v_in = r_in[order], c_in[order], v_in[order]
-    # parallel arcs between one place and one transition add up
-    change: dict[tuple[int, int], int] = {}
-    need: dict[tuple[int, int], int] = {}
-    for p, t, w in zip(r_in.tolist(), c_in.tolist(), v_in.tolist(), strict=True):
-        need[(t, p)] = need.get((t, p), 0) + w
-        change[(t, p)] = change.get((t, p), 0) - w
-    r_out, c_out, v_out = net.arc_arrays("output")
-    for p, t, w in zip(r_out.tolist(), c_out.tolist(), v_out.tolist(), strict=True):
-        change[(t, p)] = change.get((t, p), 0) + w
-    ins = sorted(need.items())
-    chg = sorted((k, v) for k, v in change.items() if v)
-
-    def ptr(keys: list[int]) -> I64:
-        return np.searchsorted(np.array(keys, dtype=np.int64),
-                               np.arange(n_t + 1)).astype(np.int64)
-
+    rows = net.rows
+    n_t = len(rows)
+    in_ptr, in_place, in_weight = rows.arrays("input")
+    change_ptr, change_place, change_value = _change(net)
     limits: list[list[tuple[int, int]]] = [[] for _ in range(n_t)]
-    for (t, p), v in chg:
-        if v > 0:
-            limits[t].append((p, MAX_TOKENS - v))
-    return Steps(
-        n_t,
-        ptr([t for (t, _), _ in ins]),
-        np.array([p for (_, p), _ in ins], dtype=np.int64),
-        np.array([w for _, w in ins], dtype=np.int64),
-        np.array([t for (t, _), _ in ins], dtype=np.int64),
-        ptr([t for (t, _), _ in chg]),
-        np.array([p for (_, p), _ in chg], dtype=np.int64),
-        np.array([v for _, v in chg], dtype=np.int64),
-        tuple(tuple(x) for x in limits),
-        *_inhibitors(net))
+    ptr, places, values = change_ptr.tolist(), change_place.tolist(), change_value.tolist()
+    for t in range(n_t):
+        for k in range(ptr[t], ptr[t + 1]):
+            if values[k] > 0:
+                limits[t].append((places[k], MAX_TOKENS - values[k]))
+    inh_ptr, inh_place, inh_weight = rows.arrays("inhibitor")
+    return Steps(n_t, in_ptr, in_place, in_weight, _owners(in_ptr), change_ptr, change_place,
+                 change_value, tuple(tuple(x) for x in limits), inh_ptr, inh_place,
+                 inh_weight, _owners(inh_ptr))
 
 
-def _inhibitors(net: Net) -> tuple[I64, I64, I64, I64]:
-    tb = net.tables                 # the engine's own rows of inhibitor arcs
-    return tb.h_ptr, tb.h_place, tb.h_weight, tb.inh_owner.astype(np.int64, copy=False)
+def _owners(ptr: I64) -> I64:
+    return np.repeat(np.arange(len(ptr) - 1, dtype=np.int64), np.diff(ptr))

@@ -10,8 +10,8 @@ with colors, guards, triggers and priorities.  It never changes after
 value (``p(x)``) the weight is the number of tokens moved, so the fundamental
 equation ``M' = M + W s`` holds for the ``counts`` of every marking;
 :attr:`Net.counts_exact` says whether that is true of the whole net.  Large
-nets should use the sparse forms (``pre_sparse``...), which are what the
-engine itself uses.
+nets should use the sparse forms (``pre_sparse``...) or the compressed rows they
+are read from (``net.rows``, which the engine's tables and the analyses' matrices use).
 
 Examples
 --------
@@ -371,16 +371,24 @@ class Net:
     @property
     def priorities(self) -> tuple[int, ...]:
         """Each transition's priority, in definition order."""
-        if self._parts is not None:
-            return tuple(self._parts.priorities().tolist())
-        return tuple(t.priority for t in self._transitions)
+        return tuple(self.rows.priorities().tolist())
 
     @property
     def is_autonomous(self) -> bool:
         """Every transition is immediate (no delays, no events)."""
+        return self.rows.all_immediate
+
+    @property
+    def rows(self) -> PlainParts:
+        """The arcs as compressed rows, one per transition (inputs, outputs, inhibitors:
+        places ascending, with their weights): what every matrix of the net is read from
+        (:mod:`petrikit.core.petri.plain_parts`).  A net made from rows has them; a net
+        a builder made reads them off its arcs, once."""
         if self._parts is not None:
-            return self._parts.all_immediate
-        return all(t.trigger.kind == "immediate" for t in self._transitions)
+            return self._parts
+        from petrikit.core.petri.plain_parts import PlainParts
+
+        return self.derived(PlainParts.of_arcs)
 
     def place_index(self, name: str) -> int:
         try:
@@ -407,12 +415,10 @@ class Net:
         if key not in self._cache:
             import scipy.sparse as sp  # made on demand: importing scipy costs ~0.1 s
 
-            rows, cols, vals = self._arc_triples(kind)
-            shape = (len(self._places), len(self._transitions))
-            m = sp.csc_array((vals, (rows, cols)), shape=shape, dtype=np.int64)
-            m.sum_duplicates()
-            m.sort_indices()
-            self._cache[key] = m
+            # a transition's row is a column of places x transitions, places ascending
+            ptr, place, weight = self.rows.arrays(kind)
+            shape = (len(self._places), len(self._transition_names))
+            self._cache[key] = sp.csc_array((weight, place, ptr), shape=shape)
         result: sp.csc_array = self._cache[key]
         return result
 
@@ -474,37 +480,23 @@ class Net:
         """Whether an arc inhibits a transition: then adding tokens can disable one, and
         the analyses that rely on the contrary (coverability, pumping witnesses, the
         state equation's deadlock test) do not run."""
-        if self._parts is not None:
-            return self._parts.has_inhibitors
-        return any(a.kind == "inhibitor" for a in self._arcs)
+        return self.rows.has_inhibitors
 
     def arc_arrays(self, kind: Literal["input", "output", "inhibitor"]
                    ) -> tuple[IntMatrix, IntMatrix, IntMatrix]:
-        """Place index, transition index and weight of every arc of one kind, in arc
-        order (parallel arcs stay separate: whoever builds a matrix adds them up)."""
-        return self._arc_triples(kind)
-
-    def _arc_triples(self, kind: str) -> tuple[IntMatrix, IntMatrix, IntMatrix]:
-        """Place index, transition index and weight of every arc of one kind, in arc
-        order (parallel arcs stay separate: whoever builds a matrix adds them up)."""
+        """Place index, transition index and weight of every arc of one kind, by
+        transition, places ascending (:attr:`rows` as coordinates)."""
         key = "arcs_" + kind
-        if key not in self._cache and self._parts is not None:
-            self._cache[key] = self._parts.triples(kind)
         if key not in self._cache:
-            chosen = [a for a in self._arcs if a.kind == kind]
-            self._cache[key] = (
-                np.array([self._place_index[a.place] for a in chosen], dtype=np.int64),
-                np.array([self._transition_index[a.transition] for a in chosen],
-                         dtype=np.int64),
-                np.array([a.weight for a in chosen], dtype=np.int64))
+            self._cache[key] = self.rows.triples(kind)
         triples: tuple[IntMatrix, IntMatrix, IntMatrix] = self._cache[key]
         return triples
 
-    def _weights(self, kind: str) -> IntMatrix:
-        """The dense weight matrix of one arc kind, straight from the arcs (no scipy)."""
-        m = np.zeros((len(self._places), len(self._transitions)), dtype=np.int64)
-        rows, cols, vals = self._arc_triples(kind)
-        np.add.at(m, (rows, cols), vals)
+    def _weights(self, kind: Literal["input", "output", "inhibitor"]) -> IntMatrix:
+        """The dense weight matrix of one arc kind, straight from the rows (no scipy)."""
+        m = np.zeros((len(self._places), len(self._transition_names)), dtype=np.int64)
+        places, transitions, weights = self.arc_arrays(kind)
+        m[places, transitions] = weights        # one entry per place and transition
         return m
 
     def _dense(self, key: str, make: Any) -> IntMatrix:

@@ -1,4 +1,11 @@
-"""A place/transition net held as arrays, its objects made only when someone asks.
+"""A net's arcs as compressed rows: the one table every matrix of a net is read from.
+
+Every :class:`~petrikit.core.petri.net.Net` has its rows (``net.rows``): per transition,
+its input, output and inhibitor places with their weights.  The dense and sparse
+``pre``/``post``/``incidence``, the analyses' :class:`~petrikit.core.petri.matrices.Steps`
+and incidence, and the engine's tables of a place/transition net are all read off them,
+each once.  A net a :class:`NetBuilder` made gets its rows from its arcs; a net made
+from rows gets its objects from them.
 
 An unfolding has hundreds of thousands of transitions, and a :class:`Transition`, its
 :class:`Arc` objects and its compiled form cost about 2 kB and 10 us each to make in
@@ -59,6 +66,22 @@ class PlainParts:
     inh_ptr: Ints
     inh_place: Ints
     inh_weight: Ints
+
+    @classmethod
+    def of_arcs(cls, net: Net) -> PlainParts:
+        """The rows of a net built from objects: each transition is its own kind (guards,
+        triggers and chosen variables stay on the objects, which this net keeps)."""
+        n = len(net.transition_names)
+        pidx, tidx = net._place_index, net._transition_index
+        sides = []
+        for kind in ("input", "output", "inhibitor"):
+            chosen = [a for a in net.arcs if a.kind == kind]
+            sides.append(merge_rows(
+                n, np.array([tidx[a.transition] for a in chosen], dtype=np.int64),
+                np.array([pidx[a.place] for a in chosen], dtype=np.int64),
+                np.array([a.weight for a in chosen], dtype=np.int64)))
+        return cls(net.transition_names, np.arange(n, dtype=np.int64), net.transitions,
+                   *sides[0], *sides[1], *sides[2])
 
     @classmethod
     def from_rows(cls, names: Sequence[str], kind_of: Sequence[int],

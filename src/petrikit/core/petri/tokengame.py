@@ -63,7 +63,8 @@ def play(net: Net, counts: I64, policy: PriorityPolicy | RandomPolicy, max_steps
         fired, state, status = _tokengame.run(
             counts, tb.in_ptr, tb.plain_place, tb.plain_weight, tb.d_ptr, tb.d_place, tb.d_val,
             tb.a_ptr, tb.a_t, tb.pos_of, tb.trans_at, tb.group_of, tb.group_start,
-            tb.h_ptr, tb.h_place, tb.h_weight, 1 if is_random else 0, state, max_steps, trace)
+            tb.inh_ptr, tb.inh_place, tb.inh_weight, 1 if is_random else 0, state, max_steps,
+            trace)
     else:
         if use_kernel:
             kernels.warn_missing("token game")
@@ -82,7 +83,7 @@ def _play_python(tb: NetTables, counts: I64, policy: PriorityPolicy | RandomPoli
     a_ptr, a_t = tb.a_ptr.tolist(), tb.a_t.tolist()
     pos_of, trans_at = tb.pos_of.tolist(), tb.trans_at.tolist()
     group_of, starts = tb.group_of.tolist(), tb.group_start.tolist()
-    h_ptr, h_place, h_w = tb.h_ptr.tolist(), tb.h_place.tolist(), tb.h_weight.tolist()
+    h_ptr, h_place, h_w = tb.inh_ptr.tolist(), tb.inh_place.tolist(), tb.inh_weight.tolist()
     nt = len(pos_of)
     limit = (1 << 63) - 1
 
