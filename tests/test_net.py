@@ -227,7 +227,7 @@ def test_every_matrix_of_a_net_is_read_off_its_rows(fig3_3):
     from petrikit.core.petri.plain_parts import PlainParts
 
     rows = fig3_3.rows
-    again = Net._from_parts("again", fig3_3.places,
+    again = Net.from_rows("again", fig3_3.places,
                             PlainParts(rows.names, rows.kind_of, rows.kinds, *rows.arrays("input"),
                                        *rows.arrays("output"), *rows.arrays("inhibitor")))
     for net in (fig3_3, again):

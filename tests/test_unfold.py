@@ -464,7 +464,7 @@ def test_rows_reordered_move_with_their_transitions():
     net = unfold(parse_net("colorset C = enum { a, b, c, d }\nplace p : C = a ++ c\nplace q : C\n"
                            "transition t when x != b : p(x) -> q(x ++ succ(x))"), prune=False).net
     order = [2, 0, 1]
-    moved = Net._from_parts("moved", net.places, net._parts.reordered(order))
+    moved = Net.from_rows("moved", net.places, net._parts.reordered(order))
     assert moved.transition_names == tuple(net.transition_names[i] for i in order)
     assert [moved.arcs_of(k) for k in range(3)] == [
         tuple(a for a in net.arcs_of(i)) for i in order]

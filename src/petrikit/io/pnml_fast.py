@@ -245,7 +245,7 @@ def _built(name: str, p_ids: list[str], p_names: list[str | None],
                        o_weight, np.zeros(n_t + 1, dtype=np.int64), empty, empty)
     places = tuple(Place(n, initial=_whole(k, 0)) for n, k in zip(place_names, p_marks,
                                                                    strict=True))
-    return Net._from_parts(name, places, parts)
+    return Net.from_rows(name, places, parts)
 
 
 def _net(r: _Reader, ids: bool) -> Net | None:

@@ -445,7 +445,7 @@ class _Work:
         parts = PlainParts(tuple(names[t] for t in trans), np.zeros(len(trans), dtype=np.int64),
                            (Transition("t", priority=priority),), *rows)
         kept = tuple(Place(net.place_names[p], initial=self.m0[p]) for p in places)
-        reduced = Net._from_parts(net.name, kept, parts)
+        reduced = Net.from_rows(net.name, kept, parts)
         return Reduction(net, reduced, question, places, trans, self._counts(),
                          fused={t: ks for t, ks in self.fused.items() if len(ks) > 1})
 

@@ -238,28 +238,41 @@ class Net:
             object.__setattr__(self, slot, getattr(built, slot))
 
     @classmethod
-    def _make(cls, name: str, places: tuple[Place, ...], transitions: tuple[Transition, ...],
-              arcs: tuple[Arc, ...], params: dict[str, Any],
-              colorsets: dict[str, ColorSet],
-              queries: tuple[tuple[str, str], ...] = (),
-              compiled: tuple[CompiledTransition, ...] | None = None) -> Net:
+    def from_rows(cls, name: str, places: tuple[Place, ...], rows: PlainParts) -> Net:
+        """A place/transition net whose transitions are ``rows`` (correct by
+        construction: no check is made); its transition, arc and compiled objects are
+        made on first use.  The unfolding, the fast PNML reader and the reductions make
+        their nets so."""
+        return cls._assemble(name, places, rows=rows)
+
+    @classmethod
+    def _assemble(cls, name: str, places: tuple[Place, ...], *,
+                  rows: PlainParts | None = None,
+                  transitions: tuple[Transition, ...] = (), arcs: tuple[Arc, ...] = (),
+                  params: Mapping[str, Any] | None = None,
+                  colorsets: Mapping[str, ColorSet] | None = None,
+                  queries: tuple[tuple[str, str], ...] = ()) -> Net:
+        """The one way a net is made: from rows (objects on demand) or from a builder's
+        checked objects (compiled here, rows on demand)."""
         net = object.__new__(cls)
         sa = object.__setattr__
+        params, colorsets = dict(params or {}), dict(colorsets or {})
+        names = rows.names if rows is not None else tuple(t.name for t in transitions)
         sa(net, "_name", name)
         sa(net, "_queries", tuple(queries))
         sa(net, "_places", places)
-        sa(net, "_transitions", transitions)
-        sa(net, "_arcs", arcs)
-        sa(net, "_params", dict(params))
-        sa(net, "_colorsets", dict(colorsets))
+        sa(net, "_params", params)
+        sa(net, "_colorsets", colorsets)
         sa(net, "_place_names", tuple(p.name for p in places))
         sa(net, "_place_index", {p.name: i for i, p in enumerate(places)})
-        sa(net, "_parts", None)
-        sa(net, "_transition_names", tuple(t.name for t in transitions))
-        sa(net, "_transition_index", {t.name: i for i, t in enumerate(transitions)})
+        sa(net, "_parts", rows)
+        sa(net, "_transition_names", names)
+        sa(net, "_transition_index", dict(zip(names, range(len(names)), strict=True)))
         sa(net, "_cache", {})
         sa(net, "_constants", expression_constants(params, colorsets.values()))
-        if compiled is None:        # (the unfolding gives its plain transitions made)
+        if rows is None:
+            sa(net, "_transitions", transitions)
+            sa(net, "_arcs", arcs)
             made = []
             for i, t in enumerate(transitions):
                 try:
@@ -267,30 +280,7 @@ class Net:
                 except ExpressionError as err:
                     raise NetStructureError(f"transition {t.name!r}: {err}",
                                             element=t.name) from None
-            compiled = tuple(made)
-        sa(net, "_compiled", compiled)
-        sa(net, "_initial", _initial_marking(net))
-        return net
-
-    @classmethod
-    def _from_parts(cls, name: str, places: tuple[Place, ...], parts: PlainParts) -> Net:
-        """A place/transition net whose transitions are ``parts`` (correct by
-        construction: no check is made); its transition, arc and compiled objects are
-        made on first use (``__getattr__``)."""
-        net = object.__new__(cls)
-        sa = object.__setattr__
-        sa(net, "_parts", parts)
-        sa(net, "_name", name)
-        sa(net, "_queries", ())
-        sa(net, "_places", places)
-        sa(net, "_params", {})
-        sa(net, "_colorsets", {})
-        sa(net, "_place_names", tuple(p.name for p in places))
-        sa(net, "_place_index", {p.name: i for i, p in enumerate(places)})
-        sa(net, "_transition_names", parts.names)
-        sa(net, "_transition_index", dict(zip(parts.names, range(len(parts)), strict=True)))
-        sa(net, "_cache", {})
-        sa(net, "_constants", expression_constants({}, ()))
+            sa(net, "_compiled", tuple(made))
         sa(net, "_initial", _initial_marking(net))
         return net
 
@@ -917,9 +907,10 @@ class NetBuilder:
             order = {name: i for i, name in enumerate(self._transitions)}
             arcs = sorted(self._arcs.values(),
                           key=lambda a: (order[a.transition], _ARC_ORDER[a.kind]))
-            return Net._make(self._name, tuple(self._places.values()),
-                             tuple(self._transitions.values()), tuple(arcs),
-                             self._params, self._colorsets, tuple(self._queries.items()))
+            return Net._assemble(self._name, tuple(self._places.values()),
+                                 transitions=tuple(self._transitions.values()),
+                                 arcs=tuple(arcs), params=self._params,
+                                 colorsets=self._colorsets, queries=tuple(self._queries.items()))
         except ExpressionError as err:
             raise NetStructureError(str(err)) from None
 

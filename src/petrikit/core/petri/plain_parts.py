@@ -13,7 +13,7 @@ Python, while the C kernels and the LP read nothing but the arcs' compressed row
 :class:`PlainParts` is those rows (one row per transition, places ascending) with the
 transition names and, per transition, the kind it shares with others (trigger,
 priority, annotations).  A :class:`~petrikit.core.petri.net.Net` made from parts
-(``Net._from_parts``) answers names, indexes, the initial marking, the arc arrays and
+(``Net.from_rows``) answers names, indexes, the initial marking, the arc arrays and
 the engine's tables from the arrays; ``net.transitions``, ``net.arcs`` and
 ``net.compiled`` are made on first use, the same objects a :class:`NetBuilder` would
 have made.
@@ -22,7 +22,7 @@ have made.
 >>> from petrikit.core.petri.net import Net, Place, Transition
 >>> parts = PlainParts.from_rows(["t"], [0], (Transition("t"),),
 ...                              inputs=[[(0, 1)]], outputs=[[(1, 2)]])
->>> net = Net._from_parts("n", (Place("p", initial=1), Place("q")), parts)
+>>> net = Net.from_rows("n", (Place("p", initial=1), Place("q")), parts)
 >>> net.incidence.tolist()
 [[-1], [2]]
 >>> [str(a) for a in net.arcs]

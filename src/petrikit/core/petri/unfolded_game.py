@@ -122,4 +122,4 @@ def _search_key(net: Net, t: int, binding: Binding) -> tuple[Any, ...]:
 def _reordered(net: Net, order: list[int]) -> Net:
     parts = net._parts
     assert parts is not None                # (an unfolding is made from its rows)
-    return Net._from_parts(net.name, net.places, parts.reordered(order))
+    return Net.from_rows(net.name, net.places, parts.reordered(order))

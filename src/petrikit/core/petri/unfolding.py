@@ -249,7 +249,7 @@ def _unfold(net: Net, max_transitions: int, budget: Budget | None, prune: bool) 
             pruned += _narrowed(net, ct.index, flow)
     parts = made.parts()
     _named_once(net, names, parts.names)
-    unfolded = Net._from_parts(f"{net.name}_unfolded", tuple(new_places), parts)
+    unfolded = Net.from_rows(f"{net.name}_unfolded", tuple(new_places), parts)
     return Unfolding(net, unfolded, tuple(places), made.origin(), tuple(made.found),
                      pruned=None if flow is None else pruned,
                      pruned_places=None if flow is None else dropped)
