@@ -7,8 +7,9 @@ needed at ``M1``), so it can be repeated for ever and every place where
 ``M2 > M1`` grows without end.
 
 :func:`find_pumps` looks for such sequences depth first, which reaches large
-markings fast: along the current path it compares each new marking with every
-marking on the path before it.  Transitions that add tokens are tried first.
+markings fast: along the current path it compares each new marking with the last
+128 markings before it (16 on a net too large for dense matrices, where each
+comparison costs a row of the places).  Transitions that add tokens are tried first.
 Every sequence it returns has been replayed with the engine's own firing rule
 (twice round the pump), so a witness is a proof, whatever search found it; a
 search that finds none proves nothing, and the coverability set decides.

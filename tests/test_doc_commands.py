@@ -1,0 +1,82 @@
+"""Every ``petrikit ...`` command in the README and docs/ runs as written, and what its
+comment claims (``# 243 states, 2 deadlocks``, ``# exit 3``) is what it prints.
+
+The commands of one page run in order in one folder (a later command reads what an
+earlier one wrote, as a reader who follows the page would), through bash, so that
+globs and redirections work.  A command whose input file is a placeholder the page
+does not make (``model.pnml``, ``demo.csv``) must fail by saying the file is not
+there; the few that cannot run here are listed in :data:`SKIPPED` with the reason.
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import re
+import subprocess
+import sys
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+SKIPPED = {
+    "demo keyboard": "the keyboard demo runs for minutes (tests/test_keyboard_demo.py)",
+    "--view": "serves a live page until the run ends",
+    "--executor can": "needs a CAN bus",
+    "alphabetical": "needs examples/plugin-example installed first, as the page says",
+    "[--": "a synopsis, not a command",
+}
+MISSING = re.compile(r"no such (?:[\w ]+ )?(?:file|bag)|no model\.pnml|cannot read the trace")
+CLAIM = re.compile(r"(\d[\d,]*) (states|deadlocks?|classes|places)")
+
+
+def _commands(page: pathlib.Path) -> list[tuple[str, str]]:
+    out = []
+    for block in re.findall(r"```(?:sh|bash|console)\n(.*?)```", page.read_text(), re.S):
+        for line in block.replace("\\\n", " ").splitlines():
+            line = line.strip()
+            if line.startswith("petrikit "):
+                command, _, comment = line.partition("  #")
+                out.append((command.strip(), comment.strip()))
+    return out
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
+def test_the_commands_of_a_page_run_and_print_what_they_claim(page, tmp_path):
+    commands = _commands(page)
+    if not commands:
+        pytest.skip(f"{page.name} shows no petrikit command")
+    for name in ("examples", "tests"):
+        (tmp_path / name).symlink_to(ROOT / name)
+    env = {**os.environ, "BROWSER": "true", "COLUMNS": "200"}   # nothing opens a browser
+    bin_dir = pathlib.Path(sys.executable).parent
+    env["PATH"] = f"{bin_dir}{os.pathsep}{env.get('PATH', '')}"
+    ran = tried = 0
+    for command, comment in commands:
+        if any(marker in command for marker in SKIPPED):
+            continue
+        tried += 1
+        done = subprocess.run(["bash", "-c", command], cwd=tmp_path, env=env, text=True,
+                              capture_output=True, timeout=300, check=False)
+        said = done.stdout + done.stderr
+        assert "Traceback" not in said, (command, said[-2000:])
+        if done.returncode == 2 and MISSING.search(done.stderr):
+            continue                    # a placeholder input the page does not make
+        exit_code = re.search(r"exit (\d)", comment)
+        expected = {int(exit_code.group(1))} if exit_code else {0, 1}
+        assert done.returncode in expected, (command, done.returncode, said[-2000:])
+        if done.returncode == 1:        # a finding: only a check or a query has one
+            assert command.split()[1] in ("check", "query"), (command, said[-2000:])
+        for number, what in CLAIM.findall(comment):
+            n, w = re.escape(number), what[:5]
+            assert re.search(rf"\b{n}\b[^\n]*{w}|{w}[^\n]*\b{n}\b", said), (
+                command, f"{number} {what}", said[-2000:])
+        quoted = re.search(r'"([^"]+)"', comment)
+        if quoted and command.split()[1] in ("reach", "check", "query"):
+            assert quoted.group(1) in said, (command, quoted.group(1), said[-2000:])
+        ran += 1
+    if not tried:
+        pytest.skip(f"every command of {page.name} is in SKIPPED")
+    assert ran, f"every command of {page.name} reads a placeholder file it does not make"
