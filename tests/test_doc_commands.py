@@ -34,7 +34,7 @@ CLAIM = re.compile(r"(\d[\d,]*) (states|deadlocks?|classes|places)")
 
 def _commands(page: pathlib.Path) -> list[tuple[str, str]]:
     out = []
-    for block in re.findall(r"```(?:sh|bash|console)\n(.*?)```", page.read_text(), re.S):
+    for block in re.findall(r"```(?:sh|bash|console)\n(.*?)```", page.read_text(), re.DOTALL):
         for line in block.replace("\\\n", " ").splitlines():
             line = line.strip()
             if line.startswith("petrikit "):
