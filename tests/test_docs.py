@@ -1,4 +1,5 @@
-"""The docs cannot rot: every DSL block in them parses, every error example is real."""
+"""The docs cannot rot: every DSL block in them parses, every error example is real, the
+plugin they show runs (their commands: test_doc_commands.py)."""
 
 from __future__ import annotations
 
@@ -42,3 +43,28 @@ def test_the_error_example_in_the_reference_is_what_petrikit_prints():
     with pytest.raises(DSLSyntaxError) as info:
         parse_net("net demo\nplace p\ntransition take1: p q r\n", filename="model.pn")
     assert str(info.value) == shown.group(1).rstrip("\n")
+
+
+def test_the_plugin_in_the_plugins_page_registers_and_writes_json_lines(tmp_path):
+    """The page's executor, run as written: registered through the hook, it writes one
+    JSON object a line and reports each symbol done."""
+    import json
+    import types
+
+    from petrikit.plugins.manager import Registry, get_plugin_manager
+    from petrikit.symbols import ExecSymbol
+
+    code = re.search(r"```python\n(.*?)```", (ROOT / "docs" / "plugins.md").read_text(),
+                     re.DOTALL).group(1)
+    module = types.ModuleType("page_plugin")
+    exec(compile(code, "docs/plugins.md", "exec"), module.__dict__)   # our own page
+    reg = Registry(get_plugin_manager(entry_points=False, plugins=[module]))
+    out = tmp_path / "out.jsonl"
+    executor = reg.create("executor", "jsonl", {"path": str(out)})
+    done = []
+    executor.bind(done.append)
+    executor.start(ExecSymbol(1, "arm", "move", (0.5,), 0.25))
+    executor.close()
+    assert [json.loads(line) for line in out.read_text().splitlines()] == [
+        {"id": 1, "component": "arm", "primitive": "move", "goal": [0.5], "duration": 0.25}]
+    assert [(c.id, c.status) for c in done] == [(1, "done")]
