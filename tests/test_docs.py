@@ -48,16 +48,21 @@ def test_the_error_example_in_the_reference_is_what_petrikit_prints():
 def test_the_plugin_in_the_plugins_page_registers_and_writes_json_lines(tmp_path):
     """The page's executor, run as written: registered through the hook, it writes one
     JSON object a line and reports each symbol done."""
+    import importlib.util
     import json
-    import types
 
     from petrikit.plugins.manager import Registry, get_plugin_manager
     from petrikit.symbols import ExecSymbol
 
     code = re.search(r"```python\n(.*?)```", (ROOT / "docs" / "plugins.md").read_text(),
                      re.DOTALL).group(1)
-    module = types.ModuleType("page_plugin")
-    exec(compile(code, "docs/plugins.md", "exec"), module.__dict__)   # our own page
+    source = tmp_path / "page_plugin.py"              # the page's module, imported as one
+    source.write_text(code)
+    spec = importlib.util.spec_from_file_location("page_plugin", source)
+    assert spec is not None
+    assert spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
     reg = Registry(get_plugin_manager(entry_points=False, plugins=[module]))
     out = tmp_path / "out.jsonl"
     executor = reg.create("executor", "jsonl", {"path": str(out)})
