@@ -19,7 +19,6 @@ import sys
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 
 SKIPPED = {
     "demo keyboard": "the keyboard demo runs for minutes (tests/test_keyboard_demo.py)",
@@ -43,11 +42,12 @@ def _commands(page: pathlib.Path) -> list[tuple[str, str]]:
     return out
 
 
+PAGES = [p for p in (ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))) if _commands(p)]
+
+
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
 def test_the_commands_of_a_page_run_and_print_what_they_claim(page, tmp_path):
     commands = _commands(page)
-    if not commands:
-        pytest.skip(f"{page.name} shows no petrikit command")
     for name in ("examples", "tests"):
         (tmp_path / name).symlink_to(ROOT / name)
     env = {**os.environ, "BROWSER": "true", "COLUMNS": "200"}   # nothing opens a browser

@@ -287,7 +287,7 @@ def test_petrikit_learn_merges_several_files(tmp_path, capsys):
 
 def test_midi_performances_merge_too(tmp_path, capsys):
     from petrikit.cli import main
-    from petrikit.plugins.executors.midi import write_midi
+    from petrikit.io.midi import write_midi
 
     melody = [(60, 0.0, 0.4), (62, 0.5, 0.9), (64, 1.0, 1.4), (60, 1.5, 1.9)]
     files = []

@@ -238,7 +238,7 @@ def run_demo(*, speeds: Sequence[float] = (1, 2, 3), seed: int = 5,
 def _write(out: pathlib.Path, net: Net, demo_onsets: list[float], demo_notes: list[int],
            runs: list[KeyboardRun], report: dict[str, Any]) -> None:
     from petrikit.dsl import print_net
-    from petrikit.plugins.executors.midi import write_midi
+    from petrikit.io.midi import write_midi
 
     out.mkdir(parents=True, exist_ok=True)
     write_text(out / "keyboard.pn", print_net(net))

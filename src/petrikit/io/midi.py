@@ -26,15 +26,19 @@ from __future__ import annotations
 
 import pathlib
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 
 from petrikit.errors import InterchangeError, MissingFileError
 from petrikit.extras import require
+from petrikit.io.atomic import replacing
 from petrikit.io.demo import Demonstration
 
-__all__ = ["DIMENSIONS", "load_midi", "read_notes"]
+__all__ = ["DIMENSIONS", "load_midi", "read_notes", "write_midi", "write_midi_events"]
+
+TICKS_PER_BEAT = 480
+TEMPO = 500_000          # microseconds per beat (120 bpm): 960 ticks per second
 
 DIMENSIONS = ["note", "down", "press"]
 """The dimensions of a MIDI demonstration's components."""
@@ -158,3 +162,31 @@ def _check_chunks(path: str | pathlib.Path) -> None:
     except OSError as err:
         raise InterchangeError(f"cannot read MIDI file {path}: "
                                f"{err.strerror or type(err).__name__}") from None
+
+
+def write_midi(path: str, notes: list[tuple[int, float, float]], *, velocity: int = 64,
+               channel: int = 0) -> None:
+    """Write (note, on, off) in seconds as a one-track MIDI file."""
+    events = sorted([(on, 1, n) for n, on, _ in notes] + [(off, 0, n) for n, _, off in notes])
+    write_midi_events(path, [(t, bool(on), n, velocity if on else 0) for t, on, n in events],
+                      channel=channel)
+
+
+def write_midi_events(path: str, events: Iterable[tuple[float, bool, int, int]], *,
+                      channel: int = 0) -> None:
+    """Write ``(seconds, note on?, note, velocity)`` events, in the order given, as a
+    one-track MIDI file."""
+    mido = require("mido", extra="robot", purpose="writing a MIDI file")
+
+    mid = mido.MidiFile(ticks_per_beat=TICKS_PER_BEAT)
+    track = mido.MidiTrack()
+    mid.tracks.append(track)
+    track.append(mido.MetaMessage("set_tempo", tempo=TEMPO, time=0))
+    now = 0
+    for t, on, n, v in events:
+        tick = round(mido.second2tick(max(t, 0.0), TICKS_PER_BEAT, TEMPO))
+        track.append(mido.Message("note_on" if on else "note_off", note=n, velocity=v,
+                                  channel=channel, time=max(0, tick - now)))
+        now = max(now, tick)
+    with replacing(path) as tmp:
+        mid.save(tmp)

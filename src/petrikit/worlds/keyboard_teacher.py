@@ -76,7 +76,7 @@ class Recording:
 
 def write_key_midi(path: str | pathlib.Path, events: list[KeyEvent]) -> None:
     """The key switches as a one-track MIDI file, note-on with its velocity."""
-    from petrikit.plugins.executors.midi import write_midi_events
+    from petrikit.io.midi import write_midi_events
 
     write_midi_events(str(path), [(e.time, e.kind == "on", e.note,
                                    e.velocity if e.kind == "on" else 0)

@@ -15,22 +15,18 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 
 from pydantic import Field
 
 from petrikit.errors import PluginError
 from petrikit.extras import require
-from petrikit.io.atomic import replacing
+from petrikit.io.midi import write_midi
 from petrikit.plugins.interfaces import Executor
 from petrikit.plugins.specs import PluginOptions
 from petrikit.symbols import ExecSymbol
 
-__all__ = ["MidiExecutor", "MidiOptions", "write_midi", "write_midi_events"]
-
-TICKS_PER_BEAT = 480
-TEMPO = 500_000          # microseconds per beat (120 bpm): 960 ticks per second
-
+__all__ = ["MidiExecutor", "MidiOptions"]
 
 class MidiOptions(PluginOptions):
     path: str | None = Field(None, description="MIDI file written on close")
@@ -39,34 +35,6 @@ class MidiOptions(PluginOptions):
                                   description="component -> note, when goals are not notes")
     velocity: int = Field(64, ge=1, le=127)
     channel: int = Field(0, ge=0, le=15)
-
-
-def write_midi(path: str, notes: list[tuple[int, float, float]], *, velocity: int = 64,
-               channel: int = 0) -> None:
-    """Write (note, on, off) in seconds as a one-track MIDI file."""
-    events = sorted([(on, 1, n) for n, on, _ in notes] + [(off, 0, n) for n, _, off in notes])
-    write_midi_events(path, [(t, bool(on), n, velocity if on else 0) for t, on, n in events],
-                      channel=channel)
-
-
-def write_midi_events(path: str, events: Iterable[tuple[float, bool, int, int]], *,
-                      channel: int = 0) -> None:
-    """Write ``(seconds, note on?, note, velocity)`` events, in the order given, as a
-    one-track MIDI file."""
-    mido = require("mido", extra="robot", purpose="writing a MIDI file")
-
-    mid = mido.MidiFile(ticks_per_beat=TICKS_PER_BEAT)
-    track = mido.MidiTrack()
-    mid.tracks.append(track)
-    track.append(mido.MetaMessage("set_tempo", tempo=TEMPO, time=0))
-    now = 0
-    for t, on, n, v in events:
-        tick = round(mido.second2tick(max(t, 0.0), TICKS_PER_BEAT, TEMPO))
-        track.append(mido.Message("note_on" if on else "note_off", note=n, velocity=v,
-                                  channel=channel, time=max(0, tick - now)))
-        now = max(now, tick)
-    with replacing(path) as tmp:
-        mid.save(tmp)
 
 
 class MidiExecutor(Executor):
