@@ -49,8 +49,9 @@ def _finite(net: Net) -> bool:
 
 @cli.command()
 @click.argument("file", type=_FILE)
-@click.option("--to", "to", type=click.Choice(["pn", "pnml", "dot", "svg", "png"]),
-              required=True, help="Output format.")
+@click.option("--to", "to", required=True, metavar="FORMAT",
+              help="Output format: pn, pnml, dot, svg, png, or an installed one "
+                   "(petrikit plugins lists them).")
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=str), default=None,
               help="Output file (default: standard output for text formats).")
 @click.option("--unfold", is_flag=True,
@@ -64,8 +65,16 @@ def _finite(net: Net) -> bool:
 def convert(file: str, to: str, output: str | None, unfold: bool,
             max_transitions: int | None, defines: tuple[str, ...]) -> None:
     """Convert a net between the DSL, PNML, DOT, and (with Graphviz) SVG or PNG."""
-    from petrikit.io import save
+    from petrikit.errors import InterchangeError
+    from petrikit.io import NET_FORMATS, save
 
+    try:
+        fmt = NET_FORMATS.get(to.lower())
+    except InterchangeError as err:
+        raise click.BadParameter(str(err), param_hint="--to") from None
+    if not fmt.writes:
+        raise click.BadParameter(f"the {fmt.name} format is read only", param_hint="--to")
+    to = fmt.name
     net = _load(file, defines)
     if unfold:
         from petrikit.analysis.unfolding import unfold as unfold_net
@@ -83,21 +92,9 @@ def convert(file: str, to: str, output: str | None, unfold: bool,
                        + (" (--unfold writes a P/T net any tool reads)"
                           if _finite(net) else ""), err=True)
     if output is None:
-        if to in ("svg", "png"):
+        if fmt.dumps is None:
             raise click.UsageError(f"--to {to} needs -o OUT")
-        if to == "pn":
-            from petrikit.dsl import print_net
-
-            text = print_net(net)
-        elif to == "pnml":
-            from petrikit.io.pnml import dumps_pnml
-
-            text = dumps_pnml(net)
-        else:
-            from petrikit.io.dot import to_dot
-
-            text = to_dot(net)
-        click.echo(text, nl=False)
+        click.echo(fmt.dumps(net), nl=False)
         return
     save(net, output, to=to)
 

@@ -81,11 +81,11 @@ def save(net: Net, path: str | pathlib.Path, *, to: str | None = None) -> None:
     an installed format."""
     p = pathlib.Path(path)
     fmt = NET_FORMATS.get(to.lower()) if to else NET_FORMATS.for_path(p)
-    if fmt is None or fmt.write is None:
-        writable = ", ".join(f.name for f in NET_FORMATS if f.write is not None)
+    if fmt is None or not fmt.writes:
+        writable = ", ".join(f.name for f in NET_FORMATS if f.writes)
         raise InterchangeError(f"cannot write {(to or p.suffix.lstrip('.'))!r}; choose one "
                                f"of {writable}")
-    fmt.write(net, p)
+    fmt.save(net, p)
 
 
 def to_networkx(obj: Any) -> Any:

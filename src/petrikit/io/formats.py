@@ -51,7 +51,8 @@ SNIFF_BYTES = 512
 class NetFormat:
     """A file format for nets.  ``read(path, options)`` gets the loader's keyword options
     (``defines`` for the DSL, ``prefer`` for PNML: a format refuses those it does not
-    take); ``write(net, path)`` writes one.  ``sniff(head)`` says from the file's first
+    take); ``dumps(net)`` is a text format's text, ``write(net, path)`` writes a file
+    (by default the text, atomically).  ``sniff(head)`` says from the file's first
     bytes whether it is of this format, for a file whose suffix says nothing."""
 
     name: str
@@ -60,6 +61,22 @@ class NetFormat:
     read: Callable[[pathlib.Path, Mapping[str, Any]], Net] | None = None
     write: Callable[[Net, pathlib.Path], None] | None = None
     sniff: Callable[[bytes], bool] | None = None
+    dumps: Callable[[Net], str] | None = None
+
+    def save(self, net: Net, path: pathlib.Path) -> None:
+        """Write ``net`` to ``path`` in this format."""
+        if self.write is not None:
+            self.write(net, path)
+        elif self.dumps is not None:
+            from petrikit.io.atomic import write_text
+
+            write_text(path, self.dumps(net))
+        else:
+            raise InterchangeError(f"the {self.name} format is read only; it writes no file")
+
+    @property
+    def writes(self) -> bool:
+        return self.write is not None or self.dumps is not None
 
 
 @dataclass(frozen=True)
@@ -95,7 +112,9 @@ class Registry(Generic[T]):
     """Formats by name, in registration order: the built-ins, then the entry points."""
 
     def __init__(self, group: str, kind: type[T], builtins: Callable[[], list[T]],
-                 default: str | None = None, default_for_any_suffix: bool = False) -> None:
+                 default: str | None = None, default_for_any_suffix: bool = False,
+                 what: str = "format") -> None:
+        self.what = what
         self.group = group
         self.kind: type[T] = kind
         self._builtins: Callable[[], list[T]] = builtins
@@ -145,8 +164,8 @@ class Registry(Generic[T]):
         """Register ``item`` (for programs and tests; packages use the entry point)."""
         items = self._loaded()
         if item.name in items:
-            raise InterchangeError(f"a {self.kind.__name__} named {item.name!r} is "
-                                   "already registered")
+            raise InterchangeError(f"a {self.what} named {item.name!r} is already "
+                                   "registered")
         items[item.name] = item
         self.origins[item.name] = ("(registered)", "")
 
@@ -164,7 +183,7 @@ class Registry(Generic[T]):
         try:
             return self._loaded()[name]
         except KeyError:
-            raise InterchangeError(f"unknown {self.kind.__name__} {name!r}; choose one of "
+            raise InterchangeError(f"unknown {self.what} {name!r}; choose one of "
                                    f"{', '.join(self.names())}") from None
 
     def for_path(self, path: str | pathlib.Path) -> T | None:
@@ -230,24 +249,22 @@ def _only(path: pathlib.Path, options: Mapping[str, Any], taken: tuple[str, ...]
         raise InterchangeError(f"{path}: {', '.join(extra)} do not apply to this format")
 
 
-def _write_pn(net: Net, path: pathlib.Path) -> None:
+def _dumps_pn(net: Net) -> str:
     from petrikit.dsl import print_net
-    from petrikit.io.atomic import write_text
 
-    write_text(path, print_net(net))
-
-
-def _write_pnml(net: Net, path: pathlib.Path) -> None:
-    from petrikit.io.pnml import save_pnml
-
-    save_pnml(net, path)
+    return print_net(net)
 
 
-def _write_dot(net: Net, path: pathlib.Path) -> None:
-    from petrikit.io.atomic import write_text
+def _dumps_pnml(net: Net) -> str:
+    from petrikit.io.pnml import dumps_pnml
+
+    return dumps_pnml(net)
+
+
+def _dumps_dot(net: Net) -> str:
     from petrikit.io.dot import to_dot
 
-    write_text(path, to_dot(net))
+    return to_dot(net)
 
 
 def _rendered(fmt: str) -> Callable[[Net, pathlib.Path], None]:
@@ -261,10 +278,10 @@ def _rendered(fmt: str) -> Callable[[Net, pathlib.Path], None]:
 
 def _net_formats() -> list[NetFormat]:
     return [
-        NetFormat("pn", (".pn",), "petrikit's text DSL", _read_pn, _write_pn),
+        NetFormat("pn", (".pn",), "petrikit's text DSL", _read_pn, dumps=_dumps_pn),
         NetFormat("pnml", (".pnml",), "PNML (ISO/IEC 15909-2): P/T and symmetric nets",
-                  _read_pnml, _write_pnml, _is_xml),
-        NetFormat("dot", (".dot", ".gv"), "Graphviz DOT (written only)", None, _write_dot),
+                  _read_pnml, sniff=_is_xml, dumps=_dumps_pnml),
+        NetFormat("dot", (".dot", ".gv"), "Graphviz DOT (written only)", dumps=_dumps_dot),
         NetFormat("svg", (".svg",), "SVG through Graphviz (written only)", None,
                   _rendered("svg")),
         NetFormat("png", (".png",), "PNG through Graphviz (written only)", None,
@@ -310,10 +327,10 @@ def _demonstration_kinds() -> list[DemonstrationKind]:
 
 
 NET_FORMATS: Registry[NetFormat] = Registry("petrikit.net_formats", NetFormat, _net_formats,
-                                            default="pn")
+                                            default="pn", what="net format")
 """Net formats, by name: pn, pnml, dot, svg, png, then installed ones."""
 
 DEMONSTRATIONS: Registry[DemonstrationKind] = Registry(
     "petrikit.demonstrations", DemonstrationKind, _demonstration_kinds, default="csv",
-    default_for_any_suffix=True)
+    default_for_any_suffix=True, what="demonstration kind")
 """Demonstration kinds, by name: csv, midi, bag, then installed ones."""
