@@ -240,3 +240,19 @@ def test_every_matrix_of_a_net_is_read_off_its_rows(fig3_3):
                  "inh_ptr", "inh_place", "trans_at", "never"):
         assert getattr(fig3_3.tables, name).tolist() == getattr(again.tables, name).tolist()
     assert sorted(map(str, again.arcs)) == sorted(map(str, fig3_3.arcs))   # the object view
+
+
+def test_a_net_made_from_rows_is_pickled_as_rows(fig3_3):
+    """A portfolio worker gets an unfolding as its rows: no object is made on either side;
+    a builder's net keeps its declared queries through pickling."""
+    import pickle
+
+    from petrikit.core.petri.net import Net
+
+    rows_net = Net.from_rows("r", fig3_3.places, fig3_3.rows)
+    back = pickle.loads(pickle.dumps(rows_net))
+    assert back._parts is not None
+    with pytest.raises(AttributeError):      # the slot is empty: no objects were made
+        Net.__dict__["_transitions"].__get__(back, Net)
+    assert back.pre.tolist() == fig3_3.pre.tolist()
+    assert back.transition_names == fig3_3.transition_names

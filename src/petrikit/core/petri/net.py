@@ -586,9 +586,13 @@ class Net:
         return hash(self._key())
 
     def __reduce__(self) -> tuple[Any, ...]:
-        # compiled closures cannot be pickled; rebuild from the structure instead
+        # compiled closures cannot be pickled; rebuild from the structure instead: the
+        # rows of a net made from rows (an unfolding sent to a portfolio worker), so
+        # that no object is made on either side
+        if self._parts is not None:
+            return (Net.from_rows, (self._name, self._places, self._parts))
         return (Net, (self._name, self._places, self._transitions, self._arcs, self._params,
-                      self._colorsets))
+                      self._colorsets, self._queries))
 
     def _repr_svg_(self) -> str:
         """The net as a picture in a notebook (petrikit.view.svg)."""
