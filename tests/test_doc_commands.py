@@ -2,19 +2,19 @@
 comment claims (``# 243 states, 2 deadlocks``, ``# exit 3``) is what it prints.
 
 The commands of one page run in order in one folder (a later command reads what an
-earlier one wrote, as a reader who follows the page would), through bash, so that
-globs and redirections work.  A command whose input file is a placeholder the page
+earlier one wrote, as a reader who follows the page would), in this process through
+``petrikit.cli.main`` (a second interpreter per command would cost half a second
+each), with the shell's part done here: ``*`` globs and ``> FILE``.  A command whose input file is a placeholder the page
 does not make (``model.pnml``, ``demo.csv``) must fail by saying the file is not
 there; the few that cannot run here are listed in :data:`SKIPPED` with the reason.
 """
 
 from __future__ import annotations
 
-import os
+import glob
 import pathlib
 import re
-import subprocess
-import sys
+import shlex
 
 import pytest
 
@@ -45,36 +45,57 @@ def _commands(page: pathlib.Path) -> list[tuple[str, str]]:
 PAGES = [p for p in (ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))) if _commands(p)]
 
 
+def _argv(command: str, cwd: pathlib.Path) -> tuple[list[str], str | None]:
+    """The arguments after ``petrikit``, globs expanded, and the file ``>`` sends to."""
+    words = shlex.split(command)[1:]
+    target = None
+    if ">" in words:
+        at = words.index(">")
+        words, target = words[:at], words[at + 1]
+    out: list[str] = []
+    for word in words:
+        found = sorted(glob.glob(word, root_dir=cwd)) if "*" in word else []
+        out.extend(found or [word])
+    return out, target
+
+
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
-def test_the_commands_of_a_page_run_and_print_what_they_claim(page, tmp_path):
+def test_the_commands_of_a_page_run_and_print_what_they_claim(page, tmp_path, monkeypatch,
+                                                               capfd):
+    from petrikit.cli import main
+
     commands = _commands(page)
     for name in ("examples", "tests"):
         (tmp_path / name).symlink_to(ROOT / name)
-    env = {**os.environ, "BROWSER": "true", "COLUMNS": "200"}   # nothing opens a browser
-    bin_dir = pathlib.Path(sys.executable).parent
-    env["PATH"] = f"{bin_dir}{os.pathsep}{env.get('PATH', '')}"
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("BROWSER", "true")            # nothing opens a browser
+    monkeypatch.setenv("COLUMNS", "200")
     ran = tried = 0
     for command, comment in commands:
         if any(marker in command for marker in SKIPPED):
             continue
         tried += 1
-        done = subprocess.run(["bash", "-c", command], cwd=tmp_path, env=env, text=True,
-                              capture_output=True, timeout=300, check=False)
-        said = done.stdout + done.stderr
+        argv, target = _argv(command, tmp_path)
+        capfd.readouterr()
+        code = main(argv)
+        out, err = capfd.readouterr()
+        if target is not None:
+            (tmp_path / target).write_text(out)
+        said = out + err
         assert "Traceback" not in said, (command, said[-2000:])
-        if done.returncode == 2 and MISSING.search(done.stderr):
+        if code == 2 and MISSING.search(err):
             continue                    # a placeholder input the page does not make
         exit_code = re.search(r"exit (\d)", comment)
         expected = {int(exit_code.group(1))} if exit_code else {0, 1}
-        assert done.returncode in expected, (command, done.returncode, said[-2000:])
-        if done.returncode == 1:        # a finding: only a check or a query has one
-            assert command.split()[1] in ("check", "query"), (command, said[-2000:])
+        assert code in expected, (command, code, said[-2000:])
+        if code == 1:                   # a finding: only a check or a query has one
+            assert argv[0] in ("check", "query"), (command, said[-2000:])
         for number, what in CLAIM.findall(comment):
             n, w = re.escape(number), what[:5]
             assert re.search(rf"\b{n}\b[^\n]*{w}|{w}[^\n]*\b{n}\b", said), (
                 command, f"{number} {what}", said[-2000:])
         quoted = re.search(r'"([^"]+)"', comment)
-        if quoted and command.split()[1] in ("reach", "check", "query"):
+        if quoted and argv[0] in ("reach", "check", "query"):
             assert quoted.group(1) in said, (command, quoted.group(1), said[-2000:])
         ran += 1
     if not tried:
