@@ -133,3 +133,22 @@ def test_convert_writes_atomically_too(tmp_path, monkeypatch, capsys, args):
     assert main([a.format(src=src, out=out) for a in args]) == 2
     assert out.read_text() == "precious"
     assert "Input/output error" in capsys.readouterr().err
+
+
+def test_json_lines_name_the_file_and_the_line(tmp_path):
+    from petrikit.errors import MissingFileError, RunError
+    from petrikit.schema.jsonin import json_lines
+
+    path = tmp_path / "run.jsonl"
+    path.write_text('{"a": 1}\n\n# a comment\n{"b": NaN}\n')
+    with pytest.raises(RunError, match=r"run\.jsonl:3: not a JSON line"):
+        json_lines(path, what="run file", error=RunError)
+    with pytest.raises(RunError, match=r"run\.jsonl:4: not a JSON line .*NaN"):
+        json_lines(path, what="run file", error=RunError, comments=True)
+    path.write_bytes(b'{"a": 1}\n\xff\n')
+    with pytest.raises(RunError, match="is not UTF-8 text"):
+        json_lines(path, what="run file", error=RunError)
+    with pytest.raises(MissingFileError, match="no such run file"):
+        json_lines(tmp_path / "gone.jsonl", what="run file", error=RunError)
+    path.write_text('{"a": 1}\n\n[2]\n')
+    assert json_lines(path, what="run file", error=RunError) == [(1, {"a": 1}), (3, [2])]

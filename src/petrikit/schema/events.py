@@ -11,8 +11,8 @@ import pathlib
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from petrikit.errors import InterchangeError, MissingFileError
-from petrikit.schema.jsonin import JSONInputError, loads_json
+from petrikit.errors import InterchangeError
+from petrikit.schema.jsonin import json_lines
 
 __all__ = ["EventRecord", "read_events"]
 
@@ -39,22 +39,9 @@ class EventRecord(BaseModel):
 def read_events(path: str | pathlib.Path) -> list[EventRecord]:
     """Read and check an events file; errors name the file, line and field."""
     p = pathlib.Path(path)
-    try:
-        lines = p.read_text(encoding="utf-8").splitlines()
-    except FileNotFoundError:
-        raise MissingFileError(p, "events file") from None
-    except OSError as err:
-        raise InterchangeError(f"cannot read events file {p}: {err.strerror or err}") from None
-    except UnicodeDecodeError:
-        raise InterchangeError(f"events file {p} is not UTF-8 text") from None
     records = []
-    for number, line in enumerate(lines, start=1):
-        if not line.strip() or line.lstrip().startswith("#"):
-            continue
-        try:
-            data = loads_json(line)
-        except JSONInputError as err:
-            raise InterchangeError(f"{p}:{number}: {err}") from None
+    for number, data in json_lines(p, what="events file", error=InterchangeError,
+                                   comments=True):
         try:
             records.append(EventRecord.model_validate(data))
         except ValidationError as err:

@@ -11,11 +11,12 @@ a :class:`JSONInputError` naming the problem.
 from __future__ import annotations
 
 import json
+import pathlib
 from typing import Any
 
-from petrikit.errors import JSONInputError
+from petrikit.errors import JSONInputError, MissingFileError, PetriError
 
-__all__ = ["MAX_DEPTH", "JSONInputError", "loads_json"]
+__all__ = ["MAX_DEPTH", "JSONInputError", "json_lines", "loads_json", "read_text"]
 
 MAX_DEPTH = 100
 """The deepest nesting of arrays and objects read; deeper input is refused up front."""
@@ -70,3 +71,34 @@ def _depth(text: str) -> int:
         elif ch in "]}":
             depth -= 1
     return deepest
+
+
+def read_text(path: str | pathlib.Path, *, what: str, error: type[PetriError]) -> str:
+    """The UTF-8 text of a file users hand in, or one line naming the file: a
+    :class:`MissingFileError` when it is not there, else ``error``."""
+    p = pathlib.Path(path)
+    try:
+        return p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise MissingFileError(p, what) from None
+    except OSError as err:
+        raise error(f"cannot read the {what} {p}: {err.strerror or err}") from None
+    except UnicodeDecodeError as err:
+        raise error(f"{p} is not UTF-8 text (byte {err.start}); a {what} holds JSON") \
+            from None
+
+
+def json_lines(path: str | pathlib.Path, *, what: str, error: type[PetriError],
+               comments: bool = False) -> list[tuple[int, Any]]:
+    """``(line number, value)`` of each JSON line of a file, blank lines (and with
+    ``comments``, lines starting with ``#``) left out; a line that is not JSON is
+    ``error`` naming the file and the line."""
+    out = []
+    for number, line in enumerate(read_text(path, what=what, error=error).splitlines(), 1):
+        if not line.strip() or (comments and line.lstrip().startswith("#")):
+            continue
+        try:
+            out.append((number, loads_json(line)))
+        except JSONInputError as err:
+            raise error(f"{path}:{number}: not a JSON line petrikit reads: {err}") from None
+    return out

@@ -165,16 +165,10 @@ def _path(net: Net, edges: list[list[list[Any]]], trace: list[str]) -> list[int]
 def read_trace(path: str | pathlib.Path) -> tuple[list[str], str]:
     """A firing sequence from ``petrikit check --json`` (the deadlock trace), ``petrikit
     query --json`` (the first witness), a JSON list of names, or ``{"trace": [...]}``."""
-    from petrikit.schema.jsonin import JSONInputError, loads_json
+    from petrikit.schema.jsonin import JSONInputError, loads_json, read_text
 
     p = pathlib.Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as err:
-        raise ViewError(f"cannot read the trace {p}: {err.strerror or err}") from None
-    except UnicodeDecodeError as err:
-        raise ViewError(f"{p} is not UTF-8 text (byte {err.start}); a trace is JSON") \
-            from None
+    text = read_text(p, what="trace file", error=ViewError)
     records = []
     for line in text.splitlines() if "\n" in text.strip() else [text]:
         if line.strip():

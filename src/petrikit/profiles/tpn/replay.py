@@ -86,25 +86,11 @@ def replay_run(net: Net, run: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 def read_run(path: str | pathlib.Path) -> list[dict[str, Any]]:
     """The JSON lines of ``petrikit play --json``."""
-    from petrikit.schema.jsonin import JSONInputError, loads_json
+    from petrikit.schema.jsonin import json_lines
 
-    p = pathlib.Path(path)
-    try:
-        lines = p.read_text(encoding="utf-8").splitlines()
-    except OSError as err:
-        raise RunError(f"cannot read the run {p}: {err.strerror or err}") from None
-    except UnicodeDecodeError as err:
-        raise RunError(f"{p} is not UTF-8 text (byte {err.start}); a run is JSON lines") \
-            from None
     out = []
-    for k, line in enumerate(lines, start=1):
-        if not line.strip():
-            continue
-        try:
-            record = loads_json(line)
-        except JSONInputError as err:
-            raise RunError(f"{p}:{k}: not a JSON line petrikit reads: {err}") from None
+    for k, record in json_lines(path, what="run file", error=RunError):
         if not isinstance(record, dict):
-            raise RunError(f"{p}:{k}: a line of petrikit play --json is an object")
+            raise RunError(f"{path}:{k}: a line of petrikit play --json is an object")
         out.append(record)
     return out
