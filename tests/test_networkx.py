@@ -62,3 +62,38 @@ def test_what_cannot_be_exported_is_refused():
     net = load(EXAMPLES / "fig3_3.pn")
     with pytest.raises(InterchangeError, match="without edges"):
         to_networkx(reachability_graph(net, edges=False))
+
+
+@pytest.mark.parametrize("writer", ["write_graphml", "write_gexf"])
+def test_graphs_are_written_as_graphml_and_gexf_and_read_back(tmp_path, writer):
+    """Gephi and yEd read these: every attribute is text, a number or a boolean (dicts
+    as JSON text, no None), for a colored net and for its reachability graph."""
+    import json
+
+    import networkx as nx
+
+    from petrikit.analysis import reachability_graph
+    from petrikit.dsl import load_net
+    from petrikit.io import to_networkx
+
+    net = load_net(EXAMPLES / "fig3_5.pn")
+    with pytest.raises((TypeError, nx.NetworkXError)):   # the graph as it is: refused
+        getattr(nx, writer)(to_networkx(net), tmp_path / "raw")
+    for obj in (net, reachability_graph(net)):
+        path = tmp_path / f"g.{writer}"
+        getattr(nx, writer)(to_networkx(obj, flat=True), path)
+        back = (nx.read_graphml if writer == "write_graphml" else nx.read_gexf)(path)
+        assert back.number_of_nodes() == to_networkx(obj).number_of_nodes()
+    state = next(d for _, d in back.nodes(data=True) if "marking" in d)
+    assert isinstance(json.loads(state["marking"]), dict)
+
+
+def test_convert_writes_graphml(tmp_path):
+    import networkx as nx
+
+    from petrikit.cli import main
+
+    assert main(["convert", str(EXAMPLES / "fig3_5.pn"), "--to", "graphml", "-o",
+                 str(tmp_path / "n.graphml")]) == 0
+    g = nx.read_graphml(tmp_path / "n.graphml")
+    assert {d["kind"] for _, d in g.nodes(data=True)} == {"place", "transition"}

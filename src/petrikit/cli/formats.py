@@ -50,7 +50,7 @@ def _finite(net: Net) -> bool:
 @cli.command()
 @click.argument("file", type=_FILE)
 @click.option("--to", "to", required=True, metavar="FORMAT",
-              help="Output format: pn, pnml, dot, svg, png, or an installed one "
+              help="Output format: pn, pnml, dot, svg, png, graphml, gexf, or an installed one "
                    "(petrikit plugins lists them).")
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=str), default=None,
               help="Output file (default: standard output for text formats).")

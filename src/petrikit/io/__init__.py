@@ -77,8 +77,8 @@ def load(path: str | pathlib.Path, *, defines: Mapping[str, Any] | None = None,
 
 
 def save(net: Net, path: str | pathlib.Path, *, to: str | None = None) -> None:
-    """Write ``net`` as ``to`` (default: from the extension): pn, pnml, dot, svg, png or
-    an installed format."""
+    """Write ``net`` as ``to`` (default: from the extension): pn, pnml, dot, svg, png,
+    graphml, gexf or an installed format."""
     p = pathlib.Path(path)
     fmt = NET_FORMATS.get(to.lower()) if to else NET_FORMATS.for_path(p)
     if fmt is None or not fmt.writes:
@@ -88,9 +88,10 @@ def save(net: Net, path: str | pathlib.Path, *, to: str | None = None) -> None:
     fmt.save(net, p)
 
 
-def to_networkx(obj: Any) -> Any:
+def to_networkx(obj: Any, *, flat: bool = False) -> Any:
     """A net as a bipartite networkx ``DiGraph``, a reachability graph as a
-    ``MultiDiGraph`` with transition labels and markings (:mod:`petrikit.io.networkx`)."""
+    ``MultiDiGraph`` with transition labels and markings; ``flat=True`` for GraphML and
+    GEXF (:mod:`petrikit.io.networkx`)."""
     from petrikit.io.networkx import to_networkx as convert
 
-    return convert(obj)
+    return convert(obj, flat=flat)

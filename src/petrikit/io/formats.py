@@ -18,7 +18,7 @@ not a format, is reported (:attr:`Registry.failures`, and a warning in the log),
 the others still load; a name that is taken is refused, built-ins first.
 
 >>> NET_FORMATS.names()
-['pn', 'pnml', 'dot', 'svg', 'png']
+['pn', 'pnml', 'dot', 'svg', 'png', 'graphml', 'gexf']
 >>> NET_FORMATS.for_path("model.PNML").name, DEMONSTRATIONS.for_path("take.mid").name
 ('pnml', 'midi')
 """
@@ -276,6 +276,15 @@ def _rendered(fmt: str) -> Callable[[Net, pathlib.Path], None]:
     return write
 
 
+def _networkx(fmt: str) -> Callable[[Net, pathlib.Path], None]:
+    def write(net: Net, path: pathlib.Path) -> None:
+        from petrikit.io.networkx import write_graph
+
+        write_graph(net, path, fmt=fmt)
+
+    return write
+
+
 def _net_formats() -> list[NetFormat]:
     return [
         NetFormat("pn", (".pn",), "petrikit's text DSL", _read_pn, dumps=_dumps_pn),
@@ -286,6 +295,10 @@ def _net_formats() -> list[NetFormat]:
                   _rendered("svg")),
         NetFormat("png", (".png",), "PNG through Graphviz (written only)", None,
                   _rendered("png")),
+        NetFormat("graphml", (".graphml",), "GraphML, for yEd, Gephi, Cytoscape (written "
+                  "only)", None, _networkx("graphml")),
+        NetFormat("gexf", (".gexf",), "GEXF, for Gephi (written only)", None,
+                  _networkx("gexf")),
     ]
 
 
@@ -328,7 +341,7 @@ def _demonstration_kinds() -> list[DemonstrationKind]:
 
 NET_FORMATS: Registry[NetFormat] = Registry("petrikit.net_formats", NetFormat, _net_formats,
                                             default="pn", what="net format")
-"""Net formats, by name: pn, pnml, dot, svg, png, then installed ones."""
+"""Net formats, by name: pn, pnml, dot, svg, png, graphml, gexf, then installed ones."""
 
 DEMONSTRATIONS: Registry[DemonstrationKind] = Registry(
     "petrikit.demonstrations", DemonstrationKind, _demonstration_kinds, default="csv",

@@ -10,6 +10,13 @@
   places, the initial state is 0), one edge per firing (``transition``, and
   ``binding`` for colored nets), so parallel firings between two states stay apart.
 
+GraphML and GEXF take only text, numbers and booleans as attribute values.  With
+``flat=True`` every attribute is one of those: a dict (a marking, annotations, a
+binding) is its JSON text with sorted keys, and an attribute with no value (a guard
+a transition does not have) is left out, so that ``nx.write_graphml`` and
+``nx.write_gexf`` write the graph and Gephi, yEd or Cytoscape read it;
+``petrikit convert --to graphml`` (or ``gexf``) does that for a net.
+
 >>> from petrikit.analysis import reachability_graph
 >>> from petrikit.dsl import parse_net
 >>> net = parse_net("place a = 1\\nplace b\\ntransition t : a -> b\\ntransition u : b -> a")
@@ -19,10 +26,13 @@
 >>> states = to_networkx(reachability_graph(net))
 >>> states.nodes[1]["marking"], [d["transition"] for _, _, d in states.edges(data=True)]
 ({'b': 1}, ['t', 'u'])
+>>> to_networkx(reachability_graph(net), flat=True).nodes[1]["marking"]
+'{"b": 1}'
 """
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 from petrikit.core.petri.expr import format_value
@@ -30,7 +40,7 @@ from petrikit.core.petri.marking import Marking
 from petrikit.core.petri.net import Net
 from petrikit.errors import InterchangeError
 
-__all__ = ["to_networkx"]
+__all__ = ["to_networkx", "write_graph"]
 
 
 def _marking_dict(marking: Marking) -> dict[str, Any]:
@@ -83,8 +93,10 @@ def _state_graph(graph: Any) -> Any:
     return g
 
 
-def to_networkx(obj: Any) -> Any:
-    """A networkx graph of a net or of a reachability graph (see the module docs).
+def to_networkx(obj: Any, *, flat: bool = False) -> Any:
+    """A networkx graph of a net or of a reachability graph (see the module docs);
+    ``flat=True`` makes every attribute text, a number or a boolean (for GraphML and
+    GEXF).
 
     Raises
     ------
@@ -92,8 +104,38 @@ def to_networkx(obj: Any) -> Any:
         For anything else, or a reachability graph explored without edges.
     """
     if isinstance(obj, Net):
-        return _net_graph(obj)
-    if all(hasattr(obj, a) for a in ("n_states", "marking", "offsets", "net")):
-        return _state_graph(obj)
-    raise InterchangeError(f"to_networkx takes a Net or a reachability graph, not "
-                           f"{type(obj).__name__}")
+        g = _net_graph(obj)
+    elif all(hasattr(obj, a) for a in ("n_states", "marking", "offsets", "net")):
+        g = _state_graph(obj)
+    else:
+        raise InterchangeError(f"to_networkx takes a Net or a reachability graph, not "
+                               f"{type(obj).__name__}")
+    return _flattened(g) if flat else g
+
+
+def _flattened(g: Any) -> Any:
+    """The same graph with every attribute a scalar (dicts as JSON text, no None)."""
+    def flat(data: dict[str, Any]) -> None:
+        for key, value in list(data.items()):
+            if value is None:
+                del data[key]
+            elif isinstance(value, dict | list | tuple):
+                data[key] = json.dumps(value, sort_keys=True, default=str)
+
+    flat(g.graph)
+    for _, data in g.nodes(data=True):
+        flat(data)
+    for *_, data in g.edges(data=True):
+        flat(data)
+    return g
+
+
+def write_graph(net: Net, path: Any, *, fmt: str) -> None:
+    """Write ``net`` as GraphML or GEXF (``fmt``), through networkx, atomically."""
+    import networkx as nx
+
+    from petrikit.io.atomic import replacing
+
+    g = to_networkx(net, flat=True)
+    with replacing(path) as tmp:
+        (nx.write_graphml if fmt == "graphml" else nx.write_gexf)(g, tmp)
