@@ -260,6 +260,7 @@ def test_a_pm4py_fixture_reads_with_its_inhibitor_and_round_trips():
 
 
 def test_a_snakes_black_token_net_reads_as_a_pt_net():
+    """SNAKES' own file (tests/data/interop/README.md): black tokens as a <multiset>."""
     net = load_pnml(INTEROP / "snakes_pt.pnml")
     assert net.place_names == ("p", "q")
     assert net.initial_marking.counts.tolist() == [2, 0]
@@ -277,6 +278,11 @@ def test_a_snakes_colored_net_is_refused_naming_what_it_holds():
     without_guard = re.sub(r"<guard>.*?</guard>", "", without_marking, flags=re.DOTALL)
     with pytest.raises(InterchangeError, match="weight of arc 'p:t': given as <variable>"):
         loads_pnml(without_guard)
+    black = (INTEROP / "snakes_pt.pnml").read_text()
+    colored = black.replace("<token/>", '<object type="int">1</object>')
+    assert colored != black
+    with pytest.raises(InterchangeError, match="given as <multiset> without <text>"):
+        loads_pnml(colored)             # a multiset of anything but black tokens
 
 
 def test_a_marking_given_only_as_structure_is_refused_not_read_as_zero():

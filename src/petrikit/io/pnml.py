@@ -55,10 +55,33 @@ def _whole(text: str | None, what: str, default: int) -> int:
 
 
 def _marking(elem: ET.Element | None, what: str) -> int:
-    """A P/T place's initial marking: ``<text>`` as the standard writes it (SNAKES too,
-    for black tokens); a marking given only as structure (SNAKES' ``<multiset>`` of
-    colored tokens, a high-level term) is refused, not read as zero."""
+    """A P/T place's initial marking: ``<text>`` as the standard writes it, or SNAKES'
+    default ``<multiset>`` of black tokens (``<item><value><token/></value>
+    <multiplicity>n</multiplicity></item>``, or ``<multiset/>`` for none); any other
+    structure (colored tokens, a high-level term) is refused, not read as zero."""
+    if elem is not None and text_of(elem) is None:
+        given = [c for c in elem if local(c.tag) not in ("graphics", "toolspecific")]
+        if len(given) == 1 and local(given[0].tag) == "multiset":
+            black = _black_tokens(given[0], what)
+            if black is not None:
+                return black
     return _structured(elem, what, 0)
+
+
+def _black_tokens(multiset: ET.Element, what: str) -> int | None:
+    """The number of black tokens in SNAKES' ``<multiset>``, or None when it holds
+    anything else (the caller refuses it by name)."""
+    total = 0
+    for item in multiset:
+        value, count = child(item, "value"), child(item, "multiplicity")
+        if local(item.tag) != "item" or value is None or len(item) != 2 or \
+                [local(c.tag) for c in value] != ["token"]:
+            return None
+        total += _whole((count.text or "").strip() if count is not None else None,
+                        f"{what} (multiplicity)", 1)
+    if total > 2**63 - 1:
+        raise InterchangeError(f"{what}: {total} tokens is more than 2**63 - 1")
+    return total
 
 
 def _structured(elem: ET.Element | None, what: str, default: int) -> int:
