@@ -88,3 +88,25 @@ def test_a_tpn_run_is_a_timeline():
     root = ET.fromstring(picture)
     bars = [g for g in root.iter(f"{NS}g") if g.get("class") == "symbol"]
     assert len(bars) == len(report.dispatched)
+
+
+def test_reports_show_themselves_in_a_notebook():
+    """check, query and mcc results have an HTML display and a short repr, in the words
+    the command line prints (a CheckReport's repr was a 3 kB dataclass dump)."""
+    from petrikit import analysis, mcc
+    from petrikit.dsl import load_net
+
+    report = analysis.check(load_net(EXAMPLES / "philosophers.pn"))
+    assert repr(report) == ("<CheckReport philosophers: bounded: yes, safe: yes, "
+                            "deadlock-free: no, quasi-live: yes, live: no, reversible: no, "
+                            "243 states>")
+    html = report._repr_html_()
+    for line in report.summary():
+        assert line.split(":")[0] in html
+    assert "deadlock (2 in all)" in html
+    assert html.count("<tr>") == len(report.net.places) + 1      # a row a place
+    answer = analysis.query(load_net(EXAMPLES / "kanban.pn"), "AG not deadlock")
+    assert "AG not deadlock: TRUE" in answer._repr_html_()
+    outcome = mcc.run(EXAMPLES.parent / "tests" / "data" / "mcc" / "Kanban-PT-00005",
+                      "ReachabilityDeadlock", timeout=60, jobs=1)
+    assert "FORMULA ReachabilityDeadlock FALSE TECHNIQUES" in outcome._repr_html_()

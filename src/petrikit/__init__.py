@@ -1,5 +1,20 @@
 """petrikit: non-autonomous colored Petri nets.
 
+Where to start:
+
+- a net from a file: ``petrikit.io.load("net.pn")`` (the DSL, PNML, installed
+  formats), or from text: ``petrikit.dsl.parse_net(...)``; from Python:
+  :class:`NetBuilder`;
+- the token game: :func:`fire`, :func:`enabled_transitions`, and :class:`Runner` for
+  time and external events;
+- analysis: ``petrikit.analysis.check(net)`` (every property at once) and
+  ``petrikit.analysis.query(net, "EF p >= 2")``; ``petrikit.mcc.run(folder, ...)`` for
+  the Model Checking Contest's folders;
+- pictures: a net shows itself in a notebook; ``petrikit.view`` writes the page;
+- task nets learned from demonstrations: ``petrikit.profiles.tpn.learn`` (the robot
+  application: ``pip install 'petrikit[robot]'``);
+- the command line: ``petrikit --help``; the guides are in the repository's docs/.
+
 >>> from petrikit import NetBuilder, fire
 >>> b = NetBuilder("tiny"); b.place("p", tokens=1); b.place("q"); b.transition("t")
 >>> b.arc("p", "t"); b.arc("t", "q")

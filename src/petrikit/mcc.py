@@ -71,6 +71,12 @@ class Outcome:
     seconds: float = 0.0
     note: str = ""
 
+    def _repr_html_(self) -> str:
+        """The result lines in a notebook (petrikit.view.reports)."""
+        from petrikit.view.reports import outcome_html
+
+        return outcome_html(self)
+
     def to_json(self) -> dict[str, Any]:
         return {"examination": self.examination, "lines": self.lines,
                 "complete": self.complete, "seconds": round(self.seconds, 3),

@@ -1,6 +1,10 @@
 """Analysis as free functions over a Net: state spaces, coverability, boundedness,
 invariants, behavioural properties.
 
+Start with :func:`check` (every property at once, as ``petrikit check``) and
+:func:`query` (one question, as ``petrikit query``); both show themselves as tables in
+a notebook.
+
 >>> from petrikit.dsl import parse_net
 >>> net = parse_net("place a = 1\\nplace b\\ntransition t : a -> b")
 >>> reachability_graph(net).n_states, is_bounded(net), p_invariants(net)
@@ -37,12 +41,14 @@ from petrikit.analysis.properties import (
     shortest_sequence,
     strongly_connected,
 )
+from petrikit.analysis.query import QueryResult, query, run_queries
 from petrikit.analysis.reachability import (
     DEFAULT_MAX_STATES,
     AnalysisError,
     ReachabilityGraph,
     reachability_graph,
 )
+from petrikit.analysis.report import CheckReport, check
 from petrikit.analysis.structural import (
     StructuralResult,
     state_equation_bounds,
@@ -56,9 +62,11 @@ __all__ = [
     "AnalysisError",
     "BehaviourReport",
     "BoundednessReport",
+    "CheckReport",
     "CoverabilitySet",
     "KarpMillerTree",
     "PlaceBound",
+    "QueryResult",
     "ReachabilityGraph",
     "StructuralResult",
     "UnfoldError",
@@ -66,6 +74,7 @@ __all__ = [
     "Witness",
     "analyse",
     "boundedness",
+    "check",
     "deadlocks",
     "is_bounded",
     "is_k_bounded",
@@ -75,7 +84,9 @@ __all__ = [
     "p_invariant_basis",
     "p_invariants",
     "place_bounds",
+    "query",
     "reachability_graph",
+    "run_queries",
     "shortest_sequence",
     "state_equation_bounds",
     "strongly_connected",

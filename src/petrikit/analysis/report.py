@@ -79,6 +79,70 @@ class CheckReport:
         }
         return {k: (v if k in self.wanted else None) for k, v in values.items()}
 
+    def bound_rows(self) -> list[tuple[str, str, str]]:
+        """Per place: its name, its bound as text (``unbounded``, ``?``, ``3 (at most)``)
+        and how it is known."""
+        return [(p.place, "unbounded" if p.decided and p.bound is None else (
+                 "?" if p.bound is None else str(p.bound) + ("" if p.exact else " (at most)")),
+                 p.method) for p in self.bounds.places]
+
+    def summary(self, data: dict[str, Any] | None = None) -> list[str]:
+        """The report as lines of text, what ``petrikit check`` prints around the table of
+        bounds (the first line, the state space, is where the table goes): the notebook
+        display and the command line show the same words."""
+        data = self.to_json() if data is None else data
+        net = self.net
+        lines = [(f"{net.name}: {len(net.places)} places, {len(net.transitions)} "
+                  f"transitions, {len(net.arcs)} arcs")]
+        space = data["state_space"]
+        if space is not None:
+            flag = "complete" if space["complete"] else f"incomplete ({space['reason']})"
+            most = "at most" if space["complete"] else "the explored states hold up to"
+            lines.append(f"state space: {space['states']:,} states, {space['edges']:,} "
+                         f"edges, {flag}, {space['seconds']:.2f} s; {most} "
+                         f"{space['max_tokens_in_place']} tokens in a place, "
+                         f"{space['max_tokens_per_marking']} in a marking; engine: "
+                         f"{space['engine']}")
+        for p in self.bounds.places:
+            if p.witness is not None:
+                w = p.witness
+                lines.append(
+                    f"witness that {p.place} is unbounded: fire "
+                    f"[{' '.join(w.prefix) or 'nothing'}] from M0, then repeat "
+                    f"[{' '.join(w.pump)}]: each round adds "
+                    f"{w.after.get(p.place, 0) - w.before.get(p.place, 0)} token(s)")
+        shown = [("bounded", data["bounded"]), ("safe", data["safe"]),
+                 ("deadlock-free", data["deadlock_free"]), ("quasi-live", data["quasi_live"]),
+                 ("live", data["live"]), ("reversible", data["reversible"])]
+        lines.append("  ".join(f"{name}: {yes_no(v)}" for name, v in shown))
+        if data["deadlock"]:
+            d = data["deadlock"]
+            lines.append(f"deadlock ({d['count']} in all), shortest trace: "
+                         f"{' '.join(d['trace']) or '(M0 itself)'} -> {d['marking']}")
+        if data["not_live"]:
+            lines.append(f"not live: {', '.join(data['not_live'][:10])}"
+                         + (" ..." if len(data["not_live"]) > 10 else ""))
+        if data["dead_transitions"]:
+            lines.append(f"never fire: {', '.join(data['dead_transitions'][:10])}")
+        inv = data["invariants"]
+        if inv.get("p") is not None:
+            lines.append(f"invariants: {inv['p']} minimal P-invariants (cover every place: "
+                         f"{yes_no(inv['p_covered'])}), {inv['t']} minimal T-invariants "
+                         f"(cover every transition: {yes_no(inv['t_covered'])})")
+        return lines
+
+    def __repr__(self) -> str:
+        decided = ", ".join(f"{k.replace('_', '-')}: {yes_no(v)}"
+                            for k, v in self.properties().items() if k in self.wanted)
+        states = f", {self.graph.n_states:,} states" if self.graph is not None else ""
+        return f"<CheckReport {self.net.name}: {decided}{states}>"
+
+    def _repr_html_(self) -> str:
+        """The report as a table in a notebook (petrikit.view.reports)."""
+        from petrikit.view.reports import check_html
+
+        return check_html(self)
+
     @property
     def complete(self) -> bool:
         """Every property asked for was decided."""
@@ -129,6 +193,11 @@ class CheckReport:
         out["seconds"] = round(self.seconds, 6)
         plain: dict[str, Any] = jsonable(out)
         return plain
+
+
+def yes_no(value: bool | None) -> str:
+    """A decided property as ``yes`` or ``no``, an undecided one as ``not decided``."""
+    return "not decided" if value is None else ("yes" if value else "no")
 
 
 def state_space_summary(graph: ReachabilityGraph, unfolding: Unfolding | None = None,

@@ -143,7 +143,9 @@ def _memory_mb() -> float | None:
 
 
 def _yes_no(value: bool | None) -> str:
-    return "not decided" if value is None else ("yes" if value else "no")
+    from petrikit.analysis.report import yes_no
+
+    return yes_no(value)
 
 
 
@@ -157,48 +159,14 @@ def _print_check(report: Any, data: dict[str, Any]) -> None:
     from rich.table import Table
 
     out = console()
-    net = report.net
-    out.print(f"[bold]{net.name}[/]: {len(net.places)} places, {len(net.transitions)} "
-                  f"transitions, {len(net.arcs)} arcs")
-    space = data["state_space"]
-    if space is not None:
-        flag = "complete" if space["complete"] else f"incomplete ({space['reason']})"
-        most = "at most" if space["complete"] else "the explored states hold up to"
-        out.print(f"state space: {space['states']:,} states, {space['edges']:,} edges, "
-                      f"{flag}, {space['seconds']:.2f} s; {most} "
-                      f"{space['max_tokens_in_place']} tokens in a place, "
-                      f"{space['max_tokens_per_marking']} in a marking; engine: "
-                      f"{escape(space['engine'])}")
+    lines = report.summary(data)
+    head = 2 if data["state_space"] is not None else 1
+    out.print(f"[bold]{escape(report.net.name)}[/]" + escape(lines[0][len(report.net.name):]))
+    for line in lines[1:head]:
+        out.print(escape(line))
     table = Table("place", "bound", "how it is known")
-    for p in report.bounds.places:
-        bound = "unbounded" if p.decided and p.bound is None else (
-            "?" if p.bound is None else str(p.bound) + ("" if p.exact else " (at most)"))
-        table.add_row(escape(p.place), bound, p.method)
+    for row in report.bound_rows():
+        table.add_row(*(escape(x) for x in row))
     out.print(table)
-    for p in report.bounds.places:
-        if p.witness is not None:
-            w = p.witness
-            out.print(escape(
-                f"witness that {p.place} is unbounded: fire "
-                f"[{' '.join(w.prefix) or 'nothing'}] from M0, then repeat "
-                f"[{' '.join(w.pump)}]: each round adds "
-                f"{w.after.get(p.place, 0) - w.before.get(p.place, 0)} token(s)"))
-    lines = [("bounded", data["bounded"]), ("safe", data["safe"]),
-             ("deadlock-free", data["deadlock_free"]), ("quasi-live", data["quasi_live"]),
-             ("live", data["live"]), ("reversible", data["reversible"])]
-    out.print("  ".join(f"{name}: {_yes_no(v)}" for name, v in lines))
-    if data["deadlock"]:
-        d = data["deadlock"]
-        out.print(escape(f"deadlock ({d['count']} in all), shortest trace: "
-                             f"{' '.join(d['trace']) or '(M0 itself)'} -> {d['marking']}"))
-    if data["not_live"]:
-        out.print(escape(f"not live: {', '.join(data['not_live'][:10])}"
-                             + (" ..." if len(data["not_live"]) > 10 else "")))
-    if data["dead_transitions"]:
-        out.print(escape(f"never fire: {', '.join(data['dead_transitions'][:10])}"))
-    inv = data["invariants"]
-    if inv.get("p") is not None:
-        out.print(f"invariants: {inv['p']} minimal P-invariants (cover every place: "
-                      f"{_yes_no(inv['p_covered'])}), {inv['t']} minimal T-invariants "
-                      f"(cover every transition: {_yes_no(inv['t_covered'])})")
-
+    for line in lines[head:]:
+        out.print(escape(line))

@@ -91,6 +91,12 @@ class QueryResult:
     def kind(self) -> str:
         return self.query.kind
 
+    def _repr_html_(self) -> str:
+        """The answer in a notebook, as ``petrikit query`` prints it (petrikit.view.reports)."""
+        from petrikit.view.reports import query_html
+
+        return query_html(self)
+
     @property
     def name(self) -> str:
         return self.query.name or self.query.text
