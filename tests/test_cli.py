@@ -2,6 +2,7 @@ from __future__ import annotations
 
 import json
 import pathlib
+import re
 import subprocess
 import sys
 
@@ -347,3 +348,29 @@ def test_play_with_a_real_world_executor_runs_in_real_time(tmp_path, capsys, mon
     end = json.loads(captured.out.splitlines()[-1])
     assert end["finished"] is True
     assert end["jitter"] is not None           # measured: it ran against the wall clock
+
+
+def test_every_help_names_only_options_its_command_has():
+    """A help text (its epilog too) that cites --require, --max-states ... cites an option
+    of that command, or of another command it names (``petrikit play --json``)."""
+    import click
+
+    from petrikit.cli import cli
+
+    def commands(group, path=()):
+        for name, command in group.commands.items():
+            if isinstance(command, click.Group):
+                yield from commands(command, (*path, name))
+            else:
+                yield (*path, name), command
+
+    wrong = []
+    for path, command in commands(cli):
+        text = " ".join(command.get_help(click.Context(command, info_name=path[-1])).split())
+        own = {o for p in command.params for o in (*p.opts, *p.secondary_opts)} | {"--help"}
+        for m in re.finditer(r"(?<![\w-])--[a-z][a-z-]*", text):
+            before = text[max(0, m.start() - 60):m.start()]
+            other = re.search(r"petrikit ([a-z]+)[^,;()]*$", before)
+            if m.group(0) not in own and not (other and other.group(1) != path[-1]):
+                wrong.append(f"petrikit {' '.join(path)}: {m.group(0)}")
+    assert not wrong, wrong

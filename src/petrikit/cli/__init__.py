@@ -9,7 +9,6 @@ import click
 
 from petrikit.cli import analysis, formats, plugins, run, task, view
 from petrikit.cli._app import cli, main
-from petrikit.cli._common import EXIT_CODES
 
 __all__ = ["EXAMPLES", "cli", "main"]
 
@@ -53,8 +52,8 @@ def _with_examples() -> None:
             assert isinstance(command, click.Group)
             command = command.commands[part]
         text = "\b\nExamples:\n" + "\n".join(f"  {line}" for line in lines)
-        if command.epilog == EXIT_CODES:
-            text += "\n\n" + EXIT_CODES
+        if command.epilog and command.epilog.startswith("Exit codes"):
+            text += "\n\n" + command.epilog
         command.epilog = text
 
 

@@ -20,8 +20,13 @@ class Incomplete(Exception):
     """An analysis that stopped before it decided everything: exit code 3."""
 
 
-EXIT_CODES = """Exit codes: 0 done, 1 a --require or query failed, 2 bad input,
-3 incomplete (budget, --max-states, SIGINT or SIGTERM; the report is still printed)."""
+def exit_codes(finding: str | None = None, *, max_states: bool = True) -> str:
+    """A command's exit codes, naming what exit 1 means where the command has one, and
+    --max-states where it has that option."""
+    one = f" 1 {finding}," if finding else ""
+    states = " --max-states," if max_states else ""
+    return (f"Exit codes: 0 done,{one} 2 bad input, 3 incomplete (a budget,{states} SIGINT "
+            "or SIGTERM; the report is still printed).")
 
 
 class Finite(click.FloatRange):

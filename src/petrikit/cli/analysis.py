@@ -11,7 +11,6 @@ import click
 from petrikit.cli._app import cli
 from petrikit.cli._common import (
     _FILE,
-    EXIT_CODES,
     Finding,
     Finite,
     Incomplete,
@@ -21,6 +20,7 @@ from petrikit.cli._common import (
     _load,
     _make_budget,
     _Signals,
+    exit_codes,
 )
 from petrikit.cli._render import _print_check, _print_query_results, _Progress, _yes_no, echo_json
 from petrikit.io.atomic import write_text
@@ -44,7 +44,7 @@ def _requirements(text: str | None) -> list[str]:
 
 
 
-@cli.command(epilog=EXIT_CODES)
+@cli.command(epilog=exit_codes("a --require property not shown"))
 @click.argument("file", type=_FILE)
 @click.option("--json", "as_json", is_flag=True, help="One JSON object (see docs/analysis.md).")
 @click.option("--max-states", type=click.IntRange(min=1), default=None,
@@ -121,7 +121,7 @@ def _file_queries(net: Net, budget: Any) -> list[Any] | None:
 
 
 
-@cli.command(epilog=EXIT_CODES)
+@cli.command(epilog=exit_codes())
 @click.argument("file", type=_FILE)
 @click.option("--json", "as_json", is_flag=True, help="Print the state_space object as JSON.")
 @click.option("--no-edges", is_flag=True, help="Keep states only: the cheapest way to count.")
@@ -251,7 +251,7 @@ _NO_STUBBORN_HELP = ("Explore every interleaving, without stubborn sets (partial
                      "reduction, used for deadlock questions).")
 
 
-@cli.command("query", epilog=EXIT_CODES)
+@cli.command("query", epilog=exit_codes("a query answered FALSE", max_states=False))
 @click.argument("file", type=_FILE)
 @click.argument("queries", nargs=-1)
 @click.option("--json", "as_json", is_flag=True, help="One JSON object per query, one per line.")
@@ -295,7 +295,7 @@ def query_cmd(file: str, queries: tuple[str, ...], as_json: bool, timeout: float
                          "queries not decided")
 
 
-@cli.command("mcc", epilog=EXIT_CODES)
+@cli.command("mcc", epilog=exit_codes(max_states=False))
 @click.argument("directory", default=".", type=click.Path(file_okay=False, path_type=str))
 @click.option("--examination", default=None, metavar="NAME",
               help="StateSpace, UpperBounds, ReachabilityCardinality, ReachabilityFireability, "
@@ -343,7 +343,7 @@ def mcc_cmd(directory: str, examination: str | None, timeout: float | None,
 
 
 
-@cli.command("reduce", epilog=EXIT_CODES)
+@cli.command("reduce", epilog=exit_codes(max_states=False))
 @click.argument("file", type=_FILE)
 @click.option("--for", "question", type=click.Choice(["reachability", "deadlock", "ctl", "ltl"]),
               default="reachability", show_default=True,
