@@ -374,3 +374,20 @@ def test_every_help_names_only_options_its_command_has():
             if m.group(0) not in own and not (other and other.group(1) != path[-1]):
                 wrong.append(f"petrikit {' '.join(path)}: {m.group(0)}")
     assert not wrong, wrong
+
+
+def test_a_property_decided_on_the_way_is_shown_decided(tmp_path, capsys):
+    """--require bounded explores the space anyway: the deadlock it finds, and the bound
+    of 2 it measures, decide deadlock-free and safe, which the summary used to print as
+    'not decided' beside the trace and the bound."""
+    task = tmp_path / "task.pn"
+    assert main(["learn", str(EXAMPLES / "reach_and_tap.csv"), "-o", str(task)]) == 0
+    capsys.readouterr()
+    assert main(["check", str(task), "--require", "bounded"]) == 0
+    out = capsys.readouterr().out
+    assert "safe: no" in out
+    assert "deadlock-free: no" in out
+    assert "deadlock (1 in all)" in out
+    assert main(["check", str(task), "--require", "bounded", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert (data["safe"], data["deadlock_free"], data["complete"]) == (False, False, True)

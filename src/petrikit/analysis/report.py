@@ -69,15 +69,21 @@ class CheckReport:
             live = False                # a deadlock, or a transition that never fires
         if deadlock_free is None:
             deadlock_free = self.proved.get("deadlock_free")
+        safe = self.bounds.safe
+        if safe is None and any(p.exact and p.bound is not None and p.bound > 1
+                                for p in self.bounds.places):
+            safe = False                # a reachable marking holds two tokens in a place
         values = {
             "bounded": self.bounds.bounded,
-            "safe": self.bounds.safe,
+            "safe": safe,
             "deadlock_free": deadlock_free,
             "quasi_live": b.quasi_live if b else None,
             "live": live,
             "reversible": b.reversible if b else None,
         }
-        return {k: (v if k in self.wanted else None) for k, v in values.items()}
+        # a property decided on the way (a deadlock found while bounds were asked for)
+        # is shown decided: only what was asked for must be, for the report to be complete
+        return values
 
     def bound_rows(self) -> list[tuple[str, str, str]]:
         """Per place: its name, its bound as text (``unbounded``, ``?``, ``3 (at most)``)
