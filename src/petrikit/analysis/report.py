@@ -73,7 +73,9 @@ class CheckReport:
         if safe is None and any(p.exact and p.bound is not None and p.bound > 1
                                 for p in self.bounds.places):
             safe = False                # a reachable marking holds two tokens in a place
-        values = {
+        # a property decided on the way (a deadlock found while bounds were asked for)
+        # is shown decided: only what was asked for must be, for the report to be complete
+        return {
             "bounded": self.bounds.bounded,
             "safe": safe,
             "deadlock_free": deadlock_free,
@@ -81,9 +83,6 @@ class CheckReport:
             "live": live,
             "reversible": b.reversible if b else None,
         }
-        # a property decided on the way (a deadlock found while bounds were asked for)
-        # is shown decided: only what was asked for must be, for the report to be complete
-        return values
 
     def bound_rows(self) -> list[tuple[str, str, str]]:
         """Per place: its name, its bound as text (``unbounded``, ``?``, ``3 (at most)``)
