@@ -391,3 +391,21 @@ def test_a_property_decided_on_the_way_is_shown_decided(tmp_path, capsys):
     assert main(["check", str(task), "--require", "bounded", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert (data["safe"], data["deadlock_free"], data["complete"]) == (False, False, True)
+
+
+@pytest.mark.parametrize("shell", ["bash", "zsh", "fish"])
+def test_shell_completion_scripts_are_what_the_readme_says(shell):
+    import os
+
+    done = subprocess.run([sys.executable, "-m", "petrikit"], capture_output=True, text=True,
+                          env={**os.environ, "_PETRIKIT_COMPLETE": f"{shell}_source"},
+                          timeout=60, check=False)
+    assert done.returncode == 0, done.stderr
+    assert "_PETRIKIT_COMPLETE" in done.stdout
+    readme = (EXAMPLES.parent / "README.md").read_text()
+    assert f"_PETRIKIT_COMPLETE={shell}_source petrikit" in readme
+    compline = subprocess.run(
+        [sys.executable, "-m", "petrikit"], capture_output=True, text=True, timeout=60,
+        env={**os.environ, "_PETRIKIT_COMPLETE": "bash_complete", "COMP_WORDS": "petrikit ch",
+             "COMP_CWORD": "1"}, check=False)
+    assert "check" in compline.stdout
