@@ -409,3 +409,27 @@ def test_shell_completion_scripts_are_what_the_readme_says(shell):
         env={**os.environ, "_PETRIKIT_COMPLETE": "bash_complete", "COMP_WORDS": "petrikit ch",
              "COMP_CWORD": "1"}, check=False)
     assert "check" in compline.stdout
+
+
+def test_at_80_columns_nothing_a_reader_needs_is_cut():
+    """The demo's method names were cut to 'replay-…' twice; the exploration's progress
+    line cut its own clock."""
+    import io
+
+    from rich.console import Console
+
+    from petrikit.cli._render import progress_text
+    from petrikit.cli.task import _runs_table
+
+    runs = [{"method": m, "speed": s, "notes": 14, "in_order": True, "ete_mean": 1.25,
+             "ete_std": 22.5, "iete_mean": -3.5, "iete_std": 40.0, "iete_abs_mean": 37.6}
+            for m in ("demonstration", "tpn", "tpn-no-comp", "replay-high", "replay-low")
+            for s in (1, 2, 3)]
+    screen = Console(width=80, file=io.StringIO(), color_system=None)
+    screen.print(_runs_table(runs))
+    text = screen.file.getvalue()
+    for method in ("demonstration", "replay-high", "replay-low", "tpn-no-comp"):
+        assert f" {method} " in text, text
+    assert max(len(line) for line in text.splitlines()) <= 80
+    # 80 columns less the spinner (2) and the clock (8 and a space each side)
+    assert len(progress_text(9_999_999_999, 99_999_999_999, 0.5, 999_999.0)) <= 68

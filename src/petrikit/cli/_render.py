@@ -117,22 +117,35 @@ class _Progress:
                 return
             from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
-            # refreshed from the callback only: no display thread competing with the kernel
-            self.display = Progress(SpinnerColumn(), TextColumn("{task.description}"),
-                                    TimeElapsedColumn(), console=console(stderr=True),
-                                    transient=True, auto_refresh=False)
+            # refreshed from the callback only: no display thread competing with the
+            # kernel; the elapsed time first, so that a narrow terminal cuts the text's
+            # end (the memory), not the clock
+            self.display = Progress(SpinnerColumn(), TimeElapsedColumn(),
+                                    TextColumn("{task.description}"),
+                                    console=console(stderr=True), transient=True,
+                                    auto_refresh=False)
             self.display.start()
             self.task = self.display.add_task("exploring")
-        rate = states / elapsed if elapsed > 0 else 0.0
-        memory = _memory_mb()
-        held = "" if memory is None else f", {memory:,.0f} MB"
-        self.display.update(self.task, description=(
-            f"exploring: {states:,} states, {edges:,} edges, {rate:,.0f} states/s{held}"))
+        self.display.update(self.task, description=progress_text(states, edges, elapsed,
+                                                                 _memory_mb()))
         self.display.refresh()
 
     def close(self) -> None:
         if self.display is not None:
             self.display.stop()
+
+
+def progress_text(states: int, edges: int, elapsed: float, memory_mb: float | None) -> str:
+    """The exploration's progress in at most 60 characters (80 columns less the spinner
+    and the clock), whatever the counts.
+
+    >>> progress_text(123_456_789, 1_234_567_890, 60.0, 20_480.0)
+    '123,456,789 states, 1,234,567,890 edges, 2.1M/s, 20,480 MB'
+    """
+    rate = states / elapsed if elapsed > 0 else 0.0
+    speed = f"{rate / 1e6:.1f}M/s" if rate >= 1e6 else f"{rate / 1e3:.0f}k/s"
+    held = "" if memory_mb is None else f", {memory_mb:,.0f} MB"
+    return f"{states:,} states, {edges:,} edges, {speed}{held}"
 
 
 def _memory_mb() -> float | None:

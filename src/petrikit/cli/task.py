@@ -364,17 +364,8 @@ def demo_keyboard(speeds: str, out_dir: str, seed: int, world: str, offset: floa
     if as_json:
         echo_json(report)
         return
-    from rich.table import Table
-
-    table = Table("method", "speed", "notes", "ETE mean (ms)", "ETE std", "IETE mean (ms)",
-                  "IETE std", "mean |IETE|", title="Keyboard reproduction (cf. thesis Table 5.1)")
-    for r in report["runs"]:
-        table.add_row(r["method"], f"x{r['speed']:g}", f"{r['notes']}"
-                      + ("" if r["in_order"] else " (wrong)"),
-                      f"{r['ete_mean']:.1f}", f"{r['ete_std']:.1f}", f"{r['iete_mean']:.1f}",
-                      f"{r['iete_std']:.1f}", f"{r['iete_abs_mean']:.1f}")
     out = console()
-    out.print(table)
+    out.print(_runs_table(report["runs"]))
     out.print(_table_5_1(report["table_5_1"]))
     for r in report["runs"]:
         if r.get("delays"):
@@ -395,6 +386,24 @@ def demo_keyboard(speeds: str, out_dir: str, seed: int, world: str, offset: floa
     out.print(f"learned task net: {net['places']} places, {net['transitions']} "
                   f"transitions; written to {out_dir}/ with MIDI files, report.json, "
                   "ete.png, iete.png")
+
+
+def _runs_table(runs: list[dict[str, Any]]) -> Any:
+    """One row per reproduction run: its timing errors."""
+    from rich.table import Column, Table
+
+    # the method names are never cut (at 80 columns rich cut both replays to "replay-…"):
+    # the numbers' headers wrap instead
+    widest = max((len(r["method"]) for r in runs), default=6)
+    table = Table(Column("method", no_wrap=True, min_width=widest), "speed", "notes",
+                  "ETE mean (ms)", "ETE std", "IETE mean (ms)", "IETE std", "mean |IETE|",
+                  title="Keyboard reproduction (cf. thesis Table 5.1)")
+    for r in runs:
+        table.add_row(r["method"], f"x{r['speed']:g}", f"{r['notes']}"
+                      + ("" if r["in_order"] else " (wrong)"),
+                      f"{r['ete_mean']:.1f}", f"{r['ete_std']:.1f}", f"{r['iete_mean']:.1f}",
+                      f"{r['iete_std']:.1f}", f"{r['iete_abs_mean']:.1f}")
+    return table
 
 
 def _table_5_1(laid_out: dict[str, Any]) -> Any:
