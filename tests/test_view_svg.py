@@ -38,9 +38,28 @@ def test_a_net_draws_itself_without_graphviz(no_graphviz):
 def test_colored_tokens_and_inscriptions_are_escaped(no_graphviz):
     net = parse_net('place a : string = "<b>&"\nplace b : string\ntransition t : a(x) -> b(x)')
     picture = net._repr_svg_()
-    assert any("<b>&" in t for t in texts(picture))
+    titles = [e.text or "" for e in ET.fromstring(picture).iter("{http://www.w3.org/2000/svg}title")]
+    assert any("<b>&" in t for t in titles)          # the whole token, in the tooltip
     assert "&lt;b&gt;&amp;" in picture
 
+
+def test_the_picture_keeps_every_fact_and_is_the_same_under_any_hash_seed(no_graphviz):
+    """The weight of 2 P1(y) was dropped; tokens overflowed their circles; each layer's
+    order came from a set, so philosophers.pn gave three SVGs under three hash seeds."""
+    import subprocess
+    import sys
+
+    picture = load(EXAMPLES / "fig3_5.pn")._repr_svg_()
+    shown = texts(picture)
+    assert "2 y" in shown                                   # weight and term
+    assert "3" in shown                                     # P0's three tokens, counted
+    assert all(len(t) <= 4 for t in shown if t.startswith('"'))
+    code = ("from petrikit.io import load; from petrikit.view.svg import net_svg; "
+            f"print(net_svg(load({str(EXAMPLES / 'philosophers.pn')!r}), engine='builtin'))")
+    drawn = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            env={"PYTHONHASHSEED": seed, "PATH": ""}, check=True).stdout
+             for seed in ("1", "2", "3")}
+    assert len(drawn) == 1
 
 def test_a_large_net_shows_a_summary(no_graphviz):
     text = "\n".join(f"place p{i} = 1\ntransition t{i} : p{i} -> p{i}" for i in range(300))

@@ -72,6 +72,23 @@ def tokens_text(value: Any, *, most: int | None = None) -> str:
     return "" if not value else str(value)
 
 
+INSIDE = 4
+"""The most characters of tokens drawn inside a place's circle; more are its count."""
+
+
+def inside_place(value: Any) -> str:
+    """What fits inside a place's circle: its tokens when short (``2``, ``'r'``), else
+    how many there are (``3``; the tokens themselves are in the place's tooltip).
+
+    >>> inside_place(7), inside_place(Multiset([("r", 1), ("g", 1), ("b", 1)]))
+    ('7', '3')
+    """
+    text = tokens_text(value)
+    if len(text) <= INSIDE:
+        return text
+    return str(value.size if isinstance(value, Multiset) else value)
+
+
 def _summary(title: str, lines: Sequence[str]) -> str:
     height = 24 + 16 * len(lines)
     body = "".join(f'<text x="10" y="{36 + 16 * i}">{_e(line)}</text>'
@@ -117,22 +134,52 @@ def net_layers(net: Net) -> dict[str, int]:
 
 
 def _positions(nodes: Sequence[str], layers: Mapping[str, int], gap_x: float,
-               gap_y: float) -> dict[str, tuple[float, float]]:
-    import networkx as nx
-
-    g = nx.Graph()
-    for n in nodes:
-        g.add_node(n, layer=layers[n])
-    pos = nx.multipartite_layout(g, subset_key="layer", align="vertical", scale=1.0)
+               gap_y: float, edges: Sequence[tuple[str, str]] = ()
+               ) -> dict[str, tuple[float, float]]:
+    """Columns by layer, each ordered to cross few arcs: nodes start in definition order
+    and are re-sorted by the mean position of their neighbours in the column before,
+    then in the column after, a few sweeps (the barycenter step of a layered, Sugiyama,
+    drawing).  Ties keep the order they had, so the same net gives the same picture,
+    whatever the hash seed."""
     columns: dict[int, list[str]] = {}
     for n in nodes:
         columns.setdefault(layers[n], []).append(n)
+    near: dict[str, list[str]] = {n: [] for n in nodes}
+    for a, b in edges:
+        if a in near and b in near and a != b:
+            near[a].append(b)
+            near[b].append(a)
+    order = sorted(columns)
+
+    def sweep(sequence: list[int], side: int) -> None:
+        for layer in sequence:
+            where = {n: k for k, n in enumerate(columns.get(layer - side, ()))}
+            if not where:
+                continue
+            current = columns[layer]
+            keys = {}
+            for k, n in enumerate(current):
+                seen = [where[m] for m in near[n] if m in where]
+                keys[n] = sum(seen) / len(seen) if seen else float(k)
+            current.sort(key=lambda n: keys[n])     # stable: ties keep their order
+
+    for _ in range(4):
+        sweep(order[1:], 1)
+        sweep(order[-2::-1], -1)
     out = {}
     for layer, members in columns.items():
-        members.sort(key=lambda n: pos[n][1])
         for k, n in enumerate(members):
             out[n] = (40 + layer * gap_x, 40 + k * gap_y)
     return out
+
+
+def arc_label(arc: Any) -> str:
+    """An arc's whole inscription: ``2 P1(y)`` is the weight and the term (the weight
+    alone for a plain arc, nothing for weight 1)."""
+    weight = f"{arc.weight}" if arc.weight != 1 else ""
+    if arc.inscription is None:
+        return weight
+    return f"{weight} {arc.inscription}".strip()
 
 
 def _arrow(x1: float, y1: float, x2: float, y2: float, r1: float, r2: float) -> tuple[
@@ -186,7 +233,9 @@ def net_svg(net: Net, *, engine: str = "auto") -> str:
 def _builtin_net(net: Net) -> str:
     places = [p.name for p in net.places]
     transitions = [t.name for t in net.transitions]
-    pos = _positions(places + transitions, net_layers(net), 110.0, 60.0)
+    edges = [((a.transition, a.place) if a.kind == "output" else (a.place, a.transition))
+             for a in net.arcs]
+    pos = _positions(places + transitions, net_layers(net), 110.0, 60.0, edges)
     width = max((x for x, _ in pos.values()), default=0) + 80
     height = max((y for _, y in pos.values()), default=0) + 60
     parts = [(f'<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0f}" '
@@ -206,15 +255,18 @@ def _builtin_net(net: Net) -> str:
         if a.kind == "inhibitor":
             parts.append(f'<circle cx="{ex:.1f}" cy="{ey:.1f}" r="4" fill="white" '
                          'stroke="#444"/>')
-        label = str(a.inscription) if a.inscription is not None else (
-            str(a.weight) if a.weight != 1 else "")
-        if label:
+        label = arc_label(a)
+        if label:       # a white halo keeps it readable over lines and places
             parts.append(f'<text x="{(sx + ex) / 2:.1f}" y="{(sy + ey) / 2 - 3:.1f}" '
-                         f'fill="#225">{_e(label)}</text>')
+                         f'text-anchor="middle" fill="#225" stroke="white" '
+                         f'stroke-width="3" paint-order="stroke">{_e(label)}</text>')
     for p in net.places:
         x, y = pos[p.name]
-        tokens = tokens_text(net.initial_marking[p.name], most=3)
-        parts.append(f'<g class="place"><circle cx="{x:.1f}" cy="{y:.1f}" r="16" '
+        held = net.initial_marking[p.name]
+        tokens = inside_place(held)
+        whole = tokens_text(held)
+        hover = f"<title>{_e(p.name)}: {_e(whole)}</title>" if whole else ""
+        parts.append(f'<g class="place">{hover}<circle cx="{x:.1f}" cy="{y:.1f}" r="16" '
                      f'fill="white" stroke="black"/><text x="{x:.1f}" y="{y + 4:.1f}" '
                      f'text-anchor="middle">{_e(tokens)}</text><text x="{x:.1f}" '
                      f'y="{y + 30:.1f}" text-anchor="middle">{_e(p.name)}</text></g>')
@@ -256,7 +308,7 @@ def graph_svg(graph: Any) -> str:
     nodes = [str(i) for i in range(graph.n_states)]
     edges = [(str(i), str(j)) for i in range(graph.n_states) for _, j in graph.successors(i)]
     layers = _layers(nodes, edges, ["0"])
-    pos = _positions(nodes, layers, 150.0, 44.0)
+    pos = _positions(nodes, layers, 150.0, 44.0, edges)
     width = max(x for x, _ in pos.values()) + 140
     height = max(y for _, y in pos.values()) + 40
     parts = [(f'<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0f}" '
