@@ -433,3 +433,31 @@ def test_at_80_columns_nothing_a_reader_needs_is_cut():
     assert max(len(line) for line in text.splitlines()) <= 80
     # 80 columns less the spinner (2) and the clock (8 and a space each side)
     assert len(progress_text(9_999_999_999, 99_999_999_999, 0.5, 999_999.0)) <= 68
+
+
+def test_one_spelling_of_a_marking_everywhere(capsys):
+    """The check summary, the run table and the picture's tooltip write a colored marking
+    one way (it was [['r', 1]] in one, r:1c in another, 1'r in a third)."""
+    import html
+
+    from petrikit.core.petri.jsonout import marking_text, tokens_text
+    from petrikit.view.svg import net_svg
+
+    net = load_net(EXAMPLES / "fig3_5.pn")
+    assert main(["check", str(EXAMPLES / "fig3_5.pn")]) in (0, 1)
+    checked = capsys.readouterr().out
+    assert main(["run", str(EXAMPLES / "fig3_5.pn"), "--seed", "1"]) == 0
+    ran = capsys.readouterr().out
+    line = next(x for x in checked.splitlines() if x.startswith("deadlock"))
+    dead = line.split("-> ", 1)[1]
+    assert dead.startswith("P0: ")
+    assert "[[" not in checked
+    assert "c " not in dead
+    final = ran.strip().splitlines()[-1].split("marking ", 1)[1]
+    assert final.startswith("P0: ")          # the old run table: P0[1'r] P1[...]
+    assert "[" not in final
+    assert "=" not in final
+    assert marking_text(net.initial_marking) == (
+        'P0: "b" ++ "g" ++ "r", P1: 2\'"b" ++ "g" ++ 2\'"r"')
+    tooltip = html.escape(f"P0: {tokens_text(net.initial_marking['P0'])}")
+    assert tooltip in net_svg(net, engine="builtin")

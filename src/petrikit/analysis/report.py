@@ -29,7 +29,8 @@ from petrikit.analysis.reachability import (
     reachability_graph,
 )
 from petrikit.analysis.unfolding import Unfolding, finite_unfolding
-from petrikit.core.petri.jsonout import jsonable, marking_json
+from petrikit.core.petri.jsonout import jsonable, marking_json, marking_text
+from petrikit.core.petri.marking import Marking
 from petrikit.core.petri.net import Net
 from petrikit.errors import TokenOverflowError
 
@@ -84,6 +85,15 @@ class CheckReport:
             "reversible": b.reversible if b else None,
         }
 
+    def deadlock_marking(self) -> Marking | None:
+        """The dead marking the shortest trace ends in (colored, for a colored net), or
+        None without one."""
+        b = self.behaviour
+        if b is None or not b.deadlocks or self.graph is None:
+            return None
+        dead = self.graph.marking(b.deadlocks[0])
+        return self.unfolding.colored_marking(dead) if self.unfolding is not None else dead
+
     def bound_rows(self) -> list[tuple[str, str, str]]:
         """Per place: its name, its bound as text (``unbounded``, ``?``, ``3 (at most)``)
         and how it is known."""
@@ -120,10 +130,12 @@ class CheckReport:
                  ("deadlock-free", data["deadlock_free"]), ("quasi-live", data["quasi_live"]),
                  ("live", data["live"]), ("reversible", data["reversible"])]
         lines.append("  ".join(f"{name}: {yes_no(v)}" for name, v in shown))
-        if data["deadlock"]:
+        dead = self.deadlock_marking()
+        if data["deadlock"] and dead is not None:
             d = data["deadlock"]
             lines.append(f"deadlock ({d['count']} in all), shortest trace: "
-                         f"{' '.join(d['trace']) or '(M0 itself)'} -> {d['marking']}")
+                         f"{' '.join(d['trace']) or '(M0 itself)'} -> "
+                         f"{marking_text(dead)}")
         if data["not_live"]:
             lines.append(f"not live: {', '.join(data['not_live'][:10])}"
                          + (" ..." if len(data["not_live"]) > 10 else ""))
@@ -178,10 +190,8 @@ class CheckReport:
         out["state_space"] = state_space_summary(self.graph, self.unfolding, known) \
             if self.graph else None
         b = self.behaviour
-        if b is not None and b.deadlocks and self.graph is not None:
-            dead = self.graph.marking(b.deadlocks[0])
-            if self.unfolding is not None:
-                dead = self.unfolding.colored_marking(dead)
+        dead = self.deadlock_marking()
+        if b is not None and dead is not None:
             out["deadlock"] = {"trace": b.deadlock_trace, "marking": marking_json(dead),
                                "count": len(b.deadlocks)}
         else:

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from petrikit.core.petri.jsonout import jsonable, marking_json
+from petrikit.core.petri.jsonout import jsonable, marking_json, marking_text
 
 if TYPE_CHECKING:
     from petrikit.core.petri.marking import Marking
@@ -47,14 +47,7 @@ def _finite(obj: Any) -> Any:
 
 
 def _marking_text(marking: Marking) -> str:
-    parts = []
-    for name, value in marking.to_dict(skip_empty=True).items():
-        if isinstance(value, dict):
-            inner = " ".join(f"{n}'{v}" for v, n in value.items())
-            parts.append(f"{name}[{inner}]")
-        else:
-            parts.append(f"{name}={value}")
-    return " ".join(parts) or "(empty)"
+    return marking_text(marking)
 
 
 def _payload_text(payload: Any) -> str:

@@ -32,7 +32,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from petrikit.core.petri.colors import Multiset
-from petrikit.core.petri.expr import format_value
+from petrikit.core.petri.jsonout import marking_text, tokens_text
 from petrikit.core.petri.net import Net
 
 __all__ = ["MAX_NODES", "MAX_STATES", "graph_svg", "net_layers", "net_svg", "report_html",
@@ -49,27 +49,6 @@ _STYLE = ("font-family:sans-serif;font-size:11px")
 
 def _e(text: Any) -> str:
     return html.escape(str(text), quote=True)
-
-
-def _value(v: Any) -> str:
-    """A token value as the pictures and the page show it: reals to 6 significant
-    digits, everything else as the DSL writes it."""
-    if isinstance(v, float):
-        return f"{v:.6g}"
-    if isinstance(v, tuple):
-        return "(" + ", ".join(_value(x) for x in v) + ")"
-    return format_value(v)
-
-
-def tokens_text(value: Any, *, most: int | None = None) -> str:
-    """A place's tokens: a count, or the multiset (its first ``most`` values, then
-    ``...``); empty for no tokens."""
-    if isinstance(value, Multiset):
-        items = list(value.items())
-        shown = " ++ ".join((f"{n}'{_value(v)}" if n > 1 else _value(v))
-                            for v, n in items[:most])
-        return shown + (" ..." if most is not None and len(items) > most else "")
-    return "" if not value else str(value)
 
 
 INSIDE = 4
@@ -281,16 +260,6 @@ def _builtin_net(net: Net) -> str:
     return "".join(parts)
 
 
-def _marking_text(marking: Any) -> str:
-    shown = []
-    for name, value in marking.to_dict(skip_empty=True).items():
-        if isinstance(value, dict):
-            shown.append(f"{name}:{len(value)}c")
-        else:
-            shown.append(name if value == 1 else f"{value}{name}")
-    return " ".join(shown) or "(empty)"
-
-
 def graph_svg(graph: Any) -> str:
     """A reachability graph as SVG (a summary over :data:`MAX_STATES` states)."""
     dead = [int(i) for i in graph.dead]
@@ -330,7 +299,7 @@ def graph_svg(graph: Any) -> str:
                      f'height="20" rx="6" fill="{fill}" stroke="black"/><text '
                      f'x="{x:.1f}" y="{y + 4:.1f}" text-anchor="middle">{i}</text><text '
                      f'x="{x + 18:.1f}" y="{y + 16:.1f}" fill="#555">'
-                     f"{_e(_marking_text(graph.marking(i)))}</text></g>")
+                     f"{_e(marking_text(graph.marking(i), most=2))}</text></g>")
     parts.append("</svg>")
     return "".join(parts)
 

@@ -1,16 +1,52 @@
-"""Token values and markings as JSON-ready data, one layout for every command.
+"""Token values and markings as text and as JSON-ready data, one way for everything
+that shows them: the command line, reports, pictures, the page and the exports.
 
-A plain place is its count; a colored place is a list of ``[value, count]``
-pairs (values can be tuples or floats, which JSON object keys cannot hold).
+As JSON a plain place is its count, a colored place a list of ``[value, count]`` pairs
+(values can be tuples or floats, which JSON object keys cannot hold).  As text a value
+is written as the DSL writes it (floats shortest-round-trip: ``0.1``, never
+``0.1000000000000000055``), a colored place's tokens as a multiset in canonical order
+(``"g" ++ 2'"r"``), and a marking as its marked places:
+
+>>> from petrikit.core.petri.colors import Multiset
+>>> print(tokens_text(Multiset([("r", 2), ("g", 1)])), tokens_text(3), repr(tokens_text(0)))
+"g" ++ 2'"r" 3 ''
+>>> tokens_text(Multiset([(0.1, 1), (2.5, 1), (7.0, 3)]), most=2)
+'0.1 ++ 2.5 ...'
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+from petrikit.core.petri.colors import Multiset
+from petrikit.core.petri.expr import format_value
 from petrikit.core.petri.marking import Marking
 
-__all__ = ["jsonable", "marking_json"]
+__all__ = ["jsonable", "marking_json", "marking_text", "tokens_text"]
+
+
+def tokens_text(value: Any, *, most: int | None = None) -> str:
+    """A place's tokens as text: a count, or the multiset (its first ``most`` values,
+    then ``...``); empty for no tokens."""
+    if isinstance(value, Multiset):
+        items = list(value.items())
+        shown = " ++ ".join((f"{n}'{format_value(v)}" if n > 1 else format_value(v))
+                            for v, n in items[:most])
+        return shown + (" ..." if most is not None and len(items) > most else "")
+    return "" if not value else str(value)
+
+
+def marking_text(marking: Marking, *, most: int | None = None) -> str:
+    """The marked places of ``marking`` with their tokens (``p: 2, q: 2'"r"``), or
+    ``(empty)``."""
+    shown = []
+    for i, name in enumerate(marking.places):
+        colored = marking.colored[i]
+        value: Any = colored if colored is not None else int(marking.counts[i])
+        text = tokens_text(value, most=most)
+        if text:
+            shown.append(f"{name}: {text}")
+    return ", ".join(shown) or "(empty)"
 
 
 def jsonable(value: Any) -> Any:
