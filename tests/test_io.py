@@ -490,3 +490,19 @@ def test_the_c_scanner_takes_the_contest_models():
     models = sorted((pathlib.Path(__file__).parent / "data" / "mcc").glob("*-PT-*/model.pnml"))
     for path in models:
         assert scanner.scan(path.read_bytes()) is not None, path    # not left to Python
+
+
+def test_pm4py_final_marking_becomes_a_query_check_answers(capsys):
+    """PM4Py's own file (tests/data/interop/README.md): its final marking was dropped
+    without a word; it is now the net's query final_marking."""
+    from petrikit.cli import main
+
+    net = load_pnml(INTEROP / "pm4py_final_marking.pnml")
+    assert net.queries == (("final_marking", 'EF ("source" == 0 and "busy" == 0 and '
+                                             '"sink" == 2)'),)
+    assert main(["check", str(INTEROP / "pm4py_final_marking.pnml")]) == 0
+    assert "final_marking: TRUE" in capsys.readouterr().out
+    bad = (INTEROP / "pm4py_final_marking.pnml").read_text().replace('idref="sink"',
+                                                                     'idref="nowhere"')
+    with pytest.raises(InterchangeError, match="final marking names 'nowhere'"):
+        loads_pnml(bad)

@@ -24,6 +24,7 @@ from __future__ import annotations
 import pathlib
 import re
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from petrikit.core.limits import read_capped, recursion_room
@@ -247,10 +248,30 @@ def _from_pt(net_elem: ET.Element, source: str, ids: bool = False) -> Net:
     parts = _collect(net_elem, source)
     name_of = _names(parts, ids)
     net_name = text_of(child(net_elem, "name")) or net_elem.get("id") or "pnml"
+    finals = _final_markings(net_elem, source, {p for p, _, _ in parts.places})
     try:
-        return _build(parts, name_of, net_name, source)
+        return _build(parts, name_of, net_name, source, finals)
     except NetStructureError as err:
         raise InterchangeError(f"{source}: {err}") from None
+
+
+def _final_markings(net_elem: ET.Element, source: str, place_ids: set[str]
+                    ) -> list[dict[str, int]]:
+    """PM4Py's final markings (``<finalmarkings><marking><place idref="p"><text>1``):
+    each becomes the net's query ``final_marking`` (``EF`` every place holds what it
+    says, the others nothing), which ``petrikit check`` answers."""
+    out = []
+    for finals in children(net_elem, "finalmarkings"):
+        for marking in children(finals, "marking"):
+            tokens: dict[str, int] = {}
+            for place in children(marking, "place"):
+                ident = place.get("idref", "")
+                if ident not in place_ids:
+                    raise InterchangeError(f"{source}: the final marking names {ident!r}, "
+                                           "which is not a place")
+                tokens[ident] = _whole(text_of(place), f"final marking of {ident!r}", 0)
+            out.append(tokens)
+    return out
 
 
 def _collect(net_elem: ET.Element, source: str) -> _Parts:
@@ -322,7 +343,8 @@ def _names(parts: _Parts, ids: bool) -> dict[str, str]:
             for ident, label in [(i, n) for i, n, _ in parts.places] + parts.transitions}
 
 
-def _build(parts: _Parts, name_of: dict[str, str], net_name: str, source: str) -> Net:
+def _build(parts: _Parts, name_of: dict[str, str], net_name: str, source: str,
+           finals: Sequence[dict[str, int]] = ()) -> Net:
     def target(ident: str) -> str:
         seen = set()
         while ident in parts.refs:
@@ -362,6 +384,9 @@ def _build(parts: _Parts, name_of: dict[str, str], net_name: str, source: str) -
         b.arc(name_of[src], name_of[dst], weight=w)
     for (src, dst), w in inhibitors.items():
         b.inhibitor(name_of[src], name_of[dst], weight=w)
+    for k, final in enumerate(finals):
+        held = " and ".join(f'"{name_of[p]}" == {final.get(p, 0)}' for p, _, _ in parts.places)
+        b.query("final_marking" if k == 0 else f"final_marking_{k + 1}", f"EF ({held})")
     return b.build()
 
 
