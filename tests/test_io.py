@@ -498,8 +498,8 @@ def test_pm4py_final_marking_becomes_a_query_check_answers(capsys):
     from petrikit.cli import main
 
     net = load_pnml(INTEROP / "pm4py_final_marking.pnml")
-    assert net.queries == (("final_marking", 'EF ("source" == 0 and "busy" == 0 and '
-                                             '"sink" == 2)'),)
+    held = '"source" == 0 and "busy" == 0 and "sink" == 2'
+    assert net.queries == (("final_marking", f"EF ({held})"),)
     assert main(["check", str(INTEROP / "pm4py_final_marking.pnml")]) == 0
     assert "final_marking: TRUE" in capsys.readouterr().out
     bad = (INTEROP / "pm4py_final_marking.pnml").read_text().replace('idref="sink"',
