@@ -55,3 +55,23 @@ def test_demo_keyboard_from_the_command_line(tmp_path, capsys):
     data = json.loads(capsys.readouterr().out)
     assert [r["speed"] for r in data["runs"]] == [2.0] * 4
     assert main(["demo", "keyboard", "--speeds", "fast"]) == 2
+
+
+def test_every_run_is_visible_in_the_plots_even_where_two_are_equal():
+    """ete.png drew replay-high exactly under replay-low where their errors were equal."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from petrikit.demos.keyboard import KeyboardRun, metric_figure
+
+    same = [0.001 * k for k in range(14)]
+    runs = [KeyboardRun(m, 1.0, [], [], ete=list(same), iete=list(same[1:]))
+            for m in ("tpn", "replay-high", "replay-low")]
+    fig = metric_figure(runs, "ete")
+    lines = fig.axes[0].get_lines()
+    assert [line.get_label() for line in lines] == ["tpn", "replay-high", "replay-low"]
+    assert len({(line.get_marker(), line.get_linestyle()) for line in lines}) == 3
+    assert len({tuple(line.get_xdata()) for line in lines}) == 3   # side by side, not on top
+    plt.close(fig)

@@ -258,20 +258,38 @@ def _plots(out: pathlib.Path, runs: list[KeyboardRun]) -> None:
     import matplotlib.pyplot as plt
 
     for metric in ("ete", "iete"):
-        speeds = sorted({r.speed for r in runs})
-        fig, axes = plt.subplots(len(speeds), 1, figsize=(8, 2.6 * len(speeds)), squeeze=False)
-        for ax, speed in zip(axes[:, 0], speeds, strict=True):
-            for r in runs:
-                if r.speed == speed:
-                    values = [1000 * v for v in getattr(r, metric)]
-                    start = 0 if metric == "ete" else 1
-                    ax.plot(range(start, start + len(values)), values, marker="o",
-                            label=r.method)
-            ax.set_title(f"{metric.upper()} per event, speed x{speed:g}")
-            ax.set_xlabel("event")
-            ax.set_ylabel("ms")
-            ax.grid(True, alpha=0.3)
-            ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(out / f"{metric}.png", dpi=100)
+        fig = metric_figure(runs, metric)
+        fig.savefig(out / f"{metric}.png", dpi=100, bbox_inches="tight")
         plt.close(fig)
+
+
+# each method its own marker and dash, and a small sideways shift, so that two methods
+# with equal errors (both replays, often) are both seen rather than one under the other
+_STYLES = [("o", "-"), ("s", "--"), ("^", "-."), ("D", ":"), ("v", "-"), ("P", "--")]
+
+
+def metric_figure(runs: Sequence[KeyboardRun], metric: str) -> Any:
+    """The ETE (or IETE) per key event of every run, one panel per speed."""
+    import matplotlib.pyplot as plt
+
+    speeds = sorted({r.speed for r in runs})
+    methods = list(dict.fromkeys(r.method for r in runs))
+    fig, axes = plt.subplots(len(speeds), 1, figsize=(8, 2.6 * len(speeds)), squeeze=False)
+    for ax, speed in zip(axes[:, 0], speeds, strict=True):
+        for r in runs:
+            if r.speed != speed:
+                continue
+            k = methods.index(r.method)
+            marker, dash = _STYLES[k % len(_STYLES)]
+            shift = 0.12 * (k - (len(methods) - 1) / 2)
+            values = [1000 * v for v in getattr(r, metric)]
+            start = 0 if metric == "ete" else 1
+            ax.plot([start + i + shift for i in range(len(values))], values, marker=marker,
+                    linestyle=dash, markersize=4, linewidth=1.2, alpha=0.85, label=r.method)
+        ax.set_title(f"{metric.upper()} per event, speed x{speed:g}")
+        ax.set_xlabel("event")
+        ax.set_ylabel("ms")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig

@@ -54,7 +54,7 @@ for ax, (t, qpos) in zip(axes[0], shots):
     ax.set_title(f"t = {t:.2f} s")
     ax.axis("off")
 fig.tight_layout()
-fig.savefig(job["path"], dpi=100)
+fig.savefig(job["path"], dpi=100, bbox_inches="tight")
 """
 
 
@@ -118,5 +118,5 @@ def _draw(scene: KeyboardScene, shots: Sequence[tuple[float, np.ndarray]],
         ax.set_title(f"t = {t:.2f} s (drawn: no offscreen OpenGL)")
         ax.axis("off")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100, bbox_inches="tight")
     plt.close(fig)
