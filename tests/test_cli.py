@@ -461,3 +461,14 @@ def test_one_spelling_of_a_marking_everywhere(capsys):
         'P0: "b" ++ "g" ++ "r", P1: 2\'"b" ++ "g" ++ 2\'"r"')
     tooltip = html.escape(f"P0: {tokens_text(net.initial_marking['P0'])}")
     assert tooltip in net_svg(net, engine="builtin")
+
+
+def test_both_token_counts_of_a_colored_net_are_named(capsys):
+    """reach --json said 5 and mcc's MAX_TOKEN_IN_PLACE said 1 for one model, under two
+    definitions nothing named: both are in the JSON now, by name."""
+    model = EXAMPLES.parent / "tests" / "data" / "mcc" / "Philosophers-COL-000005"
+    assert main(["reach", str(model / "model.pnml"), "--json"]) == 0
+    space = json.loads(capsys.readouterr().out)
+    assert (space["max_tokens_in_place"], space["max_tokens_in_unfolded_place"]) == (5, 1)
+    assert main(["mcc", str(model), "--examination", "StateSpace", "--jobs", "1"]) == 0
+    assert "STATE_SPACE MAX_TOKEN_IN_PLACE 1 " in capsys.readouterr().out

@@ -233,6 +233,10 @@ def state_space_summary(graph: ReachabilityGraph, unfolding: Unfolding | None = 
                                          "candidate_bindings": unfolding.pruned}
         if maxima is None:
             maxima = colored_maxima(graph, unfolding)
+        # two counts, both named: a colored place's tokens over all its colors (what the
+        # net's own places hold), and one unfolded place's (one color; the Model
+        # Checking Contest's MAX_TOKEN_IN_PLACE)
+        out["max_tokens_in_unfolded_place"] = out["max_tokens_in_place"]
         out["max_tokens_in_place"] = max(maxima, default=0)
     return out
 
