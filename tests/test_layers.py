@@ -8,8 +8,9 @@ share (symbols, execution symbols, completions), so that plugins and profiles ne
 import each other for it; ``primitives`` (movement primitives: a move's learned shape)
 likewise.  ``dsl`` reads and prints the text language on top of core.
 ``schema`` holds the models of what users hand in at the edges (events, JSON).  ``io``
-is interchange (PNML, DOT, demonstration files, MIDI, atomic writes); the DSL is one of
-the formats it loads, so it may use ``dsl``.  ``analysis`` works on a ``Net`` alone: it
+is every file (PNML and symmetric nets, the contest's property files, DOT, GraphML,
+demonstration files, MIDI, atomic writes, the one hardened XML reader and the format
+registries); the DSL is one of the formats it loads, so it may use ``dsl``.  ``analysis`` works on a ``Net`` alone: it
 imports core, never io, so that every analysis runs on nets that never touched a file.
 ``plugins`` (segmenters, executors, policies) sit on core, io, schema and symbols;
 ``profiles`` (the TPN) sit on plugins, never the other way round.  ``worlds`` and
