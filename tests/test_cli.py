@@ -458,8 +458,11 @@ def test_one_spelling_of_a_marking_everywhere(capsys):
     assert "[" not in final
     assert "=" not in final
     assert marking_text(net.initial_marking) == (
-        'P0: "b" ++ "g" ++ "r", P1: 2\'"b" ++ "g" ++ 2\'"r"')
-    tooltip = html.escape(f"P0: {tokens_text(net.initial_marking['P0'])}")
+        'P0: "b" ++ "g" ++ "r", P1: 2\'"b" ++ "g" ++ 2\'"r"')     # no colors: as values
+    assert marking_text(net.initial_marking, net=net) == "P0: b ++ g ++ r, P1: 2'b ++ g ++ 2'r"
+    assert dead == "P0: r, P1: g, P2: g ++ 2'r"                # enum members bare, as the DSL
+    shown = tokens_text(net.initial_marking["P0"], color=net.place("P0").color)
+    tooltip = html.escape(f"P0: {shown}")
     assert tooltip in net_svg(net, engine="builtin")
 
 

@@ -619,3 +619,16 @@ def test_a_refusal_made_while_parsing_is_reported_as_itself(data):
         parse_properties(data, LOOP_OR_STOP, source="p.xml")
     assert "encoding" not in str(err.value)       # it used to be wrapped as one
     assert "nested more than 2000 deep" in str(err.value) or "DTD" in str(err.value)
+
+
+def test_eg_counts_a_successor_reached_by_two_transitions_once():
+    """Two transitions from one marking to the same marking are two edges but one
+    successor: EG counted the edges and the backward lists the successor, so a state
+    whose only successor left EG stayed in it, and AF deadlock was FALSE where every run
+    ends dead (found by the random CTL test)."""
+    from petrikit.analysis.query import query
+
+    net = parse_net("place p0 = 2\ntransition t0 : p0 ->\ntransition t1 : p0 ->")
+    assert query(net, "AF deadlock").value is True
+    assert query(net, "EG not deadlock").value is False
+    assert query(net, "AG AF deadlock").value is True

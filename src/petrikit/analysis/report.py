@@ -135,7 +135,7 @@ class CheckReport:
             d = data["deadlock"]
             lines.append(f"deadlock ({d['count']} in all), shortest trace: "
                          f"{' '.join(d['trace']) or '(M0 itself)'} -> "
-                         f"{marking_text(dead)}")
+                         f"{marking_text(dead, net=self.net)}")
         if data["not_live"]:
             lines.append(f"not live: {', '.join(data['not_live'][:10])}"
                          + (" ..." if len(data["not_live"]) > 10 else ""))

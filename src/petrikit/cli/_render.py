@@ -46,8 +46,8 @@ def _finite(obj: Any) -> Any:
     return obj
 
 
-def _marking_text(marking: Marking) -> str:
-    return marking_text(marking)
+def _marking_text(marking: Marking, net: Any = None) -> str:
+    return marking_text(marking, net=net)
 
 
 def _payload_text(payload: Any) -> str:
@@ -67,7 +67,7 @@ def dropped_json(e: Event) -> dict[str, Any]:
 
 
 def _trace(firings: list[Firing], dropped: tuple[Event, ...] | list[Event],
-           title: str) -> None:
+           title: str, net: Any = None) -> None:
     """The firings as a table (the JSON form is streamed: firing_json, dropped_json)."""
     from rich.table import Table
 
@@ -77,7 +77,7 @@ def _trace(firings: list[Firing], dropped: tuple[Event, ...] | list[Event],
     for f in firings:
         table.add_row(f"{f.time:.3f}", f.transition,
                       ", ".join(f"{k}={v}" for k, v in f.binding.items()),
-                      f.event.name if f.event else "", _marking_text(f.marking))
+                      f.event.name if f.event else "", _marking_text(f.marking, net))
     out.print(table)
     for e in dropped:
         out.print(f"dropped at t={e.time:g}s: event {e.name}({_payload_text(e.payload)}): "

@@ -51,8 +51,8 @@ def example(as_json: bool, until: float, tick: float | None) -> None:
         for e in runner.dropped_events:
             echo_json(dropped_json(e))
     else:
-        _trace(firings, runner.dropped_events, title)
-        click.echo(f"at t={runner.time:g}s: {_marking_text(runner.marking)}")
+        _trace(firings, runner.dropped_events, title, runner.net)
+        click.echo(f"at t={runner.time:g}s: {_marking_text(runner.marking, runner.net)}")
 
 
 @cli.command()
@@ -124,7 +124,7 @@ def run(file: str, until: float | None, events_file: str | None, seed: int | Non
         if executor is not None:
             executor.close()
         if not as_json:
-            _trace(firings, runner.dropped_events, title)
+            _trace(firings, runner.dropped_events, title, runner.net)
     if not as_json and result.fired > len(firings):
         click.echo(f"(the table shows the first {len(firings):,} firings; --json streams "
                    "them all)")
@@ -145,7 +145,7 @@ def run(file: str, until: float | None, events_file: str | None, seed: int | Non
                    "reason": result.reason, "marking": marking_json(runner.marking)})
     else:
         click.echo(f"stopped at t={runner.time:g}s after {result.fired} firing(s): "
-                   f"{reasons[result.reason]}; marking {_marking_text(runner.marking)}")
+                   f"{reasons[result.reason]}; marking {_marking_text(runner.marking, runner.net)}")
 
 
 

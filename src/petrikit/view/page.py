@@ -32,7 +32,7 @@ from petrikit.core.petri.expr import compile_expression, format_value
 from petrikit.core.petri.marking import Marking
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError, ViewError
-from petrikit.view.svg import net_layers, tokens_text
+from petrikit.view.svg import arc_label, net_layers, tokens_text
 
 __all__ = ["MAX_PLACES", "MAX_STATES", "ViewError", "marking_text", "page_html", "page_model",
            "read_trace",
@@ -48,10 +48,12 @@ HERE = pathlib.Path(__file__).parent
 VENDOR = ("d3-dispatch", "d3-quadtree", "d3-timer", "d3-force")
 
 
-def marking_text(marking: Marking) -> dict[str, str]:
-    """A marking as the page shows it: the marked places, each as text."""
+def marking_text(marking: Marking, net: Net | None = None) -> dict[str, str]:
+    """A marking as the page shows it: the marked places, each as text (as the DSL
+    writes tokens; with the ``net``, enumeration members bare)."""
     colored = marking.colored
-    return {name: tokens_text(colored[i] if colored[i] is not None else int(n))
+    return {name: tokens_text(colored[i] if colored[i] is not None else int(n),
+                              color=net.places[i].color if net is not None else None)
             for i, (name, n) in enumerate(zip(marking.places, marking.counts, strict=True))
             if n}
 
@@ -92,12 +94,11 @@ def page_model(net: Net, *, max_states: int = MAX_STATES, trace: Sequence[str] |
                          "delay": None if t.trigger.delay is None else str(t.trigger.delay)}
                         for t in net.transitions],
         "arcs": [{"place": a.place, "transition": a.transition, "kind": a.kind,
-                  "label": str(a.inscription) if a.inscription is not None
-                  else (str(a.weight) if a.weight != 1 else "")} for a in net.arcs],
+                  "label": arc_label(a)} for a in net.arcs],
         "summary": len(net.places) > MAX_PLACES, "trace": None, "run": None,
     }
     if model["summary"]:
-        model.update(states=[marking_text(net.initial_marking)], edges=[[]], complete=False,
+        model.update(states=[marking_text(net.initial_marking, net)], edges=[[]], complete=False,
                      reason=f"over {MAX_PLACES} places: a summary only", expanded=0)
         return model
     depth = net_layers(net)
@@ -110,13 +111,13 @@ def page_model(net: Net, *, max_states: int = MAX_STATES, trace: Sequence[str] |
     except AnalysisError as err:
         # e.g. a transition binds an event's payload (an observation): no state space,
         # so the page shows the net without a token game, and says why
-        model.update(states=[marking_text(net.initial_marking)], edges=[[]], complete=False,
+        model.update(states=[marking_text(net.initial_marking, net)], edges=[[]], complete=False,
                      reason=str(err), expanded=0, game=False)
     if trace is not None:
         model["trace"] = {"name": trace_name, "steps": list(trace),
                           "path": _path(net, model["edges"], list(trace))}
     if run is not None:
-        model["run"] = {**run, "frames": [[t, marking_text(m)] for t, m in run["frames"]]}
+        model["run"] = {**run, "frames": [[t, marking_text(m, net)] for t, m in run["frames"]]}
     return model
 
 
@@ -139,7 +140,7 @@ def _state_space(net: Net, max_states: int) -> dict[str, Any]:
             text = ", ".join(f"{k}={format_value(v)}" for k, v in (binding or {}).items())
             row.append([t, text, int(graph.targets[e]), _delay(net, t, binding)])
         edges.append(row)
-    return {"states": [marking_text(graph.marking(i)) for i in range(graph.n_states)],
+    return {"states": [marking_text(graph.marking(i), net) for i in range(graph.n_states)],
             "edges": edges, "complete": bool(graph.complete), "reason": str(graph.reason),
             "expanded": int(graph.expanded)}
 

@@ -243,7 +243,7 @@ def _builtin_net(net: Net) -> str:
         x, y = pos[p.name]
         held = net.initial_marking[p.name]
         tokens = inside_place(held)
-        whole = tokens_text(held)
+        whole = tokens_text(held, color=p.color)
         hover = f"<title>{_e(p.name)}: {_e(whole)}</title>" if whole else ""
         parts.append(f'<g class="place">{hover}<circle cx="{x:.1f}" cy="{y:.1f}" r="16" '
                      f'fill="white" stroke="black"/><text x="{x:.1f}" y="{y + 4:.1f}" '
@@ -299,7 +299,7 @@ def graph_svg(graph: Any) -> str:
                      f'height="20" rx="6" fill="{fill}" stroke="black"/><text '
                      f'x="{x:.1f}" y="{y + 4:.1f}" text-anchor="middle">{i}</text><text '
                      f'x="{x + 18:.1f}" y="{y + 16:.1f}" fill="#555">'
-                     f"{_e(marking_text(graph.marking(i), most=2))}</text></g>")
+                     f"{_e(marking_text(graph.marking(i), most=2, net=graph.net))}</text></g>")
     parts.append("</svg>")
     return "".join(parts)
 

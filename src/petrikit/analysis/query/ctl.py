@@ -151,9 +151,12 @@ def eg(a: Bools, space: Space, optimistic: bool) -> Bools:
     keep = a & space.dead          # a maximal run may end here
     if optimistic:
         keep |= a & ~space.known
-    # successors inside `a`, per state
+    # distinct successors inside `a`, per state: the backward lists hold each
+    # predecessor once, so parallel edges (two transitions to one marking) must count
+    # once here too, or a state whose only successor dies would stay alive
     inside = a[space.src] & a[space.dst]
-    count = np.bincount(space.src[inside], minlength=space.n)
+    pairs = np.unique(space.src[inside] * np.int64(space.n) + space.dst[inside])
+    count = np.bincount(pairs // max(space.n, 1), minlength=space.n)
     offsets, pred = space.backward()
     kernel = _kernel()
     if kernel is not None:

@@ -16,34 +16,55 @@ is written as the DSL writes it (floats shortest-round-trip: ``0.1``, never
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from petrikit.core.petri.colors import Multiset
+from petrikit.core.petri.colors import ColorSet, EnumColors, Multiset, ProductColors
 from petrikit.core.petri.expr import format_value
 from petrikit.core.petri.marking import Marking
 
-__all__ = ["jsonable", "marking_json", "marking_text", "tokens_text"]
+if TYPE_CHECKING:
+    from petrikit.core.petri.net import Net
+
+__all__ = ["jsonable", "marking_json", "marking_text", "tokens_text", "value_text"]
 
 
-def tokens_text(value: Any, *, most: int | None = None) -> str:
+def value_text(value: Any, color: ColorSet | None = None) -> str:
+    """One token value as the DSL writes it: an enumeration's member bare (``r``), a
+    text quoted (``"r"``), a tuple's items by their own color sets."""
+    if isinstance(color, EnumColors) and isinstance(value, str):
+        return value
+    if isinstance(color, ProductColors) and isinstance(value, tuple) and \
+            len(value) == len(color.components):
+        inner = ", ".join(value_text(v, c) for v, c in zip(value, color.components,
+                                                           strict=True))
+        return f"({inner},)" if len(value) == 1 else f"({inner})"
+    return format_value(value)
+
+
+def tokens_text(value: Any, *, most: int | None = None, color: ColorSet | None = None) -> str:
     """A place's tokens as text: a count, or the multiset (its first ``most`` values,
-    then ``...``); empty for no tokens."""
+    then ``...``; ``color``, the place's color set, writes enumeration members bare);
+    empty for no tokens."""
     if isinstance(value, Multiset):
         items = list(value.items())
-        shown = " ++ ".join((f"{n}'{format_value(v)}" if n > 1 else format_value(v))
+        shown = " ++ ".join((f"{n}'{value_text(v, color)}" if n > 1 else value_text(v, color))
                             for v, n in items[:most])
         return shown + (" ..." if most is not None and len(items) > most else "")
     return "" if not value else str(value)
 
 
-def marking_text(marking: Marking, *, most: int | None = None) -> str:
-    """The marked places of ``marking`` with their tokens (``p: 2, q: 2'"r"``), or
-    ``(empty)``."""
+def marking_text(marking: Marking, *, most: int | None = None,
+                 net: Net | None = None) -> str:
+    """The marked places of ``marking`` with their tokens (``p: 2, q: 2'r``), or
+    ``(empty)``; with the ``net``, enumeration members are written bare, as the DSL
+    writes them."""
+    colors = [p.color for p in net.places] if net is not None and \
+        len(net.places) == len(marking.places) else [None] * len(marking.places)
     shown = []
     for i, name in enumerate(marking.places):
         colored = marking.colored[i]
         value: Any = colored if colored is not None else int(marking.counts[i])
-        text = tokens_text(value, most=most)
+        text = tokens_text(value, most=most, color=colors[i])
         if text:
             shown.append(f"{name}: {text}")
     return ", ".join(shown) or "(empty)"
