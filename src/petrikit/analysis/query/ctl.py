@@ -154,10 +154,10 @@ def eg(a: Bools, space: Space, optimistic: bool) -> Bools:
     # distinct successors inside `a`, per state: the backward lists hold each
     # predecessor once, so parallel edges (two transitions to one marking) must count
     # once here too, or a state whose only successor dies would stay alive
-    inside = a[space.src] & a[space.dst]
-    pairs = np.unique(space.src[inside] * np.int64(space.n) + space.dst[inside])
-    count = np.bincount(pairs // max(space.n, 1), minlength=space.n)
-    offsets, pred = space.backward()
+    offsets, pred = space.backward()           # each (predecessor, state) pair once
+    target = np.repeat(np.arange(space.n, dtype=np.int64), np.diff(offsets))
+    inside = a[pred] & a[target]
+    count = np.bincount(pred[inside], minlength=space.n)
     kernel = _kernel()
     if kernel is not None:
         space.check()
