@@ -13,7 +13,6 @@ import click
 from petrikit.core.petri.jsonout import jsonable, marking_json, marking_text
 
 if TYPE_CHECKING:
-    from petrikit.core.petri.marking import Marking
     from petrikit.core.petri.runner import Firing
     from petrikit.core.petri.sync import Event
 
@@ -46,10 +45,6 @@ def _finite(obj: Any) -> Any:
     return obj
 
 
-def _marking_text(marking: Marking, net: Any = None) -> str:
-    return marking_text(marking, net=net)
-
-
 def _payload_text(payload: Any) -> str:
     return ", ".join(f"{k}={v}" for k, v in payload.items())
 
@@ -77,7 +72,7 @@ def _trace(firings: list[Firing], dropped: tuple[Event, ...] | list[Event],
     for f in firings:
         table.add_row(f"{f.time:.3f}", f.transition,
                       ", ".join(f"{k}={v}" for k, v in f.binding.items()),
-                      f.event.name if f.event else "", _marking_text(f.marking, net))
+                      f.event.name if f.event else "", marking_text(f.marking, net=net))
     out.print(table)
     for e in dropped:
         out.print(f"dropped at t={e.time:g}s: event {e.name}({_payload_text(e.payload)}): "
@@ -146,12 +141,6 @@ def _memory_mb() -> float | None:
 
     rss = resident_bytes()
     return None if rss is None else rss / 2**20
-
-
-def _yes_no(value: bool | None) -> str:
-    from petrikit.analysis.report import yes_no
-
-    return yes_no(value)
 
 
 

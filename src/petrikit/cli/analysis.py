@@ -22,7 +22,7 @@ from petrikit.cli._common import (
     _Signals,
     exit_codes,
 )
-from petrikit.cli._render import _print_check, _print_query_results, _Progress, _yes_no, echo_json
+from petrikit.cli._render import _print_check, _print_query_results, _Progress, echo_json
 from petrikit.io.atomic import write_text
 
 if TYPE_CHECKING:
@@ -88,7 +88,9 @@ def check(file: str, as_json: bool, max_states: int | None, timeout: float | Non
     failed = [w for w in wanted if data[w.replace("-", "_")] is False]
     failed_queries = [r for r in queries or [] if r.value is False and r.kind != "bound"]
     if failed or failed_queries:
-        shown = ", ".join(f"{w} ({_yes_no(data[w.replace('-', '_')])})" for w in failed)
+        from petrikit.analysis.report import yes_no
+
+        shown = ", ".join(f"{w} ({yes_no(data[w.replace('-', '_')])})" for w in failed)
         shown_q = ", ".join(r.name for r in failed_queries)
         raise Finding("; ".join(x for x in (
             shown and f"required propert{'y' if len(failed) == 1 else 'ies'} not shown: "
@@ -104,8 +106,10 @@ def check(file: str, as_json: bool, max_states: int | None, timeout: float | Non
 def _bounds_line(bounds: Any) -> str:
     """The boundedness verdict, said while the state space for the other properties is
     explored (when that takes more than a second)."""
+    from petrikit.analysis.report import yes_no
+
     how = ", ".join(bounds.methods) or "the methods above"
-    return (f"petrikit: bounded: {_yes_no(bounds.bounded)} ({how}, {bounds.seconds:.1f} s); "
+    return (f"petrikit: bounded: {yes_no(bounds.bounded)} ({how}, {bounds.seconds:.1f} s); "
             "exploring for the other properties")
 
 

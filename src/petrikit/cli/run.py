@@ -17,8 +17,8 @@ from petrikit.cli._common import (
     _policy,
     _signal_events_file,
 )
-from petrikit.cli._render import _marking_text, _trace, dropped_json, echo_json, firing_json
-from petrikit.core.petri.jsonout import marking_json
+from petrikit.cli._render import _trace, dropped_json, echo_json, firing_json
+from petrikit.core.petri.jsonout import marking_json, marking_text
 
 if TYPE_CHECKING:
     from petrikit.core.petri.runner import Firing, Runner, RunResult
@@ -52,7 +52,7 @@ def example(as_json: bool, until: float, tick: float | None) -> None:
             echo_json(dropped_json(e))
     else:
         _trace(firings, runner.dropped_events, title, runner.net)
-        click.echo(f"at t={runner.time:g}s: {_marking_text(runner.marking, runner.net)}")
+        click.echo(f"at t={runner.time:g}s: {marking_text(runner.marking, net=runner.net)}")
 
 
 @cli.command()
@@ -145,7 +145,7 @@ def run(file: str, until: float | None, events_file: str | None, seed: int | Non
                    "reason": result.reason, "marking": marking_json(runner.marking)})
     else:
         click.echo(f"stopped at t={runner.time:g}s after {result.fired} firing(s): "
-                   f"{reasons[result.reason]}; marking {_marking_text(runner.marking, runner.net)}")
+                   f"{reasons[result.reason]}; marking {marking_text(runner.marking, net=runner.net)}")
 
 
 

@@ -29,10 +29,11 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from petrikit.core.petri.expr import compile_expression, format_value
+from petrikit.core.petri.jsonout import tokens_text
 from petrikit.core.petri.marking import Marking
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError, ViewError
-from petrikit.view.svg import arc_label, net_layers, tokens_text
+from petrikit.view.svg import arc_label, net_layers
 
 __all__ = ["MAX_PLACES", "MAX_STATES", "ViewError", "marking_text", "page_html", "page_model",
            "read_trace",

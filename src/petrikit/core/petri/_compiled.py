@@ -317,9 +317,7 @@ class NetTables:
         """Per transition: (place, most tokens it may hold before firing) for each place
         it adds to; a count above that would pass 2**63 - 1 (a short loop, cheaper than
         a vectorized test on the small arrays of one firing)."""
-        ptr, place, change = self.d_ptr.tolist(), self.d_place.tolist(), self.d_val.tolist()
-        return tuple(tuple((place[k], MAX_TOKENS - change[k]) for k in range(ptr[t], ptr[t + 1])
-                           if change[k] > 0) for t in range(len(ptr) - 1))
+        return gain_limits(self.d_ptr, self.d_place, self.d_val)
 
     @cached_property
     def delta(self) -> tuple[tuple[npt.NDArray[np.intp], Ints], ...]:
@@ -485,3 +483,12 @@ def _change_of_rows(net: Net) -> tuple[Ints, Ints, Ints]:
     """Each transition's net change as compressed rows (``net.rows.change()``), made once
     per net for the engine's tables and the analyses' matrices alike."""
     return net.rows.change()
+
+
+def gain_limits(ptr: Ints, place: Ints, change: Ints) -> tuple[tuple[tuple[int, int], ...], ...]:
+    """Per transition of change rows: (place, most tokens it may hold before firing) for
+    each place it adds to; a count above that would pass 2**63 - 1 (a short loop,
+    cheaper than a vectorized test on the small arrays of one firing)."""
+    p, q, c = ptr.tolist(), place.tolist(), change.tolist()
+    return tuple(tuple((q[k], MAX_TOKENS - c[k]) for k in range(p[t], p[t + 1]) if c[k] > 0)
+                 for t in range(len(p) - 1))

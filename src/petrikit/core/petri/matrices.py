@@ -22,8 +22,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from petrikit.core.petri._compiled import _change_of_rows
-from petrikit.core.petri.marking import MAX_TOKENS
+from petrikit.core.petri._compiled import _change_of_rows, gain_limits
 from petrikit.core.petri.net import Net
 from petrikit.errors import TokenOverflowError
 
@@ -157,15 +156,9 @@ def _steps(net: Net) -> Steps:
     n_t = len(rows)
     in_ptr, in_place, in_weight = rows.arrays("input")
     change_ptr, change_place, change_value = _change(net)
-    limits: list[list[tuple[int, int]]] = [[] for _ in range(n_t)]
-    ptr, places, values = change_ptr.tolist(), change_place.tolist(), change_value.tolist()
-    for t in range(n_t):
-        for k in range(ptr[t], ptr[t + 1]):
-            if values[k] > 0:
-                limits[t].append((places[k], MAX_TOKENS - values[k]))
     inh_ptr, inh_place, inh_weight = rows.arrays("inhibitor")
     return Steps(n_t, in_ptr, in_place, in_weight, _owners(in_ptr), change_ptr, change_place,
-                 change_value, tuple(tuple(x) for x in limits), inh_ptr, inh_place,
+                 change_value, gain_limits(change_ptr, change_place, change_value), inh_ptr, inh_place,
                  inh_weight, _owners(inh_ptr))
 
 
