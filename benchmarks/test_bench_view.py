@@ -1,6 +1,6 @@
-"""The page of petrikit view for a net of 500 places (philosophers, N = 100): the layout
-in headless Chromium (target: under 2 s) and petrikit view itself, whole process
-(pytest-benchmark; not in the test run).
+"""The page of petrikit view for a net of 500 places (philosophers, N = 100): drawing it
+in headless Chromium (the layout itself is computed in Python and written into the
+page) and petrikit view itself, whole process (pytest-benchmark; not in the test run).
 
     python -m pytest benchmarks/test_bench_view.py --benchmark-only -p no:xdist -s
 """
@@ -51,4 +51,4 @@ def test_layout_of_500_places_in_the_browser(benchmark, page_file):
 
         benchmark.pedantic(load, rounds=3, iterations=1)
         browser.close()
-    print(f"\nlayout of 500 places: {', '.join(f'{ms:.0f}' for ms in layouts)} ms")
+    print(f"\ndrawing 500 places: {', '.join(f'{ms:.0f}' for ms in layouts)} ms")

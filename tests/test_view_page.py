@@ -69,9 +69,18 @@ def shown(page) -> dict[str, str]:
 
 
 def engine_text(marking) -> dict[str, str]:
+    """The engine's marking as text, place by place (the page's model gives a text too
+    long for a place's circle as [text, count])."""
     from petrikit.view.page import marking_text
 
-    return marking_text(marking)
+    return {k: v[0] if isinstance(v, list) else v for k, v in marking_text(marking).items()}
+
+
+def inside(page) -> dict[str, str]:
+    """What each marked place's circle shows."""
+    return page.evaluate("""() => Object.fromEntries([...document.querySelectorAll(
+        'g.place')].map(g => [g.dataset.name, g.querySelector('.tokens').textContent])
+        .filter(e => e[1]))""")
 
 
 def test_firing_t0_of_figure_3_3_shows_the_next_marking(open_page, tmp_path):
@@ -252,3 +261,64 @@ def test_a_net_without_a_state_space_is_shown_without_a_token_game(open_page, tm
     assert "No token game for this net" in page.text_content("#note")
     assert "binds the event fields dx" in page.text_content("#note")
     assert shown(page) == {"a": "1"}
+
+
+def node_boxes(page) -> list[tuple[str, list[float]]]:
+    """Every place's circle and transition's bar as drawn, in screen pixels."""
+    return page.evaluate("""() => [...document.querySelectorAll(
+        'g.place circle, g.transition rect')].map(e => { const b = e.getBoundingClientRect();
+        return [e.parentNode.dataset.name, [b.left, b.top, b.right, b.bottom]]; })""")
+
+
+def overlapping(boxes) -> list[tuple[str, str]]:
+    out = []
+    ordered = sorted(boxes, key=lambda b: b[1][0])
+    for i, (a, (_l1, t1, r1, b1)) in enumerate(ordered):
+        for b, (l2, t2, _r2, b2) in ordered[i + 1:]:
+            if l2 >= r1:
+                break
+            if t2 < b1 and t1 < b2:
+                out.append((a, b))
+    return out
+
+
+@pytest.mark.parametrize("n", [5, 40])
+def test_the_philosophers_read_as_a_ring_with_no_node_over_another(open_page, tmp_path, n):
+    """d3-force drew the 25 places as a tangled column and scrambled the 200-place ring
+    (then_right[2] beside then_right[8]) in a 24.8 MB page."""
+    import math
+
+    net = load(EXAMPLES / "philosophers.pn", defines={"N": n})
+    path = write_page(net, tmp_path / f"philosophers{n}.html")
+    assert path.stat().st_size < 3_000_000
+    page = open_page(path)
+    page.set_viewport_size({"width": 2400 if n == 40 else 1400, "height": 1600})
+    page.wait_for_timeout(50)
+    boxes = node_boxes(page)
+    assert len(boxes) == 10 * n
+    assert overlapping(boxes) == []
+    centre = {name: ((l + r) / 2, (t + b) / 2) for name, (l, t, r, b) in boxes}
+    xs = [c[0] for c in centre.values()]
+    ys = [c[1] for c in centre.values()]
+    mid = ((min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2)
+    angles = [math.atan2(centre[f"think[{i}]"][1] - mid[1], centre[f"think[{i}]"][0] - mid[0])
+              for i in range(1, n + 1)]
+    # philosopher i + 1 sits next to i, all the way round: the steps make one turn
+    steps = [(b - a) % (2 * math.pi) for a, b in zip(angles, angles[1:] + angles[:1], strict=False)]
+    assert abs(sum(steps) - 2 * math.pi) < 1e-6
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(ARTIFACTS / f"philosophers-{n * 5}-places.png"))
+
+
+def test_the_page_is_the_same_bytes_under_any_hash_seed(tmp_path):
+    import subprocess
+    import sys
+
+    pages = set()
+    for seed in ("1", "2", "3"):
+        out = tmp_path / f"p{seed}.html"
+        subprocess.run([sys.executable, "-m", "petrikit", "view", str(EXAMPLES / "philosophers.pn"),
+                        "--no-open", "-o", str(out)], check=True, capture_output=True,
+                       env={**os.environ, "PYTHONHASHSEED": seed})
+        pages.add(out.read_bytes())
+    assert len(pages) == 1

@@ -62,9 +62,9 @@ def test_the_picture_keeps_every_fact_and_is_the_same_under_any_hash_seed(no_gra
     assert len(drawn) == 1
 
 def test_a_large_net_shows_a_summary(no_graphviz):
-    text = "\n".join(f"place p{i} = 1\ntransition t{i} : p{i} -> p{i}" for i in range(300))
+    text = "\n".join(f"place p{i} = 1\ntransition t{i} : p{i} -> p{i}" for i in range(600))
     shown = " ".join(texts(parse_net(text)._repr_svg_()))
-    assert "300 places (300 marked), 300 transitions" in shown
+    assert "600 places (600 marked), 600 transitions" in shown
     assert "too large to draw here" in shown
 
 

@@ -32,45 +32,21 @@
     return;
   }
 
-  // ------------------------------------------------------------ layout (d3-force)
+  // ------------------------------------------------------------ the drawing
+  // every position and every arc's path come from petrikit's layered layout (Python),
+  // the same drawing as the notebook picture
+  const R = 16, BAR_W = 28, BAR_H = 10, GAP = 3;
   const started = performance.now();
-  // start from the layers petrikit computed (distance from the marked places), so the
-  // net reads left to right; the forces then untangle it
-  const STEP = 70;
-  const perLayer = new Map();
-  const seat = (layer) => { const k = perLayer.get(layer) || 0; perLayer.set(layer, k + 1);
-    return k; };
-  const nodes = places.map((p) => ({ id: "p:" + p.name, kind: "place", name: p.name,
-    layer: p.layer || 0 }))
-    .concat(transitions.map((t, i) => ({ id: "t:" + t.name, kind: "transition",
-      name: t.name, tindex: i, layer: t.layer || 0 })));
-  for (const n of nodes) { n.x = n.layer * STEP; n.y = seat(n.layer) * 60; }
-  for (const n of nodes) n.y -= (perLayer.get(n.layer) - 1) * 30;
-  const links = MODEL.arcs.map((a) => ({ source: "p:" + a.place, target: "t:" + a.transition }));
-  const simulation = d3.forceSimulation(nodes)
-    .force("link", d3.forceLink(links).id((d) => d.id).distance(55).strength(0.8))
-    .force("charge", d3.forceManyBody().strength(-160).distanceMax(400))
-    .force("collide", d3.forceCollide(26))
-    .force("x", d3.forceX((d) => d.layer * STEP).strength(0.25))
-    .force("y", d3.forceY(0).strength(0.02))
-    .stop();
-  const ticks = nodes.length > 600 ? 200 : 300;
-  for (let k = 0; k < ticks; k++) simulation.tick();
-  window.petrikitLayoutMs = performance.now() - started;
-
-  const xs = nodes.map((n) => n.x), ys = nodes.map((n) => n.y);
-  const pad = 50;
-  const minX = Math.min(...xs) - pad, minY = Math.min(...ys) - pad;
-  const width = Math.max(...xs) - minX + pad, height = Math.max(...ys) - minY + pad;
+  const [width, height] = MODEL.size;
   const net = $("net");
-  net.setAttribute("viewBox", [minX, minY, width, height].join(" "));
+  net.setAttribute("viewBox", [0, 0, width, height].join(" "));
   const defs = el("defs", {}, net);
   const marker = el("marker", { id: "arrow", viewBox: "0 0 10 10", refX: 10, refY: 5,
     markerWidth: 7, markerHeight: 7, orient: "auto-start-reverse" }, defs);
   el("path", { d: "M0,0 L10,5 L0,10 z", fill: "#666" }, marker);
 
   // zoom with the wheel, pan by dragging
-  let view = [minX, minY, width, height], drag = null;
+  let view = [0, 0, width, height], drag = null;
   const setView = () => net.setAttribute("viewBox", view.join(" "));
   net.addEventListener("wheel", (e) => {
     e.preventDefault();
@@ -91,66 +67,97 @@
     setView();
   });
 
-  const byId = new Map(nodes.map((n) => [n.id, n]));
-  const arcLayer = el("g", {}, net), nodeLayer = el("g", {}, net);
+  // the point half the way along a path, where its label goes
+  function halfway(points) {
+    const lengths = points.slice(1).map((p, i) => Math.hypot(p[0] - points[i][0],
+      p[1] - points[i][1]));
+    let left = lengths.reduce((a, b) => a + b, 0) / 2;
+    for (let i = 0; i < lengths.length; i++) {
+      if (left <= lengths[i] && lengths[i]) {
+        const f = left / lengths[i], a = points[i], b = points[i + 1];
+        return [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])];
+      }
+      left -= lengths[i];
+    }
+    return points[points.length - 1];
+  }
+
+  const arcLayer = el("g", {}, net), labelLayer = el("g", {}, net),
+    nodeLayer = el("g", {}, net);
   for (const a of MODEL.arcs) {
-    const p = byId.get("p:" + a.place), t = byId.get("t:" + a.transition);
-    const [from, to] = a.kind === "output" ? [t, p] : [p, t];
-    const dx = to.x - from.x, dy = to.y - from.y, len = Math.hypot(dx, dy) || 1;
-    const ux = dx / len, uy = dy / len;
-    // how far from a node's centre its border is, along the arc: a circle of 18, or
-    // the transition's 12 x 28 box (an arrow hidden under the box would not show)
-    const border = (n) => n.kind === "place" ? 19 : Math.min(
-      ux ? 7 / Math.abs(ux) : Infinity, uy ? 15 / Math.abs(uy) : Infinity);
-    const r1 = border(from), r2 = border(to);
-    const x1 = from.x + ux * r1, y1 = from.y + uy * r1;
-    const x2 = to.x - ux * r2, y2 = to.y - uy * r2;
-    const line = el("line", { x1, y1, x2, y2, class: "arc " + a.kind }, arcLayer);
+    const line = el("polyline", { points: a.route.map((p) => p.join(",")).join(" "),
+      class: "arc " + a.kind }, arcLayer);
+    const [x2, y2] = a.route[a.route.length - 1];
     if (a.kind !== "inhibitor") line.setAttribute("marker-end", "url(#arrow)");
     else el("circle", { cx: x2, cy: y2, r: 4, fill: "white", stroke: "#666" }, arcLayer);
     if (a.label) {
-      const label = el("text", { x: (x1 + x2) / 2, y: (y1 + y2) / 2 - 3, class: "label" },
-        arcLayer);
-      label.textContent = a.label.length > 12 ? a.label.slice(0, 11) + "\u2026" : a.label;
-      el("title", {}, label).textContent = a.label;
+      const [x, y] = halfway(a.route);
+      const label = el("text", { x, y: y + 4, "text-anchor": "middle", class: "label" },
+        labelLayer);
+      label.textContent = a.label;
     }
   }
   const placeTokens = [], placeGroups = [], transitionGroups = [];
-  for (const n of nodes) {
-    if (n.kind === "place") {
-      const g = el("g", { class: "place", "data-name": n.name }, nodeLayer);
-      el("circle", { cx: n.x, cy: n.y, r: 18 }, g);
-      const tokens = el("text", { x: n.x, y: n.y + 4, "text-anchor": "middle",
-        class: "tokens" }, g);
-      const title = el("title", {}, g);
-      const name = el("text", { x: n.x, y: n.y + 32, "text-anchor": "middle", class: "name" }, g);
-      name.textContent = n.name;
-      placeTokens.push([tokens, title]);
-      placeGroups.push(g);
-    } else {
-      const t = transitions[n.tindex];
-      const kind = t.kind === "after" ? " timed" : (t.kind === "on" ? " event" : "");
-      const g = el("g", { class: "transition" + kind, "data-name": n.name }, nodeLayer);
-      el("rect", { x: n.x - 6, y: n.y - 14, width: 12, height: 28 }, g);
-      const title = el("title", {}, g);
-      title.textContent = n.name + (t.kind === "after" ? " (after " + t.delay + ")" :
-        t.kind === "on" ? " (on " + t.event + ")" : "");
-      const name = el("text", { x: n.x, y: n.y - 18, "text-anchor": "middle", class: "name" }, g);
-      name.textContent = n.name;
-      g.addEventListener("click", () => clicked(n.tindex));
-      transitionGroups.push(g);
-    }
-  }
+  places.forEach((p) => {
+    const [x, y] = p.at;
+    const g = el("g", { class: "place", "data-name": p.name }, nodeLayer);
+    el("circle", { cx: x, cy: y, r: R }, g);
+    const tokens = el("text", { x, y: y + 4, "text-anchor": "middle", class: "tokens" }, g);
+    const title = el("title", {}, g);
+    const name = el("text", { x: x + R + GAP, y: y + 4, class: "name" }, g);
+    name.textContent = p.name;
+    placeTokens.push([tokens, title]);
+    placeGroups.push(g);
+  });
+  transitions.forEach((t, i) => {
+    const [x, y] = t.at;
+    const kind = t.kind === "after" ? " timed" : (t.kind === "on" ? " event" : "");
+    const g = el("g", { class: "transition" + kind, "data-name": t.name }, nodeLayer);
+    el("rect", { x: x - BAR_W / 2, y: y - BAR_H / 2, width: BAR_W, height: BAR_H }, g);
+    const title = el("title", {}, g);
+    title.textContent = t.name + (t.kind === "after" ? " (after " + t.delay + ")" :
+      t.kind === "on" ? " (on " + t.event + ")" : "");
+    const name = el("text", { x: x + BAR_W / 2 + GAP, y: y + 4, class: "name" }, g);
+    name.textContent = t.name;
+    g.addEventListener("click", () => clicked(i));
+    transitionGroups.push(g);
+  });
+  window.petrikitLayoutMs = performance.now() - started;
 
   // ------------------------------------------------------------ the token game
   function edgesOf(s) { return s < MODEL.edges.length ? MODEL.edges[s] : []; }
+  // an edge is [transition, target] or [transition, target, binding text, delay]
+  const targetOf = (e) => e[1], bindingOf = (e) => e[2] || "",
+    delayOf = (e) => (e.length > 3 && e[3] !== null ? e[3] : null);
+
+  // A state is stored as its breadth-first parent and the places that differ from the
+  // parent's marking: rebuild it by walking up to a state already rebuilt.
+  const rebuilt = new Map();
+  function markingAt(s) {
+    const chain = [];
+    let k = s;
+    while (k >= 0 && !rebuilt.has(k)) { chain.push(k); k = MODEL.states[k][0]; }
+    let marking = k >= 0 ? rebuilt.get(k) : {};
+    for (let i = chain.length - 1; i >= 0; i--) {
+      marking = Object.assign({}, marking);
+      for (const [place, value] of MODEL.states[chain[i]][1]) {
+        if (value === "") delete marking[places[place].name];
+        else marking[places[place].name] = value;
+      }
+      rebuilt.set(chain[i], marking);
+    }
+    return marking;
+  }
+  // a place's value is its tokens as text, or [text, count] when too long for its circle
+  const textOf = (entry) => (Array.isArray(entry) ? entry[0] : entry || "");
 
   function show(marking) {
     const vector = [];
     places.forEach((p, i) => {
-      const text = marking[p.name] || "";
+      const entry = marking[p.name], text = textOf(entry);
       const [tokens, title] = placeTokens[i];
-      tokens.textContent = text.length > 8 ? text.slice(0, 7) + "\u2026" : text;
+      // what fits in the circle: the tokens when short, else how many (all in the tooltip)
+      tokens.textContent = Array.isArray(entry) ? String(entry[1]) : text;
       title.textContent = p.name + (p.info ? " \u2014 " + p.info : "") + ": " +
         (text || "empty");
       placeGroups[i].setAttribute("data-tokens", text);
@@ -160,7 +167,7 @@
       $("marking").textContent = "[" + vector.join(", ") + "]";
     } else {
       const marked = places.filter((p) => marking[p.name]).map((p) => p.name +
-        (p.plain && marking[p.name] === "1" ? "" : ": " + marking[p.name]));
+        (p.plain && marking[p.name] === "1" ? "" : ": " + textOf(marking[p.name])));
       $("marking").textContent = marked.length + " marked places: " +
         marked.slice(0, 30).join(", ") + (marked.length > 30 ? ", \u2026" : "");
     }
@@ -168,7 +175,7 @@
 
   function render() {
     $("choices").textContent = "";
-    if (scrubbing === null) show(MODEL.states[state]);
+    if (scrubbing === null) show(markingAt(state));
     const enabled = new Set(edgesOf(state).map((e) => e[0]));
     transitionGroups.forEach((g, i) => g.classList.toggle("enabled",
       scrubbing === null && enabled.has(i)));
@@ -194,8 +201,8 @@
 
   function fire(edge) {
     history.push([state, clock]);
-    state = edge[2];
-    if (edge[3] !== null) clock += edge[3];
+    state = targetOf(edge);
+    if (delayOf(edge) !== null) clock += delayOf(edge);
     render();
   }
 
@@ -205,7 +212,7 @@
     box.textContent = "choose a binding of " + transitions[edges[0][0]].name + ": ";
     for (const e of edges) {
       const b = document.createElement("button");
-      b.textContent = e[1] || "(no variables)";
+      b.textContent = bindingOf(e) || "(no variables)";
       b.addEventListener("click", () => fire(e));
       box.appendChild(b);
     }

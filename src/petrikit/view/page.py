@@ -11,13 +11,15 @@ is a download of tens of MB, which an offline page cannot make.)  A trace become
 path through the same states; a TPN run is replayed through the TPN controller, and
 the page shows the marking the controller had at each instant.
 
-The layout is d3-force's (vendored, ISC), run in the page: about 1 s for 500 places.
-Nets over :data:`MAX_PLACES` places get a summary instead.
+The drawing is petrikit's layered layout (:mod:`petrikit.view.layout`), computed in
+Python and written into the page, so the page and the notebook picture are one drawing
+and the same net gives the same page, byte for byte.  Nets over :data:`MAX_PLACES`
+places get a summary instead.
 
 >>> from petrikit.dsl import parse_net
 >>> model = page_model(parse_net("place a = 1\\nplace b\\ntransition t : a -> b"))
->>> model["states"], model["edges"]
-([{'a': '1'}, {'b': '1'}], [[[0, '', 1, None]], []])
+>>> model["states"], model["edges"]       # state 1: from state 0, place 0 emptied, 1 marked
+([[-1, [[0, '1']]], [0, [[0, ''], [1, '1']]]], [[[0, 1]], []])
 """
 
 from __future__ import annotations
@@ -28,12 +30,14 @@ import pathlib
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import numpy as np
+
 from petrikit.core.petri.expr import compile_expression, format_value
 from petrikit.core.petri.jsonout import tokens_text
 from petrikit.core.petri.marking import Marking
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError, ViewError
-from petrikit.view.svg import arc_label, net_layers
+from petrikit.view.svg import INSIDE, arc_label
 
 __all__ = ["MAX_PLACES", "MAX_STATES", "ViewError", "marking_text", "page_html", "page_model",
            "read_trace",
@@ -46,17 +50,14 @@ MAX_STATES = 20_000
 """The token game covers at most this many states of the state space."""
 
 HERE = pathlib.Path(__file__).parent
-VENDOR = ("d3-dispatch", "d3-quadtree", "d3-timer", "d3-force")
 
 
-def marking_text(marking: Marking, net: Net | None = None) -> dict[str, str]:
-    """A marking as the page shows it: the marked places, each as text (as the DSL
-    writes tokens; with the ``net``, enumeration members bare)."""
-    colored = marking.colored
-    return {name: tokens_text(colored[i] if colored[i] is not None else int(n),
-                              color=net.places[i].color if net is not None else None)
-            for i, (name, n) in enumerate(zip(marking.places, marking.counts, strict=True))
-            if n}
+def marking_text(marking: Marking, net: Net | None = None) -> dict[str, Any]:
+    """A marking as the page shows it: the marked places by name, each as text (as the
+    DSL writes tokens; with the ``net``, enumeration members bare), or as ``[text,
+    count]`` when the text is too long for the place's circle."""
+    names = marking.places
+    return {names[i]: value for i, value in _place_texts(marking, net).items()}
 
 
 def _info(annotations: Sequence[tuple[str, Any]]) -> str:
@@ -99,12 +100,19 @@ def page_model(net: Net, *, max_states: int = MAX_STATES, trace: Sequence[str] |
         "summary": len(net.places) > MAX_PLACES, "trace": None, "run": None,
     }
     if model["summary"]:
-        model.update(states=[marking_text(net.initial_marking, net)], edges=[[]], complete=False,
+        model.update(states=[_first(net)], edges=[[]], complete=False,
                      reason=f"over {MAX_PLACES} places: a summary only", expanded=0)
         return model
-    depth = net_layers(net)
-    for item in model["places"] + model["transitions"]:
-        item["layer"] = depth[item["name"]]
+    from petrikit.view.layout import net_drawing
+
+    drawing = net_drawing(net)
+    for item in model["places"]:
+        item["at"] = _rounded(drawing.places[item["name"]])
+    for item in model["transitions"]:
+        item["at"] = _rounded(drawing.transitions[item["name"]])
+    for item, route in zip(model["arcs"], drawing.arcs, strict=True):
+        item["route"] = [_rounded(point) for point in route]
+    model["size"] = [round(drawing.width), round(drawing.height)]
     from petrikit.analysis import AnalysisError
 
     try:
@@ -112,7 +120,7 @@ def page_model(net: Net, *, max_states: int = MAX_STATES, trace: Sequence[str] |
     except AnalysisError as err:
         # e.g. a transition binds an event's payload (an observation): no state space,
         # so the page shows the net without a token game, and says why
-        model.update(states=[marking_text(net.initial_marking, net)], edges=[[]], complete=False,
+        model.update(states=[_first(net)], edges=[[]], complete=False,
                      reason=str(err), expanded=0, game=False)
     if trace is not None:
         model["trace"] = {"name": trace_name, "steps": list(trace),
@@ -122,28 +130,89 @@ def page_model(net: Net, *, max_states: int = MAX_STATES, trace: Sequence[str] |
     return model
 
 
+def _first(net: Net) -> list[Any]:
+    """The initial marking as the first state of the page's list."""
+    return [-1, [[i, v] for i, v in _place_texts(net.initial_marking, net).items()]]
+
+
+def _rounded(point: tuple[float, float]) -> list[float]:
+    return [round(point[0], 1), round(point[1], 1)]
+
+
 def _state_space(net: Net, max_states: int) -> dict[str, Any]:
-    """The engine's state space as the page needs it: markings and firings."""
+    """The engine's state space as the page needs it, compactly: each state as its
+    breadth-first parent and the places whose tokens differ from the parent's
+    (``[parent, [[place, text], ...]]``, text "" for an emptied place; the first
+    state lists its marked places), and each state's firings as ``[transition,
+    target]``, with the binding's text and the delay after them where there are any.
+    (Written out whole, the markings of the 200-place philosophers took 27 MB.)"""
     from petrikit.analysis import reachability_graph
 
     graph = reachability_graph(net, max_states=max_states)
-    edges: list[list[list[Any]]] = []
-    bindings = graph.edge_bindings
     assert graph.offsets is not None
     assert graph.labels is not None
     assert graph.targets is not None
+    assert graph.parents is not None
+    edges: list[list[list[Any]]] = []
+    bindings = graph.edge_bindings
+    offsets, labels, targets = (a.tolist() for a in (graph.offsets, graph.labels,
+                                                     graph.targets))
+    timed = any(t.trigger.kind == "after" for t in net.transitions)
     for i in range(graph.n_states):
-        lo, hi = int(graph.offsets[i]), int(graph.offsets[i + 1])
-        row = []
-        for e in range(lo, hi):
-            t = int(graph.labels[e])
+        row: list[list[Any]] = []
+        for e in range(offsets[i], offsets[i + 1]):
+            t = labels[e]
             binding = bindings[e] if bindings is not None else None
-            text = ", ".join(f"{k}={format_value(v)}" for k, v in (binding or {}).items())
-            row.append([t, text, int(graph.targets[e]), _delay(net, t, binding)])
+            delay = _delay(net, t, binding) if timed else None
+            if binding or delay is not None:
+                text = ", ".join(f"{k}={format_value(v)}" for k, v in (binding or {}).items())
+                row.append([t, targets[e], text, delay])
+            else:
+                row.append([t, targets[e]])
         edges.append(row)
-    return {"states": [marking_text(graph.marking(i), net) for i in range(graph.n_states)],
-            "edges": edges, "complete": bool(graph.complete), "reason": str(graph.reason),
+    return {"states": _state_deltas(net, graph), "edges": edges,
+            "complete": bool(graph.complete), "reason": str(graph.reason),
             "expanded": int(graph.expanded)}
+
+
+def _state_deltas(net: Net, graph: Any) -> list[list[Any]]:
+    parents = graph.parents.tolist()
+    colored = graph._markings is not None and not all(p.color.is_unit for p in net.places)
+    if colored:
+        texts = [_place_texts(graph.marking(i), net) for i in range(graph.n_states)]
+    else:
+        counts = graph.counts()
+        texts = None
+    out: list[list[Any]] = []
+    for i in range(graph.n_states):
+        parent = parents[i]
+        if texts is not None:
+            now = texts[i]
+            before = texts[parent] if parent >= 0 else {}
+            changed = [[k, v] for k, v in now.items() if before.get(k) != v]
+            changed += [[k, ""] for k in before if k not in now]
+        else:
+            row = counts[i]
+            places = (np.flatnonzero(row) if parent < 0
+                      else np.flatnonzero(row != counts[parent]))
+            changed = [[int(k), str(row[k]) if row[k] else ""] for k in places]
+        out.append([parent, changed])
+    return out
+
+
+def _place_texts(marking: Marking, net: Net | None) -> dict[int, Any]:
+    """A marking's marked places by index: the tokens as text (as the DSL writes them;
+    with the ``net``, enumeration members bare), and with the text how many tokens
+    there are when it is too long for the place's circle (``[text, count]``)."""
+    colored = marking.colored
+    out: dict[int, Any] = {}
+    for i, n in enumerate(marking.counts.tolist()):
+        if not n:
+            continue
+        value = colored[i] if colored[i] is not None else n
+        text = tokens_text(value, color=net.places[i].color if net is not None else None)
+        out[i] = text if len(text) <= INSIDE else [text, n]
+    return out
 
 
 def _path(net: Net, edges: list[list[list[Any]]], trace: list[str]) -> list[int]:
@@ -155,7 +224,7 @@ def _path(net: Net, edges: list[list[list[Any]]], trace: list[str]) -> list[int]
             raise ViewError(f"step {k} of the trace: the net has no transition {name!r}")
         if state >= len(edges):
             raise ViewError(f"step {k} of the trace leaves the exported state space")
-        nxt = [e[2] for e in edges[state] if names[e[0]] == name]
+        nxt = [e[1] for e in edges[state] if names[e[0]] == name]
         if not nxt:
             raise ViewError(f"step {k} of the trace: {name} is not enabled after "
                             f"{' '.join(trace[:k - 1]) or 'the start'}")
@@ -220,13 +289,10 @@ def embedded_json(value: Any) -> str:
 
 
 def page_html(model: Mapping[str, Any]) -> str:
-    """The page: the model as JSON, the vendored scripts and the page's own inlined."""
-    scripts = "\n".join((HERE / "vendor" / f"{name}.min.js").read_text(encoding="utf-8")
-                        for name in VENDOR)
+    """The page: the model as JSON, and the page's own style and script inlined."""
     data = embedded_json(model)
     template = (HERE / "page.html").read_text(encoding="utf-8")
-    return (template.replace("/*VENDOR*/", scripts)
-            .replace("/*STYLE*/", (HERE / "page.css").read_text(encoding="utf-8"))
+    return (template.replace("/*STYLE*/", (HERE / "page.css").read_text(encoding="utf-8"))
             .replace("/*PAGE*/", (HERE / "page.js").read_text(encoding="utf-8"))
             .replace('"/*MODEL*/"', data))
 

@@ -4,11 +4,11 @@ Jupyter calls ``_repr_svg_`` / ``_repr_html_`` on an object to show it; the clas
 (:class:`~petrikit.core.petri.net.Net`, ``ReachabilityGraph``, ``BehaviourReport``,
 ``BoundednessReport``, the TPN's ``ExecutionReport``) forward to the functions here.
 
-- :func:`net_svg`: Graphviz (``dot``) draws the net when it is installed; otherwise the
-  built-in layout does: places and transitions in layers by their distance from the
-  marked places (networkx's ``multipartite_layout``), arcs as straight arrows.
-  Nets over :data:`MAX_NODES` nodes get a summary picture instead.
-- :func:`graph_svg`: a reachability graph, states in breadth-first layers, each labelled
+- :func:`net_svg`: the net in petrikit's layered layout (:mod:`petrikit.view.layout`,
+  the drawing the page of ``petrikit view`` shows too), every arc with its whole
+  inscription; Graphviz's when asked.  Nets over :data:`MAX_NODES` nodes get a
+  summary picture instead (:func:`drawn_net` draws them anyway).
+- :func:`graph_svg`: a reachability graph in the same layout, each state labelled
   with its marking; over :data:`MAX_STATES` states, a summary.
 - :func:`report_html`: an analysis report as a table, with its witness traces.
 - :func:`run_svg`: a TPN run as a timeline, one row per component, each execution
@@ -17,7 +17,7 @@ Jupyter calls ``_repr_svg_`` / ``_repr_html_`` on an object to show it; the clas
 Every text that goes into the SVG or HTML is escaped.
 
 >>> from petrikit.dsl import parse_net
->>> svg = net_svg(parse_net("place a = 1\\nplace b\\ntransition t : a -> b"), engine="builtin")
+>>> svg = net_svg(parse_net("place a = 1\\nplace b\\ntransition t : a -> b"))
 >>> svg.startswith("<svg") and ">t</text>" in svg
 True
 """
@@ -25,20 +25,21 @@ True
 from __future__ import annotations
 
 import html
+import itertools
 import math
 import shutil
 import subprocess
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 from petrikit.core.petri.colors import Multiset
 from petrikit.core.petri.jsonout import marking_text, tokens_text
 from petrikit.core.petri.net import Net
 
-__all__ = ["MAX_NODES", "MAX_STATES", "graph_svg", "net_layers", "net_svg", "report_html",
-           "run_svg", "tokens_text"]
+__all__ = ["MAX_NODES", "MAX_STATES", "arc_label", "drawn_net", "graph_svg", "net_svg",
+           "report_html", "run_svg", "tokens_text"]
 
-MAX_NODES = 400
+MAX_NODES = 1000
 """Nets with more places and transitions than this are shown as a summary."""
 
 MAX_STATES = 150
@@ -77,96 +78,111 @@ def _summary(title: str, lines: Sequence[str]) -> str:
             f"{body}</svg>")
 
 
-def _layers(nodes: Sequence[str], edges: Sequence[tuple[str, str]],
-            sources: Sequence[str]) -> dict[str, int]:
-    """Breadth-first distance from ``sources`` (the rest after, in order)."""
-    out: dict[str, int] = {}
-    succ: dict[str, list[str]] = {}
-    for a, b in edges:
-        succ.setdefault(a, []).append(b)
-    frontier = [s for s in sources if s in set(nodes)] or list(nodes[:1])
-    for s in frontier:
-        out[s] = 0
-    while frontier:
-        nxt = []
-        for a in frontier:
-            for b in succ.get(a, ()):
-                if b not in out:
-                    out[b] = out[a] + 1
-                    nxt.append(b)
-        frontier = nxt
-    last = max(out.values(), default=0) + 1
-    for n in nodes:
-        out.setdefault(n, last)
-    return out
+MAX_WIDTH = 1200
+"""A picture wider than this is shown at this width in a notebook (scaled; its viewBox
+keeps the whole drawing)."""
 
 
-def net_layers(net: Net) -> dict[str, int]:
-    """Each place's and transition's breadth-first distance from the marked places along
-    the arcs (inhibitor arcs aside; the unreached after the rest): the layers both the
-    built-in picture and the page of ``petrikit view`` lay a net out in, left to right."""
-    places = [p.name for p in net.places]
-    edges = [((a.transition, a.place) if a.kind == "output" else (a.place, a.transition))
-             for a in net.arcs if a.kind != "inhibitor"]
-    marked = [p for p in places if net.initial_marking[p]]
-    return _layers(places + list(net.transition_names), edges, marked or places[:1])
+def _frame(width: float, height: float, marker: str) -> str:
+    shown = min(width, MAX_WIDTH)
+    scale = shown / width if width else 1.0
+    return (f'<svg xmlns="http://www.w3.org/2000/svg" width="{shown:.0f}" '
+            f'height="{height * scale:.0f}" viewBox="0 0 {width:.0f} {height:.0f}" '
+            f'style="{_STYLE}"><defs><marker id="{marker}" viewBox="0 0 10 10" refX="10" '
+            'refY="5" markerWidth="7" markerHeight="7" orient="auto-start-reverse">'
+            '<path d="M0,0 L10,5 L0,10 z"/></marker></defs>')
 
 
-def _positions(nodes: Sequence[str], layers: Mapping[str, int], gap_x: float,
-               gap_y: float, edges: Sequence[tuple[str, str]] = ()
-               ) -> dict[str, tuple[float, float]]:
-    """Columns by layer, each ordered to cross few arcs: nodes start in definition order
-    and are re-sorted by the mean position of their neighbours in the column before,
-    then in the column after, a few sweeps (the barycenter step of a layered, Sugiyama,
-    drawing).  Ties keep the order they had, so the same net gives the same picture,
-    whatever the hash seed."""
-    columns: dict[int, list[str]] = {}
-    for n in nodes:
-        columns.setdefault(layers[n], []).append(n)
-    near: dict[str, list[str]] = {n: [] for n in nodes}
-    for a, b in edges:
-        if a in near and b in near and a != b:
-            near[a].append(b)
-            near[b].append(a)
-    order = sorted(columns)
-
-    def sweep(sequence: list[int], side: int) -> None:
-        for layer in sequence:
-            where = {n: k for k, n in enumerate(columns.get(layer - side, ()))}
-            if not where:
-                continue
-            current = columns[layer]
-            keys = {}
-            for k, n in enumerate(current):
-                seen = [where[m] for m in near[n] if m in where]
-                keys[n] = sum(seen) / len(seen) if seen else float(k)
-            current.sort(key=lambda n: keys[n])     # stable: ties keep their order
-
-    for _ in range(4):
-        sweep(order[1:], 1)
-        sweep(order[-2::-1], -1)
-    out = {}
-    for layer, members in columns.items():
-        for k, n in enumerate(members):
-            out[n] = (40 + layer * gap_x, 40 + k * gap_y)
-    return out
+def _points(route: Sequence[tuple[float, float]]) -> str:
+    return " ".join(f"{x:.1f},{y:.1f}" for x, y in route)
 
 
-def arc_label(arc: Any) -> str:
-    """An arc's whole inscription: ``2 P1(y)`` is the weight and the term (the weight
-    alone for a plain arc, nothing for weight 1)."""
-    weight = f"{arc.weight}" if arc.weight != 1 else ""
-    if arc.inscription is None:
-        return weight
-    return f"{weight} {arc.inscription}".strip()
+def halfway(route: Sequence[tuple[float, float]]) -> tuple[float, float]:
+    """The point half the way along a path (where its label goes)."""
+    lengths = [math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(route)]
+    left = sum(lengths) / 2
+    for (a, b), length in zip(itertools.pairwise(route), lengths, strict=False):
+        if left <= length and length:
+            f = left / length
+            return a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])
+        left -= length
+    return route[-1]
 
 
-def _arrow(x1: float, y1: float, x2: float, y2: float, r1: float, r2: float) -> tuple[
-        float, float, float, float]:
-    dx, dy = x2 - x1, y2 - y1
-    length = math.hypot(dx, dy) or 1.0
-    ux, uy = dx / length, dy / length
-    return x1 + ux * r1, y1 + uy * r1, x2 - ux * r2, y2 - uy * r2
+def _halo_text(x: float, y: float, text: str, fill: str = "#225") -> str:
+    # a white halo keeps a label readable over lines and nodes
+    return (f'<text x="{x:.1f}" y="{y:.1f}" text-anchor="middle" fill="{fill}" '
+            f'stroke="white" stroke-width="3" paint-order="stroke">{_e(text)}</text>')
+
+
+def _name(x: float, y: float, text: str) -> str:
+    """A node's name, to its right, with a halo."""
+    return (f'<text x="{x:.1f}" y="{y:.1f}" stroke="white" stroke-width="3" '
+            f'paint-order="stroke">{_e(text)}</text>')
+
+
+def net_svg(net: Net, *, engine: str = "builtin") -> str:
+    """The net as SVG text, drawn by petrikit's layered layout (``engine="builtin"``,
+    the same drawing as the page of ``petrikit view``) or by Graphviz's ``dot``
+    (``engine="graphviz"``, when it is installed)."""
+    if engine not in ("builtin", "graphviz"):
+        raise ValueError(f"net_svg: engine is 'builtin' or 'graphviz', not {engine!r}")
+    size = len(net.places) + len(net.transitions)
+    if size > MAX_NODES:
+        marked = sum(1 for p in net.places if net.initial_marking[p.name])
+        return _summary(f"net {net.name}", [
+            (f"{len(net.places)} places ({marked} marked), {len(net.transitions)} "
+            f"transitions, {len(net.arcs)} arcs"),
+            f"too large to draw here (over {MAX_NODES} nodes): petrikit view shows it",
+            "(up to 1,000 places), and petrikit convert --to svg draws it"])
+    if engine == "graphviz":
+        drawn = _graphviz(net)
+        if drawn is None:
+            from petrikit.errors import InterchangeError
+            from petrikit.io.dot import GRAPHVIZ_HINT
+
+            raise InterchangeError(GRAPHVIZ_HINT)
+        return drawn
+    return drawn_net(net)
+
+
+def drawn_net(net: Net) -> str:
+    """The built-in picture at any size (:func:`net_svg` summarises large nets)."""
+    from petrikit.view.layout import BAR, LABEL_GAP, PLACE_RADIUS, net_drawing
+
+    drawing = net_drawing(net)
+    parts = [_frame(drawing.width, drawing.height, "pk-arrow")]
+    for a, route in zip(net.arcs, drawing.arcs, strict=True):
+        end = 'marker-end="url(#pk-arrow)" ' if a.kind != "inhibitor" else ""
+        parts.append(f'<polyline points="{_points(route)}" fill="none" stroke="#444" '
+                     f'{end}/>')
+        if a.kind == "inhibitor":
+            x, y = route[-1]
+            parts.append(f'<circle cx="{x:.1f}" cy="{y:.1f}" r="4" fill="white" '
+                         'stroke="#444"/>')
+        label = arc_label(a)
+        if label:
+            x, y = halfway(route)
+            parts.append(_halo_text(x, y + 4, label))
+    r = PLACE_RADIUS
+    for p in net.places:
+        x, y = drawing.places[p.name]
+        held = net.initial_marking[p.name]
+        whole = tokens_text(held, color=p.color)
+        hover = f"<title>{_e(p.name)}: {_e(whole)}</title>" if whole else ""
+        parts.append(f'<g class="place">{hover}<circle cx="{x:.1f}" cy="{y:.1f}" r="{r:g}" '
+                     f'fill="white" stroke="black"/><text x="{x:.1f}" y="{y + 4:.1f}" '
+                     f'text-anchor="middle">{_e(inside_place(held))}</text>'
+                     f"{_name(x + r + LABEL_GAP, y + 4, p.name)}</g>")
+    w, h = BAR
+    for t in net.transitions:
+        x, y = drawing.transitions[t.name]
+        fill = {"immediate": "black", "after": "white", "on": "#ddd"}[t.trigger.kind]
+        parts.append(f'<g class="transition"><rect x="{x - w / 2:.1f}" y="{y - h / 2:.1f}" '
+                     f'width="{w:g}" height="{h:g}" fill="{fill}" stroke="black"/>'
+                     f"{_name(x + w / 2 + LABEL_GAP, y + 4, t.name)}</g>")
+    parts.append("</svg>")
+    return "".join(parts)
 
 
 def _graphviz(net: Net) -> str | None:
@@ -186,82 +202,20 @@ def _graphviz(net: Net) -> str | None:
     return text[text.find("<svg"):] if "<svg" in text else None
 
 
-def net_svg(net: Net, *, engine: str = "auto") -> str:
-    """The net as SVG text: ``engine`` ``"graphviz"``, ``"builtin"`` or ``"auto"``
-    (Graphviz when ``dot`` is installed)."""
-    size = len(net.places) + len(net.transitions)
-    if size > MAX_NODES:
-        marked = sum(1 for p in net.places if net.initial_marking[p.name])
-        return _summary(f"net {net.name}", [
-            (f"{len(net.places)} places ({marked} marked), {len(net.transitions)} "
-            f"transitions, {len(net.arcs)} arcs"),
-            f"too large to draw here (over {MAX_NODES} nodes): petrikit view shows it",
-            "as a summary, and petrikit convert --to svg draws it with Graphviz"])
-    if engine in ("auto", "graphviz"):
-        drawn = _graphviz(net)
-        if drawn is not None:
-            return drawn
-        if engine == "graphviz":
-            from petrikit.errors import InterchangeError
-            from petrikit.io.dot import GRAPHVIZ_HINT
-
-            raise InterchangeError(GRAPHVIZ_HINT)
-    return _builtin_net(net)
-
-
-def _builtin_net(net: Net) -> str:
-    places = [p.name for p in net.places]
-    transitions = [t.name for t in net.transitions]
-    edges = [((a.transition, a.place) if a.kind == "output" else (a.place, a.transition))
-             for a in net.arcs]
-    pos = _positions(places + transitions, net_layers(net), 110.0, 60.0, edges)
-    width = max((x for x, _ in pos.values()), default=0) + 80
-    height = max((y for _, y in pos.values()), default=0) + 60
-    parts = [(f'<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0f}" '
-             f'height="{height:.0f}" style="{_STYLE}">'),
-             ('<defs><marker id="pk-arrow" viewBox="0 0 10 10" refX="10" refY="5" '
-             'markerWidth="7" markerHeight="7" orient="auto-start-reverse">'
-             '<path d="M0,0 L10,5 L0,10 z"/></marker></defs>')]
-    radius = dict.fromkeys(places, 16.0) | dict.fromkeys(transitions, 12.0)
-    for a in net.arcs:
-        src, dst = ((a.transition, a.place) if a.kind == "output"
-                    else (a.place, a.transition))
-        (x1, y1), (x2, y2) = pos[src], pos[dst]
-        sx, sy, ex, ey = _arrow(x1, y1, x2, y2, radius[src], radius[dst])
-        end = ('marker-end="url(#pk-arrow)"' if a.kind != "inhibitor" else "")
-        parts.append(f'<line x1="{sx:.1f}" y1="{sy:.1f}" x2="{ex:.1f}" y2="{ey:.1f}" '
-                     f'stroke="#444" {end}/>')
-        if a.kind == "inhibitor":
-            parts.append(f'<circle cx="{ex:.1f}" cy="{ey:.1f}" r="4" fill="white" '
-                         'stroke="#444"/>')
-        label = arc_label(a)
-        if label:       # a white halo keeps it readable over lines and places
-            parts.append(f'<text x="{(sx + ex) / 2:.1f}" y="{(sy + ey) / 2 - 3:.1f}" '
-                         f'text-anchor="middle" fill="#225" stroke="white" '
-                         f'stroke-width="3" paint-order="stroke">{_e(label)}</text>')
-    for p in net.places:
-        x, y = pos[p.name]
-        held = net.initial_marking[p.name]
-        tokens = inside_place(held)
-        whole = tokens_text(held, color=p.color)
-        hover = f"<title>{_e(p.name)}: {_e(whole)}</title>" if whole else ""
-        parts.append(f'<g class="place">{hover}<circle cx="{x:.1f}" cy="{y:.1f}" r="16" '
-                     f'fill="white" stroke="black"/><text x="{x:.1f}" y="{y + 4:.1f}" '
-                     f'text-anchor="middle">{_e(tokens)}</text><text x="{x:.1f}" '
-                     f'y="{y + 30:.1f}" text-anchor="middle">{_e(p.name)}</text></g>')
-    for t in net.transitions:
-        x, y = pos[t.name]
-        fill = {"immediate": "black", "after": "white", "on": "#ddd"}[t.trigger.kind]
-        parts.append(f'<g class="transition"><rect x="{x - 5:.1f}" y="{y - 12:.1f}" '
-                     f'width="10" height="24" fill="{fill}" stroke="black"/><text '
-                     f'x="{x:.1f}" y="{y - 16:.1f}" text-anchor="middle">{_e(t.name)}'
-                     "</text></g>")
-    parts.append("</svg>")
-    return "".join(parts)
+def arc_label(arc: Any) -> str:
+    """An arc's whole inscription: ``2 P1(y)`` is the weight and the term (the weight
+    alone for a plain arc, nothing for weight 1)."""
+    weight = f"{arc.weight}" if arc.weight != 1 else ""
+    if arc.inscription is None:
+        return weight
+    return f"{weight} {arc.inscription}".strip()
 
 
 def graph_svg(graph: Any) -> str:
-    """A reachability graph as SVG (a summary over :data:`MAX_STATES` states)."""
+    """A reachability graph as SVG, in the same layered layout as nets (a summary over
+    :data:`MAX_STATES` states)."""
+    from petrikit.view.layout import label_width, layered
+
     dead = [int(i) for i in graph.dead]
     if graph.n_states > MAX_STATES or getattr(graph, "offsets", None) is None:
         lines = [f"{graph.n_states} states, {graph.n_edges} edges, "
@@ -274,34 +228,57 @@ def graph_svg(graph: Any) -> str:
         if graph.n_states > MAX_STATES:
             lines.append(f"(over {MAX_STATES} states: not drawn)")
         return _summary(f"state space of {graph.net.name}", lines)
-    nodes = [str(i) for i in range(graph.n_states)]
-    edges = [(str(i), str(j)) for i in range(graph.n_states) for _, j in graph.successors(i)]
-    layers = _layers(nodes, edges, ["0"])
-    pos = _positions(nodes, layers, 150.0, 44.0, edges)
-    width = max(x for x, _ in pos.values()) + 140
-    height = max(y for _, y in pos.values()) + 40
-    parts = [(f'<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0f}" '
-             f'height="{height:.0f}" style="{_STYLE}"><defs><marker id="pk-arrow2" '
-             'viewBox="0 0 10 10" refX="10" refY="5" markerWidth="7" markerHeight="7" '
-             'orient="auto-start-reverse"><path d="M0,0 L10,5 L0,10 z"/></marker></defs>')]
+    markings = [marking_text(graph.marking(i), net=graph.net) for i in range(graph.n_states)]
+    firings = [(i, name, j) for i in range(graph.n_states) for name, j in graph.successors(i)]
+    # a state shows its number, and its marking when the picture has room for it
+    # (always in its tooltip); a firing its transition when there are few of them
+    short = graph.n_states <= LABELLED_STATES and all(len(m) <= 32 for m in markings)
+    named = len(firings) <= LABELLED_FIRINGS
+    drawing = layered([str(i) for i in range(graph.n_states)],
+                      [(i, j) for i, _, j in firings],
+                      widths=[28.0] * graph.n_states,
+                      labels=[4 + label_width(m) if short else 0.0 for m in markings],
+                      first=[0], wrap=False)
+    pos = drawing.positions
+    parts = [_frame(drawing.width, drawing.height, "pk-arrow2")]
+    for (i, name, j), route in zip(firings, drawing.routes, strict=True):
+        tip = f"<title>{_e(name)}: {i} \u2192 {j}</title>"
+        if i == j:      # a firing that leaves the marking as it was: a loop above
+            x, y = pos[i]
+            parts.append(f'<path d="M{x - 6:.1f},{y - 10:.1f} C{x - 14:.1f},{y - 34:.1f} '
+                         f'{x + 14:.1f},{y - 34:.1f} {x + 6:.1f},{y - 10:.1f}" fill="none" '
+                         f'stroke="#666" marker-end="url(#pk-arrow2)">{tip}</path>'
+                         + (_halo_text(x, y - 30, name) if named else ""))
+            continue
+        clipped = _state_clip(route)
+        lx, ly = halfway(clipped)
+        parts.append(f'<polyline points="{_points(clipped)}" fill="none" stroke="#666" '
+                     f'marker-end="url(#pk-arrow2)">{tip}</polyline>'
+                     + (_halo_text(lx, ly + 4, name) if named else ""))
     for i in range(graph.n_states):
-        for name, j in graph.successors(i):
-            (x1, y1), (x2, y2) = pos[str(i)], pos[str(j)]
-            sx, sy, ex, ey = _arrow(x1, y1, x2, y2, 14, 14)
-            parts.append(f'<line x1="{sx:.1f}" y1="{sy:.1f}" x2="{ex:.1f}" y2="{ey:.1f}" '
-                         'stroke="#666" marker-end="url(#pk-arrow2)"/><text '
-                         f'x="{(sx + ex) / 2:.1f}" y="{(sy + ey) / 2 - 3:.1f}" '
-                         f'fill="#225">{_e(name)}</text>')
-    for i in range(graph.n_states):
-        x, y = pos[str(i)]
+        x, y = pos[i]
         fill = "#fdd" if i in dead else ("#dfd" if i == 0 else "white")
-        parts.append(f'<g class="state"><rect x="{x - 14:.1f}" y="{y - 10:.1f}" width="28" '
-                     f'height="20" rx="6" fill="{fill}" stroke="black"/><text '
-                     f'x="{x:.1f}" y="{y + 4:.1f}" text-anchor="middle">{i}</text><text '
-                     f'x="{x + 18:.1f}" y="{y + 16:.1f}" fill="#555">'
-                     f"{_e(marking_text(graph.marking(i), most=2, net=graph.net))}</text></g>")
+        parts.append(f'<g class="state"><title>state {i}: {_e(markings[i])}</title><rect '
+                     f'x="{x - 14:.1f}" y="{y - 10:.1f}" width="28" height="20" rx="6" '
+                     f'fill="{fill}" stroke="black"/><text x="{x:.1f}" y="{y + 4:.1f}" '
+                     f'text-anchor="middle">{i}</text>'
+                     + (_name(x + 18, y + 4, markings[i]) if short else "") + "</g>")
     parts.append("</svg>")
     return "".join(parts)
+
+
+LABELLED_STATES = 30
+"""State spaces up to this size show each state's marking beside it (if short)."""
+
+LABELLED_FIRINGS = 40
+"""Up to this many firings, each arrow is labelled with its transition."""
+
+
+def _state_clip(route: Sequence[tuple[float, float]]) -> list[tuple[float, float]]:
+    """Cut a firing's path at the 28 x 20 boxes of its two states."""
+    from petrikit.view.layout import _clip
+
+    return list(_clip(tuple(route), (28.0, 20.0), (28.0, 20.0)))
 
 
 def _row(name: str, value: Any) -> str:
