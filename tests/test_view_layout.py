@@ -3,6 +3,7 @@ least-squares step against scipy's isotonic regression."""
 
 from __future__ import annotations
 
+import itertools
 import math
 import pathlib
 
@@ -30,13 +31,14 @@ def test_every_drawing_keeps_its_arcs_layered_and_its_nodes_apart(graph):
     pos = drawing.positions
     assert len(drawing.routes) == len(edges)
     for (u, v), route in zip(edges, drawing.routes, strict=True):
-        assert route[0] == pos[u] and route[-1] == pos[v]
+        assert route[0] == pos[u]
+        assert route[-1] == pos[v]
         if u != v:      # one layer per step, up or down, never within a layer
-            steps = {round(b[1] - a[1], 6) for a, b in zip(route, route[1:], strict=False)}
+            steps = {round(b[1] - a[1], 6) for a, b in itertools.pairwise(route)}
             assert steps in ({LAYER_GAP}, {-LAYER_GAP})
     for k in set(drawing.layers):
         members = sorted((pos[v][0], v) for v in range(n) if drawing.layers[v] == k)
-        for (x1, a), (x2, b) in zip(members, members[1:], strict=False):
+        for (x1, a), (x2, b) in itertools.pairwise(members):
             assert x2 - x1 >= (widths[a] + widths[b]) / 2 + NODE_GAP - 1e-6
     again = layered([str(i) for i in range(n)], edges, widths=widths, wrap=False)
     assert again == drawing                             # deterministic
@@ -75,7 +77,8 @@ def test_a_ring_of_components_is_drawn_round_in_order():
 
 def test_a_workflow_reads_top_down_with_no_crossing():
     drawing = net_drawing(load_net(EXAMPLES / "fig3_3.pn"))
-    assert not drawing.radial and drawing.crossings == 0
+    assert not drawing.radial
+    assert drawing.crossings == 0
     assert drawing.places["P0"][1] < drawing.transitions["T0"][1] < drawing.places["P1"][1]
 
 
@@ -85,4 +88,5 @@ def test_parallel_arcs_are_drawn_side_by_side():
     net = parse_net("place a = 1\nplace b\ntransition t : a -> a + b")
     drawing = net_drawing(net)
     into, out_of = drawing.arcs[0], drawing.arcs[1]         # a -> t and t -> a
-    assert into[0] != out_of[-1] and into[-1] != out_of[0]
+    assert into[0] != out_of[-1]
+    assert into[-1] != out_of[0]
