@@ -160,7 +160,9 @@ def test_fmt_check_write_and_print(tmp_path, capsys):
     assert "is not in canonical form" in capsys.readouterr().err
     assert main(["fmt", str(source)]) == 0
     printed = capsys.readouterr().out
-    assert printed.startswith("net ring\n")
+    assert printed == "place a = 1\nplace b\ntransition t : a -> b\n"
+    assert main(["fmt", str(source), "--expand"]) == 0
+    assert capsys.readouterr().out.startswith("net ring\n")     # the net, named by its file
     assert main(["fmt", str(source), "--write"]) == 0
     assert source.read_text() == printed
     assert main(["fmt", str(source), "--check"]) == 0

@@ -500,7 +500,7 @@ def test_many_plain_places_are_counted_before_parsing(tmp_path, capsys, monkeypa
     monkeypatch.setattr(dsl_compile, "MAX_INSTANCES", 1_000)
     path = tmp_path / "n.pn"
     path.write_text("".join(f"place p{i}\n" for i in range(20_000)))
-    assert main(["fmt", str(path)]) == 2
+    assert main(["fmt", "--expand", str(path)]) == 2
     err = capsys.readouterr().err
     assert "more than 1,000 places and transitions" in err
     assert "loops" not in err                       # the file has none

@@ -17,26 +17,43 @@ from petrikit.io.atomic import write_text
 @click.option("--check", is_flag=True,
               help="Exit 1 if FILE is not in canonical form (nothing is written).")
 @click.option("--write", is_flag=True, help="Rewrite FILE in canonical form.")
+@click.option("--expand", is_flag=True,
+              help="Print the net itself instead: loops expanded, parameters (and -D) "
+                   "given their values, comments dropped.")
 @_define_option
-def fmt(file: str, check: bool, write: bool, defines: tuple[str, ...]) -> None:
-    """Print a net in canonical DSL form.
+def fmt(file: str, check: bool, write: bool, expand: bool, defines: tuple[str, ...]) -> None:
+    """Print a net file in canonical form.
 
-    The canonical form is the net itself: loops are expanded, parameters take
-    their values, comments are dropped.
+    The canonical form is the source rewritten one statement a line, with canonical
+    spacing and two-space indentation, keeping its loops, parameters, comments and
+    paragraphs; a line over 88 columns breaks after a transition's ':' and before
+    'with'. It parses to the same statements. --expand prints the net itself, as
+    fmt does for a file of another format (PNML, say).
     """
-    from petrikit.dsl import print_net
+    source = pathlib.Path(file).suffix.lower() == ".pn"
+    if expand or not source:          # a PNML file (say) has no source: print its net
+        if check or write:
+            if not source:
+                raise click.UsageError("--check and --write work on .pn files")
+            raise click.UsageError("--expand prints the net; --check and --write work on "
+                                   "the source")
+        from petrikit.dsl import print_net
 
-    net = _load(file, defines)
-    text = print_net(net)
-    if check or write:
-        path = pathlib.Path(file)
-        if path.suffix.lower() != ".pn":
-            raise click.UsageError("--check and --write work on .pn files")
-        current = path.read_text(encoding="utf-8")
-        if check:
-            if current != text:
-                raise Finding(f"{file} is not in canonical form (petrikit fmt --write {file})")
-            return
+        click.echo(print_net(_load(file, defines)), nl=False)
+        return
+    from petrikit.dsl import read_source
+    from petrikit.dsl.source import format_source
+
+    path = pathlib.Path(file)
+    if defines:
+        raise click.UsageError("-D gives parameters values, which only --expand uses")
+    current = read_source(path)
+    text = format_source(current, filename=str(path))
+    if check:
+        if current != text:
+            raise Finding(f"{file} is not in canonical form (petrikit fmt --write {file})")
+        return
+    if write:
         if current != text:
             write_text(path, text)
         return

@@ -49,6 +49,7 @@ __all__ = [
     "parse_net",
     "parse_statements",
     "print_net",
+    "read_source",
 ]
 
 MAX_SOURCE = 50_000_000
@@ -188,19 +189,23 @@ def parse_net(text: str, *, filename: str | None = None, name: str | None = None
                        filename=filename) from None
 
 
-def load_net(path: str | pathlib.Path, *, defines: Mapping[str, Any] | None = None) -> Net:
-    """Read a ``.pn`` file."""
+def read_source(path: str | pathlib.Path) -> str:
+    """The text of a ``.pn`` file (at most :data:`MAX_SOURCE` bytes, UTF-8)."""
     p = pathlib.Path(path)
     try:
         data = read_capped(p, MAX_SOURCE)
         if data is None:
             raise DSLError(f"{p} is larger than {MAX_SOURCE:,} bytes; not read")
-        text = data.decode("utf-8")
+        return data.decode("utf-8")
     except FileNotFoundError:
         raise MissingFileError(p, "net file") from None
     except (OSError, UnicodeDecodeError) as err:
         raise DSLError(f"cannot read {p}: {err}") from None
-    return parse_net(text, filename=str(p), defines=defines)
+
+
+def load_net(path: str | pathlib.Path, *, defines: Mapping[str, Any] | None = None) -> Net:
+    """Read a ``.pn`` file."""
+    return parse_net(read_source(path), filename=str(path), defines=defines)
 
 
 def parse_define(text: str) -> tuple[str, Any]:
