@@ -66,7 +66,7 @@ def format_source(text: str, *, filename: str | None = None) -> str:
                 depth += 1
         elif kind == "RBRACE" and enum_braces and not enum_braces.pop():
             depth -= 1
-            closes.append((token.line, token.column))
+            closes.append((token.line or 0, token.column or 0))
         if kind not in ("COMMENT", "WS"):
             previous = str(token)
     # each for block's closing brace, innermost first, matched to the blocks in order
