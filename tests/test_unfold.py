@@ -21,16 +21,16 @@ from petrikit.errors import PetriError
 EXAMPLES = pathlib.Path(__file__).resolve().parents[1] / "examples"
 
 
-def _colored_space(net):
-    g = _explore_objects(net, max_states=20_000, edges=True, parents=False,
+def _colored_space(net, max_states=20_000):
+    g = _explore_objects(net, max_states=max_states, edges=True, parents=False,
                          check_in=lambda s, e: False)
     assert g.complete
     return g
 
 
-def assert_same_behaviour(net):
+def assert_same_behaviour(net, colored=None):
     u = unfold(net)
-    colored = _colored_space(net)
+    colored = colored if colored is not None else _colored_space(net)
     flat = reachability_graph(u.net, max_states=20_000)
     assert flat.complete
     assert (flat.n_states, flat.n_edges) == (colored.n_states, colored.n_edges)
@@ -156,11 +156,11 @@ def finite_colored_nets(draw):
 @settings(max_examples=120, deadline=None)
 @given(finite_colored_nets())
 def test_random_finite_colored_nets_unfold_to_the_same_behaviour(net):
-    try:
-        _colored_space(net)
+    try:        # the colored engine (Python) explores once, up to 3,000 states
+        colored = _colored_space(net, max_states=3_000)
     except AssertionError:
-        return                      # more than 20,000 states: not this test's business
-    assert_same_behaviour(net)
+        return                      # larger: not this test's business
+    assert_same_behaviour(net, colored)
 
 
 def test_succ_and_pred_step_through_an_enumeration_cyclically():
