@@ -14,9 +14,11 @@ from test_unfold import finite_colored_nets
 from petrikit.analysis.reachability import _explore_objects
 from petrikit.dsl import load_net, parse_net
 from petrikit.errors import InterchangeError
+from petrikit.core.petri.net import Net
 from petrikit.io.pnml import PNML_NS, dumps_pnml, loads_pnml, symmetric_reason
 
 EXAMPLES = pathlib.Path(__file__).resolve().parents[1] / "examples"
+DATA = pathlib.Path(__file__).resolve().parent / "data"
 
 
 def standard_part_only(text: str) -> str:
@@ -103,10 +105,11 @@ def test_an_edited_symmetric_part_is_refused():
     net = load_net(EXAMPLES / "fig3_5.pn")
     root = ET.fromstring(dumps_pnml(net))
     ns = {"p": PNML_NS}
-    add = root.find(".//p:place[@id='P0']/p:hlinitialMarking/p:structure/p:add", ns)
-    add.remove(add.find("p:subterm", ns))       # another tool takes a token out of P0
+    # (P0 holds one token of each color, written as <all>; P1 is a sum of three)
+    add = root.find(".//p:place[@id='P1']/p:hlinitialMarking/p:structure/p:add", ns)
+    add.remove(add.find("p:subterm", ns))       # another tool takes tokens out of P1
     edited = ET.tostring(root, encoding="unicode")
-    with pytest.raises(InterchangeError, match=r"place 'P0' holds .* symmetric-net part"):
+    with pytest.raises(InterchangeError, match=r"place 'P1' holds .* symmetric-net part"):
         loads_pnml(edited)
     assert loads_pnml(edited, prefer="toolspecific") == net
 
@@ -176,3 +179,43 @@ def test_a_chosen_variable_is_written_as_a_free_variable_and_read_back():
     standard = loads_pnml(text[:start] + text[end:])      # the symmetric part alone
     assert standard.transition("t").chooses == (("f", "C"),)
     assert reachability_graph(standard).n_states == reachability_graph(net).n_states == 3
+
+
+def _canonical(elem):
+    """An element as comparable data: tag, attributes, text and children as a sorted
+    tuple (order and indentation aside), petrikit's own <toolspecific> part left out."""
+    tag = elem.tag.split("}")[-1]
+    kids = tuple(sorted(_canonical(k) for k in elem if not k.tag.endswith("toolspecific")))
+    return (tag, tuple(sorted(elem.attrib.items())), (elem.text or "").strip(), kids)
+
+
+@pytest.mark.parametrize("model", ["Philosophers-COL-000005", "TokenRing-COL-005",
+                                   "SharedMemory-COL-000005"])
+def test_a_contest_symmetric_net_is_written_back_as_it_was(model, tmp_path):
+    """Writing it renamed things: the net id lost its hyphens, sort 'philo' became
+    'sort_Philo', constant 'Id1' named '1' became 'Philo_Id1' named 'Id1', Philo.all was
+    spelled out, and arc ids, names and labels were dropped.  Now the written file is
+    the contest's, element for element; and read back and written again, still."""
+    from petrikit.io import load, save
+
+    source = DATA / "mcc" / model / "model.pnml"
+    original = _canonical(ET.parse(source).getroot())
+    once = tmp_path / "once.pnml"
+    save(load(source), once)
+    assert _canonical(ET.parse(once).getroot()) == original
+    twice = tmp_path / "twice.pnml"
+    save(load(once), twice)
+    assert _canonical(ET.parse(twice).getroot()) == original
+
+
+def test_an_edited_net_loses_the_names_it_was_read_with():
+    """The origin is what the file called things; a net built anew has none."""
+    from petrikit.io import load
+
+    net = load(DATA / "mcc" / "Philosophers-COL-000005" / "model.pnml")
+    assert net.origin["sorts"]["Philo"] == ("philo", "Philo")
+    rebuilt = Net(net.name, net.places, net.transitions, net.arcs, net.params, net.colorsets)
+    assert rebuilt == net and rebuilt.origin is None
+    import pickle
+
+    assert pickle.loads(pickle.dumps(net)).origin == net.origin

@@ -24,8 +24,9 @@ from __future__ import annotations
 import pathlib
 import re
 import xml.etree.ElementTree as ET
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 from petrikit.core.limits import read_capped, recursion_room
 from petrikit.core.petri.net import Net, NetBuilder
@@ -150,7 +151,9 @@ def _loads_pnml(data: str | bytes, *, source: str, ids: bool,
         if tool.get("tool") == TOOL:
             net = _from_toolspecific(tool, source)
             if prefer != "toolspecific":
-                _same_skeleton(net, net_elem, source)
+                origin = _same_skeleton(net, net_elem, source)
+                if origin is not None:      # the symmetric part's ids, names and labels
+                    return net.with_origin(origin)
             return net
     net_type = net_elem.get("type", PTNET)
     from petrikit.io.symmetric import from_symmetric
@@ -163,22 +166,22 @@ def _loads_pnml(data: str | bytes, *, source: str, ids: bool,
     return _from_pt(net_elem, source, ids)
 
 
-def _same_skeleton(net: Net, net_elem: ET.Element, source: str) -> None:
+def _same_skeleton(net: Net, net_elem: ET.Element, source: str) -> Mapping[str, Any] | None:
     """Refuse a file whose P/T part says something else than petrikit's own part: another
     tool edited it (a token added, a place removed), and silently reading the stale copy
     would analyse a net nobody has any more.  petrikit writes the places in order, so
-    the i-th place of the P/T part is the i-th of the net."""
+    the i-th place of the P/T part is the i-th of the net.  A symmetric part's ids,
+    names and labels are returned, to be kept (:attr:`Net.origin`)."""
     fix = ('(remove the <toolspecific tool="petrikit"> element to read the edited net, '
            "or read it with --prefer toolspecific, prefer='toolspecific' in Python)")
     if net_elem.get("type", PTNET).rstrip("/").endswith(SYMMETRIC_TYPES):
-        _same_symmetric(net, net_elem, source, fix)
-        return
+        return _same_symmetric(net, net_elem, source, fix)
     places = _collect(net_elem, source).places
     if not _is_pt(net):        # a colored net gets a symmetric part or none
         if places:
             raise InterchangeError(f"{source}: the file has a P/T part beside petrikit's "
                                    f"colored net, which petrikit does not write {fix}")
-        return
+        return None
     if len(places) != len(net.places):
         raise InterchangeError(f"{source}: the P/T part has {len(places)} places and "
                                f"petrikit's <toolspecific> part {len(net.places)}: the file "
@@ -190,6 +193,7 @@ def _same_skeleton(net: Net, net_elem: ET.Element, source: str) -> None:
                 f"{source}: place {ident!r} holds {tokens} token(s) in the P/T part and "
                 f"{have} in petrikit's <toolspecific> part (as {place.name!r}): the file was "
                 f"edited by another tool {fix}")
+    return None
 
 
 def _is_pt(net: Net) -> bool:
@@ -197,7 +201,8 @@ def _is_pt(net: Net) -> bool:
     return net.is_plain and all(p.is_plain for p in net.places)
 
 
-def _same_symmetric(net: Net, net_elem: ET.Element, source: str, fix: str) -> None:
+def _same_symmetric(net: Net, net_elem: ET.Element, source: str, fix: str
+                    ) -> Mapping[str, Any] | None:
     from petrikit.io.symmetric import from_symmetric
 
     if _is_pt(net):
@@ -215,6 +220,7 @@ def _same_symmetric(net: Net, net_elem: ET.Element, source: str, fix: str) -> No
                 f"{source}: place {theirs.name!r} holds {theirs.initial} in the symmetric-net "
                 f"part and {ours.initial} in petrikit's <toolspecific> part (as "
                 f"{ours.name!r}): the file was edited by another tool {fix}")
+    return other.origin
 
 
 def _from_toolspecific(tool: ET.Element, source: str) -> Net:
@@ -409,6 +415,7 @@ MAX_BYTES = 1 << 30
 """The largest PNML file read: the contest's largest models are a few hundred MB."""
 
 _BAD_ID = re.compile(r"[^A-Za-z0-9_.-]")
+_NCNAME = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*")
 
 
 def _ids(names: list[str], prefix: str, taken: set[str]) -> list[str]:
@@ -441,10 +448,18 @@ def dumps_pnml(net: Net) -> str:
     q = f"{{{PNML_NS}}}"
     root = ET.Element(f"{q}pnml")
     taken: set[str] = set()
-    net_id = _ids([net.name], "net", taken)[0]
+    # a net read from a symmetric net keeps that file's net and page ids and name
+    origin = net.origin or {}
+    kept_id, kept_name, kept_page = (origin.get("net") or (None, None, None)) \
+        if origin.get("format") == "symmetricnet" and not _is_pt(net) else (None, None, None)
+    net_id = kept_id if kept_id and _NCNAME.fullmatch(kept_id) else _ids([net.name], "net",
+                                                                            taken)[0]
+    taken.add(net_id)
     net_elem = ET.SubElement(root, f"{q}net", {"id": net_id, "type": PTNET})
-    _label(net_elem, f"{q}name", net.name)
-    page_id = _ids(["page0"], "page", taken)[0]
+    _label(net_elem, f"{q}name", kept_name or net.name)
+    page_id = kept_page if kept_page and _NCNAME.fullmatch(kept_page) and \
+        kept_page not in taken else _ids(["page0"], "page", taken)[0]
+    taken.add(page_id)
     if _is_pt(net):
         _pt_part(net, ET.SubElement(net_elem, f"{q}page", {"id": page_id}), q, taken)
     else:

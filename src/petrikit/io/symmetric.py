@@ -106,6 +106,10 @@ class _Reader:
         self.partitions: dict[str, list[tuple[str, list[Node]]]] = {}   # id -> elements
         self.entries = 0                              # (place, color) pairs marked so far
         self.computed: dict[str, Any] = {}            # initial markings, by term
+        # what the file calls things, for writing it back the same (Net.origin)
+        self.origin: dict[str, Any] = {"format": "symmetricnet", "sorts": {},
+                                       "members": {}, "variables": {}, "nodes": {},
+                                       "arcs": {}, "labels": {}}
 
     def fail(self, elem: ET.Element, message: str) -> InterchangeError:
         at = self.positions.get(id(elem))
@@ -138,6 +142,7 @@ class _Reader:
                 self.variables[ident] = _identifier(name if name.isidentifier() else ident,
                                                     self.taken)
                 self.variable_sorts[ident] = self.sort(body[0], ident)
+                self.origin["variables"][self.variables[ident]] = (ident, decl.get("name"))
 
     def named_sort(self, ident: str, user: ET.Element) -> ColorSet:
         """The sort declared as ``ident`` (``user`` refers to it), resolved once."""
@@ -166,6 +171,7 @@ class _Reader:
         finally:
             self.resolving.pop()
         self.sorts[ident] = color
+        self.origin["sorts"].setdefault(color.name, (ident, decl.get("name")))
         return color
 
     def partition(self, decl: ET.Element, ident: str, name: str) -> ColorSet:
@@ -222,6 +228,8 @@ class _Reader:
                     else ident,
                     self.taken)
                 members.append(self.constants[ident])
+                self.origin["members"].setdefault(label, {})[self.constants[ident]] = (
+                    ident, c.get("name"))
             if not members:
                 raise self.fail(elem, "an enumeration without constants")
             return EnumColors(label, tuple(members))
@@ -440,6 +448,9 @@ class _Reader:
         self.declarations()
         name = self._text(child(self.net_elem, "name")) or self.net_elem.get("id") or "net"
         b = NetBuilder(_identifier(name, set()))
+        page = next((e for e in self.net_elem.iter() if local(e.tag) == "page"), None)
+        self.origin["net"] = (self.net_elem.get("id"), self._text(child(self.net_elem, "name")),
+                              None if page is None else page.get("id"))
         sorts = [*self.sorts.values(), *self.variable_sorts.values()]
         for cs in {id(c): c for c in sorts}.values():
             if cs is not UNIT and cs is not BOOL:
@@ -461,6 +472,8 @@ class _Reader:
                     raise self.fail(elem, f"id {ident!r} is used twice")
                 condition = _structure(child(elem, "condition"))
                 guards[ident] = self.term(condition) if condition is not None else None
+                self.origin["nodes"][ident] = self._text(child(elem, "name"))
+                self.origin["labels"][ident] = self._text(child(elem, "condition"))
         weights, found = self.arcs(places, set(guards))
         free = self.free_variables(guards, found)
         try:
@@ -470,7 +483,7 @@ class _Reader:
                 b.arc(src, dst, weight=w)
             for (src, dst), terms in found.items():
                 b.arc(src, dst, inscription=terms[0] if len(terms) == 1 else MSum(tuple(terms)))
-            return b.build()
+            return b.build().with_origin(self.origin)
         except (NetStructureError, ExpressionError) as err:
             raise InterchangeError(f"{self.source}: {err}") from None
 
@@ -512,6 +525,9 @@ class _Reader:
         sort_elem = _structure(child(elem, "type"))
         color = self.sort(sort_elem, ident) if sort_elem is not None else UNIT
         places[ident] = color
+        self.origin["nodes"][ident] = self._text(child(elem, "name"))
+        self.origin["labels"][ident] = (self._text(child(elem, "type")),
+                                        self._text(child(elem, "hlinitialMarking")))
         initial = _structure(child(elem, "hlinitialMarking"))
         tokens: Any = None
         if initial is not None:
@@ -559,6 +575,9 @@ class _Reader:
                                       "transition")
             place = src if src in places else dst
             key = (src, dst)
+            self.origin["arcs"].setdefault(key, []).append(
+                (elem.get("id"), self._text(child(elem, "name")),
+                 self._text(child(elem, "hlinscription"))))
             term_elem = _structure(child(elem, "hlinscription"))
             if places[place] is UNIT:
                 weights[key] = weights.get(key, 0) + (

@@ -72,6 +72,27 @@ class _Writer:
         self.member_ids: dict[tuple[str, str], str] = {}   # (sort id, member) -> feconstant id
         self.variables: dict[tuple[str, str], str] = {}    # (name, sort id) -> variabledecl id
         self.taken = set(ids.values())
+        self.dot_id: str | None = None
+        # the ids, names and labels of the file the net was read from, where it was one
+        origin = net.origin or {}
+        self.origin: dict[str, Any] = dict(origin) if origin.get("format") == "symmetricnet" \
+            else {}
+
+    def kept(self, section: str, key: Any) -> Any:
+        """What the file the net was read from had for ``key`` (None: nothing)."""
+        return self.origin.get(section, {}).get(key)
+
+    def reuse(self, ident: str | None, base: str) -> str:
+        """The id the file had, if it is still free; else a fresh one from ``base``."""
+        if ident and ident not in self.taken:
+            self.taken.add(ident)
+            return ident
+        return self.fresh(base)
+
+    def label(self, parent: ET.Element, text: str | None) -> None:
+        """A label's human-readable text, as the file had it."""
+        if text:
+            ET.SubElement(parent, f"{self.q}text").text = text
 
     def el(self, parent: ET.Element, tag: str, **attrs: str) -> ET.Element:
         return ET.SubElement(parent, f"{self.q}{tag}", attrs)
@@ -102,30 +123,53 @@ class _Writer:
                 self.sort_ref(ET.Element("x"), part)        # refuse before declaring
         elif not isinstance(cs, EnumColors | IntColors):
             raise Inexpressible(f"the color set {cs.describe()} has no symmetric-net sort")
-        ident = self.fresh(f"sort_{cs.name}")
+        kept = self.kept("sorts", cs.name) or (None, None)
+        ident = self.reuse(kept[0], f"sort_{cs.name}")
         self.sort_ids[id(cs)] = ident
         self.sorts.append((ident, cs))
         if isinstance(cs, EnumColors):
+            members = self.kept("members", cs.name) or {}
             for member in cs.members:
-                self.member_ids[ident, member] = self.fresh(f"{cs.name}_{member}")
+                self.member_ids[ident, member] = self.reuse(
+                    (members.get(member) or (None, None))[0], f"{cs.name}_{member}")
         return ident
 
     def sort_ref(self, parent: ET.Element, cs: ColorSet) -> None:
         if cs is UNIT or cs.is_unit:
-            self.el(parent, "dot")
+            dot = self.dot_sort()
+            if dot is None:
+                self.el(parent, "dot")
+            else:           # the file named the dot sort: refer to it as it did
+                self.el(parent, "usersort", declaration=dot)
         elif isinstance(cs, BoolColors):
             self.el(parent, "bool")
         else:
             self.el(parent, "usersort", declaration=self.named(cs))
 
+    def dot_sort(self) -> str | None:
+        """The id of the named sort of ``dot`` the file declared, if it did (declared
+        again when first used)."""
+        kept = self.kept("sorts", UNIT.name)
+        if kept is None:
+            return None
+        if self.dot_id is None:
+            self.dot_id = self.reuse(kept[0], "sort_dot")
+        return self.dot_id
+
     def declarations(self, net_elem: ET.Element) -> None:
         body = self.el(self.el(self.el(net_elem, "declaration"), "structure"), "declarations")
+        if self.dot_id is not None:
+            name = (self.kept("sorts", UNIT.name) or (None, None))[1] or "Dot"
+            self.el(self.el(body, "namedsort", id=self.dot_id, name=name), "dot")
         for ident, cs in self.sorts:
-            decl = self.el(body, "namedsort", id=ident, name=cs.name)
+            name = (self.kept("sorts", cs.name) or (None, None))[1] or cs.name
+            decl = self.el(body, "namedsort", id=ident, name=name)
             if isinstance(cs, EnumColors):
                 enum = self.el(decl, "cyclicenumeration")
+                members = self.kept("members", cs.name) or {}
                 for member in cs.members:
-                    self.el(enum, "feconstant", id=self.member_ids[ident, member], name=member)
+                    shown = (members.get(member) or (None, None))[1] or member
+                    self.el(enum, "feconstant", id=self.member_ids[ident, member], name=shown)
             elif isinstance(cs, IntColors):
                 self.el(decl, "finiteintrange", start=str(cs.low), end=str(cs.high))
             else:
@@ -134,7 +178,8 @@ class _Writer:
                 for part in cs.components:
                     self.sort_ref(product, part)
         for (name, sort), ident in self.variables.items():
-            decl = self.el(body, "variabledecl", id=ident, name=name)
+            shown = (self.kept("variables", name) or (None, None))[1] or name
+            decl = self.el(body, "variabledecl", id=ident, name=shown)
             self.el(decl, "usersort", declaration=sort) if sort not in ("dot", "bool") else \
                 self.el(decl, sort)
 
@@ -181,7 +226,8 @@ class _Writer:
     def variable(self, parent: ET.Element, name: str, cs: ColorSet) -> None:
         key = (name, self.sort_key(cs))
         if key not in self.variables:
-            self.variables[key] = self.fresh(f"var_{name}")
+            kept = self.kept("variables", name) or (None, None)
+            self.variables[key] = self.reuse(kept[0], f"var_{name}")
         self.el(parent, "variable", refvariable=self.variables[key])
 
     def literal(self, parent: ET.Element, value: Any, cs: ColorSet) -> None:
@@ -226,6 +272,12 @@ class _Writer:
         write(self.el(numberof, "subterm"))
 
     def marking(self, parent: ET.Element, tokens: Multiset, cs: ColorSet) -> None:
+        values = cs.values() if not (cs.is_unit or isinstance(cs, BoolColors)) else None
+        if values is not None and len(values) == len(tokens.items()) and all(
+                count == 1 and cs.contains(v) for v, count in tokens.items()):
+            # one token of every color: the standard's <all>, as the contest writes it
+            self.sort_ref(self.el(parent, "all"), cs)
+            return
         items = tokens.items()
         holder = self.el(parent, "add") if len(items) > 1 else parent
         for value, count in items:
@@ -285,14 +337,19 @@ class _Writer:
         self.declare()
         for place in net.places:
             elem = self.el(page, "place", id=self.ids[place.name])
-            ET.SubElement(self.el(elem, "name"), f"{self.q}text").text = place.name
-            self.sort_ref(self.el(self.el(elem, "type"), "structure"), place.color)
+            ET.SubElement(self.el(elem, "name"), f"{self.q}text").text = \
+                self.kept("nodes", place.name) or place.name
+            type_label, marking_label = self.kept("labels", place.name) or (None, None)
+            kind = self.el(elem, "type")
+            self.label(kind, type_label)
+            self.sort_ref(self.el(kind, "structure"), place.color)
             tokens = place.initial if isinstance(place.initial, Multiset) else \
                 Multiset({(): place.initial}) if place.initial else Multiset()
             if tokens:
-                self.marking(self.el(self.el(elem, "hlinitialMarking"), "structure"), tokens,
-                             place.color)
-        arc_elems: list[tuple[Arc, dict[str, ColorSet], str]] = []
+                initial = self.el(elem, "hlinitialMarking")
+                self.label(initial, marking_label)
+                self.marking(self.el(initial, "structure"), tokens, place.color)
+        arc_elems: list[tuple[Arc, dict[str, ColorSet], str | None]] = []
         for i, t in enumerate(net.transitions):
             types = self.types_of(t, net.arcs_of(i))
             variants = _variants(net.arcs_of(i))
@@ -300,19 +357,31 @@ class _Writer:
                 tid = self.ids[t.name] if len(variants) == 1 else \
                     self.fresh(f"{self.ids[t.name]}_{k + 1}")
                 elem = self.el(page, "transition", id=tid)
+                whole = len(variants) == 1      # the transition as the file had it
                 ET.SubElement(self.el(elem, "name"), f"{self.q}text").text = \
-                    t.name if len(variants) == 1 else tid
+                    (self.kept("nodes", t.name) or t.name) if whole else tid
                 guard = _conjunction([*([t.guard] if t.guard is not None else []),
                                       *conditions])
                 if guard is not None:
-                    self.guard(self.el(self.el(elem, "condition"), "structure"), guard, types)
-                arc_elems.extend((a, types, tid) for a in arcs)
-        for k, (a, types, tid) in enumerate(arc_elems):
-            pid = self.ids[a.place]
+                    condition = self.el(elem, "condition")
+                    self.label(condition, self.kept("labels", t.name) if whole else None)
+                    self.guard(self.el(condition, "structure"), guard, types)
+                arc_elems.extend((a, types, tid if not whole else None) for a in arcs)
+        for k, (a, types, split) in enumerate(arc_elems):
+            pid, tid = self.ids[a.place], split or self.ids[a.transition]
             src, dst = (pid, tid) if a.kind == "input" else (tid, pid)
-            elem = self.el(page, "arc", id=self.fresh(f"arc{k}"), source=src, target=dst)
+            # the file's id, name and text of this arc (one of them, if it had several
+            # between the same two nodes, which petrikit reads as one)
+            kept = (self.kept("arcs", (a.place, a.transition) if a.kind == "input"
+                              else (a.transition, a.place)) or [None])[0] if not split else None
+            ident, name, text = kept or (None, None, None)
+            elem = self.el(page, "arc", id=self.reuse(ident, f"arc{k}"), source=src, target=dst)
+            if name:
+                ET.SubElement(self.el(elem, "name"), f"{self.q}text").text = name
             cs = net.place(a.place).color
-            at = self.el(self.el(elem, "hlinscription"), "structure")
+            inscription = self.el(elem, "hlinscription")
+            self.label(inscription, text)
+            at = self.el(inscription, "structure")
             if a.inscription is None:
                 if not cs.is_unit:
                     raise Inexpressible(f"arc {a} to the colored place {a.place!r} has no "

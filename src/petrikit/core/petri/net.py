@@ -173,6 +173,13 @@ class Arc:
         return f"{ends[0]} -> {ends[1]}"
 
 
+def _with_origin(built: tuple[Any, ...], origin: Mapping[str, Any]) -> Net:
+    """Unpickle a net that has an origin: build it, then give it the origin."""
+    make, args = built
+    net: Net = make(*args)
+    return net.with_origin(origin)
+
+
 class Net:
     """An immutable colored, timed, synchronized Petri net.
 
@@ -188,6 +195,7 @@ class Net:
         "_constants",
         "_initial",
         "_name",
+        "_origin",
         "_params",
         "_parts",
         "_place_index",
@@ -214,6 +222,7 @@ class Net:
     _initial: Marking
     _queries: tuple[tuple[str, str], ...]
     _parts: PlainParts | None            # a net made from arrays: see plain_parts
+    _origin: Mapping[str, Any] | None    # what the file it was read from called things
     _transition_names: tuple[str, ...]
 
     def __init__(self, name: str, places: tuple[Place, ...], transitions: tuple[Transition, ...],
@@ -259,6 +268,7 @@ class Net:
         params, colorsets = dict(params or {}), dict(colorsets or {})
         names = rows.names if rows is not None else tuple(t.name for t in transitions)
         sa(net, "_name", name)
+        sa(net, "_origin", None)
         sa(net, "_queries", tuple(queries))
         sa(net, "_places", places)
         sa(net, "_params", params)
@@ -585,14 +595,34 @@ class Net:
     def __hash__(self) -> int:
         return hash(self._key())
 
+    @property
+    def origin(self) -> Mapping[str, Any] | None:
+        """What the file the net was read from called its parts, where the reader keeps
+        that (the symmetric-net reader does: XML ids, names, labels), so that writing
+        the net back in that format keeps them.  Not part of the net: equal nets may
+        differ in it, and a net built anew (edited, reduced, unfolded) has none."""
+        return self._origin
+
+    def with_origin(self, origin: Mapping[str, Any] | None) -> Net:
+        """This net, with ``origin`` (see :attr:`origin`)."""
+        net = object.__new__(Net)
+        for slot in Net.__slots__:
+            object.__setattr__(net, slot, getattr(self, slot))
+        object.__setattr__(net, "_origin", None if origin is None else dict(origin))
+        return net
+
     def __reduce__(self) -> tuple[Any, ...]:
         # compiled closures cannot be pickled; rebuild from the structure instead: the
         # rows of a net made from rows (an unfolding sent to a portfolio worker), so
         # that no object is made on either side
         if self._parts is not None:
-            return (Net.from_rows, (self._name, self._places, self._parts))
-        return (Net, (self._name, self._places, self._transitions, self._arcs, self._params,
-                      self._colorsets, self._queries))
+            built: tuple[Any, ...] = (Net.from_rows, (self._name, self._places, self._parts))
+        else:
+            built = (Net, (self._name, self._places, self._transitions, self._arcs,
+                           self._params, self._colorsets, self._queries))
+        if self._origin is None:
+            return built
+        return (_with_origin, (built, self._origin))
 
     def _repr_svg_(self) -> str:
         """The net as a picture in a notebook (petrikit.view.svg)."""
