@@ -177,16 +177,24 @@ def test_convert_between_formats(tmp_path, capsys):
     assert "place Pkan[1] = 3" in text
     assert main(["convert", str(pnml), "--to", "dot"]) == 0
     assert capsys.readouterr().out.startswith('digraph "kanban"')
-    assert main(["convert", str(pnml), "--to", "svg"]) == 2
+    assert main(["convert", str(pnml), "--to", "png"]) == 2
     assert "needs -o OUT" in capsys.readouterr().err
     assert main(["run", str(pnml), "-D", "N=2"]) == 2
     assert "-D parameters apply to .pn files" in capsys.readouterr().err
 
 
-def test_convert_to_svg_without_graphviz(tmp_path, capsys, monkeypatch):
+def test_convert_to_svg_draws_without_graphviz_and_png_says_it_needs_it(tmp_path, capsys,
+                                                                         monkeypatch):
+    import xml.etree.ElementTree as ET
+
     monkeypatch.setenv("PATH", str(tmp_path))
-    assert main(["convert", str(EXAMPLES / "fig3_3.pn"), "--to", "svg", "-o",
-                 str(tmp_path / "x.svg")]) == 2
+    out = tmp_path / "x.svg"
+    assert main(["convert", str(EXAMPLES / "fig3_3.pn"), "--to", "svg", "-o", str(out)]) == 0
+    root = ET.parse(out).getroot()           # a whole SVG document, petrikit's drawing
+    assert root.tag == "{http://www.w3.org/2000/svg}svg"
+    assert {"P0", "T3"} <= {t.text for t in root.iter("{http://www.w3.org/2000/svg}text")}
+    assert main(["convert", str(EXAMPLES / "fig3_3.pn"), "--to", "png", "-o",
+                 str(tmp_path / "x.png")]) == 2
     assert "Graphviz's 'dot' program is not installed" in capsys.readouterr().err
 
 

@@ -12,9 +12,9 @@ from hypothesis import given, settings
 from test_unfold import finite_colored_nets
 
 from petrikit.analysis.reachability import _explore_objects
+from petrikit.core.petri.net import Net
 from petrikit.dsl import load_net, parse_net
 from petrikit.errors import InterchangeError
-from petrikit.core.petri.net import Net
 from petrikit.io.pnml import PNML_NS, dumps_pnml, loads_pnml, symmetric_reason
 
 EXAMPLES = pathlib.Path(__file__).resolve().parents[1] / "examples"
@@ -215,7 +215,8 @@ def test_an_edited_net_loses_the_names_it_was_read_with():
     net = load(DATA / "mcc" / "Philosophers-COL-000005" / "model.pnml")
     assert net.origin["sorts"]["Philo"] == ("philo", "Philo")
     rebuilt = Net(net.name, net.places, net.transitions, net.arcs, net.params, net.colorsets)
-    assert rebuilt == net and rebuilt.origin is None
+    assert rebuilt == net
+    assert rebuilt.origin is None
     import pickle
 
     assert pickle.loads(pickle.dumps(net)).origin == net.origin

@@ -17,8 +17,8 @@ They are read when a registry is first asked.  One that cannot be loaded, or tha
 not a format, is reported (:attr:`Registry.failures`, and a warning in the log), and
 the others still load; a name that is taken is refused, built-ins first.
 
->>> NET_FORMATS.names()
-['pn', 'pnml', 'dot', 'svg', 'png', 'graphml', 'gexf']
+>>> NET_FORMATS.names()       # svg: the view's drawing, registered by its entry point
+['pn', 'pnml', 'dot', 'png', 'graphml', 'gexf', 'svg']
 >>> NET_FORMATS.for_path("model.PNML").name, DEMONSTRATIONS.for_path("take.mid").name
 ('pnml', 'midi')
 """
@@ -291,8 +291,6 @@ def _net_formats() -> list[NetFormat]:
         NetFormat("pnml", (".pnml",), "PNML (ISO/IEC 15909-2): P/T and symmetric nets",
                   _read_pnml, sniff=_is_xml, dumps=_dumps_pnml),
         NetFormat("dot", (".dot", ".gv"), "Graphviz DOT (written only)", dumps=_dumps_dot),
-        NetFormat("svg", (".svg",), "SVG through Graphviz (written only)", None,
-                  _rendered("svg")),
         NetFormat("png", (".png",), "PNG through Graphviz (written only)", None,
                   _rendered("png")),
         NetFormat("graphml", (".graphml",), "GraphML, for yEd, Gephi, Cytoscape (written "
@@ -341,7 +339,8 @@ def _demonstration_kinds() -> list[DemonstrationKind]:
 
 NET_FORMATS: Registry[NetFormat] = Registry("petrikit.net_formats", NetFormat, _net_formats,
                                             default="pn", what="net format")
-"""Net formats, by name: pn, pnml, dot, svg, png, graphml, gexf, then installed ones."""
+"""Net formats, by name: pn, pnml, dot, png, graphml, gexf, then installed ones (svg, the
+view's drawing, is one: ``io`` does not import the view)."""
 
 DEMONSTRATIONS: Registry[DemonstrationKind] = Registry(
     "petrikit.demonstrations", DemonstrationKind, _demonstration_kinds, default="csv",

@@ -35,9 +35,20 @@ from typing import Any
 from petrikit.core.petri.colors import Multiset
 from petrikit.core.petri.jsonout import marking_text, tokens_text
 from petrikit.core.petri.net import Net
+from petrikit.io.formats import NetFormat
 
-__all__ = ["MAX_NODES", "MAX_STATES", "arc_label", "drawn_net", "graph_svg", "net_svg",
-           "report_html", "run_svg", "tokens_text"]
+__all__ = [
+    "MAX_NODES",
+    "MAX_STATES",
+    "SVG_FORMAT",
+    "arc_label",
+    "drawn_net",
+    "graph_svg",
+    "net_svg",
+    "report_html",
+    "run_svg",
+    "tokens_text",
+]
 
 MAX_NODES = 1000
 """Nets with more places and transitions than this are shown as a summary."""
@@ -134,7 +145,7 @@ def net_svg(net: Net, *, engine: str = "builtin") -> str:
             (f"{len(net.places)} places ({marked} marked), {len(net.transitions)} "
             f"transitions, {len(net.arcs)} arcs"),
             f"too large to draw here (over {MAX_NODES} nodes): petrikit view shows it",
-            "(up to 1,000 places), and petrikit convert --to svg draws it"])
+            "(up to 1,000 places), and petrikit convert --to svg draws it whole"])
     if engine == "graphviz":
         drawn = _graphviz(net)
         if drawn is None:
@@ -183,6 +194,17 @@ def drawn_net(net: Net) -> str:
                      f"{_name(x + w / 2 + LABEL_GAP, y + 4, t.name)}</g>")
     parts.append("</svg>")
     return "".join(parts)
+
+
+def _svg_file(net: Net) -> str:
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + drawn_net(net) + "\n"
+
+
+SVG_FORMAT = NetFormat("svg", (".svg",), "SVG, petrikit's layered drawing (written only)",
+                       dumps=_svg_file)
+"""``petrikit convert --to svg`` and ``io.save(net, "net.svg")``: the drawing of the
+notebook and the page, at any size, registered through the ``petrikit.net_formats``
+entry point (``io`` sits below the view and does not import it)."""
 
 
 def _graphviz(net: Net) -> str | None:
