@@ -30,10 +30,13 @@ curved move starts and ends where the straight one does."""
 
 def perform(script: Mapping[str, Sequence[Step]], *, seed: int, jitter: float = 0.03,
             noise: float = 0.0001, rate: float = 100.0, start: float = 0.2,
-            tail: float = 0.3, origin: Mapping[str, float] | None = None) -> Demonstration:
+            tail: float = 0.3, origin: Mapping[str, float] | None = None,
+            smooth: bool = False) -> Demonstration:
     """One demonstration of ``script``: every duration is multiplied by a factor drawn
     from N(1, ``jitter``) (at least 0.2), positions get N(0, ``noise``) sensor noise.
-    Every component starts at ``start`` s from ``origin`` (default 0)."""
+    Every component starts at ``start`` s from ``origin`` (default 0).  Moves go at
+    constant speed, or with ``smooth`` along a minimum-jerk profile (a bell-shaped
+    speed, as human and robot arms move), whose slow end a segmenter cuts short."""
     rng = np.random.default_rng(seed)
     plans: dict[str, tuple[np.ndarray, list[tuple[float, float, np.ndarray, np.ndarray,
                                                  np.ndarray]]]] = {}
@@ -65,6 +68,8 @@ def perform(script: Mapping[str, Sequence[Step]], *, seed: int, jitter: float = 
         x = np.tile(first_point, (len(grid), 1))
         for t0, t1, a, b, bulge in segments:
             s = np.clip((grid - t0) / (t1 - t0), 0.0, 1.0)[:, None]
+            if smooth:
+                s = s ** 3 * (10.0 - 15.0 * s + 6.0 * s ** 2)
             after = grid >= t0
             x[after] = (a + s * (b - a) + bulge * np.sin(np.pi * s))[after]
         components[c] = x + rng.normal(0.0, noise, size=x.shape)

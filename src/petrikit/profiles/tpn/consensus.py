@@ -10,6 +10,7 @@ mean, so the result does not depend on the order of the demonstrations.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -128,6 +129,20 @@ def group_moves(component: str, group: list[tuple[int, Unit]],
     begin = mean([tau(shifts[d], u.start) for d, u in group])
     return [Item(Symbol(component, primitive, goal, begin + lo, begin + hi), list(sources))
             for lo, hi, goal, primitive, sources in profile.moves]
+
+
+def in_order(items: list[Item]) -> list[Item]:
+    """The items in the order the alignment gives, each starting no earlier than the one
+    before it.  A mean start can come before the previous symbol's: the two means are
+    taken over different demonstrations when only some have one of them (an ornament),
+    and with noisy timing they cross.  Such a start moves to the previous one's (the
+    item itself is updated: the plan refers to it)."""
+    for before, item in itertools.pairwise(items):
+        s = item.symbol
+        if s.start < before.symbol.start:
+            start = before.symbol.start
+            item.symbol = Symbol(s.component, s.primitive, s.goal, start, max(s.end, start))
+    return items
 
 
 def with_waits(component: str, items: list[Item],

@@ -50,6 +50,7 @@ from petrikit.profiles.tpn.align import Aligned, Alternative, MergeError, align
 from petrikit.profiles.tpn.consensus import (
     EPS,
     Item,
+    in_order,
     main_path,
     mean,
     time_shifts,
@@ -116,6 +117,7 @@ class Merged:
             out.append(f"  {c}: {info['symbols']} distinct symbols within goal tolerance "
                        f"{info['goal_tolerance']:.4g}; {info['aligned']} aligned in every "
                        f"demonstration (centre: {info['centre']})")
+            out.append(f"    the tolerance: {info['goal_tolerance_reason']}")
         for loop in r["loops"]:
             out.append(f"  loop of {loop['component']}: passes {loop['passes']} -> "
                        f"{loop['count']}")
@@ -163,54 +165,99 @@ def _check_runs(runs: Sequence[Mapping[str, Sequence[Symbol]]], sources: Sequenc
 
 
 def _goal_tolerances(runs: Sequence[Mapping[str, Sequence[Symbol]]],
-                     given: float | Mapping[str, float] | None) -> dict[str, float]:
-    """The user's; or a tenth of the component's range of goals
-    (:data:`DEFAULT_GOAL_TOLERANCE`), or less where the goals show a clear gap between
-    their scatter and the distances between distinct goals (:func:`_natural_gap`): ten
-    evenly spread targets would otherwise chain into one symbol."""
-    out: dict[str, float] = {}
+                     given: float | Mapping[str, float] | None
+                     ) -> dict[str, tuple[float, str]]:
+    """Per component, the goal tolerance and why: the user's, or one read off the goals
+    themselves (:func:`_read_tolerance`)."""
+    out: dict[str, tuple[float, str]] = {}
     unknown = sorted(set(given) - set(runs[0]) - {"*"}) if isinstance(given, Mapping) else []
     if unknown:
         raise MergeError(f"a goal tolerance is given for {', '.join(unknown)}, which no "
                          f"demonstration moves (components: {', '.join(runs[0])})")
     for c in runs[0]:
         if isinstance(given, Mapping) and (c in given or "*" in given):
-            out[c] = float(given[c] if c in given else given["*"])
+            out[c] = (float(given[c] if c in given else given["*"]), "given")
         elif isinstance(given, int | float):
-            out[c] = float(given)
+            out[c] = (float(given), "given")
         else:
-            goals = [s.goal for run in runs for s in run[c] if not s.is_wait]
-            widths = {len(g) for g in goals}
-            points = np.asarray(goals, dtype=float) if goals and len(widths) == 1 else None
-            spread = float(np.ptp(points, axis=0).max()) if points is not None else 0.0
-            tolerance = DEFAULT_GOAL_TOLERANCE * spread
-            gap = _natural_gap(points) if points is not None else None
-            out[c] = max(min(tolerance, gap) if gap is not None else tolerance, EPS)
-        if not (math.isfinite(out[c]) and out[c] > 0):
+            by_demo = [[s.goal for s in run[c] if not s.is_wait] for run in runs]
+            widths = {len(g) for goals in by_demo for g in goals}
+            out[c] = (_read_tolerance([np.asarray(g, dtype=float).reshape(len(g), -1)
+                                       for g in by_demo]) if len(widths) == 1
+                      else (EPS, "goals of different sizes"))
+        value = out[c][0]
+        if not (math.isfinite(value) and value > 0):
             raise MergeError(f"the goal tolerance of {c!r} must be a positive number, "
-                             f"got {out[c]!r}")
+                             f"got {value!r}")
     return out
 
 
-def _natural_gap(points: np.ndarray) -> float | None:
-    """Where the goals' scatter ends and the distances between distinct goals begin:
-    the single-linkage merge heights sorted, the largest jump (at least fourfold)
-    between two of them, and the geometric mean of the two; with goals repeated
-    exactly (no scatter), half the smallest distance.  ``None`` without either."""
+CLEAR_GAP = 4.0
+"""How many times the nearest distinct goals must lie farther apart than the scatter,
+for the gap between them to set the tolerance."""
+
+
+def _read_tolerance(by_demo: Sequence[np.ndarray]) -> tuple[float, str]:
+    """A goal tolerance from the goals of each demonstration, with the reason.
+
+    Every recording scatters: one demonstration's goal is another's plus noise, and a
+    segmenter that stops a slowing move early cuts it short by a varying amount.  The
+    scatter is read from the demonstrations against each other: for every goal, the
+    distance to the nearest goal of any other demonstration (so that demonstrations of
+    another task, or an ornament only some make, still find their like), of which the
+    upper quartile; twice that is the floor.  (Where that is no smaller than a move
+    goes, the demonstrations disagree rather than scatter, and a tenth of the range
+    is taken.)  The goals' single-linkage merge heights,
+    sorted, then rise from the scatter to the distances between distinct goals: the
+    tolerance is the geometric mean of the two heights around the largest jump (at least
+    :data:`CLEAR_GAP` fold) whose upper height is above the floor, so a jump within
+    the noise never sets it.  Without such a jump, a tenth of the goals' range
+    (:data:`DEFAULT_GOAL_TOLERANCE`), at least the floor.  Goals repeated exactly (no
+    scatter): half the smallest distance between distinct goals."""
     from scipy.cluster.hierarchy import linkage
 
-    if len(points) < 3:
-        return None
-    every = np.sort(linkage(points, method="single")[:, 2])
-    heights = every[every > 0]
-    if len(heights) >= 2:
-        ratios = heights[1:] / heights[:-1]
+    present = [g for g in by_demo if len(g)]
+    points = np.concatenate(present) if present else np.zeros((0, 1))
+    spread = float(np.ptp(points, axis=0).max()) if len(points) else 0.0
+    fallback = max(DEFAULT_GOAL_TOLERANCE * spread, EPS)
+    if len(points) < 2:
+        return fallback, "a tenth of the goals' range (too few goals to read a scatter)"
+    near: list[float] = []
+    for d, goals in enumerate(by_demo):
+        others = [g for e, g in enumerate(by_demo) if e != d and len(g)]
+        if len(goals) and others:
+            rest = np.concatenate(others)
+            near += np.min(np.linalg.norm(goals[:, None, :] - rest[None, :, :], axis=2),
+                           axis=1).tolist()
+    scatter = float(np.quantile(near, 0.75)) if near else 0.0
+    steps = [float(np.linalg.norm(b - a)) for goals in present
+             for a, b in itertools.pairwise(goals)]
+    stride = float(np.median(steps)) if steps else spread
+    if scatter * CLEAR_GAP > stride:
+        # the demonstrations disagree by as much as a move goes: that is no scatter
+        return fallback, (f"a tenth of the goals' range: the demonstrations' goals lie "
+                          f"{scatter:.3g} from each other's, as far as a move goes "
+                          f"({stride:.3g}), so no scatter can be read")
+    heights = np.sort(linkage(points, method="single")[:, 2])
+    if scatter <= EPS:
+        distinct = heights[heights > EPS]
+        if len(distinct):
+            return (float(distinct[0]) / 2,
+                    (f"half the smallest distance between distinct goals ({distinct[0]:.3g}); "
+                    "the demonstrations repeat their goals exactly"))
+        return fallback, "a tenth of the goals' range (one goal only)"
+    floor = 2.0 * scatter
+    low, high = np.maximum(heights[:-1], EPS), heights[1:]
+    ratios = np.where(high > floor, high / low, 0.0)
+    if len(ratios) and ratios.max() >= CLEAR_GAP:
         k = int(np.argmax(ratios))
-        if ratios[k] >= 4.0:
-            return float(np.sqrt(heights[k] * heights[k + 1]))
-    if len(heights) and len(heights) < len(every):
-        return float(heights[0]) / 2       # goals repeated exactly: the scatter is zero
-    return None
+        return (max(float(np.sqrt(low[k] * high[k])), floor),
+                (f"between the goals' scatter across demonstrations (three in four within "
+                f"{scatter:.3g} of another demonstration's) and the distances between "
+                f"distinct goals (from {high[k]:.3g})"))
+    return (max(fallback, floor),
+            (f"a tenth of the goals' range, at least twice their scatter ({scatter:.3g}): no "
+            "clear gap between the scatter and the distances between distinct goals"))
 
 
 def _describe(aligned: Aligned, label: Hashable) -> str:
@@ -221,17 +268,32 @@ def _describe(aligned: Aligned, label: Hashable) -> str:
     return f"{label[0]}{shown}" if isinstance(label, tuple) else str(label)
 
 
-def _check_aligned(aligned: Mapping[str, Aligned], sources: Sequence[str]) -> None:
+def _check_aligned(aligned: Mapping[str, Aligned], sources: Sequence[str],
+                   chosen: Mapping[str, tuple[float, str]]) -> None:
     for c, a in aligned.items():
         longest = max(len(u) for u in a.units)
         if len(a.core[0]) < MIN_ALIGNED * longest:
             shown = "; ".join(f"{src}: " + " ".join(_describe(a, u.label) for u in us)
                               for src, us in zip(sources, a.units, strict=True))
+            value, why = chosen[c]
             raise MergeError(
                 f"the demonstrations do not show the same task: of the up to {longest} "
                 f"symbols of component {c!r}, {len(a.core[0])} line up in all of them (at "
-                f"least half must). Its symbols: {shown}. A larger goal tolerance merges "
-                "goals that are close")
+                f"least half must). Its symbols: {shown}. The goal tolerance was "
+                f"{value:.3g} ({why}){_suggestion(c, a, value)}")
+
+
+def _suggestion(component: str, aligned: Aligned, value: float) -> str:
+    """The next tolerance up: one that joins the two nearest goals now apart."""
+    goals = np.asarray([g for g in aligned.clusters.values() if g is not None], dtype=float)
+    if len(goals) < 2:
+        return ""
+    gaps = np.linalg.norm(goals[:, None, :] - goals[None, :, :], axis=2)
+    nearest = float(np.min(gaps[np.triu_indices(len(goals), k=1)]))
+    if not nearest > value:
+        return ""
+    return (f". If they are one task recorded with more noise, a larger tolerance joins "
+            f"close goals: --goal-tolerance {component}={float(f'{1.2 * nearest:.2g}'):g}")
 
 
 # ---------------------------------------------------------------- the whole
@@ -269,15 +331,17 @@ def merge_streams(runs: Sequence[Mapping[str, Sequence[Symbol]]], *, name: str =
     _check_runs(runs, sources)
     moving = [c for c in runs[0] if runs[0][c]]
     runs = [{c: list(run[c]) for c in moving} for run in runs]
-    tolerances = _goal_tolerances(runs, goal_tolerance)
+    chosen = _goal_tolerances(runs, goal_tolerance)
+    tolerances = {c: value for c, (value, _) in chosen.items()}
     aligned = align(runs, tolerances)
-    _check_aligned(aligned, sources)
+    _check_aligned(aligned, sources, chosen)
     report: dict[str, Any] = {"demonstrations": count, "sources": sources,
                               "min_support": min_support, "components": {}, "branches": [],
                               "loops": [], "folded": fold}
     kept: dict[str, list[list[Alternative]]] = {}
     for c, a in aligned.items():
         report["components"][c] = {"goal_tolerance": tolerances[c],
+                                   "goal_tolerance_reason": chosen[c][1],
                                    "symbols": len(a.clusters), "aligned": len(a.core[0]),
                                    "centre": sources[a.centre]}
         kept[c] = [[alt for k, alt in enumerate(region)
@@ -296,8 +360,8 @@ def merge_streams(runs: Sequence[Mapping[str, Sequence[Symbol]]], *, name: str =
     streams: dict[str, list[Symbol]] = {}
     flat: dict[str, list[Item]] = {}
     for c, (regions, cores) in plan.items():
-        items = [x for r, region in enumerate(regions)
-                 for x in region + (cores[r] if r < len(cores) else [])]
+        items = in_order([x for r, region in enumerate(regions)
+                          for x in region + (cores[r] if r < len(cores) else [])])
         flat[c] = with_waits(c, items, waits, following)
         streams[c] = [x.symbol for x in flat[c]]
     for c, a in aligned.items():

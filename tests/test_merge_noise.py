@@ -1,0 +1,122 @@
+"""The default goal tolerance survives the noise real recordings have, and still tells
+different tasks apart (issue: 9 of 28 noisy sets of one task were refused because one
+segmented goal was -0.998 against -1.0).
+
+The demonstrations: random three-component tasks, moves along a minimum-jerk profile
+(so the segmenter cuts each slowing move short by a varying amount), 2 % jitter on
+durations, 20 ms on starts, sensor noise up to 0.3 thousandths of the range, two of
+five with an ornament."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from petrikit.profiles.tpn.align import MergeError
+from petrikit.profiles.tpn.merge import learn_many
+from petrikit.worlds.scripted import perform
+
+
+def random_task(rng: np.random.Generator) -> dict:
+    script = {}
+    for c in ("arm", "hand", "finger"):
+        steps, here = [("wait", float(rng.uniform(0.1, 0.5)))], 0.0
+        for _ in range(int(rng.integers(2, 5))):
+            goal = here
+            while abs(goal - here) < 0.3:
+                goal = round(float(rng.uniform(-1, 1)), 2)
+            steps += [("move", goal, float(rng.uniform(0.3, 0.8))),
+                      ("wait", float(rng.uniform(0.2, 0.5)))]
+            here = goal
+        script[c] = steps[:-1]
+    return script
+
+
+def with_ornament(script: dict) -> dict:
+    """The finger makes a small extra move and back after its first move."""
+    steps = list(script["finger"])
+    here = steps[1][1]
+    steps[2:2] = [("move", here + 0.15, 0.15), ("move", here, 0.15)]
+    return dict(script, finger=steps)
+
+
+def recordings(seed: int, noise: float, n: int = 5, ornaments: int = 2) -> list:
+    rng = np.random.default_rng(seed)
+    script = random_task(rng)
+    fancy = with_ornament(script)
+    return [perform(fancy if i < ornaments else script, seed=int(rng.integers(1 << 30)),
+                    jitter=0.02, noise=noise, smooth=True,
+                    start=0.2 + float(rng.normal(0, 0.02))) for i in range(n)]
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.integers(0, 10**6), st.sampled_from([0.0001, 0.0002, 0.0003]))
+def test_noisy_demonstrations_of_one_task_merge_by_default(seed, noise):
+    merged = learn_many(recordings(seed, noise))
+    for info in merged.report["components"].values():
+        assert info["goal_tolerance_reason"]            # the report says why
+    assert merged.report["demonstrations"] == 5
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.integers(0, 10**6), st.sampled_from([0.0001, 0.0002, 0.0003]))
+def test_demonstrations_of_different_tasks_are_refused(seed, noise):
+    three = recordings(seed, noise, n=3, ornaments=0)
+    two = recordings(seed + 1, noise, n=2, ornaments=0)
+    with pytest.raises(MergeError, match="do not show the same task"):
+        learn_many(three + two)
+
+
+def test_the_case_the_old_default_refused():
+    """Goals cut short by 0.008 to 0.013 and one pair repeated to 6e-7: the old rule took
+    the jump from 6e-7 to 4e-4 for the gap and set a tolerance of 1.5e-5."""
+    script = {"arm": [("move", 1.0, 0.6), ("wait", 0.4), ("move", -1.0, 0.6), ("wait", 0.3),
+                      ("move", 0.5, 0.5)],
+              "hand": [("wait", 0.3), ("move", 0.8, 0.4), ("wait", 0.5), ("move", 0.2, 0.4)]}
+    rng = np.random.default_rng(8)
+    demos = [perform(script, seed=int(rng.integers(1 << 30)), jitter=0.02, noise=0.0003,
+                     smooth=True, start=0.2 + float(rng.normal(0, 0.02))) for _ in range(5)]
+    merged = learn_many(demos)
+    arm = merged.report["components"]["arm"]
+    assert arm["symbols"] == 3
+    assert arm["aligned"] == 3
+    assert 0.01 < arm["goal_tolerance"] < 0.2
+    assert "scatter across demonstrations" in arm["goal_tolerance_reason"]
+
+
+def test_a_refusal_names_the_tolerance_and_suggests_one():
+    """Noise larger than the distance between distinct goals: the refusal names the
+    component, the tolerance it used and why, and a --goal-tolerance to try."""
+    script = {"arm": [("move", 1.0, 0.5), ("wait", 0.3), ("move", 1.06, 0.3), ("wait", 0.3),
+                      ("move", 0.0, 0.5)]}
+    demos = [perform(script, seed=s, jitter=0.02, noise=0.0001) for s in range(4)]
+    shifted = [perform({"arm": [("move", 1.03, 0.5), ("wait", 0.3), ("move", 0.0, 0.5)]},
+                       seed=9, jitter=0.02, noise=0.0001)]
+    with pytest.raises(MergeError) as caught:
+        learn_many(demos + shifted)
+    message = str(caught.value)
+    assert "component 'arm'" in message
+    assert "The goal tolerance was" in message
+    assert "--goal-tolerance arm=" in message
+
+
+def test_mean_starts_that_cross_keep_the_alignment_order():
+    """An ornament's symbols are timed over the demonstrations that make them, their
+    neighbours over all: with noisy timing two means crossed (2.385 then 2.3625) and the
+    merge died on 'the symbols of 'hand' are not in temporal order'."""
+    base = {"arm": [("move", 1.0, 0.6), ("wait", 0.4), ("move", -1.0, 0.6), ("wait", 0.3),
+                    ("move", 0.5, 0.5)],
+            "hand": [("wait", 0.3), ("move", 0.8, 0.4), ("wait", 0.5), ("move", 0.2, 0.4),
+                     ("wait", 0.4), ("move", 0.6, 0.3)],
+            "finger": [("wait", 0.5), ("move", 0.3, 0.2), ("wait", 0.2), ("move", 0.0, 0.2),
+                       ("wait", 0.6), ("move", 0.3, 0.2), ("move", 0.0, 0.2)]}
+    fancy = dict(base, finger=[*base["finger"][:4], ("move", 0.15, 0.15), ("move", 0.0, 0.15), *base["finger"][4:]])
+    seeds = [962022703, 928569338, 1011425286, 280725892, 648366895]
+    starts = [0.1384, 0.2192, 0.2264, 0.2077, 0.2006]
+    demos = [perform(fancy if i < 2 else base, seed=s, jitter=0.02, noise=0.001, start=t)
+             for i, (s, t) in enumerate(zip(seeds, starts, strict=True))]
+    merged = learn_many(demos, goal_tolerance=0.05)        # it raised SymbolError
+    assert merged.report["components"]["hand"]["aligned"] == 4     # its four moves
+    assert any(b["component"] == "finger" for b in merged.report["branches"])
