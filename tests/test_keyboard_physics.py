@@ -316,11 +316,27 @@ def test_demo_keyboard_runs_on_the_physics_world_by_default(tmp_path, capsys):
     assert table["columns"] == ["TPN x2", "TPN-C x2", "R-HS x2", "R-LS x2"]
     assert table["rows"]["mean |IETE|"][0] == round(runs["tpn"]["iete_abs_mean"], 1)
     assert table["thesis"]["mean |IETE|"] == [39.5, None, 25.3, 48.7]
+    # compensation never makes timing worse, and the strokes commanded faster than the
+    # fingers have been seen to move are counted
+    assert runs["tpn-compensated"]["iete_abs_mean"] <= runs["tpn"]["iete_abs_mean"]
+    assert sum(runs["tpn"]["below_capability"].values()) > 0
     for name in ("demonstration.csv", "demonstration.mid", "tpn-x2.mid", "report.json",
                  "iete.png", "keyboard.pn", "scene.png"):
         assert (tmp_path / name).exists(), name
     saved = json.loads((tmp_path / "report.json").read_text())
     assert saved["picture"] in ("rendered", "drawn")
+
+
+def test_compensation_at_three_times_speed_no_longer_overdrives_the_fingers():
+    """Finger strokes commanded 17-27 ms take about 30 ms at best; compensation then
+    commanded 8-13 ms, the fingers overshot, and mean |IETE| rose from 16.7 to 37.6 ms.
+    It now never commands a stroke faster than the finger has been seen to make one."""
+    from petrikit.demos.keyboard_physics import run_physics_demo
+
+    report = run_physics_demo(speeds=(3,))
+    runs = {r["method"]: r for r in report["runs"]}
+    assert runs["tpn-compensated"]["iete_abs_mean"] <= runs["tpn"]["iete_abs_mean"]
+    assert runs["tpn"]["below_capability"]["finger1"] > 0
 
 
 def test_a_shifted_keyboard_played_blindly_gives_wrong_notes(capsys):

@@ -152,6 +152,8 @@ class KeyboardRun:
     iete: list[float] = field(default_factory=list)
     delays: dict[str, dict[str, float]] = field(default_factory=dict)
     pooled_delays: dict[str, dict[str, float]] = field(default_factory=dict)  # arm, hand
+    # per component: how many symbols the controller commanded faster than it can move
+    below_capability: dict[str, int] = field(default_factory=dict)
 
     def row(self) -> dict[str, Any]:
         e, i = summary(self.ete), summary(self.iete)

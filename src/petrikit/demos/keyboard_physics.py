@@ -149,6 +149,9 @@ def _run(speeds: Sequence[float], seed: int, keyboard_offset: float, observe: bo
         if report is not None:
             run.delays = delays(report.dispatched)
             run.pooled_delays = delays(report.dispatched, HAND)
+            for below in report.below_capability:
+                c = below["component"]
+                run.below_capability[c] = run.below_capability.get(c, 0) + 1
         runs.append((_measure(run, demo_times), events))
 
     for speed in speeds:
@@ -175,6 +178,7 @@ def _run(speeds: Sequence[float], seed: int, keyboard_offset: float, observe: bo
         "runs": [run.row() | {"events": len(events), "notes_played": run.notes,
                               "event_times": run.onsets, "ete": run.ete, "iete": run.iete,
                               "delays": run.delays, "pooled_delays": run.pooled_delays,
+                              "below_capability": run.below_capability,
                               "wrong_notes": _wrong(demo_notes, run.notes)}
                  for run, events in runs]}
     report["table_5_1"] = table_5_1(report["runs"])

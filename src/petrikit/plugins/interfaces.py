@@ -20,6 +20,11 @@ for input it cannot handle, with a message that names the problem.
 - ``cancel(symbol_id)`` asks it to stop a symbol; report it then (as
   ``"failed"``, detail ``"cancelled"``) unless it had already completed.
 - ``close()`` releases ports, buses and threads; it is called once, last.
+- ``capability(component, primitive)`` (optional) says the shortest duration, in
+  seconds, in which the component can make a move of that primitive, or None when
+  the executor does not know.  The controller's delay compensation never shortens a
+  symbol below it, and reports symbols the net commands faster.  A value that is not
+  a duration (negative, NaN, over an hour) or an exception is reported and ignored.
 
 A symbol that never completes is the controller's business: it waits at most
 a timeout derived from the symbol's duration, then counts the symbol as
@@ -112,6 +117,11 @@ class Executor:
             if not self._closed:
                 self._closed = True
                 self._close()
+
+    def capability(self, component: str, primitive: str) -> float | None:
+        """The shortest duration (s) ``component`` can make a ``primitive`` in; None: the
+        executor does not know (the controller then uses the fastest it has seen)."""
+        return None
 
     # ---------------------------------------------------------- for subclasses
 

@@ -12,7 +12,11 @@ With ``compensate=True`` the controller measures how late each symbol of a
 component completed and shortens (or lengthens) that component's next
 symbols by the accumulated delay, by at most half of each: the thesis's
 future-work "information propagation", reported beside the plain TPN by
-the keyboard demo.
+the keyboard demo.  It never shortens a symbol below what its component can do
+(:meth:`TPNController.capability`: what its executor declares through an optional
+``capability(component, primitive)`` method, else the shortest duration the component
+has been seen to achieve for that primitive); a delay it cannot make up is carried on.  Symbols the net itself commands faster than that are listed
+in the report (``below_capability``), compensated or not.
 
 A move place that stores a learned shape (``dmp_weights``, :mod:`petrikit.primitives`)
 hands it to the executor in the symbol's ``extra["shape"]``; executors that know DMPs
@@ -81,6 +85,10 @@ class ExecutionReport:
     ignored: list[Completion]
     time: float
     finished: bool                          # every branch ran to its end
+    # symbols commanded faster than their component has been seen to move (or than
+    # its executor declares it can): place, component, primitive, commanded, capability
+    below_capability: list[dict[str, Any]] = dataclasses.field(default_factory=list)
+    notes: list[str] = dataclasses.field(default_factory=list)   # e.g. a bad capability
 
     def _repr_svg_(self) -> str:
         """The run as a timeline in a notebook: a row per component, a bar per symbol
@@ -103,7 +111,17 @@ class ExecutionReport:
                      + ")")
         if self.skipped:
             text += f"; not executed: {', '.join(self.skipped)}"
+        if self.below_capability:
+            worst = min(self.below_capability, key=lambda b: b["commanded"] / b["capability"])
+            text += (f"; {len(self.below_capability)} commanded faster than their component "
+                     f"can move (e.g. {worst['component']} {worst['primitive']} at "
+                     f"{worst['place']}: {worst['commanded']:.3g} s, it takes "
+                     f"{worst['capability']:.3g} s)")
         return text
+
+
+MAX_CAPABILITY = 3600.0
+"""The longest capability (shortest duration of a move) an executor may declare, s."""
 
 
 class TPNController:
@@ -155,6 +173,12 @@ class TPNController:
         self.grace = grace
         self.compensate = compensate
         self._lag: dict[str, float] = {}     # per component: measured delay not yet made up
+        # per (component, primitive): the shortest duration seen achieved, and what the
+        # executor declares (None: nothing, or nothing usable)
+        self._shortest: dict[tuple[str, str], float] = {}
+        self._declared: dict[tuple[str, str], float | None] = {}
+        self.below_capability: list[dict[str, Any]] = []
+        self.notes: list[str] = []
         # per transition: the move places it marks (so a firing is handled in O(outputs))
         self._outputs_of = execution_outputs(net)
         # the learned shapes (DMPs) of move places, handed to executors with each symbol
@@ -254,13 +278,27 @@ class TPNController:
         for place, index, info in self._outputs_of.get(firing.transition, ()):
             duration = symbol_duration(firing.marking, index)
             component = str(info["component"])
+            primitive = str(info["primitive"])
+            floor = self.capability(component, primitive)
+            if floor is not None and duration < floor - 1e-9:
+                self.below_capability.append({"place": place, "component": component,
+                                              "primitive": primitive, "commanded": duration,
+                                              "capability": floor})
             if self.compensate:
                 # the thesis's "information propagation": make up the measured delay of
-                # earlier symbols of this component, by at most half of this one
+                # earlier symbols of this component, by at most half of this one, and
+                # never by commanding it faster than it can move: what cannot be made
+                # up now is carried on to the next symbols
                 lag = self._lag.get(component, 0.0)
                 adjust = max(-0.5 * duration, min(0.5 * duration, lag))
-                duration -= adjust
-                self._lag[component] = lag - adjust
+                target = duration - adjust
+                if floor is not None:
+                    # no faster than the component can move (commanded faster, a finger
+                    # overshoots and settles late), nor slower than the net says: a
+                    # floor read off this run is only the fastest seen so far
+                    target = max(target, min(duration, floor))
+                self._lag[component] = lag - (duration - target)
+                duration = target
             shape = self._shapes.get(place)
             goal = info.get("goal", ())
             if place in self._goal_of:
@@ -316,6 +354,10 @@ class TPNController:
                 self._stop(d.symbol.component)
             elif c.status == "done":
                 d.status = "done"
+                key = (d.symbol.component, d.symbol.primitive)
+                took = d.end - d.start
+                if took > 0:
+                    self._shortest[key] = min(self._shortest.get(key, math.inf), took)
                 late = d.end - d.start - d.symbol.duration
                 self._lag[d.symbol.component] = self._lag.get(d.symbol.component, 0.0) + late
                 event = end_event(d.place)
@@ -366,7 +408,45 @@ class TPNController:
     def report(self) -> ExecutionReport:
         last = max([self.runner.time, *(d.end for d in self.dispatched if d.end is not None)])
         return ExecutionReport(list(self.dispatched), list(self.skipped), list(self.failed),
-                               list(self.ignored), last, self._finished())
+                               list(self.ignored), last, self._finished(),
+                               list(self.below_capability), list(self.notes))
+
+    def capability(self, component: str, primitive: str) -> float | None:
+        """The shortest duration ``component`` can make a ``primitive`` in: what its
+        executor declares (``capability(component, primitive)``, when it has that
+        method and answers), else the shortest it has been seen to achieve in this run
+        (which counts its settling too, so it errs long); None when neither is known.
+        Compensation never shortens a symbol below it."""
+        key = (component, primitive)
+        if key not in self._declared:
+            self._declared[key] = self._declare(component, primitive)
+        declared = self._declared[key]
+        return declared if declared is not None else self._shortest.get(key)
+
+    def _declare(self, component: str, primitive: str) -> float | None:
+        """What the executor says; nonsense (negative, not a number, over an hour, an
+        error) is noted in the report and ignored, never a crash."""
+        try:
+            ask = getattr(self._executor_for(component), "capability", None)
+        except PluginError:
+            return None
+        if not callable(ask):
+            return None
+        try:
+            value = ask(component, primitive)
+        except Exception as err:  # noqa: BLE001 - a plugin's fault, reported
+            self.notes.append(f"the executor of {component!r} failed to say its capability "
+                              f"for {primitive!r} ({type(err).__name__}: {err}); ignored")
+            return None
+        if value is None:
+            return None
+        if isinstance(value, bool) or not isinstance(value, int | float) or \
+                not math.isfinite(value) or not 0 <= value <= MAX_CAPABILITY:
+            self.notes.append(f"the executor of {component!r} declared a capability of "
+                              f"{value!r} s for {primitive!r}, which is not a duration "
+                              f"between 0 and {MAX_CAPABILITY:g} s; ignored")
+            return None
+        return float(value)
 
     def run(self, *, until: float | None = None, max_steps: int = 10_000_000) -> ExecutionReport:
         """Run until the task is over (or ``until``); executors are closed by the caller."""
