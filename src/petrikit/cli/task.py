@@ -269,7 +269,9 @@ def play(file: str, executor_name: str, executor_options: tuple[str, ...], speed
             echo_json(d.to_dict())
         echo_json({"kind": "end", "time": report.time, "finished": report.finished,
                                "failed_components": report.failed_components,
-                               "not_executed": report.skipped, "jitter": jitter})
+                               "not_executed": report.skipped, "jitter": jitter,
+                               "below_capability": report.below_capability,
+                               "notes": report.notes})
     else:
         from rich.table import Table
 
@@ -282,6 +284,8 @@ def play(file: str, executor_name: str, executor_options: tuple[str, ...], speed
                           f"{s.duration:.3f}", d.status)
         console().print(table)
         click.echo(report.summary())
+        for note in report.notes:           # a plugin's capability that made no sense
+            click.echo(f"note: {note}", err=True)
         if jitter is not None:
             click.echo(f"dispatch jitter over {int(jitter['count'])} symbols: mean "
                        f"{jitter['mean_ms']:.3f} ms, p99 {jitter['p99_ms']:.3f} ms, max "
