@@ -242,6 +242,23 @@ def test_the_teacher_records_trajectories_and_the_keys_midi(tmp_path):
     assert "transition" in (tmp_path / "task.pn").read_text()
 
 
+def test_the_arm_presses_the_thesiss_events_9_19_and_25_and_the_net_learns_it():
+    """In the thesis's passage the pressing force at events 9, 19 and 25 was "fully
+    supplied by the arm" (section 5.4); ours had the fingers make every press."""
+    from petrikit.profiles.tpn.learn import learn
+    from petrikit.worlds.keyboard_teacher import record_demonstration
+
+    rec = record_demonstration(seed=5)
+    by = [e.by for e in rec.events]
+    assert [k + 1 for k, b in enumerate(by) if b == "arm"] == [9, 10, 19, 20, 25, 26]
+    assert set(by) - {"arm"} == {"finger1", "finger2", "finger3"}
+    net = learn(rec.demonstration)
+    lowered = [p for p in net.places if dict(p.annotations).get("component") == "arm"
+               and dict(p.annotations).get("primitive") == "move"
+               and dict(p.annotations)["goal"][1] < -0.005]     # the hand lowered 9 mm
+    assert len(lowered) == 3
+
+
 def test_the_physics_executor_is_registered_through_the_entry_point_group():
     from petrikit.plugins import registry
     from petrikit.worlds.keyboard_robot import KeyboardRobot
@@ -320,6 +337,12 @@ def test_demo_keyboard_runs_on_the_physics_world_by_default(tmp_path, capsys):
     # fingers have been seen to move are counted
     assert runs["tpn-compensated"]["iete_abs_mean"] <= runs["tpn"]["iete_abs_mean"]
     assert sum(runs["tpn"]["below_capability"].values()) > 0
+    # every key event names who pressed it; the learned net presses with the arm where
+    # the teacher did
+    arm = [k for k, b in enumerate(data["demonstration_pressed_by"]) if b == "arm"]
+    assert [k + 1 for k in arm] == [9, 10, 19, 20, 25, 26]
+    assert all(len(r["pressed_by"]) == r["events"] for r in runs.values())
+    assert [runs["tpn"]["pressed_by"][k] for k in arm] == ["arm"] * 6
     for name in ("demonstration.csv", "demonstration.mid", "tpn-x2.mid", "report.json",
                  "iete.png", "keyboard.pn", "scene.png"):
         assert (tmp_path / name).exists(), name

@@ -154,6 +154,7 @@ class KeyboardRun:
     pooled_delays: dict[str, dict[str, float]] = field(default_factory=dict)  # arm, hand
     # per component: how many symbols the controller commanded faster than it can move
     below_capability: dict[str, int] = field(default_factory=dict)
+    pressed_by: list[str] = field(default_factory=list)    # per key event (physics world)
 
     def row(self) -> dict[str, Any]:
         e, i = summary(self.ete), summary(self.iete)

@@ -146,6 +146,7 @@ def _run(speeds: Sequence[float], seed: int, keyboard_offset: float, observe: bo
                  report: ExecutionReport | None = None) -> None:
         run = KeyboardRun(method, speed, [e.time for e in events],
                           [e.note for e in events if e.kind == "on"])
+        run.pressed_by = [e.by for e in events]
         if report is not None:
             run.delays = delays(report.dispatched)
             run.pooled_delays = delays(report.dispatched, HAND)
@@ -174,11 +175,13 @@ def _run(speeds: Sequence[float], seed: int, keyboard_offset: float, observe: bo
         "world": "physics", "keyboard_offset": keyboard_offset, "observe": observe,
         "melody": [NOTE[n] for n in MELODY],
         "demonstration_notes": demo_notes, "demonstration_events": demo_times,
+        "demonstration_pressed_by": [e.by for e in rec.events],
         "net": {"places": len(net.places), "transitions": len(net.transitions)},
         "runs": [run.row() | {"events": len(events), "notes_played": run.notes,
                               "event_times": run.onsets, "ete": run.ete, "iete": run.iete,
                               "delays": run.delays, "pooled_delays": run.pooled_delays,
                               "below_capability": run.below_capability,
+                              "pressed_by": run.pressed_by,
                               "wrong_notes": _wrong(demo_notes, run.notes)}
                  for run, events in runs]}
     report["table_5_1"] = table_5_1(report["runs"])

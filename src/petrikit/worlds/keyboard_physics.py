@@ -63,6 +63,7 @@ class KeyEvent:
     note: int
     kind: str
     velocity: int
+    by: str = ""          # the component that moved the key: "arm" or "finger1".."finger3"
 
 
 @dataclass(frozen=True)
@@ -196,9 +197,22 @@ class KeyboardWorld:
             kind = "on" if pressed[k] else "off"
             speed = abs(float(self.data.qvel[self._key_v[k]])) * self.scene.key_length
             out.append(KeyEvent(round(self.time, 9), key.name, key.note, kind,
-                                _velocity(speed) if kind == "on" else 64))
+                                _velocity(speed) if kind == "on" else 64,
+                                self._mover(kind)))
         self._down = pressed
         return out
+
+    def _mover(self, kind: str) -> str:
+        """Which component moved the hand's fingertips down (``on``) or up (``off``)
+        fastest at this instant: the arm by lowering the hand (minus the lift's
+        speed), or a finger by flexing (its tip's vertical speed)."""
+        q, v = self.positions(), self.velocities()
+        down = {"arm": -float(v[1])}
+        for f in range(3):
+            down[f"finger{f + 1}"] = (self.scene.finger_length * float(np.cos(q[2 + f]))
+                                      * float(v[2 + f]))
+        sign = 1.0 if kind == "on" else -1.0
+        return max(down, key=lambda c: sign * down[c])
 
     def _check(self) -> None:
         data = self.data

@@ -38,6 +38,13 @@ MELODY = ("E", "E", "F", "G", "G", "F", "E", "D", "C", "C", "D", "E", "E", "D")
 _FIRST_KEY = [2] * 7 + [0] * 7        # over E F G for seven notes, then over C D E
 _PRESS = 0.55                         # finger angle a press aims at (rad)
 _SWITCH_SHARE = 0.55                  # how far into its press a finger closes the switch
+ARM_PRESSES = (4, 9, 12)
+"""The notes the arm presses, lowering the hand with a finger held (0-based): the
+thesis's events 9, 19 and 25, the note-ons of the 5th, 10th and 13th notes (section 5.4:
+their "pressing force was fully supplied by the arm")."""
+_HOLD = 0.2                           # the held finger's angle: its tip on the key (rad)
+_ARM_SINK = 0.009                     # how far the arm lowers the hand to press (m)
+_ARM_SWITCH_SHARE = 0.45              # how far into its descent the arm closes the switch
 
 
 @dataclass
@@ -119,6 +126,17 @@ def _plan(scene: KeyboardScene, rng: np.random.Generator, beat: float
         depth = _PRESS + float(rng.normal(0.0, 0.03))
         down = 0.09 + float(rng.normal(0.0, 0.008))
         hold = 0.2 + float(rng.normal(0.0, 0.01))
+        if i in ARM_PRESSES:
+            # the arm presses: the finger is set just touching the key, held, and the
+            # arm lowers the whole hand (slower: a heavy carriage)
+            lower = 0.12 + float(rng.normal(0.0, 0.01))
+            sink = _ARM_SINK + float(rng.normal(0.0, 0.0005))
+            press = onsets[i] - _ARM_SWITCH_SHARE * lower
+            fingers[f].append((press - 0.15, Trapezoid(0.0, _HOLD, 0.1)))
+            fingers[f].append((press + lower + hold + lower, Trapezoid(_HOLD, 0.0, 0.1)))
+            arm_z.append((press, Trapezoid(0.0, -sink, lower)))
+            arm_z.append((press + lower + hold, Trapezoid(-sink, 0.0, lower)))
+            continue
         press = onsets[i] - _SWITCH_SHARE * down
         fingers[f].append((press, Trapezoid(0.0, depth, down)))
         fingers[f].append((press + down + hold, Trapezoid(depth, 0.0, down)))
