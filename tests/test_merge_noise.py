@@ -35,10 +35,12 @@ def random_task(rng: np.random.Generator) -> dict:
 
 
 def with_ornament(script: dict) -> dict:
-    """The finger makes a small extra move and back after its first move."""
+    """The finger makes a small extra move and back after its first move, pausing
+    between (moves with no stop between them are one move to a segmenter)."""
     steps = list(script["finger"])
     here = steps[1][1]
-    steps[2:2] = [("move", here + 0.15, 0.15), ("move", here, 0.15)]
+    steps[2:2] = [("wait", 0.15), ("move", here + 0.15, 0.15), ("wait", 0.15),
+                  ("move", here, 0.15)]
     return dict(script, finger=steps)
 
 
@@ -120,3 +122,31 @@ def test_mean_starts_that_cross_keep_the_alignment_order():
     merged = learn_many(demos, goal_tolerance=0.05)        # it raised SymbolError
     assert merged.report["components"]["hand"]["aligned"] == 4     # its four moves
     assert any(b["component"] == "finger" for b in merged.report["branches"])
+
+
+def _starts(net, component):
+    return sorted(float(dict(p.annotations)["start"]) for p in net.places
+                  if dict(p.annotations).get("component") == component
+                  and dict(p.annotations).get("primitive") == "move"
+                  and dict(p.annotations).get("support", 1.0) >= 0.5)
+
+
+@pytest.mark.parametrize("waits", [False, True])
+def test_an_ornament_delays_the_other_components_only_where_they_waited(waits):
+    """Two of five demonstrations add an ornament to the arm (0.6 s). Where the gripper
+    went on by itself, its times are the others'; where the performer waited for the
+    ornament (one hand), the gripper's later moves are 0.6 s late there.  Both give
+    the gripper the main performance's timing (every shift used to count for every
+    component: the first case came out 0.24 s early)."""
+    arm = [("move", 1.0, 0.4), ("wait", 0.5), ("move", 0.0, 0.4), ("wait", 0.4),
+           ("move", 1.0, 0.4)]
+    ornament = [*arm[:2], ("move", 1.3, 0.15), ("wait", 0.15), ("move", 1.0, 0.15), ("wait", 0.15), *arm[2:]]
+    grip = [("wait", 1.4), ("move", 0.5, 0.3), ("wait", 0.6), ("move", 0.0, 0.3)]
+    late_grip = [("wait", 1.4 + 0.6), *grip[1:]]
+    demos = [perform({"arm": ornament if i < 2 else arm,
+                      "grip": late_grip if (waits and i < 2) else grip},
+                     seed=10 + i, jitter=0.0, noise=0.0001) for i in range(5)]
+    merged = learn_many(demos).net
+    plain = learn_many(demos[2:]).net          # the three without the ornament
+    assert _starts(merged, "grip") == pytest.approx(_starts(plain, "grip"), abs=0.02)
+    assert _starts(merged, "arm") == pytest.approx(_starts(plain, "arm"), abs=0.02)

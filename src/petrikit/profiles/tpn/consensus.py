@@ -37,13 +37,25 @@ def std(values: Sequence[float]) -> float:
     return math.sqrt(math.fsum((v - m) ** 2 for v in values) / len(values))
 
 
+Shift = tuple[float, float, frozenset[str]]
+"""``(at, amount, components)``: from ``at`` on, a demonstration is ``amount`` seconds
+later than the main performance would be, in those components."""
+
+
 def time_shifts(aligned: Mapping[str, Aligned], count: int, origins: Sequence[float]
-            ) -> list[list[tuple[float, float]]]:
-    """Per demonstration, ``(at, amount)``: from ``at`` on it is ``amount`` seconds later
-    than the main performance would be (every path off the main one counts, kept or
-    dropped)."""
-    shifts: list[list[tuple[float, float]]] = [[] for _ in range(count)]
-    for a in aligned.values():
+                ) -> list[list[Shift]]:
+    """Per demonstration, where it took longer than the main performance (every path off
+    the main one counts, kept or dropped, and every loop with more passes) and in which
+    components that time shows.
+
+    An ornament of one component delays that component's later symbols.  Whether it
+    delays the others too depends on the performer: one hand whose fingers are the
+    components waits for the ornament; an arm and a gripper that move on their own do
+    not.  So each shift reaches another component when that component's later common
+    symbols in this demonstration are late, against the other demonstrations', by at
+    least half the shift."""
+    raw: list[list[tuple[float, float, str]]] = [[] for _ in range(count)]
+    for c, a in aligned.items():
         n = len(a.core[0])
         for r, alternatives in enumerate(a.regions):
             if r == n:            # after the last common symbol: nothing of it follows
@@ -54,18 +66,39 @@ def time_shifts(aligned: Mapping[str, Aligned], count: int, origins: Sequence[fl
             typical = mean([end[d] - begin[d] for d in main.demos])
             for alt in alternatives[1:]:
                 for d in alt.demos:
-                    shifts[d].append((end[d], (end[d] - begin[d]) - typical))
+                    raw[d].append((end[d], (end[d] - begin[d]) - typical, c))
         for k in range(n):          # loops with different numbers of passes
             units = [a.core[d][k] for d in range(count)]
             if len({u.passes for u in units}) > 1:
                 profile = loop_profile(list(enumerate(units)))
                 for d, u in enumerate(units):
-                    shifts[d].append((u.end, (u.end - u.start) - profile.span))
-    return shifts
+                    raw[d].append((u.end, (u.end - u.start) - profile.span, c))
+    return [[(at, amount, _reach(aligned, origins, d, at, amount, c))
+             for at, amount, c in shifts] for d, shifts in enumerate(raw)]
 
 
-def tau(shifts: list[tuple[float, float]], t: float) -> float:
-    return t - sum(amount for at, amount in shifts if at <= t + EPS)
+def _reach(aligned: Mapping[str, Aligned], origins: Sequence[float], d: int, at: float,
+           amount: float, origin: str) -> frozenset[str]:
+    """The components a shift of demonstration ``d`` shows in (see :func:`time_shifts`)."""
+    reached = {origin}
+    others = [e for e in range(len(origins)) if e != d]
+    if not others or abs(amount) <= EPS:
+        return frozenset(reached)
+    for c, a in aligned.items():
+        if c == origin:
+            continue
+        late = [(a.core[d][k].start - origins[d])
+                - mean([a.core[e][k].start - origins[e] for e in others])
+                for k in range(len(a.core[0])) if a.core[d][k].start >= at - EPS]
+        if late and sorted(late)[len(late) // 2] / amount >= 0.5:
+            reached.add(c)
+    return frozenset(reached)
+
+
+def tau(shifts: list[Shift], t: float, component: str) -> float:
+    """Time ``t`` of ``component`` in a demonstration, on the main performance's clock."""
+    return t - sum(amount for at, amount, reach in shifts
+                   if at <= t + EPS and component in reach)
 
 
 @dataclass
@@ -111,22 +144,22 @@ class Item:
 
 
 def mean_move(component: str, sources: list[tuple[int, Symbol]],
-               shifts: list[list[tuple[float, float]]]) -> Item:
+               shifts: list[list[Shift]]) -> Item:
     first = sources[0][1]
     goal = mean_goal([s.goal for _, s in sources])
-    start = mean([tau(shifts[d], s.start) for d, s in sources])
-    end = mean([tau(shifts[d], s.end) for d, s in sources])
+    start = mean([tau(shifts[d], s.start, component) for d, s in sources])
+    end = mean([tau(shifts[d], s.end, component) for d, s in sources])
     return Item(Symbol(component, first.primitive, goal, start, max(end, start)), sources)
 
 
 def group_moves(component: str, group: list[tuple[int, Unit]],
-                 shifts: list[list[tuple[float, float]]]) -> list[Item]:
+                 shifts: list[list[Shift]]) -> list[Item]:
     units = [u for _, u in group]
     if len({u.passes for u in units}) == 1:     # pass by pass (exactly one demonstration's)
         return [mean_move(component, [(d, u.moves[k]) for d, u in group], shifts)
                 for k in range(len(units[0].moves))]
     profile = loop_profile(group)
-    begin = mean([tau(shifts[d], u.start) for d, u in group])
+    begin = mean([tau(shifts[d], u.start, component) for d, u in group])
     return [Item(Symbol(component, primitive, goal, begin + lo, begin + hi), list(sources))
             for lo, hi, goal, primitive, sources in profile.moves]
 
@@ -177,7 +210,7 @@ def with_waits(component: str, items: list[Item],
 
 
 def main_path(aligned: Aligned, kept: list[list[Alternative]],
-          shifts: list[list[tuple[float, float]]], count: int
+          shifts: list[list[Shift]], count: int
           ) -> tuple[list[list[Item]], list[list[Item]]]:
     """The main performance of one component, as its items per region and per core unit."""
     n = len(aligned.core[0])

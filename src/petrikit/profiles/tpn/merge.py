@@ -27,8 +27,11 @@ input and puts them together.
 
 Times.  A demonstration that took another path than the main one is later (or earlier)
 from there on by the difference; before its times are averaged that difference is
-taken out, so that the main performance keeps its own timing.  This treats an optional
-part as time inserted into the whole performance, as an added ornament is.  Ties: the
+taken out, so that the main performance keeps its own timing.  That time counts for
+the component that took the other path, and for another component where its later
+symbols in that demonstration show it (:func:`~petrikit.profiles.tpn.consensus.
+time_shifts`): one hand waits for a finger's ornament, a gripper need not wait for
+an arm's.  Ties: the
 centre of the alignment, and the main path between equally supported ones, go to the
 earlier demonstration; apart from ties the result does not depend on the order of the
 demonstrations.
