@@ -255,7 +255,7 @@ def test_the_arm_presses_the_thesiss_events_9_19_and_25_and_the_net_learns_it():
     net = learn(rec.demonstration)
     lowered = [p for p in net.places if dict(p.annotations).get("component") == "arm"
                and dict(p.annotations).get("primitive") == "move"
-               and dict(p.annotations)["goal"][1] < -0.005]     # the hand lowered 9 mm
+               and dict(p.annotations)["goal"][1] < -0.005]     # the hand lowered 13 mm
     assert len(lowered) == 3
 
 

@@ -42,9 +42,9 @@ ARM_PRESSES = (4, 9, 12)
 """The notes the arm presses, lowering the hand with a finger held (0-based): the
 thesis's events 9, 19 and 25, the note-ons of the 5th, 10th and 13th notes (section 5.4:
 their "pressing force was fully supplied by the arm")."""
-_HOLD = 0.2                           # the held finger's angle: its tip on the key (rad)
-_ARM_SINK = 0.009                     # how far the arm lowers the hand to press (m)
-_ARM_SWITCH_SHARE = 0.45              # how far into its descent the arm closes the switch
+_HOLD = 0.1                           # the held finger's angle: its tip 6 mm over the key (rad)
+_ARM_SINK = 0.013                     # how far the arm lowers the hand to press (m)
+_ARM_SWITCH_SHARE = 0.72             # how far into its descent the arm closes the switch
 
 
 @dataclass
@@ -127,7 +127,8 @@ def _plan(scene: KeyboardScene, rng: np.random.Generator, beat: float
         down = 0.09 + float(rng.normal(0.0, 0.008))
         hold = 0.2 + float(rng.normal(0.0, 0.01))
         if i in ARM_PRESSES:
-            # the arm presses: the finger is set just touching the key, held, and the
+            # the arm presses: the finger is set a little down, its tip 6 mm over the
+            # key (on it, a lifted arm still ringing would press again), held, and the
             # arm lowers the whole hand (slower: a heavy carriage)
             lower = 0.12 + float(rng.normal(0.0, 0.01))
             sink = _ARM_SINK + float(rng.normal(0.0, 0.0005))
