@@ -131,8 +131,7 @@ def layered(names: Sequence[str], edges: Sequence[tuple[int, int]], *,
     height = MARGIN * 2 + height_layers * LAYER_GAP
     widest = max(sum(left[v] + right[v] + NODE_GAP for v in row) for row in rows)
     radial = wrap and widest > WRAP_RATIO * height and len(rows) > 1
-    rows = _reduce_crossings(rows, down, up, cyclic=radial)
-    crossed = crossings(rows, down, cyclic=radial)
+    rows, crossed = _reduce_crossings(rows, down, up, cyclic=radial)
     xs, span = _coordinates(rows, (left, right), down, up, n, cyclic=radial)
     ys = [MARGIN + k * LAYER_GAP for k in node_layer]
     width = max((xs[v] + right[v] for v in range(total)), default=0.0) + MARGIN
@@ -319,7 +318,8 @@ def _cyclic_crossings(rows: Sequence[Sequence[int]], down: Sequence[Sequence[int
 
 def _reduce_crossings(rows: list[list[int]], down: Sequence[list[int]],
                       up: Sequence[list[int]], *, cyclic: bool = False,
-                      sweeps: int = 12) -> list[list[int]]:
+                      sweeps: int = 12) -> tuple[list[list[int]], int]:
+    """The order with the fewest crossings seen, and how many it has."""
     best = [list(r) for r in rows]
     best_count = crossings(best, down, cyclic=cyclic)
     current = [list(r) for r in rows]
@@ -340,7 +340,7 @@ def _reduce_crossings(rows: list[list[int]], down: Sequence[list[int]],
             best, best_count, stale = [list(r) for r in current], count, 0
         else:
             stale += 1
-    return best
+    return best, best_count
 
 
 def _line_keys(row: Sequence[int], ref: Sequence[int],
@@ -377,10 +377,8 @@ def _transpose(rows: list[list[int]], down: Sequence[list[int]],
                up: Sequence[list[int]], *, cyclic: bool = False) -> None:
     """Swap neighbours in a layer while that removes crossings with both adjacent
     layers (Gansner et al.'s transpose step), at most a few rounds."""
-    position: dict[int, float] = {}
-    for row in rows:
-        for i, v in enumerate(row):
-            position[v] = (i + 0.5) / len(row) if cyclic else float(i)
+    position = _around(rows) if cyclic else {v: float(i) for row in rows
+                                              for i, v in enumerate(row)}
 
     def cross(a: int, b: int) -> int:
         # crossings between a's and b's segments when a stands left of b

@@ -67,21 +67,6 @@
     setView();
   });
 
-  // the point half the way along a path, where its label goes
-  function halfway(points) {
-    const lengths = points.slice(1).map((p, i) => Math.hypot(p[0] - points[i][0],
-      p[1] - points[i][1]));
-    let left = lengths.reduce((a, b) => a + b, 0) / 2;
-    for (let i = 0; i < lengths.length; i++) {
-      if (left <= lengths[i] && lengths[i]) {
-        const f = left / lengths[i], a = points[i], b = points[i + 1];
-        return [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])];
-      }
-      left -= lengths[i];
-    }
-    return points[points.length - 1];
-  }
-
   const arcLayer = el("g", {}, net), labelLayer = el("g", {}, net),
     nodeLayer = el("g", {}, net);
   for (const a of MODEL.arcs) {
@@ -91,7 +76,7 @@
     if (a.kind !== "inhibitor") line.setAttribute("marker-end", "url(#arrow)");
     else el("circle", { cx: x2, cy: y2, r: 4, fill: "white", stroke: "#666" }, arcLayer);
     if (a.label) {
-      const [x, y] = halfway(a.route);
+      const [x, y] = a.label_at;          // half way along the arc (Python's layout)
       const label = el("text", { x, y: y + 4, "text-anchor": "middle", class: "label" },
         labelLayer);
       label.textContent = a.label;

@@ -37,7 +37,7 @@ from petrikit.core.petri.jsonout import tokens_text
 from petrikit.core.petri.marking import Marking
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError, ViewError
-from petrikit.view.svg import INSIDE, arc_label
+from petrikit.view.svg import INSIDE, arc_label, halfway
 
 __all__ = ["MAX_PLACES", "MAX_STATES", "ViewError", "marking_text", "page_html", "page_model",
            "read_trace",
@@ -112,6 +112,8 @@ def page_model(net: Net, *, max_states: int = MAX_STATES, trace: Sequence[str] |
         item["at"] = _rounded(drawing.transitions[item["name"]])
     for item, route in zip(model["arcs"], drawing.arcs, strict=True):
         item["route"] = [_rounded(point) for point in route]
+        if item["label"]:               # where the notebook picture puts it too
+            item["label_at"] = _rounded(halfway(route))
     model["size"] = [round(drawing.width), round(drawing.height)]
     from petrikit.analysis import AnalysisError
 

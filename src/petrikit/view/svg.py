@@ -120,16 +120,16 @@ def halfway(route: Sequence[tuple[float, float]]) -> tuple[float, float]:
     return route[-1]
 
 
-def _halo_text(x: float, y: float, text: str, fill: str = "#225") -> str:
+def _halo_text(x: float, y: float, text: str, fill: str = "#225",
+               anchor: str = "middle") -> str:
     # a white halo keeps a label readable over lines and nodes
-    return (f'<text x="{x:.1f}" y="{y:.1f}" text-anchor="middle" fill="{fill}" '
+    return (f'<text x="{x:.1f}" y="{y:.1f}" text-anchor="{anchor}" fill="{fill}" '
             f'stroke="white" stroke-width="3" paint-order="stroke">{_e(text)}</text>')
 
 
 def _name(x: float, y: float, text: str) -> str:
     """A node's name, to its right, with a halo."""
-    return (f'<text x="{x:.1f}" y="{y:.1f}" stroke="white" stroke-width="3" '
-            f'paint-order="stroke">{_e(text)}</text>')
+    return _halo_text(x, y, text, fill="black", anchor="start")
 
 
 def net_svg(net: Net, *, engine: str = "builtin") -> str:
