@@ -15,12 +15,11 @@ import sys
 import numpy as np
 
 sys.path.insert(0, "tests")
-from test_merge_noise import random_task, with_ornament
+from test_merge_noise import random_task, recordings
 
 from petrikit.profiles.tpn.align import MergeError
 from petrikit.profiles.tpn.learn import learn
 from petrikit.profiles.tpn.merge import learn_many
-from petrikit.worlds.scripted import perform
 
 START = 0.2
 
@@ -60,21 +59,12 @@ def start_error(net, expected: dict[str, list[float]]) -> float | None:
     return 1000 * float(np.mean(errors))
 
 
-def sets(seed: int, noise: float, smooth: bool, ornaments: int, n: int = 5) -> list:
-    rng = np.random.default_rng(seed)
-    script = random_task(rng)
-    fancy = with_ornament(script)
-    return [perform(fancy if i < ornaments else script, seed=int(rng.integers(1 << 30)),
-                    jitter=0.02, noise=noise, smooth=smooth,
-                    start=0.2 + float(rng.normal(0, 0.02))) for i in range(n)]
-
-
 def main(count: int = 20, noise: float = 0.0003) -> None:
     for smooth, ornaments in ((True, 2), (True, 0), (False, 0), (False, 2)):
         merged_ok, refused, merged_err, single_err = 0, 0, [], []
         for seed in range(count):
             expected = truth(random_task(np.random.default_rng(seed)))
-            demos = sets(seed, noise, smooth, ornaments)
+            demos = recordings(seed, noise, ornaments=ornaments, smooth=smooth)
             try:
                 e = start_error(learn_many(demos).net, expected)
                 merged_ok += 1
@@ -87,8 +77,8 @@ def main(count: int = 20, noise: float = 0.0003) -> None:
                 if e is not None:
                     single_err.append(e)
             try:
-                learn_many(sets(seed, noise, smooth, 0, n=3)
-                           + sets(seed + 1, noise, smooth, 0, n=2))
+                learn_many(recordings(seed, noise, n=3, ornaments=0, smooth=smooth)
+                           + recordings(seed + 1, noise, n=2, ornaments=0, smooth=smooth))
             except MergeError:
                 refused += 1
         print(f"{'minimum-jerk' if smooth else 'constant-speed'} moves, {ornaments} of 5 "

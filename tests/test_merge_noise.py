@@ -44,12 +44,15 @@ def with_ornament(script: dict) -> dict:
     return dict(script, finger=steps)
 
 
-def recordings(seed: int, noise: float, n: int = 5, ornaments: int = 2) -> list:
+def recordings(seed: int, noise: float, n: int = 5, ornaments: int = 2,
+               smooth: bool = True) -> list:
+    """``n`` recordings of the random task of ``seed``, the first ``ornaments`` of them
+    with the ornament (minimum-jerk moves, or with ``smooth=False`` constant speed)."""
     rng = np.random.default_rng(seed)
     script = random_task(rng)
     fancy = with_ornament(script)
     return [perform(fancy if i < ornaments else script, seed=int(rng.integers(1 << 30)),
-                    jitter=0.02, noise=noise, smooth=True,
+                    jitter=0.02, noise=noise, smooth=smooth,
                     start=0.2 + float(rng.normal(0, 0.02))) for i in range(n)]
 
 

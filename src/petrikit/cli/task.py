@@ -40,8 +40,9 @@ from petrikit.io.atomic import write_text
                    "when folding loops.")
 @click.option("--goal-tolerance", "goal_tolerances", multiple=True, metavar="[COMPONENT=]X",
               help="Several demonstrations: goals closer than X are one symbol, for every "
-                   "component or one (repeatable; default: a tenth of each component's "
-                   "range of goals).")
+                   "component or one (repeatable; default: read off each component's "
+                   "goals, between their scatter and the distances between distinct "
+                   "goals; the merge report says which and why).")
 @click.option("--min-support", type=Finite(0, 1), default=0.25, show_default=True,
               help="Several demonstrations: drop branches taken by fewer than this "
                    "fraction of them.")

@@ -15,8 +15,9 @@ future-work "information propagation", reported beside the plain TPN by
 the keyboard demo.  It never shortens a symbol below what its component can do
 (:meth:`TPNController.capability`: what its executor declares through an optional
 ``capability(component, primitive)`` method, else the shortest duration the component
-has been seen to achieve for that primitive); a delay it cannot make up is carried on.  Symbols the net itself commands faster than that are listed
-in the report (``below_capability``), compensated or not.
+has been seen to achieve for that primitive); a delay it cannot make up is carried on.
+Symbols the net itself commands faster than that are listed in the report
+(``below_capability``), compensated or not.
 
 A move place that stores a learned shape (``dmp_weights``, :mod:`petrikit.primitives`)
 hands it to the executor in the symbol's ``extra["shape"]``; executors that know DMPs
@@ -358,7 +359,7 @@ class TPNController:
                 took = d.end - d.start
                 if took > 0:
                     self._shortest[key] = min(self._shortest.get(key, math.inf), took)
-                late = d.end - d.start - d.symbol.duration
+                late = took - d.symbol.duration
                 self._lag[d.symbol.component] = self._lag.get(d.symbol.component, 0.0) + late
                 event = end_event(d.place)
                 if event in self._events:   # a branch's last place has nothing to release

@@ -87,8 +87,9 @@ DEFAULT_MIN_SUPPORT = 0.25
 four or more demonstrations, one odd demonstration does not make a branch."""
 
 DEFAULT_GOAL_TOLERANCE = 0.1
-"""Goals within a tenth of the component's range of goals are one symbol, unless the
-user says otherwise: a robot's repeated moves to one place scatter by a few percent."""
+"""The default tolerance where the goals show no clear gap between their scatter and
+the distances between distinct goals: a tenth of the component's range of goals (at
+least twice the scatter; :func:`_read_tolerance`)."""
 
 MIN_ALIGNED = 0.5
 """At least half of a component's symbols must line up in every demonstration, or the
@@ -312,8 +313,8 @@ def merge_streams(runs: Sequence[Mapping[str, Sequence[Symbol]]], *, name: str =
     """One task net from the symbol streams of several demonstrations (module docs).
 
     ``goal_tolerance``: how close two goals must be to be the same symbol, one number or
-    one per component (``"*"``: the others) (default: :data:`DEFAULT_GOAL_TOLERANCE` of the component's range of goals); ``tolerance``
-    is :func:`~petrikit.profiles.tpn.construct.build_tpn`'s, for folding loops;
+    one per component (``"*"``: the others) (default: read off the goals' own scatter,
+    :func:`_read_tolerance`); ``tolerance`` is :func:`~petrikit.profiles.tpn.construct.build_tpn`'s, for folding loops;
     ``sources`` names the demonstrations in messages and the report; ``shape_of(d,
     symbol)``, when given, is the DMP of demonstration ``d``'s segment of a move, and
     each move place stores the mean of its segments' (:func:`learn_many` with ``dmp``).
