@@ -29,6 +29,12 @@ setup(
             optional=not required,
         ),
         Extension(
+            "petrikit.analysis._mdd",
+            ["src/petrikit/analysis/_mdd.c"],
+            extra_compile_args=["-O3"],
+            optional=not required,
+        ),
+        Extension(
             "petrikit.io._pnmlscan",
             ["src/petrikit/io/_pnmlscan.c"],
             extra_compile_args=["-O3"],

@@ -1,0 +1,631 @@
+"""State spaces as decision diagrams, built by saturation: counts past memory.
+
+The explicit kernel stores every marking; this engine stores *sets* of markings as
+multi-valued decision diagrams (one level per place, one child per token count) and
+builds the reachable set by saturation (Ciardo et al.), in the C kernel
+``_mdd.c``.  A regular net of 10^20 markings often takes a few thousand nodes.
+
+It needs a bound for every place (the state equation's, :func:`state_equation_bounds`):
+a net without one is refused with the place named, and left to the other engines.
+The places are ordered by FORCE (:func:`force_order`), which puts the places one
+transition touches near one another, so that each transition acts on few levels.
+
+Examples
+--------
+>>> from petrikit.dsl import parse_net
+>>> net = parse_net('''
+... place idle = 3
+... place busy
+... transition start : idle -> busy
+... transition stop  : busy -> idle''')
+>>> space = symbolic_space(net)
+>>> space.states, space.edges, space.max_tokens_in_place, space.max_tokens_per_marking
+(4, 6, 3, 3)
+>>> space.satisfies(Le(Linear.of({1: 1}, -2)))      # some marking has busy <= 2
+True
+>>> space.count(space.dead())                       # no dead marking
+0
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from petrikit.analysis.budget import Budget
+from petrikit.core.petri.formula import (And, Const, Deadlock, Fireable, Formula, Le, Linear,
+                                         Not, Or)
+from petrikit.core.petri.net import Net
+from petrikit.errors import PetriError
+
+__all__ = ["MAX_LOCAL", "SymbolicSpace", "force_order", "symbolic_space"]
+
+MAX_LOCAL = 1 << 20
+"""The most tokens the engine lets one place hold (a node has one child per count)."""
+
+BYTES_PER_NODE = 64
+"""What one node costs with its share of the tables, to turn a memory budget into nodes."""
+
+_STACK = 512 << 20     # the saturation recurses once or twice per level
+
+
+class SymbolicError(PetriError):
+    """The symbolic engine cannot take this net (the message says why)."""
+
+
+@dataclass
+class SymbolicSpace:
+    """The reachable markings of ``net`` as one diagram (``root``), when ``complete``.
+
+    ``order[k]`` is the place at level ``k + 1`` (level 1 is the bottom).  When not
+    complete, ``reason`` says why (``timeout``, ``memory``, ``interrupted``, or
+    ``unbounded: ...``) and no count is given.
+    """
+
+    net: Net
+    order: list[int]
+    complete: bool
+    reason: str
+    seconds: float
+    root: int = 0
+    forest: Any = None
+    budget: Budget | None = None
+    _free: list[int] = field(default_factory=list)     # transitions that touch no place
+    _memo: dict[str, Any] = field(default_factory=dict)
+
+    # ---------------------------------------------------------------- counts
+
+    @property
+    def nodes(self) -> int:
+        """Nodes in the forest (every diagram made so far)."""
+        return int(self.forest.nodes) if self.forest is not None else 0
+
+    @property
+    def states(self) -> int | None:
+        return self.count(self.root) if self.complete else None
+
+    def count(self, node: int) -> int:
+        """How many markings the diagram ``node`` holds (an exact integer)."""
+        if node <= 1:
+            return node
+        return int(self._tables().counts(node)[node])
+
+    @property
+    def edges(self) -> int | None:
+        """Firings in the reachability graph: over the markings, how many transitions
+        each enables (the contest's TRANSITIONS)."""
+        if not self.complete:
+            return None
+        if "edges" not in self._memo:
+            tables = self._tables()
+            total = self.states * len(self._free) if self._free else 0
+            for e in range(len(self._events[0]) - 1):
+                total += tables.enabled_count(self.root, self._events, e)
+            self._memo["edges"] = int(total)
+        return int(self._memo["edges"])
+
+    @property
+    def max_tokens_in_place(self) -> int | None:
+        bounds = self.place_bounds()
+        return max(bounds, default=0) if bounds is not None else None
+
+    @property
+    def max_tokens_per_marking(self) -> int | None:
+        if not self.complete:
+            return None
+        return self._tables().max_sum(self.root)
+
+    def place_bounds(self) -> list[int] | None:
+        """Per place (net order), the most tokens it holds in a reachable marking."""
+        if not self.complete:
+            return None
+        by_level = self._tables().max_per_level(self.root)
+        out = [0] * len(self.net.places)
+        for k, p in enumerate(self.order):
+            out[p] = int(by_level[k + 1])
+        return out
+
+    # ---------------------------------------------------------------- sets
+
+    def dead(self) -> int:
+        """The diagram of the reachable markings that enable no transition."""
+        if self._free:
+            return 0
+        node = self.root
+        for e in range(len(self._events[0]) - 1):
+            if node == 0:
+                break
+            node = self._call("disabled", node, e)
+        return node
+
+    def enabling(self, transition: int) -> int:
+        """The reachable markings that enable ``transition``."""
+        if transition in self._free:
+            return self.root
+        return self._call("enabled", self.root, self._event_of[transition])
+
+    def satisfying(self, formula: Formula) -> int:
+        """The diagram of the reachable markings where the state formula holds."""
+        if isinstance(formula, Const):
+            return self.root if formula.value else 0
+        if isinstance(formula, Le):
+            return self._linear(formula.expr)
+        if isinstance(formula, Fireable):
+            node = 0
+            for t in formula.transitions:
+                node = self._call("union", node, self.enabling(t))
+            return node
+        if isinstance(formula, Deadlock):
+            return self.dead()
+        if isinstance(formula, Not):
+            return self._call("minus", self.root, self.satisfying(formula.item))
+        if isinstance(formula, And):
+            node = self.root
+            for item in formula.items:
+                node = self._call("intersect", node, self.satisfying(item))
+            return node
+        if isinstance(formula, Or):
+            node = 0
+            for item in formula.items:
+                node = self._call("union", node, self.satisfying(item))
+            return node
+        raise SymbolicError(f"not a state formula: {type(formula).__name__}")
+
+    def satisfies(self, formula: Formula) -> bool:
+        """Whether some reachable marking satisfies ``formula`` (EF)."""
+        return self.satisfying(formula) != 0
+
+    def marking_in(self, node: int) -> dict[str, int] | None:
+        """One marking of the diagram ``node`` (the fewest tokens level by level)."""
+        counts = self.forest.pick(node) if self.complete else None
+        if counts is None:
+            return None
+        out = {}
+        for k, value in enumerate(reversed(counts)):
+            if value:
+                out[self.net.places[self.order[k]].name] = int(value)
+        return out
+
+    def contains(self, marking: Sequence[int]) -> bool:
+        """Whether the marking (token count per place, net order) is reachable."""
+        levels = np.zeros(len(self.order) + 1, dtype=np.int32)
+        for k, p in enumerate(self.order):
+            levels[k + 1] = int(marking[p])
+        return bool(self.forest.contains(self.root, levels))
+
+    def trace_to(self, node: int) -> list[str] | None:
+        """The names of a shortest firing sequence from the initial marking to a
+        marking of ``node``, found by breadth-first images (kept one layer each) and
+        walked back; None when ``node`` holds no reachable marking or the budget ran out."""
+        if not self.complete or self._call("intersect", node, self.root) == 0:
+            return None
+        layers = [self._initial_node()]
+        seen = layers[0]
+        while self._call("intersect", layers[-1], node) == 0:
+            frontier = 0
+            for e in range(len(self._events[0]) - 1):
+                frontier = self._call("union", frontier, self._call("image", layers[-1], e))
+            frontier = self._call("minus", frontier, seen)
+            if frontier == 0:
+                return None
+            seen = self._call("union", seen, frontier)
+            layers.append(frontier)
+        # walk back: a marking of the last layer, and a predecessor in each layer before
+        target = self._call("intersect", layers[-1], node)
+        names: list[str] = []
+        for depth in range(len(layers) - 1, 0, -1):
+            point = self._singleton(target)
+            for e in range(len(self._events[0]) - 1):
+                before = self._call("intersect", self._call("preimage", point, e),
+                                    layers[depth - 1])
+                if before:
+                    names.append(self.net.transitions[self._transition_of[e]].name)
+                    target = before
+                    break
+            else:     # pragma: no cover - every marking of a layer has a predecessor
+                raise AssertionError("a breadth-first layer without a predecessor")
+        return names[::-1]
+
+    # ---------------------------------------------------------------- plumbing
+
+    _events: tuple[npt.NDArray[np.int32], ...] = ()
+    _event_of: dict[int, int] = field(default_factory=dict)
+    _transition_of: list[int] = field(default_factory=list)
+    _initial: npt.NDArray[np.int32] | None = None
+
+    def _call(self, op: str, *args: Any) -> int:
+        check = _checker(self.budget)
+        status, node, _ = _run(getattr(self.forest, op), *args, check)
+        if status != 0:
+            raise SymbolicStopped(_STATUS.get(status, "budget"))
+        return int(node)
+
+    def _linear(self, expr: Linear) -> int:
+        weights = np.zeros(len(self.order) + 1, dtype=np.int64)
+        level_of = {p: k + 1 for k, p in enumerate(self.order)}
+        for p, c in expr.terms:
+            weights[level_of[p]] = c
+        return self._call("linear", self.root, weights.tobytes(), -expr.constant)
+
+    def _initial_node(self) -> int:
+        assert self._initial is not None
+        return self._singleton_of(self._initial)
+
+    def _singleton(self, node: int) -> int:
+        counts = self.forest.pick(node)
+        return self._singleton_of(np.array([0, *reversed(counts)], dtype=np.int32))
+
+    def _singleton_of(self, levels: npt.NDArray[np.int32]) -> int:
+        weights = np.zeros(len(self.order) + 1, dtype=np.int64)
+        node = self.root
+        for k in range(1, len(self.order) + 1):      # root ∩ {m(level k) == value}
+            weights[:] = 0
+            weights[k] = 1
+            node = self._call("linear", node, weights.tobytes(), int(levels[k]))
+            weights[k] = -1
+            node = self._call("linear", node, weights.tobytes(), -int(levels[k]))
+        return node
+
+    def _tables(self) -> _Tables:
+        if "tables" not in self._memo or self._memo["tables"].made != self.forest.nodes:
+            self._memo["tables"] = _Tables(self.forest)
+        tables: _Tables = self._memo["tables"]
+        return tables
+
+
+class SymbolicStopped(PetriError):
+    """An operation on a diagram ran out of budget (the message says which)."""
+
+
+_STATUS = {1: "budget", 2: "memory", 3: "unbounded", 4: "interrupted", 5: "error"}
+
+
+def _checker(budget: Budget | None) -> Callable[[int], bool] | None:
+    if budget is None:
+        return None
+
+    def check(nodes: int) -> bool:
+        del nodes
+        return budget.exhausted() is not None
+    return check
+
+
+def _run(fn: Callable[..., Any], *args: Any) -> Any:
+    """``fn(*args)`` on a thread with a deep stack (the diagrams recurse level by level),
+    the calling thread waiting in short joins so that it still takes signals."""
+    box: dict[str, Any] = {}
+
+    def target() -> None:
+        try:
+            box["value"] = fn(*args)
+        except BaseException as err:  # noqa: BLE001 - handed to the caller
+            box["error"] = err
+
+    old = threading.stack_size(_STACK)
+    try:
+        worker = threading.Thread(target=target, name="petrikit-mdd", daemon=True)
+        worker.start()
+    finally:
+        threading.stack_size(old)
+    while worker.is_alive():
+        worker.join(0.05)
+    if "error" in box:
+        raise box["error"]
+    return box["value"]
+
+
+class _Tables:
+    """The forest's node table as numpy arrays, for exact counting level by level."""
+
+    def __init__(self, forest: Any) -> None:
+        lvl, sz, off, kids = forest.export()
+        self.made = forest.nodes
+        self.level = np.frombuffer(lvl, dtype=np.int32)
+        self.size = np.frombuffer(sz, dtype=np.int32)
+        self.off = np.frombuffer(off, dtype=np.int64)
+        self.kids = np.frombuffer(kids, dtype=np.int32)
+        self._reach: dict[int, Any] = {}
+
+    def reachable(self, root: int) -> tuple[list[npt.NDArray[np.int64]], Any]:
+        """Per level (index = level), the nodes under ``root``; and per such node its
+        children's flat positions (value, parent index within the level)."""
+        if root in self._reach:
+            return self._reach[root]
+        top = int(self.level[root])
+        by_level: list[npt.NDArray[np.int64]] = [np.zeros(0, dtype=np.int64)] * (top + 1)
+        by_level[top] = np.array([root], dtype=np.int64)
+        edges: list[Any] = [None] * (top + 1)
+        for lv in range(top, 0, -1):
+            nodes = by_level[lv]
+            sizes = self.size[nodes].astype(np.int64)
+            parent = np.repeat(np.arange(len(nodes)), sizes)
+            starts = np.repeat(self.off[nodes] - np.cumsum(sizes) + sizes, sizes)
+            pos = starts + np.arange(int(sizes.sum()))
+            child = self.kids[pos].astype(np.int64)
+            value = pos - np.repeat(self.off[nodes], sizes)
+            keep = child != 0
+            child, value, parent = child[keep], value[keep], parent[keep]
+            below = np.unique(child)
+            edges[lv] = (child, value, parent, below)
+            if lv > 1:
+                by_level[lv - 1] = below
+        self._reach[root] = (by_level, edges)
+        return by_level, edges
+
+    def counts(self, root: int) -> dict[int, Any]:
+        """Markings under each node of ``root``'s diagram, exact (Python integers where
+        int64 would not hold them)."""
+        by_level, edges = self.reachable(root)
+        exact = self._wide(root)
+        below_count = np.ones(1, dtype=object if exact else np.int64)    # the terminal
+        below_ids = np.array([1], dtype=np.int64)
+        out: dict[int, Any] = {}
+        for lv in range(1, len(by_level)):
+            child, _value, parent, _ = edges[lv]
+            got = below_count[np.searchsorted(below_ids, child)]
+            total = np.zeros(len(by_level[lv]), dtype=got.dtype)
+            np.add.at(total, parent, got)
+            below_ids, below_count = by_level[lv], total
+        out[root] = below_count[0]
+        return out
+
+    def _wide(self, root: int) -> bool:
+        by_level, edges = self.reachable(root)
+        approx = np.ones(1)
+        ids = np.array([1], dtype=np.int64)
+        for lv in range(1, len(by_level)):
+            child, _, parent, _ = edges[lv]
+            total = np.zeros(len(by_level[lv]))
+            np.add.at(total, parent, approx[np.searchsorted(ids, child)])
+            ids, approx = by_level[lv], total
+        return not approx[0] < 2.0**62 / 64      # room for the edge sums too
+
+    def enabled_count(self, root: int, events: tuple[npt.NDArray[np.int32], ...],
+                      e: int) -> int:
+        """Markings under ``root`` that enable event ``e``: paths through the levels it
+        touches with an enabling count, times the paths above its top level."""
+        ptr, lev, pre, _post, inh = events
+        entries = {int(lev[x]): (int(pre[x]), int(inh[x])) for x in range(ptr[e], ptr[e + 1])}
+        top, bot = int(lev[ptr[e]]), int(lev[ptr[e + 1] - 1])
+        by_level, edges = self.reachable(root)
+        up = self._paths_from(root)
+        exact = self._wide(root)
+        counts = self._all_counts(root)
+        dtype = object if exact else np.int64
+        ids = by_level[bot - 1] if bot > 1 else np.array([1], dtype=np.int64)
+        got_below = counts[bot - 1] if bot > 1 else np.ones(1, dtype=dtype)
+        for lv in range(bot, top + 1):
+            child, value, parent, _ = edges[lv]
+            contrib = got_below[np.searchsorted(ids, child)]
+            if lv in entries:
+                p, h = entries[lv]
+                ok = value >= p
+                if h:
+                    ok &= value < h
+                contrib = np.where(ok, contrib, 0).astype(dtype)
+            total = np.zeros(len(by_level[lv]), dtype=dtype)
+            np.add.at(total, parent, contrib)
+            ids, got_below = by_level[lv], total
+        return int((up[top] * got_below).sum())
+
+    def _all_counts(self, root: int) -> list[Any]:
+        key = ("counts", root)
+        if key in self._reach:
+            return self._reach[key]       # type: ignore[no-any-return]
+        by_level, edges = self.reachable(root)
+        dtype = object if self._wide(root) else np.int64
+        out: list[Any] = [np.ones(1, dtype=dtype)]
+        ids = np.array([1], dtype=np.int64)
+        for lv in range(1, len(by_level)):
+            child, _, parent, _ = edges[lv]
+            total = np.zeros(len(by_level[lv]), dtype=dtype)
+            np.add.at(total, parent, out[-1][np.searchsorted(ids, child)])
+            out.append(total)
+            ids = by_level[lv]
+        self._reach[key] = out    # type: ignore[index]
+        return out
+
+    def _paths_from(self, root: int) -> list[Any]:
+        """Per level, for each node, the number of paths to it from ``root``."""
+        key = ("up", root)
+        if key in self._reach:
+            return self._reach[key]       # type: ignore[no-any-return]
+        by_level, edges = self.reachable(root)
+        dtype = object if self._wide(root) else np.int64
+        top = len(by_level) - 1
+        up: list[Any] = [None] * (top + 1)
+        up[top] = np.ones(1, dtype=dtype)
+        for lv in range(top, 1, -1):
+            child, _, parent, below = edges[lv]
+            into = np.zeros(len(below), dtype=dtype)
+            np.add.at(into, np.searchsorted(below, child), up[lv][parent])
+            up[lv - 1] = into
+        self._reach[key] = up     # type: ignore[index]
+        return up
+
+    def max_per_level(self, root: int) -> list[int]:
+        by_level, edges = self.reachable(root)
+        out = [0] * len(by_level)
+        for lv in range(1, len(by_level)):
+            value = edges[lv][1]
+            out[lv] = int(value.max()) if len(value) else 0
+        return out
+
+    def max_sum(self, root: int) -> int:
+        by_level, edges = self.reachable(root)
+        best = np.zeros(1, dtype=np.int64)
+        ids = np.array([1], dtype=np.int64)
+        for lv in range(1, len(by_level)):
+            child, value, parent, _ = edges[lv]
+            total = np.full(len(by_level[lv]), -1, dtype=np.int64)
+            np.maximum.at(total, parent, value + best[np.searchsorted(ids, child)])
+            ids, best = by_level[lv], total
+        return int(best[0])
+
+
+# ------------------------------------------------------------------------ order
+
+
+def _touched(net: Net) -> list[dict[int, list[int]]]:
+    """Per transition: place -> [pre, post, inh] (inh 0: no inhibitor arc)."""
+    from petrikit.core.petri.matrices import steps as steps_of
+
+    steps = steps_of(net)
+    out: list[dict[int, list[int]]] = []
+    for t in range(steps.n_transitions):
+        entry: dict[int, list[int]] = {}
+        places, weights = steps.inputs(t)
+        for p, w in zip(places.tolist(), weights.tolist(), strict=True):
+            entry.setdefault(p, [0, 0, 0])[0] = w
+        a, b = steps.change_ptr[t], steps.change_ptr[t + 1]
+        for p, d in zip(steps.change_place[a:b].tolist(), steps.change_value[a:b].tolist(),
+                        strict=True):
+            row = entry.setdefault(p, [0, 0, 0])
+            row[1] = row[0] + d
+        for p, w in zip(*(x.tolist() for x in steps.inhibitors(t)), strict=True):
+            entry.setdefault(p, [0, 0, 0])[2] = w
+        for p, row in entry.items():
+            if row[1] == 0 and p not in dict.fromkeys(steps.change_place[a:b].tolist()):
+                row[1] = row[0]       # a read arc: taken and given back
+        out.append(entry)
+    return out
+
+
+def force_order(net: Net, rounds: int = 60) -> list[int]:
+    """The places in an order where each transition's places lie close together: FORCE
+    (Aloul, Markov and Sakallah, 2003), from definition order.  Each round moves every
+    place to the mean of the centres of the transitions it touches; the order with the
+    least total span (the sum over transitions of their last level minus their first)
+    is kept.  Deterministic: ties keep definition order."""
+    import scipy.sparse as sp
+
+    n = len(net.places)
+    touched = _touched(net)
+    rows = [t for t, entry in enumerate(touched) for _ in entry]
+    cols = [p for entry in touched for p in entry]
+    if n <= 2 or not rows:
+        return list(range(n))
+    inc = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(len(touched), n))
+    inc = inc[np.flatnonzero(np.diff(inc.indptr) > 0)]
+    deg_t = np.asarray(inc.sum(axis=1)).ravel()
+    deg_p = np.asarray(inc.sum(axis=0)).ravel()
+    lonely = deg_p == 0
+    ptr = inc.indptr[:-1]
+
+    def span(pos: npt.NDArray[np.float64]) -> float:
+        at = pos[inc.indices]
+        return float((np.maximum.reduceat(at, ptr) - np.minimum.reduceat(at, ptr)).sum())
+
+    pos = np.arange(n, dtype=float)
+    best, best_span, stale = pos.copy(), span(pos), 0
+    for _ in range(rounds):
+        centre = (inc @ pos) / deg_t
+        target = np.where(lonely, pos, (inc.T @ centre) / np.maximum(deg_p, 1))
+        pos = np.empty(n)
+        pos[np.lexsort((np.arange(n), target))] = np.arange(n)
+        s = span(pos)
+        if s < best_span - 1e-9:
+            best, best_span, stale = pos.copy(), s, 0
+        else:
+            stale += 1
+            if stale >= 5:
+                break
+    return [int(p) for p in np.argsort(best, kind="stable")]
+
+
+# ------------------------------------------------------------------------ build
+
+
+def symbolic_space(net: Net, *, budget: Budget | None = None,
+                   order: str | Sequence[int] = "force") -> SymbolicSpace:
+    """Build the reachable set of a place/transition ``net`` by saturation.
+
+    ``order``: ``"force"`` (default, :func:`force_order`), ``"definition"`` or a
+    permutation of the place indices (bottom level first).  The result is
+    ``complete=False`` with the ``reason`` when the budget (deadline, memory: nodes at
+    :data:`BYTES_PER_NODE` each, Ctrl-C) stops it.  A net with a place the state
+    equation does not bound is refused (:class:`SymbolicError`), as is a colored net.
+    """
+    from petrikit.analysis.structural import state_equation_bounds
+
+    started = time.perf_counter()
+    if not net.is_plain:
+        raise SymbolicError("the symbolic engine takes place/transition nets; unfold a "
+                            "colored net first (petrikit.analysis.unfolding.unfold)")
+    _mdd = _kernel()
+    n = len(net.places)
+    if n == 0:
+        raise SymbolicError("the net has no place")
+    bounds = state_equation_bounds(net, budget=budget)
+    m0 = [int(x) for x in net.initial_marking.counts.tolist()]
+    for p, b in enumerate(bounds):
+        if b is None:
+            raise SymbolicError(f"place {net.places[p].name!r} has no bound from the state "
+                                "equation: the net may be unbounded, and this engine needs "
+                                "every place bounded")
+        if max(b, m0[p]) > MAX_LOCAL:
+            raise SymbolicError(f"place {net.places[p].name!r} may hold {b:,} tokens, more "
+                                f"than this engine's {MAX_LOCAL:,}")
+    if order == "force":
+        levels = force_order(net)
+    elif order == "definition":
+        levels = list(range(n))
+    else:
+        levels = [int(p) for p in order]
+        if sorted(levels) != list(range(n)):
+            raise SymbolicError("order must name every place index once")
+    level_of = {p: k + 1 for k, p in enumerate(levels)}
+    touched = _touched(net)
+    ptr, lev, pre, post, inh = [0], [], [], [], []
+    free, event_of, transition_of = [], {}, []
+    for t, entry in enumerate(touched):
+        if not entry:
+            free.append(t)
+            continue
+        event_of[t] = len(transition_of)
+        transition_of.append(t)
+        for p in sorted(entry, key=lambda q: -level_of[q]):
+            lev.append(level_of[p])
+            pre.append(entry[p][0])
+            post.append(entry[p][1])
+            inh.append(entry[p][2])
+        ptr.append(len(lev))
+    cap = np.array([0, *(max(bounds[p], m0[p]) for p in levels)], dtype=np.int32)
+    max_nodes = (1 << 31) - 2
+    if budget is not None and budget.max_memory is not None:
+        max_nodes = max(1024, min(max_nodes, int(budget.max_memory) // BYTES_PER_NODE))
+    arr = [np.asarray(x, dtype=np.int32) for x in (ptr, lev, pre, post, inh)]
+    forest = _mdd.Forest(cap, *arr, max_nodes)
+    initial = np.array([0, *(m0[p] for p in levels)], dtype=np.int32)
+    status, root, (bad_level, bad_value) = _run(forest.generate, initial, _checker(budget))
+    space = SymbolicSpace(net, levels, status == 0, "complete", 0.0, max(root, 0), forest,
+                          budget)
+    space._events = tuple(arr)
+    space._free = free
+    space._event_of = event_of
+    space._transition_of = transition_of
+    space._initial = initial
+    if status != 0:
+        space.reason = _STATUS.get(status, "budget")
+        if space.reason == "budget" and budget is not None:
+            space.reason = budget.exhausted() or "budget"
+        if status == 3:         # pragma: no cover - the state equation bounds every place
+            place = net.places[levels[bad_level - 1]].name
+            space.reason = f"unbounded: place {place!r} reached {bad_value:,} tokens"
+    space.seconds = time.perf_counter() - started
+    return space
+
+
+def _kernel() -> Any:
+    try:
+        from petrikit.analysis import _mdd
+    except ImportError as err:      # pragma: no cover - the wheels ship the kernel
+        raise SymbolicError("the symbolic engine's C kernel (petrikit.analysis._mdd) is "
+                            "not built: run `python setup.py build_ext --inplace`") from err
+    return _mdd
