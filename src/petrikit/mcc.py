@@ -24,7 +24,7 @@ Examples
 ...     print(line)
 FORMULA ReachabilityDeadlock TRUE TECHNIQUES EXPLICIT STUBBORN_SETS
 >>> run(folder, "StateSpace").lines[0]
-'STATE_SPACE STATES 2 TECHNIQUES EXPLICIT'
+'STATE_SPACE STATES 2 TECHNIQUES DECISION_DIAGRAMS'
 """
 
 from __future__ import annotations
@@ -194,6 +194,9 @@ def _state_space(net: Net, budget: Budget, unfolding: Unfolding | None = None) -
     from petrikit.analysis.reachability import reachability_graph
 
     out = Outcome("StateSpace")
+    symbolic = _symbolic_state_space(net, budget)
+    if symbolic is not None:
+        return symbolic
     if unfolding is not None:
         quotient = _symmetric_state_space(net, budget, unfolding)
         if quotient is not None:
@@ -217,6 +220,32 @@ def _state_space(net: Net, budget: Budget, unfolding: Unfolding | None = None) -
         out.note = f"state space incomplete ({graph.reason})"
         return out
     out.lines = _state_space_lines(graph.n_states, graph.n_edges, graph, ("EXPLICIT",))
+    return out
+
+
+SYMBOLIC_SHARE = 0.4
+"""The part of the budget the decision diagrams get before explicit exploration."""
+
+
+def _symbolic_state_space(net: Net, budget: Budget) -> Outcome | None:
+    """The state space counted on decision diagrams (:mod:`petrikit.analysis.symbolic`)
+    within :data:`SYMBOLIC_SHARE` of the budget; None when the engine refuses the net
+    (a place without a bound) or stops, leaving it to explicit exploration."""
+    from petrikit.analysis.symbolic import SymbolicError, symbolic_space
+
+    try:
+        space = symbolic_space(net, budget=budget.slice(SYMBOLIC_SHARE))
+    except SymbolicError:
+        return None
+    if not space.complete:
+        return None
+    out = Outcome("StateSpace")
+    tech = "TECHNIQUES DECISION_DIAGRAMS"
+    out.lines = [f"STATE_SPACE STATES {space.states} {tech}",
+                 f"STATE_SPACE TRANSITIONS {space.edges} {tech}",
+                 f"STATE_SPACE MAX_TOKEN_IN_PLACE {space.max_tokens_in_place} {tech}",
+                 f"STATE_SPACE MAX_TOKEN_PER_MARKING {space.max_tokens_per_marking} {tech}"]
+    out.note = f"{space.nodes:,} decision-diagram nodes"
     return out
 
 

@@ -39,8 +39,7 @@ import numpy as np
 import numpy.typing as npt
 
 from petrikit.analysis.budget import Budget
-from petrikit.core.petri.formula import (And, Const, Deadlock, Fireable, Formula, Le, Linear,
-                                         Not, Or)
+from petrikit.core.petri.formula import And, Const, Deadlock, Fireable, Formula, Le, Linear, Not, Or
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError
 
@@ -104,7 +103,7 @@ class SymbolicSpace:
             return None
         if "edges" not in self._memo:
             tables = self._tables()
-            total = self.states * len(self._free) if self._free else 0
+            total = self.count(self.root) * len(self._free)
             for e in range(len(self._events[0]) - 1):
                 total += tables.enabled_count(self.root, self._events, e)
             self._memo["edges"] = int(total)
@@ -130,6 +129,14 @@ class SymbolicSpace:
         for k, p in enumerate(self.order):
             out[p] = int(by_level[k + 1])
         return out
+
+    def summary(self) -> dict[str, Any]:
+        """The JSON summary, with the keys of the explicit engine's (``reach --json``)."""
+        return {"complete": self.complete, "reason": self.reason, "states": self.states,
+                "edges": self.edges, "max_tokens_in_place": self.max_tokens_in_place,
+                "max_tokens_per_marking": self.max_tokens_per_marking,
+                "seconds": round(self.seconds, 6), "nodes": self.nodes,
+                "engine": f"decision diagrams ({len(self.order):,} levels, saturation)"}
 
     # ---------------------------------------------------------------- sets
 
@@ -330,13 +337,13 @@ class _Tables:
         self.size = np.frombuffer(sz, dtype=np.int32)
         self.off = np.frombuffer(off, dtype=np.int64)
         self.kids = np.frombuffer(kids, dtype=np.int32)
-        self._reach: dict[int, Any] = {}
+        self._reach: dict[Any, Any] = {}
 
     def reachable(self, root: int) -> tuple[list[npt.NDArray[np.int64]], Any]:
         """Per level (index = level), the nodes under ``root``; and per such node its
         children's flat positions (value, parent index within the level)."""
         if root in self._reach:
-            return self._reach[root]
+            return self._reach[root]  # type: ignore[no-any-return]
         top = int(self.level[root])
         by_level: list[npt.NDArray[np.int64]] = [np.zeros(0, dtype=np.int64)] * (top + 1)
         by_level[top] = np.array([root], dtype=np.int64)
@@ -376,6 +383,12 @@ class _Tables:
         return out
 
     def _wide(self, root: int) -> bool:
+        key = ("wide", root)
+        if key not in self._reach:
+            self._reach[key] = self._estimate_wide(root)
+        return bool(self._reach[key])
+
+    def _estimate_wide(self, root: int) -> bool:
         by_level, edges = self.reachable(root)
         approx = np.ones(1)
         ids = np.array([1], dtype=np.int64)
@@ -417,7 +430,7 @@ class _Tables:
     def _all_counts(self, root: int) -> list[Any]:
         key = ("counts", root)
         if key in self._reach:
-            return self._reach[key]       # type: ignore[no-any-return]
+            return self._reach[key]  # type: ignore[no-any-return]
         by_level, edges = self.reachable(root)
         dtype = object if self._wide(root) else np.int64
         out: list[Any] = [np.ones(1, dtype=dtype)]
@@ -428,14 +441,14 @@ class _Tables:
             np.add.at(total, parent, out[-1][np.searchsorted(ids, child)])
             out.append(total)
             ids = by_level[lv]
-        self._reach[key] = out    # type: ignore[index]
+        self._reach[key] = out
         return out
 
     def _paths_from(self, root: int) -> list[Any]:
         """Per level, for each node, the number of paths to it from ``root``."""
         key = ("up", root)
         if key in self._reach:
-            return self._reach[key]       # type: ignore[no-any-return]
+            return self._reach[key]  # type: ignore[no-any-return]
         by_level, edges = self.reachable(root)
         dtype = object if self._wide(root) else np.int64
         top = len(by_level) - 1
@@ -446,7 +459,7 @@ class _Tables:
             into = np.zeros(len(below), dtype=dtype)
             np.add.at(into, np.searchsorted(below, child), up[lv][parent])
             up[lv - 1] = into
-        self._reach[key] = up     # type: ignore[index]
+        self._reach[key] = up
         return up
 
     def max_per_level(self, root: int) -> list[int]:
@@ -552,8 +565,6 @@ def symbolic_space(net: Net, *, budget: Budget | None = None,
     :data:`BYTES_PER_NODE` each, Ctrl-C) stops it.  A net with a place the state
     equation does not bound is refused (:class:`SymbolicError`), as is a colored net.
     """
-    from petrikit.analysis.structural import state_equation_bounds
-
     started = time.perf_counter()
     if not net.is_plain:
         raise SymbolicError("the symbolic engine takes place/transition nets; unfold a "
@@ -562,16 +573,8 @@ def symbolic_space(net: Net, *, budget: Budget | None = None,
     n = len(net.places)
     if n == 0:
         raise SymbolicError("the net has no place")
-    bounds = state_equation_bounds(net, budget=budget)
     m0 = [int(x) for x in net.initial_marking.counts.tolist()]
-    for p, b in enumerate(bounds):
-        if b is None:
-            raise SymbolicError(f"place {net.places[p].name!r} has no bound from the state "
-                                "equation: the net may be unbounded, and this engine needs "
-                                "every place bounded")
-        if max(b, m0[p]) > MAX_LOCAL:
-            raise SymbolicError(f"place {net.places[p].name!r} may hold {b:,} tokens, more "
-                                f"than this engine's {MAX_LOCAL:,}")
+    _require_bounds(net, m0, budget)
     if order == "force":
         levels = force_order(net)
     elif order == "definition":
@@ -583,7 +586,9 @@ def symbolic_space(net: Net, *, budget: Budget | None = None,
     level_of = {p: k + 1 for k, p in enumerate(levels)}
     touched = _touched(net)
     ptr, lev, pre, post, inh = [0], [], [], [], []
-    free, event_of, transition_of = [], {}, []
+    free: list[int] = []
+    event_of: dict[int, int] = {}
+    transition_of: list[int] = []
     for t, entry in enumerate(touched):
         if not entry:
             free.append(t)
@@ -596,14 +601,21 @@ def symbolic_space(net: Net, *, budget: Budget | None = None,
             post.append(entry[p][1])
             inh.append(entry[p][2])
         ptr.append(len(lev))
-    cap = np.array([0, *(max(bounds[p], m0[p]) for p in levels)], dtype=np.int32)
+    # the bounds only decide that the engine may start: it finds each place's counts
+    # as it goes, and a count past MAX_LOCAL stops it (status UNBOUNDED), so a bound
+    # that floating point got wrong could cost an answer, never falsify one
+    cap = np.full(n + 1, MAX_LOCAL, dtype=np.int32)
     max_nodes = (1 << 31) - 2
     if budget is not None and budget.max_memory is not None:
         max_nodes = max(1024, min(max_nodes, int(budget.max_memory) // BYTES_PER_NODE))
     arr = [np.asarray(x, dtype=np.int32) for x in (ptr, lev, pre, post, inh)]
     forest = _mdd.Forest(cap, *arr, max_nodes)
     initial = np.array([0, *(m0[p] for p in levels)], dtype=np.int32)
-    status, root, (bad_level, bad_value) = _run(forest.generate, initial, _checker(budget))
+    if budget is not None and budget.exhausted() is not None:
+        status, root, (bad_level, bad_value) = 1, 0, (0, 0)
+    else:
+        status, root, (bad_level, bad_value) = _run(forest.generate, initial,
+                                                    _checker(budget))
     space = SymbolicSpace(net, levels, status == 0, "complete", 0.0, max(root, 0), forest,
                           budget)
     space._events = tuple(arr)
@@ -615,16 +627,36 @@ def symbolic_space(net: Net, *, budget: Budget | None = None,
         space.reason = _STATUS.get(status, "budget")
         if space.reason == "budget" and budget is not None:
             space.reason = budget.exhausted() or "budget"
-        if status == 3:         # pragma: no cover - the state equation bounds every place
+        if status == 3:
             place = net.places[levels[bad_level - 1]].name
-            space.reason = f"unbounded: place {place!r} reached {bad_value:,} tokens"
+            space.reason = (f"place {place!r} would hold {bad_value:,} tokens, past the "
+                            f"engine's {MAX_LOCAL:,}")
     space.seconds = time.perf_counter() - started
     return space
 
 
+def _require_bounds(net: Net, m0: list[int], budget: Budget | None) -> None:
+    """Refuse a net with a place that neither a positive weighting of the places
+    (structural boundedness) nor the state equation bounds, or whose bound is past
+    :data:`MAX_LOCAL`: saturation would never end on it."""
+    from petrikit.analysis.structural import state_equation_bounds, structural_boundedness
+
+    found = structural_boundedness(net, budget)
+    bounds: Sequence[int | None] = found.bounds if found.bounded and found.bounds is not None \
+        else state_equation_bounds(net, budget=budget)
+    for p, b in enumerate(bounds):
+        if b is None:
+            raise SymbolicError(f"place {net.places[p].name!r} has no bound from the state "
+                                "equation: the net may be unbounded, and this engine needs "
+                                "every place bounded")
+        if max(b, m0[p]) > MAX_LOCAL:
+            raise SymbolicError(f"place {net.places[p].name!r} may hold {b:,} tokens, more "
+                                f"than this engine's {MAX_LOCAL:,}")
+
+
 def _kernel() -> Any:
     try:
-        from petrikit.analysis import _mdd
+        from petrikit.analysis import _mdd  # type: ignore[attr-defined]
     except ImportError as err:      # pragma: no cover - the wheels ship the kernel
         raise SymbolicError("the symbolic engine's C kernel (petrikit.analysis._mdd) is "
                             "not built: run `python setup.py build_ext --inplace`") from err

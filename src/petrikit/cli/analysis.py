@@ -138,14 +138,25 @@ def _file_queries(net: Net, budget: Any) -> list[Any] | None:
               help="For a colored net that uses a sort symmetrically: store one marking per "
                    "class of markings that differ by a renaming of its colors, and count "
                    "the whole space from the classes' sizes.")
+@click.option("--symbolic", is_flag=True,
+              help="Count on decision diagrams built by saturation instead of storing every "
+                   "marking: for bounded nets whose state space does not fit in memory "
+                   "(docs/symbolic.md).")
 @_define_option
 def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
           timeout: float | None, max_memory: str | None, dot_file: str | None,
-          use_symmetry: bool, defines: tuple[str, ...]) -> None:
+          use_symmetry: bool, symbolic: bool, defines: tuple[str, ...]) -> None:
     """Explore the reachability graph and report its size."""
     from petrikit.analysis.reachability import reachability_graph
     from petrikit.analysis.report import state_space_summary
 
+    if symbolic:
+        for flag, given in (("--dot", dot_file), ("--symmetry", use_symmetry),
+                            ("--max-states", max_states)):
+            if given:
+                raise click.UsageError(f"{flag} does not go with --symbolic")
+        _reach_symbolic(_load(file, defines), as_json, _make_budget(timeout, max_memory, None))
+        return
     if dot_file and no_edges:
         raise click.UsageError("--dot needs the edges; drop --no-edges")
     if dot_file and use_symmetry:
@@ -206,6 +217,32 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
                          f"{graph.n_states:,} states explored")
     if not graph.complete:
         raise Incomplete(f"the state space is incomplete ({graph.reason})")
+
+
+def _reach_symbolic(net: Net, as_json: bool, budget: Any) -> None:
+    """``reach --symbolic``: the state space's counts from its decision diagram."""
+    from petrikit.analysis.symbolic import symbolic_space
+    from petrikit.analysis.unfolding import finite_unfolding
+
+    unfolding = finite_unfolding(net, budget=budget)
+    with _Signals(budget):
+        space = symbolic_space(unfolding.net if unfolding else net, budget=budget)
+        summary = space.summary()
+    if unfolding is not None:
+        summary["engine"] = f"unfolding ({len(unfolding.net.places):,} places, " \
+                            f"{len(unfolding.net.transitions):,} transitions) + " \
+                            f"{summary['engine']}"
+    if as_json:
+        echo_json(summary)
+    elif space.complete:
+        click.echo(f"{net.name}: {summary['states']:,} states, {summary['edges']:,} edges, "
+                   f"complete, {summary['seconds']:.3f} s; at most "
+                   f"{summary['max_tokens_in_place']} tokens in a place, "
+                   f"{summary['max_tokens_per_marking']} in a marking; engine: "
+                   f"{summary['engine']}")
+    if not space.complete:
+        raise Incomplete(f"the decision diagram is unfinished ({space.reason}) after "
+                         f"{summary['nodes']:,} nodes")
 
 
 def _symmetry_of(unfolding: Any, net: Net) -> Any:
