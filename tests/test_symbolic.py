@@ -22,6 +22,7 @@ from petrikit.core.petri.formula import And, Fireable, Le, Linear, Not, Or
 from petrikit.dsl import load_net, parse_net
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent.parent / "benchmarks"))
+sys.path.insert(0, str(pathlib.Path(__file__).parent))
 from nets import kanban
 
 DEV = pathlib.Path(__file__).parent.parent.parent / "shared" / "mcc" / "dev"
@@ -289,3 +290,36 @@ def test_the_contest_s_state_space_comes_from_the_diagrams(tmp_path):
     lines = run(tmp_path, "StateSpace", timeout=60).lines
     assert lines[0] == "STATE_SPACE STATES 805422366595 TECHNIQUES DECISION_DIAGRAMS"
     assert lines[1] == "STATE_SPACE TRANSITIONS 11011894620034 TECHNIQUES DECISION_DIAGRAMS"
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=list(HealthCheck))
+@given(st.data())
+def test_ctl_holds_in_the_same_markings_as_on_the_explored_space(data):
+    from test_temporal import _ctl, small_nets
+
+    from petrikit.analysis.query.ctl import label
+    from petrikit.analysis.query.space import Space
+
+    net = data.draw(st.one_of(small_nets(), bounded_nets()))
+    graph = reachability_graph(net, edges=True, max_states=200)
+    if not graph.complete:
+        return
+    try:
+        space = symbolic_space(net)
+    except SymbolicError:
+        return       # a net the state equation does not bound (explored to the end here)
+    f = data.draw(_ctl(net))
+    sure, _ = label(f, Space.of(net, graph))
+    node = space.ctl(f)
+    counts = graph.counts()
+    assert space.count(node) == int(sure.sum()), f
+    for i in range(graph.n_states):
+        assert bool(space.forest.contains(node, _levels(space, counts[i]))) == bool(sure[i]), f
+    assert space.holds_initially(f) == bool(sure[0])
+
+
+def _levels(space, row):
+    out = np.zeros(len(space.order) + 1, dtype=np.int32)
+    for k, p in enumerate(space.order):
+        out[k + 1] = int(row[p])
+    return out

@@ -231,13 +231,8 @@ def _symbolic_state_space(net: Net, budget: Budget) -> Outcome | None:
     """The state space counted on decision diagrams (:mod:`petrikit.analysis.symbolic`)
     within :data:`SYMBOLIC_SHARE` of the budget; None when the engine refuses the net
     (a place without a bound) or stops, leaving it to explicit exploration."""
-    from petrikit.analysis.symbolic import SymbolicError, symbolic_space
-
-    try:
-        space = symbolic_space(net, budget=budget.slice(SYMBOLIC_SHARE))
-    except SymbolicError:
-        return None
-    if not space.complete:
+    space = _diagram(net, budget)
+    if space is None:
         return None
     out = Outcome("StateSpace")
     tech = "TECHNIQUES DECISION_DIAGRAMS"
@@ -247,6 +242,23 @@ def _symbolic_state_space(net: Net, budget: Budget) -> Outcome | None:
                  f"STATE_SPACE MAX_TOKEN_PER_MARKING {space.max_tokens_per_marking} {tech}"]
     out.note = f"{space.nodes:,} decision-diagram nodes"
     return out
+
+
+def _diagram(net: Net, budget: Budget) -> Any:
+    """The reachable set as a decision diagram within :data:`SYMBOLIC_SHARE` of the
+    budget, or None (refused, or unfinished)."""
+    from petrikit.analysis.symbolic import SymbolicError, symbolic_space
+
+    if not net.is_plain:
+        return None
+    try:
+        space = symbolic_space(net, budget=budget.slice(SYMBOLIC_SHARE))
+    except SymbolicError:
+        return None
+    if not space.complete:
+        return None
+    space.budget = budget
+    return space
 
 
 def _state_space_lines(states: int, edges: int, graph: Any, techniques: tuple[str, ...]
@@ -560,6 +572,18 @@ def _stable(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
                 return True, ("STATE_EQUATION",)
     if not explore:
         return None
+    space = _diagram(net, budget)
+    if space is not None:
+        from petrikit.analysis.symbolic import SymbolicStopped
+
+        try:
+            for g in groups.places:
+                low_sum, high_sum = space.extremes(dict.fromkeys(g, 1))
+                if low_sum == high_sum:
+                    return True, ("DECISION_DIAGRAMS",)
+            return False, ("DECISION_DIAGRAMS",)
+        except SymbolicStopped:
+            pass
     graph = reachability_graph(net, edges=False, parents=False, budget=budget)
     low, high = _group_extremes(graph, groups)
     varies = low < high
@@ -617,6 +641,14 @@ def _live(net: Net, budget: Budget, groups: _Groups, *, explore: bool = True,
         return False, dead.techniques
     if not explore:
         return None
+    space = _diagram(net, budget)
+    if space is not None:
+        from petrikit.analysis.symbolic import SymbolicStopped
+
+        try:    # AG EF fireable, a backward fixpoint per transition (group)
+            return all(space.live(g) for g in groups.transitions), ("DECISION_DIAGRAMS",)
+        except SymbolicStopped:
+            pass
     graph = reachability_graph(net, edges=True, parents=False, budget=budget)
     if not graph.complete:
         return None

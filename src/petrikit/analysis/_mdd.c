@@ -386,6 +386,32 @@ static int32_t enabled(Forest *f, int e, int l, int32_t q, int ent, int want) {
     return r;
 }
 
+/* The markings of `within` from which a marking of `target` (a subset of within) can
+   be reached: a backward fixpoint, chaining the events' predecessor images bottom-up
+   (each event applied until it adds nothing before the next). */
+static int32_t backward_reach(Forest *f, int32_t target, int32_t within) {
+    int32_t b = target;
+    int changed = 1;
+    while (changed) {
+        changed = 0;
+        for (int32_t x = 0; x < f->E; ++x) {
+            int e = f->top_ev[x];
+            for (;;) {
+                int32_t p = fire(f, e, f->K, b, f->ev_ptr[e], 0, 1);
+                if (p < 0) return -1;
+                p = set_intersect(f, p, within);
+                if (p < 0) return -1;
+                int32_t u = set_union(f, b, p);
+                if (u < 0) return -1;
+                if (u == b) break;
+                b = u;
+                changed = 1;
+            }
+        }
+    }
+    return b;
+}
+
 static inline int64_t sat_add(int64_t a, int64_t b) {
     int64_t r;
     if (__builtin_add_overflow(a, b, &r)) return a > 0 ? INT64_MAX / 4 : INT64_MIN / 4;
@@ -610,6 +636,56 @@ static PyObject *Forest_preimage(Forest *f, PyObject *a) { return by_event(f, a,
 static PyObject *Forest_enabled(Forest *f, PyObject *a) { return by_event(f, a, 1); }
 static PyObject *Forest_disabled(Forest *f, PyObject *a) { return by_event(f, a, 2); }
 
+/* The markings of `within` with a successor in q (EX q). */
+static int32_t some_successor_in(Forest *f, int32_t q, int32_t within) {
+    int32_t r = 0;
+    for (int e = 0; e < f->E; ++e) {
+        int32_t p = fire(f, e, f->K, q, f->ev_ptr[e], 0, 1);
+        if (p < 0) return -1;
+        r = set_union(f, r, p);
+        if (r < 0) return -1;
+    }
+    return set_intersect(f, r, within);
+}
+
+static PyObject *Forest_ex(Forest *f, PyObject *args) {
+    long long q, within;
+    PyObject *check = Py_None;
+    if (!PyArg_ParseTuple(args, "LL|O", &q, &within, &check) || !valid(f, q) ||
+        !valid(f, within))
+        return NULL;
+    if ((q > 1 && f->lvl[q] != f->K) || (within > 1 && f->lvl[within] != f->K) || q == 1 ||
+        within == 1) {
+        PyErr_SetString(PyExc_ValueError, "not a set of whole markings");
+        return NULL;
+    }
+    begin(f, check);
+    int32_t r;
+    Py_BEGIN_ALLOW_THREADS
+    r = q ? some_successor_in(f, (int32_t)q, (int32_t)within) : 0;
+    Py_END_ALLOW_THREADS
+    return finish(f, r);
+}
+
+static PyObject *Forest_backward(Forest *f, PyObject *args) {
+    long long target, within;
+    PyObject *check = Py_None;
+    if (!PyArg_ParseTuple(args, "LL|O", &target, &within, &check) || !valid(f, target) ||
+        !valid(f, within))
+        return NULL;
+    if ((target > 1 && f->lvl[target] != f->K) || (within > 1 && f->lvl[within] != f->K) ||
+        target == 1 || within == 1) {
+        PyErr_SetString(PyExc_ValueError, "not a set of whole markings");
+        return NULL;
+    }
+    begin(f, check);
+    int32_t r;
+    Py_BEGIN_ALLOW_THREADS
+    r = target ? backward_reach(f, (int32_t)target, (int32_t)within) : 0;
+    Py_END_ALLOW_THREADS
+    return finish(f, r);
+}
+
 /* linear(q, weights (int64 per level), bound): the markings with sum w*m <= bound. */
 static PyObject *Forest_linear(Forest *f, PyObject *args) {
     long long q, bound;
@@ -705,6 +781,10 @@ static PyMethodDef Forest_methods[] = {
     {"preimage", (PyCFunction)Forest_preimage, METH_VARARGS, "preimage(q, event[, check])"},
     {"enabled", (PyCFunction)Forest_enabled, METH_VARARGS, "enabled(q, event[, check])"},
     {"disabled", (PyCFunction)Forest_disabled, METH_VARARGS, "disabled(q, event[, check])"},
+    {"ex", (PyCFunction)Forest_ex, METH_VARARGS,
+     "ex(q, within[, check]): the markings of within with a successor in q"},
+    {"backward", (PyCFunction)Forest_backward, METH_VARARGS,
+     "backward(target, within[, check]): the markings of within that reach target"},
     {"linear", (PyCFunction)Forest_linear, METH_VARARGS, "linear(q, weights, bound[, check])"},
     {"pick", (PyCFunction)Forest_pick, METH_VARARGS, "pick(q) -> counts, top level first"},
     {"contains", (PyCFunction)Forest_contains, METH_VARARGS, "contains(q, counts)"},

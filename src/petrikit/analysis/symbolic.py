@@ -39,7 +39,19 @@ import numpy as np
 import numpy.typing as npt
 
 from petrikit.analysis.budget import Budget
-from petrikit.core.petri.formula import And, Const, Deadlock, Fireable, Formula, Le, Linear, Not, Or
+from petrikit.core.petri.formula import (
+    And,
+    Const,
+    Deadlock,
+    Fireable,
+    Formula,
+    Le,
+    Linear,
+    Not,
+    Or,
+    Temporal,
+    is_state,
+)
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError
 
@@ -188,6 +200,103 @@ class SymbolicSpace:
         """Whether some reachable marking satisfies ``formula`` (EF)."""
         return self.satisfying(formula) != 0
 
+    def extremes(self, terms: dict[int, int]) -> tuple[int, int]:
+        """The least and the most of ``sum(coef * M(place))`` (``terms``: place index ->
+        coefficient) over the reachable markings."""
+        weights = [0] * (len(self.order) + 1)
+        for k, p in enumerate(self.order):
+            weights[k + 1] = int(terms.get(p, 0))
+        return self._tables().extremes(self.root, weights)
+
+    def reaching(self, node: int) -> int:
+        """The reachable markings from which a marking of ``node`` can be reached (a
+        backward fixpoint inside the reachable set)."""
+        return self._call("backward", self._call("intersect", node, self.root), self.root)
+
+    def live(self, transitions: Sequence[int]) -> bool:
+        """Whether some transition of ``transitions`` can be made enabled again from
+        every reachable marking (``AG EF fireable``): the markings that reach one
+        enabling it are all of them."""
+        enabling = 0
+        for t in transitions:
+            enabling = self._call("union", enabling, self.enabling(t))
+        return enabling != 0 and self.reaching(enabling) == self.root
+
+    def ctl(self, formula: Formula) -> int:
+        """The reachable markings where the CTL state formula holds, on maximal runs as
+        :mod:`petrikit.analysis.query.ctl` defines them (``EX`` is false in a dead
+        marking; ``EG φ`` holds on a φ run that goes on forever or ends dead)."""
+        memo: dict[Formula, int] = self._memo.setdefault("ctl", {})
+        if formula not in memo:
+            memo[formula] = self._ctl(formula)
+        return memo[formula]
+
+    def holds_initially(self, formula: Formula) -> bool:
+        """Whether the initial marking satisfies the CTL state formula."""
+        assert self._initial is not None
+        return bool(self.forest.contains(self.ctl(formula), self._initial))
+
+    def _ctl(self, f: Formula) -> int:
+        if is_state(f):
+            return self.satisfying(f)
+        if isinstance(f, Not):
+            return self._call("minus", self.root, self.ctl(f.item))
+        if isinstance(f, And):
+            node = self.root
+            for item in f.items:
+                node = self._call("intersect", node, self.ctl(item))
+            return node
+        if isinstance(f, Or):
+            node = 0
+            for item in f.items:
+                node = self._call("union", node, self.ctl(item))
+            return node
+        if not isinstance(f, Temporal):
+            raise SymbolicError(f"not a CTL state formula: {type(f).__name__}")
+        args = [self.ctl(a) for a in f.args]
+        everything = self.root
+
+        def minus(a: int) -> int:
+            return self._call("minus", everything, a)
+
+        if f.op == "X":
+            if f.path == "E":
+                return self._ex(args[0], everything)
+            return minus(self._ex(minus(args[0]), everything))
+        if f.op == "F":
+            if f.path == "E":
+                return self._call("backward", args[0], everything)
+            return minus(self._eg(minus(args[0])))
+        if f.op == "G":
+            if f.path == "E":
+                return self._eg(args[0])
+            return minus(self._call("backward", minus(args[0]), everything))
+        phi, psi = args            # U
+        if f.path == "E":
+            return self._call("backward", psi, self._call("union", phi, psi))
+        not_phi, not_psi = minus(phi), minus(psi)
+        bad = self._call("intersect", not_phi, not_psi)
+        until = self._call("backward", bad, self._call("union", not_psi, bad))
+        return minus(self._call("union", until, self._eg(not_psi)))
+
+    def _ex(self, z: int, within: int) -> int:
+        """The markings of ``within`` with a successor in ``z`` (a transition that
+        touches no place leads every marking to itself)."""
+        some = self._call("ex", z, within)
+        return self._call("union", some, self._call("intersect", z, within)) \
+            if self._free else some
+
+    def _eg(self, phi: int) -> int:
+        """EG φ: the greatest Z inside φ whose markings have a successor in Z or are
+        dead."""
+        dead = self._call("intersect", self.dead(), phi)
+        z = phi
+        while True:
+            step = self._call("intersect", phi, self._call("union", self._ex(z, phi), dead))
+            if step == z:
+                return z
+            z = step
+
     def marking_in(self, node: int) -> dict[str, int] | None:
         """One marking of the diagram ``node`` (the fewest tokens level by level)."""
         counts = self.forest.pick(node) if self.complete else None
@@ -293,19 +402,28 @@ class SymbolicStopped(PetriError):
 _STATUS = {1: "budget", 2: "memory", 3: "unbounded", 4: "interrupted", 5: "error"}
 
 
-def _checker(budget: Budget | None) -> Callable[[int], bool] | None:
-    if budget is None:
-        return None
+class _Checker:
+    """The kernel's callback: stop when the budget is spent or Ctrl-C was pressed."""
 
-    def check(nodes: int) -> bool:
+    def __init__(self, budget: Budget | None) -> None:
+        self.budget = budget
+        self.interrupted = False
+
+    def __call__(self, nodes: int) -> bool:
         del nodes
-        return budget.exhausted() is not None
-    return check
+        return self.interrupted or (self.budget is not None and
+                                    self.budget.exhausted() is not None)
+
+
+def _checker(budget: Budget | None) -> _Checker:
+    return _Checker(budget)
 
 
 def _run(fn: Callable[..., Any], *args: Any) -> Any:
     """``fn(*args)`` on a thread with a deep stack (the diagrams recurse level by level),
-    the calling thread waiting in short joins so that it still takes signals."""
+    the calling thread waiting in short joins so that it still takes signals: Ctrl-C
+    (KeyboardInterrupt here) tells the kernel to stop, through the callback (the last
+    argument), and the kernel's answer, status INTERRUPTED, is returned."""
     box: dict[str, Any] = {}
 
     def target() -> None:
@@ -320,10 +438,18 @@ def _run(fn: Callable[..., Any], *args: Any) -> Any:
         worker.start()
     finally:
         threading.stack_size(old)
+    check = args[-1] if args and isinstance(args[-1], _Checker) else None
     while worker.is_alive():
-        worker.join(0.05)
+        try:
+            worker.join(0.05)
+        except KeyboardInterrupt:
+            if check is None:
+                raise
+            check.interrupted = True
     if "error" in box:
         raise box["error"]
+    if check is not None and check.interrupted and box["value"][0] == 1:
+        return (4, *box["value"][1:])
     return box["value"]
 
 
@@ -471,15 +597,32 @@ class _Tables:
         return out
 
     def max_sum(self, root: int) -> int:
+        return self.extremes(root, [1] * len(self.reachable(root)[0]))[1]
+
+    def extremes(self, root: int, weights: Sequence[int]) -> tuple[int, int]:
+        """The least and the most of ``sum(weights[level] * count)`` over the markings
+        under ``root``, exact (int64 where no partial sum can pass it, else Python
+        integers)."""
         by_level, edges = self.reachable(root)
-        best = np.zeros(1, dtype=np.int64)
+        reach = sum(abs(int(w)) * max(int(edges[lv][1].max(initial=0)), 1)
+                    for lv, w in enumerate(weights) if lv and lv < len(by_level))
+        dtype: Any = np.int64 if reach < 2**62 else object
+        low, high = np.zeros(1, dtype=dtype), np.zeros(1, dtype=dtype)
         ids = np.array([1], dtype=np.int64)
         for lv in range(1, len(by_level)):
             child, value, parent, _ = edges[lv]
-            total = np.full(len(by_level[lv]), -1, dtype=np.int64)
-            np.maximum.at(total, parent, value + best[np.searchsorted(ids, child)])
-            ids, best = by_level[lv], total
-        return int(best[0])
+            at = np.searchsorted(ids, child)
+            term = value.astype(dtype) * int(weights[lv])
+            n = len(by_level[lv])
+            lo = np.empty(n, dtype=dtype)
+            hi = np.empty(n, dtype=dtype)
+            first = np.r_[True, parent[1:] != parent[:-1]]      # parents come in order
+            lo[:] = (term + low[at])[first]
+            hi[:] = (term + high[at])[first]
+            np.minimum.at(lo, parent, term + low[at])
+            np.maximum.at(hi, parent, term + high[at])
+            ids, low, high = by_level[lv], lo, hi
+        return int(low[0]), int(high[0])
 
 
 # ------------------------------------------------------------------------ order

@@ -16,6 +16,11 @@ For ``EF φ`` (``AG φ`` is ``not EF not φ``), in this order:
    queries within the budget, is searched breadth first; the first marking
    satisfying φ gives TRUE with a shortest witness; a complete space with none
    gives FALSE;
+3a. *decision diagrams* (``DECISION_DIAGRAMS``), between the sample and the whole
+   explicit space: the reachable set built by saturation
+   (:mod:`petrikit.analysis.symbolic`) answers EF by intersection, with a shortest
+   witness walked back through breadth-first layers when the budget allows, and a
+   bound as the most of its sum; nets it refuses (a place without a bound) go on;
 4. *random walk* (``RANDOM_WALK``): seeded random firing sequences from M0; a
    marking satisfying φ gives TRUE with that sequence as witness.
 
@@ -70,6 +75,7 @@ SMALL_NET = 20_000         # places x transitions: the LPs are solved before any
 SIPHON_SECONDS = 10.0      # the most the siphon-trap argument takes for one net
 LARGE_NET = 1_000_000      # places x transitions: the state equation gets a share ...
 LARGE_NET_LP_SHARE = 0.05  # ... of the time left per question, when run in turn
+SYMBOLIC_SHARE = 0.35      # of the time left, for building the decision diagram
 
 
 @dataclass
@@ -234,6 +240,7 @@ class Solver:
     _every: list[QueryResult] = field(default_factory=list)
     _published: set[int] = field(default_factory=set)
     _stubborn: bool = False
+    _space: Any = None          # the decision diagram (False: refused or unfinished)
 
     # -------------------------------------------------------- public
 
@@ -311,6 +318,12 @@ class Solver:
             if sample.complete:
                 self._graph = sample
             self._explicit(open_, sample)
+            self._publish()
+        open_ = [r for r in results if r.value is None]
+        if open_ and explore and self._graph is None and not self.budget.exhausted():
+            # past the sample: decision diagrams, when the net suits them, hold the
+            # whole space however many markings it has
+            self._symbolic(open_)
             self._publish()
         open_ = [r for r in results if r.value is None]
         if open_ and explore and self._graph is None and not self.budget.exhausted():
@@ -625,6 +638,62 @@ class Solver:
                     r.value, r.techniques = upper, ("STATE_EQUATION", "EXPLICIT")
             elif graph.complete and finished:
                 self._decide(r, targets[id(r)], None, found_by)
+
+    def _symbolic(self, results: list[QueryResult]) -> None:
+        """Every open query read off the reachable set as a decision diagram
+        (:mod:`petrikit.analysis.symbolic`, in :data:`SYMBOLIC_SHARE` of the time left):
+        EF by intersection, with a shortest witness walked back through breadth-first
+        layers when the budget allows one; a bound as the most of its sum.  Nothing when
+        the engine refuses the net (a place without a bound) or stops."""
+        from collections import Counter
+
+        from petrikit.analysis.symbolic import SymbolicStopped
+
+        space = self.symbolic()
+        if space is None:
+            return
+        for r in results:
+            if self.budget.exhausted():
+                break
+            try:
+                if r.kind == "bound":
+                    r.value = space.extremes(dict(Counter(r.query.places)))[1]
+                    r.techniques = ("DECISION_DIAGRAMS",)
+                    continue
+                target = _target(r.query)
+                node = space.satisfying(target)
+            except SymbolicStopped:
+                break
+            if node == 0:
+                self._decide(r, target, None, ("DECISION_DIAGRAMS",))
+                continue
+            try:
+                witness = space.trace_to(node)
+            except SymbolicStopped:
+                witness = None
+            if witness is not None and not _replays(self.net, witness, target):
+                witness = None      # pragma: no cover - a defect; the set still proves it
+            r.value = r.kind == "EF"
+            r.techniques = ("DECISION_DIAGRAMS",)
+            r.witness = witness
+
+    def symbolic(self) -> Any:
+        """The reachable set as a decision diagram, built once in
+        :data:`SYMBOLIC_SHARE` of the time left; None when the engine refuses the net
+        (colored, or a place without a bound) or does not finish."""
+        if self._space is None:
+            from petrikit.analysis.symbolic import SymbolicError, symbolic_space
+
+            self._space = False
+            if self.net.is_plain and not self.budget.exhausted():
+                try:
+                    space = symbolic_space(self.net, budget=self.budget.slice(SYMBOLIC_SHARE))
+                except SymbolicError:
+                    return None
+                if space.complete:
+                    space.budget = self.budget
+                    self._space = space
+        return self._space or None
 
     def _guided(self, results: list[QueryResult]) -> None:
         """Each open ``EF``/``AG`` query explored on its own, with stubborn sets guided

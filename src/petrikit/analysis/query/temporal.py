@@ -254,6 +254,11 @@ def _explore(solver: Solver, results: list[QueryResult],
             if not pending:
                 break
         last = size is None
+        if last and any(r.kind == "CTL" for r in pending):
+            # before the whole explicit space: the CTL fixpoints on decision diagrams
+            _on_diagrams(solver, pending, work)
+            if not pending:
+                break
         # the checks after the last exploration cannot be interrupted: leave them time
         budget = solver.budget.slice(0.25) if last else solver.budget.slice(0.3)
         graph = reachability_graph(solver.net, max_states=size, edges=True, parents=False,
@@ -272,6 +277,28 @@ def _explore(solver: Solver, results: list[QueryResult],
                 pending.remove(r)
         if space.complete:
             break
+
+
+def _on_diagrams(solver: Solver, pending: list[QueryResult],
+                 work: dict[int, tuple[Formula, tuple[str, ...]]]) -> None:
+    """The pending CTL queries answered by the symbolic fixpoints on the reachable set
+    (:meth:`~petrikit.analysis.symbolic.SymbolicSpace.ctl`), when the net suits the
+    decision diagrams; each answered one leaves ``pending``."""
+    from petrikit.analysis.symbolic import SymbolicError, SymbolicStopped
+
+    space = solver.symbolic()
+    if space is None:
+        return
+    for r in [r for r in pending if r.kind == "CTL"]:
+        if solver.budget.exhausted():
+            return
+        f, before = work[id(r)]
+        try:
+            value = space.holds_initially(f)
+        except (SymbolicStopped, SymbolicError):
+            return
+        _answer(r, value, (*before, "DECISION_DIAGRAMS"))
+        pending.remove(r)
 
 
 def _check(r: QueryResult, f: Formula, before: tuple[str, ...], space: Any,
