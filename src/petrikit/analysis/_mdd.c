@@ -66,7 +66,7 @@ typedef struct {
     int64_t cache_mask;
     int64_t generation;
     int64_t *weight, *min_rest, *max_rest, bound;   /* the current linear filter */
-    int64_t max_nodes, check_every, since_check;
+    int64_t max_nodes, check_every, since_check, max_cache, cache_puts, work;
     int status, bad_level, bad_value;
     PyObject *check;
 } Forest;
@@ -91,15 +91,41 @@ static inline uint64_t hash_op(int64_t op, int32_t a, int64_t b) {
                ((uint64_t)b * 0xC2B2AE3D27D4EB4FULL));
 }
 
+static int poll(Forest *f);
+
+/* A hit gives the result; a miss is counted as work, and every so much work the
+   callback is polled (an operation can run long without making a node): then *r is
+   -1 and the caller stops. */
 static inline int cache_get(Forest *f, int64_t op, int32_t a, int64_t b, int32_t *r) {
     Entry *e = &f->cache[hash_op(op, a, b) & f->cache_mask];
     if (e->op == op && e->a == a && e->b == b) { *r = e->r; return 1; }
+    if (++f->work >= ((int64_t)1 << 20)) {
+        f->work = 0;
+        if (f->status != OK || poll(f)) { *r = -1; return 1; }
+    }
     return 0;
+}
+
+/* A lossy cache that thrashes makes the recursive operations recompute whole
+   sub-diagrams, exponentially in the worst case: the cache doubles (keeping its
+   entries) whenever it has taken twice its size in new entries, up to max_cache. */
+static void grow_cache(Forest *f) {
+    int64_t n = (f->cache_mask + 1) * 2;
+    Entry *c = calloc((size_t)n, sizeof(Entry));
+    if (!c) { f->max_cache = f->cache_mask + 1; return; }   /* keep the one we have */
+    for (int64_t i = 0; i <= f->cache_mask; ++i) {
+        Entry *e = &f->cache[i];
+        if (e->op) c[hash_op(e->op, e->a, e->b) & (uint64_t)(n - 1)] = *e;
+    }
+    free(f->cache); f->cache = c; f->cache_mask = n - 1;
+    f->cache_puts = 0;
 }
 
 static inline void cache_put(Forest *f, int64_t op, int32_t a, int64_t b, int32_t r) {
     Entry *e = &f->cache[hash_op(op, a, b) & f->cache_mask];
     e->op = op; e->a = a; e->b = b; e->r = r;
+    if (++f->cache_puts > 2 * (f->cache_mask + 1) && f->cache_mask + 1 < f->max_cache)
+        grow_cache(f);
 }
 
 /* ------------------------------------------------------------ run control */
@@ -162,11 +188,6 @@ static int grow_unique(Forest *f) {
         u[h] = (int32_t)id;
     }
     free(f->uniq); f->uniq = u; f->uniq_mask = n - 1;
-    /* the operation cache follows the node count, up to 2^25 entries */
-    if (f->cache_mask + 1 < n && n <= ((int64_t)1 << 25)) {
-        Entry *c = calloc((size_t)n, sizeof(Entry));
-        if (c) { free(f->cache); f->cache = c; f->cache_mask = n - 1; }
-    }
     return 0;
 }
 
@@ -469,11 +490,11 @@ static int32_t *copy_ints(PyObject *o, Py_ssize_t *n) {
 
 static int Forest_init(Forest *f, PyObject *args, PyObject *kw) {
     static char *kwlist[] = {"cap", "ev_ptr", "ent_level", "ent_pre", "ent_post", "ent_inh",
-                             "max_nodes", NULL};
+                             "max_nodes", "max_cache", NULL};
     PyObject *o[6];
-    long long max_nodes;
-    if (!PyArg_ParseTupleAndKeywords(args, kw, "OOOOOOL", kwlist, &o[0], &o[1], &o[2], &o[3],
-                                     &o[4], &o[5], &max_nodes))
+    long long max_nodes, max_cache = (long long)1 << 25;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "OOOOOOL|L", kwlist, &o[0], &o[1], &o[2], &o[3],
+                                     &o[4], &o[5], &max_nodes, &max_cache))
         return -1;
     Py_ssize_t n_cap, n_ptr, n_ent, n;
     if (!(f->cap = copy_ints(o[0], &n_cap)) || !(f->ev_ptr = copy_ints(o[1], &n_ptr)) ||
@@ -514,7 +535,8 @@ static int Forest_init(Forest *f, PyObject *args, PyObject *kw) {
     f->kids = malloc(sizeof(int32_t) * (size_t)f->cap_kids);
     f->uniq_mask = (1 << 17) - 1;
     f->uniq = calloc((size_t)f->uniq_mask + 1, sizeof(int32_t));
-    f->cache_mask = (1 << 17) - 1;
+    f->cache_mask = (1 << 16) - 1;
+    if (max_cache < (1 << 16)) max_cache = 1 << 16;
     f->cache = calloc((size_t)f->cache_mask + 1, sizeof(Entry));
     if (!f->top_ptr || !f->top_ev || !f->maxval || !f->weight || !f->min_rest ||
         !f->max_rest || !f->lvl || !f->sz || !f->off || !f->kids || !f->uniq || !f->cache) {
@@ -536,6 +558,7 @@ static int Forest_init(Forest *f, PyObject *args, PyObject *kw) {
     f->n_nodes = 2;
     f->max_nodes = max_nodes;
     f->check_every = 1 << 16;
+    f->max_cache = max_cache;
     return 0;
 }
 

@@ -63,6 +63,10 @@ MAX_LOCAL = 1 << 20
 BYTES_PER_NODE = 64
 """What one node costs with its share of the tables, to turn a memory budget into nodes."""
 
+MAX_CACHE = 1 << 25
+"""The most entries (24 bytes each) the operation cache grows to; a quarter of a
+memory budget at most."""
+
 _STACK = 512 << 20     # the saturation recurses once or twice per level
 
 
@@ -751,8 +755,11 @@ def symbolic_space(net: Net, *, budget: Budget | None = None,
     max_nodes = (1 << 31) - 2
     if budget is not None and budget.max_memory is not None:
         max_nodes = max(1024, min(max_nodes, int(budget.max_memory) // BYTES_PER_NODE))
+    max_cache = MAX_CACHE
+    if budget is not None and budget.max_memory is not None:
+        max_cache = max(1 << 16, min(max_cache, int(budget.max_memory) // (4 * 24)))
     arr = [np.asarray(x, dtype=np.int32) for x in (ptr, lev, pre, post, inh)]
-    forest = _mdd.Forest(cap, *arr, max_nodes)
+    forest = _mdd.Forest(cap, *arr, max_nodes, max_cache)
     initial = np.array([0, *(m0[p] for p in levels)], dtype=np.int32)
     if budget is not None and budget.exhausted() is not None:
         status, root, (bad_level, bad_value) = 1, 0, (0, 0)
