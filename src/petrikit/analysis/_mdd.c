@@ -788,6 +788,17 @@ static PyObject *Forest_nodes(Forest *f, void *closure) {
     return PyLong_FromLongLong(f->n_nodes - 2);
 }
 
+static PyObject *Forest_limit(Forest *f, PyObject *args) {
+    long long n;
+    if (!PyArg_ParseTuple(args, "L", &n)) return NULL;
+    if (n < 4 || n > INT32_MAX) {
+        PyErr_SetString(PyExc_ValueError, "a node ceiling is between 4 and 2**31 - 1");
+        return NULL;
+    }
+    f->max_nodes = n;
+    Py_RETURN_NONE;
+}
+
 static PyObject *Forest_level(Forest *f, PyObject *args) {
     long long q;
     if (!PyArg_ParseTuple(args, "L", &q) || !valid(f, q)) return NULL;
@@ -813,6 +824,7 @@ static PyMethodDef Forest_methods[] = {
     {"contains", (PyCFunction)Forest_contains, METH_VARARGS, "contains(q, counts)"},
     {"export", (PyCFunction)Forest_export, METH_NOARGS, "export() -> (level, size, off, kids)"},
     {"level", (PyCFunction)Forest_level, METH_VARARGS, "level(q)"},
+    {"limit", (PyCFunction)Forest_limit, METH_VARARGS, "limit(max_nodes): a new node ceiling"},
     {NULL, NULL, 0, NULL}};
 
 static PyGetSetDef Forest_getset[] = {

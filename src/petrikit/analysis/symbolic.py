@@ -55,7 +55,8 @@ from petrikit.core.petri.formula import (
 from petrikit.core.petri.net import Net
 from petrikit.errors import PetriError
 
-__all__ = ["MAX_LOCAL", "SymbolicSpace", "force_order", "symbolic_space"]
+__all__ = ["MAX_LOCAL", "SymbolicError", "SymbolicSpace", "SymbolicStopped", "force_order",
+           "names_order", "symbolic_space"]
 
 MAX_LOCAL = 1 << 20
 """The most tokens the engine lets one place hold (a node has one child per count)."""
@@ -702,36 +703,98 @@ def force_order(net: Net, rounds: int = 60) -> list[int]:
 # ------------------------------------------------------------------------ build
 
 
+ORDERS = ("force", "names", "definition")
+"""The orders ``order="auto"`` tries, in turn: no one order suits every net (FORCE
+takes Philosophers(10) in 328 nodes where the names' order needs 58,945, and
+SharedMemory(15) in 344,118 where the names' order needs 25,064)."""
+
+CEILINGS = (1 << 17, 1 << 20, 1 << 23)
+"""The node ceilings of the rounds of ``order="auto"`` before the last, unlimited one."""
+
+
 def symbolic_space(net: Net, *, budget: Budget | None = None,
-                   order: str | Sequence[int] = "force") -> SymbolicSpace:
+                   order: str | Sequence[int] = "auto") -> SymbolicSpace:
     """Build the reachable set of a place/transition ``net`` by saturation.
 
-    ``order``: ``"force"`` (default, :func:`force_order`), ``"definition"`` or a
-    permutation of the place indices (bottom level first).  The result is
-    ``complete=False`` with the ``reason`` when the budget (deadline, memory: nodes at
-    :data:`BYTES_PER_NODE` each, Ctrl-C) stops it.  A net with a place the state
-    equation does not bound is refused (:class:`SymbolicError`), as is a colored net.
+    ``order`` (bottom level first): ``"auto"`` (default) tries the orders of
+    :data:`ORDERS` in rounds of growing node ceilings (:data:`CEILINGS`, then the
+    budget's), so that the order that suits the net finishes at about the cost of
+    running it alone; ``"force"`` (:func:`force_order`), ``"names"``
+    (:func:`names_order`), ``"definition"``, or a permutation of the place indices.
+    The result is ``complete=False`` with the ``reason`` when the budget (deadline,
+    memory: nodes at :data:`BYTES_PER_NODE` each, Ctrl-C) stops it.  A net with a place
+    the state equation does not bound is refused (:class:`SymbolicError`), as is a
+    colored net.
     """
     started = time.perf_counter()
     if not net.is_plain:
         raise SymbolicError("the symbolic engine takes place/transition nets; unfold a "
                             "colored net first (petrikit.analysis.unfolding.unfold)")
-    _mdd = _kernel()
+    _kernel()
     n = len(net.places)
     if n == 0:
         raise SymbolicError("the net has no place")
     m0 = [int(x) for x in net.initial_marking.counts.tolist()]
     _require_bounds(net, m0, budget)
-    if order == "force":
-        levels = force_order(net)
-    elif order == "definition":
-        levels = list(range(n))
-    else:
+    max_nodes = (1 << 31) - 2
+    if budget is not None and budget.max_memory is not None:
+        max_nodes = max(1024, min(max_nodes, int(budget.max_memory) // BYTES_PER_NODE))
+    touched = _touched(net)
+    if not isinstance(order, str):
         levels = [int(p) for p in order]
         if sorted(levels) != list(range(n)):
             raise SymbolicError("order must name every place index once")
+        attempts = [(levels, max_nodes)]
+    elif order in ORDERS:
+        attempts = [(_named_order(net, order), max_nodes)]
+    elif order == "auto":
+        candidates: list[list[int]] = []
+        for name in ORDERS:
+            levels = _named_order(net, name)
+            if levels not in candidates:
+                candidates.append(levels)
+        attempts = [(levels, min(c, max_nodes)) for c in CEILINGS if c < max_nodes
+                    for levels in candidates]
+        attempts += [(levels, max_nodes) for levels in candidates[:1]]
+    else:
+        raise SymbolicError(f"no order {order!r}: use auto, {', '.join(ORDERS)} or a "
+                            "permutation of the place indices")
+    for k, (levels, ceiling) in enumerate(attempts):
+        space = _attempt(net, levels, touched, m0, budget, ceiling)
+        last = k == len(attempts) - 1
+        if space.complete or last or space.reason != "memory" or ceiling == max_nodes:
+            space.forest.limit(max_nodes)      # what is asked of it next has the budget's
+            space.seconds = time.perf_counter() - started
+            return space
+    raise AssertionError("unreachable")      # pragma: no cover
+
+
+def _named_order(net: Net, name: str) -> list[int]:
+    if name == "force":
+        return force_order(net)
+    if name == "names":
+        return names_order(net)
+    return list(range(len(net.places)))
+
+
+def names_order(net: Net) -> list[int]:
+    """The places sorted by the numbers in their names, then in definition order: the
+    places of one process, cell or color (``Active[pId3]``, ``Pm3``, ``Think_3``)
+    side by side, as a parameterized model's author numbered them."""
+    import re
+
+    def key(p: int) -> tuple[tuple[int, ...], int]:
+        return tuple(int(x) for x in re.findall(r"\d+", net.places[p].name)[:4]), p
+
+    return sorted(range(len(net.places)), key=key)
+
+
+def _attempt(net: Net, levels: list[int], touched: list[dict[int, list[int]]],
+             m0: list[int], budget: Budget | None, max_nodes: int) -> SymbolicSpace:
+    """One saturation with the places in ``levels`` order and at most ``max_nodes``."""
+    _mdd = _kernel()
+    n = len(net.places)
     level_of = {p: k + 1 for k, p in enumerate(levels)}
-    touched = _touched(net)
     ptr, lev, pre, post, inh = [0], [], [], [], []
     free: list[int] = []
     event_of: dict[int, int] = {}
@@ -752,9 +815,6 @@ def symbolic_space(net: Net, *, budget: Budget | None = None,
     # as it goes, and a count past MAX_LOCAL stops it (status UNBOUNDED), so a bound
     # that floating point got wrong could cost an answer, never falsify one
     cap = np.full(n + 1, MAX_LOCAL, dtype=np.int32)
-    max_nodes = (1 << 31) - 2
-    if budget is not None and budget.max_memory is not None:
-        max_nodes = max(1024, min(max_nodes, int(budget.max_memory) // BYTES_PER_NODE))
     max_cache = MAX_CACHE
     if budget is not None and budget.max_memory is not None:
         max_cache = max(1 << 16, min(max_cache, int(budget.max_memory) // (4 * 24)))
@@ -781,7 +841,6 @@ def symbolic_space(net: Net, *, budget: Budget | None = None,
             place = net.places[levels[bad_level - 1]].name
             space.reason = (f"place {place!r} would hold {bad_value:,} tokens, past the "
                             f"engine's {MAX_LOCAL:,}")
-    space.seconds = time.perf_counter() - started
     return space
 
 
