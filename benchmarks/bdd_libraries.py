@@ -17,9 +17,9 @@ import sys
 import time
 
 sys.path.insert(0, "benchmarks")
-from nets import kanban  # noqa: E402
+from nets import kanban
 
-from petrikit.analysis.symbolic import _touched  # noqa: E402
+from petrikit.analysis.symbolic import _touched
 
 
 def _bits(n: int) -> int:

@@ -16,7 +16,7 @@ import sys
 def scaled(model: pathlib.Path, n: int) -> str:
     """The model's PNML text with its one enumerated color class made ``n`` long."""
     text = (model / "model.pnml").read_text()
-    found = re.search(r"(<cyclicenumeration>\s*)(.*?)(\s*</cyclicenumeration>)", text, re.S)
+    found = re.search(r"(<cyclicenumeration>\s*)(.*?)(\s*</cyclicenumeration>)", text, re.DOTALL)
     if found is None or text.count("<cyclicenumeration>") != 1:
         raise ValueError(f"{model}: not one enumerated color class")
     constants = re.findall(r'<feconstant id="([^"]*?)(\d+)" name="([^"]*?)(\d+)"/>',
