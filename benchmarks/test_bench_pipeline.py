@@ -50,6 +50,15 @@ def _measure(benchmark, args: list[str], rounds: int = 3) -> tuple[int, str]:
     return result[-1]
 
 
+@pytest.mark.benchmark(group="whole process: reach --symbolic")
+@pytest.mark.parametrize(("net", "n", "states"), [("kanban", 20, 805_422_366_595),
+                                                  ("philosophers", 100, 3**100)])
+def test_reach_symbolic(benchmark, net, n, states):
+    args = ["reach", str(EXAMPLES / f"{net}.pn"), "-D", f"N={n}", "--symbolic", "--json"]
+    code, out = _measure(benchmark, args)
+    assert (code, json.loads(out)["states"]) == (0, states)
+
+
 @pytest.mark.benchmark(group="whole process: reach --no-edges")
 @pytest.mark.parametrize(("net", "n", "states"), [("kanban", 5, 2_546_432),
                                                   ("philosophers", 13, 1_594_323),
