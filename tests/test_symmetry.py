@@ -99,12 +99,18 @@ def test_the_kernel_checks_the_blocks():
         reachability_graph(u.net, symmetry=bad)
 
 
-def test_mcc_counts_a_symmetric_model_on_its_quotient():
-    from petrikit.mcc import run
+def test_mcc_counts_a_symmetric_model_on_its_quotient(monkeypatch):
+    """The decision diagrams answer first; without them (a net they refuse, or one they
+    do not finish), the quotient by the symmetry does."""
+    from petrikit import mcc
 
-    out = run(MCC / "Philosophers-COL-000005", "StateSpace", timeout=20)
     expected = [line for line in (MCC / "Philosophers-COL-000005" / "expected.txt")
                 .read_text().splitlines() if line.startswith("STATE_SPACE")]
+    out = mcc.run(MCC / "Philosophers-COL-000005", "StateSpace", timeout=20)
+    assert [" ".join(line.split()[:3]) for line in out.lines] == expected
+    assert all(line.endswith("DECISION_DIAGRAMS") for line in out.lines)
+    monkeypatch.setattr(mcc, "_symbolic_state_space", lambda net, budget: None)
+    out = mcc.run(MCC / "Philosophers-COL-000005", "StateSpace", timeout=20)
     assert [" ".join(line.split()[:3]) for line in out.lines] == expected
     assert all(line.endswith("EXPLICIT SYMMETRIES") for line in out.lines)
     assert "51 classes" in out.note
