@@ -119,10 +119,18 @@ class SymbolicSpace:
         if not self.complete:
             return None
         if "edges" not in self._memo:
+            from collections import Counter
+
             tables = self._tables()
             total = self.count(self.root) * len(self._free)
-            for e in range(len(self._events[0]) - 1):
-                total += tables.enabled_count(self.root, self._events, e)
+            # a transition's enabling depends on its input and inhibitor arcs alone:
+            # each distinct condition is counted once, for all the transitions it fits
+            ptr, lev, pre, _post, inh = self._events
+            shared = Counter(tuple((int(lev[x]), int(pre[x]), int(inh[x]))
+                                   for x in range(ptr[e], ptr[e + 1]) if pre[x] or inh[x])
+                             for e in range(len(ptr) - 1))
+            for conditions, times in shared.items():
+                total += times * tables.enabled_count(self.root, conditions)
             self._memo["edges"] = int(total)
         return int(self._memo["edges"])
 
@@ -530,28 +538,28 @@ class _Tables:
             ids, approx = by_level[lv], total
         return not approx[0] < 2.0**62 / 64      # room for the edge sums too
 
-    def enabled_count(self, root: int, events: tuple[npt.NDArray[np.int32], ...],
-                      e: int) -> int:
-        """Markings under ``root`` that enable event ``e``: paths through the levels it
-        touches with an enabling count, times the paths above its top level."""
-        ptr, lev, pre, _post, inh = events
-        entries = {int(lev[x]): (int(pre[x]), int(inh[x])) for x in range(ptr[e], ptr[e + 1])}
-        top, bot = int(lev[ptr[e]]), int(lev[ptr[e + 1] - 1])
+    def enabled_count(self, root: int, conditions: tuple[tuple[int, int, int], ...]) -> int:
+        """Markings under ``root`` that meet every ``(level, least, below)`` condition
+        (``least <= count``, and ``count < below`` unless ``below`` is 0): paths through
+        the condition levels with a count that meets them, times the paths above."""
+        if not conditions:
+            return int(self._all_counts(root)[-1][0])
+        need = {lv: (least, below) for lv, least, below in conditions}
+        top, bot = max(need), min(need)
         by_level, edges = self.reachable(root)
         up = self._paths_from(root)
-        exact = self._wide(root)
         counts = self._all_counts(root)
-        dtype = object if exact else np.int64
+        dtype = object if self._wide(root) else np.int64
         ids = by_level[bot - 1] if bot > 1 else np.array([1], dtype=np.int64)
         got_below = counts[bot - 1] if bot > 1 else np.ones(1, dtype=dtype)
         for lv in range(bot, top + 1):
             child, value, parent, _ = edges[lv]
             contrib = got_below[np.searchsorted(ids, child)]
-            if lv in entries:
-                p, h = entries[lv]
-                ok = value >= p
-                if h:
-                    ok &= value < h
+            if lv in need:
+                least, below = need[lv]
+                ok = value >= least
+                if below:
+                    ok &= value < below
                 contrib = np.where(ok, contrib, 0).astype(dtype)
             total = np.zeros(len(by_level[lv]), dtype=dtype)
             np.add.at(total, parent, contrib)
