@@ -223,8 +223,9 @@ def _state_space(net: Net, budget: Budget, unfolding: Unfolding | None = None) -
     return out
 
 
-SYMBOLIC_SHARE = 0.4
-"""The part of the budget the decision diagrams get before explicit exploration."""
+SYMBOLIC_SHARE = 0.5
+"""The part of the budget the decision diagrams get before explicit exploration (which
+cannot list past about 10^8 markings in a contest's hour on this machine anyway)."""
 
 
 def _symbolic_state_space(net: Net, budget: Budget) -> Outcome | None:

@@ -592,17 +592,21 @@ static PyObject *Forest_generate(Forest *f, PyObject *args) {
     if (n != f->K + 1) { free(m0); PyErr_SetString(PyExc_ValueError, "one count per level"); return NULL; }
     begin(f, check);
     int32_t q = 1;
+    int reached = 0;
     Py_BEGIN_ALLOW_THREADS
     for (int l = 1; l <= f->K && q >= 0; ++l) {
         if (m0[l] < 0 || m0[l] > f->cap[l]) {
             f->bad_level = l; f->bad_value = m0[l]; q = fail(f, UNBOUNDED);
             break;
         }
+        reached = l;
         Temp t = {l, 0, 0, NULL};
         if (temp_set(f, &t, m0[l], q) < 0 || saturate(f, &t) < 0) { free(t.c); q = -1; break; }
         q = check_in(f, &t);
     }
     Py_END_ALLOW_THREADS
+    /* stopped: how far up the levels it had come, for a caller choosing between orders */
+    if (q < 0 && f->status != UNBOUNDED) { f->bad_level = reached; f->bad_value = 0; }
     free(m0);
     return finish(f, q);
 }
@@ -807,7 +811,9 @@ static PyObject *Forest_level(Forest *f, PyObject *args) {
 
 static PyMethodDef Forest_methods[] = {
     {"generate", (PyCFunction)Forest_generate, METH_VARARGS,
-     "generate(initial, check) -> (status, root, (level, count)): the reachable set."},
+     "generate(initial, check) -> (status, root, (level, count)): the reachable set; "
+     "when it stops, level is the place past its cap (UNBOUNDED) or the level it was "
+     "saturating."},
     {"union", (PyCFunction)Forest_union, METH_VARARGS, "union(a, b[, check])"},
     {"intersect", (PyCFunction)Forest_intersect, METH_VARARGS, "intersect(a, b[, check])"},
     {"minus", (PyCFunction)Forest_minus, METH_VARARGS, "minus(a, b[, check])"},

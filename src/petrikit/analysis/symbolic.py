@@ -367,6 +367,7 @@ class SymbolicSpace:
     _event_of: dict[int, int] = field(default_factory=dict)
     _transition_of: list[int] = field(default_factory=list)
     _initial: npt.NDArray[np.int32] | None = None
+    _reached: int = 0          # a stopped build: the level it was saturating
 
     def _call(self, op: str, *args: Any) -> int:
         check = _checker(self.budget)
@@ -756,24 +757,38 @@ def symbolic_space(net: Net, *, budget: Budget | None = None,
     elif order in ORDERS:
         attempts = [(_named_order(net, order), max_nodes)]
     elif order == "auto":
-        candidates: list[list[int]] = []
-        for name in ORDERS:
-            levels = _named_order(net, name)
-            if levels not in candidates:
-                candidates.append(levels)
-        attempts = [(levels, min(c, max_nodes)) for c in CEILINGS if c < max_nodes
-                    for levels in candidates]
-        attempts += [(levels, max_nodes) for levels in candidates[:1]]
+        return _auto(net, touched, m0, budget, max_nodes, started)
     else:
         raise SymbolicError(f"no order {order!r}: use auto, {', '.join(ORDERS)} or a "
                             "permutation of the place indices")
-    for k, (levels, ceiling) in enumerate(attempts):
-        space = _attempt(net, levels, touched, m0, budget, ceiling)
-        last = k == len(attempts) - 1
-        if space.complete or last or space.reason != "memory" or ceiling == max_nodes:
-            space.forest.limit(max_nodes)      # what is asked of it next has the budget's
-            space.seconds = time.perf_counter() - started
-            return space
+    levels, ceiling = attempts[0]
+    space = _attempt(net, levels, touched, m0, budget, ceiling)
+    space.seconds = time.perf_counter() - started
+    return space
+
+
+def _auto(net: Net, touched: list[dict[int, list[int]]], m0: list[int],
+          budget: Budget | None, max_nodes: int, started: float) -> SymbolicSpace:
+    """``order="auto"``: the orders of :data:`ORDERS` in rounds of growing node ceilings;
+    after each round the orders are tried by how far up the levels each came before its
+    ceiling stopped it (the furthest first; ties keep :data:`ORDERS`' order); in the
+    last round, with the budget's ceiling, the first to run has the rest of the budget."""
+    candidates: list[list[int]] = []
+    for name in ORDERS:
+        levels = _named_order(net, name)
+        if levels not in candidates:
+            candidates.append(levels)
+    space: SymbolicSpace | None = None
+    for ceiling in [c for c in CEILINGS if c < max_nodes] + [max_nodes]:
+        progress = []
+        for k, levels in enumerate(candidates):
+            space = _attempt(net, levels, touched, m0, budget, ceiling)
+            if space.complete or space.reason != "memory" or ceiling == max_nodes:
+                space.forest.limit(max_nodes)     # what is asked of it next has the budget's
+                space.seconds = time.perf_counter() - started
+                return space
+            progress.append((-space._reached, k))
+        candidates = [candidates[k] for _, k in sorted(progress)]
     raise AssertionError("unreachable")      # pragma: no cover
 
 
@@ -841,6 +856,7 @@ def _attempt(net: Net, levels: list[int], touched: list[dict[int, list[int]]],
     space._event_of = event_of
     space._transition_of = transition_of
     space._initial = initial
+    space._reached = bad_level
     if status != 0:
         space.reason = _STATUS.get(status, "budget")
         if space.reason == "budget" and budget is not None:
