@@ -323,3 +323,27 @@ def _levels(space, row):
     for k, p in enumerate(space.order):
         out[k + 1] = int(row[p])
     return out
+
+
+def test_ctrl_c_stops_the_kernel_and_the_build_reports_it():
+    """SIGINT during a build (no budget, an order that explodes): the kernel stops at
+    its next poll and the result says interrupted; the process does not die."""
+    import signal
+    import subprocess
+    import time
+
+    script = (
+        "import sys; sys.path.insert(0, 'tests')\n"
+        "from test_symbolic import pairs\n"
+        "from petrikit.analysis.symbolic import symbolic_space\n"
+        "print('ready', flush=True)\n"
+        "s = symbolic_space(pairs(30), order='definition')\n"
+        "print(s.complete, s.reason, s.nodes > 0, flush=True)\n")
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True,
+                            cwd=pathlib.Path(__file__).parent.parent)
+    assert proc.stdout.readline().strip() == "ready"
+    time.sleep(1.5)
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    assert out.split() == ["False", "interrupted", "True"]
+    assert proc.returncode == 0

@@ -439,12 +439,16 @@ def _run(fn: Callable[..., Any], *args: Any) -> Any:
     (KeyboardInterrupt here) tells the kernel to stop, through the callback (the last
     argument), and the kernel's answer, status INTERRUPTED, is returned."""
     box: dict[str, Any] = {}
+    done = threading.Event()      # not Thread.is_alive: a join that Ctrl-C interrupts
+                                  # can leave it False while the thread still runs
 
     def target() -> None:
         try:
             box["value"] = fn(*args)
         except BaseException as err:  # noqa: BLE001 - handed to the caller
             box["error"] = err
+        finally:
+            done.set()
 
     old = threading.stack_size(_STACK)
     try:
@@ -453,13 +457,14 @@ def _run(fn: Callable[..., Any], *args: Any) -> Any:
     finally:
         threading.stack_size(old)
     check = args[-1] if args and isinstance(args[-1], _Checker) else None
-    while worker.is_alive():
+    while not done.is_set():
         try:
-            worker.join(0.05)
+            done.wait(0.05)
         except KeyboardInterrupt:
             if check is None:
                 raise
             check.interrupted = True
+    worker.join()
     if "error" in box:
         raise box["error"]
     if check is not None and check.interrupted and box["value"][0] == 1:
