@@ -15,12 +15,12 @@ import tempfile
 import time
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
-from nets import kanban  # noqa: E402
-from scaled_models import scaled  # noqa: E402
+from nets import kanban
+from scaled_models import scaled
 
-from petrikit.dsl import load_net  # noqa: E402
-from petrikit.io.pnml import save_pnml  # noqa: E402
-from petrikit.mcc import run  # noqa: E402
+from petrikit.dsl import load_net
+from petrikit.io.pnml import save_pnml
+from petrikit.mcc import run
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DEV = ROOT.parent / "shared" / "mcc" / "dev"

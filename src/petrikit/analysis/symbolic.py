@@ -540,7 +540,8 @@ class _Tables:
         for lv in range(1, len(by_level)):
             child, _, parent, _ = edges[lv]
             total = np.zeros(len(by_level[lv]))
-            np.add.at(total, parent, approx[np.searchsorted(ids, child)])
+            with np.errstate(over="ignore"):    # past 1e308 is wide all the same
+                np.add.at(total, parent, approx[np.searchsorted(ids, child)])
             ids, approx = by_level[lv], total
         return not approx[0] < 2.0**62 / 64      # room for the edge sums too
 
