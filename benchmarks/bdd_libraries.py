@@ -19,7 +19,7 @@ import time
 sys.path.insert(0, "benchmarks")
 from nets import kanban
 
-from petrikit.analysis.symbolic import _touched
+from petrikit.analysis.symbolic import touched
 
 
 def _bits(n: int) -> int:
@@ -47,7 +47,7 @@ def with_dd(n: int) -> tuple[int, float, int]:
 
     started = time.perf_counter()
     relations = []
-    for entry in _touched(net):
+    for entry in touched(net):
         rel = bdd.true
         for p, (pre, post, _inh) in entry.items():
             part = bdd.false
@@ -99,7 +99,7 @@ def with_oxidd(n: int) -> tuple[int, float, int]:
 
     started = time.perf_counter()
     relations = []
-    for entry in _touched(net):
+    for entry in touched(net):
         rel = manager.true()
         for p, (pre, post, _inh) in entry.items():
             part = manager.false()
