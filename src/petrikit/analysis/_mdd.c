@@ -329,7 +329,7 @@ static int32_t fire(Forest *f, int e, int l, int32_t q, int ent, int sat, int ba
         if (!child) continue;
         if (!backward && inh && i >= inh) break;
         int32_t j = i - pre + post;
-        if (backward && inh && j >= inh) break;
+        if (backward && ((inh && j >= inh) || j > f->cap[l])) break;  /* no such marking */
         int32_t g = fire(f, e, l - 1, child, next, sat, backward);
         if (g < 0) { free(t.c); return -1; }
         if (!g) continue;
@@ -792,6 +792,64 @@ static PyObject *Forest_nodes(Forest *f, void *closure) {
     return PyLong_FromLongLong(f->n_nodes - 2);
 }
 
+/* Keep only the diagram of `root`: the nodes under it get new ids (in the same order,
+   so children still come before parents), the rest is freed, the unique table is
+   rebuilt and the cache starts small again.  Every other node id is invalid after. */
+static PyObject *Forest_compact(Forest *f, PyObject *args) {
+    long long root;
+    if (!PyArg_ParseTuple(args, "L", &root) || !valid(f, root)) return NULL;
+    if (root <= 1) return PyLong_FromLongLong(root);
+    int64_t n = f->n_nodes;
+    int32_t *renamed = calloc((size_t)n, sizeof(int32_t));
+    if (!renamed) return PyErr_NoMemory();
+    renamed[root] = -1;                       /* marked; ids come below */
+    for (int64_t id = root; id >= 2; --id) {
+        if (!renamed[id]) continue;
+        for (int32_t i = 0; i < f->sz[id]; ++i) {
+            int32_t c = KID(f, id, i);
+            if (c > 1) renamed[c] = -1;
+        }
+    }
+    int64_t kept = 2, kids = 0;
+    for (int64_t id = 2; id <= root; ++id)
+        if (renamed[id]) { renamed[id] = (int32_t)kept++; kids += f->sz[id]; }
+    renamed[0] = 0; renamed[1] = 1;
+    int64_t cap_nodes = kept < 1024 ? 1024 : kept, cap_kids = kids < 4096 ? 4096 : kids;
+    int32_t *lvl = malloc(sizeof(int32_t) * (size_t)cap_nodes);
+    int32_t *sz = malloc(sizeof(int32_t) * (size_t)cap_nodes);
+    int64_t *off = malloc(sizeof(int64_t) * (size_t)cap_nodes);
+    int32_t *kid = malloc(sizeof(int32_t) * (size_t)cap_kids);
+    int64_t mask = 1024;
+    while (mask < 2 * kept) mask *= 2;
+    int32_t *uniq = calloc((size_t)mask, sizeof(int32_t));
+    Entry *cache = calloc((size_t)1 << 16, sizeof(Entry));
+    if (!lvl || !sz || !off || !kid || !uniq || !cache) {
+        free(renamed); free(lvl); free(sz); free(off); free(kid); free(uniq); free(cache);
+        return PyErr_NoMemory();
+    }
+    lvl[0] = lvl[1] = 0; sz[0] = sz[1] = 0; off[0] = off[1] = 0;
+    memset(f->maxval, 0, sizeof(int32_t) * (size_t)(f->K + 1));
+    int64_t at = 0;
+    for (int64_t id = 2; id <= root; ++id) {
+        int32_t to = renamed[id];
+        if (!to) continue;
+        lvl[to] = f->lvl[id]; sz[to] = f->sz[id]; off[to] = at;
+        for (int32_t i = 0; i < f->sz[id]; ++i) kid[at + i] = renamed[KID(f, id, i)];
+        if (sz[to] - 1 > f->maxval[lvl[to]]) f->maxval[lvl[to]] = sz[to] - 1;
+        uint64_t h = hash_node(lvl[to], kid + at, sz[to]) & (uint64_t)(mask - 1);
+        while (uniq[h]) h = (h + 1) & (uint64_t)(mask - 1);
+        uniq[h] = to;
+        at += sz[to];
+    }
+    int32_t out = renamed[root];
+    free(renamed);
+    free(f->lvl); free(f->sz); free(f->off); free(f->kids); free(f->uniq); free(f->cache);
+    f->lvl = lvl; f->sz = sz; f->off = off; f->kids = kid; f->uniq = uniq; f->cache = cache;
+    f->n_nodes = kept; f->cap_nodes = cap_nodes; f->n_kids = kids; f->cap_kids = cap_kids;
+    f->uniq_mask = mask - 1; f->cache_mask = (1 << 16) - 1; f->cache_puts = 0;
+    return PyLong_FromLong(out);
+}
+
 static PyObject *Forest_limit(Forest *f, PyObject *args) {
     long long n;
     if (!PyArg_ParseTuple(args, "L", &n)) return NULL;
@@ -831,6 +889,8 @@ static PyMethodDef Forest_methods[] = {
     {"export", (PyCFunction)Forest_export, METH_NOARGS, "export() -> (level, size, off, kids)"},
     {"level", (PyCFunction)Forest_level, METH_VARARGS, "level(q)"},
     {"limit", (PyCFunction)Forest_limit, METH_VARARGS, "limit(max_nodes): a new node ceiling"},
+    {"compact", (PyCFunction)Forest_compact, METH_VARARGS,
+     "compact(root) -> root: keep root's diagram only (every other node id is invalid)"},
     {NULL, NULL, 0, NULL}};
 
 static PyGetSetDef Forest_getset[] = {

@@ -160,6 +160,8 @@ def _attempt(net: Net, levels: list[int], arcs: list[dict[int, list[int]]],
     else:
         status, root, (bad_level, bad_value) = _run(forest.generate, initial,
                                                     _checker(budget))
+        if status == 0:     # what saturation made on the way is garbage now
+            root = forest.compact(root)
     space = SymbolicSpace(net, levels, status == 0, "complete", 0.0, max(root, 0), forest,
                           budget)
     space._events = tuple(arr)
