@@ -795,13 +795,11 @@ static PyObject *Forest_nodes(Forest *f, void *closure) {
 /* Keep only the diagram of `root`: the nodes under it get new ids (in the same order,
    so children still come before parents), the rest is freed, the unique table is
    rebuilt and the cache starts small again.  Every other node id is invalid after. */
-static PyObject *Forest_compact(Forest *f, PyObject *args) {
-    long long root;
-    if (!PyArg_ParseTuple(args, "L", &root) || !valid(f, root)) return NULL;
-    if (root <= 1) return PyLong_FromLongLong(root);
+static int32_t compact(Forest *f, int32_t root) {
+    if (root <= 1) return root;
     int64_t n = f->n_nodes;
     int32_t *renamed = calloc((size_t)n, sizeof(int32_t));
-    if (!renamed) return PyErr_NoMemory();
+    if (!renamed) return fail(f, NOMEMORY);
     renamed[root] = -1;                       /* marked; ids come below */
     for (int64_t id = root; id >= 2; --id) {
         if (!renamed[id]) continue;
@@ -825,7 +823,7 @@ static PyObject *Forest_compact(Forest *f, PyObject *args) {
     Entry *cache = calloc((size_t)1 << 16, sizeof(Entry));
     if (!lvl || !sz || !off || !kid || !uniq || !cache) {
         free(renamed); free(lvl); free(sz); free(off); free(kid); free(uniq); free(cache);
-        return PyErr_NoMemory();
+        return fail(f, NOMEMORY);
     }
     lvl[0] = lvl[1] = 0; sz[0] = sz[1] = 0; off[0] = off[1] = 0;
     memset(f->maxval, 0, sizeof(int32_t) * (size_t)(f->K + 1));
@@ -847,6 +845,15 @@ static PyObject *Forest_compact(Forest *f, PyObject *args) {
     f->lvl = lvl; f->sz = sz; f->off = off; f->kids = kid; f->uniq = uniq; f->cache = cache;
     f->n_nodes = kept; f->cap_nodes = cap_nodes; f->n_kids = kids; f->cap_kids = cap_kids;
     f->uniq_mask = mask - 1; f->cache_mask = (1 << 16) - 1; f->cache_puts = 0;
+    return out;
+}
+
+static PyObject *Forest_compact(Forest *f, PyObject *args) {
+    long long root;
+    if (!PyArg_ParseTuple(args, "L", &root) || !valid(f, root)) return NULL;
+    f->status = OK;
+    int32_t out = compact(f, (int32_t)root);
+    if (out < 0) return PyErr_NoMemory();
     return PyLong_FromLong(out);
 }
 
