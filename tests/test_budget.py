@@ -207,10 +207,26 @@ def test_check_with_a_timeout_prints_the_report_and_exits_3(tmp_path, capsys):
 
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-def test_a_signal_still_prints_the_report(sig):
-    # Kanban(9): bounded, with a state space far too large to finish in the test
-    proc = subprocess.Popen([sys.executable, "-m", "petrikit.cli", "check",
-                             str(EXAMPLES / "kanban.pn"), "-D", "N=9", "--json"],
+def test_a_signal_still_prints_the_report(sig, tmp_path):
+    # a ring of 2,500 places holding 834 tokens: bounded, with a state space far too large
+    # to list in the test, and a ring closed over every place, the decision diagrams'
+    # worst case (Kanban(9), used before, is read off a diagram in a second)
+    from petrikit.core.petri.net import NetBuilder
+    from petrikit.io.pnml import save_pnml
+
+    n = 2500
+    b = NetBuilder("bigring")
+    for i in range(n):
+        b.place(f"p{i}", tokens=1 if i % 3 == 0 else 0)
+    for i in range(n):
+        b.transition(f"t{i}")
+        b.arc(f"p{i}", f"t{i}")
+        b.arc(f"p{(i + 3) % n}", f"t{i}")
+        b.arc(f"t{i}", f"p{(i + 1) % n}")
+    model = tmp_path / "ring.pnml"
+    save_pnml(b.build(), model)
+    proc = subprocess.Popen([sys.executable, "-m", "petrikit.cli", "check", str(model),
+                             "--json"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
     time.sleep(2.0)

@@ -244,13 +244,16 @@ def test_check_require_exits_1_when_a_property_fails(capsys):
 
 
 def test_check_human_report(capsys):
+    """Kanban(20) with the explicit states capped at 1,000: its 8 x 10^11 markings are
+    read off a decision diagram (which stores none of them), and every property is
+    decided; the bounds come from the LPs, attained."""
     assert main(["check", str(EXAMPLES / "kanban.pn"), "-D", "N=20", "--max-states",
-                 "1000"]) == 3                        # incomplete: the state cap stopped it
+                 "1000"]) == 0
     out = capsys.readouterr().out
     assert "state equation (LP), attained" in out
-    assert "bounded: yes" in out
-    assert "deadlock-free: yes" in out                 # the state equation rules them out
-    assert "live: not decided" in out
+    assert "decision diagram: 805,422,366,595 states" in out
+    assert "bounded: yes  safe: no  deadlock-free: yes  quasi-live: yes  live: yes  " \
+           "reversible: yes" in out
 
 
 def test_reach_json_and_dot(tmp_path, capsys):

@@ -347,3 +347,37 @@ def test_ctrl_c_stops_the_kernel_and_the_build_reports_it():
     out, _ = proc.communicate(timeout=60)
     assert out.split() == ["False", "interrupted", "True"]
     assert proc.returncode == 0
+
+
+def test_check_reads_the_behaviour_off_a_diagram_past_its_first_look():
+    """Philosophers(12) (531,441 markings, past the 65,536 listed first): deadlocks, a
+    shortest trace to one that replays, liveness and reversibility from the diagram,
+    as the explicit graph gives them."""
+    from petrikit.analysis.report import check
+    from petrikit.core.petri.matrices import steps
+
+    net = load_net("examples/philosophers.pn", defines={"N": 12})
+    report = check(net)
+    data = report.to_json()
+    assert data["decision_diagram"]["states"] == 3**12
+    assert (data["deadlock_free"], data["quasi_live"], data["live"], data["reversible"]) == \
+        (False, True, False, False)
+    assert data["deadlock"]["count"] == 2
+    s = steps(net)
+    m = net.initial_marking.counts.astype(np.int64)
+    names = [t.name for t in net.transitions]
+    for name in data["deadlock"]["trace"]:
+        m = s.fire(m, names.index(name))
+    assert not s.enabled(m).any()
+    assert len(data["deadlock"]["trace"]) == 12
+    assert {net.places[p].name: int(v) for p, v in enumerate(m) if v} == \
+        data["deadlock"]["marking"]
+    explicit = analyse_explicitly(net)
+    assert (explicit.deadlock_free, explicit.quasi_live, explicit.live,
+            explicit.reversible) == (False, True, False, False)
+
+
+def analyse_explicitly(net):
+    from petrikit.analysis.properties import analyse
+
+    return analyse(net, graph=reachability_graph(net))

@@ -43,6 +43,8 @@ UNBOUNDED_BUDGET = 1_000_000
 COLORED_UNBOUNDED_BUDGET = 20_000        # colored states are explored in Python
 COLORED_FIRST_LOOK = 1_000               # ... of which a first look, often enough
 INVARIANT_SECONDS = 10.0
+FIRST_LOOK = 1 << 16                     # markings listed before a decision diagram
+SYMBOLIC_SECONDS = 60.0                  # the diagram's time without a deadline
 
 
 @dataclass
@@ -58,6 +60,8 @@ class CheckReport:
     proved: dict[str, bool] = field(default_factory=dict)   # decided without the graph
     unfolding: Unfolding | None = None  # the graph is of this unfolding of ``net``
     notes: list[str] = field(default_factory=list)   # workers that failed, and so on
+    # decided on a decision diagram when the explicit space was cut short
+    symbolic: dict[str, Any] | None = None
 
     def properties(self) -> dict[str, bool | None]:
         b = self.behaviour
@@ -70,6 +74,11 @@ class CheckReport:
             live = False                # a deadlock, or a transition that never fires
         if deadlock_free is None:
             deadlock_free = self.proved.get("deadlock_free")
+        on_diagram = self.symbolic or {}
+        if deadlock_free is None:
+            deadlock_free = on_diagram.get("deadlock_free")
+        if live is None:
+            live = on_diagram.get("live")
         safe = self.bounds.safe
         if safe is None and any(p.exact and p.bound is not None and p.bound > 1
                                 for p in self.bounds.places):
@@ -80,9 +89,11 @@ class CheckReport:
             "bounded": self.bounds.bounded,
             "safe": safe,
             "deadlock_free": deadlock_free,
-            "quasi_live": b.quasi_live if b else None,
+            "quasi_live": b.quasi_live if b and b.quasi_live is not None else
+            on_diagram.get("quasi_live"),
             "live": live,
-            "reversible": b.reversible if b else None,
+            "reversible": b.reversible if b and b.reversible is not None else
+            on_diagram.get("reversible"),
         }
 
     def deadlock_marking(self) -> Marking | None:
@@ -118,6 +129,11 @@ class CheckReport:
                          f"{space['max_tokens_in_place']} tokens in a place, "
                          f"{space['max_tokens_per_marking']} in a marking; engine: "
                          f"{space['engine']}")
+        if data.get("decision_diagram"):
+            d = data["decision_diagram"]
+            lines.append(f"decision diagram: {d['states']:,} states, {d['edges']:,} edges, "
+                         f"complete, {d['nodes']:,} nodes, {d['seconds']:.2f} s; the "
+                         f"behaviour below is read off it")
         for p in self.bounds.places:
             if p.witness is not None:
                 w = p.witness
@@ -136,6 +152,11 @@ class CheckReport:
             lines.append(f"deadlock ({d['count']} in all), shortest trace: "
                          f"{' '.join(d['trace']) or '(M0 itself)'} -> "
                          f"{marking_text(dead, net=self.net)}")
+        elif data["deadlock"] and data["deadlock"]["trace"] is not None:
+            d = data["deadlock"]
+            tokens = ", ".join(f"{p}: {n}" for p, n in d["marking"].items())
+            lines.append(f"deadlock ({d['count']:,} in all), shortest trace: "
+                         f"{' '.join(d['trace']) or '(M0 itself)'} -> {{{tokens}}}")
         if data["not_live"]:
             lines.append(f"not live: {', '.join(data['not_live'][:10])}"
                          + (" ..." if len(data["not_live"]) > 10 else ""))
@@ -194,6 +215,8 @@ class CheckReport:
         if b is not None and dead is not None:
             out["deadlock"] = {"trace": b.deadlock_trace, "marking": marking_json(dead),
                                "count": len(b.deadlocks)}
+        elif self.symbolic is not None and self.symbolic.get("deadlock"):
+            out["deadlock"] = self.symbolic["deadlock"]
         else:
             out["deadlock"] = None
         out["home_states"] = b.home_states if b else None
@@ -203,6 +226,9 @@ class CheckReport:
         out["methods"] = self.bounds.methods + (
             ["deadlock freedom: state equation (ILP)"] if self.proved.get("deadlock_free")
             else [])
+        if self.symbolic is not None:
+            out["decision_diagram"] = self.symbolic["summary"]
+            out["methods"].append("behaviour: decision diagrams")
         if self.notes:
             out["notes"] = self.notes
         out["seconds"] = round(self.seconds, 6)
@@ -318,6 +344,7 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
             return _in_colored_terms(net, unfolding, inner, time.perf_counter() - started)
     behavioural = {"deadlock_free", "quasi_live", "live", "reversible"} & set(chosen)
     graph: ReachabilityGraph | None = None
+    symbolic: dict[str, Any] | None = None
     proved: dict[str, bool] = {}
     beside: dict[Any, Any] = {}           # what the workers beside the exploration found
     side_notes: list[str] = []
@@ -341,9 +368,26 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
             # nothing proved bounded (boundedness is undecidable for them)
             cap = UNBOUNDED_BUDGET if bounds.bounded is False or (
                 bounds.bounded is None and net.has_inhibitors) else None
-            # with a deadline, the bounds keep a share of the time in case it is cut short
-            graph = _explore(net, cap, progress,
-                             budget.slice(0.75) if budget.remaining() is not None else budget)
+            if bounds.bounded is True and behavioural:
+                # past a first look, a bounded net's behaviour may be read off a decision
+                # diagram at once, where listing the markings would fill the memory
+                graph = _explore(net, FIRST_LOOK, progress, budget)
+                if graph is not None and not graph.complete:
+                    symbolic = _on_a_diagram(net, budget.slice(0.5, at_most=None if
+                                             budget.remaining() is not None else
+                                             SYMBOLIC_SECONDS), behavioural)
+                    if symbolic is not None and behavioural <= set(symbolic):
+                        graph = None          # every behavioural question is answered
+                    else:
+                        symbolic, graph = None, None
+                if graph is None and symbolic is None:
+                    graph = _explore(net, cap, progress, budget.slice(0.75)
+                                     if budget.remaining() is not None else budget)
+            else:
+                # with a deadline, the bounds keep a share of the time in case it is cut
+                # short
+                graph = _explore(net, cap, progress, budget.slice(0.75)
+                                 if budget.remaining() is not None else budget)
         if side is not None:
             if graph is not None and graph.complete:   # the space says both exactly
                 side.drop("bounds")
@@ -404,11 +448,46 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
     stopped = budget.exhausted()
     if stopped is None and graph is not None and not graph.complete:
         stopped = graph.reason
-    if stopped is None and explore and graph is None:
+    if stopped is None and explore and graph is None and symbolic is None:
         stopped = "token overflow"      # see _explore: no state space to read
     return CheckReport(net, bounds, behaviour, graph, invariants,
                        time.perf_counter() - started, chosen, stopped, proved,
-                       notes=side_notes)
+                       notes=side_notes, symbolic=symbolic)
+
+
+def _on_a_diagram(net: Net, budget: Budget, wanted: set[str]) -> dict[str, Any] | None:
+    """The behavioural properties in ``wanted`` read off the reachable set's decision
+    diagram (:mod:`petrikit.analysis.symbolic`), for a bounded net whose explicit space
+    the budget cut short; None when the engine refuses the net or does not finish.  What
+    the budget stops on the way is left out."""
+    from petrikit.analysis.symbolic import SymbolicError, SymbolicStopped, symbolic_space
+
+    try:
+        space = symbolic_space(net, budget=budget)
+    except SymbolicError:
+        return None
+    if not space.complete:
+        return None
+    out: dict[str, Any] = {}
+    try:
+        out["summary"] = space.summary()
+        transitions = range(len(net.transitions))
+        if wanted & {"deadlock_free", "live"}:
+            dead = space.dead()
+            out["deadlock_free"] = dead == 0
+            if dead:
+                out["deadlock"] = {"count": space.count(dead), "trace": space.trace_to(dead),
+                                   "marking": space.marking_in(space.trace_end(dead))}
+        if wanted & {"quasi_live", "live"}:
+            out["quasi_live"] = all(space.enabling(t) != 0 for t in transitions)
+        if "live" in wanted:
+            out["live"] = out["deadlock_free"] and out["quasi_live"] and \
+                all(space.live([t]) for t in transitions)
+        if "reversible" in wanted:
+            out["reversible"] = space.reversible()
+    except SymbolicStopped:
+        pass
+    return out
 
 
 def _in_colored_terms(net: Net, unfolding: Unfolding, inner: CheckReport,

@@ -199,6 +199,10 @@ class SymbolicSpace:
             enabling = self._call("union", enabling, self.enabling(t))
         return enabling != 0 and self.reaching(enabling) == self.root
 
+    def reversible(self) -> bool:
+        """Whether the initial marking can be reached again from every reachable one."""
+        return self.reaching(self._initial_node()) == self.root
+
     def ctl(self, formula: Formula) -> int:
         """The reachable markings where the CTL state formula holds, on maximal runs as
         :mod:`petrikit.analysis.query.ctl` defines them (``EX`` is false in a dead
@@ -279,11 +283,8 @@ class SymbolicSpace:
         counts = self.forest.pick(node) if self.complete else None
         if counts is None:
             return None
-        out = {}
-        for k, value in enumerate(reversed(counts)):
-            if value:
-                out[self.net.places[self.order[k]].name] = int(value)
-        return out
+        held = {self.order[k]: int(v) for k, v in enumerate(reversed(counts)) if v}
+        return {self.net.places[p].name: held[p] for p in sorted(held)}
 
     def contains(self, marking: Sequence[int]) -> bool:
         """Whether the marking (token count per place, net order) is reachable."""
@@ -291,6 +292,12 @@ class SymbolicSpace:
         for k, p in enumerate(self.order):
             levels[k + 1] = int(marking[p])
         return bool(self.forest.contains(self.root, levels))
+
+    def trace_end(self, node: int) -> int:
+        """The one marking (a diagram) the last :meth:`trace_to` ended in, else one
+        marking of ``node``."""
+        end = self._memo.get("trace_end")
+        return int(end) if end else self._singleton(node)
 
     def trace_to(self, node: int) -> list[str] | None:
         """The names of a shortest firing sequence from the initial marking to a
@@ -310,7 +317,8 @@ class SymbolicSpace:
             seen = self._call("union", seen, frontier)
             layers.append(frontier)
         # walk back: a marking of the last layer, and a predecessor in each layer before
-        target = self._call("intersect", layers[-1], node)
+        target = self._singleton(self._call("intersect", layers[-1], node))
+        self._memo["trace_end"] = target
         names: list[str] = []
         for depth in range(len(layers) - 1, 0, -1):
             point = self._singleton(target)
