@@ -675,6 +675,62 @@ static int32_t some_successor_in(Forest *f, int32_t q, int32_t within) {
     return set_intersect(f, r, within);
 }
 
+/* The markings one firing leads to from q (every event's image, not saturated). */
+static int32_t successors(Forest *f, int32_t q) {
+    int32_t r = 0;
+    for (int e = 0; e < f->E; ++e) {
+        int32_t p = fire(f, e, f->K, q, f->ev_ptr[e], 0, 0);
+        if (p < 0) return -1;
+        r = set_union(f, r, p);
+        if (r < 0) return -1;
+    }
+    return r;
+}
+
+static PyObject *Forest_post(Forest *f, PyObject *args) {
+    long long q;
+    PyObject *check = Py_None;
+    if (!PyArg_ParseTuple(args, "L|O", &q, &check) || !valid(f, q)) return NULL;
+    if (q == 1 || (q > 1 && f->lvl[q] != f->K)) {
+        PyErr_SetString(PyExc_ValueError, "not a set of whole markings");
+        return NULL;
+    }
+    begin(f, check);
+    int32_t r;
+    Py_BEGIN_ALLOW_THREADS
+    r = q ? successors(f, (int32_t)q) : 0;
+    Py_END_ALLOW_THREADS
+    return finish(f, r);
+}
+
+/* The first event (in index order) by which some marking of `within` leads into q, and
+   those markings: (status, node, (event, 0)); event -1 when there is none. */
+static PyObject *Forest_predecessor(Forest *f, PyObject *args) {
+    long long q, within;
+    PyObject *check = Py_None;
+    if (!PyArg_ParseTuple(args, "LL|O", &q, &within, &check) || !valid(f, q) ||
+        !valid(f, within))
+        return NULL;
+    if (q == 1 || within == 1 || (q > 1 && f->lvl[q] != f->K) ||
+        (within > 1 && f->lvl[within] != f->K)) {
+        PyErr_SetString(PyExc_ValueError, "not a set of whole markings");
+        return NULL;
+    }
+    begin(f, check);
+    int32_t r = 0;
+    int found = -1;
+    Py_BEGIN_ALLOW_THREADS
+    for (int e = 0; e < f->E && q && within && r == 0; ++e) {
+        int32_t p = fire(f, e, f->K, (int32_t)q, f->ev_ptr[e], 0, 1);
+        if (p >= 0) p = set_intersect(f, p, (int32_t)within);
+        if (p < 0) { r = -1; break; }
+        if (p) { r = p; found = e; }
+    }
+    Py_END_ALLOW_THREADS
+    if (r < 0) return finish(f, r);
+    return Py_BuildValue("(ii(ii))", OK, r, found, 0);
+}
+
 static PyObject *Forest_ex(Forest *f, PyObject *args) {
     long long q, within;
     PyObject *check = Py_None;
@@ -759,6 +815,27 @@ static PyObject *Forest_pick(Forest *f, PyObject *args) {
         q = KID(f, q, i);
     }
     return out;   /* top level first */
+}
+
+/* The diagram of one marking (count per level, index 0 unused). */
+static PyObject *Forest_single(Forest *f, PyObject *args) {
+    PyObject *m;
+    if (!PyArg_ParseTuple(args, "O", &m)) return NULL;
+    Py_ssize_t n;
+    int32_t *v = copy_ints(m, &n);
+    if (!v) return NULL;
+    if (n != f->K + 1) { free(v); PyErr_SetString(PyExc_ValueError, "one count per level"); return NULL; }
+    begin(f, NULL);
+    int32_t q = 1;
+    for (int l = 1; l <= f->K && q >= 0; ++l) {
+        if (v[l] < 0 || v[l] > f->cap[l]) { q = -2; break; }
+        Temp t = {l, 0, 0, NULL};
+        if (temp_set(f, &t, v[l], q) < 0) { free(t.c); q = -1; break; }
+        q = check_in(f, &t);
+    }
+    free(v);
+    if (q == -2) { PyErr_SetString(PyExc_ValueError, "a count out of range"); return NULL; }
+    return finish(f, q);
 }
 
 /* Whether the marking (count per level, index 0 unused) is in q. */
@@ -886,6 +963,10 @@ static PyMethodDef Forest_methods[] = {
     {"preimage", (PyCFunction)Forest_preimage, METH_VARARGS, "preimage(q, event[, check])"},
     {"enabled", (PyCFunction)Forest_enabled, METH_VARARGS, "enabled(q, event[, check])"},
     {"disabled", (PyCFunction)Forest_disabled, METH_VARARGS, "disabled(q, event[, check])"},
+    {"post", (PyCFunction)Forest_post, METH_VARARGS,
+     "post(q[, check]): the markings one firing leads to from q"},
+    {"predecessor", (PyCFunction)Forest_predecessor, METH_VARARGS,
+     "predecessor(q, within[, check]) -> (status, node, (event, 0))"},
     {"ex", (PyCFunction)Forest_ex, METH_VARARGS,
      "ex(q, within[, check]): the markings of within with a successor in q"},
     {"backward", (PyCFunction)Forest_backward, METH_VARARGS,
@@ -893,6 +974,8 @@ static PyMethodDef Forest_methods[] = {
     {"linear", (PyCFunction)Forest_linear, METH_VARARGS, "linear(q, weights, bound[, check])"},
     {"pick", (PyCFunction)Forest_pick, METH_VARARGS, "pick(q) -> counts, top level first"},
     {"contains", (PyCFunction)Forest_contains, METH_VARARGS, "contains(q, counts)"},
+    {"single", (PyCFunction)Forest_single, METH_VARARGS,
+     "single(counts) -> (status, node, _): the diagram of one marking"},
     {"export", (PyCFunction)Forest_export, METH_NOARGS, "export() -> (level, size, off, kids)"},
     {"level", (PyCFunction)Forest_level, METH_VARARGS, "level(q)"},
     {"limit", (PyCFunction)Forest_limit, METH_VARARGS, "limit(max_nodes): a new node ceiling"},

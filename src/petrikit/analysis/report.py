@@ -45,6 +45,7 @@ COLORED_FIRST_LOOK = 1_000               # ... of which a first look, often enou
 INVARIANT_SECONDS = 10.0
 FIRST_LOOK = 1 << 16                     # markings listed before a decision diagram
 SYMBOLIC_SECONDS = 60.0                  # the diagram's time without a deadline
+TRACE_SECONDS = 30.0                     # at most, for a trace to a deadlock on it
 
 
 @dataclass
@@ -152,11 +153,12 @@ class CheckReport:
             lines.append(f"deadlock ({d['count']} in all), shortest trace: "
                          f"{' '.join(d['trace']) or '(M0 itself)'} -> "
                          f"{marking_text(dead, net=self.net)}")
-        elif data["deadlock"] and data["deadlock"]["trace"] is not None:
+        elif data["deadlock"]:
             d = data["deadlock"]
             tokens = ", ".join(f"{p}: {n}" for p, n in d["marking"].items())
-            lines.append(f"deadlock ({d['count']:,} in all), shortest trace: "
-                         f"{' '.join(d['trace']) or '(M0 itself)'} -> {{{tokens}}}")
+            trace = "no trace within the budget" if d["trace"] is None else \
+                "shortest trace: " + (" ".join(d["trace"]) or "(M0 itself)")
+            lines.append(f"deadlock ({d['count']:,} in all), {trace} -> {{{tokens}}}")
         if data["not_live"]:
             lines.append(f"not live: {', '.join(data['not_live'][:10])}"
                          + (" ..." if len(data["not_live"]) > 10 else ""))
@@ -379,7 +381,9 @@ def check(net: Net, *, max_states: int | None = None, progress: Progress | None 
                     if symbolic is not None and behavioural <= set(symbolic):
                         graph = None          # every behavioural question is answered
                     else:
-                        symbolic, graph = None, None
+                        graph = None          # the rest from the markings, listed
+                        if symbolic is not None and not behavioural & set(symbolic):
+                            symbolic = None
                 if graph is None and symbolic is None:
                     graph = _explore(net, cap, progress, budget.slice(0.75)
                                      if budget.remaining() is not None else budget)
@@ -476,15 +480,20 @@ def _on_a_diagram(net: Net, budget: Budget, wanted: set[str]) -> dict[str, Any] 
             dead = space.dead()
             out["deadlock_free"] = dead == 0
             if dead:
-                out["deadlock"] = {"count": space.count(dead), "trace": space.trace_to(dead),
-                                   "marking": space.marking_in(space.trace_end(dead))}
+                trace = space.trace_within(dead, budget.slice(0.3, at_most=TRACE_SECONDS))
+                out["deadlock"] = {"count": space.count(dead), "trace": trace,
+                                   "marking": space.marking_in(space.trace_end(dead)
+                                                               if trace is not None else dead)}
         if wanted & {"quasi_live", "live"}:
             out["quasi_live"] = all(space.enabling(t) != 0 for t in transitions)
         if "live" in wanted:
             out["live"] = out["deadlock_free"] and out["quasi_live"] and \
                 all(space.live([t]) for t in transitions)
         if "reversible" in wanted:
-            out["reversible"] = space.reversible()
+            # a reachable dead marking other than M0 never leads back to M0
+            dead = space.dead()
+            out["reversible"] = False if dead and dead != space.initial_marking() \
+                else space.reversible()
     except SymbolicStopped:
         pass
     return out

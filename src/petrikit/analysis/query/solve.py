@@ -667,10 +667,9 @@ class Solver:
             if node == 0:
                 self._decide(r, target, None, ("DECISION_DIAGRAMS",))
                 continue
-            try:
-                witness = space.trace_to(node)
-            except SymbolicStopped:
-                witness = None
+            # a share of the time: the breadth-first layers of an irregular space can
+            # cost more than the whole reachable set, and the answer needs no witness
+            witness = space.trace_within(node, self.budget.slice(0.2, at_most=30.0))
             if witness is not None and not _replays(self.net, witness, target):
                 witness = None      # pragma: no cover - a defect; the set still proves it
             r.value = r.kind == "EF"

@@ -199,6 +199,10 @@ class SymbolicSpace:
             enabling = self._call("union", enabling, self.enabling(t))
         return enabling != 0 and self.reaching(enabling) == self.root
 
+    def initial_marking(self) -> int:
+        """The diagram of the initial marking alone."""
+        return self._initial_node()
+
     def reversible(self) -> bool:
         """Whether the initial marking can be reached again from every reachable one."""
         return self.reaching(self._initial_node()) == self.root
@@ -299,6 +303,19 @@ class SymbolicSpace:
         end = self._memo.get("trace_end")
         return int(end) if end else self._singleton(node)
 
+    def trace_within(self, node: int, budget: Budget | None) -> list[str] | None:
+        """:meth:`trace_to` under ``budget`` (a share of the caller's: the breadth-first
+        layers of an irregular space can cost more than the whole reachable set); None
+        when it runs out."""
+        kept = self.budget
+        self.budget = budget
+        try:
+            return self.trace_to(node)
+        except SymbolicStopped:
+            return None
+        finally:
+            self.budget = kept
+
     def trace_to(self, node: int) -> list[str] | None:
         """The names of a shortest firing sequence from the initial marking to a
         marking of ``node``, found by breadth-first images (kept one layer each) and
@@ -308,10 +325,7 @@ class SymbolicSpace:
         layers = [self._initial_node()]
         seen = layers[0]
         while self._call("intersect", layers[-1], node) == 0:
-            frontier = 0
-            for e in range(len(self._events[0]) - 1):
-                frontier = self._call("union", frontier, self._call("image", layers[-1], e))
-            frontier = self._call("minus", frontier, seen)
+            frontier = self._call("minus", self._call("post", layers[-1]), seen)
             if frontier == 0:
                 return None
             seen = self._call("union", seen, frontier)
@@ -321,16 +335,14 @@ class SymbolicSpace:
         self._memo["trace_end"] = target
         names: list[str] = []
         for depth in range(len(layers) - 1, 0, -1):
-            point = self._singleton(target)
-            for e in range(len(self._events[0]) - 1):
-                before = self._call("intersect", self._call("preimage", point, e),
-                                    layers[depth - 1])
-                if before:
-                    names.append(self.net.transitions[self._transition_of[e]].name)
-                    target = before
-                    break
-            else:     # pragma: no cover - every marking of a layer has a predecessor
+            status, before, (event, _) = _run(self.forest.predecessor, self._singleton(target),
+                                              layers[depth - 1], _checker(self.budget))
+            if status != 0:
+                raise SymbolicStopped(_STATUS.get(status, "budget"))
+            if event < 0:     # pragma: no cover - every marking of a layer has a predecessor
                 raise AssertionError("a breadth-first layer without a predecessor")
+            names.append(self.net.transitions[self._transition_of[event]].name)
+            target = int(before)
         return names[::-1]
 
     # ---------------------------------------------------------------- plumbing
@@ -364,15 +376,11 @@ class SymbolicSpace:
         return self._singleton_of(np.array([0, *reversed(counts)], dtype=np.int32))
 
     def _singleton_of(self, levels: npt.NDArray[np.int32]) -> int:
-        weights = np.zeros(len(self.order) + 1, dtype=np.int64)
-        node = self.root
-        for k in range(1, len(self.order) + 1):      # root ∩ {m(level k) == value}
-            weights[:] = 0
-            weights[k] = 1
-            node = self._call("linear", node, weights.tobytes(), int(levels[k]))
-            weights[k] = -1
-            node = self._call("linear", node, weights.tobytes(), -int(levels[k]))
-        return node
+        """The diagram of the one marking ``levels`` (count per level), if reachable."""
+        status, node, _ = self.forest.single(np.ascontiguousarray(levels, dtype=np.int32))
+        if status != 0:
+            raise SymbolicStopped(_STATUS.get(status, "budget"))
+        return self._call("intersect", int(node), self.root)
 
     def _tables(self) -> Tables:
         if "tables" not in self._memo or self._memo["tables"].made != self.forest.nodes:
