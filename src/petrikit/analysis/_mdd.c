@@ -583,6 +583,17 @@ static int valid(Forest *f, long long q) {
     return 1;
 }
 
+/* A node id for a set of whole markings (the empty set, or a node of the top level);
+   else a ValueError. */
+static int whole(Forest *f, long long q) {
+    if (!valid(f, q)) return 0;
+    if (q == 1 || (q > 1 && f->lvl[q] != f->K)) {
+        PyErr_SetString(PyExc_ValueError, "not a set of whole markings");
+        return 0;
+    }
+    return 1;
+}
+
 static PyObject *Forest_generate(Forest *f, PyObject *args) {
     PyObject *initial, *check;
     if (!PyArg_ParseTuple(args, "OO", &initial, &check)) return NULL;
@@ -640,12 +651,8 @@ static PyObject *by_event(Forest *f, PyObject *args, int kind) {
     long long q;
     int e;
     PyObject *check = Py_None;
-    if (!PyArg_ParseTuple(args, "Li|O", &q, &e, &check) || !valid(f, q)) return NULL;
+    if (!PyArg_ParseTuple(args, "Li|O", &q, &e, &check) || !whole(f, q)) return NULL;
     if (e < 0 || e >= f->E) { PyErr_Format(PyExc_ValueError, "no event %d", e); return NULL; }
-    if (q == 1 || (q > 1 && f->lvl[q] != f->K)) {
-        PyErr_SetString(PyExc_ValueError, "not a set of whole markings");
-        return NULL;
-    }
     begin(f, check);
     int32_t r = 0;
     Py_BEGIN_ALLOW_THREADS
@@ -690,11 +697,7 @@ static int32_t successors(Forest *f, int32_t q) {
 static PyObject *Forest_post(Forest *f, PyObject *args) {
     long long q;
     PyObject *check = Py_None;
-    if (!PyArg_ParseTuple(args, "L|O", &q, &check) || !valid(f, q)) return NULL;
-    if (q == 1 || (q > 1 && f->lvl[q] != f->K)) {
-        PyErr_SetString(PyExc_ValueError, "not a set of whole markings");
-        return NULL;
-    }
+    if (!PyArg_ParseTuple(args, "L|O", &q, &check) || !whole(f, q)) return NULL;
     begin(f, check);
     int32_t r;
     Py_BEGIN_ALLOW_THREADS
@@ -708,14 +711,9 @@ static PyObject *Forest_post(Forest *f, PyObject *args) {
 static PyObject *Forest_predecessor(Forest *f, PyObject *args) {
     long long q, within;
     PyObject *check = Py_None;
-    if (!PyArg_ParseTuple(args, "LL|O", &q, &within, &check) || !valid(f, q) ||
-        !valid(f, within))
+    if (!PyArg_ParseTuple(args, "LL|O", &q, &within, &check) || !whole(f, q) ||
+        !whole(f, within))
         return NULL;
-    if (q == 1 || within == 1 || (q > 1 && f->lvl[q] != f->K) ||
-        (within > 1 && f->lvl[within] != f->K)) {
-        PyErr_SetString(PyExc_ValueError, "not a set of whole markings");
-        return NULL;
-    }
     begin(f, check);
     int32_t r = 0;
     int found = -1;
@@ -731,43 +729,24 @@ static PyObject *Forest_predecessor(Forest *f, PyObject *args) {
     return Py_BuildValue("(ii(ii))", OK, r, found, 0);
 }
 
-static PyObject *Forest_ex(Forest *f, PyObject *args) {
+/* (q, within[, check]) -> op(q, within), or the empty set when q is empty. */
+static PyObject *within_op(Forest *f, PyObject *args,
+                           int32_t (*op)(Forest *, int32_t, int32_t)) {
     long long q, within;
     PyObject *check = Py_None;
-    if (!PyArg_ParseTuple(args, "LL|O", &q, &within, &check) || !valid(f, q) ||
-        !valid(f, within))
+    if (!PyArg_ParseTuple(args, "LL|O", &q, &within, &check) || !whole(f, q) ||
+        !whole(f, within))
         return NULL;
-    if ((q > 1 && f->lvl[q] != f->K) || (within > 1 && f->lvl[within] != f->K) || q == 1 ||
-        within == 1) {
-        PyErr_SetString(PyExc_ValueError, "not a set of whole markings");
-        return NULL;
-    }
     begin(f, check);
     int32_t r;
     Py_BEGIN_ALLOW_THREADS
-    r = q ? some_successor_in(f, (int32_t)q, (int32_t)within) : 0;
+    r = q ? op(f, (int32_t)q, (int32_t)within) : 0;
     Py_END_ALLOW_THREADS
     return finish(f, r);
 }
 
-static PyObject *Forest_backward(Forest *f, PyObject *args) {
-    long long target, within;
-    PyObject *check = Py_None;
-    if (!PyArg_ParseTuple(args, "LL|O", &target, &within, &check) || !valid(f, target) ||
-        !valid(f, within))
-        return NULL;
-    if ((target > 1 && f->lvl[target] != f->K) || (within > 1 && f->lvl[within] != f->K) ||
-        target == 1 || within == 1) {
-        PyErr_SetString(PyExc_ValueError, "not a set of whole markings");
-        return NULL;
-    }
-    begin(f, check);
-    int32_t r;
-    Py_BEGIN_ALLOW_THREADS
-    r = target ? backward_reach(f, (int32_t)target, (int32_t)within) : 0;
-    Py_END_ALLOW_THREADS
-    return finish(f, r);
-}
+static PyObject *Forest_ex(Forest *f, PyObject *a) { return within_op(f, a, some_successor_in); }
+static PyObject *Forest_backward(Forest *f, PyObject *a) { return within_op(f, a, backward_reach); }
 
 /* linear(q, weights (int64 per level), bound): the markings with sum w*m <= bound. */
 static PyObject *Forest_linear(Forest *f, PyObject *args) {
