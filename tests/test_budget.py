@@ -205,16 +205,11 @@ def test_check_with_a_timeout_prints_the_report_and_exits_3(tmp_path, capsys):
     assert "not a memory size" in capsys.readouterr().err
 
 
-@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-def test_a_signal_still_prints_the_report(sig, tmp_path):
-    # a ring of 2,500 places holding 834 tokens: bounded, with a state space far too large
-    # to list in the test, and a ring closed over every place, the decision diagrams'
-    # worst case (Kanban(9), used before, is read off a diagram in a second)
+def _big_ring(n: int, *, keep: bool):
+    """A ring of ``n`` places with a token in every third: ``t_i`` takes from ``p_i`` and
+    ``p_(i+3)`` and gives to ``p_(i+1)``, and with ``keep`` to ``p_(i+4)`` too."""
     from petrikit.core.petri.net import NetBuilder
-    from petrikit.io.pnml import save_pnml
 
-    n = 2500
     b = NetBuilder("bigring")
     for i in range(n):
         b.place(f"p{i}", tokens=1 if i % 3 == 0 else 0)
@@ -223,8 +218,21 @@ def test_a_signal_still_prints_the_report(sig, tmp_path):
         b.arc(f"p{i}", f"t{i}")
         b.arc(f"p{(i + 3) % n}", f"t{i}")
         b.arc(f"t{i}", f"p{(i + 1) % n}")
+        if keep:
+            b.arc(f"t{i}", f"p{(i + 4) % n}")
+    return b.build()
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_still_prints_the_report(sig, tmp_path):
+    # a ring of 2,500 places holding 834 tokens: bounded, with a state space far too large
+    # to list in the test, and a ring closed over every place, the decision diagrams'
+    # worst case (Kanban(9), used before, is read off a diagram in a second)
+    from petrikit.io.pnml import save_pnml
+
     model = tmp_path / "ring.pnml"
-    save_pnml(b.build(), model)
+    save_pnml(_big_ring(2500, keep=False), model)
     proc = subprocess.Popen([sys.executable, "-m", "petrikit.cli", "check", str(model),
                              "--json"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -242,20 +250,10 @@ def test_a_signal_still_prints_the_report(sig, tmp_path):
 
 def test_a_net_too_large_for_dense_matrices_still_gets_an_honest_report(tmp_path, capsys):
     from petrikit.core.petri.matrices import is_small
-    from petrikit.core.petri.net import NetBuilder
     from petrikit.io.pnml import save_pnml
 
-    n = 2500        # 2,500 x 2,500: the sparse paths (dense would be 50 MB a matrix)
-    b = NetBuilder("bigring")
-    for i in range(n):
-        b.place(f"p{i}", tokens=1 if i % 3 == 0 else 0)
-    for i in range(n):
-        b.transition(f"t{i}")
-        b.arc(f"p{i}", f"t{i}")
-        b.arc(f"p{(i + 3) % n}", f"t{i}")
-        b.arc(f"t{i}", f"p{(i + 1) % n}")
-        b.arc(f"t{i}", f"p{(i + 4) % n}")
-    net = b.build()
+    # 2,500 x 2,500: the sparse paths (dense would be 50 MB a matrix)
+    net = _big_ring(2500, keep=True)
     assert not is_small(net)
     path = tmp_path / "model.pnml"
     save_pnml(net, path)

@@ -236,11 +236,7 @@ def _symbolic_state_space(net: Net, budget: Budget) -> Outcome | None:
     if space is None:
         return None
     out = Outcome("StateSpace")
-    tech = "TECHNIQUES DECISION_DIAGRAMS"
-    out.lines = [f"STATE_SPACE STATES {space.states} {tech}",
-                 f"STATE_SPACE TRANSITIONS {space.edges} {tech}",
-                 f"STATE_SPACE MAX_TOKEN_IN_PLACE {space.max_tokens_in_place} {tech}",
-                 f"STATE_SPACE MAX_TOKEN_PER_MARKING {space.max_tokens_per_marking} {tech}"]
+    out.lines = _state_space_lines(space.states, space.edges, space, ("DECISION_DIAGRAMS",))
     out.note = f"{space.nodes:,} decision-diagram nodes"
     return out
 
@@ -248,18 +244,9 @@ def _symbolic_state_space(net: Net, budget: Budget) -> Outcome | None:
 def _diagram(net: Net, budget: Budget) -> Any:
     """The reachable set as a decision diagram within :data:`SYMBOLIC_SHARE` of the
     budget, or None (refused, or unfinished)."""
-    from petrikit.analysis.symbolic import SymbolicError, symbolic_space
+    from petrikit.analysis.symbolic import finished_space
 
-    if not net.is_plain:
-        return None
-    try:
-        space = symbolic_space(net, budget=budget.slice(SYMBOLIC_SHARE))
-    except SymbolicError:
-        return None
-    if not space.complete:
-        return None
-    space.budget = budget
-    return space
+    return finished_space(net, budget.slice(SYMBOLIC_SHARE), then=budget)
 
 
 def _state_space_lines(states: int, edges: int, graph: Any, techniques: tuple[str, ...]

@@ -464,13 +464,10 @@ def _on_a_diagram(net: Net, budget: Budget, wanted: set[str]) -> dict[str, Any] 
     diagram (:mod:`petrikit.analysis.symbolic`), for a bounded net whose explicit space
     the budget cut short; None when the engine refuses the net or does not finish.  What
     the budget stops on the way is left out."""
-    from petrikit.analysis.symbolic import SymbolicError, SymbolicStopped, symbolic_space
+    from petrikit.analysis.symbolic import SymbolicStopped, finished_space
 
-    try:
-        space = symbolic_space(net, budget=budget)
-    except SymbolicError:
-        return None
-    if not space.complete:
+    space = finished_space(net, budget)
+    if space is None:
         return None
     out: dict[str, Any] = {}
     try:

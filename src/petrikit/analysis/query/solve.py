@@ -681,17 +681,12 @@ class Solver:
         :data:`SYMBOLIC_SHARE` of the time left; None when the engine refuses the net
         (colored, or a place without a bound) or does not finish."""
         if self._space is None:
-            from petrikit.analysis.symbolic import SymbolicError, symbolic_space
+            from petrikit.analysis.symbolic import finished_space
 
             self._space = False
-            if self.net.is_plain and not self.budget.exhausted():
-                try:
-                    space = symbolic_space(self.net, budget=self.budget.slice(SYMBOLIC_SHARE))
-                except SymbolicError:
-                    return None
-                if space.complete:
-                    space.budget = self.budget
-                    self._space = space
+            if not self.budget.exhausted():
+                self._space = finished_space(self.net, self.budget.slice(SYMBOLIC_SHARE),
+                                             then=self.budget) or False
         return self._space or None
 
     def _guided(self, results: list[QueryResult]) -> None:

@@ -34,17 +34,18 @@ True
 from __future__ import annotations
 
 from petrikit.analysis.symbolic.build import (
-                                              BYTES_PER_NODE,
-                                              CEILINGS,
-                                              MAX_CACHE,
-                                              MAX_LOCAL,
-                                              ORDERS,
-                                              symbolic_space,
+    BYTES_PER_NODE,
+    CEILINGS,
+    MAX_CACHE,
+    MAX_LOCAL,
+    ORDERS,
+    finished_space,
+    symbolic_space,
 )
 from petrikit.analysis.symbolic.order import force_order, names_order, touched
 from petrikit.analysis.symbolic.space import SymbolicError, SymbolicSpace, SymbolicStopped
 from petrikit.core.petri.formula import Le, Linear  # noqa: F401 - the examples use them
 
 __all__ = ["BYTES_PER_NODE", "CEILINGS", "MAX_CACHE", "MAX_LOCAL", "ORDERS", "SymbolicError",
-           "SymbolicSpace", "SymbolicStopped", "force_order", "names_order", "symbolic_space",
-           "touched"]
+           "SymbolicSpace", "SymbolicStopped", "finished_space", "force_order", "names_order",
+           "symbolic_space", "touched"]

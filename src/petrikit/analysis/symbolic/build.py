@@ -20,7 +20,8 @@ from petrikit.analysis.symbolic.space import (
 )
 from petrikit.core.petri.net import Net
 
-__all__ = ["BYTES_PER_NODE", "CEILINGS", "MAX_CACHE", "MAX_LOCAL", "ORDERS", "symbolic_space"]
+__all__ = ["BYTES_PER_NODE", "CEILINGS", "MAX_CACHE", "MAX_LOCAL", "ORDERS", "finished_space",
+           "symbolic_space"]
 
 MAX_LOCAL = 1 << 20
 """The most tokens the engine lets one place hold (a node has one child per count)."""
@@ -87,6 +88,21 @@ def symbolic_space(net: Net, *, budget: Budget | None = None,
     levels, ceiling = attempts[0]
     space = _attempt(net, levels, arcs, m0, budget, ceiling)
     space.seconds = time.perf_counter() - started
+    return space
+
+
+def finished_space(net: Net, budget: Budget, then: Budget | None = None
+                   ) -> SymbolicSpace | None:
+    """The reachable set built within ``budget``, or None when the engine refuses the
+    net (colored, a place without a bound) or does not finish; what is asked of the
+    diagram afterwards keeps ``then`` (default: ``budget``)."""
+    try:
+        space = symbolic_space(net, budget=budget)
+    except SymbolicError:
+        return None
+    if not space.complete:
+        return None
+    space.budget = budget if then is None else then
     return space
 
 
