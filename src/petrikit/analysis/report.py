@@ -253,8 +253,7 @@ def state_space_summary(graph: ReachabilityGraph, unfolding: Unfolding | None = 
            "max_tokens_per_marking": graph.max_tokens_per_marking,
            "seconds": round(graph.seconds, 6), "engine": graph.engine}
     if unfolding is not None:
-        out["engine"] = f"unfolding ({len(unfolding.net.places):,} places, " \
-                        f"{len(unfolding.net.transitions):,} transitions) + {graph.engine}"
+        out["engine"] = through_unfolding(unfolding, graph.engine)
         if unfolding.pruned_places is not None:
             # what the fixpoint over the colors left out: never there, never fired
             out["unfolding_left_out"] = {"colors": unfolding.pruned_places,
@@ -267,6 +266,12 @@ def state_space_summary(graph: ReachabilityGraph, unfolding: Unfolding | None = 
         out["max_tokens_in_unfolded_place"] = out["max_tokens_in_place"]
         out["max_tokens_in_place"] = max(maxima, default=0)
     return out
+
+
+def through_unfolding(unfolding: Unfolding, engine: str) -> str:
+    """The engine's name when it ran on a colored net's unfolding."""
+    return (f"unfolding ({len(unfolding.net.places):,} places, "
+            f"{len(unfolding.net.transitions):,} transitions) + {engine}")
 
 
 def colored_maxima(graph: ReachabilityGraph, unfolding: Unfolding) -> list[int]:

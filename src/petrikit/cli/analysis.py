@@ -229,9 +229,9 @@ def _reach_symbolic(net: Net, as_json: bool, budget: Any) -> None:
         space = symbolic_space(unfolding.net if unfolding else net, budget=budget)
         summary = space.summary()
     if unfolding is not None:
-        summary["engine"] = f"unfolding ({len(unfolding.net.places):,} places, " \
-                            f"{len(unfolding.net.transitions):,} transitions) + " \
-                            f"{summary['engine']}"
+        from petrikit.analysis.report import through_unfolding
+
+        summary["engine"] = through_unfolding(unfolding, summary["engine"])
     if as_json:
         echo_json(summary)
     elif space.complete:
