@@ -25,6 +25,7 @@ setup(
         Extension(
             "petrikit.analysis._statespace",
             ["src/petrikit/analysis/_statespace.c"],
+            depends=["src/petrikit/analysis/_statespace_threads.h"],
             extra_compile_args=["-O3"],
             optional=not required,
         ),

@@ -26,6 +26,9 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 /* ------------------------------------------------------------ an owned buffer */
 
@@ -227,6 +230,23 @@ static int edges_over_memory(const Run *r, size_t table_bytes, size_t m) {
                   vec_growth(&r->labels, r->labels.len + m) +
                   vec_growth(&r->offsets, r->offsets.len + 2);
     return held + more > (size_t)r->max_bytes;
+}
+
+/* Memory for a hash table.  A large one is probed at random, so that with 4 kB pages
+   nearly every probe also misses the TLB: on Linux it asks for transparent huge
+   pages (where they are enabled only on request, as by default).  free() frees it. */
+#define HUGE_PAGE ((size_t)2 << 20)
+
+static void *table_alloc(size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    if (bytes >= 2 * HUGE_PAGE) {
+        void *p = NULL;
+        if (posix_memalign(&p, HUGE_PAGE, bytes) != 0) return NULL;
+        madvise(p, bytes, MADV_HUGEPAGE);   /* (advice: refused, it changes nothing) */
+        return p;
+    }
+#endif
+    return malloc(bytes);
 }
 
 static inline uint64_t mix(uint64_t h) {
@@ -699,7 +719,7 @@ static void run_one_word(const Net *n, Run *r) {
     const size_t S = with_idx ? 16 : 8;   /* slot: key, and index when needed */
     const size_t T1 = (size_t)(n->n_trans + 1);
     size_t size = 1 << 12;
-    unsigned char *table = malloc(size * S);
+    unsigned char *table = table_alloc(size * S);
     /* two sets of successor buffers: state s+1 is expanded (and its slots prefetched)
        before the successors of s are probed, so twice as many loads are in flight */
     uint64_t *succ = malloc(sizeof(uint64_t) * 2 * T1);
@@ -808,7 +828,7 @@ static void run_one_word(const Net *n, Run *r) {
                 if (note_parent(r, s, tr_c[i]) < 0) { r->status = NOMEMORY; goto done; }
                 if (r->states.len * 10 > size * 7) { /* keep the load at most 0.7 */
                     size_t new_size = size * 2;
-                    unsigned char *nt = malloc(new_size * S);
+                    unsigned char *nt = table_alloc(new_size * S);
                     if (!nt) { r->status = NOMEMORY; goto done; }
                     for (size_t j = 0; j < new_size; ++j) *(uint64_t *)(nt + j * S) = NO_KEY;
                     for (size_t j = 0; j < size; ++j) {
@@ -866,7 +886,7 @@ static void run_general(const Net *n, Run *r) {
     const size_t S = KB + (with_idx ? 4 : 0);             /* slot: key [, index] */
     const size_t T1 = (size_t)(n->n_trans + 1);
     size_t size = 1 << 12;
-    unsigned char *table = malloc(size * S);
+    unsigned char *table = table_alloc(size * S);
     uint64_t *succ = malloc(KB * T1);
     uint64_t *hv = malloc(sizeof(uint64_t) * T1);
     Py_ssize_t *tr = malloc(sizeof(Py_ssize_t) * T1);
@@ -970,7 +990,7 @@ static void run_general(const Net *n, Run *r) {
                 if (note_parent(r, s, tr[i]) < 0) { r->status = NOMEMORY; goto done; }
                 if (r->states.len * 10 > size * 7) {
                     size_t new_size = size * 2;
-                    unsigned char *nt = malloc(new_size * S);
+                    unsigned char *nt = table_alloc(new_size * S);
                     if (!nt) { r->status = NOMEMORY; goto done; }
                     for (size_t j = 0; j < new_size; ++j) CLEAR(nt, j);
                     for (size_t j = 0; j < size; ++j) {
@@ -1006,6 +1026,8 @@ done:
     free(only);
     free(mark);
 }
+
+#include "_statespace_threads.h"
 
 /* ------------------------------------------------------------ entry point */
 
@@ -1053,19 +1075,23 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
                              "d_ptr", "h_ptr", "h_place", "h_w", "d_word", "d_add",
                              "max_states", "keep_edges", "keep_parents", "progress",
                              "progress_every", "max_bytes", "stub_c_ptr", "stub_c_tr",
-                             "stub_i_ptr", "stub_i_tr", "goal", "symmetry", NULL};
+                             "stub_i_ptr", "stub_i_tr", "goal", "symmetry", "threads", NULL};
     int n_words, keep_edges, keep_parents;
     long long max_states, progress_every, max_bytes = 0;
     PyObject *o[30] = {NULL}, *progress, *goal = NULL, *symmetry = NULL;
-    int sym_kind = 0;
+    int sym_kind = 0, threads = 1;
     Py_ssize_t sym_n = 0, sym_k = 0;
-    if (!PyArg_ParseTupleAndKeywords(args, kw, "iOOOOOOOOOOOOOOOOLppOL|LOOOOOO", kwlist,
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "iOOOOOOOOOOOOOOOOLppOL|LOOOOOOi", kwlist,
                                      &n_words, &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
                                      &o[7], &o[8], &o[9], &o[10], &o[11], &o[12], &o[13],
                                      &o[14], &o[15], &max_states, &keep_edges, &keep_parents,
                                      &progress, &progress_every, &max_bytes, &o[16], &o[17],
-                                     &o[18], &o[19], &goal, &symmetry))
+                                     &o[18], &o[19], &goal, &symmetry, &threads))
         return NULL;
+    if (threads < 1 || threads > 1024) {
+        PyErr_SetString(PyExc_ValueError, "explore: threads must be from 1 to 1024");
+        return NULL;
+    }
     static const char *names[30] = {"field_word", "field_shift", "field_max", "initial",
                                     "in_ptr", "in_place", "in_w", "up_ptr", "up_place",
                                     "up_val", "d_ptr", "h_ptr", "h_place", "h_w", "d_word",
@@ -1268,7 +1294,9 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
             PyErr_NoMemory();
             goto release;
         }
-        if (n_words == 1)
+        if (threads > 1 && !stub)   /* (stubborn sets and goals stay on one thread) */
+            run_threads(&net, &r, threads);
+        else if (n_words == 1)
             run_one_word(&net, &r);
         else
             run_general(&net, &r);

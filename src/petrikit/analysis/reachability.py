@@ -51,6 +51,7 @@ __all__ = ["DEFAULT_MAX_STATES", "AnalysisError", "ReachabilityGraph", "reachabi
 
 # the kernel numbers states in 32 bits; memory (Budget.max_memory) is the practical limit
 DEFAULT_MAX_STATES = 1_000_000_000
+MAX_JOBS = 1024                 # the kernel's own ceiling on threads
 Progress = Callable[[int, int], object]
 # a state formula compiled for the kernel's guided stubborn sets (query.guided)
 GoalTables = tuple[npt.NDArray[np.int64], ...]
@@ -405,8 +406,8 @@ def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool =
                        parents: bool = True, progress: Progress | None = None,
                        bounds: list[int | None] | None = None,
                        budget: Budget | None = None, stubborn: bool = False,
-                       goal: GoalTables | None = None, symmetry: Any = None
-                       ) -> ReachabilityGraph:
+                       goal: GoalTables | None = None, symmetry: Any = None,
+                       jobs: int | None = None) -> ReachabilityGraph:
     """Explore every marking reachable from ``net.initial_marking``.
 
     Parameters
@@ -449,6 +450,15 @@ def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool =
         (``graph.symmetry``; :func:`~petrikit.analysis.symmetry.class_sizes` counts
         what each state stands for).  Its traces are firings up to a renaming.
         Not with ``stubborn``.
+    jobs:
+        Threads of the C kernel (default 1: a portfolio's workers already take the
+        cores, ``Budget.jobs`` is how many of them run).  With more
+        than one, the hash table is split between the threads and the states are
+        expanded a level at a time: the states, the edges, the bound statistics and
+        the length of every shortest trace are those of one thread, but the states
+        are numbered in another (breadth-first) order, which depends on ``jobs``
+        only.  Stubborn sets stay on one thread; so do colored nets explored
+        without unfolding.
 
     Raises
     ------
@@ -464,13 +474,17 @@ def reachability_graph(net: Net, *, max_states: int | None = None, edges: bool =
         raise AnalysisError(f"max_states must be a whole number >= 1, got {max_states!r}")
     if bounds is not None:
         _check_bounds(net, bounds)
+    if jobs is None:
+        jobs = 1
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or not 1 <= jobs <= MAX_JOBS:
+        raise AnalysisError(f"jobs must be a whole number from 1 to {MAX_JOBS}, got {jobs!r}")
     check_in = _check_in(progress, budget)
     if net.is_plain and _statespace is not None:
         graph = _explore_packed(net, max_states=min(max_states, 0xFFFFFFF0), edges=edges,
                                 parents=parents, check_in=check_in, bounds=bounds,
                                 memory_left=_memory_left(budget),
                                 stubborn=stubborn and not stubborn_applies(net),
-                                goal=goal, symmetry=symmetry)
+                                goal=goal, symmetry=symmetry, jobs=jobs)
     else:
         if net.is_plain:
             kernels.warn_missing("state space")
@@ -530,7 +544,7 @@ def _memory_left(budget: Budget | None) -> Callable[[], int]:
 def _run_kernel(net: Net, widths: list[int], *, max_states: int, edges: bool, parents: bool,
                 check_in: Callable[[int, int], bool],
                 memory_left: Callable[[], int] | None = None, stubborn: bool = False,
-                goal: GoalTables | None = None, symmetry: Any = None
+                goal: GoalTables | None = None, symmetry: Any = None, jobs: int = 1
                 ) -> tuple[_Layout, dict[str, Any]]:
     if symmetry is not None:
         widths = _alike(widths, symmetry)
@@ -550,7 +564,7 @@ def _run_kernel(net: Net, widths: list[int], *, max_states: int, edges: bool, pa
         field_max=layout.maximum, initial=initial, max_states=max_states,
         keep_edges=edges, keep_parents=parents,
         progress=check_in, progress_every=_check_every(net),
-        max_bytes=memory_left() if memory_left is not None else 0, **tables)
+        max_bytes=memory_left() if memory_left is not None else 0, threads=jobs, **tables)
     if out["status"] == _statespace.NOMEMORY:  # pragma: no cover - it raises MemoryError
         raise MemoryError("state space exploration ran out of memory")
     return layout, out
@@ -619,13 +633,13 @@ def _pilot_widths(net: Net, check_in: Callable[[int, int], bool]) -> list[int]:
 def _widening(net: Net, widths: list[int], *, max_states: int, edges: bool, parents: bool,
               check_in: Callable[[int, int], bool],
               memory_left: Callable[[], int] | None = None, stubborn: bool = False,
-              goal: GoalTables | None = None, symmetry: Any = None
+              goal: GoalTables | None = None, symmetry: Any = None, jobs: int = 1
               ) -> tuple[_Layout, dict[str, Any]]:
     """Run the kernel, widening fields and starting again until no count overflows."""
     while True:
         layout, out = _run_kernel(net, widths, max_states=max_states, edges=edges,
                                   parents=parents, check_in=check_in, memory_left=memory_left,
-                                  stubborn=stubborn, goal=goal, symmetry=symmetry)
+                                  stubborn=stubborn, goal=goal, symmetry=symmetry, jobs=jobs)
         if out["status"] != _statespace.OVERFLOW:
             return layout, out
         widths = _widened(net, widths, layout, out)
@@ -663,7 +677,7 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
                     bounds: list[int | None] | None,
                     memory_left: Callable[[], int] | None = None,
                     stubborn: bool = False, goal: GoalTables | None = None,
-                    symmetry: Any = None) -> ReachabilityGraph:
+                    symmetry: Any = None, jobs: int = 1) -> ReachabilityGraph:
     started = time.perf_counter()
     if bounds is None and len(net.places):
         # the pilot's widths are a starting guess (a count past them only widens and
@@ -677,7 +691,7 @@ def _explore_packed(net: Net, *, max_states: int, edges: bool, parents: bool,
     layout, out = _widening(net, widths, max_states=max_states, edges=edges, parents=parents,
                             check_in=check_in, memory_left=memory_left, stubborn=stubborn,
                             goal=goal if stubborn else None,
-                            symmetry=None if stubborn else symmetry)
+                            symmetry=None if stubborn else symmetry, jobs=jobs)
     n = int(out["states"])
     keys = np.frombuffer(out["keys"], dtype=np.uint64).reshape(n, layout.n_words)
 

@@ -142,17 +142,22 @@ def _file_queries(net: Net, budget: Any) -> list[Any] | None:
               help="Count on decision diagrams built by saturation instead of storing every "
                    "marking: for bounded nets whose state space does not fit in memory "
                    "(docs/symbolic.md).")
+@click.option("--jobs", type=click.IntRange(min=1, max=1024), default=None, metavar="N",
+              help="Threads that explore (default: every core). The counts are the same "
+                   "for any N; the states' numbering depends on N.")
 @_define_option
 def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
           timeout: float | None, max_memory: str | None, dot_file: str | None,
-          use_symmetry: bool, symbolic: bool, defines: tuple[str, ...]) -> None:
+          use_symmetry: bool, symbolic: bool, jobs: int | None,
+          defines: tuple[str, ...]) -> None:
     """Explore the reachability graph and report its size."""
+    from petrikit.analysis.portfolio import available_cores
     from petrikit.analysis.reachability import reachability_graph
     from petrikit.analysis.report import state_space_summary
 
     if symbolic:
         for flag, given in (("--dot", dot_file), ("--symmetry", use_symmetry),
-                            ("--max-states", max_states)):
+                            ("--max-states", max_states), ("--jobs", jobs)):
             if given:
                 raise click.UsageError(f"{flag} does not go with --symbolic")
         _reach_symbolic(_load(file, defines), as_json, _make_budget(timeout, max_memory, None))
@@ -185,7 +190,8 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
         try:
             graph = reachability_graph(unfolding.net if unfolding else net,
                                        edges=not no_edges, parents=False,
-                                       progress=progress, budget=budget, symmetry=sym)
+                                       progress=progress, budget=budget, symmetry=sym,
+                                       jobs=jobs or available_cores())
         finally:
             progress.close()
     summary = state_space_summary(graph, unfolding)
