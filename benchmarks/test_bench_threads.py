@@ -49,7 +49,7 @@ def test_two_threads_against_one(benchmark, path, define, counts, edges):
                 times[jobs].append(seconds)
 
     benchmark.pedantic(pairs, rounds=1, iterations=1)
-    ratios = [two / one for one, two in zip(times[1], times[2])]
+    ratios = [two / one for one, two in zip(times[1], times[2], strict=True)]
     benchmark.extra_info.update(one=[round(t, 2) for t in times[1]],
                                 two=[round(t, 2) for t in times[2]],
                                 ratios=[round(r, 3) for r in ratios])

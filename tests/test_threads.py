@@ -39,7 +39,7 @@ def _graph_of(g):
                    for s in range(g.n_states) for e in range(g.offsets[s], g.offsets[s + 1]))
     return {"states": sorted(counts), "edges": edges, "n_edges": g.n_edges,
             "dead": sorted(counts[int(i)] for i in g.dead), "fired": g.fired.tolist(),
-            "depth": sorted(zip(counts, depth.tolist())),
+            "depth": sorted(zip(counts, depth.tolist(), strict=True)),
             "maxima": g.place_maxima.tolist(), "minima": g.place_minima.tolist(),
             "most": (g.max_tokens_in_place, g.max_tokens_per_marking)}
 
@@ -64,7 +64,8 @@ def _parents_replay(net, g):
 def test_threads_give_the_graph_of_one_thread(net, jobs):
     one = reachability_graph(net, jobs=1)
     many = reachability_graph(net, jobs=jobs)
-    assert one.complete and many.complete
+    assert one.complete
+    assert many.complete
     assert _graph_of(many) == _graph_of(one)
     _parents_replay(net, many)
 
@@ -78,7 +79,8 @@ def test_a_state_limit_keeps_whole_rows(net, limit, jobs):
     g = reachability_graph(net, jobs=jobs, max_states=limit)
     assert g.n_states <= limit
     if full.n_states <= limit:
-        assert g.complete and g.n_states == full.n_states
+        assert g.complete
+        assert g.n_states == full.n_states
         return
     assert (g.complete, g.reason) == (False, "max_states")
     s = steps(net)
@@ -114,7 +116,8 @@ def test_the_same_threads_give_the_same_numbering():
     a = reachability_graph(net, jobs=3)
     b = reachability_graph(net, jobs=3)
     assert np.array_equal(a.counts(), b.counts())
-    assert np.array_equal(a.targets, b.targets) and np.array_equal(a.parents, b.parents)
+    assert np.array_equal(a.targets, b.targets)
+    assert np.array_equal(a.parents, b.parents)
 
 
 def test_a_count_past_the_pilot_s_widths_is_widened_on_threads_too():
@@ -130,7 +133,7 @@ def test_a_count_past_the_pilot_s_widths_is_widened_on_threads_too():
     b.arc("t", "m")
     net = b.build()
     g = reachability_graph(net, jobs=2, edges=False)
-    assert g.complete and g.n_states == 40_001 and g.max_tokens_in_place == 40_000
+    assert (g.complete, g.n_states, g.max_tokens_in_place) == (True, 40_001, 40_000)
 
 
 @pytest.mark.parametrize(("text", "kind"), [("philosophers", "rotate"), ("clients", "permute")])
@@ -145,7 +148,8 @@ def test_symmetry_classes_on_threads(text, kind):
 
     u = unfold(parse_net(philosophers(10) if text == "philosophers" else clients(8)))
     sym = find_symmetry(u)
-    assert sym is not None and sym.kind == kind
+    assert sym is not None
+    assert sym.kind == kind
     one = reachability_graph(u.net, symmetry=sym, jobs=1)
     three = reachability_graph(u.net, symmetry=sym, jobs=3)
     assert _graph_of(three) == _graph_of(one)
