@@ -25,7 +25,8 @@ setup(
         Extension(
             "petrikit.analysis._statespace",
             ["src/petrikit/analysis/_statespace.c"],
-            depends=["src/petrikit/analysis/_statespace_threads.h"],
+            depends=["src/petrikit/analysis/_statespace_threads.h",
+                     "src/petrikit/analysis/_statespace_batch.h"],
             extra_compile_args=["-O3"],
             optional=not required,
         ),

@@ -1037,6 +1037,54 @@ static void free_run(Run *r) {
     free(r->hi); free(r->lo);
 }
 
+/* What is wrong with a net's first 16 tables (field_word ... d_add, in explore's
+   order) for keys of n_words words, or NULL: they come from Python, so every index is
+   checked before it is trusted. */
+static const char *table_problem(const ivec *v, int n_words) {
+    Py_ssize_t P = v[0].len, T = v[4].len - 1;
+    const char *bad = NULL;
+    if (v[1].len != P || v[2].len != P) bad = "field arrays differ in length";
+    else if (v[3].len != n_words) bad = "initial must have n_words words";
+    else if (T < 0 || v[7].len != T + 1) bad = "in_ptr and up_ptr must have one entry per "
+                                               "transition plus one";
+    else if (v[10].len != T + 1 || v[10].data[0] != 0 || v[14].len != v[15].len)
+        bad = "d_ptr must have one entry per transition plus one, from 0, and d_word "
+              "and d_add one per entry";
+    else if (v[5].len != v[6].len || v[8].len != v[9].len || v[12].len != v[13].len)
+        bad = "arc arrays differ in length";
+    else if (v[11].len != T + 1 || v[11].data[0] != 0)
+        bad = "h_ptr must have one entry per transition plus one, from 0";
+    for (Py_ssize_t p = 0; !bad && p < P; ++p)
+        if (v[0].data[p] < 0 || v[0].data[p] >= n_words || v[1].data[p] < 0 ||
+            v[1].data[p] > 63 || v[2].data[p] < 0 ||
+            (uint64_t)v[2].data[p] > (UINT64_MAX >> v[1].data[p]) >> 1 ||
+            (v[2].data[p] & (v[2].data[p] + 1)) != 0)
+            /* a field is 2^k - 1 wide and leaves its word's top bit free for the
+               carry of the overflow test */
+            bad = "a place's field lies outside the key";
+    for (Py_ssize_t t = 0; !bad && t < T; ++t) {
+        if (v[4].data[t] < 0 || v[4].data[t] > v[4].data[t + 1] ||
+            v[4].data[t + 1] > v[5].len || v[7].data[t] < 0 ||
+            v[7].data[t] > v[7].data[t + 1] || v[7].data[t + 1] > v[8].len ||
+            v[11].data[t] > v[11].data[t + 1] || v[11].data[t + 1] > v[12].len ||
+            v[10].data[t] > v[10].data[t + 1] || v[10].data[t + 1] > v[14].len)
+            bad = "arc offsets are not increasing within their arrays";
+    }
+    for (Py_ssize_t d = 0; !bad && d < v[14].len; ++d)
+        if (v[14].data[d] < 0 || v[14].data[d] >= n_words)
+            bad = "a change names a word outside the key";
+    for (Py_ssize_t a = 0; !bad && a < v[5].len; ++a)
+        if (v[5].data[a] < 0 || v[5].data[a] >= P || v[6].data[a] < 0)
+            bad = "an input arc names no place or has a negative weight";
+    for (Py_ssize_t a = 0; !bad && a < v[8].len; ++a)
+        if (v[8].data[a] < 0 || v[8].data[a] >= P || v[9].data[a] < 0)
+            bad = "an output change names no place or is negative";
+    for (Py_ssize_t a = 0; !bad && a < v[12].len; ++a)
+        if (v[12].data[a] < 0 || v[12].data[a] >= P || v[13].data[a] < 1)
+            bad = "an inhibitor arc names no place or has a weight below 1";
+    return bad;
+}
+
 /* What is wrong with a goal's arrays (v: kind, arg, c_ptr, child, t_ptr, t_place,
    t_coef, s_ptr, seed), or NULL.  Children come after their node, so that the tree
    has no cycle and every walk of it ends. */
@@ -1137,46 +1185,7 @@ static PyObject *explore(PyObject *self, PyObject *args, PyObject *kw) {
     }
     {   /* the tables come from Python: check every index before trusting it */
         Py_ssize_t P = v[0].len, T = v[4].len - 1;
-        const char *bad = NULL;
-        if (v[1].len != P || v[2].len != P) bad = "field arrays differ in length";
-        else if (v[3].len != n_words) bad = "initial must have n_words words";
-        else if (T < 0 || v[7].len != T + 1) bad = "in_ptr and up_ptr must have one entry per "
-                                                   "transition plus one";
-        else if (v[10].len != T + 1 || v[10].data[0] != 0 || v[14].len != v[15].len)
-            bad = "d_ptr must have one entry per transition plus one, from 0, and d_word "
-                  "and d_add one per entry";
-        else if (v[5].len != v[6].len || v[8].len != v[9].len || v[12].len != v[13].len)
-            bad = "arc arrays differ in length";
-        else if (v[11].len != T + 1 || v[11].data[0] != 0)
-            bad = "h_ptr must have one entry per transition plus one, from 0";
-        for (Py_ssize_t p = 0; !bad && p < P; ++p)
-            if (v[0].data[p] < 0 || v[0].data[p] >= n_words || v[1].data[p] < 0 ||
-                v[1].data[p] > 63 || v[2].data[p] < 0 ||
-                (uint64_t)v[2].data[p] > (UINT64_MAX >> v[1].data[p]) >> 1 ||
-                (v[2].data[p] & (v[2].data[p] + 1)) != 0)
-                /* a field is 2^k - 1 wide and leaves its word's top bit free for the
-                   carry of the overflow test */
-                bad = "a place's field lies outside the key";
-        for (Py_ssize_t t = 0; !bad && t < T; ++t) {
-            if (v[4].data[t] < 0 || v[4].data[t] > v[4].data[t + 1] ||
-                v[4].data[t + 1] > v[5].len || v[7].data[t] < 0 ||
-                v[7].data[t] > v[7].data[t + 1] || v[7].data[t + 1] > v[8].len ||
-                v[11].data[t] > v[11].data[t + 1] || v[11].data[t + 1] > v[12].len ||
-                v[10].data[t] > v[10].data[t + 1] || v[10].data[t + 1] > v[14].len)
-                bad = "arc offsets are not increasing within their arrays";
-        }
-        for (Py_ssize_t d = 0; !bad && d < v[14].len; ++d)
-            if (v[14].data[d] < 0 || v[14].data[d] >= n_words)
-                bad = "a change names a word outside the key";
-        for (Py_ssize_t a = 0; !bad && a < v[5].len; ++a)
-            if (v[5].data[a] < 0 || v[5].data[a] >= P || v[6].data[a] < 0)
-                bad = "an input arc names no place or has a negative weight";
-        for (Py_ssize_t a = 0; !bad && a < v[8].len; ++a)
-            if (v[8].data[a] < 0 || v[8].data[a] >= P || v[9].data[a] < 0)
-                bad = "an output change names no place or is negative";
-        for (Py_ssize_t a = 0; !bad && a < v[12].len; ++a)
-            if (v[12].data[a] < 0 || v[12].data[a] >= P || v[13].data[a] < 1)
-                bad = "an inhibitor arc names no place or has a weight below 1";
+        const char *bad = table_problem(v, n_words);
         if (!bad && stub && v[12].len)
             bad = "stubborn sets need a net without inhibitor arcs";
         for (int k = 16; !bad && stub && k < 20; k += 2) {
@@ -1595,6 +1604,8 @@ end:
     return result;
 }
 
+#include "_statespace_batch.h"
+
 static PyMethodDef methods[] = {
     {"product", product, METH_VARARGS,
      "product(offsets, succ, labels, dead, edge_off, edge_to, starts, comp, final, "
@@ -1603,6 +1614,8 @@ static PyMethodDef methods[] = {
      "reach_back(offsets, pred, allowed, out): backward closure through allowed nodes"},
     {"peel", peel, METH_VARARGS,
      "peel(offsets, pred, keep, alive, count): the EG greatest fixpoint, in place"},
+    {"owners", owners, METH_VARARGS,
+     "owners(keys, n_owners): the partition of each packed state, as uint32"},
     {"explore", (PyCFunction)(void (*)(void))explore, METH_VARARGS | METH_KEYWORDS,
      "Breadth-first exploration of a packed place/transition net."},
     {NULL, NULL, 0, NULL},
@@ -1613,9 +1626,16 @@ static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_statespace",
                                     methods, NULL, NULL, NULL, NULL};
 
 PyMODINIT_FUNC PyInit__statespace(void) {
-    if (PyType_Ready(&BufferType) < 0) return NULL;
+    if (PyType_Ready(&BufferType) < 0 || PyType_Ready(&ExpanderType) < 0 ||
+        PyType_Ready(&KeySetType) < 0)
+        return NULL;
     PyObject *m = PyModule_Create(&module);
     if (m == NULL) return NULL;
+    if (PyModule_AddObjectRef(m, "Expander", (PyObject *)&ExpanderType) < 0 ||
+        PyModule_AddObjectRef(m, "KeySet", (PyObject *)&KeySetType) < 0) {
+        Py_DECREF(m);
+        return NULL;
+    }
     if (PyModule_AddIntConstant(m, "COMPLETE", COMPLETE) < 0 ||
         PyModule_AddIntConstant(m, "LIMIT", LIMIT) < 0 ||
         PyModule_AddIntConstant(m, "OVERFLOW", OVERFLOW) < 0 ||
