@@ -5,6 +5,7 @@ plugins, PNML and the view.  What only the robot-learning application needs is a
 extra, so that someone who writes and analyses nets does not install a physics engine::
 
     pip install 'petrikit[robot]'   # MuJoCo, DMPs, MIDI and CAN, plots: the keyboard demo
+    pip install 'petrikit[cluster]' # Ray: state spaces explored on several machines
 
 Code that needs an optional package imports it through :func:`require`, which names the
 extra to install when the package is missing:
@@ -33,6 +34,7 @@ EXTRAS: dict[str, tuple[str, ...]] = {
     "robot": ("mujoco", "movement_primitives", "matplotlib", "mido", "can"),
     "midi": ("rtmidi",),
     "ros": ("rosbags",),
+    "cluster": ("ray",),
 }
 
 

@@ -145,16 +145,34 @@ def _file_queries(net: Net, budget: Any) -> list[Any] | None:
 @click.option("--jobs", type=click.IntRange(min=1, max=1024), default=None, metavar="N",
               help="Threads that explore (default: every core). The counts are the same "
                    "for any N; the states' numbering depends on N.")
+@click.option("--cluster", default=None, metavar="ray[://HOST:PORT]",
+              help="Explore on a Ray cluster, the states partitioned between its workers: "
+                   "'ray' starts one on this machine, 'ray://HOST:PORT' joins one "
+                   "(needs petrikit[cluster]; docs/cluster.md).")
+@click.option("--workers", type=click.IntRange(min=1, max=4096), default=None, metavar="N",
+              help="With --cluster: partitions, one worker each (default: the cluster's "
+                   "CPUs).")
 @_define_option
 def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
           timeout: float | None, max_memory: str | None, dot_file: str | None,
-          use_symmetry: bool, symbolic: bool, jobs: int | None,
-          defines: tuple[str, ...]) -> None:
+          use_symmetry: bool, symbolic: bool, jobs: int | None, cluster: str | None,
+          workers: int | None, defines: tuple[str, ...]) -> None:
     """Explore the reachability graph and report its size."""
     from petrikit.analysis.portfolio import available_cores
     from petrikit.analysis.reachability import reachability_graph
     from petrikit.analysis.report import state_space_summary
 
+    if workers is not None and cluster is None:
+        raise click.UsageError("--workers goes with --cluster")
+    if cluster is not None:
+        for flag, given in (("--dot", dot_file), ("--symmetry", use_symmetry),
+                            ("--max-states", max_states), ("--jobs", jobs),
+                            ("--symbolic", symbolic)):
+            if given:
+                raise click.UsageError(f"{flag} does not go with --cluster")
+        _reach_cluster(_load(file, defines), cluster, workers, as_json,
+                       _make_budget(timeout, max_memory, None))
+        return
     if symbolic:
         for flag, given in (("--dot", dot_file), ("--symmetry", use_symmetry),
                             ("--max-states", max_states), ("--jobs", jobs)):
@@ -223,6 +241,34 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
                          f"{graph.n_states:,} states explored")
     if not graph.complete:
         raise Incomplete(f"the state space is incomplete ({graph.reason})")
+
+
+def _reach_cluster(net: Net, cluster: str, workers: int | None, as_json: bool,
+                   budget: Any) -> None:
+    """``reach --cluster``: the counts from a distributed exploration."""
+    from petrikit.analysis.distributed import explore_distributed
+    from petrikit.analysis.unfolding import finite_unfolding
+
+    with _Signals(budget):
+        unfolding = finite_unfolding(net, budget=budget)
+        space = explore_distributed(unfolding.net if unfolding else net, cluster=cluster,
+                                    workers=workers, parents=False, budget=budget)
+    if as_json:
+        data = space.to_dict()
+        data["net"] = net.name
+        echo_json(data)
+    else:
+        flag = "complete" if space.complete else f"incomplete ({space.reason})"
+        shares = ", ".join(f"{w['states']:,}" for w in space.workers)
+        click.echo(f"{net.name}: {space.states:,} states, {space.edges:,} edges, {flag}, "
+                   f"{space.seconds:.3f} s, {space.levels} levels; at most "
+                   f"{space.max_tokens_in_place} tokens in a place, "
+                   f"{space.max_tokens_per_marking} in a marking; engine: {space.engine}, "
+                   f"states per worker: {shares}")
+        for note in space.notes:
+            click.echo(f"petrikit: {note}", err=True)
+    if not space.complete:
+        raise Incomplete(f"the state space is incomplete ({space.reason})")
 
 
 def _reach_symbolic(net: Net, as_json: bool, budget: Any) -> None:

@@ -30,7 +30,7 @@ class Backend(Protocol):
     n: int
 
     def start(self, net: Net, widths: list[int], goal: Formula | None, parents: bool,
-              limits: Limits) -> None: ...
+              limits: Limits) -> tuple[int, bool]: ...
     def expand(self, level: int, timeout: float | None) -> list[LevelReport]: ...
     def end_level(self) -> list[dict[str, Any]]: ...
     def parent_of(self, part: int, local: int) -> tuple[int, int]: ...
@@ -50,10 +50,11 @@ class InProcess:
         self.parts: list[Partition] = []
 
     def start(self, net: Net, widths: list[int], goal: Formula | None, parents: bool,
-              limits: Limits) -> None:
+              limits: Limits) -> tuple[int, bool]:
         self.parts = [Partition(i, self.n, net, widths, goal=goal, parents=parents,
                                 limits=limits) for i in range(self.n)]
-        self.parts[self.parts[0].owner_of_initial()].seed()
+        owner = self.parts[0].owner_of_initial()
+        return owner, self.parts[owner].seed()
 
     def expand(self, level: int, timeout: float | None) -> list[LevelReport]:
         reports = []
@@ -114,9 +115,10 @@ def run(net: Net, *, cluster: str, workers: int | None, goal: Formula | None,
         widths = _pilot_widths(net, lambda states, edges: False)
         while True:
             limits = _limits(budget, backend)
-            backend.start(net, widths, goal, parents, limits)
+            owner, in_m0 = backend.start(net, widths, goal, parents, limits)
             try:
-                return _levels(net, backend, goal, parents, budget)
+                return _levels(net, backend, goal, parents, budget,
+                               (owner, 0) if in_m0 else None)
             except _Overflow as over:
                 backend.stop_workers()
                 if widths[over.place] >= 63:
@@ -139,15 +141,17 @@ def _limits(budget: Budget | None, backend: Backend) -> Limits:
 
 
 def _levels(net: Net, backend: Backend, goal: Formula | None, parents: bool,
-            budget: Budget | None) -> DistributedSpace:
-    level, batches, reason = 0, 0, "complete"
+            budget: Budget | None, goal_at: tuple[int, int] | None) -> DistributedSpace:
+    """The levels, until none brings a new state; ``goal_at`` is M0 where the goal
+    holds there (then no level is explored)."""
+    level, batches = 0, 0
+    reason = "goal" if goal_at is not None else "complete"
     notes: list[str] = []
     dead_at: tuple[int, int] | None = None
-    goal_at: tuple[int, int] | None = None
     edges = dead = 0
     ended: list[dict[str, Any]] = []
     try:
-        while True:
+        while goal_at is None:
             why = budget.exhausted() if budget is not None else None
             if why is not None:
                 reason = "timeout" if why == "timeout" else \

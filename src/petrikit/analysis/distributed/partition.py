@@ -207,11 +207,13 @@ class Partition:
         key = self.layout.encode(self.net.initial_marking.counts.tolist()).reshape(1, -1)
         return int(np.frombuffer(_statespace.owners(key, self.n_parts), dtype=np.uint32)[0])
 
-    def seed(self) -> None:
-        """Store M0 (in the partition that owns it) as local state 0, the first frontier."""
+    def seed(self) -> bool:
+        """Store M0 (in the partition that owns it) as local state 0, the first
+        frontier; returns whether the goal holds in it."""
         key = self.layout.encode(self.net.initial_marking.counts.tolist()).reshape(1, -1)
         self.receive(key, np.array([-1], dtype=np.int64), np.array([-1], dtype=np.int32))
         self.end_level()
+        return self.goal_at is not None
 
     def _spent(self) -> str | None:
         lim = self.limits

@@ -14,6 +14,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import socket
+import uuid
 from typing import Any
 
 from petrikit.analysis.distributed import ClusterError
@@ -23,16 +24,12 @@ from petrikit.core.petri.net import Net
 
 WINDOW = 8                  # batches a worker may have in flight, to all its peers
 CONNECT_SECONDS = 10.0      # to reach a cluster's address before giving up
-EXTRA = "pip install 'petrikit[cluster]'"
 
 
 def _ray() -> Any:
-    try:
-        import ray
-    except ImportError:
-        raise ClusterError(f"--cluster ray needs Ray, which is not installed: {EXTRA}") \
-            from None
-    return ray
+    from petrikit.extras import require
+
+    return require("ray", extra="cluster", purpose="exploring on a cluster (--cluster ray)")
 
 
 class _Worker:
@@ -48,8 +45,8 @@ class _Worker:
         self.peers = peers
         return self.part.owner_of_initial()
 
-    def seed(self) -> None:
-        self.part.seed()
+    def seed(self) -> bool:
+        return self.part.seed()
 
     async def expand(self, level: int) -> LevelReport:
         del level
@@ -118,26 +115,33 @@ class RayBackend:
         self._class = ray.remote(num_cpus=0, max_restarts=0)(_Worker)
 
     def start(self, net: Net, widths: list[int], goal: Formula | None, parents: bool,
-              limits: Limits) -> None:
+              limits: Limits) -> tuple[int, bool]:
         if self.memory_share == 0.0:
             limits = Limits(deadline=limits.deadline)
-        self.actors = [self._class.remote(i, self.n, net, widths, goal, parents, limits)
+        # named, so that an operator (or a test) can find a run's workers
+        run = uuid.uuid4().hex[:12]
+        self.actors = [self._class.options(name=f"petrikit-partition-{run}-{i}",
+                                           namespace="petrikit")
+                       .remote(i, self.n, net, widths, goal, parents, limits)
                        for i in range(self.n)]
         owner = self._get([a.set_peers.remote(self.actors) for a in self.actors])[0]
-        self._get(self.actors[owner].seed.remote())
+        return owner, bool(self._get(self.actors[owner].seed.remote()))
 
     def _get(self, refs: Any, timeout: float | None = None) -> Any:
         from petrikit.analysis.distributed.driver import WorkerDied
 
+        errors = self.ray.exceptions
         try:
             return self.ray.get(refs, timeout=timeout)
-        except self.ray.exceptions.RayActorError as err:
-            index = next((i for i, a in enumerate(self.actors)
-                          if a._actor_id.hex() in str(err)), None)
-            who = f"worker {index}" if index is not None else "a worker"
-            raise WorkerDied(f"{who} died: {type(err).__name__}") from None
-        except self.ray.exceptions.GetTimeoutError:
+        except errors.GetTimeoutError:
             raise WorkerDied("a worker did not answer within the budget") from None
+        except errors.RayError as err:
+            # a dead actor, or a live one whose batch to a dead one failed
+            text = str(err)
+            dead = [i for i, a in enumerate(self.actors) if a._actor_id.hex() in text]
+            who = f"worker {dead[0]}" if dead else "a worker"
+            raise WorkerDied(f"{who} died ({type(err).__name__}); the run ends with "
+                             "the levels finished before") from None
 
     def expand(self, level: int, timeout: float | None) -> list[LevelReport]:
         grace = None if timeout is None else timeout + 30.0
@@ -154,6 +158,9 @@ class RayBackend:
         return list(self._get([a.summary.remote() for a in self.actors]))
 
     def stop_workers(self) -> None:
+        if not self.ray.is_initialized():       # (shut down under us)
+            self.actors = []
+            return
         for actor in self.actors:
             with contextlib.suppress(ValueError, self.ray.exceptions.RayError):
                 self.ray.kill(actor)         # (one already gone)
