@@ -202,11 +202,12 @@ def test_a_memory_ceiling_stops_every_worker_and_leaves_no_process():
     done = subprocess.run(
         [sys.executable, "-m", "petrikit", "reach", "examples/kanban.pn", "-D", "N=7",
          "--cluster", "ray", "--workers", "2", "--max-memory", "600M", "--json"],
-        cwd=ROOT, capture_output=True, text=True, timeout=240)
+        cwd=ROOT, capture_output=True, text=True, timeout=240, check=False)
     assert done.returncode == 3, done.stderr
     out = done.stdout
     data = json.loads(out[out.index("{"):])
     assert (data["complete"], data["reason"]) == (False, "memory")
     time.sleep(2)
-    left = subprocess.run(["pgrep", "-f", "ray::_Worker"], capture_output=True, text=True)
+    left = subprocess.run(["pgrep", "-f", "ray::_Worker"], capture_output=True, text=True,
+                          check=False)
     assert left.stdout.strip() == ""
