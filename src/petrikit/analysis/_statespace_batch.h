@@ -3,9 +3,10 @@
  * (petrikit.analysis.distributed; included by _statespace.c).  Two types:
  *
  *   Expander(n_words, field_word, ..., d_add): a net's tables, as explore takes them;
- *     expand(keys, n_owners) gives every successor of a batch of packed states, with
- *     its source row, its transition, the partition that owns it and each source's
- *     number of successors (0: a dead state).
+ *     expand(keys, n_owners) gives the successors of a batch of packed states,
+ *     grouped by the partition that owns them (in their order within a group), each
+ *     with its source row and transition, and each source's number of successors
+ *     (0: a dead state).
  *   KeySet(n_words): an open-addressing set of packed states; add(keys) stores a batch
  *     and says which keys were new (a key twice in one batch is new once).
  *
@@ -123,6 +124,9 @@ static PyObject *Expander_expand(Expander *self, PyObject *args) {
         own = {NULL, 0, 0, 4}, deg = {NULL, 0, 0, 4};
     int64_t overflow = -1;
     int failed = 0;
+    size_t total = 0, kept = 0;
+    vec gsucc = {NULL, 0, 0, KB}, gsrc = {NULL, 0, 0, 4}, gvia = {NULL, 0, 0, 4};
+    uint64_t *cuts = calloc((size_t)n_owners + 1, sizeof(uint64_t));
     Py_BEGIN_ALLOW_THREADS
     if (vec_reserve(&deg, (size_t)rows) < 0) failed = 1;
     for (Py_ssize_t s = 0; s < rows && !failed && overflow < 0; ++s) {
@@ -151,32 +155,62 @@ static PyObject *Expander_expand(Expander *self, PyObject *args) {
         }
         AT(deg, uint32_t, s) = m;
     }
+    /* grouped by owner (a counting sort, stable: the owner's KeySet keeps a key's first
+       occurrence, so its parent is the first that reached it) */
+    total = succ.len;
+    if (!failed && overflow < 0) {
+        if (!cuts || vec_reserve(&gsucc, total) < 0 || vec_reserve(&gsrc, total) < 0 ||
+            vec_reserve(&gvia, total) < 0) {
+            failed = 1;
+        } else {
+            for (size_t i = 0; i < total; ++i) cuts[AT(own, uint32_t, i) + 1]++;
+            for (int o = 0; o < n_owners; ++o) cuts[o + 1] += cuts[o];
+            uint64_t *at = malloc(sizeof(uint64_t) * (size_t)n_owners);
+            if (!at) {
+                failed = 1;
+            } else {
+                memcpy(at, cuts, sizeof(uint64_t) * (size_t)n_owners);
+                for (size_t i = 0; i < total; ++i) {
+                    size_t j = (size_t)at[AT(own, uint32_t, i)]++;
+                    memcpy(gsucc.data + j * KB, succ.data + i * KB, KB);
+                    AT(gsrc, uint32_t, j) = AT(src, uint32_t, i);
+                    AT(gvia, uint32_t, j) = AT(via, uint32_t, i);
+                }
+                kept = total;
+                free(at);
+            }
+        }
+    }
     Py_END_ALLOW_THREADS
     PyBuffer_Release(&view);
     PyObject *result = NULL;
     if (failed) {
         PyErr_NoMemory();
     } else {
-        PyObject *a = wrap(succ.data, (Py_ssize_t)(succ.len * KB));
-        PyObject *b = wrap(src.data, (Py_ssize_t)(src.len * 4));
-        PyObject *c = wrap(via.data, (Py_ssize_t)(via.len * 4));
-        PyObject *d = wrap(own.data, (Py_ssize_t)(own.len * 4));
+        PyObject *a = wrap(gsucc.data, (Py_ssize_t)(kept * KB));
+        PyObject *b = wrap(gsrc.data, (Py_ssize_t)(kept * 4));
+        PyObject *c = wrap(gvia.data, (Py_ssize_t)(kept * 4));
+        PyObject *d = wrap(cuts, (Py_ssize_t)(((size_t)n_owners + 1) * 8));
         PyObject *e = wrap(deg.data, (Py_ssize_t)(rows * 4));
-        succ.data = src.data = via.data = own.data = deg.data = NULL;
+        gsucc.data = gsrc.data = gvia.data = deg.data = NULL;
+        cuts = NULL;
         if (a && b && c && d && e)
-            result = Py_BuildValue("{s:N,s:N,s:N,s:N,s:N,s:L}", "succ", a, "src", b, "via", c,
-                                   "owner", d, "degree", e, "overflow", (long long)overflow);
+            result = Py_BuildValue("{s:N,s:N,s:N,s:N,s:N,s:L,s:L}", "succ", a, "src", b,
+                                   "via", c, "cuts", d, "degree", e, "edges", (long long)total,
+                                   "overflow", (long long)overflow);
         else {
             Py_XDECREF(a); Py_XDECREF(b); Py_XDECREF(c); Py_XDECREF(d); Py_XDECREF(e);
         }
     }
     free(succ.data); free(src.data); free(via.data); free(own.data); free(deg.data);
+    free(gsucc.data); free(gsrc.data); free(gvia.data); free(cuts);
     return result;
 }
 
 static PyMethodDef Expander_methods[] = {
     {"expand", (PyCFunction)Expander_expand, METH_VARARGS,
-     "expand(keys, n_owners) -> {succ, src, via, owner, degree, overflow}"},
+     "expand(keys, n_owners) -> {succ, src, via, cuts, degree, edges, overflow}: the "
+     "successors grouped by owner (owner o's are rows cuts[o]:cuts[o + 1])"},
     {NULL, NULL, 0, NULL},
 };
 
@@ -246,10 +280,22 @@ static PyObject *KeySet_add(KeySet *self, PyObject *obj) {
     int failed = !fresh;
     Py_BEGIN_ALLOW_THREADS
     Partition *pt = &self->part;
+    const uint64_t *base = view.buf;
+    uint64_t ring[AHEAD];      /* the hashes of the keys whose slots are prefetched */
+    for (Py_ssize_t i = 0; i < rows && i < AHEAD; ++i) {
+        ring[i] = key_hash(base + (size_t)i * (size_t)W, W);
+        __builtin_prefetch(pt->slots + (ring[i] & (pt->size - 1)) * KB);
+    }
     for (Py_ssize_t i = 0; i < rows && !failed; ++i) {
-        const uint64_t *key = (const uint64_t *)view.buf + (size_t)i * (size_t)W;
+        const uint64_t *key = base + (size_t)i * (size_t)W;
+        uint64_t h = ring[i % AHEAD];
+        if (i + AHEAD < rows) {
+            uint64_t ahead = key_hash(base + (size_t)(i + AHEAD) * (size_t)W, W);
+            ring[i % AHEAD] = ahead;
+            __builtin_prefetch(pt->slots + (ahead & (pt->size - 1)) * KB);
+        }
         int hit;
-        size_t slot = probe(pt, key, key_hash(key, W), KB, KB, W, &hit);
+        size_t slot = probe(pt, key, h, KB, KB, W, &hit);
         fresh[i] = !hit;
         if (hit) continue;
         memcpy(pt->slots + slot * KB, key, KB);

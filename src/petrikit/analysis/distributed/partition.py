@@ -172,33 +172,19 @@ class Partition:
             if len(dead) and self.first_dead is None:
                 self.first_dead = base + lo + int(dead[0])
             report.dead += len(dead)
-            succ = np.frombuffer(out["succ"], dtype=np.uint64).reshape(-1, self.words)
-            src = np.frombuffer(out["src"], dtype=np.uint32).astype(np.int64)
-            via = np.frombuffer(out["via"], dtype=np.uint32).astype(np.int32)
-            owner = np.frombuffer(out["owner"], dtype=np.uint32)
-            report.edges += len(succ)
+            report.edges += int(out["edges"])
             report.expanded += len(keys)
-            ids = (self.index << LOCAL_BITS) | (base + lo + src)
-            order = np.argsort(owner, kind="stable")
-            cuts = np.searchsorted(owner[order], np.arange(self.n_parts + 1))
-            batches: dict[int, Batch] = {}
-            for o in range(self.n_parts):
-                pick = order[cuts[o]:cuts[o + 1]]
-                if len(pick):
-                    batches[o] = self._deduplicated(succ[pick], ids[pick], via[pick])
+            succ = np.frombuffer(out["succ"], dtype=np.uint64).reshape(-1, self.words)
+            ids = (np.frombuffer(out["src"], dtype=np.uint32).astype(np.int64) +
+                   (base + lo)) | (self.index << LOCAL_BITS)
+            via = np.frombuffer(out["via"], dtype=np.uint32).view(np.int32)
+            cuts = np.frombuffer(out["cuts"], dtype=np.uint64).astype(np.int64).tolist()
+            batches: dict[int, Batch] = {o: (succ[cuts[o]:cuts[o + 1]], ids[cuts[o]:cuts[o + 1]],
+                                             via[cuts[o]:cuts[o + 1]])
+                                         for o in range(self.n_parts) if cuts[o + 1] > cuts[o]}
             yield batches
         self.edges += report.edges
         self.dead += report.dead
-
-    def _deduplicated(self, keys: npt.NDArray[np.uint64], ids: npt.NDArray[np.int64],
-                      via: npt.NDArray[np.int32]) -> Batch:
-        """A batch with each key once (its first occurrence, so its parent is the first
-        that reached it), to send less."""
-        from petrikit.analysis.reachability import _statespace
-
-        keys = np.ascontiguousarray(keys)
-        first = np.frombuffer(_statespace.KeySet(self.words).add(keys), dtype=bool)
-        return np.ascontiguousarray(keys[first]), ids[first], via[first]
 
     def owner_of_initial(self) -> int:
         """The partition that owns M0."""
