@@ -250,6 +250,7 @@ def _space(net: Net, backend: Backend, reason: str, level: int, edges: int, dead
         False if complete else None,
         goal_trace=goal_trace,
         workers=[{"states": r["states"], "peak_bytes": r.get("peak_bytes", 0),
-                  "table_bytes": r.get("table_bytes", 0)} for r in rows],
+                  "table_bytes": r.get("table_bytes", 0),
+                  "cpu_seconds": r.get("cpu_seconds", 0.0)} for r in rows],
         seconds=0.0, batches=batches, engine=f"{backend.engine} ({backend.n} workers)",
         notes=notes)

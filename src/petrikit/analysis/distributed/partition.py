@@ -89,6 +89,7 @@ class Partition:
         self.goal_at: int | None = None         # a local index
         self.received = 0                       # batches taken this level
         self.peak_bytes = 0
+        self.cpu_started = time.process_time()
 
     # ------------------------------------------------------------------ storing
 
@@ -218,4 +219,5 @@ class Partition:
                 "dead": self.dead, "first_dead": self.first_dead, "goal_at": self.goal_at,
                 "place_max": self.place_max.tolist(), "place_min": self.place_min.tolist(),
                 "max_total": self.max_total, "peak_bytes": max(self.peak_bytes, self._peak()),
-                "table_bytes": self.seen.nbytes}
+                "table_bytes": self.seen.nbytes,
+                "cpu_seconds": round(time.process_time() - self.cpu_started, 3)}
