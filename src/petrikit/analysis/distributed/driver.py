@@ -115,7 +115,11 @@ def run(net: Net, *, cluster: str, workers: int | None, goal: Formula | None,
         widths = _pilot_widths(net, lambda states, edges: False)
         while True:
             limits = _limits(budget, backend)
-            owner, in_m0 = backend.start(net, widths, goal, parents, limits)
+            try:
+                owner, in_m0 = backend.start(net, widths, goal, parents, limits)
+            except WorkerDied as err:     # before the first level: nothing explored
+                return _space(net, backend, "worker", 0, 0, 0, 0, [], [], None, goal, None,
+                              None, [str(err)])
             try:
                 return _levels(net, backend, goal, parents, budget,
                                (owner, 0) if in_m0 else None)
