@@ -60,11 +60,15 @@ def test_reach_symbolic(benchmark, net, n, states):
 
 
 @pytest.mark.benchmark(group="whole process: reach --no-edges")
-@pytest.mark.parametrize(("net", "n", "states"), [("kanban", 5, 2_546_432),
-                                                  ("philosophers", 13, 1_594_323),
-                                                  ("kanban", 6, 11_261_376)])
-def test_reach_states_only(benchmark, net, n, states):
+@pytest.mark.parametrize(("net", "n", "states", "jobs"), [("kanban", 5, 2_546_432, None),
+                                                          ("philosophers", 13, 1_594_323, None),
+                                                          ("kanban", 6, 11_261_376, None),
+                                                          ("kanban", 6, 11_261_376, 1)])
+def test_reach_states_only(benchmark, net, n, states, jobs):
+    """As the README's rows: every core by default, and Kanban(6) on one thread."""
     args = ["reach", str(EXAMPLES / f"{net}.pn"), "-D", f"N={n}", "--no-edges", "--json"]
+    if jobs is not None:
+        args += ["--jobs", str(jobs)]
     code, out = _measure(benchmark, args)
     data = json.loads(out)
     assert code == 0
