@@ -211,3 +211,28 @@ def test_a_memory_ceiling_stops_every_worker_and_leaves_no_process():
     left = subprocess.run(["pgrep", "-f", "ray::_Worker"], capture_output=True, text=True,
                           check=False)
     assert left.stdout.strip() == ""
+
+
+def test_query_on_the_cluster_agrees_with_the_solver(capsys):
+    """EF and AG questions by distributed exploration: the solver's answers, a
+    witness that replays, and other kinds of question refused by name."""
+    asked = ['EF deadlock', 'AG not deadlock', 'EF ("Pm[1]" >= 2 and fireable("tok[1]"))',
+             'AG "Pm[1]" <= 1']
+    for file, n in (("examples/philosophers.pn", 4), ("examples/kanban.pn", 2)):
+        argv = ["query", file, "-D", f"N={n}", *asked, "--json"]
+        main(argv)
+        solver = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+        main([*argv, "--cluster", "inprocess", "--workers", "3"])
+        ours = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+        assert [r["value"] for r in ours] == [r["value"] for r in solver]
+        net = load_net(ROOT / file, defines={"N": n})
+        from petrikit.analysis.unfolding import finite_unfolding
+
+        unfolding = finite_unfolding(net)
+        plain = unfolding.net if unfolding else net
+        for r in ours:
+            if r["witness"] is not None:
+                _replay(plain, r["witness"])
+    assert main(["query", "examples/kanban.pn", 'bound("Pm[1]")', "--cluster",
+                 "inprocess"]) == 2
+    assert "bound question" in capsys.readouterr().err

@@ -271,6 +271,32 @@ def _reach_cluster(net: Net, cluster: str, workers: int | None, as_json: bool,
         raise Incomplete(f"the state space is incomplete ({space.reason})")
 
 
+def _query_cluster(net: Net, asked: list[Any], cluster: str, workers: int | None,
+                   budget: Any) -> list[Any]:
+    """``query --cluster``: each EF or AG question by one distributed exploration,
+    with the formula (or its negation) as the goal."""
+    from petrikit.analysis.distributed import explore_distributed
+    from petrikit.analysis.query.solve import QueryResult
+    from petrikit.core.petri.formula import negate
+
+    for q in asked:
+        if q.kind not in ("EF", "AG"):
+            raise click.UsageError(f"--cluster answers EF and AG questions of state "
+                                   f"formulas; {q.text!r} is a {q.kind} question")
+    results = []
+    for q in asked:
+        goal = q.formula if q.kind == "EF" else negate(q.formula)
+        space = explore_distributed(net, cluster=cluster, workers=workers, goal=goal,
+                                    budget=budget)
+        reached = space.goal_reached
+        value = None if reached is None else reached if q.kind == "EF" else not reached
+        note = "" if value is not None else f"the exploration is incomplete ({space.reason})"
+        results.append(QueryResult(q, value, (f"distributed exploration, {space.engine}",),
+                                   witness=space.goal_trace if reached else None, note=note,
+                                   seconds=space.seconds))
+    return results
+
+
 def _reach_symbolic(net: Net, as_json: bool, budget: Any) -> None:
     """``reach --symbolic``: the state space's counts from its decision diagram."""
     from petrikit.analysis.symbolic import symbolic_space
@@ -352,10 +378,15 @@ _NO_STUBBORN_HELP = ("Explore every interleaving, without stubborn sets (partial
 @_jobs_option
 @click.option("--no-reduce", "no_reduce", is_flag=True, help=_NO_REDUCE_HELP)
 @click.option("--no-stubborn", "no_stubborn", is_flag=True, help=_NO_STUBBORN_HELP)
+@click.option("--cluster", default=None, metavar="ray[://HOST:PORT]",
+              help="Answer EF and AG questions of state formulas by exploring on a Ray "
+                   "cluster (docs/cluster.md), with a shortest witness.")
+@click.option("--workers", type=click.IntRange(min=1, max=4096), default=None, metavar="N",
+              help="With --cluster: partitions, one worker each.")
 @_define_option
 def query_cmd(file: str, queries: tuple[str, ...], as_json: bool, timeout: float | None,
               max_memory: str | None, jobs: int | None, no_reduce: bool, no_stubborn: bool,
-              defines: tuple[str, ...]) -> None:
+              cluster: str | None, workers: int | None, defines: tuple[str, ...]) -> None:
     """Ask questions of a net: 'EF (p >= 2 and fireable(t))', 'AG not deadlock',
     'bound(p, q)', CTL such as 'AG EF home' or 'A[p U q]', LTL such as
     'A G (pressed -> F released)'.  Without QUERIES, the file's own query
@@ -376,8 +407,13 @@ def query_cmd(file: str, queries: tuple[str, ...], as_json: bool, timeout: float
         target = unfolding.net if unfolding is not None else net
         asked = [parse_query(text, target, name=name, where=where, unfolding=unfolding)
                  for where, name, text in texts]
-        results = run_queries(target, asked, budget=budget, reduce=not no_reduce,
-                              por=not no_stubborn)
+        if cluster is not None:
+            results = _query_cluster(target, asked, cluster, workers, budget)
+        else:
+            if workers is not None:
+                raise click.UsageError("--workers goes with --cluster")
+            results = run_queries(target, asked, budget=budget, reduce=not no_reduce,
+                                  por=not no_stubborn)
     for r in results:
         echo_json(r.to_json()) if as_json else click.echo(r.text())
     if any(r.value is False for r in results):

@@ -1,19 +1,20 @@
 """The Ray back end: one actor per partition, batches sent actor to actor.
 
-Each actor is an asyncio actor wrapping a :class:`Partition`.  Its ``expand`` sends
+Each actor is a threaded actor wrapping a :class:`Partition`.  Its ``expand`` sends
 every batch for another partition straight to that partition's actor
 (``peer.receive.remote(keys, parents, via)``: numpy arrays, which Ray moves through
 its shared-memory object store), keeps at most ``WINDOW`` of them unanswered (so a
-fast sender cannot fill the store), and returns once all are answered.  While it
-waits, the event loop runs the batches other actors send it.  The driver only starts
+fast sender cannot fill the store), and returns once all are answered.  Meanwhile
+the actor's other threads take the batches its peers send it, one at a time (a
+lock), beside its own expansion: the C calls of both release the GIL.  The driver only starts
 levels, ends them, and reads counts.
 """
 
 from __future__ import annotations
 
-import asyncio
 import contextlib
 import socket
+import threading
 import uuid
 from typing import Any
 
@@ -40,6 +41,7 @@ class _Worker:
         self.part = Partition(index, n, net, widths, goal=goal, parents=parents,
                               limits=limits)
         self.peers: list[Any] = []
+        self.lock = threading.Lock()
 
     def set_peers(self, peers: list[Any]) -> int:
         self.peers = peers
@@ -48,8 +50,9 @@ class _Worker:
     def seed(self) -> bool:
         return self.part.seed()
 
-    async def expand(self, level: int) -> LevelReport:
+    def expand(self, level: int) -> LevelReport:
         del level
+        ray = _ray()
         report = LevelReport()
         pending: list[Any] = []
         me = self.part.index
@@ -57,18 +60,18 @@ class _Worker:
             for o, batch in batches.items():
                 report.sent[o] += 1
                 if o == me:
-                    self.part.receive(*batch)
+                    self.receive(*batch)
                 else:
                     pending.append(self.peers[o].receive.remote(*batch))
-            while len(pending) > WINDOW:
-                await pending.pop(0)
-            await asyncio.sleep(0)          # the batches sent to this worker meanwhile
-        for ref in pending:
-            await ref
+            if len(pending) > WINDOW:
+                ray.get(pending[:-WINDOW])
+                pending = pending[-WINDOW:]
+        ray.get(pending)
         return report
 
-    async def receive(self, keys: Any, parents: Any, via: Any) -> int:
-        return self.part.receive(keys, parents, via)
+    def receive(self, keys: Any, parents: Any, via: Any) -> int:
+        with self.lock:     # (one batch at a time; expand runs beside it)
+            return self.part.receive(keys, parents, via)
 
     def end_level(self) -> dict[str, Any]:
         from petrikit.analysis.distributed.driver import _ended
@@ -112,7 +115,9 @@ class RayBackend:
         cpus = int(ray.cluster_resources().get("CPU", 1))
         self.n = workers or max(1, cpus)
         self.actors: list[Any] = []
-        self._class = ray.remote(num_cpus=0, max_restarts=0)(_Worker)
+        # threaded: a peer's batches are taken on other threads while expand runs (the
+        # C kernel's calls release the GIL, so both use a core)
+        self._class = ray.remote(num_cpus=0, max_restarts=0, max_concurrency=4)(_Worker)
 
     def start(self, net: Net, widths: list[int], goal: Formula | None, parents: bool,
               limits: Limits) -> tuple[int, bool]:
