@@ -349,10 +349,20 @@ def _a_pump(net: Net, budget: Any) -> Any:
     """A replayed pumping sequence, if a short search finds one.  A few thousand
     markings, depth first, and no LP: a bounded net (most nets) pays milliseconds and
     no scipy import, and the pumps of unbounded nets are short."""
+    import numpy as np
+
     from petrikit.analysis.pumping import find_pumps
 
     if net.has_inhibitors:
         return None
+    if net.is_plain:
+        # no firing adds to the token total (as in Kanban): the net is bounded, and no
+        # pump exists to look for
+        tables = net.tables
+        owner = np.repeat(np.arange(len(tables.d_ptr) - 1), np.diff(tables.d_ptr))
+        gain = np.bincount(owner, weights=tables.d_val, minlength=len(tables.d_ptr) - 1)
+        if not len(gain) or gain.max() <= 0:
+            return None
     found = find_pumps(net, budget=budget.slice(0.1, at_most=5.0), max_nodes=3_000,
                        first=True)
     return next(iter(found.values()), None)
