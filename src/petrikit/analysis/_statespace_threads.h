@@ -176,12 +176,13 @@ static int buckets_reserve(Worker *w, size_t m, int keep_from, int keep_via) {
 }
 
 /* Phase 1: expand states [a, b) into the buckets. */
-__attribute__((noinline)) static void expand_slice(Worker *w, size_t a, size_t b) {
+static inline __attribute__((always_inline)) void expand_with(Worker *w, size_t a, size_t b,
+                                                              const int W) {
     Pool *pool = w->pool;
     const Net *n = &w->net;
     Run *r = pool->r;
-    const int W = n->W, N = pool->N;
-    const size_t KB = pool->KB;
+    const int N = pool->N;
+    const size_t KB = 8 * (size_t)W;
     uint64_t *succ = malloc(KB);
     for (int j = 0; j < N; ++j) {
         Bucket *bk = &w->out[j];
@@ -254,6 +255,13 @@ out:
     free(succ);
 }
 
+__attribute__((noinline)) static void expand_slice(Worker *w, size_t a, size_t b) {
+    if (w->net.W == 1)
+        expand_with(w, a, b, 1);
+    else
+        expand_with(w, a, b, w->net.W);
+}
+
 static int partition_grow(Partition *pt, size_t S, int W) {
     size_t new_size = pt->size * 2;
     unsigned char *nt = table_alloc(new_size * S);
@@ -294,11 +302,10 @@ static inline uint64_t bucket_hash(const Bucket *bk, size_t k, size_t KB, int W)
 }
 
 /* Phase 2: insert every bucket addressed to this thread's partition. */
-__attribute__((noinline)) static void insert_buckets(Worker *w) {
+static inline __attribute__((always_inline)) void insert_with(Worker *w, const int W) {
     Pool *pool = w->pool;
     Run *r = pool->r;
-    const int W = w->net.W;
-    const size_t S = pool->S, KB = pool->KB;
+    const size_t S = pool->S, KB = 8 * (size_t)W;
     Partition *pt = &w->part;
     w->nkeys.len = w->nfrom.len = w->nvia.len = 0;
     for (int i = 0; i < pool->N && !w->failed; ++i) {
@@ -345,14 +352,21 @@ __attribute__((noinline)) static void insert_buckets(Worker *w) {
     }
 }
 
+/* (one-word keys get a loop of their own, with the key's width a constant) */
+__attribute__((noinline)) static void insert_buckets(Worker *w) {
+    if (w->net.W == 1)
+        insert_with(w, 1);
+    else
+        insert_with(w, w->net.W);
+}
+
 /* Phase 3: store this thread's new states where thread 0 put them, and resolve its
    slice's successors (edges) into final indexes. */
-__attribute__((noinline)) static void commit_chunk(Worker *w) {
+static inline __attribute__((always_inline)) void commit_with(Worker *w, const int W) {
     Pool *pool = w->pool;
     Run *r = pool->r;
     const Net *n = &w->net;
-    const int W = n->W;
-    const size_t S = pool->S, KB = pool->KB, base = pool->base[w->id];
+    const size_t S = pool->S, KB = 8 * (size_t)W, base = pool->base[w->id];
     size_t count = w->nkeys.len;
     memcpy(r->states.data + base * KB, w->nkeys.data, count * KB);
     if (r->keep_parents) {
@@ -396,6 +410,13 @@ __attribute__((noinline)) static void commit_chunk(Worker *w) {
         w->etarget.len = w->elabel.len = total;
         free(at);
     }
+}
+
+__attribute__((noinline)) static void commit_chunk(Worker *w) {
+    if (w->net.W == 1)
+        commit_with(w, 1);
+    else
+        commit_with(w, w->net.W);
 }
 
 /* What the pool holds now, in bytes: the run's arrays, the partitions, the buffers. */
