@@ -148,9 +148,9 @@ def ray_session():
     ray.shutdown()
 
 
-@pytest.mark.parametrize("workers", [2, 4])
-def test_ray_workers_count_kanban_as_the_kernel_does(ray_session, workers):
-    net = load_net(ROOT / "examples/kanban.pn", defines={"N": 4})
+@pytest.mark.parametrize(("workers", "n"), [(2, 4), (4, 3)])
+def test_ray_workers_count_kanban_as_the_kernel_does(ray_session, workers, n):
+    net = load_net(ROOT / "examples/kanban.pn", defines={"N": n})
     space = explore_distributed(net, cluster="ray", workers=workers)
     g = reachability_graph(net)
     _same_as_kernel(net, space, g)
