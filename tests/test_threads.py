@@ -22,6 +22,7 @@ from petrikit.dsl import load_net
 from petrikit.errors import AnalysisError
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
+from strategies import plain_nets
 from test_symbolic import bounded_nets
 
 ROOT = pathlib.Path(__file__).parent.parent
@@ -196,3 +197,26 @@ def test_ctrl_c_stops_every_thread():
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 3, err
     assert '"interrupted"' in out
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(plain_nets())
+def test_reach_skips_the_pump_search_only_on_bounded_nets(net):
+    """The shortcut before reach's pump search (a positive P-invariant, made integer
+    and checked exactly) never calls an unbounded net bounded: where it holds, the
+    state space is finite."""
+    from petrikit.cli.analysis import _conservative
+
+    if _conservative(net):
+        g = reachability_graph(net, edges=False, parents=False, max_states=200_000)
+        assert g.complete
+
+
+def test_the_shortcut_knows_philosophers_bounded_and_producer_consumer_not():
+    from petrikit.analysis.unfolding import finite_unfolding
+    from petrikit.cli.analysis import _conservative
+
+    phil = load_net(ROOT / "examples/philosophers.pn", defines={"N": 13})
+    unfolded = finite_unfolding(phil)
+    assert _conservative(unfolded.net if unfolded else phil)
+    assert not _conservative(load_net(ROOT / "examples/producer_consumer.pn"))

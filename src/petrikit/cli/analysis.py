@@ -361,11 +361,46 @@ def _a_pump(net: Net, budget: Any) -> Any:
         tables = net.tables
         owner = np.repeat(np.arange(len(tables.d_ptr) - 1), np.diff(tables.d_ptr))
         gain = np.bincount(owner, weights=tables.d_val, minlength=len(tables.d_ptr) - 1)
-        if not len(gain) or gain.max() <= 0:
+        if not len(gain) or gain.max() <= 0 or _conservative(net):
             return None
     found = find_pumps(net, budget=budget.slice(0.1, at_most=5.0), max_nodes=3_000,
                        first=True)
     return next(iter(found.values()), None)
+
+
+def _conservative(net: Net, most: int = 400) -> bool:
+    """Whether a positive P-invariant (y > 0, y.C = 0: every marking keeps y.M = y.M0,
+    so every place is bounded) is the projection of all ones onto the invariants, for
+    nets of at most ``most`` places and transitions (an SVD, cubic, without scipy).
+    The float vector is made an integer one and checked exactly, so a rounding can
+    cost the shortcut, never a wrong answer."""
+    import math
+    from fractions import Fraction
+
+    import numpy as np
+
+    tables = net.tables
+    n_p, n_t = len(net.places), len(tables.d_ptr) - 1
+    if not 0 < n_p <= most or not 0 < n_t <= most:
+        return False
+    owner = np.repeat(np.arange(n_t), np.diff(tables.d_ptr))
+    change = np.zeros((n_p, n_t), dtype=np.int64)
+    np.add.at(change, (np.asarray(tables.d_place), owner), np.asarray(tables.d_val))
+    _, sizes, rows = np.linalg.svd(change.T.astype(float))
+    rank = int((sizes > 1e-9 * max(1.0, float(sizes.max(initial=0.0)))).sum())
+    basis = rows[rank:]
+    if not len(basis):
+        return False
+    y = basis.T @ (basis @ np.ones(n_p))
+    if y.min() <= 1e-9 * y.max():
+        return False
+    ratios = [Fraction(float(v)).limit_denominator(1000) for v in y / y.min()]
+    scale = math.lcm(*(r.denominator for r in ratios))
+    whole = [int(r * scale) for r in ratios]
+    if max(whole) >= 1 << 40:
+        return False
+    weights = np.array(whole, dtype=np.int64)
+    return bool((weights > 0).all() and not (weights @ change).any())
 
 
 def _pump_text(w: Any) -> str:
