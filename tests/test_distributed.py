@@ -200,8 +200,8 @@ def test_a_memory_ceiling_stops_every_worker_and_leaves_no_process():
     command's Ray is gone after it."""
     pytest.importorskip("ray")
     done = subprocess.run(
-        [sys.executable, "-m", "petrikit", "reach", "examples/kanban.pn", "-D", "N=7",
-         "--cluster", "ray", "--workers", "2", "--max-memory", "600M", "--json"],
+        [sys.executable, "-m", "petrikit", "reach", "examples/kanban.pn", "-D", "N=6",
+         "--cluster", "ray", "--workers", "2", "--max-memory", "400M", "--json"],
         cwd=ROOT, capture_output=True, text=True, timeout=240, check=False)
     assert done.returncode == 3, done.stderr
     out = done.stdout

@@ -26,6 +26,8 @@ SKIPPED = {
     "--executor can": "needs a CAN bus",
     "alphabetical": "needs examples/plugin-example installed first, as the page says",
     "[--": "a synopsis, not a command",
+    "'EF deadlock' --cluster ray": "a second Ray start on the page; tests/test_distributed.py "
+                                   "asks query --cluster",
 }
 MISSING = re.compile(r"no such (?:[\w ]+ )?(?:file|bag)|no model\.pnml|cannot read the trace")
 CLAIM = re.compile(r"(\d[\d,]*) (states|deadlocks?|classes|places)")
