@@ -236,3 +236,13 @@ def test_query_on_the_cluster_agrees_with_the_solver(capsys):
     assert main(["query", "examples/kanban.pn", 'bound("Pm[1]")', "--cluster",
                  "inprocess"]) == 2
     assert "bound question" in capsys.readouterr().err
+
+
+def test_progress_after_each_level():
+    net = load_net(ROOT / "examples/kanban.pn", defines={"N": 2})
+    seen = []
+    space = explore_distributed(net, cluster="inprocess", workers=2,
+                                progress=lambda states, edges: seen.append((states, edges)))
+    assert len(seen) == space.levels
+    assert seen == sorted(seen)
+    assert seen[-1] == (space.states, space.edges)

@@ -249,10 +249,15 @@ def _reach_cluster(net: Net, cluster: str, workers: int | None, as_json: bool,
     from petrikit.analysis.distributed import explore_distributed
     from petrikit.analysis.unfolding import finite_unfolding
 
+    progress = _Progress(not as_json and sys.stderr.isatty())
     with _Signals(budget):
         unfolding = finite_unfolding(net, budget=budget)
-        space = explore_distributed(unfolding.net if unfolding else net, cluster=cluster,
-                                    workers=workers, parents=False, budget=budget)
+        try:
+            space = explore_distributed(unfolding.net if unfolding else net, cluster=cluster,
+                                        workers=workers, parents=False, budget=budget,
+                                        progress=progress)
+        finally:
+            progress.close()
     if as_json:
         data = space.to_dict()
         data["net"] = net.name

@@ -26,6 +26,7 @@ Examples
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -79,7 +80,9 @@ class DistributedSpace:
 
 def explore_distributed(net: Net, *, cluster: str = "ray", workers: int | None = None,
                         goal: Formula | None = None, parents: bool = True,
-                        budget: Budget | None = None) -> DistributedSpace:
+                        budget: Budget | None = None,
+                        progress: Callable[[int, int], object] | None = None
+                        ) -> DistributedSpace:
     """Explore ``net`` breadth first on ``workers`` partitions of a cluster.
 
     Parameters
@@ -99,6 +102,8 @@ def explore_distributed(net: Net, *, cluster: str = "ray", workers: int | None =
     budget:
         Its deadline and memory ceiling (shared out between the workers of a local Ray)
         stop the run; what the finished levels found is reported.
+    progress:
+        Called after each level as ``progress(states, edges)``.
 
     Raises
     ------
@@ -118,6 +123,6 @@ def explore_distributed(net: Net, *, cluster: str = "ray", workers: int | None =
                            "net first (petrikit.analysis.unfolding.unfold)")
     started = time.perf_counter()
     space = run(net, cluster=cluster, workers=workers, goal=goal, parents=parents,
-                budget=budget)
+                budget=budget, progress=progress)
     space.seconds = time.perf_counter() - started
     return space

@@ -5,6 +5,7 @@ or Ray's actors) and never sees a state."""
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import Any, Protocol
 
 from petrikit.analysis.budget import Budget
@@ -105,7 +106,8 @@ def backend_for(cluster: str, workers: int | None, budget: Budget | None) -> Bac
 
 
 def run(net: Net, *, cluster: str, workers: int | None, goal: Formula | None,
-        parents: bool, budget: Budget | None) -> DistributedSpace:
+        parents: bool, budget: Budget | None,
+        progress: Callable[[int, int], object] | None = None) -> DistributedSpace:
     from petrikit.analysis.reachability import _pilot_widths, _statespace
 
     if _statespace is None or not hasattr(_statespace, "Expander"):
@@ -122,7 +124,7 @@ def run(net: Net, *, cluster: str, workers: int | None, goal: Formula | None,
                               None, [str(err)])
             try:
                 return _levels(net, backend, goal, parents, budget,
-                               (owner, 0) if in_m0 else None)
+                               (owner, 0) if in_m0 else None, progress)
             except _Overflow as over:
                 backend.stop_workers()
                 if widths[over.place] >= 63:
@@ -145,7 +147,8 @@ def _limits(budget: Budget | None, backend: Backend) -> Limits:
 
 
 def _levels(net: Net, backend: Backend, goal: Formula | None, parents: bool,
-            budget: Budget | None, goal_at: tuple[int, int] | None) -> DistributedSpace:
+            budget: Budget | None, goal_at: tuple[int, int] | None,
+            progress: Callable[[int, int], object] | None = None) -> DistributedSpace:
     """The levels, until none brings a new state; ``goal_at`` is M0 where the goal
     holds there (then no level is explored)."""
     level, batches = 0, 0
@@ -181,6 +184,8 @@ def _levels(net: Net, backend: Backend, goal: Formula | None, parents: bool,
                 goal_at = next(((i, e["goal_at"]) for i, e in enumerate(ended)
                                 if e["goal_at"] is not None), None)
             level += 1
+            if progress is not None:
+                progress(sum(e["states"] for e in ended), edges)
             if stops:
                 reason = stops[0]
                 break
