@@ -14,9 +14,10 @@
  *   2. insert: thread j probes every bucket addressed to it, in thread order, into
  *      its partition; a key it had not seen becomes one of its new states;
  *   3. commit: thread 0 has given each partition's new states their indexes (after
- *      the states stored so far, partition 0's first); each thread copies its new
- *      states (and parents) into the shared arrays, takes the bound statistics, and
- *      with edges resolves its slice's successors into state indexes.
+ *      the states stored so far, partition 0's first) and each thread's rows of edges
+ *      their place; each thread copies its new states (and parents) into the shared
+ *      arrays, takes the bound statistics, and with edges writes its slice's rows,
+ *      its successors resolved into state indexes.
  *
  * Thread 0 is the caller's thread: between chunks it commits the edges, checks the
  * state and memory limits, and takes the GIL back to check in (budget, Ctrl-C).  The
@@ -130,7 +131,6 @@ typedef struct {
     int failed;               /* out of memory */
     Partition part;           /* phase 2: this thread's partition ... */
     vec nkeys, nfrom, nvia;   /* ... and the new states it found in the chunk */
-    vec etarget, elabel;      /* phase 3, with edges: the slice's rows */
     int64_t *hi, *lo;         /* bound statistics of the states it owns */
     uint64_t best_total;
 } Worker;
@@ -145,6 +145,7 @@ typedef struct Pool {
     Worker *w;
     size_t chunk_lo, chunk_hi;  /* the chunk: states [lo, hi) */
     size_t *base;               /* per partition: the index of its first new state */
+    size_t *ebase;              /* with edges, per thread: where its rows go (N + 1) */
     size_t joined;              /* states expanded and joined to the run */
     size_t level_end, next_report;
     PyThreadState *saved;       /* thread 0's, while the GIL is released */
@@ -390,25 +391,28 @@ static inline __attribute__((always_inline)) void commit_with(Worker *w, const i
         }
     }
     if (r->keep_edges) {
+        /* the slice's rows go straight where thread 0 put them (pool->ebase) */
         size_t *at = calloc((size_t)pool->N, sizeof(size_t));
-        size_t total = w->owner.len;
-        w->etarget.len = w->elabel.len = 0;
-        if (!at || vec_reserve(&w->etarget, total) < 0 || vec_reserve(&w->elabel, total) < 0) {
-            free(at);
-            w->failed = 1;
-            return;
-        }
-        for (size_t k = 0; k < total; ++k) {
+        if (!at) { w->failed = 1; return; }
+        uint32_t *target = (uint32_t *)r->targets.data + pool->ebase[w->id];
+        uint32_t *label = (uint32_t *)r->labels.data + pool->ebase[w->id];
+        for (size_t k = 0; k < w->owner.len; ++k) {
             uint32_t o = AT(w->owner, uint32_t, k);
             Bucket *bk = &w->out[o];
             size_t pos = at[o]++;
             uint32_t f = AT(bk->found, uint32_t, pos);
             if (f & PROVISIONAL) f = (uint32_t)(pool->base[o] + (f & ~PROVISIONAL));
-            AT(w->etarget, uint32_t, k) = f;
-            AT(w->elabel, uint32_t, k) = AT(bk->via, uint32_t, pos);
+            target[k] = f;
+            label[k] = AT(bk->via, uint32_t, pos);
         }
-        w->etarget.len = w->elabel.len = total;
         free(at);
+        int64_t e = (int64_t)pool->ebase[w->id];
+        size_t lo = pool->chunk_lo, span = pool->chunk_hi - lo;
+        size_t s0 = lo + span * (size_t)w->id / (size_t)pool->N;
+        for (size_t k = 0; k < w->counts.len; ++k) {
+            AT(r->offsets, int64_t, s0 + k) = e;
+            e += AT(w->counts, uint32_t, k);
+        }
     }
 }
 
@@ -425,7 +429,7 @@ static size_t pool_bytes(const Pool *pool) {
     for (int i = 0; i < pool->N; ++i) {
         const Worker *w = &pool->w[i];
         held += w->part.size * pool->S + vec_bytes(&w->nkeys) + vec_bytes(&w->nfrom) +
-                vec_bytes(&w->nvia) + vec_bytes(&w->etarget) + vec_bytes(&w->elabel) +
+                vec_bytes(&w->nvia) +
                 vec_bytes(&w->owner) + vec_bytes(&w->counts);
         for (int j = 0; j < pool->N; ++j)
             held += vec_bytes(&w->out[j].keys) + vec_bytes(&w->out[j].hash) +
@@ -457,10 +461,15 @@ static int plan_commit(Pool *pool) {
     }
     if (vec_reserve(&r->states, r->states.len + fresh) < 0 ||
         (r->keep_parents && (vec_reserve(&r->parents, r->parents.len + fresh) < 0 ||
-                             vec_reserve(&r->via, r->via.len + fresh) < 0))) {
+                             vec_reserve(&r->via, r->via.len + fresh) < 0)) ||
+        (r->keep_edges && (vec_reserve(&r->targets, r->targets.len + edges) < 0 ||
+                           vec_reserve(&r->labels, r->labels.len + edges) < 0 ||
+                           vec_reserve(&r->offsets, pool->chunk_hi + 1) < 0))) {
         r->status = NOMEMORY;
         return 1;
     }
+    pool->ebase[0] = r->targets.len;     /* where each thread's rows of edges go */
+    for (int j = 0; j < pool->N; ++j) pool->ebase[j + 1] = pool->ebase[j] + pool->w[j].owner.len;
     return 0;
 }
 
@@ -483,25 +492,8 @@ static int join_chunk(Pool *pool) {
         }
         w->newly.len = 0;
     }
-    if (r->keep_edges) {
-        size_t s = pool->chunk_lo;
-        if (vec_reserve(&r->offsets, pool->chunk_hi + 1) < 0) return -1;
-        size_t at = r->targets.len;
-        for (int i = 0; i < pool->N; ++i) {
-            Worker *w = &pool->w[i];
-            if (vec_reserve(&r->targets, at + w->etarget.len) < 0 ||
-                vec_reserve(&r->labels, at + w->etarget.len) < 0)
-                return -1;
-            memcpy(r->targets.data + at * 4, w->etarget.data, w->etarget.len * 4);
-            memcpy(r->labels.data + at * 4, w->elabel.data, w->elabel.len * 4);
-            size_t e = at;
-            for (size_t k = 0; k < w->counts.len; ++k, ++s) {
-                AT(r->offsets, int64_t, s) = (int64_t)e;
-                e += AT(w->counts, uint32_t, k);
-            }
-            at += w->etarget.len;
-        }
-        r->targets.len = r->labels.len = at;
+    if (r->keep_edges) {    /* (the rows were written in the commit phase) */
+        r->targets.len = r->labels.len = pool->ebase[pool->N];
         r->offsets.len = pool->chunk_hi;
     }
     r->states.len += fresh;
@@ -585,7 +577,7 @@ static void free_worker(Worker *w, int N) {
         }
     free(w->out); free(w->owner.data); free(w->counts.data); free(w->dead.data);
     free(w->newly.data); free(w->chunk_fired); free(w->part.slots); free(w->nkeys.data);
-    free(w->nfrom.data); free(w->nvia.data); free(w->etarget.data); free(w->elabel.data);
+    free(w->nfrom.data); free(w->nvia.data);
     free(w->hi); free(w->lo); free(w->sym.rows); free(w->sym.order);
 }
 
@@ -598,7 +590,7 @@ static void worker_vecs(Worker *w, int N, size_t KB) {
     }
     w->owner.item = w->counts.item = w->dead.item = w->newly.item = sizeof(uint32_t);
     w->nkeys.item = KB;
-    w->nfrom.item = w->nvia.item = w->etarget.item = w->elabel.item = sizeof(uint32_t);
+    w->nfrom.item = w->nvia.item = sizeof(uint32_t);
 }
 
 /* The run on N threads (the caller's among them, which holds the GIL on entry and
@@ -620,8 +612,9 @@ static void run_threads(const Net *n, Run *r, int N) {
     pool.pk = &pk;
     pool.w = calloc((size_t)N, sizeof(Worker));
     pool.base = calloc((size_t)N, sizeof(size_t));
+    pool.ebase = calloc((size_t)N + 1, sizeof(size_t));
     pthread_t *tid = calloc((size_t)N, sizeof(pthread_t));
-    int started = 0, ok = pool.w && pool.base && tid && (W != 1 || pack_arcs(n, &pk) == 0);
+    int started = 0, ok = pool.w && pool.base && pool.ebase && tid && (W != 1 || pack_arcs(n, &pk) == 0);
     for (int i = 0; ok && i < N; ++i) {
         Worker *w = &pool.w[i];
         w->pool = &pool;
@@ -693,6 +686,7 @@ done:
     for (int i = 0; pool.w && i < N; ++i) free_worker(&pool.w[i], N);
     free(pool.w);
     free(pool.base);
+    free(pool.ebase);
     free(tid);
     free_packed(&pk);
 }
