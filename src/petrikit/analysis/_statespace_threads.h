@@ -259,6 +259,8 @@ out:
 __attribute__((noinline)) static void expand_slice(Worker *w, size_t a, size_t b) {
     if (w->net.W == 1)
         expand_with(w, a, b, 1);
+    else if (w->net.W == 2)
+        expand_with(w, a, b, 2);
     else
         expand_with(w, a, b, w->net.W);
 }
@@ -353,10 +355,12 @@ static inline __attribute__((always_inline)) void insert_with(Worker *w, const i
     }
 }
 
-/* (one-word keys get a loop of their own, with the key's width a constant) */
+/* (one- and two-word keys get loops of their own, with the key's width a constant) */
 __attribute__((noinline)) static void insert_buckets(Worker *w) {
     if (w->net.W == 1)
         insert_with(w, 1);
+    else if (w->net.W == 2)
+        insert_with(w, 2);
     else
         insert_with(w, w->net.W);
 }
@@ -419,6 +423,8 @@ static inline __attribute__((always_inline)) void commit_with(Worker *w, const i
 __attribute__((noinline)) static void commit_chunk(Worker *w) {
     if (w->net.W == 1)
         commit_with(w, 1);
+    else if (w->net.W == 2)
+        commit_with(w, 2);
     else
         commit_with(w, w->net.W);
 }
