@@ -256,6 +256,7 @@ out:
     free(succ);
 }
 
+/* (the three phases are kept out of line, so that each shows by name in a profile) */
 __attribute__((noinline)) static void expand_slice(Worker *w, size_t a, size_t b) {
     if (w->net.W == 1)
         expand_with(w, a, b, 1);
