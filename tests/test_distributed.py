@@ -98,6 +98,10 @@ def test_bad_arguments_are_named():
         explore_distributed(net, cluster="dask")
     with pytest.raises(ClusterError, match="ray://HOST:PORT"):
         explore_distributed(net, cluster="ray://nowhere")
+    with pytest.raises(ClusterError, match="cluster must be"):
+        explore_distributed(net, cluster=2)
+    with pytest.raises(ClusterError, match="state formula"):
+        explore_distributed(net, cluster="inprocess", goal="EF deadlock")
     colored = load_net(ROOT / "examples/philosophers.pn", defines={"N": 3})
     if not colored.is_plain:
         with pytest.raises(ClusterError, match="unfold"):

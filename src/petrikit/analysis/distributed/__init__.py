@@ -113,8 +113,16 @@ def explore_distributed(net: Net, *, cluster: str = "ray", workers: int | None =
     """
     from petrikit.analysis.distributed.driver import run
 
+    from petrikit.core.petri.formula import is_state
+
     if not isinstance(net, Net):
         raise ClusterError(f"explore_distributed needs a Net, got {type(net).__name__}")
+    if not isinstance(cluster, str):
+        raise ClusterError(f"cluster must be 'ray', 'ray://HOST:PORT' or 'inprocess', got "
+                           f"{type(cluster).__name__}")
+    if goal is not None and (not isinstance(goal, Formula) or not is_state(goal)):
+        raise ClusterError(f"a goal is a state formula (petrikit.core.petri.formula), got "
+                           f"{goal!r:.80}")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or not 1 <= workers <= 4096):
         raise ClusterError(f"workers must be a whole number from 1 to 4096, got {workers!r}")
