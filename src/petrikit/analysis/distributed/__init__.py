@@ -112,7 +112,6 @@ def explore_distributed(net: Net, *, cluster: str = "ray", workers: int | None =
         answer, or for a net with colors (unfold it first) or without the C kernel.
     """
     from petrikit.analysis.distributed.driver import run
-
     from petrikit.core.petri.formula import is_state
 
     if not isinstance(net, Net):
