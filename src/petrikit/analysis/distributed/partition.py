@@ -75,10 +75,11 @@ class Partition:
         self.frontier_base = 0            # local index of frontier[0]
         self.count = 0                    # states stored
         self._next: list[npt.NDArray[np.uint64]] = []
+        # per batch of new states: its first local index, parents and transitions
+        # (kept as they came: joining them at every level would copy them all again)
+        self._starts: list[int] = []
         self._parent: list[npt.NDArray[np.int64]] = []
         self._via: list[npt.NDArray[np.int32]] = []
-        self.parent = np.zeros(0, dtype=np.int64)
-        self.via = np.zeros(0, dtype=np.int32)
         n_p = len(net.places)
         self.place_max = np.zeros(n_p, dtype=np.int64)
         self.place_min = np.full(n_p, np.iinfo(np.int64).max, dtype=np.int64)
@@ -107,6 +108,7 @@ class Partition:
         self.count += len(new)
         self._next.append(new)
         if self.keep_parents:
+            self._starts.append(start)
             self._parent.append(parents[fresh])
             self._via.append(via[fresh])
         self._note(new, start)
@@ -137,10 +139,6 @@ class Partition:
         self.frontier = np.concatenate(self._next) if self._next else \
             np.zeros((0, self.words), dtype=np.uint64)
         self._next = []
-        if self.keep_parents and self._parent:
-            self.parent = np.concatenate([self.parent, *self._parent])
-            self.via = np.concatenate([self.via, *self._via])
-            self._parent, self._via = [], []
         self.received = 0
         self._peak()
         return len(self.frontier)
@@ -212,7 +210,13 @@ class Partition:
 
     def parent_of(self, local: int) -> tuple[int, int]:
         """A stored state's parent (a global id, -1 for M0) and transition."""
-        return int(self.parent[local]), int(self.via[local])
+        import bisect
+
+        if not 0 <= local < self.count or not self._starts:
+            raise IndexError(f"partition {self.index} has no state {local}")
+        i = bisect.bisect_right(self._starts, local) - 1
+        at = local - self._starts[i]
+        return int(self._parent[i][at]), int(self._via[i][at])
 
     def summary(self) -> dict[str, Any]:
         return {"index": self.index, "states": self.count, "edges": self.edges,
