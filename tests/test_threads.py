@@ -220,3 +220,23 @@ def test_the_shortcut_knows_philosophers_bounded_and_producer_consumer_not():
     unfolded = finite_unfolding(phil)
     assert _conservative(unfolded.net if unfolded else phil)
     assert not _conservative(load_net(ROOT / "examples/producer_consumer.pn"))
+
+
+def test_memory_stops_on_more_threads_than_cores_never_hang():
+    """A thread that passes its share of the memory ceiling in the insert phase must
+    not be seen by a thread still leaving the barrier before it (that one would stop
+    while the others wait at the next barrier): run by run, with more threads than
+    cores to shuffle them, every run ends, with reason memory."""
+    script = (
+        "from petrikit.dsl import load_net\n"
+        "from petrikit.analysis.budget import Budget\n"
+        "from petrikit.analysis.reachability import reachability_graph\n"
+        "net = load_net('examples/kanban.pn', defines={'N': 6})\n"
+        "for jobs in (3, 4, 3, 4, 5):\n"
+        "    g = reachability_graph(net, edges=False, jobs=jobs,\n"
+        "                           budget=Budget(max_memory=200 << 20))\n"
+        "    print(g.reason)\n")
+    done = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True,
+                          text=True, timeout=120, check=False)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["memory"] * 5

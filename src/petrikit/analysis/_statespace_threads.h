@@ -129,6 +129,12 @@ typedef struct {
     long long chunk_edges;
     int64_t overflow;
     int failed;               /* out of memory */
+    int over;                 /* would pass its share of the memory ceiling */
+    /* the same two, in the insert phase: a thread that is slow to leave the barrier
+       before it still reads failed and over, so that phase writes these, which only
+       thread 0 reads, after the phase */
+    int ins_failed, ins_over;
+    size_t grown;             /* bytes it has added in this chunk */
     Partition part;           /* phase 2: this thread's partition ... */
     vec nkeys, nfrom, nvia;   /* ... and the new states it found in the chunk */
     int64_t *hi, *lo;         /* bound statistics of the states it owns */
@@ -148,6 +154,7 @@ typedef struct Pool {
     size_t *ebase;              /* with edges, per thread: where its rows go (N + 1) */
     size_t joined;              /* states expanded and joined to the run */
     size_t level_end, next_report;
+    size_t share;               /* bytes each thread may add within a chunk */
     PyThreadState *saved;       /* thread 0's, while the GIL is released */
     int stop;
 } Pool;
@@ -162,12 +169,29 @@ static inline uint64_t key_hash(const uint64_t *key, int W) {
     return W == 1 ? mix(key[0]) : hash_key(key, W);
 }
 
+/* Would growing by more bytes pass this thread's share of the memory ceiling (the
+   room left when the chunk began, split between the threads)?  Then it is over, and
+   the run stops with status MEMORY before the chunk joins, as the one-thread kernel
+   stops before the growth that would pass. */
+static inline int over_share(Worker *w, size_t more, int *over) {
+    if (w->grown + more > w->pool->share) {
+        *over = 1;
+        return 1;
+    }
+    w->grown += more;
+    return 0;
+}
+
 /* Room in every bucket for m more successors; 0 on success. */
 static int buckets_reserve(Worker *w, size_t m, int keep_from, int keep_via) {
     for (int j = 0; j < w->pool->N; ++j) {
         Bucket *b = &w->out[j];
         size_t n = b->hash.len + m;
         if (n <= b->keys.cap) continue;
+        size_t more = vec_growth(&b->keys, n) + (w->net.W > 1 ? vec_growth(&b->hash, n) : 0) +
+                      (keep_from ? vec_growth(&b->from, n) : 0) +
+                      (keep_via ? vec_growth(&b->via, n) : 0);
+        if (over_share(w, more, &w->over)) return -1;
         if (vec_reserve(&b->keys, n) < 0 || (w->net.W > 1 && vec_reserve(&b->hash, n) < 0) ||
             (keep_from && vec_reserve(&b->from, n) < 0) ||
             (keep_via && vec_reserve(&b->via, n) < 0))
@@ -191,13 +215,14 @@ static inline __attribute__((always_inline)) void expand_with(Worker *w, size_t 
     }
     w->owner.len = w->counts.len = w->dead.len = 0;
     w->chunk_edges = 0;
+    w->grown = 0;
     const int keep_from = r->keep_parents, keep_via = r->keep_parents || r->keep_edges;
     if (!succ) { w->failed = 1; return; }
     for (size_t s = a; s < b; ++s) {
         const uint64_t *key = (const uint64_t *)(r->states.data + s * KB);
         uint32_t m = 0;
         if (buckets_reserve(w, (size_t)n->n_trans, keep_from, keep_via) < 0) {
-            w->failed = 1;
+            w->failed = !w->over;
             goto out;
         }
         for (Py_ssize_t t = 0; t < n->n_trans; ++t) {
@@ -312,10 +337,14 @@ static inline __attribute__((always_inline)) void insert_with(Worker *w, const i
     const size_t S = pool->S, KB = 8 * (size_t)W;
     Partition *pt = &w->part;
     w->nkeys.len = w->nfrom.len = w->nvia.len = 0;
-    for (int i = 0; i < pool->N && !w->failed; ++i) {
+    for (int i = 0; i < pool->N && !w->ins_failed && !w->ins_over; ++i) {
         Bucket *bk = &pool->w[i].out[w->id];
         size_t n = bk->hash.len;
-        if (r->keep_edges && vec_reserve(&bk->found, n) < 0) { w->failed = 1; break; }
+        if (r->keep_edges && (over_share(w, vec_growth(&bk->found, n), &w->ins_over) ||
+                              vec_reserve(&bk->found, n) < 0)) {
+            w->ins_failed = !w->ins_over;
+            break;
+        }
         /* one-word keys carry no hash (it is cheaper to mix again than to store it):
            a ring keeps the hashes of the keys whose slots are being prefetched */
         uint64_t ring[AHEAD];
@@ -335,10 +364,14 @@ static inline __attribute__((always_inline)) void insert_with(Worker *w, const i
                 found = pool->with_idx ? get_idx(pt->slots + i_slot * S + KB) : 0;
             } else {
                 size_t local = w->nkeys.len;
+                if (over_share(w, vec_growth(&w->nkeys, local + 1) +
+                                  (r->keep_parents ? 2 * vec_growth(&w->nfrom, local + 1) : 0),
+                               &w->ins_over))
+                    break;
                 if (vec_reserve(&w->nkeys, local + 1) < 0 ||
                     (r->keep_parents && (vec_push_u32(&w->nfrom, AT(bk->from, uint32_t, k)) < 0 ||
                                          vec_push_u32(&w->nvia, AT(bk->via, uint32_t, k)) < 0))) {
-                    w->failed = 1;
+                    w->ins_failed = 1;
                     break;
                 }
                 memcpy(w->nkeys.data + local * KB, key, KB);
@@ -346,9 +379,13 @@ static inline __attribute__((always_inline)) void insert_with(Worker *w, const i
                 found = PROVISIONAL | (uint32_t)local;
                 memcpy(pt->slots + i_slot * S, key, KB);
                 if (pool->with_idx) set_idx(pt->slots + i_slot * S + KB, found);
-                if (++pt->used * 10 > pt->size * 7 && partition_grow(pt, S, W) < 0) {
-                    w->failed = 1;
-                    break;
+                if (++pt->used * 10 > pt->size * 7) {
+                    /* the doubled table is made while the old one is held */
+                    if (over_share(w, 2 * pt->size * S, &w->ins_over)) break;
+                    if (partition_grow(pt, S, W) < 0) {
+                        w->ins_failed = 1;
+                        break;
+                    }
                 }
             }
             if (r->keep_edges) AT(bk->found, uint32_t, k) = found;
@@ -452,7 +489,8 @@ static int plan_commit(Pool *pool) {
     Run *r = pool->r;
     size_t fresh = 0, edges = 0;
     for (int j = 0; j < pool->N; ++j) {
-        if (pool->w[j].failed) { r->status = NOMEMORY; return 1; }
+        if (pool->w[j].failed || pool->w[j].ins_failed) { r->status = NOMEMORY; return 1; }
+        if (pool->w[j].ins_over) { r->status = MEMORY; return 1; }
         pool->base[j] = r->states.len + fresh;
         fresh += pool->w[j].nkeys.len;
         edges += pool->w[j].owner.len;
@@ -529,6 +567,12 @@ static void next_chunk(Pool *pool) {
     }
     if (s >= r->states.len) { pool->stop = 1; return; }
     if (s >= pool->level_end) pool->level_end = r->states.len;
+    pool->share = (size_t)-1;
+    if (r->max_bytes > 0) {
+        size_t held = pool_bytes(pool);
+        pool->share = held < (size_t)r->max_bytes ? ((size_t)r->max_bytes - held) / (size_t)pool->N
+                                                  : 0;
+    }
     /* at most CHUNK_STATES a thread, within one level */
     size_t most = (size_t)CHUNK_STATES * (size_t)pool->N;
     pool->chunk_lo = s;
@@ -547,12 +591,15 @@ static void worker_loop(Worker *w) {
                      lo + span * (size_t)(w->id + 1) / (size_t)N);
         barrier_wait(&pool->barrier);          /* B: every bucket is full */
         int broken = 0;
-        for (int i = 0; i < N; ++i) broken |= pool->w[i].overflow >= 0 || pool->w[i].failed;
+        for (int i = 0; i < N; ++i)
+            broken |= pool->w[i].overflow >= 0 || pool->w[i].failed || pool->w[i].over;
         if (broken) {
             if (w->id == 0) {
                 for (int i = 0; i < N; ++i)
+                    if (pool->w[i].over) pool->r->status = MEMORY;
+                for (int i = 0; i < N; ++i)
                     if (pool->w[i].failed) pool->r->status = NOMEMORY;
-                for (int i = 0; i < N && pool->r->status != NOMEMORY; ++i)
+                for (int i = 0; i < N && pool->r->status == COMPLETE; ++i)
                     if (pool->w[i].overflow >= 0) {
                         pool->r->status = OVERFLOW;
                         pool->r->overflow_place = pool->w[i].overflow;
