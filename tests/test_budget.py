@@ -223,6 +223,21 @@ def _big_ring(n: int, *, keep: bool):
     return b.build()
 
 
+def _wait_until_caught(pid: int, sig: int, seconds: float = 60.0) -> None:
+    """Until process pid has a handler for sig (Linux: SigCgt in /proc/PID/status)."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        try:
+            text = pathlib.Path(f"/proc/{pid}/status").read_text()
+        except OSError:
+            return
+        caught = int(next(line.split()[1] for line in text.splitlines()
+                          if line.startswith("SigCgt:")), 16)
+        if caught >> (int(sig) - 1) & 1:
+            return
+        time.sleep(0.05)
+
+
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_a_signal_still_prints_the_report(sig, tmp_path):
@@ -237,7 +252,12 @@ def test_a_signal_still_prints_the_report(sig, tmp_path):
                              "--json"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
-    time.sleep(2.0)
+    # signal once the command catches it (on a loaded machine its imports alone can take
+    # longer than a fixed wait; Python catches SIGINT from the start), and no sooner
+    # than two seconds in, into the exploration
+    started = time.monotonic()
+    _wait_until_caught(proc.pid, sig)
+    time.sleep(max(1.0, 2.0 - (time.monotonic() - started)))
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 3, err
