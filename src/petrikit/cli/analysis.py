@@ -354,19 +354,17 @@ def _a_pump(net: Net, budget: Any) -> Any:
     """A replayed pumping sequence, if a short search finds one.  A few thousand
     markings, depth first, and no LP: a bounded net (most nets) pays milliseconds and
     no scipy import, and the pumps of unbounded nets are short."""
-    import numpy as np
-
     from petrikit.analysis.pumping import find_pumps
 
     if net.has_inhibitors:
         return None
     if net.is_plain:
+        from petrikit.core.petri.matrices import steps
+
         # no firing adds to the token total (as in Kanban): the net is bounded, and no
-        # pump exists to look for
-        tables = net.tables
-        owner = np.repeat(np.arange(len(tables.d_ptr) - 1), np.diff(tables.d_ptr))
-        gain = np.bincount(owner, weights=tables.d_val, minlength=len(tables.d_ptr) - 1)
-        if not len(gain) or gain.max() <= 0 or _conservative(net):
+        # pump exists to look for (the gains are exact integers)
+        gains = steps(net).gains()
+        if not len(gains) or max(gains) <= 0 or _conservative(net):
             return None
     found = find_pumps(net, budget=budget.slice(0.1, at_most=5.0), max_nodes=3_000,
                        first=True)
@@ -384,13 +382,14 @@ def _conservative(net: Net, most: int = 400) -> bool:
 
     import numpy as np
 
-    tables = net.tables
-    n_p, n_t = len(net.places), len(tables.d_ptr) - 1
+    from petrikit.core.petri.matrices import _owners, steps
+
+    st = steps(net)
+    n_p, n_t = len(net.places), st.n_transitions
     if not 0 < n_p <= most or not 0 < n_t <= most:
         return False
-    owner = np.repeat(np.arange(n_t), np.diff(tables.d_ptr))
-    change = np.zeros((n_p, n_t), dtype=np.int64)
-    np.add.at(change, (np.asarray(tables.d_place), owner), np.asarray(tables.d_val))
+    change = np.zeros((n_p, n_t), dtype=np.int64)     # (a place once per transition)
+    change[st.change_place, _owners(st.change_ptr)] = st.change_value
     _, sizes, rows = np.linalg.svd(change.T.astype(float))
     rank = int((sizes > 1e-9 * max(1.0, float(sizes.max(initial=0.0)))).sum())
     basis = rows[rank:]
@@ -404,8 +403,9 @@ def _conservative(net: Net, most: int = 400) -> bool:
     whole = [int(r * scale) for r in ratios]
     if max(whole) >= 1 << 40:
         return False
-    weights = np.array(whole, dtype=np.int64)
-    return bool((weights > 0).all() and not (weights @ change).any())
+    weights = np.array(whole, dtype=object)
+    # in Python integers: an int64 product could wrap to zero and prove a falsehood
+    return bool((weights > 0).all() and not (weights @ change.astype(object)).any())
 
 
 def _pump_text(w: Any) -> str:
