@@ -15,7 +15,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from petrikit.profiles.tpn.align import MergeError
+from petrikit.profiles.tpn.consensus import Item, in_order
+from petrikit.profiles.tpn.learn import segment
 from petrikit.profiles.tpn.merge import learn_many
+from petrikit.symbols import Symbol
 from petrikit.worlds.scripted import perform
 
 
@@ -91,7 +94,13 @@ def test_the_case_the_old_default_refused():
     arm = merged.report["components"]["arm"]
     assert arm["symbols"] == 3
     assert arm["aligned"] == 3
-    assert 0.01 < arm["goal_tolerance"] < 0.2
+    # above the scatter of each goal across the recordings, below the distance between
+    # distinct goals
+    goals = np.array([[s.goal[0] for s in segment(d)["arm"] if not s.is_wait]
+                      for d in demos])
+    scatter = float((goals.max(axis=0) - goals.min(axis=0)).max())
+    apart = float(np.diff(np.sort(goals.mean(axis=0))).min())
+    assert scatter < arm["goal_tolerance"] < apart
     assert "scatter across demonstrations" in arm["goal_tolerance_reason"]
 
 
@@ -114,20 +123,33 @@ def test_a_refusal_names_the_tolerance_and_suggests_one():
 def test_mean_starts_that_cross_keep_the_alignment_order():
     """An ornament's symbols are timed over the demonstrations that make them, their
     neighbours over all: with noisy timing two means crossed (2.385 then 2.3625) and the
-    merge died on 'the symbols of 'hand' are not in temporal order'."""
+    merge died on 'the symbols of 'hand' are not in temporal order'.  (The recordings
+    that showed it owed the crossing to moves the segmenter made of sensor noise, which
+    it no longer makes, so the order is checked on the means themselves.)"""
+    hand = [Item(Symbol("hand", "move", (0.8,), 2.1, 2.3)),
+            Item(Symbol("hand", "move", (0.2,), 2.385, 2.5)),
+            Item(Symbol("hand", "move", (0.6,), 2.3625, 2.6))]
+    ordered = in_order(hand)
+    assert [i.symbol.start for i in ordered] == [2.1, 2.385, 2.385]
+    assert ordered[2].symbol.end == 2.6
+    assert ordered[2] is hand[2]                  # updated in place: the plan refers to it
+
+
+def test_an_ornament_between_pauses_merges_as_a_branch():
     base = {"arm": [("move", 1.0, 0.6), ("wait", 0.4), ("move", -1.0, 0.6), ("wait", 0.3),
                     ("move", 0.5, 0.5)],
             "hand": [("wait", 0.3), ("move", 0.8, 0.4), ("wait", 0.5), ("move", 0.2, 0.4),
                      ("wait", 0.4), ("move", 0.6, 0.3)],
             "finger": [("wait", 0.5), ("move", 0.3, 0.2), ("wait", 0.2), ("move", 0.0, 0.2),
                        ("wait", 0.6), ("move", 0.3, 0.2), ("move", 0.0, 0.2)]}
-    fancy = dict(base, finger=[*base["finger"][:4], ("move", 0.15, 0.15), ("move", 0.0, 0.15), *base["finger"][4:]])
+    fancy = dict(base, finger=[*base["finger"][:4], ("wait", 0.15), ("move", 0.15, 0.15),
+                               ("wait", 0.15), ("move", 0.0, 0.15), *base["finger"][4:]])
     seeds = [962022703, 928569338, 1011425286, 280725892, 648366895]
     starts = [0.1384, 0.2192, 0.2264, 0.2077, 0.2006]
     demos = [perform(fancy if i < 2 else base, seed=s, jitter=0.02, noise=0.001, start=t)
              for i, (s, t) in enumerate(zip(seeds, starts, strict=True))]
-    merged = learn_many(demos, goal_tolerance=0.05)        # it raised SymbolError
-    assert merged.report["components"]["hand"]["aligned"] == 4     # its four moves
+    merged = learn_many(demos, goal_tolerance=0.05)
+    assert merged.report["components"]["hand"]["aligned"] == 3     # its three moves
     assert any(b["component"] == "finger" for b in merged.report["branches"])
 
 

@@ -5,7 +5,11 @@ successive samples: the component counts as moving once a step exceeds
 ``Tgo`` and as stopped once a step falls below ``Tstop`` (``Tstop < Tgo``).
 A *move* symbol runs from the last sample before the switch to moving to the
 last sample before the switch back (its goal is that sample); a *wait*
-symbol runs between the two in the other direction.  No symbol is made for
+symbol runs between the two in the other direction.  Then, with ``profile`` (by
+default ``"auto"``), each move's start, end and goal are those of a speed profile
+fitted to its samples (:mod:`petrikit.plugins.segmenters.profiles`), where one
+explains them to within their noise: the thresholds find a slowly starting move late.
+``profile="thresholds"`` keeps the thesis's switching samples.  No symbol is made for
 the initial -> moving and stopped -> end switches, so a stream starts and
 ends with a move; a component that never moves gives an empty stream.
 
@@ -19,18 +23,24 @@ start of the earlier symbol and the end and goal of the later one.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
 from pydantic import Field, model_validator
 
 from petrikit.errors import PluginError
+from petrikit.plugins.segmenters.profiles import MoveFit, fit_moves, noise_level
 from petrikit.plugins.specs import PluginOptions
 from petrikit.symbols import WAIT, Symbol
 
 __all__ = ["MOVE", "VelocityOptions", "VelocitySegmenter", "check_trajectory"]
 
 MOVE = "move"
+NOISE_STEP = 5.0
+"""``Tgo`` is at least this many times the deviation of a step made of sensor noise
+alone (``sqrt(2 D)`` times the noise's, in ``D`` dimensions): in one dimension, noise
+passes it about once in two million samples."""
 
 
 class VelocityOptions(PluginOptions):
@@ -39,6 +49,12 @@ class VelocityOptions(PluginOptions):
     min_wait: float = Field(0.1, ge=0, description="waits shorter than this (s) are dropped")
     min_goal_distance: float = Field(0.0, ge=0, description="moves whose goal is closer than "
                                      "this to the previous goal are dropped")
+    profile: Literal["auto", "thresholds", "constant-speed", "trapezoid-0.1", "trapezoid-0.25",
+                     "trapezoid-0.4", "minimum-jerk"] = Field(
+        "auto", description="where a move starts and ends: 'thresholds' (the switching "
+        "samples, as the thesis), one speed profile fitted to each move, or 'auto': the "
+        "best-fitting profile where one explains the move to within the noise, else the "
+        "thresholds")
 
     @model_validator(mode="after")
     def _hysteresis(self) -> VelocityOptions:
@@ -89,6 +105,13 @@ class VelocitySegmenter:
         if largest == 0.0:
             return []
         t_go, t_stop = self.options.go * largest, self.options.stop * largest
+        # a step that sensor noise alone could make is no movement: with a component
+        # whose every move is slow, a tenth of its largest step lies in the noise, and
+        # noise at rest made moves of its own (the floor keeps the hysteresis's ratio)
+        still_noise = noise_level(x, np.ones(len(t), dtype=bool))
+        floor = NOISE_STEP * np.sqrt(2.0 * x.shape[1]) * still_noise
+        if floor > t_go:
+            t_go, t_stop = floor, floor * self.options.stop / self.options.go
         if not (steps > t_go).any():
             return []
         raw: list[Symbol] = []
@@ -105,7 +128,13 @@ class VelocitySegmenter:
         if state == "moving":
             last = len(t) - 1
             raw.append(Symbol(component, MOVE, tuple(x[last]), t[switch], t[last]))
-        return self._filter(raw)
+        symbols = self._filter(raw)
+        if self.options.profile == "thresholds":
+            return symbols
+        small = steps < t_stop
+        still = np.zeros(len(t), dtype=bool)
+        still[1:-1] = small[:-1] & small[1:]
+        return _refine(symbols, t, x, noise_level(x, still), self.options.profile)
 
     def _filter(self, symbols: list[Symbol]) -> list[Symbol]:
         opts = self.options
@@ -133,6 +162,46 @@ class VelocitySegmenter:
         while out and out[-1].is_wait:
             out.pop()
         return out
+
+
+def _refine(symbols: list[Symbol], t: npt.NDArray[np.float64], x: npt.NDArray[np.float64],
+            noise: float, profile: str) -> list[Symbol]:
+    """Each move's start, end and goal from a fitted profile (see the module docs), the
+    waits between stretched or shrunk to meet them.  A move's window runs from the
+    middle of the wait before it to the middle of the wait after, so neighbours stay
+    apart; a fit counts where its residual is within twice the noise (plus a
+    thousandth of the move, for noise-free samples of a near profile), it starts no
+    later than a sample after the thresholds' start and ends no earlier than a sample
+    before their end."""
+    step = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    names = None if profile == "auto" else [profile]
+    out = list(symbols)
+    for i, s in enumerate(symbols):
+        if s.is_wait:
+            continue
+        lo = 0.5 * (symbols[i - 1].start + symbols[i - 1].end) if i > 0 else t[0]
+        hi = 0.5 * (symbols[i + 1].start + symbols[i + 1].end) if i + 1 < len(symbols) \
+            else t[-1]
+        window = (t >= lo) & (t <= hi)
+        before, after = window & (t <= s.start), window & (t >= s.end)
+        if not before.any() or not after.any():
+            continue
+        x0, x1 = np.median(x[before], axis=0), np.median(x[after], axis=0)
+        amplitude = float(np.linalg.norm(x1 - x0))
+        best: MoveFit | None = None
+        for fit in fit_moves(t[window], x[window], x0, x1, names):
+            if not (lo <= fit.start <= s.start + step
+                                   and s.end - step <= fit.end <= hi):
+                continue
+            if fit.rms <= 2.0 * noise + 1e-3 * amplitude and (best is None
+                                                              or fit.rms < best.rms):
+                best = fit
+        if best is not None:
+            out[i] = Symbol(s.component, MOVE, best.goal, best.start, best.end)
+    for i, s in enumerate(out):
+        if s.is_wait:
+            out[i] = Symbol(s.component, WAIT, s.goal, out[i - 1].end, out[i + 1].start)
+    return out
 
 
 def _merge_neighbours(symbols: Sequence[Symbol]) -> list[Symbol]:

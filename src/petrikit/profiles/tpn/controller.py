@@ -124,6 +124,10 @@ class ExecutionReport:
 MAX_CAPABILITY = 3600.0
 """The longest capability (shortest duration of a move) an executor may declare, s."""
 
+OBSERVED_SCATTER = 0.02
+"""A command this much (as a fraction) shorter than a floor only seen in the run is not
+reported as below it (:meth:`TPNController._margin`)."""
+
 
 class TPNController:
     """Execute a task net; ``executors`` is one executor or one per component."""
@@ -281,7 +285,8 @@ class TPNController:
             component = str(info["component"])
             primitive = str(info["primitive"])
             floor = self.capability(component, primitive)
-            if floor is not None and duration < floor - 1e-9:
+            if floor is not None and duration < floor - self._margin(component, primitive,
+                                                                     floor):
                 self.below_capability.append({"place": place, "component": component,
                                               "primitive": primitive, "commanded": duration,
                                               "capability": floor})
@@ -423,6 +428,16 @@ class TPNController:
             self._declared[key] = self._declare(component, primitive)
         declared = self._declared[key]
         return declared if declared is not None else self._shortest.get(key)
+
+    def _margin(self, component: str, primitive: str, floor: float) -> float:
+        """How much shorter than the floor a command must be to count as below it.  A
+        declared floor is exact.  A floor seen in this run is one measured duration, and
+        the moves of one primitive in a learned net scatter around it (four strokes of
+        0.3 s, their starts and ends fitted to the samples, differ by 0.1 ms): a command
+        within 2 % of it is within that scatter, not a stroke too fast to make."""
+        if self._declared.get((component, primitive)) is not None:
+            return 1e-9
+        return OBSERVED_SCATTER * floor
 
     def _declare(self, component: str, primitive: str) -> float | None:
         """What the executor says; nonsense (negative, not a number, over an hour, an

@@ -10,8 +10,8 @@ controller had is kept.  ``petrikit view task.pn --run run.jsonl`` shows it.
 ...                     seed=1))
 >>> played = TPNController(net, SimExecutor()).run()
 >>> replayed = replay_run(net, [d.to_dict() for d in played.dispatched])
->>> [f[0] for f in replayed["frames"]][:3], replayed["components"]
-([0.0, 0.0, 0.51], ['arm'])
+>>> [round(f[0], 3) for f in replayed["frames"]][:3], replayed["components"]
+([0.0, 0.0, 0.505], ['arm'])
 """
 
 from __future__ import annotations
