@@ -60,10 +60,31 @@ def test_fig4_6_the_repetition_is_folded_into_a_loop_with_a_one_token_count_plac
     assert len(wait_places) == 1
     inputs = {a.place: a for a in net.arcs if a.transition == loop.name and a.kind == "input"}
     outputs = {a.place for a in net.arcs if a.transition == loop.name and a.kind == "output"}
-    assert outputs == {a_place}                     # the loop goes back to a
+    (value,) = [p for p in inputs if _kind(net, p).get("kind") == "loop-value"]
+    assert outputs == {a_place, value}              # the loop goes back to a
+    assert _kind(net, value)["loop"] == a_place     # with a's value from the first pass
     (count,) = [p for p in inputs if _kind(net, p).get("kind") == "count"]
     assert net.initial_marking[count] == 1          # the repetition appears once
     assert wait_places[0] in inputs                 # it leaves the wait place
+
+
+def test_a_loop_whose_durations_differ_has_a_finite_state_space():
+    """A loop that ends on an event has no count: each pass starts from the head's value
+    kept on entry.  Carried through its places' ratios (0.4 / 0.3, 0.3 / 0.4, rounded),
+    a pass came back to the head multiplied by their product, 1 only up to rounding,
+    and every pass made new token values: the state space had no end."""
+    from petrikit.analysis import is_bounded
+    from petrikit.worlds.scripted import perform
+
+    body = [("wait", 0.3), ("move", 2.0, 0.4), ("wait", 0.3), ("move", 1.0, 0.4)]
+    script = {"arm": [("move", 1.0, 0.5), *body * 3, ("wait", 0.3), ("move", 0.0, 0.5)]}
+    for profile in ("thresholds", "auto"):
+        net = learn(perform(script, seed=1, jitter=0.0), loop_exits=["done"],
+                    options={"profile": profile})
+        assert [t.annotation("loop") for t in net.transitions].count("back") == 1
+        assert is_bounded(net)
+        graph = reachability_graph(net, max_states=10_000)
+        assert graph.complete
 
 
 def test_fig4_6_a_waits_for_A_to_start():
@@ -226,7 +247,8 @@ def test_completions_from_threads_are_applied_once():
 def test_velocity_segmenter_follows_the_thesis_rules():
     t = np.linspace(0, 4, 401)
     x = np.interp(t, [0, 0.5, 1.5, 2.0, 3.0, 3.5, 4], [0, 0, 1, 1, 0.2, 0.2, 0.2])
-    symbols = VelocitySegmenter(VelocityOptions(min_wait=0.05)).segment(t, x, "finger")
+    symbols = VelocitySegmenter(VelocityOptions(min_wait=0.05, profile="thresholds")
+                                ).segment(t, x, "finger")
     assert [s.primitive for s in symbols] == ["move", "wait", "move"]
     assert [round(s.start, 2) for s in symbols] == [0.5, 1.5, 2.0]
     assert symbols[0].goal == (1.0,)

@@ -220,6 +220,12 @@ def _equal(a: TaskPlace, b: TaskPlace, tolerance: float) -> bool:
     return abs(sa.duration - sb.duration) <= tolerance * max(1.0, sa.duration, sb.duration)
 
 
+FOLD_SLACK = 0.005
+"""How far (s) a fold may move a start.  Fitted durations of one repeated stroke differ
+by fractions of a millisecond, and a loop of them is the same task; the keyboard arm's
+two presses, whose waits differ by 30 to 110 ms, are not one loop of the same timing,
+and stay unfolded."""
+
 FOLD_SECONDS = 60.0
 """How long loop folding may take by default: each fold is checked by playing the net,
 so a long demonstration with many components can make it slow.  When the time is up
@@ -249,8 +255,10 @@ def _fold(b: TaskBuilder, tolerance: float, name: str) -> TaskBuilder:
     loops are not nested in loops).
 
     Every fold is checked: the folded net, played with zero-latency simulated
-    executors, must start the same symbols at the same times as the net before
-    the fold.  A fold that would change the behaviour (a loop whose passes
+    executors, must start each component's symbols in the same order as the net
+    before the fold, each as early as before up to the time the fold itself moves
+    them (every pass now takes the first pass's durations and delays: the sum of
+    their differences), and never by more than :data:`FOLD_SLACK`.  A fold that would change the behaviour (a loop whose passes
     synchronize differently with the other branches) is undone and skipped.
     """
     import time
@@ -273,9 +281,10 @@ def _fold(b: TaskBuilder, tolerance: float, name: str) -> TaskBuilder:
             return b
         seq, count = found
         trial = b.copy()
-        _merge(trial, [[trial.places[p.id] for p in inst] for inst in seq], count)
+        drift = _merge(trial, [[trial.places[p.id] for p in inst] for inst in seq], count)
         try:
-            same = _behaviour(trial.to_net(name)) == reference
+            same = _same_behaviour(_behaviour(trial.to_net(name)), reference,
+                                   min(drift, FOLD_SLACK))
         except PetriError:
             # the fold made a loop the runner cannot play (say, one that takes no time
             # and never ends): it changes the behaviour, so it is not taken
@@ -331,6 +340,30 @@ def _behaviour(net: Net) -> list[tuple[str, str, float]]:
     return started
 
 
+def _same_behaviour(a: list[tuple[str, str, float]], b: list[tuple[str, str, float]],
+                    drift: float) -> bool:
+    """Each component starts the same primitives in the same order, each within
+    ``drift`` seconds of its time in the other."""
+    def per_component(started: list[tuple[str, str, float]]
+                      ) -> dict[str, list[tuple[str, float]]]:
+        out: dict[str, list[tuple[str, float]]] = {}
+        for component, primitive, at in started:
+            out.setdefault(component, []).append((primitive, at))
+        return out
+
+    left, right = per_component(a), per_component(b)
+    if left.keys() != right.keys():
+        return False
+    for component, starts in left.items():
+        other = right[component]
+        if len(starts) != len(other):
+            return False
+        for (p, t), (q, u) in zip(starts, other, strict=True):
+            if p != q or abs(t - u) > drift + 1e-9:
+                return False
+    return True
+
+
 def _find_repetition(b: TaskBuilder, tolerance: float, rejected: set[tuple[int, ...]]
                      ) -> tuple[list[list[TaskPlace]], int] | None:
     branches: dict[str | None, list[TaskPlace]] = {}
@@ -359,13 +392,18 @@ def _find_repetition(b: TaskBuilder, tolerance: float, rejected: set[tuple[int, 
     return None
 
 
-def _merge(b: TaskBuilder, instances: list[list[TaskPlace]], repetitions: int) -> None:
+def _merge(b: TaskBuilder, instances: list[list[TaskPlace]], repetitions: int) -> float:
+    """Fold the instances into the first, a loop of ``repetitions`` more passes; return
+    how far that can move a start: the sum of the differences between the later passes'
+    durations and delays and the first's, which the loop now takes for every pass."""
     first = instances[0]
     mapping: dict[int, int] = {}
+    drift = 0.0
     for later in instances[1:]:
         for keep, gone in zip(first, later, strict=True):
             mapping[gone.id] = keep.id
             gone.deleted = True
+            drift += abs(gone.duration - keep.duration)
     head, tail = first[0].id, first[-1].id
     for place in first:
         place.loop = head
@@ -386,6 +424,7 @@ def _merge(b: TaskBuilder, instances: list[list[TaskPlace]], repetitions: int) -
         key = (tuple(sorted(t.inputs.items())), tuple(sorted(t.outputs.items())))
         if key in seen:
             t.deleted = True
+            drift += abs((t.delay or 0.0) - (seen[key].delay or 0.0))
         else:
             seen[key] = t
     # the transition from the tail back to the head loops; the other one from the tail exits
@@ -398,6 +437,23 @@ def _merge(b: TaskBuilder, instances: list[list[TaskPlace]], repetitions: int) -
         count = b.place("count", None, None, tokens=repetitions)
         t.inputs[count.id] = 1
         t.loop = "back"
+    # The head's token value (its duration times the time seed) is kept while the loop
+    # runs, and every pass starts again from it.  Carried through the ratios of the
+    # body's places, a pass came back to the head multiplied by their product, which
+    # is 1 only up to rounding: each pass's durations then differed from the last's by a
+    # rounding error, and the colored state space had no end.
+    value = b.place("loop-value", None, None)
+    value.extra["loop_head"] = head
+    for t in b.transitions:
+        if t.deleted:
+            continue
+        if t in loops:
+            t.inputs[value.id] = 1
+            t.outputs[value.id] = False
+        elif head in t.outputs and not t.outputs[head]:        # entering the loop
+            t.outputs[value.id] = False
+        elif tail in t.inputs:                                 # leaving it
+            t.inputs[value.id] = 1
     # Transitions of the first instance that differ from their later twins (they also
     # spawn a branch or feed another branch's wait place) must fire on the first pass
     # only: they get a one-token pass place and win by priority while it lasts.
@@ -412,6 +468,7 @@ def _merge(b: TaskBuilder, instances: list[list[TaskPlace]], repetitions: int) -
             once = b.place("count", None, None, tokens=1)
             t.inputs[once.id] = 1
             t.priority = len(group) - rank
+    return drift
 
 
 def _ratio(num: float, den: float) -> str:
@@ -465,6 +522,11 @@ def _to_net(b: TaskBuilder, name: str) -> Net:
             names[p.id] = f"C{p.id}"
             nb.place(names[p.id], tokens=p.tokens, annotations={"kind": "count", **p.extra})
             continue
+        if p.kind == "loop-value":
+            names[p.id] = f"V{p.id}"
+            nb.place(names[p.id], color="Dur", annotations={
+                "kind": "loop-value", "loop": names[p.extra["loop_head"]]})
+            continue
         assert p.symbol is not None
         names[p.id] = f"P{k}"
         k += 1
@@ -493,10 +555,13 @@ def _to_net(b: TaskBuilder, name: str) -> Net:
         annotations = ({"loop": t.loop} if t.loop else {}) | t.extra
         nb.transition(tname, annotations=annotations, priority=t.priority,
                       **options)  # type: ignore[arg-type]
+        kept = [pid for pid in t.inputs if by_id[pid].kind == "loop-value"]
         for pid, taken in t.inputs.items():
             p = by_id[pid]
             if p.kind == "count":
                 nb.arc(names[pid], tname, weight=taken)
+            elif p.kind == "loop-value":
+                nb.arc(names[pid], tname, inscription="h")
             elif taken == 1:
                 nb.arc(names[pid], tname, inscription="d")
             else:  # the duration token and the zero-valued synchronization tokens
@@ -505,6 +570,12 @@ def _to_net(b: TaskBuilder, name: str) -> Net:
             p = by_id[pid]
             if zero:
                 nb.arc(tname, names[pid], inscription="0.0")
+            elif kept and (pid in kept or pid == by_id[kept[0]].extra["loop_head"]):
+                nb.arc(tname, names[pid], inscription="h")       # the loop's next pass
+            elif p.kind == "loop-value":                        # entering the loop
+                head = by_id[p.extra["loop_head"]]
+                nb.arc(tname, names[pid],
+                       inscription=f"d * {_ratio(head.duration, source.duration)}")
             else:
                 nb.arc(tname, names[pid],
                        inscription=f"d * {_ratio(p.duration, source.duration)}")

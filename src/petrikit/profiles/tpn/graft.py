@@ -59,7 +59,7 @@ class Grafter:
         target = self.find(item)
         k = 0
         for p in self.b.places:
-            if p.deleted or p.kind in ("start", "count"):
+            if p.deleted or p.kind in ("start", "count", "loop-value"):
                 continue
             if p is target:
                 return f"P{k}"
