@@ -259,6 +259,19 @@ def test_the_arm_presses_the_thesiss_events_9_19_and_25_and_the_net_learns_it():
     assert len(lowered) == 3
 
 
+@pytest.mark.parametrize("seed", [11, 12, 14])
+def test_every_arm_press_sounds_whatever_the_timing_jitter(seed):
+    """In these seeds a finger's hold for an arm press was planned before its last
+    release began; the set-point follows the move begun last, so the finger went to
+    rest, and the arm's press (the C, or the last E) did not sound."""
+    from petrikit.worlds.keyboard_teacher import MELODY, record_demonstration
+
+    rec = record_demonstration(seed=seed)
+    ons = [e for e in rec.events if e.kind == "on"]
+    assert [e.key[0] for e in ons] == list(MELODY)
+    assert [k for k, e in enumerate(ons) if e.by == "arm"] == [4, 9, 12]
+
+
 def test_the_physics_executor_is_registered_through_the_entry_point_group():
     from petrikit.plugins import registry
     from petrikit.worlds.keyboard_robot import KeyboardRobot

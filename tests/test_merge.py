@@ -375,3 +375,25 @@ def test_many_evenly_spread_targets_stay_distinct_symbols_by_default():
     assert info["symbols"] == 12
     # a tenth of the range (1.1) would have chained them all into one
     assert info["goal_tolerance"] < 1.0 < DEFAULT_GOAL_TOLERANCE * 11
+
+
+def test_a_loop_that_swallows_a_pass_others_end_otherwise_is_aligned_move_by_move():
+    """Three recordings press and release four times, resting half-way after the last
+    press; two release the last press straight to rest, so their loop has four passes
+    and the others' three and a tail.  As loop units, one of four lines up (the merge
+    refused ten keyboard recordings this way); move by move, eight of nine do."""
+    press = [("move", 1.0, 0.2), ("wait", 0.3), ("move", 0.0, 0.2), ("wait", 0.3)]
+    tail = [("move", 1.0, 0.2), ("wait", 0.3), ("move", 0.4, 0.15), ("wait", 0.3),
+            ("move", 0.0, 0.15)]
+    halfway = press * 3 + tail
+    straight = press * 4
+    demos = [perform({"arm": halfway if i < 3 else straight[:-1]}, seed=i, jitter=0.01)
+             for i in range(5)]
+    merged = learn_many(demos)
+    arm = merged.report["components"]["arm"]
+    assert arm["aligned"] == 8
+    # the main path rests half-way (three of five); straight to rest is the branch
+    assert [(b["path"], b["support"]) for b in merged.report["branches"]] == [("", 0.4)]
+    assert merged.report["loops"] == []
+    with pytest.raises(MergeError, match="do not show the same task"):
+        learn_many(demos[:3] + [perform({"arm": [("move", 0.4, 0.3)] * 1}, seed=9)] * 2)

@@ -133,7 +133,11 @@ def _plan(scene: KeyboardScene, rng: np.random.Generator, beat: float
             lower = 0.12 + float(rng.normal(0.0, 0.01))
             sink = _ARM_SINK + float(rng.normal(0.0, 0.0005))
             press = onsets[i] - _ARM_SWITCH_SHARE * lower
-            fingers[f].append((press - 0.15, Trapezoid(0.0, _HOLD, 0.1)))
+            # never before the finger's last release began: the set-point follows the
+            # move begun last, so a hold planned before it was lost, the arm pressed
+            # with the finger at rest, and the note did not sound (seeds 11, 12, 14)
+            lifted = max([t for t, m in fingers[f] if m.goal == 0.0], default=0.0)
+            fingers[f].append((max(press - 0.15, lifted), Trapezoid(0.0, _HOLD, 0.1)))
             fingers[f].append((press + lower + hold + lower, Trapezoid(_HOLD, 0.0, 0.1)))
             arm_z.append((press, Trapezoid(0.0, -sink, lower)))
             arm_z.append((press + lower + hold, Trapezoid(-sink, 0.0, lower)))

@@ -110,7 +110,7 @@ class VelocitySegmenter:
         # noise at rest made moves of its own (the floor keeps the hysteresis's ratio)
         still_noise = noise_level(x, np.ones(len(t), dtype=bool))
         floor = NOISE_STEP * np.sqrt(2.0 * x.shape[1]) * still_noise
-        if floor > t_go:
+        if np.isfinite(floor) and floor > t_go:
             t_go, t_stop = floor, floor * self.options.stop / self.options.go
         if not (steps > t_go).any():
             return []

@@ -12,7 +12,9 @@ between two moves, so it is not aligned on its own):
    into one loop unit ``("loop", body)`` with its number of passes, so that 3 and 4
    passes of the same body line up as one loop rather than as an extra, optional
    pass.  (Two moves in a row to one goal are two units: a correction, or a note
-   played twice, not a loop.)
+   played twice, not a loop.)  Where fewer than :data:`MIN_ALIGNED` of the loop units
+   line up but more of the moves one by one do (a loop swallowed a pass that other
+   demonstrations follow with something else), the component is aligned move by move.
 3. **Alignment.** A star alignment: the *centre* is the demonstration whose units are
    closest to all others' (fewest insertions and deletions; a tie goes to the earlier
    demonstration), and every other one is aligned to it by a longest common
@@ -42,8 +44,18 @@ import numpy as np
 from petrikit.errors import MergeError
 from petrikit.symbols import Symbol
 
-__all__ = ["Aligned", "Alternative", "MergeError", "Unit", "align", "compress_loops",
-           "label_moves", "lcs_length"]
+__all__ = [
+    "MIN_ALIGNED",
+    "Aligned",
+    "Alternative",
+    "MergeError",
+    "Unit",
+    "align",
+    "compress_loops",
+    "label_moves",
+    "lcs_length",
+    "lined_up",
+]
 
 
 @dataclass(frozen=True)
@@ -251,5 +263,26 @@ def align(runs: Sequence[Mapping[str, Sequence[Symbol]]],
     for component in runs[0]:
         labelled, clusters = label_moves(runs, component, tolerance[component])
         units = [compress_loops(items) for items in labelled]
-        out[component] = _align_component(component, units, clusters)
+        aligned = _align_component(component, units, clusters)
+        if lined_up(aligned) < MIN_ALIGNED and any(u.passes > 1 for us in units
+                                                   for u in us):
+            # a loop may swallow a pass that other demonstrations follow with something
+            # else (the keyboard's finger resting instead of holding over the key once):
+            # the moves one by one then line up where the loop units do not
+            flat = _align_component(component, [[Unit(label, (s,)) for label, s in items]
+                                                for items in labelled], clusters)
+            if lined_up(flat) > lined_up(aligned):
+                aligned = flat
+        out[component] = aligned
     return out
+
+
+MIN_ALIGNED = 0.5
+"""At least half of a component's symbols (of the demonstration with the most) must line
+up in every demonstration, or the demonstrations are taken to show different tasks."""
+
+
+def lined_up(aligned: Aligned) -> float:
+    """The share of the longest demonstration's units that line up in all of them."""
+    longest = max(len(u) for u in aligned.units)
+    return len(aligned.core[0]) / longest if longest else 1.0

@@ -407,6 +407,9 @@ def _merge(b: TaskBuilder, instances: list[list[TaskPlace]], repetitions: int) -
     head, tail = first[0].id, first[-1].id
     for place in first:
         place.loop = head
+    for place in b.places:         # an earlier loop whose head this fold merges away
+        if place.kind == "loop-value" and place.extra["loop_head"] in mapping:
+            place.extra["loop_head"] = mapping[place.extra["loop_head"]]
     # rewire every transition onto the surviving places
     for t in b.transitions:
         if t.deleted:

@@ -49,7 +49,14 @@ import numpy as np
 
 from petrikit.core.petri.net import Net
 from petrikit.io.demo import Demonstration
-from petrikit.profiles.tpn.align import Aligned, Alternative, MergeError, align
+from petrikit.profiles.tpn.align import (
+    MIN_ALIGNED,
+    Aligned,
+    Alternative,
+    MergeError,
+    align,
+    lined_up,
+)
 from petrikit.profiles.tpn.consensus import (
     EPS,
     Item,
@@ -90,10 +97,6 @@ DEFAULT_GOAL_TOLERANCE = 0.1
 """The default tolerance where the goals show no clear gap between their scatter and
 the distances between distinct goals: a tenth of the component's range of goals (at
 least twice the scatter; :func:`_read_tolerance`)."""
-
-MIN_ALIGNED = 0.5
-"""At least half of a component's symbols must line up in every demonstration, or the
-demonstrations are taken to show different tasks."""
 
 
 ShapeOf = Callable[[int, Symbol], "Shape | None"]
@@ -276,7 +279,7 @@ def _check_aligned(aligned: Mapping[str, Aligned], sources: Sequence[str],
                    chosen: Mapping[str, tuple[float, str]]) -> None:
     for c, a in aligned.items():
         longest = max(len(u) for u in a.units)
-        if len(a.core[0]) < MIN_ALIGNED * longest:
+        if lined_up(a) < MIN_ALIGNED:
             shown = "; ".join(f"{src}: " + " ".join(_describe(a, u.label) for u in us)
                               for src, us in zip(sources, a.units, strict=True))
             value, why = chosen[c]
