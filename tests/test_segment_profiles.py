@@ -123,3 +123,10 @@ def test_a_bad_profile_is_named(tmp_path, capsys):
     out = tmp_path / "task.pn"
     assert main(["learn", str(path), "--option", "profile=minimum-jerk", "-o", str(out)]) == 0
     assert "duration" in out.read_text()
+
+
+def test_the_option_names_every_profile():
+    from typing import get_args
+
+    choices = get_args(VelocityOptions.model_fields["profile"].annotation)
+    assert set(choices) == {"auto", "thresholds", *PROFILES}

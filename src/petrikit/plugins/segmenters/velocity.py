@@ -182,19 +182,21 @@ def _refine(symbols: list[Symbol], t: npt.NDArray[np.float64], x: npt.NDArray[np
         lo = 0.5 * (symbols[i - 1].start + symbols[i - 1].end) if i > 0 else t[0]
         hi = 0.5 * (symbols[i + 1].start + symbols[i + 1].end) if i + 1 < len(symbols) \
             else t[-1]
-        window = (t >= lo) & (t <= hi)
-        before, after = window & (t <= s.start), window & (t >= s.end)
-        if not before.any() or not after.any():
+        # index ranges by bisection: a mask over the whole recording per move made a
+        # long recording quadratic
+        first, last = np.searchsorted(t, lo, "left"), np.searchsorted(t, hi, "right")
+        began = np.searchsorted(t, s.start, "right")        # samples up to the start
+        ended = np.searchsorted(t, s.end, "left")           # samples from the end on
+        if began <= first or ended >= last:
             continue
-        x0, x1 = np.median(x[before], axis=0), np.median(x[after], axis=0)
+        x0 = np.median(x[first:began], axis=0)
+        x1 = np.median(x[ended:last], axis=0)
         amplitude = float(np.linalg.norm(x1 - x0))
         best: MoveFit | None = None
-        for fit in fit_moves(t[window], x[window], x0, x1, names):
-            if not (lo <= fit.start <= s.start + step
-                                   and s.end - step <= fit.end <= hi):
-                continue
-            if fit.rms <= 2.0 * noise + 1e-3 * amplitude and (best is None
-                                                              or fit.rms < best.rms):
+        for fit in fit_moves(t[first:last], x[first:last], x0, x1, names):
+            inside = lo <= fit.start <= s.start + step and s.end - step <= fit.end <= hi
+            within = fit.rms <= 2.0 * noise + 1e-3 * amplitude
+            if inside and within and (best is None or fit.rms < best.rms):
                 best = fit
         if best is not None:
             out[i] = Symbol(s.component, MOVE, best.goal, best.start, best.end)
