@@ -17,10 +17,11 @@
    instance; the transition that led into the next instance becomes the
    looping transition (annotation ``loop = "back"``) with a count place holding
    one token per repetition, the one that left the last instance the loop exit
-   (``loop = "exit"``).  Each fold is kept only if the folded net still
-   starts the same symbols at the same times (played with ideal executors);
-   a loop whose passes synchronize differently with other branches stays
-   unfolded.
+   (``loop = "exit"``); a ``loop-value`` place keeps the head's token value
+   for every pass.  Each fold is kept only if the folded net still starts the
+   same symbols in the same order, each within what the fold moves it and
+   :data:`FOLD_SLACK` (played with ideal executors); a loop whose passes
+   synchronize differently with other branches stays unfolded.
 
 The result is an ordinary :class:`~petrikit.core.petri.net.Net`: places
 colored ``Dur`` (non-negative reals; a token's value is the duration of the
@@ -52,7 +53,7 @@ from petrikit.core.petri.runner import Firing, Runner
 from petrikit.errors import PetriError, TPNError
 from petrikit.symbols import WAIT, StreamBundle, Symbol, end_event
 
-__all__ = ["FOLD_SECONDS", "FoldingStopped", "TPNError", "TaskBuilder", "TaskPlace",
+__all__ = ["FOLD_SECONDS", "FOLD_SLACK", "FoldingStopped", "TPNError", "TaskBuilder", "TaskPlace",
            "TaskTransition", "build_tpn", "construct", "end_event", "fold_time_limit"]
 
 DUR = RealColors("Dur", 0.0, None)
@@ -258,8 +259,9 @@ def _fold(b: TaskBuilder, tolerance: float, name: str) -> TaskBuilder:
     executors, must start each component's symbols in the same order as the net
     before the fold, each as early as before up to the time the fold itself moves
     them (every pass now takes the first pass's durations and delays: the sum of
-    their differences), and never by more than :data:`FOLD_SLACK`.  A fold that would change the behaviour (a loop whose passes
-    synchronize differently with the other branches) is undone and skipped.
+    their differences), and never by more than :data:`FOLD_SLACK`.  A fold that
+    would change the behaviour (a loop whose passes synchronize differently with
+    the other branches) is undone and skipped.
     """
     import time
     import warnings
