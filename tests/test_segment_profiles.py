@@ -130,3 +130,17 @@ def test_the_option_names_every_profile():
 
     choices = get_args(VelocityOptions.model_fields["profile"].annotation)
     assert set(choices) == {"auto", "thresholds", *PROFILES}
+
+
+@pytest.mark.parametrize("scale", [1e-300, 1e-6, 1e6, 1e300])
+@pytest.mark.parametrize("profile", ["auto", "thresholds"])
+def test_segmentation_does_not_depend_on_the_units(scale, profile):
+    """The thresholds are fractions and the noise is read off the samples, so the same
+    motion in other units gives the same symbols (samples near 1e308 overflowed the
+    step norms and found no move)."""
+    t, x = one_move("minimum-jerk", noise=0.0003)
+    plain, scaled = moves(t, x, profile=profile), moves(t, x * scale, profile=profile)
+    assert len(scaled) == len(plain) == 1
+    assert scaled[0].start == pytest.approx(plain[0].start, abs=1e-9)
+    assert scaled[0].end == pytest.approx(plain[0].end, abs=1e-9)
+    assert scaled[0].goal[0] == pytest.approx(plain[0].goal[0] * scale, rel=1e-9)

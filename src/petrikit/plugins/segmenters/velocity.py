@@ -100,7 +100,12 @@ class VelocitySegmenter:
         t, x = check_trajectory(times, samples, component)
         if len(t) < 2:
             return []
-        steps = np.linalg.norm(np.diff(x, axis=0), axis=1)
+        # speeds, noise and fits on samples scaled to at most 1: the thresholds are
+        # fractions, so nothing changes but that samples near 1e308 no longer overflow
+        scale = float(np.abs(x).max())
+        scale = scale if 0.0 < scale < np.inf else 1.0
+        unit = x / scale
+        steps = np.linalg.norm(np.diff(unit, axis=0), axis=1)
         largest = float(steps.max())
         if largest == 0.0:
             return []
@@ -108,7 +113,7 @@ class VelocitySegmenter:
         # a step that sensor noise alone could make is no movement: with a component
         # whose every move is slow, a tenth of its largest step lies in the noise, and
         # noise at rest made moves of its own (the floor keeps the hysteresis's ratio)
-        still_noise = noise_level(x, np.ones(len(t), dtype=bool))
+        still_noise = noise_level(unit, np.ones(len(t), dtype=bool))
         floor = NOISE_STEP * np.sqrt(2.0 * x.shape[1]) * still_noise
         if np.isfinite(floor) and floor > t_go:
             t_go, t_stop = floor, floor * self.options.stop / self.options.go
@@ -134,7 +139,8 @@ class VelocitySegmenter:
         small = steps < t_stop
         still = np.zeros(len(t), dtype=bool)
         still[1:-1] = small[:-1] & small[1:]
-        return _refine(symbols, t, x, noise_level(x, still), self.options.profile)
+        return _refine(symbols, t, unit, noise_level(unit, still), self.options.profile,
+                       scale)
 
     def _filter(self, symbols: list[Symbol]) -> list[Symbol]:
         opts = self.options
@@ -165,14 +171,15 @@ class VelocitySegmenter:
 
 
 def _refine(symbols: list[Symbol], t: npt.NDArray[np.float64], x: npt.NDArray[np.float64],
-            noise: float, profile: str) -> list[Symbol]:
+            noise: float, profile: str, scale: float = 1.0) -> list[Symbol]:
     """Each move's start, end and goal from a fitted profile (see the module docs), the
     waits between stretched or shrunk to meet them.  A move's window runs from the
     middle of the wait before it to the middle of the wait after, so neighbours stay
     apart; a fit counts where its residual is within twice the noise (plus a
     thousandth of the move, for noise-free samples of a near profile), it starts no
     later than a sample after the thresholds' start and ends no earlier than a sample
-    before their end."""
+    before their end.  ``x`` is the samples divided by ``scale``; goals are given back
+    in the samples' own units."""
     step = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     names = None if profile == "auto" else [profile]
     out = list(symbols)
@@ -199,7 +206,8 @@ def _refine(symbols: list[Symbol], t: npt.NDArray[np.float64], x: npt.NDArray[np
             if inside and within and (best is None or fit.rms < best.rms):
                 best = fit
         if best is not None:
-            out[i] = Symbol(s.component, MOVE, best.goal, best.start, best.end)
+            goal = tuple(g * scale for g in best.goal)
+            out[i] = Symbol(s.component, MOVE, goal, best.start, best.end)
     for i, s in enumerate(out):
         if s.is_wait:
             out[i] = Symbol(s.component, WAIT, s.goal, out[i - 1].end, out[i + 1].start)
