@@ -253,10 +253,12 @@ def test_a_signal_still_prints_the_report(sig, tmp_path):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
     # signal once the command catches it (on a loaded machine its imports alone can take
-    # longer than a fixed wait; Python catches SIGINT from the start), and no sooner
-    # than two seconds in, into the exploration
+    # longer than a fixed wait), and no sooner than two seconds in, into the exploration.
+    # The command installs its SIGINT and SIGTERM handlers together, and Python catches
+    # SIGINT from the start, so SIGTERM's tells: a SIGINT during the imports was a
+    # KeyboardInterrupt and exit 2 ("aborted", seen once in a loaded suite)
     started = time.monotonic()
-    _wait_until_caught(proc.pid, sig)
+    _wait_until_caught(proc.pid, signal.SIGTERM)
     time.sleep(max(1.0, 2.0 - (time.monotonic() - started)))
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=60)
