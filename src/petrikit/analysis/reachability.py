@@ -94,6 +94,21 @@ class _Layout:
         return cls(np.array(word, dtype=np.int64), np.array(shift, dtype=np.int64),
                    list(widths), w + 1 if widths else 1)
 
+    def columns(self, keys: npt.NDArray[np.uint64],
+                places: npt.NDArray[np.int64] | None = None) -> npt.NDArray[np.int64]:
+        """The token counts of ``places`` (default all) in packed ``keys`` (one row a
+        state), one column per place: one pass over the rows, however many places."""
+        chosen = np.arange(len(self.width)) if places is None else places
+        rows = keys[:, self.word[chosen]]
+        return ((rows >> self.shift[chosen].astype(np.uint64)) & self._masks[chosen]
+                ).astype(np.int64)
+
+    @cached_property
+    def _masks(self) -> npt.NDArray[np.uint64]:
+        """Per place, the mask of its field's width (fields are at most 63 bits)."""
+        width = np.array(self.width, dtype=np.uint64)
+        return (np.uint64(1) << width) - np.uint64(1)
+
     def encode(self, counts: Sequence[int]) -> npt.NDArray[np.uint64]:
         key = [0] * self.n_words
         for p, c in enumerate(counts):
@@ -193,17 +208,7 @@ class ReachabilityGraph:
             return self.counts(start, stop)[:, chosen]
         assert self._keys is not None
         assert self._layout is not None
-        lay = self._layout
-        rows = self._keys[start:stop][:, lay.word[chosen]]
-        return ((rows >> lay.shift[chosen].astype(np.uint64)) & self._masks[chosen]
-                ).astype(np.int64)
-
-    @cached_property
-    def _masks(self) -> npt.NDArray[np.uint64]:
-        """Per place, the mask of its field's width (fields are at most 63 bits)."""
-        assert self._layout is not None
-        width = np.array(self._layout.width, dtype=np.uint64)
-        return (np.uint64(1) << width) - np.uint64(1)
+        return self._layout.columns(self._keys[start:stop], chosen)
 
     def _bound_stats(self) -> None:
         if "max_place" in self._stats and "max_total" in self._stats:

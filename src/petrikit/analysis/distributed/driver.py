@@ -92,7 +92,7 @@ def _ended(p: Partition) -> dict[str, Any]:
             "first_dead": p.first_dead, "peak_bytes": p.peak_bytes}
 
 
-def backend_for(cluster: str, workers: int | None, budget: Budget | None) -> Backend:
+def backend_for(cluster: str, workers: int | None) -> Backend:
     from petrikit.analysis.portfolio import available_cores
 
     if cluster == "inprocess":
@@ -112,7 +112,7 @@ def run(net: Net, *, cluster: str, workers: int | None, goal: Formula | None,
 
     if _statespace is None or not hasattr(_statespace, "Expander"):
         raise ClusterError("the cluster needs petrikit's C kernel (built at install)")
-    backend = backend_for(cluster, workers, budget)
+    backend = backend_for(cluster, workers)
     try:
         widths = _pilot_widths(net, lambda states, edges: False)
         while True:

@@ -62,7 +62,8 @@ class Partition:
         self.index, self.n_parts, self.net = index, n_parts, net
         self.layout = _Layout.pack(widths)
         tables = dict(_tables(net, self.layout))
-        initial = self.layout.encode(net.initial_marking.counts.tolist()).view(np.int64)
+        self.initial_key = self.layout.encode(net.initial_marking.counts.tolist())
+        initial = self.initial_key.view(np.int64)
         self.expander = _statespace.Expander(
             n_words=self.layout.n_words, field_word=self.layout.word,
             field_shift=self.layout.shift, field_max=self.layout.maximum, initial=initial,
@@ -116,19 +117,12 @@ class Partition:
 
     def _note(self, new: npt.NDArray[np.uint64], start: int) -> None:
         """Bound statistics and the goal, on a batch of new states."""
-        lay = self.layout
-        total = np.zeros(len(new), dtype=np.int64)
-        cols: dict[int, npt.NDArray[np.int64]] = {}
-        for p in range(len(self.net.places)):
-            c = ((new[:, lay.word[p]] >> np.uint64(lay.shift[p])) &
-                 np.uint64((1 << lay.width[p]) - 1)).astype(np.int64)
-            cols[p] = c
-            total += c
-            self.place_max[p] = max(self.place_max[p], int(c.max()))
-            self.place_min[p] = min(self.place_min[p], int(c.min()))
-        self.max_total = max(self.max_total, int(total.max()))
+        counts = self.layout.columns(new)
+        np.maximum(self.place_max, counts.max(axis=0), out=self.place_max)
+        np.minimum(self.place_min, counts.min(axis=0), out=self.place_min)
+        self.max_total = max(self.max_total, int(counts.sum(axis=1).max()))
         if self.goal is not None and self.goal_at is None:
-            hold = evaluate(self.goal, self.net, cols.__getitem__, len(new))
+            hold = evaluate(self.goal, self.net, lambda p: counts[:, p], len(new))
             where = np.flatnonzero(hold)
             if len(where):
                 self.goal_at = start + int(where[0])
@@ -189,13 +183,13 @@ class Partition:
         """The partition that owns M0."""
         from petrikit.analysis.reachability import _statespace
 
-        key = self.layout.encode(self.net.initial_marking.counts.tolist()).reshape(1, -1)
+        key = self.initial_key.reshape(1, -1)
         return int(np.frombuffer(_statespace.owners(key, self.n_parts), dtype=np.uint32)[0])
 
     def seed(self) -> bool:
         """Store M0 (in the partition that owns it) as local state 0, the first
         frontier; returns whether the goal holds in it."""
-        key = self.layout.encode(self.net.initial_marking.counts.tolist()).reshape(1, -1)
+        key = self.initial_key.reshape(1, -1)
         self.receive(key, np.array([-1], dtype=np.int64), np.array([-1], dtype=np.int32))
         self.end_level()
         return self.goal_at is not None
