@@ -205,21 +205,24 @@ def test_reach_skips_the_pump_search_only_on_bounded_nets(net):
     """The shortcut before reach's pump search (a positive P-invariant, made integer
     and checked exactly) never calls an unbounded net bounded: where it holds, the
     state space is finite."""
-    from petrikit.cli.analysis import _conservative
+    from petrikit.analysis.invariants import positive_invariant
 
-    if _conservative(net):
+    y = positive_invariant(net)
+    if y is not None:
+        assert min(y) > 0
+        assert not (np.array(y, dtype=object) @ net.incidence.astype(object)).any()
         g = reachability_graph(net, edges=False, parents=False, max_states=200_000)
         assert g.complete
 
 
 def test_the_shortcut_knows_philosophers_bounded_and_producer_consumer_not():
+    from petrikit.analysis.invariants import positive_invariant
     from petrikit.analysis.unfolding import finite_unfolding
-    from petrikit.cli.analysis import _conservative
 
     phil = load_net(ROOT / "examples/philosophers.pn", defines={"N": 13})
     unfolded = finite_unfolding(phil)
-    assert _conservative(unfolded.net if unfolded else phil)
-    assert not _conservative(load_net(ROOT / "examples/producer_consumer.pn"))
+    assert positive_invariant(unfolded.net if unfolded else phil) is not None
+    assert positive_invariant(load_net(ROOT / "examples/producer_consumer.pn")) is None
 
 
 def test_memory_stops_on_more_threads_than_cores_never_hang():

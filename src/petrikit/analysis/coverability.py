@@ -300,6 +300,10 @@ def _conservative(net: Net) -> bool:
 
     if not lp_trusted(net):
         return False        # "not conservative" only costs the faster path
+    from petrikit.analysis.invariants import positive_invariant
+
+    if positive_invariant(net) is not None:     # exact, and no LP to set up
+        return True
     w = incidence(net)
     n_p, n_t = w.shape
     if n_t == 0:

@@ -36,6 +36,7 @@ __all__ = [
     "farkas",
     "p_invariant_basis",
     "p_invariants",
+    "positive_invariant",
     "t_invariant_basis",
     "t_invariants",
 ]
@@ -201,3 +202,39 @@ def p_invariant_basis(net: Net) -> list[tuple[int, ...]]:
 def t_invariant_basis(net: Net) -> list[tuple[int, ...]]:
     """An integer basis of all T-invariants (entries may be negative)."""
     return _null_space(net.incidence.T.tolist(), len(net.transitions))
+
+
+def positive_invariant(net: Net, *, most: int = 400) -> tuple[int, ...] | None:
+    """A P-invariant with every entry positive (every marking keeps ``y . M = y . M0``,
+    so every place is bounded), or None.  A cheap try, not a decision: ``y`` is the
+    projection of all ones onto the invariants, by a numpy SVD of the incidence
+    matrix, for nets of at most ``most`` places and transitions (cubic; no scipy to
+    import).  The float vector is made an integer one and checked exactly, so a
+    rounding can cost an answer, never give a wrong one.  None does not mean that no
+    such invariant exists: :func:`petrikit.analysis.coverability.minimal_coverability_set`
+    asks an LP after this."""
+    import math
+
+    import numpy as np
+
+    n_p, n_t = len(net.places), len(net.transitions)
+    if not net.is_plain or not 0 < n_p <= most or not 0 < n_t <= most:
+        return None
+    change = np.asarray(net.incidence, dtype=np.int64)
+    _, sizes, rows = np.linalg.svd(change.T.astype(float))
+    rank = int((sizes > 1e-9 * max(1.0, float(sizes.max(initial=0.0)))).sum())
+    basis = rows[rank:]
+    if not len(basis):
+        return None
+    y = basis.T @ (basis @ np.ones(n_p))
+    if y.min() <= 1e-9 * y.max():
+        return None
+    ratios = [Fraction(float(v)).limit_denominator(1000) for v in y / y.min()]
+    scale = math.lcm(*(r.denominator for r in ratios))
+    whole = [int(r * scale) for r in ratios]
+    if max(whole) >= 1 << 40 or min(whole) <= 0:
+        return None
+    # in Python integers: an int64 product could wrap to zero and prove a falsehood
+    if (np.array(whole, dtype=object) @ change.astype(object)).any():
+        return None
+    return tuple(whole)

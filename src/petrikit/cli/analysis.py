@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import click
@@ -125,6 +126,26 @@ def _file_queries(net: Net, budget: Any) -> list[Any] | None:
 
 
 
+def _cluster_options(what: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """``--cluster`` (its help says what it does for the command) and ``--workers``,
+    which ``reach`` and ``query`` share."""
+    def wrap(f: Callable[..., Any]) -> Callable[..., Any]:
+        f = click.option("--workers", type=click.IntRange(min=1, max=4096), default=None,
+                         metavar="N", help="With --cluster: partitions, one worker each "
+                         "(default: the cluster's CPUs).")(f)
+        return click.option("--cluster", default=None, metavar="ray[://HOST:PORT]",
+                            help=what)(f)
+    return wrap
+
+
+def _refuse_with(option: str, flags: tuple[tuple[str, Any], ...]) -> None:
+    """A usage error for the first of ``flags`` (``(name, value)``) given with
+    ``option``."""
+    for flag, given in flags:
+        if given:
+            raise click.UsageError(f"{flag} does not go with {option}")
+
+
 @cli.command(epilog=exit_codes())
 @click.argument("file", type=_FILE)
 @click.option("--json", "as_json", is_flag=True, help="Print the state_space object as JSON.")
@@ -145,13 +166,9 @@ def _file_queries(net: Net, budget: Any) -> list[Any] | None:
 @click.option("--jobs", type=click.IntRange(min=1, max=1024), default=None, metavar="N",
               help="Threads that explore (default: every core). The counts are the same "
                    "for any N; the states' numbering depends on N.")
-@click.option("--cluster", default=None, metavar="ray[://HOST:PORT]",
-              help="Explore on a Ray cluster, the states partitioned between its workers: "
-                   "'ray' starts one on this machine, 'ray://HOST:PORT' joins one "
-                   "(needs petrikit[cluster]; docs/cluster.md).")
-@click.option("--workers", type=click.IntRange(min=1, max=4096), default=None, metavar="N",
-              help="With --cluster: partitions, one worker each (default: the cluster's "
-                   "CPUs).")
+@_cluster_options("Explore on a Ray cluster, the states partitioned between its workers: "
+                  "'ray' starts one on this machine, 'ray://HOST:PORT' joins one (needs "
+                  "petrikit[cluster]; docs/cluster.md).")
 @_define_option
 def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
           timeout: float | None, max_memory: str | None, dot_file: str | None,
@@ -165,19 +182,15 @@ def reach(file: str, as_json: bool, no_edges: bool, max_states: int | None,
     if workers is not None and cluster is None:
         raise click.UsageError("--workers goes with --cluster")
     if cluster is not None:
-        for flag, given in (("--dot", dot_file), ("--symmetry", use_symmetry),
-                            ("--max-states", max_states), ("--jobs", jobs),
-                            ("--symbolic", symbolic)):
-            if given:
-                raise click.UsageError(f"{flag} does not go with --cluster")
+        _refuse_with("--cluster", (("--dot", dot_file), ("--symmetry", use_symmetry),
+                                   ("--max-states", max_states), ("--jobs", jobs),
+                                   ("--symbolic", symbolic)))
         _reach_cluster(_load(file, defines), cluster, workers, as_json,
                        _make_budget(timeout, max_memory, None))
         return
     if symbolic:
-        for flag, given in (("--dot", dot_file), ("--symmetry", use_symmetry),
-                            ("--max-states", max_states), ("--jobs", jobs)):
-            if given:
-                raise click.UsageError(f"{flag} does not go with --symbolic")
+        _refuse_with("--symbolic", (("--dot", dot_file), ("--symmetry", use_symmetry),
+                                    ("--max-states", max_states), ("--jobs", jobs)))
         _reach_symbolic(_load(file, defines), as_json, _make_budget(timeout, max_memory, None))
         return
     if dot_file and no_edges:
@@ -359,53 +372,18 @@ def _a_pump(net: Net, budget: Any) -> Any:
     if net.has_inhibitors:
         return None
     if net.is_plain:
+        from petrikit.analysis.invariants import positive_invariant
         from petrikit.core.petri.matrices import steps
 
-        # no firing adds to the token total (as in Kanban): the net is bounded, and no
-        # pump exists to look for (the gains are exact integers)
+        # no firing adds to the token total (as in Kanban), or a positive P-invariant
+        # holds: the net is bounded, and no pump exists to look for (the gains are
+        # exact integers)
         gains = steps(net).gains()
-        if not len(gains) or max(gains) <= 0 or _conservative(net):
+        if not len(gains) or max(gains) <= 0 or positive_invariant(net) is not None:
             return None
     found = find_pumps(net, budget=budget.slice(0.1, at_most=5.0), max_nodes=3_000,
                        first=True)
     return next(iter(found.values()), None)
-
-
-def _conservative(net: Net, most: int = 400) -> bool:
-    """Whether a positive P-invariant (y > 0, y.C = 0: every marking keeps y.M = y.M0,
-    so every place is bounded) is the projection of all ones onto the invariants, for
-    nets of at most ``most`` places and transitions (an SVD, cubic, without scipy).
-    The float vector is made an integer one and checked exactly, so a rounding can
-    cost the shortcut, never a wrong answer."""
-    import math
-    from fractions import Fraction
-
-    import numpy as np
-
-    from petrikit.core.petri.matrices import _owners, steps
-
-    st = steps(net)
-    n_p, n_t = len(net.places), st.n_transitions
-    if not 0 < n_p <= most or not 0 < n_t <= most:
-        return False
-    change = np.zeros((n_p, n_t), dtype=np.int64)     # (a place once per transition)
-    change[st.change_place, _owners(st.change_ptr)] = st.change_value
-    _, sizes, rows = np.linalg.svd(change.T.astype(float))
-    rank = int((sizes > 1e-9 * max(1.0, float(sizes.max(initial=0.0)))).sum())
-    basis = rows[rank:]
-    if not len(basis):
-        return False
-    y = basis.T @ (basis @ np.ones(n_p))
-    if y.min() <= 1e-9 * y.max():
-        return False
-    ratios = [Fraction(float(v)).limit_denominator(1000) for v in y / y.min()]
-    scale = math.lcm(*(r.denominator for r in ratios))
-    whole = [int(r * scale) for r in ratios]
-    if max(whole) >= 1 << 40:
-        return False
-    weights = np.array(whole, dtype=object)
-    # in Python integers: an int64 product could wrap to zero and prove a falsehood
-    return bool((weights > 0).all() and not (weights @ change.astype(object)).any())
 
 
 def _pump_text(w: Any) -> str:
@@ -428,11 +406,8 @@ _NO_STUBBORN_HELP = ("Explore every interleaving, without stubborn sets (partial
 @_jobs_option
 @click.option("--no-reduce", "no_reduce", is_flag=True, help=_NO_REDUCE_HELP)
 @click.option("--no-stubborn", "no_stubborn", is_flag=True, help=_NO_STUBBORN_HELP)
-@click.option("--cluster", default=None, metavar="ray[://HOST:PORT]",
-              help="Answer EF and AG questions of state formulas by exploring on a Ray "
-                   "cluster (docs/cluster.md), with a shortest witness.")
-@click.option("--workers", type=click.IntRange(min=1, max=4096), default=None, metavar="N",
-              help="With --cluster: partitions, one worker each.")
+@_cluster_options("Answer EF and AG questions of state formulas by exploring on a Ray "
+                  "cluster (docs/cluster.md), with a shortest witness.")
 @_define_option
 def query_cmd(file: str, queries: tuple[str, ...], as_json: bool, timeout: float | None,
               max_memory: str | None, jobs: int | None, no_reduce: bool, no_stubborn: bool,
